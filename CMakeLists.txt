@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.18)
+project(aam25d VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
+
+option(AAM25D_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(AAM25D_WITH_DLIB "Build the dlib landmark bootstrapper" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d objdetect videoio)
+find_package(Ceres REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the embedded default data (canonical mesh, texture) lives in the source tree.
+set(AAM25D_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+add_subdirectory(common)
+add_subdirectory(datasets)
+add_subdirectory(calib)
+add_subdirectory(builder)
+add_subdirectory(fitter)
+
+if(AAM25D_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

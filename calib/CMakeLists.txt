@@ -1,0 +1,7 @@
+add_library(aam25d_calib
+  calibration_io.cpp
+  chessboard.cpp
+  rig_calibration.cpp
+  triangulation.cpp
+)
+target_link_libraries(aam25d_calib PUBLIC aam25d_common aam25d_datasets ${OpenCV_LIBS} Ceres::ceres)

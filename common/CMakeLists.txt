@@ -1,0 +1,13 @@
+configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/common/version.h @ONLY)
+
+add_library(aam25d_common
+  atomic_file.cpp
+  camera.cpp
+  landmarks.cpp
+  crc32.cpp
+  model_file.cpp
+)
+target_include_directories(aam25d_common PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_link_libraries(aam25d_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

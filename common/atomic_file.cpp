@@ -1,0 +1,75 @@
+#include "common/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "common/error.h"
+
+namespace aam25d {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string temporaryPathFor(const std::string& path) {
+  fs::path target(path);
+  std::random_device rd;
+  std::string tag = std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000);
+  // Keep the extension last so that writers that choose a format by extension still work.
+  fs::path tmp = target.parent_path() /
+                 ("." + target.stem().string() + ".tmp-" + tag + target.extension().string());
+  return tmp.string();
+}
+
+void syncFile(const std::string& tmp, const std::string& path) {
+  int fd = ::open(tmp.c_str(), O_RDONLY);
+  if (fd < 0) throw Error(path, std::string("cannot reopen temporary file: ") + std::strerror(errno));
+  int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) throw Error(path, std::string("cannot flush to disk: ") + std::strerror(errno));
+}
+
+void commit(const std::string& tmp, const std::string& path) {
+  syncFile(tmp, path);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw Error(path, "cannot move the finished file into place: " + ec.message());
+}
+
+}  // namespace
+
+void writePathAtomically(const std::string& path,
+                         const std::function<void(const std::string& tmp_path)>& write) {
+  fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent))
+    throw Error(path, "the output folder does not exist");
+  const std::string tmp = temporaryPathFor(path);
+  try {
+    write(tmp);
+    if (!fs::exists(tmp)) throw Error(path, "the writer produced no output");
+    commit(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  writePathAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(path, std::string("cannot create output file: ") + std::strerror(errno));
+    write(out);
+    out.flush();
+    if (!out) throw Error(path, "write failed (disk full or not writable?)");
+    out.close();
+    if (out.fail()) throw Error(path, "write failed while closing (disk full?)");
+  });
+}
+
+}  // namespace aam25d

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests find the real data through AAM25D_DATA (default: ../shared/data beside the repository).
+set(AAM25D_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
+
+# One test binary per library folder; each test file mirrors the unit it tests.
+function(aam25d_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target ${folder}_tests)
+  add_executable(${target} ${sources} test_data.cpp)
+  target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    AAM25D_DEFAULT_SHARED_DATA="${AAM25D_SHARED_DATA}"
+    AAM25D_REPO_DATA="${AAM25D_DATA_DIR}"
+    AAM25D_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin")
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+endfunction()
+
+aam25d_test_folder(common aam25d_common)
+aam25d_test_folder(datasets aam25d_datasets)
+aam25d_test_folder(calib aam25d_calib)
+aam25d_test_folder(builder aam25d_builder)
+aam25d_test_folder(integration aam25d_builder)

@@ -1,0 +1,48 @@
+#include "test_data.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+namespace aam25d::test {
+namespace fs = std::filesystem;
+
+std::string sharedDataDir() {
+  const char* env = std::getenv("AAM25D_DATA");
+  return env && *env ? std::string(env) : std::string(AAM25D_DEFAULT_SHARED_DATA);
+}
+
+std::string sharedData(const std::string& rel) { return sharedDataDir() + "/" + rel; }
+
+bool haveSharedData() { return fs::is_directory(sharedDataDir()); }
+
+std::string repoData(const std::string& rel) { return std::string(AAM25D_REPO_DATA) + "/" + rel; }
+
+std::string toolPath(const std::string& name) { return std::string(AAM25D_TOOLS_DIR) + "/" + name; }
+
+std::string makeScratchDir(const std::string& tag) {
+  std::random_device rd;
+  fs::path dir = fs::temp_directory_path() /
+                 ("aam25d-test-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+int runCommand(const std::string& command, std::string* output) {
+  std::string full = command + " 2>&1";
+  FILE* pipe = ::popen(full.c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buffer;
+  std::string text;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) text.append(buffer.data(), n);
+  int status = ::pclose(pipe);
+  if (output) *output = text;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace aam25d::test
