@@ -3,9 +3,12 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/common/version
 add_library(aam25d_common
   atomic_file.cpp
   camera.cpp
+  cli.cpp
   landmarks.cpp
   crc32.cpp
   model_file.cpp
+  pdm.cpp
+  record_file.cpp
 )
 target_include_directories(aam25d_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

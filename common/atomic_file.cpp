@@ -28,7 +28,8 @@ std::string temporaryPathFor(const std::string& path) {
 
 void syncFile(const std::string& tmp, const std::string& path) {
   int fd = ::open(tmp.c_str(), O_RDONLY);
-  if (fd < 0) throw Error(path, std::string("cannot reopen temporary file: ") + std::strerror(errno));
+  if (fd < 0)
+    throw Error(path, std::string("cannot reopen temporary file: ") + std::strerror(errno));
   int rc = ::fsync(fd);
   ::close(fd);
   if (rc != 0) throw Error(path, std::string("cannot flush to disk: ") + std::strerror(errno));

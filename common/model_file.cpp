@@ -1,1 +1,237 @@
-// placeholder
+#include "common/model_file.h"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+
+namespace aam25d {
+
+namespace {
+
+using Json = nlohmann::json;
+
+// Matrices are stored row-major (C order) so numpy reads them with a plain reshape.
+Record doubleRecord(const Eigen::MatrixXd& m, bool as_vector) {
+  Record r;
+  r.type = RecordType::kFloat64;
+  if (as_vector)
+    r.dims = {static_cast<uint64_t>(m.size())};
+  else
+    r.dims = {static_cast<uint64_t>(m.rows()), static_cast<uint64_t>(m.cols())};
+  r.bytes.resize(m.size() * 8);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = m;
+  std::memcpy(r.bytes.data(), rm.data(), r.bytes.size());
+  return r;
+}
+
+Record intRecord(const std::vector<int32_t>& values, uint64_t rows, uint64_t cols) {
+  Record r;
+  r.type = RecordType::kInt32;
+  r.dims = {rows, cols};
+  r.bytes.resize(values.size() * 4);
+  std::memcpy(r.bytes.data(), values.data(), r.bytes.size());
+  return r;
+}
+
+Record textRecord(const std::string& text) {
+  Record r;
+  r.type = RecordType::kText;
+  r.dims = {text.size()};
+  r.bytes.assign(text.begin(), text.end());
+  return r;
+}
+
+class RecordReader {
+ public:
+  RecordReader(const RecordFile& file, const std::string& source) : file_(file), source_(source) {}
+
+  const Record& get(const std::string& name, RecordType type) const {
+    auto it = file_.records.find(name);
+    if (it == file_.records.end()) throw Error(source_, "missing record '" + name + "'");
+    if (it->second.type != type) throw Error(source_, "record '" + name + "' has the wrong type");
+    return it->second;
+  }
+
+  Eigen::MatrixXd matrix(const std::string& name, int64_t rows = -1, int64_t cols = -1) const {
+    const Record& r = get(name, RecordType::kFloat64);
+    if (r.dims.size() != 2) throw Error(source_, "record '" + name + "' is not a matrix");
+    check(name, r.dims[0], rows, "rows");
+    check(name, r.dims[1], cols, "columns");
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(r.dims[0], r.dims[1]);
+    std::memcpy(m.data(), r.bytes.data(), r.bytes.size());
+    finite(name, m);
+    return m;
+  }
+
+  Eigen::VectorXd vector(const std::string& name, int64_t size = -1) const {
+    const Record& r = get(name, RecordType::kFloat64);
+    if (r.dims.size() != 1) throw Error(source_, "record '" + name + "' is not a vector");
+    check(name, r.dims[0], size, "elements");
+    Eigen::VectorXd v(r.dims[0]);
+    std::memcpy(v.data(), r.bytes.data(), r.bytes.size());
+    finite(name, v);
+    return v;
+  }
+
+  std::vector<int32_t> ints(const std::string& name, int64_t cols, uint64_t* rows) const {
+    const Record& r = get(name, RecordType::kInt32);
+    if (r.dims.size() != 2) throw Error(source_, "record '" + name + "' is not a matrix");
+    check(name, r.dims[1], cols, "columns");
+    *rows = r.dims[0];
+    std::vector<int32_t> v(r.elementCount());
+    std::memcpy(v.data(), r.bytes.data(), r.bytes.size());
+    return v;
+  }
+
+  std::string text(const std::string& name) const {
+    const Record& r = get(name, RecordType::kText);
+    return std::string(r.bytes.begin(), r.bytes.end());
+  }
+
+ private:
+  void check(const std::string& name, uint64_t actual, int64_t expected, const char* what) const {
+    if (expected >= 0 && actual != static_cast<uint64_t>(expected))
+      throw Error(source_, "record '" + name + "' has " + std::to_string(actual) + " " + what +
+                               ", expected " + std::to_string(expected) +
+                               " (sizes in the file disagree)");
+  }
+  template <typename M>
+  void finite(const std::string& name, const M& m) const {
+    if (!m.allFinite()) throw Error(source_, "record '" + name + "' holds non-finite numbers");
+  }
+  const RecordFile& file_;
+  const std::string& source_;
+};
+
+const char* const kKnownRecords[] = {
+    "meta",        "camera.k", "camera.d", "camera.image_size", "base_pose.r",
+    "base_pose.t", "pdm.s0",   "pdm.phi",  "pdm.variances",     "mesh.triangles"};
+
+bool isKnownRecord(const std::string& name) {
+  for (const char* k : kKnownRecords)
+    if (name == k) return true;
+  return false;
+}
+
+}  // namespace
+
+void validateModel(const Model& model, const std::string& source) {
+  const int v = model.pdm.vertexCount();
+  if (v < 3 || model.pdm.s0.size() != 3 * v)
+    throw Error(source, "the mean shape must hold 3 coordinates for at least 3 vertices");
+  if (model.landmark_count != v)
+    throw Error(source, "landmark count " + std::to_string(model.landmark_count) +
+                            " disagrees with the " + std::to_string(v) + " shape vertices");
+  if (model.pdm.phi.rows() != 3 * v)
+    throw Error(source, "shape modes have " + std::to_string(model.pdm.phi.rows()) +
+                            " rows, expected " + std::to_string(3 * v));
+  if (model.pdm.variances.size() != model.pdm.phi.cols())
+    throw Error(source, "shape variances and shape modes disagree in count");
+  if ((model.pdm.variances.array() < 0).any()) throw Error(source, "negative shape variance");
+  if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
+    throw Error(source, "the shape model holds non-finite numbers");
+  const Camera& c = model.camera;
+  if (!c.K.allFinite() || c.K(0, 0) <= 0 || c.K(1, 1) <= 0 || c.K(2, 2) != 1.0 || c.K(1, 0) != 0 ||
+      c.K(2, 0) != 0 || c.K(2, 1) != 0)
+    throw Error(source, "camera matrix K is not a valid upper-triangular intrinsic matrix");
+  if (c.width <= 0 || c.height <= 0 || c.width > 100000 || c.height > 100000)
+    throw Error(source, "camera image size is invalid");
+  if (!(c.D.size() == 0 || c.D.size() == 4 || c.D.size() == 5 || c.D.size() == 8 ||
+        c.D.size() == 12 || c.D.size() == 14))
+    throw Error(source, "camera distortion must have 0, 4, 5, 8, 12 or 14 coefficients");
+  const Eigen::Matrix3d RtR = model.base_pose.R.transpose() * model.base_pose.R;
+  if (!model.base_pose.R.allFinite() || (RtR - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      model.base_pose.R.determinant() < 0)
+    throw Error(source, "base pose R0 is not a rotation");
+  for (const Eigen::Vector3i& t : model.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= v)
+        throw Error(source, "triangle vertex index " + std::to_string(t[k]) + " out of range");
+}
+
+void saveModel(const Model& model, const std::string& path) {
+  validateModel(model, path);
+  RecordFile file;
+  file.magic = kModelMagic;
+  file.major = kModelFormatMajor;
+  file.minor = kModelFormatMinor;
+  auto add = [&](const std::string& name, Record r) {
+    file.order.push_back(name);
+    file.records[name] = std::move(r);
+  };
+  Json meta = {{"format", "aam25d-model"},
+               {"tool_version", model.tool_version},
+               {"created", model.created},
+               {"landmark_scheme", model.landmark_scheme},
+               {"landmark_count", model.landmark_count},
+               {"training_shapes", model.training_shapes},
+               {"shape_variance_kept", model.shape_variance_kept},
+               {"units", "mm"}};
+  add("meta", textRecord(meta.dump()));
+  add("camera.k", doubleRecord(model.camera.K, false));
+  add("camera.d", doubleRecord(model.camera.D, true));
+  add("camera.image_size", intRecord({model.camera.width, model.camera.height}, 1, 2));
+  add("base_pose.r", doubleRecord(model.base_pose.R, false));
+  add("base_pose.t", doubleRecord(model.base_pose.t, true));
+  add("pdm.s0", doubleRecord(model.pdm.s0, true));
+  add("pdm.phi", doubleRecord(model.pdm.phi, false));
+  add("pdm.variances", doubleRecord(model.pdm.variances, true));
+  std::vector<int32_t> tri;
+  for (const Eigen::Vector3i& t : model.triangles) tri.insert(tri.end(), {t[0], t[1], t[2]});
+  add("mesh.triangles", intRecord(tri, model.triangles.size(), 3));
+  for (const auto& [name, record] : model.extra_records)
+    if (!isKnownRecord(name)) add(name, record);
+
+  const std::vector<uint8_t> bytes = encodeRecordFile(file);
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+Model loadModel(const std::string& path) {
+  const RecordFile file = decodeRecordFile(readFileBytes(path), path, kModelMagic);
+  if (file.major != kModelFormatMajor)
+    throw Error(path, "model format version " + std::to_string(file.major) + "." +
+                          std::to_string(file.minor) + " is not supported (this tool reads " +
+                          std::to_string(kModelFormatMajor) + ".x)");
+  RecordReader in(file, path);
+  Model model;
+  Json meta;
+  try {
+    meta = Json::parse(in.text("meta"));
+    model.tool_version = meta.at("tool_version").get<std::string>();
+    model.created = meta.at("created").get<std::string>();
+    model.landmark_scheme = meta.at("landmark_scheme").get<std::string>();
+    model.landmark_count = meta.at("landmark_count").get<int>();
+    model.training_shapes = meta.at("training_shapes").get<int>();
+    model.shape_variance_kept = meta.at("shape_variance_kept").get<double>();
+  } catch (const Json::exception& e) {
+    throw Error(path, std::string("the meta record is not valid: ") + e.what());
+  }
+  model.camera.K = in.matrix("camera.k", 3, 3);
+  model.camera.D = in.vector("camera.d");
+  uint64_t rows = 0;
+  const std::vector<int32_t> size = in.ints("camera.image_size", 2, &rows);
+  if (rows != 1) throw Error(path, "record 'camera.image_size' must be 1x2");
+  model.camera.width = size[0];
+  model.camera.height = size[1];
+  model.base_pose.R = in.matrix("base_pose.r", 3, 3);
+  model.base_pose.t = in.vector("base_pose.t", 3);
+  model.pdm.s0 = in.vector("pdm.s0");
+  model.pdm.phi = in.matrix("pdm.phi", model.pdm.s0.size());
+  model.pdm.variances = in.vector("pdm.variances", model.pdm.phi.cols());
+  const std::vector<int32_t> tri = in.ints("mesh.triangles", 3, &rows);
+  for (uint64_t i = 0; i < rows; ++i)
+    model.triangles.emplace_back(tri[3 * i], tri[3 * i + 1], tri[3 * i + 2]);
+  for (const auto& [name, record] : file.records)
+    if (!isKnownRecord(name)) model.extra_records[name] = record;
+  validateModel(model, path);
+  return model;
+}
+
+}  // namespace aam25d

@@ -5,12 +5,13 @@
 
 namespace aam25d::test {
 
-std::string sharedDataDir();                    // real data; tests skip when it is absent
-std::string sharedData(const std::string& rel); // sharedDataDir() + "/" + rel
+std::string sharedDataDir();                     // real data; tests skip when it is absent
+std::string sharedData(const std::string& rel);  // sharedDataDir() + "/" + rel
 bool haveSharedData();
-std::string repoData(const std::string& rel);   // files carried by the repository
-std::string toolPath(const std::string& name);  // built command-line tool
+std::string repoData(const std::string& rel);        // files carried by the repository
+std::string toolPath(const std::string& name);       // built command-line tool
 std::string makeScratchDir(const std::string& tag);  // empty temporary folder, unique per call
-int runCommand(const std::string& command, std::string* output = nullptr);  // exit code + stdout/err
+int runCommand(const std::string& command,
+               std::string* output = nullptr);  // exit code + stdout/err
 
 }  // namespace aam25d::test

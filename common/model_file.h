@@ -1,0 +1,23 @@
+#pragma once
+// Reading and writing the versioned model file (docs/model-format.md).
+#include <string>
+
+#include "common/model.h"
+
+namespace aam25d {
+
+inline constexpr char kModelMagic[] = "AAM25DMF";
+inline constexpr uint16_t kModelFormatMajor = 1;
+inline constexpr uint16_t kModelFormatMinor = 0;
+
+// Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
+void saveModel(const Model& model, const std::string& path);
+
+// Refuses, with a message naming the file and the problem: wrong magic, a newer major version,
+// a checksum mismatch, truncation, missing records, sizes that disagree, non-finite numbers.
+Model loadModel(const std::string& path);
+
+// Throws if the model is not self-consistent (used by both save and load).
+void validateModel(const Model& model, const std::string& source);
+
+}  // namespace aam25d

@@ -1,0 +1,179 @@
+#include "common/model_file.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/crc32.h"
+#include "common/error.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+
+Model makeModel() {
+  Model m;
+  m.tool_version = "0.1.0";
+  m.created = "2026-12-15T00:00:00Z";
+  m.landmark_scheme = "custom4";
+  m.landmark_count = 4;
+  m.training_shapes = 7;
+  m.shape_variance_kept = 0.97;
+  m.camera.K << 800, 0, 320, 0, 810, 240, 0, 0, 1;
+  m.camera.D = Eigen::VectorXd::LinSpaced(5, -0.1, 0.1);
+  m.camera.width = 640;
+  m.camera.height = 480;
+  m.base_pose.t = Eigen::Vector3d(1, 2, 600);
+  m.pdm.s0 = Eigen::VectorXd::LinSpaced(12, -30, 30);
+  m.pdm.phi = Eigen::MatrixXd::Identity(12, 2);
+  m.pdm.variances = Eigen::Vector2d(4.0, 1.5);
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+std::vector<uint8_t> readAll(const std::string& path) { return readFileBytes(path); }
+
+void writeAll(const std::string& path, const std::vector<uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+}
+
+// Re-seals the checksum after an edit, to reach the checks behind it.
+void resealChecksum(std::vector<uint8_t>& bytes) {
+  const uint32_t crc = crc32(bytes.data() + 32, bytes.size() - 32);
+  std::memcpy(bytes.data() + 24, &crc, 4);
+}
+
+std::string loadError(const std::string& path) {
+  try {
+    loadModel(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+class ModelFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test::makeScratchDir("model");
+    path_ = dir_ + "/face.aam25d";
+    saveModel(makeModel(), path_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string dir_, path_;
+};
+
+TEST_F(ModelFileTest, RoundTripsBitForBit) {
+  const Model loaded = loadModel(path_);
+  const Model original = makeModel();
+  EXPECT_EQ(loaded.landmark_scheme, original.landmark_scheme);
+  EXPECT_EQ(loaded.created, original.created);
+  EXPECT_EQ(loaded.pdm.phi, original.pdm.phi);
+  EXPECT_EQ(loaded.camera.D, original.camera.D);
+  EXPECT_EQ(loaded.triangles.size(), 2u);
+  const std::string again = dir_ + "/again.aam25d";
+  saveModel(loaded, again);
+  EXPECT_EQ(readAll(path_), readAll(again));
+}
+
+TEST_F(ModelFileTest, NoTemporaryFilesLeftBehind) {
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1u);
+}
+
+TEST_F(ModelFileTest, RefusesWrongMagic) {
+  auto bytes = readAll(path_);
+  bytes[0] = 'X';
+  writeAll(path_, bytes);
+  EXPECT_NE(loadError(path_).find("wrong magic"), std::string::npos);
+  EXPECT_NE(loadError(path_).find(path_), std::string::npos);
+}
+
+TEST_F(ModelFileTest, RefusesNewerMajorVersion) {
+  auto bytes = readAll(path_);
+  bytes[8] = 2;  // major version, little-endian u16
+  writeAll(path_, bytes);
+  EXPECT_NE(loadError(path_).find("version 2.0 is not supported"), std::string::npos);
+}
+
+TEST_F(ModelFileTest, RefusesChecksumMismatch) {
+  auto bytes = readAll(path_);
+  bytes[bytes.size() - 3] ^= 0x40;
+  writeAll(path_, bytes);
+  EXPECT_NE(loadError(path_).find("checksum"), std::string::npos);
+}
+
+TEST_F(ModelFileTest, RefusesEveryTruncation) {
+  const auto bytes = readAll(path_);
+  for (size_t n = 0; n < bytes.size(); n += 7) {
+    writeAll(path_, std::vector<uint8_t>(bytes.begin(), bytes.begin() + n));
+    const std::string err = loadError(path_);
+    EXPECT_NE(err.find("truncated"), std::string::npos) << n << ": " << err;
+  }
+}
+
+TEST_F(ModelFileTest, RefusesHugeDimensionWithoutAllocating) {
+  // Rewrite the meta record's length to 2^60 and re-seal the checksum: must be refused by size.
+  auto bytes = readAll(path_);
+  const size_t dim_offset = 32 + 2 + 4 + 1 + 1;  // name length, "meta", type, rank
+  const uint64_t huge = 1ull << 60;
+  std::memcpy(bytes.data() + dim_offset, &huge, 8);
+  resealChecksum(bytes);
+  writeAll(path_, bytes);
+  EXPECT_NE(loadError(path_).find("larger than"), std::string::npos) << loadError(path_);
+}
+
+TEST_F(ModelFileTest, RefusesSizesThatDisagree) {
+  Model m = makeModel();
+  m.pdm.variances = Eigen::Vector3d(1, 2, 3);
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
+}
+
+TEST_F(ModelFileTest, RefusesNonFiniteNumbers) {
+  auto bytes = readAll(path_);
+  // Find the pdm.s0 record and poison its first value.
+  const std::string name = "pdm.s0";
+  auto it = std::search(bytes.begin(), bytes.end(), name.begin(), name.end());
+  ASSERT_NE(it, bytes.end());
+  const size_t data = (it - bytes.begin()) + name.size() + 1 + 1 + 8;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::memcpy(bytes.data() + data, &nan, 8);
+  resealChecksum(bytes);
+  writeAll(path_, bytes);
+  EXPECT_NE(loadError(path_).find("non-finite"), std::string::npos) << loadError(path_);
+}
+
+TEST_F(ModelFileTest, MissingFileNamesThePath) {
+  const std::string err = loadError(dir_ + "/nope.aam25d");
+  EXPECT_NE(err.find("nope.aam25d"), std::string::npos);
+}
+
+TEST_F(ModelFileTest, KeepsUnknownRecordsOfNewerMinorVersions) {
+  Model m = makeModel();
+  Record extra;
+  extra.type = RecordType::kFloat32;
+  extra.dims = {2};
+  extra.bytes.assign(8, 0);
+  m.extra_records["appearance.future"] = extra;
+  saveModel(m, path_);
+  const Model loaded = loadModel(path_);
+  ASSERT_EQ(loaded.extra_records.count("appearance.future"), 1u);
+  EXPECT_EQ(loaded.extra_records.at("appearance.future").bytes.size(), 8u);
+}
+
+TEST(Crc32, MatchesTheStandardCheckValue) {
+  const char* text = "123456789";
+  EXPECT_EQ(crc32(text, 9), 0xCBF43926u);
+}
+
+}  // namespace
+}  // namespace aam25d
