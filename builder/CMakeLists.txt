@@ -1,0 +1,25 @@
+add_library(aam25d_builder
+  base_mesh.cpp
+  base_pose.cpp
+  gpa.cpp
+  shape_model_builder.cpp
+  shape_pca.cpp
+  stereo_shapes.cpp
+)
+target_link_libraries(aam25d_builder PUBLIC aam25d_common aam25d_calib aam25d_datasets CGAL::CGAL)
+
+function(aam25d_tool name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE aam25d_builder)
+endfunction()
+
+# dlib 68-point landmarks bootstrap the builder's 2D landmarks (optional: AAM25D_WITH_DLIB).
+if(AAM25D_WITH_DLIB)
+  target_sources(aam25d_builder PRIVATE dlib_landmark_source.cpp)
+  target_link_libraries(aam25d_builder PRIVATE dlib::dlib)
+  target_compile_definitions(aam25d_builder PUBLIC AAM25D_WITH_DLIB=1)
+  aam25d_tool(aam25d-landmark tools/landmark_main.cpp)
+endif()
+aam25d_tool(aam25d-calib tools/calib_main.cpp)
+aam25d_tool(aam25d-build tools/build_main.cpp)
+aam25d_tool(aam25d-inspect tools/inspect_main.cpp)

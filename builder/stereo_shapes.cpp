@@ -1,0 +1,142 @@
+#include "builder/stereo_shapes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <optional>
+
+#include "common/error.h"
+#include "common/landmarks.h"
+#include "datasets/image_folder.h"
+#include "datasets/landmark_io.h"
+
+namespace aam25d {
+
+namespace fs = std::filesystem;
+
+std::vector<bool> contourLandmarks(const std::string& scheme, int count) {
+  std::vector<bool> contour(count, false);
+  if (scheme == "ibug68" && count == 68)
+    for (int i = 0; i <= 16; ++i) contour[i] = true;
+  return contour;
+}
+
+double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
+                       const std::vector<bool>& select) {
+  double sum2 = 0;
+  long n = 0;
+  for (const TriangulatedFrame& f : frames)
+    for (size_t i = 0; i < f.point_rms_px.size(); ++i)
+      if (i < select.size() && select[i]) {
+        sum2 += f.point_rms_px[i] * f.point_rms_px[i] * f.point_views[i];
+        n += f.point_views[i];
+      }
+  return n ? std::sqrt(sum2 / n) : 0.0;
+}
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+TriangulatedFrame triangulateFrame(const Rig& rig, const std::vector<Landmarks2D>& views,
+                                   const std::vector<bool>& present, const std::string& name,
+                                   const TriangulationOptions& options) {
+  const size_t count = [&] {
+    for (size_t c = 0; c < views.size(); ++c)
+      if (present[c]) return views[c].size();
+    return size_t(0);
+  }();
+  TriangulatedFrame frame;
+  frame.name = name;
+  frame.points.resize(3, count);
+  frame.point_rms_px.resize(count);
+  frame.point_views.resize(count);
+  for (size_t c = 0; c < views.size(); ++c) frame.views += present[c];
+  double sum2 = 0;
+  long n = 0;
+  for (size_t i = 0; i < count; ++i) {
+    std::vector<std::optional<Eigen::Vector2d>> obs(rig.size());
+    for (size_t c = 0; c < views.size(); ++c)
+      if (present[c]) obs[c] = views[c].points[i];
+    const TriangulatedPoint p = triangulatePoint(rig, obs, options);
+    frame.points.col(i) = p.X;
+    frame.point_rms_px[i] = p.rms_px;
+    frame.point_views[i] = p.views;
+    sum2 += p.rms_px * p.rms_px * p.views;
+    n += p.views;
+  }
+  frame.rms_px = std::sqrt(sum2 / std::max<long>(n, 1));
+  return frame;
+}
+
+}  // namespace
+
+StereoShapeReport triangulateSessions(const Rig& rig,
+                                      const std::vector<std::vector<std::string>>& sessions,
+                                      const StereoShapeOptions& options) {
+  StereoShapeReport report;
+  report.landmark_count = options.expected_landmarks;
+  std::vector<TriangulatedFrame> frames;
+  for (const std::vector<std::string>& dirs : sessions) {
+    if (dirs.size() != rig.size())
+      throw Error(dirs.empty() ? std::string("--stereo") : dirs[0],
+                  "this session has " + std::to_string(dirs.size()) +
+                      " folders but the calibration has " + std::to_string(rig.size()) +
+                      " cameras");
+    const std::vector<FrameGroup> groups =
+        pairFrames(dirs, options.allow_partial_frames, &report.warnings);
+    for (const FrameGroup& g : groups) {
+      std::vector<Landmarks2D> views(rig.size());
+      std::vector<bool> present(rig.size(), false);
+      std::string name;
+      for (size_t c = 0; c < rig.size(); ++c) {
+        if (g.images[c].empty()) continue;
+        if (name.empty()) name = g.images[c];
+        const std::optional<std::string> file = findLandmarkFile(g.images[c]);
+        if (!file) {
+          report.warnings.push_back("'" + g.images[c] +
+                                    "': no landmark file beside it; view skipped");
+          continue;
+        }
+        views[c] = readLandmarks(*file, report.landmark_count);
+        if (report.landmark_count < 0) report.landmark_count = static_cast<int>(views[c].size());
+        if (report.scheme.empty())
+          report.scheme =
+              views[c].scheme.empty() ? schemeForCount(views[c].size()) : views[c].scheme;
+        present[c] = true;
+      }
+      if (std::count(present.begin(), present.end(), true) < 2) {
+        report.warnings.push_back("frame '" + name + "': fewer than two annotated views; skipped");
+        continue;
+      }
+      frames.push_back(triangulateFrame(rig, views, present, name, options.triangulation));
+    }
+  }
+  if (frames.empty())
+    throw Error(
+        "no frame could be triangulated: every frame needs landmark files in at least two cameras");
+
+  std::vector<double> rms;
+  for (const TriangulatedFrame& f : frames) rms.push_back(f.rms_px);
+  const double limit = std::max(options.outlier_factor * median(rms), options.outlier_floor_px);
+  for (TriangulatedFrame& f : frames) {
+    if (f.rms_px > limit) {
+      char buf[160];
+      std::snprintf(
+          buf, sizeof buf,
+          "': reprojection RMS %.2f px is far above the rest (limit %.2f px); frame dropped",
+          f.rms_px, limit);
+      report.warnings.push_back("frame '" + f.name + buf);
+      report.dropped.push_back(std::move(f));
+    } else {
+      report.kept.push_back(std::move(f));
+    }
+  }
+  return report;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,53 @@
+#pragma once
+// From stereo (or multi-camera) folders of annotated images to metric 3D landmark shapes in the
+// frame of camera 1: pairing frames, reading landmarks, triangulating, dropping outlier frames.
+#include <string>
+#include <vector>
+
+#include "calib/rig.h"
+#include "calib/triangulation.h"
+#include "common/shape.h"
+
+namespace aam25d {
+
+struct StereoShapeOptions {
+  int expected_landmarks = -1;        // -1: take the count of the first landmark file
+  bool allow_partial_frames = false;  // keep frames seen by >= 2 cameras when folders differ
+  // A frame is dropped when its RMS exceeds max(outlier_factor * median frame RMS,
+  // outlier_floor_px).
+  double outlier_factor = 3.0;
+  double outlier_floor_px = 2.0;
+  TriangulationOptions triangulation;
+};
+
+struct TriangulatedFrame {
+  std::string name;                  // first image of the frame, for messages
+  Points3 points;                    // camera-1 frame, mm
+  std::vector<double> point_rms_px;  // per landmark, over the views that saw it
+  std::vector<int> point_views;
+  double rms_px = 0;  // over all observations of the frame
+  int views = 0;      // cameras with a landmark file for this frame
+};
+
+struct StereoShapeReport {
+  std::vector<TriangulatedFrame> kept;
+  std::vector<TriangulatedFrame> dropped;
+  std::vector<std::string> warnings;
+  std::string scheme;
+  int landmark_count = 0;
+};
+
+// sessions[k] lists one folder per rig camera (same order as the calibration).
+StereoShapeReport triangulateSessions(const Rig& rig,
+                                      const std::vector<std::vector<std::string>>& sessions,
+                                      const StereoShapeOptions& options = {});
+
+// Landmarks that lie on the face's occluding contour in the given scheme (iBUG 68: the jaw line,
+// points 1-17). They slide along the silhouette between views, so they are reported apart.
+std::vector<bool> contourLandmarks(const std::string& scheme, int count);
+
+// Observation-weighted RMS over the selected landmarks of the given frames.
+double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
+                       const std::vector<bool>& select);
+
+}  // namespace aam25d

@@ -1,0 +1,113 @@
+// aam25d-inspect: what a model file holds, as text or JSON.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/cli.h"
+#include "common/model_file.h"
+#include "common/pdm.h"
+
+namespace {
+
+using namespace aam25d;
+using Json = nlohmann::json;
+
+const char* const kUsage = "usage: aam25d-inspect MODEL [--json]\n";
+
+Json matrixJson(const Eigen::MatrixXd& m) {
+  Json rows = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json row = Json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Json summaryJson(const Model& m) {
+  const Points3 s0 = shapeToPoints(m.pdm.s0);
+  Json mean = Json::array();
+  for (Eigen::Index i = 0; i < s0.cols(); ++i) mean.push_back({s0(0, i), s0(1, i), s0(2, i)});
+  Json D = Json::array();
+  for (Eigen::Index i = 0; i < m.camera.D.size(); ++i) D.push_back(m.camera.D[i]);
+  Json variances = Json::array();
+  for (Eigen::Index i = 0; i < m.pdm.variances.size(); ++i) variances.push_back(m.pdm.variances[i]);
+  const double ipd = interPupillaryDistance(m);
+  return {{"format_version",
+           std::to_string(kModelFormatMajor) + "." + std::to_string(kModelFormatMinor)},
+          {"tool_version", m.tool_version},
+          {"created", m.created},
+          {"landmark_scheme", m.landmark_scheme},
+          {"landmarks", m.landmark_count},
+          {"training_shapes", m.training_shapes},
+          {"shape_modes", m.pdm.modeCount()},
+          {"shape_variance_kept", m.shape_variance_kept},
+          {"shape_mode_variances_mm2", variances},
+          {"mean_shape_mm", mean},
+          {"inter_pupillary_mm", std::isfinite(ipd) ? Json(ipd) : Json()},
+          {"camera",
+           {{"K", matrixJson(m.camera.K)},
+            {"D", D},
+            {"image_size", {m.camera.width, m.camera.height}}}},
+          {"base_pose",
+           {{"R", matrixJson(m.base_pose.R)},
+            {"t", {m.base_pose.t.x(), m.base_pose.t.y(), m.base_pose.t.z()}}}},
+          {"triangles", m.triangles.size()}};
+}
+
+void printSummary(const std::string& path, const Model& m) {
+  std::printf("%s\n", path.c_str());
+  std::printf("  format %d.%d, written by aam25d %s on %s\n", kModelFormatMajor, kModelFormatMinor,
+              m.tool_version.c_str(), m.created.c_str());
+  std::printf("  landmarks: %d (%s), training shapes: %d\n", m.landmark_count,
+              m.landmark_scheme.c_str(), m.training_shapes);
+  std::printf("  shape modes: %d, keeping %.1f %% of the variance; std dev (mm):",
+              m.pdm.modeCount(), 100 * m.shape_variance_kept);
+  for (Eigen::Index i = 0; i < m.pdm.variances.size() && i < 8; ++i)
+    std::printf(" %.2f", std::sqrt(m.pdm.variances[i]));
+  std::printf("%s\n", m.pdm.variances.size() > 8 ? " ..." : "");
+  const double ipd = interPupillaryDistance(m);
+  if (std::isfinite(ipd)) std::printf("  mean shape inter-pupillary distance: %.1f mm\n", ipd);
+  std::printf("  camera: %dx%d, fx %.1f fy %.1f cx %.1f cy %.1f, %ld distortion coefficients\n",
+              m.camera.width, m.camera.height, m.camera.K(0, 0), m.camera.K(1, 1), m.camera.K(0, 2),
+              m.camera.K(1, 2), static_cast<long>(m.camera.D.size()));
+  std::printf("  base pose: t0 = (%.1f, %.1f, %.1f) mm\n", m.base_pose.t.x(), m.base_pose.t.y(),
+              m.base_pose.t.z());
+  std::printf("  base mesh: %zu triangles\n", m.triangles.size());
+  if (!m.extra_records.empty())
+    std::printf("  %zu record(s) from a newer minor version kept as is\n", m.extra_records.size());
+}
+
+int run(int argc, char** argv) {
+  ArgList args(argc, argv);
+  std::string path;
+  bool json = false;
+  while (!args.empty()) {
+    const std::string a = args.next();
+    if (a == "--json")
+      json = true;
+    else if (a == "-h" || a == "--help") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a.rfind("--", 0) == 0)
+      throw UsageError("unknown option '" + a + "'");
+    else if (path.empty())
+      path = a;
+    else
+      throw UsageError("give one model file");
+  }
+  if (path.empty()) throw UsageError("give a model file");
+  const Model model = loadModel(path);
+  if (json)
+    std::cout << summaryJson(model).dump(2) << "\n";
+  else
+    printSummary(path, model);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return aam25d::runTool("aam25d-inspect", kUsage, [&] { return run(argc, argv); });
+}
