@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the Debian packages aam25d needs (skipping what is there) and builds it (Release).
+# Usage: scripts/setup.sh [BUILD_DIR]   (default: build/)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD_DIR=${1:-build}
+
+PACKAGES=(cmake ninja-build g++ pkg-config
+  libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
+  libceres-dev libcgal-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libdlib-dev libdlib-data)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Two cores and heavy headers (CGAL, Ceres, OpenCV): two jobs is the most that fits in memory.
+JOBS=${AAM25D_JOBS:-$(nproc)}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build "$BUILD_DIR" -j "$JOBS"
