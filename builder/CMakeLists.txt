@@ -2,6 +2,7 @@ add_library(aam25d_builder
   base_mesh.cpp
   base_pose.cpp
   gpa.cpp
+  model_comparison.cpp
   shape_model_builder.cpp
   shape_pca.cpp
   stereo_shapes.cpp
@@ -23,3 +24,4 @@ endif()
 aam25d_tool(aam25d-calib tools/calib_main.cpp)
 aam25d_tool(aam25d-build tools/build_main.cpp)
 aam25d_tool(aam25d-inspect tools/inspect_main.cpp)
+aam25d_tool(aam25d-check-synthetic tools/check_synthetic_main.cpp)

@@ -1,0 +1,71 @@
+// aam25d-check-synthetic: compares a model built from synthetic captures with their ground truth.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "builder/model_comparison.h"
+#include "common/cli.h"
+#include "common/model_file.h"
+#include "datasets/synthetic_captures.h"
+
+namespace {
+
+using namespace aam25d;
+
+const char* const kUsage =
+    "usage: aam25d-check-synthetic --truth DIR/truth.json --model MODEL [--json]\n";
+
+// The synthetic model restricted to its landmark vertices (rows X, Y, Z of each landmark).
+void landmarkRows(const SyntheticCaptureTruth& truth, Eigen::VectorXd* mean, Eigen::MatrixXd* modes) {
+  const Eigen::Index V = truth.model.mean.size() / 3;
+  const Eigen::Index v = static_cast<Eigen::Index>(truth.landmark_vertices.size());
+  mean->resize(3 * v);
+  modes->resize(3 * v, truth.model.modes.cols());
+  for (int a = 0; a < 3; ++a)
+    for (Eigen::Index i = 0; i < v; ++i) {
+      (*mean)[a * v + i] = truth.model.mean[a * V + truth.landmark_vertices[i]];
+      modes->row(a * v + i) = truth.model.modes.row(a * V + truth.landmark_vertices[i]);
+    }
+}
+
+int run(int argc, char** argv) {
+  ArgList args(argc, argv);
+  std::string truth_path, model_path;
+  bool json = false;
+  while (!args.empty()) {
+    const std::string a = args.next();
+    if (a == "--truth") truth_path = args.value(a);
+    else if (a == "--model") model_path = args.value(a);
+    else if (a == "--json") json = true;
+    else throw UsageError("unknown argument '" + a + "'");
+  }
+  if (truth_path.empty() || model_path.empty()) throw UsageError("--truth and --model are required");
+  const SyntheticCaptureTruth truth = readSyntheticCaptureTruth(truth_path);
+  const Model model = loadModel(model_path);
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd modes;
+  landmarkRows(truth, &mean, &modes);
+  const ShapeModelComparison c = compareShapeModels(model.pdm, mean, modes);
+  if (json) {
+    std::cout << nlohmann::json{{"mean_rms_mm", c.mean_rms_mm},
+                                {"principal_angles_deg", c.principal_angles_deg},
+                                {"recovered_modes", model.pdm.modeCount()},
+                                {"true_modes", modes.cols()}}
+                     .dump(2)
+              << "\n";
+    return 0;
+  }
+  std::printf("recovered mean shape vs truth: %.3f mm RMS after similarity alignment\n",
+              c.mean_rms_mm);
+  std::printf("deformation subspace: %d recovered modes vs %ld true; principal angles (deg):",
+              model.pdm.modeCount(), static_cast<long>(modes.cols()));
+  for (double a : c.principal_angles_deg) std::printf(" %.2f", a);
+  std::printf("\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return aam25d::runTool("aam25d-check-synthetic", kUsage, [&] { return run(argc, argv); });
+}
