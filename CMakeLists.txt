@@ -19,6 +19,9 @@ find_package(Ceres REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+if(AAM25D_WITH_DLIB)
+  find_package(dlib REQUIRED)  # Debian libdlib-dev ships dlibConfig.cmake (dlib::dlib)
+endif()
 
 # Where the embedded default data (canonical mesh, texture) lives in the source tree.
 set(AAM25D_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -56,7 +56,7 @@ ShapeModelComparison compareShapeModels(const ShapeModel& recovered,
     modes.col(j) = pointsToShape(R * shapeToPoints(true_modes.col(j)));
   const Eigen::MatrixXd S = similarityTangent(rc);
   modes -= S * (S.transpose() * modes);
-  const Eigen::MatrixXd Qt = orthonormalColumns(modes.leftCols(k));
+  const Eigen::MatrixXd Qt = orthonormalColumns(modes);
   const Eigen::MatrixXd Qr = orthonormalColumns(recovered.phi.leftCols(k));
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(Qt.transpose() * Qr);
   for (Eigen::Index i = 0; i < k; ++i) {

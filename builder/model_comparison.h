@@ -17,7 +17,9 @@ struct ShapeModelComparison {
 
 // true_mean: 3v shape vector; true_modes: 3v x k deformation modes (any frame; they are rotated
 // into the recovered model's frame and the similarity directions are projected out, since GPA
-// removes those). Compares the first min(k, n) recovered modes with the true ones.
+// removes those). Gives the principal angles between the span of the first min(k, n) recovered
+// modes and the span of all k true modes (the true modes' order by variance need not survive
+// the restriction to landmarks and the similarity projection).
 ShapeModelComparison compareShapeModels(const ShapeModel& recovered,
                                         const Eigen::VectorXd& true_mean,
                                         const Eigen::MatrixXd& true_modes);

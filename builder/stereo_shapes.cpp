@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <optional>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "common/error.h"
 #include "common/landmarks.h"
 #include "datasets/image_folder.h"
@@ -102,6 +104,10 @@ StereoShapeReport triangulateSessions(const Rig& rig,
                                     "': no landmark file beside it; view skipped");
           continue;
         }
+        // The images themselves carry the textures later; a missing or corrupt one is an error
+        // now rather than a surprise at the texture step.
+        const cv::Mat image = cv::imread(g.images[c], cv::IMREAD_REDUCED_GRAYSCALE_4);
+        if (image.empty()) throw Error(g.images[c], "cannot read the image (missing or corrupt)");
         views[c] = readLandmarks(*file, report.landmark_count);
         if (report.landmark_count < 0) report.landmark_count = static_cast<int>(views[c].size());
         if (report.scheme.empty())

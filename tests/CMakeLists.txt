@@ -26,3 +26,15 @@ aam25d_test_folder(datasets aam25d_datasets)
 aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)
+
+# Tests that drive the command-line tools need them built first.
+foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
+             "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic")
+  list(GET pair 0 test_target)
+  list(SUBLIST pair 1 -1 tools)
+  foreach(tool ${tools})
+    if(TARGET ${test_target} AND TARGET ${tool})
+      add_dependencies(${test_target} ${tool})
+    endif()
+  endforeach()
+endforeach()
