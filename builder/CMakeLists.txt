@@ -1,6 +1,7 @@
 add_library(aam25d_builder
   base_mesh.cpp
   base_pose.cpp
+  contour_landmarks.cpp
   gpa.cpp
   model_comparison.cpp
   shape_model_builder.cpp

@@ -24,7 +24,8 @@ Eigen::MatrixXd similarityTangent(const Points3& mean) {
     T.col(3 + a) = pointsToShape(rotated);
   }
   T.col(6) = pointsToShape(mean);
-  return Eigen::HouseholderQR<Eigen::MatrixXd>(T).householderQ() * Eigen::MatrixXd::Identity(3 * v, 7);
+  return Eigen::HouseholderQR<Eigen::MatrixXd>(T).householderQ() *
+         Eigen::MatrixXd::Identity(3 * v, 7);
 }
 
 Eigen::MatrixXd orthonormalColumns(const Eigen::MatrixXd& M) {

@@ -8,7 +8,7 @@
 namespace aam25d {
 
 struct ShapeModelComparison {
-  double mean_rms_mm = 0;                 // per-landmark RMS distance after similarity alignment
+  double mean_rms_mm = 0;                    // per-landmark RMS distance after similarity alignment
   std::vector<double> principal_angles_deg;  // ascending; size = compared modes
   double largestAngle() const {
     return principal_angles_deg.empty() ? 0 : principal_angles_deg.back();

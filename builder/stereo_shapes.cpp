@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 
-#include <opencv2/imgcodecs.hpp>
-
+#include "builder/contour_landmarks.h"
 #include "common/error.h"
 #include "common/landmarks.h"
 #include "datasets/image_folder.h"
@@ -15,13 +15,6 @@
 namespace aam25d {
 
 namespace fs = std::filesystem;
-
-std::vector<bool> contourLandmarks(const std::string& scheme, int count) {
-  std::vector<bool> contour(count, false);
-  if (scheme == "ibug68" && count == 68)
-    for (int i = 0; i <= 16; ++i) contour[i] = true;
-  return contour;
-}
 
 double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
                        const std::vector<bool>& select) {
@@ -36,6 +29,21 @@ double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
   return n ? std::sqrt(sum2 / n) : 0.0;
 }
 
+double allObservationsRms(const std::vector<TriangulatedFrame>& frames,
+                          const std::vector<bool>& select) {
+  double sum2 = 0;
+  long n = 0;
+  for (const TriangulatedFrame& f : frames)
+    for (size_t i = 0; i < f.view_errors_px.size(); ++i)
+      if (i < select.size() && select[i])
+        for (double e : f.view_errors_px[i])
+          if (std::isfinite(e)) {
+            sum2 += e * e;
+            ++n;
+          }
+  return n ? std::sqrt(sum2 / n) : 0.0;
+}
+
 namespace {
 
 double median(std::vector<double> v) {
@@ -46,7 +54,8 @@ double median(std::vector<double> v) {
 
 TriangulatedFrame triangulateFrame(const Rig& rig, const std::vector<Landmarks2D>& views,
                                    const std::vector<bool>& present, const std::string& name,
-                                   const TriangulationOptions& options) {
+                                   const std::vector<bool>& contour,
+                                   const StereoShapeOptions& options) {
   const size_t count = [&] {
     for (size_t c = 0; c < views.size(); ++c)
       if (present[c]) return views[c].size();
@@ -57,17 +66,57 @@ TriangulatedFrame triangulateFrame(const Rig& rig, const std::vector<Landmarks2D
   frame.points.resize(3, count);
   frame.point_rms_px.resize(count);
   frame.point_views.resize(count);
+  frame.view_errors_px.resize(count);
   for (size_t c = 0; c < views.size(); ++c) frame.views += present[c];
+
+  std::vector<std::vector<std::optional<Eigen::Vector2d>>> obs(count);
+  std::vector<TriangulatedPoint> points(count);
+  for (size_t i = 0; i < count; ++i) {
+    obs[i].resize(rig.size());
+    for (size_t c = 0; c < views.size(); ++c)
+      if (present[c]) obs[i][c] = views[c].points[i];
+    points[i] = triangulatePoint(rig, obs[i], options.triangulation);
+  }
+
+  // Contour landmarks: see builder/contour_landmarks.h. The slide threshold follows the frame's
+  // own accuracy on the fixed landmarks.
+  std::vector<int> fixed;
+  double fixed_sum2 = 0;
+  long fixed_n = 0;
+  for (size_t i = 0; i < count; ++i)
+    if (i >= contour.size() || !contour[i]) {
+      fixed.push_back(static_cast<int>(i));
+      fixed_sum2 += points[i].rms_px * points[i].rms_px * points[i].views;
+      fixed_n += points[i].views;
+    }
+  const bool has_contour =
+      std::count(contour.begin(), contour.end(), true) > 0 && fixed.size() >= 3;
+  int reference = -1;
+  double slide_px = 0;
+  if (has_contour) {
+    Points3 fixed_points(3, fixed.size());
+    for (size_t k = 0; k < fixed.size(); ++k) fixed_points.col(k) = points[fixed[k]].X;
+    reference = mostFrontalCamera(rig, fixed_points, present);
+    slide_px =
+        std::max(options.contour_slide_floor_px,
+                 options.contour_slide_factor * std::sqrt(fixed_sum2 / std::max(fixed_n, 1L)));
+  }
+  frame.reference_camera = reference;
+
   double sum2 = 0;
   long n = 0;
   for (size_t i = 0; i < count; ++i) {
-    std::vector<std::optional<Eigen::Vector2d>> obs(rig.size());
-    for (size_t c = 0; c < views.size(); ++c)
-      if (present[c]) obs[c] = views[c].points[i];
-    const TriangulatedPoint p = triangulatePoint(rig, obs, options);
+    TriangulatedPoint p = points[i];
+    if (has_contour && i < contour.size() && contour[i]) {
+      const ContourTriangulation ct = triangulateContourLandmark(rig, obs[i], points[i], reference,
+                                                                 slide_px, options.triangulation);
+      p = ct.point;
+      frame.slid_observations += ct.slid;
+    }
     frame.points.col(i) = p.X;
     frame.point_rms_px[i] = p.rms_px;
     frame.point_views[i] = p.views;
+    frame.view_errors_px[i] = p.view_errors_px;
     sum2 += p.rms_px * p.rms_px * p.views;
     n += p.views;
   }
@@ -119,7 +168,9 @@ StereoShapeReport triangulateSessions(const Rig& rig,
         report.warnings.push_back("frame '" + name + "': fewer than two annotated views; skipped");
         continue;
       }
-      frames.push_back(triangulateFrame(rig, views, present, name, options.triangulation));
+      frames.push_back(triangulateFrame(rig, views, present, name,
+                                        contourLandmarks(report.scheme, report.landmark_count),
+                                        options));
     }
   }
   if (frames.empty())

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "builder/contour_landmarks.h"
 #include "calib/rig.h"
 #include "calib/triangulation.h"
 #include "common/shape.h"
@@ -17,16 +18,23 @@ struct StereoShapeOptions {
   // outlier_floor_px).
   double outlier_factor = 3.0;
   double outlier_floor_px = 2.0;
+  // Contour landmarks (builder/contour_landmarks.h): a view slides when it disagrees with the
+  // reference view by more than max(floor, factor * the frame's RMS on the fixed landmarks).
+  double contour_slide_factor = 3.0;
+  double contour_slide_floor_px = 2.0;
   TriangulationOptions triangulation;
 };
 
 struct TriangulatedFrame {
   std::string name;                  // first image of the frame, for messages
   Points3 points;                    // camera-1 frame, mm
-  std::vector<double> point_rms_px;  // per landmark, over the views that saw it
-  std::vector<int> point_views;
-  double rms_px = 0;  // over all observations of the frame
-  int views = 0;      // cameras with a landmark file for this frame
+  std::vector<double> point_rms_px;  // per landmark, over the observations used
+  std::vector<int> point_views;      // observations used per landmark
+  int slid_observations = 0;         // contour observations not used (slid along the silhouette)
+  int reference_camera = -1;         // most frontal camera (contour handling), -1 if none
+  std::vector<std::vector<double>> view_errors_px;  // [landmark][camera], NaN where unseen
+  double rms_px = 0;                                // over all observations of the frame
+  int views = 0;                                    // cameras with a landmark file for this frame
 };
 
 struct StereoShapeReport {
@@ -42,12 +50,12 @@ StereoShapeReport triangulateSessions(const Rig& rig,
                                       const std::vector<std::vector<std::string>>& sessions,
                                       const StereoShapeOptions& options = {});
 
-// Landmarks that lie on the face's occluding contour in the given scheme (iBUG 68: the jaw line,
-// points 1-17). They slide along the silhouette between views, so they are reported apart.
-std::vector<bool> contourLandmarks(const std::string& scheme, int count);
-
-// Observation-weighted RMS over the selected landmarks of the given frames.
+// Reprojection RMS over the observations used, for the selected landmarks.
 double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
                        const std::vector<bool>& select);
+
+// Reprojection RMS over every observation, slid contour observations included.
+double allObservationsRms(const std::vector<TriangulatedFrame>& frames,
+                          const std::vector<bool>& select);
 
 }  // namespace aam25d

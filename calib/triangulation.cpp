@@ -89,8 +89,9 @@ TriangulatedPoint triangulatePoint(const Rig& rig,
     if (!observations[c]) continue;
     auto* cost = new ceres::AutoDiffCostFunction<PointReprojection, 2, 3>(
         new PointReprojection(rig.cameras[c], rig.poses[c], *observations[c]));
-    ceres::LossFunction* loss =
-        options.robust_scale_px > 0 ? new ceres::CauchyLoss(options.robust_scale_px) : nullptr;
+    ceres::LossFunction* loss = options.robust_scale_px > 0 && countViews(observations) >= 3
+                                    ? new ceres::CauchyLoss(options.robust_scale_px)
+                                    : nullptr;
     problem.AddResidualBlock(cost, loss, result.X.data());
   }
   ceres::Solver::Options solver;
@@ -101,9 +102,11 @@ TriangulatedPoint triangulatePoint(const Rig& rig,
   ceres::Solve(solver, &problem, &summary);
 
   double sum2 = 0;
+  result.view_errors_px.assign(observations.size(), std::numeric_limits<double>::quiet_NaN());
   for (size_t c = 0; c < observations.size(); ++c) {
     if (!observations[c]) continue;
     const double e = reprojectionError(rig, static_cast<int>(c), result.X, *observations[c]);
+    result.view_errors_px[c] = e;
     sum2 += e * e;
     ++result.views;
   }

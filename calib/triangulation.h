@@ -11,9 +11,11 @@
 namespace aam25d {
 
 struct TriangulationOptions {
-  // Robust loss scale (pixels) for the refinement: a view that disagrees by far more than this
-  // (e.g. a contour landmark that slid along the silhouette) loses influence.
-  double robust_scale_px = 2.0;
+  // Robust (Cauchy) loss scale in pixels for the refinement; 0 (default) is least squares, the
+  // maximum-likelihood estimate under Gaussian landmark noise. With three or more views, a view
+  // that disagrees by far more than the scale loses influence. With two views no view can be
+  // singled out (the loss would let one of them win), so two-view points always use least squares.
+  double robust_scale_px = 0.0;
   int max_iterations = 50;
 };
 
@@ -21,6 +23,7 @@ struct TriangulatedPoint {
   Eigen::Vector3d X = Eigen::Vector3d::Zero();  // camera-1 frame, mm
   double rms_px = 0;                            // reprojection RMS over the views that saw it
   int views = 0;
+  std::vector<double> view_errors_px;  // per camera; NaN where the camera did not see it
 };
 
 // observations[c] is the pixel seen by camera c, or nullopt where it did not see the point.

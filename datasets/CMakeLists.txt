@@ -11,5 +11,5 @@ target_include_directories(aam25d_datasets PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # aam25d-synth: the synthetic stereo captures (boards, faces, exact truth) of the default demo.
 add_executable(aam25d-synth tools/make_synthetic_captures_main.cpp)
-target_link_libraries(aam25d-synth PRIVATE aam25d_datasets)
+target_link_libraries(aam25d-synth PRIVATE aam25d_datasets aam25d_calib)
 target_compile_definitions(aam25d-synth PRIVATE AAM25D_DATA_DIR="${AAM25D_DATA_DIR}")

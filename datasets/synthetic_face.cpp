@@ -78,12 +78,29 @@ SyntheticFaceModel makeSyntheticFaceModel(const TexturedMesh& mesh, unsigned see
   {  // face width
     Points3 d = Points3::Zero(3, v);
     d.row(0) = P.row(0).array() - centroid.x();
-    add(d, vary(4.0, 0.2));
+    add(d, vary(5.0, 0.2));
   }
   {  // face height
     Points3 d = Points3::Zero(3, v);
     d.row(1) = P.row(1).array() - centroid.y();
-    add(d, vary(4.0, 0.2));
+    add(d, vary(5.0, 0.2));
+  }
+  {  // mouth opening: lower lip and jaw drop, fading towards the cheeks
+    const double width = vary(35.0, 0.2);
+    Points3 d = Points3::Zero(3, v);
+    for (int i = 0; i < v; ++i) {
+      const double below = 1.0 / (1.0 + std::exp(-(P(1, i) - mouth_y) / 1.5));
+      d(1, i) = below * std::exp(-P(0, i) * P(0, i) / (2 * width * width));
+    }
+    add(d, vary(6.0, 0.2));
+  }
+  {  // chin length: the face below the mouth stretches downwards
+    const double y0 = mouth_y + 3.0 * jitter(rng);
+    Points3 d = Points3::Zero(3, v);
+    for (int i = 0; i < v; ++i) {
+      d(1, i) = smoothstep(y0 - 8.0, y0 + 8.0, P(1, i)) * std::max(0.0, P(1, i) - y0 + 8.0);
+    }
+    add(d, vary(5.0, 0.2));
   }
   {  // nose depth: a bump around the tip, towards the viewer (-z)
     const double sigma = vary(16.0, 0.2);
@@ -92,23 +109,6 @@ SyntheticFaceModel makeSyntheticFaceModel(const TexturedMesh& mesh, unsigned see
     for (int i = 0; i < v; ++i) {
       const double r2 = (P.col(i).head<2>() - c).squaredNorm();
       d(2, i) = -std::exp(-r2 / (2 * sigma * sigma));
-    }
-    add(d, vary(3.0, 0.2));
-  }
-  {  // chin length: the face below the mouth stretches downwards
-    const double y0 = mouth_y + 3.0 * jitter(rng);
-    Points3 d = Points3::Zero(3, v);
-    for (int i = 0; i < v; ++i) {
-      d(1, i) = smoothstep(y0 - 8.0, y0 + 8.0, P(1, i)) * std::max(0.0, P(1, i) - y0 + 8.0);
-    }
-    add(d, vary(3.0, 0.2));
-  }
-  {  // mouth opening: lower lip and jaw drop, fading towards the cheeks
-    const double width = vary(35.0, 0.2);
-    Points3 d = Points3::Zero(3, v);
-    for (int i = 0; i < v; ++i) {
-      const double below = 1.0 / (1.0 + std::exp(-(P(1, i) - mouth_y) / 1.5));
-      d(1, i) = below * std::exp(-P(0, i) * P(0, i) / (2 * width * width));
     }
     add(d, vary(4.0, 0.2));
   }
@@ -122,7 +122,7 @@ SyntheticFaceModel makeSyntheticFaceModel(const TexturedMesh& mesh, unsigned see
     for (int i = 0; i < v; ++i) {
       d.col(i) = dir * std::exp(-(P.col(i) - c).squaredNorm() / (2 * sigma * sigma));
     }
-    add(d, vary(2.5, 0.2));
+    add(d, vary(3.0, 0.2));
   }
 
   // Rigid motions of the mean (3 translations, 3 infinitesimal rotations) come first, so QR

@@ -33,11 +33,13 @@ struct SyntheticFaceModel {
 };
 
 // Builds k smooth, plausible deformations of `mesh` (in the face frame of loadCanonicalFaceMesh):
-// face width, face height, nose depth, chin length and mouth opening, then random smooth bumps
+// face width, face height, mouth opening, chin length and nose depth, then random smooth bumps
 // for k > 5; the seed jitters their centres, widths and sizes. Each mode is made orthogonal to
 // the rigid motions of the mean (so a sampled face keeps the mean's centroid and orientation to
 // first order, and head pose stays unambiguous) and to the other modes. stddev_j is set so that
-// one standard deviation moves the most-moved vertex by a few millimetres. Deterministic in
+// one standard deviation moves the most-moved vertex by 4-8 mm: at the landmarks the modes are
+// then about as strong as those of the PDM built from the real UTwente captures (mode std devs
+// of 14-25 mm over 68 landmarks), so that recovering them is a meaningful test. Deterministic in
 // (mesh, seed, num_modes). Throws Error unless the mesh has kCanonicalFaceVertices vertices.
 SyntheticFaceModel makeSyntheticFaceModel(const TexturedMesh& mesh, unsigned seed,
                                           int num_modes = 4);

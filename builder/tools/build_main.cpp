@@ -1,4 +1,5 @@
 // aam25d-build: annotated stereo (multi-camera) captures -> metric 3D PDM -> model file.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -28,6 +29,10 @@ const char* const kUsage =
   --max-modes N      at most N shape modes
   --partial-frames   keep frames seen by at least two cameras when folders hold different frames
   --report FILE      also write the triangulation and model statistics as JSON
+  --robust-scale PX  Cauchy loss scale of the triangulation with 3+ views (default 0: least
+                     squares)
+  --slide-factor F   a contour landmark's view slides when it disagrees with the most frontal
+                     view by more than F times the frame's RMS on the fixed landmarks (default 3)
 )";
 
 int run(int argc, char** argv) {
@@ -52,6 +57,10 @@ int run(int argc, char** argv) {
       stereo.allow_partial_frames = true;
     else if (a == "--report")
       report_path = args.value(a);
+    else if (a == "--robust-scale")
+      stereo.triangulation.robust_scale_px = args.number(a);
+    else if (a == "--slide-factor")
+      stereo.contour_slide_factor = args.number(a);
     else if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       return 0;
@@ -83,6 +92,25 @@ int run(int argc, char** argv) {
   const double rms_all = reprojectionRms(tri.kept, all);
   const double rms_inner = reprojectionRms(tri.kept, inner);
   const double rms_contour = reprojectionRms(tri.kept, contour);
+  const double raw_all = allObservationsRms(tri.kept, all);
+  const double raw_contour = allObservationsRms(tri.kept, contour);
+  int slid = 0, observations = 0;
+  for (const TriangulatedFrame& f : tri.kept) {
+    slid += f.slid_observations;
+    for (const auto& errors : f.view_errors_px)
+      for (double e : errors) observations += std::isfinite(e);
+  }
+  // Per landmark, over the frames: which points triangulate worst.
+  std::vector<double> landmark_rms(tri.landmark_count);
+  for (int i = 0; i < tri.landmark_count; ++i) {
+    std::vector<bool> one(tri.landmark_count, false);
+    one[i] = true;
+    landmark_rms[i] = reprojectionRms(tri.kept, one);
+  }
+  std::vector<int> worst(tri.landmark_count);
+  for (int i = 0; i < tri.landmark_count; ++i) worst[i] = i;
+  std::sort(worst.begin(), worst.end(),
+            [&](int a, int b) { return landmark_rms[a] > landmark_rms[b]; });
   const double ipd = interPupillaryDistance(model);
 
   std::printf("frames: %zu triangulated, %zu dropped\n", tri.kept.size(), tri.dropped.size());
@@ -90,6 +118,15 @@ int run(int argc, char** argv) {
     std::printf("  %-60s %d views  RMS %.2f px\n", f.name.c_str(), f.views, f.rms_px);
   std::printf("reprojection RMS: %.3f px all points, %.3f px inner face, %.3f px contour\n",
               rms_all, rms_inner, rms_contour);
+  if (slid > 0)
+    std::printf(
+        "contour: %d of %d observations slid along the silhouette and were not used "
+        "(RMS over every observation: %.3f px all points, %.3f px contour)\n",
+        slid, observations, raw_all, raw_contour);
+  std::printf("worst landmarks (1-based, RMS px):");
+  for (int k = 0; k < std::min(5, tri.landmark_count); ++k)
+    std::printf(" %d:%.2f", worst[k] + 1, landmark_rms[worst[k]]);
+  std::printf("\n");
   std::printf("shape model: %d landmarks (%s), %d modes keep %.1f %% of the variance\n",
               model.landmark_count, model.landmark_scheme.c_str(), model.pdm.modeCount(),
               100 * model.shape_variance_kept);
@@ -103,7 +140,13 @@ int run(int argc, char** argv) {
   if (!report_path.empty()) {
     nlohmann::json frames = nlohmann::json::array();
     for (const TriangulatedFrame& f : tri.kept)
-      frames.push_back({{"name", f.name}, {"views", f.views}, {"rms_px", f.rms_px}});
+      frames.push_back({{"name", f.name},
+                        {"views", f.views},
+                        {"rms_px", f.rms_px},
+                        {"reference_camera", f.reference_camera + 1},
+                        {"slid_observations", f.slid_observations},
+                        {"landmark_rms_px", f.point_rms_px},
+                        {"landmark_view_errors_px", f.view_errors_px}});
     nlohmann::json dropped = nlohmann::json::array();
     for (const TriangulatedFrame& f : tri.dropped)
       dropped.push_back({{"name", f.name}, {"rms_px", f.rms_px}});
@@ -113,6 +156,11 @@ int run(int argc, char** argv) {
         {"rms_all_px", rms_all},
         {"rms_inner_px", rms_inner},
         {"rms_contour_px", rms_contour},
+        {"rms_all_observations_px", raw_all},
+        {"rms_contour_all_observations_px", raw_contour},
+        {"slid_observations", slid},
+        {"observations", observations},
+        {"landmark_rms_px", landmark_rms},
         {"inter_pupillary_mm", std::isfinite(ipd) ? nlohmann::json(ipd) : nlohmann::json()},
         {"shape_modes", model.pdm.modeCount()},
         {"shape_variance_kept", model.shape_variance_kept},

@@ -3,6 +3,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "builder/gpa.h"
 #include "builder/model_comparison.h"
 #include "common/cli.h"
 #include "common/model_file.h"
@@ -16,7 +17,8 @@ const char* const kUsage =
     "usage: aam25d-check-synthetic --truth DIR/truth.json --model MODEL [--json]\n";
 
 // The synthetic model restricted to its landmark vertices (rows X, Y, Z of each landmark).
-void landmarkRows(const SyntheticCaptureTruth& truth, Eigen::VectorXd* mean, Eigen::MatrixXd* modes) {
+void landmarkRows(const SyntheticCaptureTruth& truth, Eigen::VectorXd* mean,
+                  Eigen::MatrixXd* modes) {
   const Eigen::Index V = truth.model.mean.size() / 3;
   const Eigen::Index v = static_cast<Eigen::Index>(truth.landmark_vertices.size());
   mean->resize(3 * v);
@@ -34,20 +36,34 @@ int run(int argc, char** argv) {
   bool json = false;
   while (!args.empty()) {
     const std::string a = args.next();
-    if (a == "--truth") truth_path = args.value(a);
-    else if (a == "--model") model_path = args.value(a);
-    else if (a == "--json") json = true;
-    else throw UsageError("unknown argument '" + a + "'");
+    if (a == "--truth")
+      truth_path = args.value(a);
+    else if (a == "--model")
+      model_path = args.value(a);
+    else if (a == "--json")
+      json = true;
+    else
+      throw UsageError("unknown argument '" + a + "'");
   }
-  if (truth_path.empty() || model_path.empty()) throw UsageError("--truth and --model are required");
+  if (truth_path.empty() || model_path.empty())
+    throw UsageError("--truth and --model are required");
   const SyntheticCaptureTruth truth = readSyntheticCaptureTruth(truth_path);
   const Model model = loadModel(model_path);
   Eigen::VectorXd mean;
   Eigen::MatrixXd modes;
   landmarkRows(truth, &mean, &modes);
   const ShapeModelComparison c = compareShapeModels(model.pdm, mean, modes);
+  // The captured faces are a sample: their own mean (GPA of the true 3D landmarks) is what the
+  // pipeline can recover; the population mean differs from it by the sampling error.
+  std::vector<Points3> true_shapes;
+  for (const SyntheticFace& f : truth.faces) true_shapes.push_back(f.landmarks3d);
+  const GpaResult sample = generalisedProcrustes(true_shapes);
+  const Points3 recovered = shapeToPoints(model.pdm.s0);
+  const double sample_rms = std::sqrt(
+      (alignSimilarity(sample.mean, recovered) - recovered).squaredNorm() / recovered.cols());
   if (json) {
-    std::cout << nlohmann::json{{"mean_rms_mm", c.mean_rms_mm},
+    std::cout << nlohmann::json{{"mean_rms_mm", sample_rms},
+                                {"population_mean_rms_mm", c.mean_rms_mm},
                                 {"principal_angles_deg", c.principal_angles_deg},
                                 {"recovered_modes", model.pdm.modeCount()},
                                 {"true_modes", modes.cols()}}
@@ -55,8 +71,10 @@ int run(int argc, char** argv) {
               << "\n";
     return 0;
   }
-  std::printf("recovered mean shape vs truth: %.3f mm RMS after similarity alignment\n",
-              c.mean_rms_mm);
+  std::printf(
+      "recovered mean shape vs the true mean of the captured faces: %.3f mm RMS after similarity "
+      "alignment\n(vs the synthetic population mean, sampling error included: %.3f mm)\n",
+      sample_rms, c.mean_rms_mm);
   std::printf("deformation subspace: %d recovered modes vs %ld true; principal angles (deg):",
               model.pdm.modeCount(), static_cast<long>(modes.cols()));
   for (double a : c.principal_angles_deg) std::printf(" %.2f", a);

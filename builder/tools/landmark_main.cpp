@@ -9,10 +9,9 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
 
 #include "builder/landmark_source.h"
 #include "common/error.h"
@@ -134,8 +133,8 @@ int run(const Options& opt) {
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Job& job = jobs[j];
     FolderReport& report = folders[job.folder];
-    const std::string tag = "[" + std::to_string(j + 1) + "/" + std::to_string(jobs.size()) +
-                            "] " + job.image + ": ";
+    const std::string tag =
+        "[" + std::to_string(j + 1) + "/" + std::to_string(jobs.size()) + "] " + job.image + ": ";
     if (!opt.overwrite && fs::exists(job.pts, ec)) {
       ++report.kept;
       std::cerr << tag << "kept existing " << job.pts << "\n";
@@ -186,8 +185,8 @@ int run(const Options& opt) {
     unreadable += r.unreadable.size();
   }
   std::cout << "total: " << images << " images in " << folders.size() << " folders, " << written
-            << " landmarked, " << kept << " kept, " << no_face << " without a face, "
-            << unreadable << " unreadable";
+            << " landmarked, " << kept << " kept, " << no_face << " without a face, " << unreadable
+            << " unreadable";
   if (detected_images) {
     char mean[48];
     std::snprintf(mean, sizeof(mean), "; %.3f s per image", detect_seconds / detected_images);

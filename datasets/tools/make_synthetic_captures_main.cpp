@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include "calib/calibration_io.h"
 #include "common/error.h"
 #include "datasets/synthetic_captures.h"
 #include "datasets/synthetic_face.h"
@@ -15,7 +16,8 @@ void usage(std::ostream& os) {
   os << "usage: aam25d-synth -o DIR [--faces N] [--boards N] [--cameras 2|3] [--noise PX]\n"
         "                    [--seed S] [--modes K] [--no-distortion] [--mesh OBJ]\n"
         "Writes DIR/calib/camI/board_NNN.png, DIR/faces/camI/face_NNN.{png,pts}, DIR/texture.png\n"
-        "and DIR/truth.json (rig, shape model, true 3D and 2D landmarks, head poses).\n"
+        "and DIR/truth.json (rig, shape model, true 3D and 2D landmarks, head poses), and\n"
+        "DIR/rig_truth.yml (the exact rig in aam25d-calib's format).\n"
         "  --noise PX   landmark noise of the .pts files, pixels (default 0.5)\n"
         "  --mesh OBJ   default " AAM25D_DATA_DIR "/canonical_face_model.obj\n";
 }
@@ -88,6 +90,8 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "\rrendering %d/%d", done, total);
           if (done == total) std::fprintf(stderr, "\n");
         });
+    // The exact rig, in the calibration format, for builds against a known rig.
+    aam25d::writeRig(out_dir + "/rig_truth.yml", truth.rig);
     std::cout << "wrote " << truth.boards.size() << " board views and " << truth.faces.size()
               << " faces x " << truth.rig.size() << " cameras to " << out_dir << "\n";
     return 0;

@@ -80,7 +80,9 @@ TEST(Triangulation, RobustLossResistsOneSlidingView) {
   *obs[2] += Eigen::Vector2d(25, 0);  // a contour point that slid along the silhouette
   TriangulationOptions plain;
   plain.robust_scale_px = 0;
-  const double robust = (triangulatePoint(rig, obs).X - X).norm();
+  TriangulationOptions robust_options;
+  robust_options.robust_scale_px = 2.0;
+  const double robust = (triangulatePoint(rig, obs, robust_options).X - X).norm();
   const double least_squares = (triangulatePoint(rig, obs, plain).X - X).norm();
   EXPECT_LT(robust, least_squares);
 }

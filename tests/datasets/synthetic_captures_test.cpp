@@ -89,7 +89,7 @@ TEST(SyntheticFace, ModelIsOrthonormalRigidFreeAndDeterministic) {
     EXPECT_LT(torque.norm(), 1e-7);  // no rotation
     const double max_mm = (d * m.stddev[j]).colwise().norm().maxCoeff();
     EXPECT_GT(max_mm, 1.5);
-    EXPECT_LT(max_mm, 6.0);
+    EXPECT_LT(max_mm, 10.0);
   }
   const SyntheticFaceModel again = makeSyntheticFaceModel(mesh, 3, 6);
   EXPECT_EQ((again.modes - m.modes).norm(), 0.0);
@@ -173,9 +173,11 @@ TEST(SyntheticCaptures, WritesImagesLandmarksAndExactTruth) {
         EXPECT_LT((pts.points[k] - f.noisy[i].points[k]).norm(), 1e-6);
         noise_sq += (pts.points[k] - exact).squaredNorm();
         ++noise_n;
-        // Far-side jaw points (the mesh boundary) and the upper inner lip behind the lower lip
-        // can be hidden; brows, eyes, nose bridge and outer lips never are at these poses.
-        if ((k >= 17 && k <= 30) || (k >= 36 && k <= 59)) {
+        // Far-side jaw points (the mesh boundary), the upper inner lip behind the lower lip and
+        // the mouth corners of an opened mouth can be hidden; brows, eyes, nose bridge and the
+        // outer lips between the corners never are at these poses.
+        if ((k >= 17 && k <= 30) || (k >= 36 && k <= 47) || (k >= 49 && k <= 53) ||
+            (k >= 55 && k <= 59)) {
           EXPECT_TRUE(f.visible[i][k]) << f.name << " camera " << i << " landmark " << k;
         }
         visible_count += f.visible[i][k];

@@ -26,7 +26,8 @@ class BuildBadInput : public ::testing::Test {
       cam.width = 320;
       cam.height = 240;
       rig.cameras.push_back(cam);
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(-0.2 * c, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(-0.2 * c, Eigen::Vector3d::UnitY()).toRotationMatrix();
       rig.poses.push_back({R, -R * Eigen::Vector3d(120.0 * c, 0, 0)});
     }
     rig.camera_rms = {0, 0};
@@ -92,8 +93,9 @@ TEST_F(BuildBadInput, GarbageLandmarkFile) {
 }
 
 TEST_F(BuildBadInput, CalibrationMissingKeys) {
-  std::ofstream(dir_ + "/bad.yml") << "%YAML:1.0\nK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n"
-                                      "   dt: d\n   data: [ 800., 0., 160., 0., 800., 120., 0., 0., 1. ]\n";
+  std::ofstream(dir_ + "/bad.yml")
+      << "%YAML:1.0\nK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n"
+         "   dt: d\n   data: [ 800., 0., 160., 0., 800., 120., 0., 0., 1. ]\n";
   expectRefused("bad.yml", dir_ + "/bad.yml");
 }
 
@@ -101,8 +103,9 @@ TEST_F(BuildBadInput, MissingCalibration) { expectRefused("nope.yml", dir_ + "/n
 
 TEST_F(BuildBadInput, ValidInputBuilds) {
   std::string out;
-  const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ + "/left' '" +
-                          dir_ + "/right' --calib '" + dir_ + "/rig.yml' -o '" + dir_ + "/out.aam25d'";
+  const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ +
+                          "/left' '" + dir_ + "/right' --calib '" + dir_ + "/rig.yml' -o '" + dir_ +
+                          "/out.aam25d'";
   EXPECT_EQ(test::runCommand(cmd, &out), 0) << out;
   EXPECT_TRUE(fs::exists(dir_ + "/out.aam25d"));
 }

@@ -18,75 +18,108 @@ using test::toolPath;
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
+// ctest runs each test in its own process, so the chain (about 30 s) runs once, in one test,
+// and the checks below are its parts.
 class SyntheticPipeline : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  void SetUp() override {
     dir_ = test::makeScratchDir("synthetic-pipeline");
     std::string out;
-    // 24 random faces, a known 2-camera rig, 0.5 px landmark noise.
+    // 30 random faces, a 3-camera rig like the real UTwente one, 0.5 px landmark noise. With two
+    // cameras the depth noise (~0.75 mm per landmark at 600 mm) leaves the weakest true mode at
+    // 9-11 degrees with 40 faces; three cameras are what such a build should use.
     ASSERT_EQ(runCommand(quoted(toolPath("aam25d-synth")) + " -o " + quoted(dir_ + "/cap") +
-                             " --faces 24 --cameras 2 --noise 0.5 --seed 21",
+                             " --faces 30 --cameras 3 --noise 0.5 --seed 21",
                          &out),
               0)
         << out;
-    ASSERT_EQ(runCommand(quoted(toolPath("aam25d-calib")) + " --left " + quoted(dir_ + "/cap/calib/cam1") +
-                             " --right " + quoted(dir_ + "/cap/calib/cam2") +
-                             " --board 9x6 --square 25 -o " + quoted(dir_ + "/rig.yml"),
-                         &out),
-              0)
+    ASSERT_EQ(
+        runCommand(quoted(toolPath("aam25d-calib")) + " --cam " + quoted(dir_ + "/cap/calib/cam1") +
+                       " --cam " + quoted(dir_ + "/cap/calib/cam2") + " --cam " +
+                       quoted(dir_ + "/cap/calib/cam3") + " --board 9x6 --square 25 -o " +
+                       quoted(dir_ + "/rig.yml"),
+                   &out),
+        0)
         << out;
-    ASSERT_EQ(runCommand(quoted(toolPath("aam25d-build")) + " --stereo " +
-                             quoted(dir_ + "/cap/faces/cam1") + " " + quoted(dir_ + "/cap/faces/cam2") +
-                             " --calib " + quoted(dir_ + "/rig.yml") + " -o " +
-                             quoted(dir_ + "/face.aam25d") + " --report " + quoted(dir_ + "/report.json"),
-                         &out),
-              0)
+    ASSERT_EQ(
+        runCommand(quoted(toolPath("aam25d-build")) + " --stereo " +
+                       quoted(dir_ + "/cap/faces/cam1") + " " + quoted(dir_ + "/cap/faces/cam2") +
+                       " " + quoted(dir_ + "/cap/faces/cam3") +
+                       // Keep enough modes to compare all four true ones.
+                       " --variance 0.99 --calib " + quoted(dir_ + "/rig.yml") + " -o " +
+                       quoted(dir_ + "/face.aam25d") + " --report " + quoted(dir_ + "/report.json"),
+                   &out),
+        0)
         << out;
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
-  static std::string dir_;
+  void TearDown() override { fs::remove_all(dir_); }
+  void checkMeanAndModes();
+  void checkTriangulation();
+  void checkModelFile();
+  std::string dir_;
 };
-std::string SyntheticPipeline::dir_;
 
-TEST_F(SyntheticPipeline, RecoversTheTrueMeanAndModes) {
+void SyntheticPipeline::checkMeanAndModes() {
   std::string out;
-  ASSERT_EQ(runCommand(quoted(toolPath("aam25d-check-synthetic")) + " --json --truth " +
-                           quoted(dir_ + "/cap/truth.json") + " --model " + quoted(dir_ + "/face.aam25d"),
-                       &out),
-            0)
+  ASSERT_EQ(
+      runCommand(quoted(toolPath("aam25d-check-synthetic")) + " --json --truth " +
+                     quoted(dir_ + "/cap/truth.json") + " --model " + quoted(dir_ + "/face.aam25d"),
+                 &out),
+      0)
       << out;
   const nlohmann::json j = nlohmann::json::parse(out);
+  // Against the true mean of the captured faces; the population mean differs by sampling error.
   EXPECT_LT(j["mean_rms_mm"].get<double>(), 1.0) << out;
   ASSERT_GE(j["recovered_modes"].get<int>(), j["true_modes"].get<int>()) << out;
   for (double angle : j["principal_angles_deg"]) EXPECT_LT(angle, 10.0) << out;
 }
 
-TEST_F(SyntheticPipeline, TriangulatesEveryFrameToTheNoiseLevel) {
+void SyntheticPipeline::checkTriangulation() {
   std::ifstream in(dir_ + "/report.json");
   const nlohmann::json r = nlohmann::json::parse(in);
-  EXPECT_EQ(r["frames"].size(), 24u);
+  EXPECT_EQ(r["frames"].size(), 30u);
   EXPECT_EQ(r["dropped"].size(), 0u);
-  // 0.5 px noise per coordinate, 2 views, 3 unknowns per point: expected RMS ~ 0.5 * sqrt(1/2).
+  // 0.5 px noise per coordinate, 3 views (6 measurements, 3 unknowns per point): the expected
+  // 2D reprojection RMS is 0.5 * sqrt(2 * 3 / 6) = 0.5 px.
   EXPECT_LT(r["rms_all_px"].get<double>(), 0.6);
-  EXPECT_GT(r["rms_all_px"].get<double>(), 0.2);
+  EXPECT_GT(r["rms_all_px"].get<double>(), 0.4);
+  EXPECT_EQ(r["slid_observations"].get<int>(), 0);  // synthetic contours do not slide
 }
 
-TEST_F(SyntheticPipeline, ModelFileIsComplete) {
+void SyntheticPipeline::checkModelFile() {
   const Model m = loadModel(dir_ + "/face.aam25d");
   EXPECT_EQ(m.landmark_count, 68);
   EXPECT_EQ(m.landmark_scheme, "ibug68");
-  EXPECT_EQ(m.training_shapes, 24);
-  EXPECT_GE(m.shape_variance_kept, 0.95);
+  EXPECT_EQ(m.training_shapes, 30);
+  EXPECT_GE(m.shape_variance_kept, 0.99);
   EXPECT_GT(m.triangles.size(), 100u);
   EXPECT_GT(m.base_pose.t.z(), 400);  // faces ~600 mm in front of the rig
   std::string out;
-  ASSERT_EQ(runCommand(quoted(toolPath("aam25d-inspect")) + " --json " + quoted(dir_ + "/face.aam25d"), &out), 0);
+  ASSERT_EQ(
+      runCommand(quoted(toolPath("aam25d-inspect")) + " --json " + quoted(dir_ + "/face.aam25d"),
+                 &out),
+      0);
   const nlohmann::json j = nlohmann::json::parse(out);
   for (const char* key : {"format_version", "landmarks", "shape_modes", "shape_variance_kept",
                           "mean_shape_mm", "camera", "base_pose", "triangles"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["mean_shape_mm"].size(), 68u);
   EXPECT_EQ(j["camera"]["K"].size(), 3u);
+}
+
+TEST_F(SyntheticPipeline, CalibrateBuildAndCompareWithTruth) {
+  {
+    SCOPED_TRACE("recovered mean and modes");
+    checkMeanAndModes();
+  }
+  {
+    SCOPED_TRACE("triangulation");
+    checkTriangulation();
+  }
+  {
+    SCOPED_TRACE("model file");
+    checkModelFile();
+  }
 }
 
 }  // namespace
