@@ -9,6 +9,9 @@
 //  - if no other view agrees, its depth is re-derived: the point is placed on the reference
 //    view's ray at the depth of the all-view triangulation, and the other views' observations
 //    are counted as slid (reported, not used).
+// The limit: two views only see the part of a slide that crosses the epipolar lines. The part
+// along them (mostly horizontal for a horizontal rig) is indistinguishable from a change of
+// depth, so it biases the contour points' depth rather than showing up as a slide.
 #include <optional>
 #include <string>
 #include <vector>

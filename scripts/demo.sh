@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: synthetic 2-camera captures of 20 random faces
+# The main job on the embedded default: synthetic 3-camera captures of 30 random faces
 # -> aam25d-calib -> aam25d-build -> aam25d-inspect -> comparison with the ground truth.
 # Usage: scripts/demo.sh [OUT_DIR]   (default: out/demo)
 set -euo pipefail
@@ -10,13 +10,13 @@ BIN=build/bin
 rm -rf "$OUT" && mkdir -p "$OUT"
 
 echo "== rendering synthetic captures into $OUT/captures"
-"$BIN/aam25d-synth" -o "$OUT/captures" --faces 20 --cameras 2 --noise 0.5 --seed 7
+"$BIN/aam25d-synth" -o "$OUT/captures" --faces 30 --cameras 3 --noise 0.5 --seed 7
 echo "== calibrating the rig from the rendered chessboards"
-"$BIN/aam25d-calib" --left "$OUT/captures/calib/cam1" --right "$OUT/captures/calib/cam2" \
-  --board 9x6 --square 25 -o "$OUT/rig.yml"
+"$BIN/aam25d-calib" --cam "$OUT/captures/calib/cam1" --cam "$OUT/captures/calib/cam2" \
+  --cam "$OUT/captures/calib/cam3" --board 9x6 --square 25 -o "$OUT/rig.yml"
 echo "== building the 3D shape model"
 "$BIN/aam25d-build" --stereo "$OUT/captures/faces/cam1" "$OUT/captures/faces/cam2" \
-  --calib "$OUT/rig.yml" -o "$OUT/face.aam25d"
+  "$OUT/captures/faces/cam3" --calib "$OUT/rig.yml" -o "$OUT/face.aam25d"
 echo "== inspecting the model"
 "$BIN/aam25d-inspect" "$OUT/face.aam25d"
 echo "== comparing with the ground truth"
