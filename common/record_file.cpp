@@ -119,12 +119,15 @@ std::vector<uint8_t> encodeRecordFile(const RecordFile& file) {
 
 RecordFile decodeRecordFile(const std::vector<uint8_t>& data, const std::string& source,
                             const std::string& expected_magic) {
+  // The magic first, so that a file of another kind is named as such rather than as truncated.
+  RecordFile file;
+  if (data.size() >= 8) {
+    file.magic.assign(reinterpret_cast<const char*>(data.data()), 8);
+    if (file.magic != expected_magic) throw Error(source, "not an aam25d model file (wrong magic)");
+  }
   if (data.size() < kHeaderBytes)
     throw Error(source, "truncated: " + std::to_string(data.size()) +
                             " bytes is shorter than the 32-byte header");
-  RecordFile file;
-  file.magic.assign(reinterpret_cast<const char*>(data.data()), 8);
-  if (file.magic != expected_magic) throw Error(source, "not an aam25d model file (wrong magic)");
   Cursor header(data, 8, kHeaderBytes, source);
   file.major = header.get<uint16_t>("major version");
   file.minor = header.get<uint16_t>("minor version");

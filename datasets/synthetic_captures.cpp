@@ -11,6 +11,7 @@
 #include <random>
 
 #include "common/atomic_file.h"
+#include "common/eigen_json.h"
 #include "common/error.h"
 #include "datasets/landmark_io.h"
 #include "datasets/synthetic_render.h"
@@ -112,16 +113,8 @@ void writeImage(const std::string& path, const cv::Mat& image) {
   });
 }
 
-json toJson(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (Eigen::Index r = 0; r < M.rows(); ++r) {
-    json row = json::array();
-    for (Eigen::Index c = 0; c < M.cols(); ++c) row.push_back(M(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-json toJson(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+json toJson(const Eigen::MatrixXd& M) { return matrixToJson(M); }
+json toJson(const Eigen::VectorXd& v) { return vectorToJson(v); }
 json toJson(const RigidTransform& T) {
   const Eigen::AngleAxisd aa(T.R);
   const Eigen::Vector3d w = aa.angle() * aa.axis();
@@ -135,21 +128,8 @@ json toJson(const std::vector<Eigen::Vector2d>& pts) {
   return a;
 }
 
-Eigen::MatrixXd matrixFrom(const json& j) {
-  const Eigen::Index rows = static_cast<Eigen::Index>(j.size());
-  const Eigen::Index cols = rows ? static_cast<Eigen::Index>(j.at(0).size()) : 0;
-  Eigen::MatrixXd M(rows, cols);
-  for (Eigen::Index r = 0; r < rows; ++r) {
-    if (static_cast<Eigen::Index>(j.at(r).size()) != cols)
-      throw std::runtime_error("ragged matrix");
-    for (Eigen::Index c = 0; c < cols; ++c) M(r, c) = j.at(r).at(c).get<double>();
-  }
-  return M;
-}
-Eigen::VectorXd vectorFrom(const json& j) {
-  const std::vector<double> v = j.get<std::vector<double>>();
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
+Eigen::MatrixXd matrixFrom(const json& j) { return matrixFromJson(j); }
+Eigen::VectorXd vectorFrom(const json& j) { return vectorFromJson(j); }
 RigidTransform poseFrom(const json& j) {
   RigidTransform T;
   T.R = matrixFrom(j.at("R"));

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/cli.h"
+#include "common/eigen_json.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
 
@@ -14,16 +15,6 @@ using namespace aam25d;
 using Json = nlohmann::json;
 
 const char* const kUsage = "usage: aam25d-inspect MODEL [--json]\n";
-
-Json matrixJson(const Eigen::MatrixXd& m) {
-  Json rows = Json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    Json row = Json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 Json summaryJson(const Model& m) {
   const Points3 s0 = shapeToPoints(m.pdm.s0);
@@ -47,11 +38,11 @@ Json summaryJson(const Model& m) {
           {"mean_shape_mm", mean},
           {"inter_pupillary_mm", std::isfinite(ipd) ? Json(ipd) : Json()},
           {"camera",
-           {{"K", matrixJson(m.camera.K)},
+           {{"K", matrixToJson(m.camera.K)},
             {"D", D},
             {"image_size", {m.camera.width, m.camera.height}}}},
           {"base_pose",
-           {{"R", matrixJson(m.base_pose.R)},
+           {{"R", matrixToJson(m.base_pose.R)},
             {"t", {m.base_pose.t.x(), m.base_pose.t.y(), m.base_pose.t.z()}}}},
           {"triangles", m.triangles.size()}};
 }

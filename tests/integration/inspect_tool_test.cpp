@@ -1,0 +1,87 @@
+// aam25d-inspect on good and bad model files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/model_file.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+
+Model smallModel() {
+  Model m;
+  m.tool_version = "test";
+  m.created = "2026-12-15T00:00:00Z";
+  m.landmark_scheme = "custom3";
+  m.landmark_count = 3;
+  m.training_shapes = 2;
+  m.shape_variance_kept = 1.0;
+  m.camera.K << 900, 0, 320, 0, 900, 240, 0, 0, 1;
+  m.camera.width = 640;
+  m.camera.height = 480;
+  m.base_pose.t = Eigen::Vector3d(0, 0, 500);
+  m.pdm.s0.resize(9);  // three points (0,0,0), (30,0,0), (0,40,0)
+  m.pdm.s0 << 0, 30, 0, 0, 0, 40, 0, 0, 0;
+  m.pdm.phi = Eigen::MatrixXd::Identity(9, 1);
+  m.pdm.variances = Eigen::VectorXd::Constant(1, 4.0);
+  m.triangles = {{0, 1, 2}};
+  return m;
+}
+
+class InspectTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test::makeScratchDir("inspect");
+    path_ = dir_ + "/m.aam25d";
+    saveModel(smallModel(), path_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  int inspect(const std::string& args, std::string* out) {
+    return test::runCommand("'" + test::toolPath("aam25d-inspect") + "' " + args, out);
+  }
+  std::string dir_, path_;
+};
+
+TEST_F(InspectTool, JsonSummaryHasTheDocumentedKeys) {
+  std::string out;
+  ASSERT_EQ(inspect("--json '" + path_ + "'", &out), 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["format_version"], "1.0");
+  EXPECT_EQ(j["landmarks"], 3);
+  EXPECT_EQ(j["shape_modes"], 1);
+  EXPECT_EQ(j["triangles"], 1);
+  EXPECT_EQ(j["mean_shape_mm"][1], nlohmann::json({30.0, 0.0, 0.0}));
+  EXPECT_EQ(j["camera"]["image_size"], nlohmann::json({640, 480}));
+  EXPECT_EQ(j["base_pose"]["t"][2], 500.0);
+}
+
+TEST_F(InspectTool, TruncatedModelIsRefusedByName) {
+  fs::resize_file(path_, fs::file_size(path_) - 10);
+  std::string out;
+  EXPECT_EQ(inspect("'" + path_ + "'", &out), 1);
+  EXPECT_NE(out.find(path_), std::string::npos) << out;
+  EXPECT_NE(out.find("truncated"), std::string::npos) << out;
+}
+
+TEST_F(InspectTool, NotAModelIsRefusedByName) {
+  std::ofstream(dir_ + "/x.aam25d") << "hello, I am a text file";
+  std::string out;
+  EXPECT_EQ(inspect("'" + dir_ + "/x.aam25d'", &out), 1);
+  EXPECT_NE(out.find("wrong magic"), std::string::npos) << out;
+}
+
+TEST_F(InspectTool, MissingFileAndUsage) {
+  std::string out;
+  EXPECT_EQ(inspect("'" + dir_ + "/none.aam25d'", &out), 1);
+  EXPECT_NE(out.find("none.aam25d"), std::string::npos) << out;
+  EXPECT_EQ(inspect("", &out), 2);
+  EXPECT_EQ(inspect("--bogus", &out), 2);
+}
+
+}  // namespace
+}  // namespace aam25d
