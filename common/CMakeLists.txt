@@ -9,8 +9,11 @@ add_library(aam25d_common
   model_file.cpp
   pdm.cpp
   record_file.cpp
+  texture_frame.cpp
+  warp.cpp
 )
 target_include_directories(aam25d_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
-target_link_libraries(aam25d_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(aam25d_common PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_include_directories(aam25d_common PUBLIC ${OpenCV_INCLUDE_DIRS})

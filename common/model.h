@@ -19,7 +19,35 @@ struct ShapeModel {
   int modeCount() const { return static_cast<int>(phi.cols()); }
 };
 
+// The projected base mesh s0p rasterised at the model's texture resolution (paper eq. 9): the
+// frame in which appearance images live. Pixels and barycentric coordinates are derived from
+// the vertices and triangles (common/texture_frame.h); the file stores what a reader without
+// this code needs (size, vertices, pixel list).
+struct BaseMeshGeometry {
+  int width = 0, height = 0;                         // texture frame size, pixels
+  std::vector<Eigen::Vector2d> vertices;             // s0p in texture-frame pixels
+  double scale = 0;                                  // texture-frame pixels per camera pixel of s0p
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();  // frame = scale * camera_pixel + offset
+  std::vector<Eigen::Vector2i> pixels;               // (x, y) of every pixel inside the mesh
+  bool empty() const { return pixels.empty(); }
+};
+
+// The appearance model A(x) = A0 + sum lambda_i A_i (eq. 10), grey levels in [0, 255], over the
+// base mesh pixels; plus the gain and offset images A_{m+1} = A0 and A_{m+2} = 1 orthonormalised
+// against the modes (section 2.3).
+struct AppearanceModel {
+  Eigen::VectorXd mean;         // A0, one value per base mesh pixel
+  Eigen::MatrixXd modes;        // pixels x m, orthonormal eigen-images A_i
+  Eigen::VectorXd variances;    // m eigenvalues (grey levels^2)
+  Eigen::MatrixXd gain_offset;  // pixels x 2: orthonormalised A0 and 1, orthogonal to `modes`
+  double variance_kept = 0;     // fraction of the training texture variance the modes keep
+  int training_textures = 0;
+  int modeCount() const { return static_cast<int>(modes.cols()); }
+  bool empty() const { return mean.size() == 0; }
+};
+
 struct Model {
+  std::string format_version;  // as read from the file ("1.1"); saving writes the current
   std::string tool_version;
   std::string created;          // ISO 8601, UTC
   std::string landmark_scheme;  // e.g. "ibug68"
@@ -30,6 +58,8 @@ struct Model {
   RigidTransform base_pose;        // R0, t0: PDM frame -> camera frame
   ShapeModel pdm;
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
+  BaseMeshGeometry base_mesh;              // empty in a shape-only model
+  AppearanceModel appearance;              // empty in a shape-only model
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;

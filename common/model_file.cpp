@@ -108,13 +108,43 @@ class RecordReader {
 };
 
 const char* const kKnownRecords[] = {
-    "meta",        "camera.k", "camera.d", "camera.image_size", "base_pose.r",
-    "base_pose.t", "pdm.s0",   "pdm.phi",  "pdm.variances",     "mesh.triangles"};
+    "meta", "camera.k", "camera.d", "camera.image_size", "base_pose.r", "base_pose.t", "pdm.s0",
+    "pdm.phi", "pdm.variances", "mesh.triangles",
+    // format 1.1: the base mesh geometry and the appearance model (absent in shape-only models)
+    "base_mesh.size", "base_mesh.transform", "base_mesh.vertices", "base_mesh.pixels",
+    "appearance.mean", "appearance.modes", "appearance.variances", "appearance.gain_offset"};
 
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
     if (name == k) return true;
   return false;
+}
+
+void validateAppearance(const Model& model, const std::string& source) {
+  const BaseMeshGeometry& g = model.base_mesh;
+  const AppearanceModel& a = model.appearance;
+  if (g.empty() && a.empty()) return;
+  if (g.empty() != a.empty())
+    throw Error(source, "a model needs both the base mesh and the appearance, or neither");
+  if (g.width <= 0 || g.height <= 0 || static_cast<long>(g.width) * g.height > 50'000'000L)
+    throw Error(source, "base mesh size is invalid");
+  if (static_cast<int>(g.vertices.size()) != model.pdm.vertexCount())
+    throw Error(source, "base mesh vertices disagree with the shape model's vertex count");
+  if (!(g.scale > 0) || !std::isfinite(g.scale) || !g.offset.allFinite())
+    throw Error(source, "base mesh transform is invalid");
+  for (const Eigen::Vector2d& p : g.vertices)
+    if (!p.allFinite()) throw Error(source, "base mesh vertices hold non-finite numbers");
+  for (const Eigen::Vector2i& p : g.pixels)
+    if (p.x() < 0 || p.y() < 0 || p.x() >= g.width || p.y() >= g.height)
+      throw Error(source, "a base mesh pixel lies outside the texture frame");
+  const Eigen::Index n = static_cast<Eigen::Index>(g.pixels.size());
+  if (a.mean.size() != n || a.modes.rows() != n || a.gain_offset.rows() != n ||
+      a.gain_offset.cols() != 2 || a.variances.size() != a.modes.cols())
+    throw Error(source,
+                "appearance sizes disagree with the " + std::to_string(n) + " base mesh pixels");
+  if (!a.mean.allFinite() || !a.modes.allFinite() || !a.variances.allFinite() ||
+      !a.gain_offset.allFinite())
+    throw Error(source, "the appearance model holds non-finite numbers");
 }
 
 }  // namespace
@@ -151,6 +181,7 @@ void validateModel(const Model& model, const std::string& source) {
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= v)
         throw Error(source, "triangle vertex index " + std::to_string(t[k]) + " out of range");
+  validateAppearance(model, source);
 }
 
 void saveModel(const Model& model, const std::string& path) {
@@ -171,6 +202,10 @@ void saveModel(const Model& model, const std::string& path) {
                {"training_shapes", model.training_shapes},
                {"shape_variance_kept", model.shape_variance_kept},
                {"units", "mm"}};
+  if (!model.appearance.empty()) {
+    meta["appearance_variance_kept"] = model.appearance.variance_kept;
+    meta["training_textures"] = model.appearance.training_textures;
+  }
   add("meta", textRecord(meta.dump()));
   add("camera.k", doubleRecord(model.camera.K, false));
   add("camera.d", doubleRecord(model.camera.D, true));
@@ -183,6 +218,23 @@ void saveModel(const Model& model, const std::string& path) {
   std::vector<int32_t> tri;
   for (const Eigen::Vector3i& t : model.triangles) tri.insert(tri.end(), {t[0], t[1], t[2]});
   add("mesh.triangles", intRecord(tri, model.triangles.size(), 3));
+  if (!model.appearance.empty()) {
+    const BaseMeshGeometry& g = model.base_mesh;
+    const AppearanceModel& a = model.appearance;
+    add("base_mesh.size", intRecord({g.width, g.height}, 1, 2));
+    add("base_mesh.transform",
+        doubleRecord(Eigen::Vector3d(g.scale, g.offset.x(), g.offset.y()), true));
+    Eigen::MatrixXd vertices(g.vertices.size(), 2);
+    for (size_t i = 0; i < g.vertices.size(); ++i) vertices.row(i) = g.vertices[i].transpose();
+    add("base_mesh.vertices", doubleRecord(vertices, false));
+    std::vector<int32_t> pixels;
+    for (const Eigen::Vector2i& p : g.pixels) pixels.insert(pixels.end(), {p.x(), p.y()});
+    add("base_mesh.pixels", intRecord(pixels, g.pixels.size(), 2));
+    add("appearance.mean", doubleRecord(a.mean, true));
+    add("appearance.modes", doubleRecord(a.modes, false));
+    add("appearance.variances", doubleRecord(a.variances, true));
+    add("appearance.gain_offset", doubleRecord(a.gain_offset, false));
+  }
   for (const auto& [name, record] : model.extra_records)
     if (!isKnownRecord(name)) add(name, record);
 
@@ -201,6 +253,7 @@ Model loadModel(const std::string& path) {
                           std::to_string(kModelFormatMajor) + ".x)");
   RecordReader in(file, path);
   Model model;
+  model.format_version = std::to_string(file.major) + "." + std::to_string(file.minor);
   Json meta;
   try {
     meta = Json::parse(in.text("meta"));
@@ -228,6 +281,33 @@ Model loadModel(const std::string& path) {
   const std::vector<int32_t> tri = in.ints("mesh.triangles", 3, &rows);
   for (uint64_t i = 0; i < rows; ++i)
     model.triangles.emplace_back(tri[3 * i], tri[3 * i + 1], tri[3 * i + 2]);
+  if (file.records.count("appearance.mean") || file.records.count("base_mesh.size")) {
+    BaseMeshGeometry& g = model.base_mesh;
+    AppearanceModel& a = model.appearance;
+    const std::vector<int32_t> mesh_size = in.ints("base_mesh.size", 2, &rows);
+    if (rows != 1) throw Error(path, "record 'base_mesh.size' must be 1x2");
+    g.width = mesh_size[0];
+    g.height = mesh_size[1];
+    const Eigen::VectorXd transform = in.vector("base_mesh.transform", 3);
+    g.scale = transform[0];
+    g.offset = transform.tail<2>();
+    const Eigen::MatrixXd vertices = in.matrix("base_mesh.vertices", model.pdm.vertexCount(), 2);
+    for (Eigen::Index i = 0; i < vertices.rows(); ++i)
+      g.vertices.push_back(vertices.row(i).transpose());
+    const std::vector<int32_t> pixels = in.ints("base_mesh.pixels", 2, &rows);
+    for (uint64_t i = 0; i < rows; ++i) g.pixels.emplace_back(pixels[2 * i], pixels[2 * i + 1]);
+    const int64_t n = static_cast<int64_t>(rows);
+    a.mean = in.vector("appearance.mean", n);
+    a.modes = in.matrix("appearance.modes", n);
+    a.variances = in.vector("appearance.variances", a.modes.cols());
+    a.gain_offset = in.matrix("appearance.gain_offset", n, 2);
+    try {
+      a.variance_kept = meta.at("appearance_variance_kept").get<double>();
+      a.training_textures = meta.at("training_textures").get<int>();
+    } catch (const Json::exception& e) {
+      throw Error(path, std::string("the meta record lacks the appearance fields: ") + e.what());
+    }
+  }
   for (const auto& [name, record] : file.records)
     if (!isKnownRecord(name)) model.extra_records[name] = record;
   validateModel(model, path);

@@ -21,7 +21,7 @@ function(aam25d_test_folder folder)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 
-aam25d_test_folder(common aam25d_common)
+aam25d_test_folder(common aam25d_common aam25d_datasets)
 aam25d_test_folder(datasets aam25d_datasets)
 aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)

@@ -25,8 +25,7 @@ Json summaryJson(const Model& m) {
   Json variances = Json::array();
   for (Eigen::Index i = 0; i < m.pdm.variances.size(); ++i) variances.push_back(m.pdm.variances[i]);
   const double ipd = interPupillaryDistance(m);
-  return {{"format_version",
-           std::to_string(kModelFormatMajor) + "." + std::to_string(kModelFormatMinor)},
+  return {{"format_version", m.format_version},
           {"tool_version", m.tool_version},
           {"created", m.created},
           {"landmark_scheme", m.landmark_scheme},
@@ -44,12 +43,17 @@ Json summaryJson(const Model& m) {
           {"base_pose",
            {{"R", matrixToJson(m.base_pose.R)},
             {"t", {m.base_pose.t.x(), m.base_pose.t.y(), m.base_pose.t.z()}}}},
-          {"triangles", m.triangles.size()}};
+          {"triangles", m.triangles.size()},
+          {"appearance_modes", m.appearance.modeCount()},
+          {"pixels", m.base_mesh.pixels.size()},
+          {"appearance_variance_kept",
+           m.appearance.empty() ? Json() : Json(m.appearance.variance_kept)},
+          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}}};
 }
 
 void printSummary(const std::string& path, const Model& m) {
   std::printf("%s\n", path.c_str());
-  std::printf("  format %d.%d, written by aam25d %s on %s\n", kModelFormatMajor, kModelFormatMinor,
+  std::printf("  format %s, written by aam25d %s on %s\n", m.format_version.c_str(),
               m.tool_version.c_str(), m.created.c_str());
   std::printf("  landmarks: %d (%s), training shapes: %d\n", m.landmark_count,
               m.landmark_scheme.c_str(), m.training_shapes);
@@ -66,6 +70,14 @@ void printSummary(const std::string& path, const Model& m) {
   std::printf("  base pose: t0 = (%.1f, %.1f, %.1f) mm\n", m.base_pose.t.x(), m.base_pose.t.y(),
               m.base_pose.t.z());
   std::printf("  base mesh: %zu triangles\n", m.triangles.size());
+  if (m.appearance.empty())
+    std::printf("  appearance: none (shape-only model)\n");
+  else
+    std::printf(
+        "  appearance: %d modes keep %.1f %% of the variance of %d textures; %zu pixels in a "
+        "%dx%d frame\n",
+        m.appearance.modeCount(), 100 * m.appearance.variance_kept, m.appearance.training_textures,
+        m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
   if (!m.extra_records.empty())
     std::printf("  %zu record(s) from a newer minor version kept as is\n", m.extra_records.size());
 }

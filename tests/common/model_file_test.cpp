@@ -101,7 +101,7 @@ TEST_F(ModelFileTest, RefusesNewerMajorVersion) {
   auto bytes = readAll(path_);
   bytes[8] = 2;  // major version, little-endian u16
   writeAll(path_, bytes);
-  EXPECT_NE(loadError(path_).find("version 2.0 is not supported"), std::string::npos);
+  EXPECT_NE(loadError(path_).find("version 2.1 is not supported"), std::string::npos);
 }
 
 TEST_F(ModelFileTest, RefusesChecksumMismatch) {
@@ -168,6 +168,48 @@ TEST_F(ModelFileTest, KeepsUnknownRecordsOfNewerMinorVersions) {
   const Model loaded = loadModel(path_);
   ASSERT_EQ(loaded.extra_records.count("appearance.future"), 1u);
   EXPECT_EQ(loaded.extra_records.at("appearance.future").bytes.size(), 8u);
+}
+
+Model withAppearance() {
+  Model m = makeModel();
+  m.base_mesh.width = 8;
+  m.base_mesh.height = 6;
+  m.base_mesh.scale = 0.5;
+  m.base_mesh.offset = Eigen::Vector2d(1, 2);
+  m.base_mesh.vertices = {{1, 1}, {6, 1}, {6, 4}, {1, 4}};
+  for (int y = 1; y <= 4; ++y)
+    for (int x = 1; x <= 6; ++x) m.base_mesh.pixels.emplace_back(x, y);
+  const int n = static_cast<int>(m.base_mesh.pixels.size());
+  m.appearance.mean = Eigen::VectorXd::LinSpaced(n, 10, 200);
+  m.appearance.modes = Eigen::MatrixXd::Identity(n, 3);
+  m.appearance.variances = Eigen::Vector3d(9, 4, 1);
+  m.appearance.gain_offset = Eigen::MatrixXd::Identity(n, 5).rightCols(2);
+  m.appearance.variance_kept = 0.93;
+  m.appearance.training_textures = 12;
+  return m;
+}
+
+TEST_F(ModelFileTest, AppearanceRoundTripsBitForBit) {
+  saveModel(withAppearance(), path_);
+  const Model loaded = loadModel(path_);
+  EXPECT_EQ(loaded.appearance.modes, withAppearance().appearance.modes);
+  EXPECT_EQ(loaded.appearance.gain_offset, withAppearance().appearance.gain_offset);
+  EXPECT_EQ(loaded.base_mesh.pixels, withAppearance().base_mesh.pixels);
+  EXPECT_EQ(loaded.base_mesh.offset, Eigen::Vector2d(1, 2));
+  EXPECT_EQ(loaded.appearance.training_textures, 12);
+  const std::string again = dir_ + "/again.aam25d";
+  saveModel(loaded, again);
+  EXPECT_EQ(readAll(path_), readAll(again));
+}
+
+TEST_F(ModelFileTest, RefusesAppearanceSizesThatDisagree) {
+  Model m = withAppearance();
+  m.appearance.mean.conservativeResize(m.appearance.mean.size() - 1);
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  m = withAppearance();
+  m.base_mesh.pixels.push_back({100, 100});
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
 }
 
 TEST(Crc32, MatchesTheStandardCheckValue) {

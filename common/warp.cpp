@@ -1,0 +1,87 @@
+#include "common/warp.h"
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "common/pdm.h"
+
+namespace aam25d {
+
+std::vector<Eigen::Vector2d> projectedMesh(const Model& model, const Eigen::VectorXd& p,
+                                           const RigidTransform& pose) {
+  return projectPoints(model.camera, pose, shapeInstance(model.pdm, p));
+}
+
+Eigen::Matrix2Xd warpPositions(const TextureFrame& frame,
+                               const std::vector<Eigen::Vector2d>& image_vertices) {
+  if (image_vertices.size() != frame.vertices.size())
+    throw Error("warp: " + std::to_string(image_vertices.size()) +
+                " image vertices for a mesh of " + std::to_string(frame.vertices.size()));
+  Eigen::Matrix2Xd out(2, frame.pixelCount());
+  for (int i = 0; i < frame.pixelCount(); ++i) {
+    const Eigen::Vector3i& t = frame.triangles[frame.pixel_triangle[i]];
+    out.col(i) = frame.weights(0, i) * image_vertices[t[0]] +
+                 frame.weights(1, i) * image_vertices[t[1]] +
+                 frame.weights(2, i) * image_vertices[t[2]];
+  }
+  return out;
+}
+
+cv::Mat toGreyFloat(const cv::Mat& image) {
+  if (image.empty()) throw Error("warp: empty image");
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else if (image.channels() == 1)
+    grey = image;
+  else
+    throw Error("warp: images must have 1, 3 or 4 channels");
+  cv::Mat out;
+  grey.convertTo(out, CV_32F);
+  return out;
+}
+
+Eigen::VectorXf sampleBilinear(const cv::Mat& grey, const Eigen::Matrix2Xd& positions,
+                               int* outside) {
+  if (grey.type() != CV_32FC1) throw Error("sampleBilinear needs a CV_32F grey image");
+  const int w = grey.cols, h = grey.rows;
+  Eigen::VectorXf values(positions.cols());
+  int out = 0;
+  for (Eigen::Index i = 0; i < positions.cols(); ++i) {
+    double x = positions(0, i), y = positions(1, i);
+    if (!(x >= 0 && y >= 0 && x <= w - 1 && y <= h - 1)) {
+      ++out;
+      x = std::isfinite(x) ? std::clamp(x, 0.0, w - 1.0) : 0.0;
+      y = std::isfinite(y) ? std::clamp(y, 0.0, h - 1.0) : 0.0;
+    }
+    const int x0 = std::min(static_cast<int>(x), w - 2 < 0 ? 0 : w - 2);
+    const int y0 = std::min(static_cast<int>(y), h - 2 < 0 ? 0 : h - 2);
+    const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    const float* r0 = grey.ptr<float>(y0);
+    const float* r1 = grey.ptr<float>(y1);
+    values[i] =
+        (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+  }
+  if (outside) *outside = out;
+  return values;
+}
+
+Eigen::VectorXf warpToFrame(const cv::Mat& grey, const TextureFrame& frame,
+                            const std::vector<Eigen::Vector2d>& image_vertices, int* outside) {
+  return sampleBilinear(grey, warpPositions(frame, image_vertices), outside);
+}
+
+cv::Mat textureToImage(const TextureFrame& frame, const Eigen::VectorXf& texture,
+                       float background) {
+  if (texture.size() != frame.pixelCount()) throw Error("texture size does not match the frame");
+  cv::Mat img(frame.height, frame.width, CV_32F, cv::Scalar(background));
+  for (int i = 0; i < frame.pixelCount(); ++i)
+    img.at<float>(frame.pixels[i].y(), frame.pixels[i].x()) = texture[i];
+  return img;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,64 @@
+#include "common/texture_frame.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+
+namespace aam25d {
+namespace {
+
+// Two triangles tiling the square (2,2)-(12,2)-(12,8)-(2,8).
+TextureFrame squareFrame() {
+  return makeTextureFrame({{2, 2}, {12, 2}, {12, 8}, {2, 8}}, {{0, 1, 2}, {0, 2, 3}}, 16, 11);
+}
+
+TEST(TextureFrame, CoversEveryPixelCentreOnce) {
+  const TextureFrame f = squareFrame();
+  EXPECT_EQ(f.pixelCount(), 11 * 7);  // x 2..12, y 2..8 inclusive
+  for (int i = 0; i < f.pixelCount(); ++i)
+    EXPECT_EQ(f.indexAt(f.pixels[i].x(), f.pixels[i].y()), i);
+  EXPECT_EQ(f.indexAt(0, 0), -1);
+  EXPECT_EQ(f.indexAt(13, 5), -1);
+}
+
+TEST(TextureFrame, BarycentricWeightsReproduceThePixel) {
+  const TextureFrame f = squareFrame();
+  for (int i = 0; i < f.pixelCount(); ++i) {
+    const Eigen::Vector3i& t = f.triangles[f.pixel_triangle[i]];
+    const Eigen::Vector2d p = f.weights(0, i) * f.vertices[t[0]] +
+                              f.weights(1, i) * f.vertices[t[1]] +
+                              f.weights(2, i) * f.vertices[t[2]];
+    EXPECT_LT((p - f.pixels[i].cast<double>()).norm(), 1e-12);
+    EXPECT_NEAR(f.weights.col(i).sum(), 1.0, 1e-12);
+    EXPECT_GE(f.weights.col(i).minCoeff(), -1e-9);
+  }
+}
+
+TEST(TextureFrame, VertexImagesAreTheWeights) {
+  // dW/dx_k (figure 7): 1 at vertex k, falling to 0 at the opposite edges; the images of all
+  // vertices sum to 1 at every pixel.
+  const TextureFrame f = squareFrame();
+  std::vector<double> sum(f.pixelCount(), 0.0);
+  for (size_t k = 0; k < f.vertex_pixels.size(); ++k)
+    for (const auto& [pixel, w] : f.vertex_pixels[k]) sum[pixel] += w;
+  for (double s : sum) EXPECT_NEAR(s, 1.0, 1e-12);
+  double at_vertex = 0;
+  for (const auto& [pixel, w] : f.vertex_pixels[1])
+    if (f.pixels[pixel] == Eigen::Vector2i(12, 2)) at_vertex = w;
+  EXPECT_NEAR(at_vertex, 1.0, 1e-12);
+}
+
+TEST(TextureFrame, LayoutHitsTheRequestedSize) {
+  const std::vector<Eigen::Vector2d> cam = {{400, 300}, {600, 300}, {600, 550}, {400, 550}};
+  const std::vector<Eigen::Vector3i> tris = {{0, 1, 2}, {0, 2, 3}};
+  const BaseMeshGeometry g = layoutBaseMesh(cam, tris, 0, 20000);
+  EXPECT_NEAR(static_cast<double>(g.pixels.size()), 20000.0, 0.03 * 20000);
+  const BaseMeshGeometry w = layoutBaseMesh(cam, tris, 101);
+  EXPECT_EQ(w.width, 101);
+  for (size_t i = 0; i < cam.size(); ++i)
+    EXPECT_LT((w.vertices[i] - (w.scale * cam[i] + w.offset)).norm(), 1e-12);
+  EXPECT_THROW(layoutBaseMesh(cam, tris, 3), Error);
+}
+
+}  // namespace
+}  // namespace aam25d
