@@ -36,3 +36,8 @@ if(AAM25D_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+option(AAM25D_BUILD_BENCHMARKS "Build benchmarks" ON)
+if(AAM25D_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

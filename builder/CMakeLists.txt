@@ -1,12 +1,19 @@
 add_library(aam25d_builder
+  appearance_builder.cpp
   base_mesh.cpp
   base_pose.cpp
   contour_landmarks.cpp
   gpa.cpp
   model_comparison.cpp
+  model_pictures.cpp
+  monocular_textures.cpp
+  multiview_reconstruction.cpp
+  pdm_landmark_fit.cpp
   shape_model_builder.cpp
   shape_pca.cpp
   stereo_shapes.cpp
+  training_textures.cpp
+  texture_pca.cpp
 )
 target_link_libraries(aam25d_builder PUBLIC aam25d_common aam25d_calib aam25d_datasets CGAL::CGAL)
 

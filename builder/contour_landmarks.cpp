@@ -10,6 +10,8 @@ std::vector<bool> contourLandmarks(const std::string& scheme, int count) {
   std::vector<bool> contour(count, false);
   if (scheme == "ibug68" && count == 68)
     for (int i = 0; i <= 16; ++i) contour[i] = true;
+  if (scheme == "imm58" && count == 58)  // IMM: the jaw line, points 1-13
+    for (int i = 0; i <= 12; ++i) contour[i] = true;
   return contour;
 }
 

@@ -171,6 +171,8 @@ StereoShapeReport triangulateSessions(const Rig& rig,
       frames.push_back(triangulateFrame(rig, views, present, name,
                                         contourLandmarks(report.scheme, report.landmark_count),
                                         options));
+      for (size_t c = 0; c < rig.size(); ++c)
+        frames.back().images.push_back(present[c] ? g.images[c] : std::string());
     }
   }
   if (frames.empty())

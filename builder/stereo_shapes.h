@@ -27,6 +27,7 @@ struct StereoShapeOptions {
 
 struct TriangulatedFrame {
   std::string name;                  // first image of the frame, for messages
+  std::vector<std::string> images;   // per camera, "" where the camera has no annotated view
   Points3 points;                    // camera-1 frame, mm
   std::vector<double> point_rms_px;  // per landmark, over the observations used
   std::vector<int> point_views;      // observations used per landmark

@@ -8,6 +8,7 @@ add_library(aam25d_common
   crc32.cpp
   model_file.cpp
   pdm.cpp
+  progress.cpp
   record_file.cpp
   texture_frame.cpp
   warp.cpp

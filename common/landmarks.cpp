@@ -20,6 +20,10 @@ namespace aam25d {
 std::vector<std::vector<int>> eyeLandmarkGroups(const std::string& scheme, size_t count) {
   if (scheme == "ibug68" && count == 68)
     return {{36, 37, 38, 39, 40, 41}, {42, 43, 44, 45, 46, 47}};
+  // IMM 58 (checked on drawn .dat files): 8-point outlines, the face's right eye (image left of
+  // a frontal view) first, as for ibug68.
+  if (scheme == "imm58" && count == 58)
+    return {{21, 22, 23, 24, 25, 26, 27, 28}, {13, 14, 15, 16, 17, 18, 19, 20}};
   return {};
 }
 

@@ -5,28 +5,52 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "builder/appearance_builder.h"
+#include "builder/monocular_textures.h"
+#include "builder/multiview_reconstruction.h"
 #include "builder/shape_model_builder.h"
 #include "builder/stereo_shapes.h"
 #include "calib/calibration_io.h"
 #include "common/atomic_file.h"
 #include "common/cli.h"
+#include "common/eigen_json.h"
 #include "common/error.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
+#include "datasets/image_folder.h"
 
 namespace {
 
 using namespace aam25d;
 
-const char* const kUsage =
-    R"(usage: aam25d-build --stereo DIR DIR [DIR...] [--stereo ...] --calib RIG.yml -o MODEL
+const char* const kUsage = R"(usage:
+  aam25d-build --stereo DIR DIR [DIR...] [--stereo ...] --calib RIG.yml -o MODEL [options]
+  aam25d-build --multiview DIR [--views 1,3,4,5] [--focal PX] [--ipd MM] -o MODEL [options]
+sources of 3D shapes:
   --stereo DIRS      one folder per rig camera (calibration order), images with landmark files
                      (.pts/.json/.dat/.asf, same stem) beside them; repeat per capture session
   --calib FILE       rig calibration written by aam25d-calib
+  --multiview DIR    a monocular set with several views per person (the IMM layout NN-K?.jpg):
+                     views of one person are one rigid face under unknown poses, reconstructed
+                     by bundle adjustment with a shared focal length
+  --views LIST       the view numbers that show the neutral face (default 1,3,4,5)
+  --focal PX         the known focal length (default: estimated)
+  --ipd MM           metric scale prior: mean inter-pupillary distance (default 63)
+options:
   -o FILE            model file to write (written to a temporary file, then renamed)
+  --monocular DIR    more annotated images taken with the model's camera: the 3D PDM is fitted
+                     to their landmarks and their textures join the appearance model (repeatable;
+                     a --multiview folder is always used whole)
+  --fits FILE        write the monocular fits (p, pose, RMS per image) as JSON: the ground truth
+                     of the fitting experiments
   --variance F       shape variance fraction to keep (default 0.95)
   --max-modes N      at most N shape modes
+  --mesh-width PX    texture frame width (default: the mesh holds about 25,000 pixels)
+  --texture-variance F  appearance variance fraction to keep (default 0.95)
+  --max-texture-modes N at most N appearance modes
+  --shape-only       skip the appearance model
   --partial-frames   keep frames seen by at least two cameras when folders hold different frames
   --report FILE      also write the triangulation and model statistics as JSON
   --robust-scale PX  Cauchy loss scale of the triangulation with 3+ views (default 0: least
@@ -35,55 +59,117 @@ const char* const kUsage =
                      view by more than F times the frame's RMS on the fixed landmarks (default 3)
 )";
 
-int run(int argc, char** argv) {
-  ArgList args(argc, argv);
+struct Options {
   std::vector<std::vector<std::string>> sessions;
-  std::string calib_path, out_path, report_path;
+  std::string calib_path, multiview_dir, out_path, report_path, fits_path;
+  std::vector<int> views = {1, 3, 4, 5};
+  std::vector<std::string> monocular_dirs;
+  MultiviewOptions multiview;
   ShapePcaOptions pca;
   StereoShapeOptions stereo;
+  AppearanceOptions appearance;
+  PdmFitOptions fit;
+  bool shape_only = false;
+};
+
+std::vector<int> parseViews(const std::string& text) {
+  std::vector<int> views;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    try {
+      size_t used = 0;
+      const int v = std::stoi(item, &used);
+      if (used != item.size() || v < 1) throw std::invalid_argument(item);
+      views.push_back(v);
+    } catch (const std::exception&) {
+      throw UsageError("--views expects view numbers like 1,3,4,5 (got '" + text + "')");
+    }
+  }
+  if (views.size() < 2) throw UsageError("--views needs at least two views");
+  return views;
+}
+
+Options parse(int argc, char** argv) {
+  ArgList args(argc, argv);
+  Options o;
   while (!args.empty()) {
     const std::string a = args.next();
     if (a == "--stereo")
-      sessions.push_back(args.values(a, 2));
+      o.sessions.push_back(args.values(a, 2));
     else if (a == "--calib")
-      calib_path = args.value(a);
+      o.calib_path = args.value(a);
+    else if (a == "--multiview")
+      o.multiview_dir = args.value(a);
+    else if (a == "--views")
+      o.views = parseViews(args.value(a));
+    else if (a == "--focal")
+      o.multiview.focal_px = args.number(a);
+    else if (a == "--ipd")
+      o.multiview.inter_pupillary_mm = args.number(a);
+    else if (a == "--monocular")
+      o.monocular_dirs.push_back(args.value(a));
+    else if (a == "--fits")
+      o.fits_path = args.value(a);
     else if (a == "-o" || a == "--output")
-      out_path = args.value(a);
+      o.out_path = args.value(a);
     else if (a == "--variance")
-      pca.variance_fraction = args.number(a);
+      o.pca.variance_fraction = args.number(a);
     else if (a == "--max-modes")
-      pca.max_modes = args.integer(a);
+      o.pca.max_modes = args.integer(a);
     else if (a == "--partial-frames")
-      stereo.allow_partial_frames = true;
+      o.stereo.allow_partial_frames = true;
     else if (a == "--report")
-      report_path = args.value(a);
+      o.report_path = args.value(a);
+    else if (a == "--mesh-width")
+      o.appearance.mesh_width = args.integer(a);
+    else if (a == "--texture-variance")
+      o.appearance.pca.variance_fraction = args.number(a);
+    else if (a == "--max-texture-modes")
+      o.appearance.pca.max_modes = args.integer(a);
+    else if (a == "--shape-only")
+      o.shape_only = true;
     else if (a == "--robust-scale")
-      stereo.triangulation.robust_scale_px = args.number(a);
+      o.stereo.triangulation.robust_scale_px = args.number(a);
     else if (a == "--slide-factor")
-      stereo.contour_slide_factor = args.number(a);
+      o.stereo.contour_slide_factor = args.number(a);
     else if (a == "-h" || a == "--help") {
       std::cout << kUsage;
-      return 0;
+      std::exit(0);
     } else
       throw UsageError("unknown argument '" + a + "'");
   }
-  if (sessions.empty()) throw UsageError("give at least one --stereo session");
-  if (calib_path.empty()) throw UsageError("--calib is required");
-  if (out_path.empty()) throw UsageError("-o is required");
-  if (!(pca.variance_fraction > 0 && pca.variance_fraction <= 1))
+  if (o.sessions.empty() == o.multiview_dir.empty())
+    throw UsageError("give --stereo sessions or one --multiview folder");
+  if (!o.sessions.empty() && o.calib_path.empty()) throw UsageError("--stereo needs --calib");
+  if (o.out_path.empty()) throw UsageError("-o is required");
+  if (!(o.pca.variance_fraction > 0 && o.pca.variance_fraction <= 1))
     throw UsageError("--variance must lie in (0, 1]");
+  if (!(o.appearance.pca.variance_fraction > 0 && o.appearance.pca.variance_fraction <= 1))
+    throw UsageError("--texture-variance must lie in (0, 1]");
+  if (o.multiview.focal_px && !(*o.multiview.focal_px > 0)) throw UsageError("--focal must be > 0");
+  if (!(o.multiview.inter_pupillary_mm > 0)) throw UsageError("--ipd must be > 0");
+  return o;
+}
 
-  const Rig rig = readRig(calib_path);
-  StereoShapeReport tri = triangulateSessions(rig, sessions, stereo);
+// What a source of 3D shapes hands to the rest of the build.
+struct ShapeSource {
+  ShapeModelBuild build;
+  std::vector<TextureSample> samples;  // textures that come with the source (stereo views)
+  std::vector<std::string> warnings;
+  nlohmann::json report;
+};
+
+ShapeSource fromStereo(const Options& o) {
+  const Rig rig = readRig(o.calib_path);
+  StereoShapeReport tri = triangulateSessions(rig, o.sessions, o.stereo);
   for (const std::string& w : tri.warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
   if (tri.kept.size() < 2)
     throw Error("only " + std::to_string(tri.kept.size()) +
                 " frame(s) triangulated: a shape model needs at least two");
-
   std::vector<Points3> shapes;
   for (const TriangulatedFrame& f : tri.kept) shapes.push_back(f.points);
-  ShapeModelBuild build = buildShapeModel(shapes, rig.cameras[0], tri.scheme, pca);
-  const Model& model = build.model;
+  ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca), {}, tri.warnings, {}};
+  if (!o.shape_only) src.samples = stereoTextureSamples(rig, tri.kept);
 
   const std::vector<bool> all(tri.landmark_count, true);
   const std::vector<bool> contour = contourLandmarks(tri.scheme, tri.landmark_count);
@@ -111,7 +197,6 @@ int run(int argc, char** argv) {
   for (int i = 0; i < tri.landmark_count; ++i) worst[i] = i;
   std::sort(worst.begin(), worst.end(),
             [&](int a, int b) { return landmark_rms[a] > landmark_rms[b]; });
-  const double ipd = interPupillaryDistance(model);
 
   std::printf("frames: %zu triangulated, %zu dropped\n", tri.kept.size(), tri.dropped.size());
   for (const TriangulatedFrame& f : tri.kept)
@@ -127,45 +212,136 @@ int run(int argc, char** argv) {
   for (int k = 0; k < std::min(5, tri.landmark_count); ++k)
     std::printf(" %d:%.2f", worst[k] + 1, landmark_rms[worst[k]]);
   std::printf("\n");
+
+  nlohmann::json frames = nlohmann::json::array();
+  for (const TriangulatedFrame& f : tri.kept)
+    frames.push_back({{"name", f.name},
+                      {"views", f.views},
+                      {"rms_px", f.rms_px},
+                      {"reference_camera", f.reference_camera + 1},
+                      {"slid_observations", f.slid_observations},
+                      {"landmark_rms_px", f.point_rms_px},
+                      {"landmark_view_errors_px", f.view_errors_px}});
+  nlohmann::json dropped = nlohmann::json::array();
+  for (const TriangulatedFrame& f : tri.dropped)
+    dropped.push_back({{"name", f.name}, {"rms_px", f.rms_px}});
+  src.report = {{"frames", frames},
+                {"dropped", dropped},
+                {"rms_all_px", rms_all},
+                {"rms_inner_px", rms_inner},
+                {"rms_contour_px", rms_contour},
+                {"rms_all_observations_px", raw_all},
+                {"rms_contour_all_observations_px", raw_contour},
+                {"slid_observations", slid},
+                {"observations", observations},
+                {"landmark_rms_px", landmark_rms}};
+  return src;
+}
+
+ShapeSource fromMultiview(const Options& o) {
+  const std::vector<MultiviewSubject> subjects = collectMultiviewSubjects(o.multiview_dir, o.views);
+  MultiviewOptions mv = o.multiview;
+  const int count = static_cast<int>(subjects.at(0).views.at(0).size());
+  mv.scheme =
+      subjects[0].views[0].scheme.empty() ? schemeForCount(count) : subjects[0].views[0].scheme;
+  const MultiviewResult r = reconstructMultiview(subjects, mv);
+  std::vector<double> sorted = r.subject_rms_px;
+  std::sort(sorted.begin(), sorted.end());
+  std::printf(
+      "multiview: %zu persons x %zu views, focal %.1f px%s, reprojection RMS %.2f px "
+      "(per person median %.2f, max %.2f)\n",
+      subjects.size(), o.views.size(), r.focal_px, o.multiview.focal_px ? " (given)" : "", r.rms_px,
+      sorted[sorted.size() / 2], sorted.back());
+  ShapeSource src{buildShapeModel(r.shapes, r.camera, mv.scheme, o.pca), {}, {}, {}};
+  nlohmann::json persons = nlohmann::json::array();
+  for (size_t i = 0; i < subjects.size(); ++i)
+    persons.push_back({{"name", subjects[i].name}, {"rms_px", r.subject_rms_px[i]}});
+  src.report = {{"focal_px", r.focal_px},
+                {"rms_px", r.rms_px},
+                {"persons", persons},
+                {"mean_ipd_mm", r.mean_ipd_mm}};
+  return src;
+}
+
+nlohmann::json fitsJson(const std::vector<MonocularFit>& fits) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const MonocularFit& f : fits)
+    out.push_back({{"image", f.image},
+                   {"landmarks", f.landmarks},
+                   {"p", vectorToJson(f.fit.p)},
+                   {"R", matrixToJson(f.fit.pose.R)},
+                   {"t", vectorToJson(f.fit.pose.t)},
+                   {"rms_px", f.fit.rms_px},
+                   {"converged", f.fit.converged}});
+  return out;
+}
+
+int run(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  ShapeSource src = o.sessions.empty() ? fromMultiview(o) : fromStereo(o);
+  Model& model = src.build.model;
+
+  // Monocular images: the PDM fitted to their landmarks gives their mesh (and ground truth).
+  std::vector<std::string> monocular = o.monocular_dirs;
+  if (!o.multiview_dir.empty()) monocular.insert(monocular.begin(), o.multiview_dir);
+  std::vector<MonocularFit> fits;
+  for (const std::string& dir : monocular) {
+    std::vector<std::string> warnings;
+    const std::vector<MonocularFit> f =
+        fitMonocularImages(model, listImages(dir), o.fit, &warnings);
+    for (const std::string& w : warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
+    src.warnings.insert(src.warnings.end(), warnings.begin(), warnings.end());
+    fits.insert(fits.end(), f.begin(), f.end());
+  }
+  if (!fits.empty()) {
+    std::vector<double> rms;
+    for (const MonocularFit& f : fits) rms.push_back(f.fit.rms_px);
+    std::sort(rms.begin(), rms.end());
+    std::printf("monocular fits: %zu images, landmark RMS median %.2f px, max %.2f px\n",
+                fits.size(), rms[rms.size() / 2], rms.back());
+    if (!o.shape_only) {
+      const std::vector<TextureSample> more = monocularTextureSamples(model, fits);
+      src.samples.insert(src.samples.end(), more.begin(), more.end());
+    }
+  }
+
+  AppearanceReport texture_report;
+  if (!o.shape_only) texture_report = addAppearance(model, src.samples, o.appearance);
+
+  const double ipd = interPupillaryDistance(model);
   std::printf("shape model: %d landmarks (%s), %d modes keep %.1f %% of the variance\n",
               model.landmark_count, model.landmark_scheme.c_str(), model.pdm.modeCount(),
               100 * model.shape_variance_kept);
   if (std::isfinite(ipd)) std::printf("mean shape inter-pupillary distance: %.1f mm\n", ipd);
   std::printf("base pose t0 = (%.1f, %.1f, %.1f) mm; %zu triangles\n", model.base_pose.t.x(),
               model.base_pose.t.y(), model.base_pose.t.z(), model.triangles.size());
+  if (!o.shape_only) {
+    std::printf(
+        "appearance: %d textures, %d modes keep %.1f %% of the variance; %zu pixels in a %dx%d "
+        "frame\n",
+        texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
+        model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+    if (texture_report.outside_samples > 0)
+      std::printf("  %d textures reach beyond their image (border pixels repeated)\n",
+                  texture_report.outside_samples);
+  }
+  saveModel(model, o.out_path);
+  std::printf("wrote %s\n", o.out_path.c_str());
 
-  saveModel(model, out_path);
-  std::printf("wrote %s\n", out_path.c_str());
-
-  if (!report_path.empty()) {
-    nlohmann::json frames = nlohmann::json::array();
-    for (const TriangulatedFrame& f : tri.kept)
-      frames.push_back({{"name", f.name},
-                        {"views", f.views},
-                        {"rms_px", f.rms_px},
-                        {"reference_camera", f.reference_camera + 1},
-                        {"slid_observations", f.slid_observations},
-                        {"landmark_rms_px", f.point_rms_px},
-                        {"landmark_view_errors_px", f.view_errors_px}});
-    nlohmann::json dropped = nlohmann::json::array();
-    for (const TriangulatedFrame& f : tri.dropped)
-      dropped.push_back({{"name", f.name}, {"rms_px", f.rms_px}});
-    nlohmann::json report = {
-        {"frames", frames},
-        {"dropped", dropped},
-        {"rms_all_px", rms_all},
-        {"rms_inner_px", rms_inner},
-        {"rms_contour_px", rms_contour},
-        {"rms_all_observations_px", raw_all},
-        {"rms_contour_all_observations_px", raw_contour},
-        {"slid_observations", slid},
-        {"observations", observations},
-        {"landmark_rms_px", landmark_rms},
-        {"inter_pupillary_mm", std::isfinite(ipd) ? nlohmann::json(ipd) : nlohmann::json()},
-        {"shape_modes", model.pdm.modeCount()},
-        {"shape_variance_kept", model.shape_variance_kept},
-        {"warnings", tri.warnings}};
-    writeFileAtomically(report_path, [&](std::ostream& o) { o << report.dump(2) << "\n"; });
+  if (!o.fits_path.empty())
+    writeFileAtomically(o.fits_path,
+                        [&](std::ostream& out) { out << fitsJson(fits).dump(1) << "\n"; });
+  if (!o.report_path.empty()) {
+    nlohmann::json report = src.report;
+    report["inter_pupillary_mm"] = std::isfinite(ipd) ? nlohmann::json(ipd) : nlohmann::json();
+    report["shape_modes"] = model.pdm.modeCount();
+    report["shape_variance_kept"] = model.shape_variance_kept;
+    report["appearance_modes"] = model.appearance.modeCount();
+    report["appearance_variance_kept"] = model.appearance.variance_kept;
+    report["pixels"] = model.base_mesh.pixels.size();
+    report["monocular_fits"] = fits.size();
+    report["warnings"] = src.warnings;
+    writeFileAtomically(o.report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "builder/model_pictures.h"
 #include "common/cli.h"
 #include "common/eigen_json.h"
 #include "common/model_file.h"
@@ -14,7 +15,11 @@ namespace {
 using namespace aam25d;
 using Json = nlohmann::json;
 
-const char* const kUsage = "usage: aam25d-inspect MODEL [--json]\n";
+const char* const kUsage =
+    "usage: aam25d-inspect MODEL [--json] [--pictures DIR]\n"
+    "  --json          machine-readable summary\n"
+    "  --pictures DIR  write shape_modes.png (figure 2 of the paper), mean_appearance.png,\n"
+    "                  appearance_mode_K.png and the mean 3D mesh as mean_shape.obj / .ply\n";
 
 Json summaryJson(const Model& m) {
   const Points3 s0 = shapeToPoints(m.pdm.s0);
@@ -86,10 +91,13 @@ int run(int argc, char** argv) {
   ArgList args(argc, argv);
   std::string path;
   bool json = false;
+  std::string pictures;
   while (!args.empty()) {
     const std::string a = args.next();
     if (a == "--json")
       json = true;
+    else if (a == "--pictures")
+      pictures = args.value(a);
     else if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       return 0;
@@ -106,6 +114,9 @@ int run(int argc, char** argv) {
     std::cout << summaryJson(model).dump(2) << "\n";
   else
     printSummary(path, model);
+  if (!pictures.empty())
+    for (const std::string& f : writeModelPictures(model, pictures))
+      std::cerr << "wrote " << f << "\n";
   return 0;
 }
 

@@ -55,7 +55,9 @@ TEST(ContourLandmarks, IbugJawLineIsTheContour) {
   const std::vector<bool> c = contourLandmarks("ibug68", 68);
   EXPECT_EQ(std::count(c.begin(), c.end(), true), 17);
   EXPECT_TRUE(c[0] && c[16] && !c[17]);
-  const std::vector<bool> none = contourLandmarks("imm58", 58);
+  const std::vector<bool> imm = contourLandmarks("imm58", 58);
+  EXPECT_EQ(std::count(imm.begin(), imm.end(), true), 13);
+  const std::vector<bool> none = contourLandmarks("custom5", 5);
   EXPECT_EQ(std::count(none.begin(), none.end(), true), 0);
 }
 
@@ -79,7 +81,7 @@ TEST(ContourLandmarks, SlidViewIsNotUsed) {
   EXPECT_EQ(ct.slid, 1);
   EXPECT_FALSE(ct.used[2]);
   EXPECT_TRUE(ct.used[0] && ct.used[1]);
-  EXPECT_LT((ct.point.X - X).norm(), 1e-6);                      // from the two agreeing views
+  EXPECT_LT((ct.point.X - X).norm(), 1e-6);            // from the two agreeing views
   EXPECT_GT((all.X - X).norm(), 1.0);                  // while the all-view point is pulled away
   EXPECT_NEAR(ct.point.view_errors_px[2], 25.0, 1.0);  // still reported
 }

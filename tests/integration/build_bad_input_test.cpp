@@ -44,7 +44,10 @@ class BuildBadInput : public ::testing::Test {
   // Frame `frame` of a small non-planar 3D point set, projected exactly into camera `cam`.
   void writeFrame(int cam, int frame, int points) {
     const std::string stem = dir_ + "/" + kCams[cam] + "/img_" + std::to_string(frame);
-    cv::imwrite(stem + ".png", cv::Mat(240, 320, CV_8UC1, cv::Scalar(128)));
+    // Textured, so that the appearance model has something to model.
+    cv::Mat image(240, 320, CV_8UC1);
+    cv::randu(image, cv::Scalar(0), cv::Scalar(255));
+    cv::imwrite(stem + ".png", image);
     Landmarks2D lm;
     for (int i = 0; i < points; ++i) {
       const Eigen::Vector3d X(60 + 12 * i, -20 + 25 * (i % 2) + frame, 600 + 15 * (i % 3));

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "common/model_file.h"
 #include "test_data.h"
@@ -58,6 +59,24 @@ TEST_F(InspectTool, JsonSummaryHasTheDocumentedKeys) {
   EXPECT_EQ(j["mean_shape_mm"][1], nlohmann::json({30.0, 0.0, 0.0}));
   EXPECT_EQ(j["camera"]["image_size"], nlohmann::json({640, 480}));
   EXPECT_EQ(j["base_pose"]["t"][2], 500.0);
+}
+
+TEST_F(InspectTool, PicturesOfAShapeModel) {
+  std::string out;
+  ASSERT_EQ(inspect("'" + path_ + "' --pictures '" + dir_ + "/pics'", &out), 0) << out;
+  const cv::Mat modes = cv::imread(dir_ + "/pics/shape_modes.png");
+  EXPECT_EQ(modes.cols, 3 * 240);  // -3 sd, mean, +3 sd
+  EXPECT_EQ(modes.rows, 240);      // one mode
+  std::ifstream obj(dir_ + "/pics/mean_shape.obj");
+  int vertices = 0, faces = 0;
+  for (std::string line; std::getline(obj, line);) {
+    vertices += line.rfind("v ", 0) == 0;
+    faces += line.rfind("f ", 0) == 0;
+  }
+  EXPECT_EQ(vertices, 3);
+  EXPECT_EQ(faces, 1);
+  EXPECT_TRUE(fs::exists(dir_ + "/pics/mean_shape.ply"));
+  EXPECT_FALSE(fs::exists(dir_ + "/pics/mean_appearance.png"));  // shape-only model
 }
 
 TEST_F(InspectTool, TruncatedModelIsRefusedByName) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "common/model_file.h"
 #include "common/pdm.h"
@@ -73,9 +74,31 @@ TEST(UtwenteBuild, MetricModelFromRealCaptures) {
   EXPECT_EQ(m.landmark_count, 68);
   EXPECT_EQ(m.camera.width, 1024);
   EXPECT_NEAR(interPupillaryDistance(m), ipd, 1e-9);
+  // The appearance model: one texture per annotated view, about 25,000 pixels, and the modes
+  // with the gain/offset images form an orthonormal set.
+  EXPECT_EQ(m.appearance.training_textures,
+            41);  // 3 x 5 frames x 3 views, less subject1's 4 middle
+  EXPECT_NEAR(static_cast<double>(m.base_mesh.pixels.size()), 25000.0, 1250.0);
+  ASSERT_GT(m.appearance.modeCount(), 0);
+  Eigen::MatrixXd A(m.appearance.modes.rows(), m.appearance.modeCount() + 2);
+  A << m.appearance.modes, m.appearance.gain_offset;
+  EXPECT_LT(
+      (A.transpose() * A - Eigen::MatrixXd::Identity(A.cols(), A.cols())).cwiseAbs().maxCoeff(),
+      1e-6);
+  EXPECT_GT(m.appearance.mean.mean(), 30.0);  // a lit face, not an empty warp
+  EXPECT_LT(m.appearance.mean.mean(), 220.0);
   // The faces sit about half a metre from the left camera.
   EXPECT_GT(m.base_pose.t.z(), 350.0);
   EXPECT_LT(m.base_pose.t.z(), 700.0);
+  // The pictures a person looks at: figure 2's mode panels and the mean appearance.
+  ASSERT_EQ(runCommand(q(toolPath("aam25d-inspect")) + " " + q(dir + "/face.aam25d") +
+                           " --pictures " + q(dir + "/pics"),
+                       &out),
+            0)
+      << out;
+  const cv::Mat mean_texture = cv::imread(dir + "/pics/mean_appearance.png", cv::IMREAD_GRAYSCALE);
+  EXPECT_EQ(mean_texture.cols, 2 * m.base_mesh.width);
+  EXPECT_TRUE(fs::exists(dir + "/pics/appearance_mode_1.png"));
   fs::remove_all(dir);
 }
 

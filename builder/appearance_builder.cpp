@@ -1,0 +1,37 @@
+#include "builder/appearance_builder.h"
+
+#include <memory>
+
+#include "common/error.h"
+#include "common/pdm.h"
+#include "common/progress.h"
+#include "common/texture_frame.h"
+
+namespace aam25d {
+
+AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
+                               const AppearanceOptions& options) {
+  if (samples.size() < 2) throw Error("an appearance model needs at least two training images");
+  const std::vector<Eigen::Vector2d> s0p =
+      projectPoints(model.camera, model.base_pose, shapeToPoints(model.pdm.s0));
+  model.base_mesh = layoutBaseMesh(s0p, model.triangles, options.mesh_width, options.target_pixels);
+  const TextureFrame frame = textureFrameOf(model);
+  WarpedTextureSource source(frame, std::move(samples));
+
+  TexturePcaOptions pca = options.pca;
+  std::unique_ptr<ProgressLine> line;
+  std::string stage;
+  pca.progress = [&](const std::string& s, int done, int total) {
+    if (s != stage) {
+      if (line) line->finish();
+      stage = s;
+      line = std::make_unique<ProgressLine>(s);
+    }
+    line->update(done, total);
+  };
+  model.appearance = textureModel(source, pca);
+  if (line) line->finish();
+  return {source.count(), source.outsideSamples()};
+}
+
+}  // namespace aam25d

@@ -1,0 +1,44 @@
+#pragma once
+// Fits the metric 3D PDM to one image's 2D landmarks: shape p and 6-DOF pose (PDM frame ->
+// camera) such that the perspective projection (distortion included) of s0 + Phi p meets the
+// landmarks. The result is the ground truth that the fitting experiments perturb (eqs. 48-49), so
+// the solve is run to tight tolerances.
+//
+// Cost minimised (x_i the landmarks, w_i the per-landmark weights, sigma_j^2 the mode variances):
+//   sum_i w_i ||project(camera, R(w) (s0_i + Phi_i p) + t) - x_i||^2
+//     + prior_weight * sum_j p_j^2 / sigma_j^2
+// This is the MAP estimate for landmarks with i.i.d. Gaussian noise of variance prior_weight
+// (px^2) per coordinate under the PDM's Gaussian shape prior: prior_weight = 4 means "landmarks
+// are good to about 2 px"; 0 gives the plain least-squares fit.
+#include <Eigen/Core>
+
+#include "common/camera.h"
+#include "common/landmarks.h"
+#include "common/model.h"
+
+namespace aam25d {
+
+struct PdmFitOptions {
+  double prior_weight = 4.0;  // landmark noise variance, px^2 (see above); 0: no shape prior
+  // Per-landmark weights w_i >= 0 (e.g. 0 for a missing point, < 1 for a sliding contour point);
+  // empty: all 1.
+  Eigen::VectorXd landmark_weights;
+  // > 0: Huber loss of this scale (px) on each landmark's residual, against gross outliers.
+  double robust_scale_px = 0;
+  int max_iterations = 200;
+};
+
+struct PdmFit {
+  Eigen::VectorXd p;    // shape parameters, one per mode
+  RigidTransform pose;  // PDM frame -> camera frame
+  double rms_px = 0;    // reprojection RMS (point distance) over the landmarks with w_i > 0
+  int iterations = 0;   // Ceres iterations of the final solve
+  bool converged = false;
+};
+
+// Throws Error naming landmarks.source when the landmark count differs from the PDM's vertex
+// count, when the weights are malformed, or when the pose cannot be initialised.
+PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Landmarks2D& landmarks,
+                         const PdmFitOptions& options = {});
+
+}  // namespace aam25d

@@ -1,0 +1,74 @@
+#pragma once
+// Low-memory PCA of the warped training textures (paper section 2.3, eq. 10) and the gain/offset
+// images A_{m+1} = A0, A_{m+2} = 1 orthonormalised against the eigen-images.
+//
+// Method. The N textures (P pixels each) are never all in memory: they are read from a
+// TextureSource in blocks of `block_size` textures, in three passes.
+//   1. The mean A0, accumulated in double.
+//   2. The N x N Gram matrix G = X^T X of the centred textures X = [T_1 - A0, ..., T_N - A0],
+//      one block pair (i <= j) at a time with Eigen matrix products. Block i is held while blocks
+//      j > i are streamed, so a source is read about N * (N / block_size + 1) / 2 times in all.
+//   3. After the eigen-decomposition G v_i = lambda_i v_i (SelfAdjointEigenSolver) and the choice
+//      of m modes, the eigen-images A_i = X v_i / sqrt(lambda_i), accumulated block by block.
+// The eigenvalues of G are (N - 1) times those of the P x P covariance, so the mode variances are
+// lambda_i / (N - 1). The eigen-images are then re-orthonormalised in double (they drift from
+// orthonormality by the eigensolver's error times sqrt(lambda_1 / lambda_i)).
+//
+// Memory is O(N^2 + block_size * P + P * m) rather than O(N * P): 8 N^2 bytes for G during pass 2
+// plus two double blocks (16 block_size P bytes), and 16 N^2 bytes while G is eigen-decomposed
+// (G and its eigenvectors; the blocks are freed by then). At N = 8000 that peak is about 1 GiB.
+// Time is dominated by pass 2 (N^2 P multiply-adds) and by the O(N^3) eigen-decomposition.
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+
+#include "common/model.h"
+
+namespace aam25d {
+
+// The training textures, handed out one at a time (they come from image warping).
+class TextureSource {
+ public:
+  virtual ~TextureSource();
+  virtual int count() const = 0;   // N, the number of textures
+  virtual int pixels() const = 0;  // P, values per texture (the base mesh pixels)
+  // Writes texture i (0 <= i < count()) into *out, resized to pixels(). It may be called more than
+  // once for the same i and must give the same values every time.
+  virtual void texture(int i, Eigen::VectorXf* out) = 0;
+};
+
+// Textures held in memory, one per column (pixels x N): for tests and small builds.
+class MatrixTextureSource : public TextureSource {
+ public:
+  explicit MatrixTextureSource(Eigen::MatrixXf textures);
+  int count() const override;
+  int pixels() const override;
+  void texture(int i, Eigen::VectorXf* out) override;
+  const Eigen::MatrixXf& textures() const { return textures_; }
+
+ private:
+  Eigen::MatrixXf textures_;
+};
+
+struct TexturePcaOptions {
+  double variance_fraction = 0.95;  // keep the fewest modes that reach this fraction, in (0, 1]
+  int max_modes = -1;               // -1: no limit; 0 keeps only the mean and gain/offset
+  int block_size = 256;             // textures per block (memory: 16 * block_size * P bytes)
+  // Called as (stage, done, total) while the passes run; may be empty.
+  std::function<void(const std::string& stage, int done, int total)> progress;
+};
+
+// The appearance model of the source's textures. Modes whose eigenvalue is below 1e-9 of the
+// largest are numerically null (the Gram matrix squares the condition number) and never kept.
+// Each mode's sign makes its largest-magnitude component positive. Throws Error for fewer than
+// two textures, empty or wrongly sized textures, non-finite values, bad options, or a mean (or
+// constant image) that the modes already span.
+AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options = {});
+
+// The gain and offset images (pixels x 2): A0 and the constant image 1, each made orthogonal to
+// the orthonormal `modes` (pixels x m, m may be 0) and to each other by modified Gram-Schmidt
+// applied twice, then normalised. [modes, result] is orthonormal and spans A0 and 1. Throws Error
+// when sizes disagree or A0 (or 1) lies in the span of what precedes it.
+Eigen::MatrixXd orthonormalGainOffset(const Eigen::MatrixXd& modes, const Eigen::VectorXd& mean);
+
+}  // namespace aam25d

@@ -1,0 +1,54 @@
+#include "builder/training_textures.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.h"
+#include "common/pdm.h"
+#include "common/warp.h"
+
+namespace aam25d {
+
+std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
+                                                const std::vector<TriangulatedFrame>& frames) {
+  std::vector<TextureSample> samples;
+  for (const TriangulatedFrame& f : frames)
+    for (size_t c = 0; c < rig.size() && c < f.images.size(); ++c) {
+      if (f.images[c].empty()) continue;
+      samples.push_back({f.images[c], projectPoints(rig.cameras[c], rig.poses[c], f.points)});
+    }
+  return samples;
+}
+
+WarpedTextureSource::WarpedTextureSource(const TextureFrame& frame,
+                                         std::vector<TextureSample> samples)
+    : frame_(frame), samples_(std::move(samples)), cached_(samples_.size(), false) {
+  cache_ = std::tmpfile();
+  if (!cache_) throw Error("cannot create a temporary file for the warped textures");
+}
+
+WarpedTextureSource::~WarpedTextureSource() {
+  if (cache_) std::fclose(cache_);
+}
+
+void WarpedTextureSource::texture(int i, Eigen::VectorXf* out) {
+  const long bytes = static_cast<long>(pixels()) * static_cast<long>(sizeof(float));
+  out->resize(pixels());
+  if (cached_[i]) {
+    if (std::fseek(cache_, i * bytes, SEEK_SET) != 0 ||
+        std::fread(out->data(), 1, bytes, cache_) != static_cast<size_t>(bytes))
+      throw Error("cannot read back a warped texture from the temporary file");
+    return;
+  }
+  const TextureSample& s = samples_[i];
+  const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
+  if (image.empty()) throw Error(s.image, "cannot read the image (missing or corrupt)");
+  int outside = 0;
+  *out = warpToFrame(toGreyFloat(image), frame_, s.vertices, &outside);
+  if (outside > 0) ++outside_samples_;
+  if (std::fseek(cache_, i * bytes, SEEK_SET) != 0 ||
+      std::fwrite(out->data(), 1, bytes, cache_) != static_cast<size_t>(bytes))
+    throw Error("cannot write a warped texture to the temporary file (disk full?)");
+  cached_[i] = true;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,47 @@
+#pragma once
+// Training textures: training images backward-warped into the texture frame through the
+// projection of their 3D shapes, served one at a time to the low-memory texture PCA.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "builder/stereo_shapes.h"
+#include "builder/texture_pca.h"
+#include "calib/rig.h"
+#include "common/texture_frame.h"
+
+namespace aam25d {
+
+// One training texture: an image and where the mesh vertices lie in it.
+struct TextureSample {
+  std::string image;
+  std::vector<Eigen::Vector2d> vertices;  // image pixels of the mesh vertices
+};
+
+// Every view of every triangulated frame: the frame's 3D shape (camera 1) moved into camera c
+// and projected by it (distortion included).
+std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
+                                                const std::vector<TriangulatedFrame>& frames);
+
+// Warps each sample's image on first use and keeps the result in an unnamed temporary file, so
+// the PCA's later passes read floats back instead of decoding images again, and memory stays
+// at one texture. A sample whose mesh leaves the image is still used (border pixels repeat),
+// and counted in `outsideSamples()`.
+class WarpedTextureSource : public TextureSource {
+ public:
+  WarpedTextureSource(const TextureFrame& frame, std::vector<TextureSample> samples);
+  ~WarpedTextureSource() override;
+  int count() const override { return static_cast<int>(samples_.size()); }
+  int pixels() const override { return frame_.pixelCount(); }
+  void texture(int i, Eigen::VectorXf* out) override;
+  int outsideSamples() const { return outside_samples_; }
+
+ private:
+  const TextureFrame& frame_;
+  std::vector<TextureSample> samples_;
+  std::vector<bool> cached_;
+  std::FILE* cache_ = nullptr;
+  int outside_samples_ = 0;
+};
+
+}  // namespace aam25d
