@@ -1,0 +1,65 @@
+// The IMM database through aam25d-build --multiview: a 58-point metric 3D PDM from the neutral
+// views (1, 3, 4, 5) by bundle adjustment, every image fitted, and the appearance model.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/model_file.h"
+#include "common/pdm.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+TEST(ImmBuild, MultiviewModelFromMonocularViews) {
+  const std::string data = test::sharedData("imm");
+  if (!fs::is_directory(data)) GTEST_SKIP() << "no real data at " << data;
+  const std::string dir = test::makeScratchDir("imm");
+  std::string out;
+  ASSERT_EQ(test::runCommand(q(test::toolPath("aam25d-build")) + " --multiview " + q(data) +
+                                 " --views 1,3,4,5 -o " + q(dir + "/imm.aam25d") + " --fits " +
+                                 q(dir + "/fits.json") + " --report " + q(dir + "/report.json"),
+                             &out),
+            0)
+      << out;
+  std::ifstream report_in(dir + "/report.json");
+  const nlohmann::json r = nlohmann::json::parse(report_in);
+  EXPECT_EQ(r["persons"].size(), 30u);
+  // The focal length is weakly determined by four views 30 degrees apart; a camcorder zoomed
+  // to frame a face at 640x480 lies in this range.
+  EXPECT_GT(r["focal_px"].get<double>(), 700.0);
+  EXPECT_LT(r["focal_px"].get<double>(), 4000.0);
+  EXPECT_LT(r["rms_px"].get<double>(), 5.5) << out;  // jaw contour included (it slides)
+  for (const auto& p : r["persons"]) EXPECT_LT(p["rms_px"].get<double>(), 10.0) << p;
+
+  const Model m = loadModel(dir + "/imm.aam25d");
+  EXPECT_EQ(m.landmark_scheme, "imm58");
+  EXPECT_EQ(m.landmark_count, 58);
+  EXPECT_EQ(m.training_shapes, 30);
+  EXPECT_NEAR(interPupillaryDistance(m), 63.0, 1.0);  // the metric scale prior
+  EXPECT_EQ(m.appearance.training_textures, 180);     // all six images of every person
+  EXPECT_GT(m.appearance.modeCount(), 5);
+
+  std::ifstream fits_in(dir + "/fits.json");
+  const nlohmann::json fits = nlohmann::json::parse(fits_in);
+  ASSERT_EQ(fits.size(), 180u);
+  std::vector<double> rms;
+  for (const auto& f : fits) {
+    EXPECT_TRUE(f["converged"].get<bool>()) << f["image"];
+    EXPECT_EQ(f["p"].size(), static_cast<size_t>(m.pdm.modeCount()));
+    rms.push_back(f["rms_px"].get<double>());
+  }
+  std::sort(rms.begin(), rms.end());
+  EXPECT_LT(rms[rms.size() / 2], 4.0);  // expressions (images 2, 6) included
+  EXPECT_LT(rms.back(), 12.0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace aam25d
