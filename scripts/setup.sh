@@ -9,7 +9,8 @@ PACKAGES=(cmake ninja-build g++ pkg-config
   libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
   libceres-dev libcgal-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libdlib-dev libdlib-data)
+  libdlib-dev libdlib-data
+  python3-numpy)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

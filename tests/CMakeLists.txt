@@ -17,7 +17,8 @@ function(aam25d_test_folder folder)
   target_compile_definitions(${target} PRIVATE
     AAM25D_DEFAULT_SHARED_DATA="${AAM25D_SHARED_DATA}"
     AAM25D_REPO_DATA="${AAM25D_DATA_DIR}"
-    AAM25D_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin")
+    AAM25D_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin"
+    AAM25D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 

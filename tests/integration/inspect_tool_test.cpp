@@ -79,6 +79,22 @@ TEST_F(InspectTool, PicturesOfAShapeModel) {
   EXPECT_FALSE(fs::exists(dir_ + "/pics/mean_appearance.png"));  // shape-only model
 }
 
+// docs/model-format.md promises a reader with numpy and the standard library only.
+TEST_F(InspectTool, PythonReaderFollowsTheDocumentedFormat) {
+  std::string out;
+  if (test::runCommand("/usr/bin/python3 -c 'import numpy'", &out) != 0)
+    GTEST_SKIP() << "no numpy for /usr/bin/python3 (scripts/setup.sh installs python3-numpy)";
+  ASSERT_EQ(test::runCommand("/usr/bin/python3 '" + std::string(AAM25D_SOURCE_DIR) +
+                                 "/scripts/read_model.py' '" + path_ + "'",
+                             &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("pdm.s0 (9,)"), std::string::npos) << out;
+  EXPECT_NE(out.find("pdm.phi (9, 1)"), std::string::npos) << out;
+  EXPECT_NE(out.find("mesh.triangles (1, 3)"), std::string::npos) << out;
+  EXPECT_NE(out.find("'landmark_scheme': 'custom3'"), std::string::npos) << out;
+}
+
 TEST_F(InspectTool, TruncatedModelIsRefusedByName) {
   fs::resize_file(path_, fs::file_size(path_) - 10);
   std::string out;
