@@ -13,28 +13,11 @@
 
 #include "common/error.h"
 #include "common/pdm.h"
+#include "common/projection.h"
 
 namespace aam25d {
 
 namespace {
-
-// Pixel of a camera-frame point through K and OpenCV's 8-coefficient distortion model (missing
-// coefficients are 0), templated for automatic differentiation.
-template <typename T>
-bool projectWithDistortion(const Camera& camera, const T* Xc, T* pixel) {
-  if (Xc[2] <= T(1e-9)) return false;
-  const T x = Xc[0] / Xc[2], y = Xc[1] / Xc[2];
-  auto d = [&](int i) { return T(i < camera.D.size() ? camera.D[i] : 0.0); };
-  const T r2 = x * x + y * y;
-  const T radial = (T(1) + d(0) * r2 + d(1) * r2 * r2 + d(4) * r2 * r2 * r2) /
-                   (T(1) + d(5) * r2 + d(6) * r2 * r2 + d(7) * r2 * r2 * r2);
-  const T xd = x * radial + T(2) * d(2) * x * y + d(3) * (r2 + T(2) * x * x);
-  const T yd = y * radial + d(2) * (r2 + T(2) * y * y) + T(2) * d(3) * x * y;
-  const Eigen::Matrix3d& K = camera.K;
-  pixel[0] = T(K(0, 0)) * xd + T(K(0, 1)) * yd + T(K(0, 2));
-  pixel[1] = T(K(1, 1)) * yd + T(K(1, 2));
-  return true;
-}
 
 // Residual of one landmark: sqrt(w) (project(R(w) (s0_i + Phi_i p) + t) - x_i). Parameter
 // blocks: [p (n) when n > 0], angle-axis (3), translation (3).
@@ -62,7 +45,7 @@ struct LandmarkResidual {
     ceres::AngleAxisRotatePoint(w, X, Xc);
     for (int r = 0; r < 3; ++r) Xc[r] += t[r];
     T pixel[2];
-    if (!projectWithDistortion(camera, Xc, pixel)) return false;
+    if (!projectPointT(camera, Xc, pixel)) return false;
     residual[0] = T(sqrt_weight) * (pixel[0] - T(observed.x()));
     residual[1] = T(sqrt_weight) * (pixel[1] - T(observed.y()));
     return true;

@@ -14,9 +14,10 @@
 // lambda_i / (N - 1). The eigen-images are then re-orthonormalised in double (they drift from
 // orthonormality by the eigensolver's error times sqrt(lambda_1 / lambda_i)).
 //
-// Memory is O(N^2 + block_size * P + P * m) rather than O(N * P): 8 N^2 bytes for G during pass 2
-// plus two double blocks (16 block_size P bytes), and 16 N^2 bytes while G is eigen-decomposed
-// (G and its eigenvectors; the blocks are freed by then). At N = 8000 that peak is about 1 GiB.
+// Memory is O(N^2 + block_size * P + P * m) rather than O(N * P): G is allocated N x N but only its
+// lower triangle is written (about 4 N^2 bytes resident), plus two double blocks
+// (16 block_size P bytes) in pass 2; during the eigen-decomposition the blocks are freed and G's
+// eigenvectors (8 N^2 bytes) are added. Measured peak at N = 8000, P = 70,000: 780 MiB.
 // Time is dominated by pass 2 (N^2 P multiply-adds) and by the O(N^3) eigen-decomposition.
 #include <Eigen/Core>
 #include <functional>

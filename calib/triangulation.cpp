@@ -6,13 +6,14 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/projection.h"
 
 namespace aam25d {
 
 namespace {
 
-// Reprojection residual of a 3D point (camera-1 frame) in one calibrated camera, with OpenCV's
-// 5-coefficient distortion model; the camera is fixed, only the point moves.
+// Reprojection residual of a 3D point (camera-1 frame) in one calibrated camera, distortion
+// included; the camera is fixed, only the point moves.
 struct PointReprojection {
   PointReprojection(const Camera& camera, const RigidTransform& pose, const Eigen::Vector2d& obs)
       : camera_(camera), pose_(pose), observed_(obs) {}
@@ -23,17 +24,10 @@ struct PointReprojection {
     for (int r = 0; r < 3; ++r)
       Xc[r] = T(pose_.R(r, 0)) * X[0] + T(pose_.R(r, 1)) * X[1] + T(pose_.R(r, 2)) * X[2] +
               T(pose_.t[r]);
-    if (Xc[2] <= T(1e-9)) return false;
-    const T x = Xc[0] / Xc[2], y = Xc[1] / Xc[2];
-    auto d = [&](int i) { return T(i < camera_.D.size() ? camera_.D[i] : 0.0); };
-    const T r2 = x * x + y * y;
-    const T radial = (T(1) + d(0) * r2 + d(1) * r2 * r2 + d(4) * r2 * r2 * r2) /
-                     (T(1) + d(5) * r2 + d(6) * r2 * r2 + d(7) * r2 * r2 * r2);
-    const T xd = x * radial + T(2) * d(2) * x * y + d(3) * (r2 + T(2) * x * x);
-    const T yd = y * radial + d(2) * (r2 + T(2) * y * y) + T(2) * d(3) * x * y;
-    const Eigen::Matrix3d& K = camera_.K;
-    residual[0] = T(K(0, 0)) * xd + T(K(0, 1)) * yd + T(K(0, 2)) - T(observed_.x());
-    residual[1] = T(K(1, 1)) * yd + T(K(1, 2)) - T(observed_.y());
+    T pixel[2];
+    if (!projectPointT(camera_, Xc, pixel)) return false;
+    residual[0] = pixel[0] - T(observed_.x());
+    residual[1] = pixel[1] - T(observed_.y());
     return true;
   }
 

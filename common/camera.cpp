@@ -2,20 +2,14 @@
 
 #include <Eigen/Dense>
 
+#include "common/projection.h"
+
 namespace aam25d {
 
-namespace {
-double coeff(const Eigen::VectorXd& D, int i) { return i < D.size() ? D[i] : 0.0; }
-}  // namespace
-
 Eigen::Vector2d distortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xn) {
-  const double k1 = coeff(D, 0), k2 = coeff(D, 1), p1 = coeff(D, 2), p2 = coeff(D, 3);
-  const double k3 = coeff(D, 4), k4 = coeff(D, 5), k5 = coeff(D, 6), k6 = coeff(D, 7);
-  const double x = xn.x(), y = xn.y();
-  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-  const double radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6);
-  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
-          y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+  Eigen::Vector2d out;
+  distortT(D, xn.x(), xn.y(), &out.x(), &out.y());
+  return out;
 }
 
 Eigen::Vector2d undistortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xd) {
@@ -39,8 +33,9 @@ Eigen::Vector2d undistortNormalized(const Eigen::VectorXd& D, const Eigen::Vecto
 }
 
 Eigen::Vector2d projectPoint(const Camera& camera, const Eigen::Vector3d& Xc) {
-  const Eigen::Vector2d xn(Xc.x() / Xc.z(), Xc.y() / Xc.z());
-  const Eigen::Vector2d xd = distortNormalized(camera.D, xn);
+  // Points behind the camera still get the formula's value, as callers check depth themselves.
+  const Eigen::Vector2d xd =
+      distortNormalized(camera.D, Eigen::Vector2d(Xc.x() / Xc.z(), Xc.y() / Xc.z()));
   const Eigen::Vector3d p = camera.K * Eigen::Vector3d(xd.x(), xd.y(), 1.0);
   return p.head<2>();
 }
