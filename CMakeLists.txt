@@ -39,5 +39,5 @@ endif()
 
 option(AAM25D_BUILD_BENCHMARKS "Build benchmarks" ON)
 if(AAM25D_BUILD_BENCHMARKS)
-  add_subdirectory(bench)
+  add_subdirectory(tests/bench)
 endif()
