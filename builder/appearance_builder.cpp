@@ -25,7 +25,8 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
     if (s != stage) {
       if (line) line->finish();
       stage = s;
-      line = std::make_unique<ProgressLine>(s);
+      // The first pass over the textures is where the images are warped.
+      line = std::make_unique<ProgressLine>(s == "texture mean" ? "warping training textures" : s);
     }
     line->update(done, total);
   };

@@ -6,7 +6,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "builder/gpa.h"
+#include "common/eigen_json.h"
 #include "common/model_file.h"
+#include "common/pdm.h"
+#include "datasets/synthetic_captures.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -42,13 +46,16 @@ class SyntheticPipeline : public ::testing::Test {
         0)
         << out;
     ASSERT_EQ(
-        runCommand(quoted(toolPath("aam25d-build")) + " --stereo " +
-                       quoted(dir_ + "/cap/faces/cam1") + " " + quoted(dir_ + "/cap/faces/cam2") +
-                       " " + quoted(dir_ + "/cap/faces/cam3") +
-                       // Keep enough modes to compare all four true ones.
-                       " --variance 0.99 --calib " + quoted(dir_ + "/rig.yml") + " -o " +
-                       quoted(dir_ + "/face.aam25d") + " --report " + quoted(dir_ + "/report.json"),
-                   &out),
+        runCommand(
+            quoted(toolPath("aam25d-build")) + " --stereo " + quoted(dir_ + "/cap/faces/cam1") +
+                " " + quoted(dir_ + "/cap/faces/cam2") + " " + quoted(dir_ + "/cap/faces/cam3") +
+                // Keep enough modes to compare all four true ones.
+                " --variance 0.99 --calib " + quoted(dir_ + "/rig.yml") + " -o " +
+                quoted(dir_ + "/face.aam25d") + " --report " + quoted(dir_ + "/report.json") +
+                // Camera 1's images again as monocular ones: their fits have known truth.
+                " --monocular " + quoted(dir_ + "/cap/faces/cam1") + " --fits " +
+                quoted(dir_ + "/fits.json"),
+            &out),
         0)
         << out;
   }
@@ -56,6 +63,7 @@ class SyntheticPipeline : public ::testing::Test {
   void checkMeanAndModes();
   void checkTriangulation();
   void checkModelFile();
+  void checkMonocularFits();
   std::string dir_;
 };
 
@@ -107,6 +115,43 @@ void SyntheticPipeline::checkModelFile() {
   EXPECT_EQ(j["camera"]["K"].size(), 3u);
 }
 
+// The PDM fitted to one view's noisy landmarks places the face in 3D: compare with the truth.
+void SyntheticPipeline::checkMonocularFits() {
+  const Model m = loadModel(dir_ + "/face.aam25d");
+  const SyntheticCaptureTruth truth = readSyntheticCaptureTruth(dir_ + "/cap/truth.json");
+  std::ifstream in(dir_ + "/fits.json");
+  const nlohmann::json fits = nlohmann::json::parse(in);
+  ASSERT_EQ(fits.size(), truth.faces.size());
+  std::vector<double> shape_errors, depth_errors;
+  for (size_t i = 0; i < fits.size(); ++i) {
+    const RigidTransform pose{matrixFromJson(fits[i]["R"]), vectorFromJson(fits[i]["t"])};
+    const Points3 local = shapeInstance(m.pdm, vectorFromJson(fits[i]["p"]));
+    Points3 fitted(3, local.cols());
+    for (Eigen::Index k = 0; k < local.cols(); ++k) fitted.col(k) = pose.apply(local.col(k));
+    const Points3& true_points = truth.faces[i].landmarks3d;
+    // The shape (eq. 50 compares shapes after alignment), and where the face is: one view cannot
+    // tell a larger face farther away from a smaller one nearer, and the PDM has no scale.
+    const Points3 aligned = alignSimilarity(fitted, true_points);
+    shape_errors.push_back(std::sqrt((aligned - true_points).squaredNorm() / fitted.cols()));
+    // So the fitted depth is the true depth scaled by (model face size / true face size).
+    auto size = [](const Points3& P) { return (P.colwise() - P.rowwise().mean()).norm(); };
+    const double expected = size(fitted) / size(true_points);
+    depth_errors.push_back(std::abs(fitted.row(2).mean() / true_points.row(2).mean() - expected));
+    EXPECT_LT(fits[i]["rms_px"].get<double>(), 1.5) << fits[i]["image"];
+  }
+  std::sort(shape_errors.begin(), shape_errors.end());
+  std::sort(depth_errors.begin(), depth_errors.end());
+  std::printf(
+      "monocular fits: shape RMS after alignment median %.2f mm, max %.2f mm; depth ratio "
+      "error (size ambiguity removed) median %.4f, max %.4f\n",
+      shape_errors[shape_errors.size() / 2], shape_errors.back(),
+      depth_errors[depth_errors.size() / 2], depth_errors.back());
+  EXPECT_LT(shape_errors[shape_errors.size() / 2], 2.0);
+  EXPECT_LT(depth_errors[depth_errors.size() / 2], 0.005);  // 3 mm at 600 mm
+  EXPECT_LT(depth_errors.back(), 0.02);
+  EXPECT_EQ(m.appearance.training_textures, 4 * static_cast<int>(truth.faces.size()));
+}
+
 TEST_F(SyntheticPipeline, CalibrateBuildAndCompareWithTruth) {
   {
     SCOPED_TRACE("recovered mean and modes");
@@ -119,6 +164,10 @@ TEST_F(SyntheticPipeline, CalibrateBuildAndCompareWithTruth) {
   {
     SCOPED_TRACE("model file");
     checkModelFile();
+  }
+  {
+    SCOPED_TRACE("monocular fits");
+    checkMonocularFits();
   }
 }
 
