@@ -12,6 +12,7 @@ add_library(aam25d_common
   record_file.cpp
   texture_frame.cpp
   warp.cpp
+  warp_jacobian.cpp
 )
 target_include_directories(aam25d_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

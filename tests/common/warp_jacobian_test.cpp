@@ -1,0 +1,289 @@
+#include "common/warp_jacobian.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "common/projection.h"
+#include "common/shape.h"
+#include "common/warp.h"
+
+namespace aam25d {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::MatrixXd randomMatrix(std::mt19937& rng, int rows, int cols, double scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd m(rows, cols);
+  for (int c = 0; c < cols; ++c)
+    for (int r = 0; r < rows; ++r) m(r, c) = scale * u(rng);
+  return m;
+}
+
+// A 10-vertex curved "face" (centre plus a ring of 9, fan triangles), 3 random orthonormal
+// modes, a rotated and shifted base pose and a camera with strong distortion.
+Model smallModel(std::mt19937& rng) {
+  const int ring = 9, v = ring + 1, n = 3;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Points3 P(3, v);
+  P.col(0) = Eigen::Vector3d(0, 0, -25);
+  for (int i = 0; i < ring; ++i) {
+    const double a = 2 * kPi * i / ring, r = 60 + 10 * u(rng);
+    const double x = r * std::cos(a), y = 1.2 * r * std::sin(a);
+    P.col(i + 1) = Eigen::Vector3d(x, y, 0.004 * (x * x + y * y) - 25 + 3 * u(rng));
+  }
+  Model m;
+  for (int i = 0; i < ring; ++i) m.triangles.emplace_back(0, 1 + i, 1 + (i + 1) % ring);
+  m.pdm.s0 = pointsToShape(P);
+  m.pdm.phi =
+      Eigen::HouseholderQR<Eigen::MatrixXd>(randomMatrix(rng, 3 * v, n, 1.0)).householderQ() *
+      Eigen::MatrixXd::Identity(3 * v, n);
+  m.pdm.variances = Eigen::Vector3d(100, 49, 16);
+  m.camera.K << 900, 0.7, 330, 0, 910, 250, 0, 0, 1;
+  m.camera.D.resize(8);
+  m.camera.D << -0.3, 0.12, 0.004, -0.003, -0.02, 0.05, -0.01, 0.004;
+  m.camera.width = 640;
+  m.camera.height = 480;
+  m.base_pose.R = (Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitZ()))
+                      .toRotationMatrix();
+  m.base_pose.t = Eigen::Vector3d(15, -10, 420);
+  m.landmark_count = v;
+  return m;
+}
+
+// Accumulated pose offset: the mean shape rotated 40 degrees about y (PDM frame) and shifted.
+Eigen::VectorXd rotatedOffset(const Eigen::VectorXd& s0) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(40 * kPi / 180, Eigen::Vector3d::UnitY()).matrix();
+  Points3 P = R * shapeToPoints(s0);
+  P.colwise() += Eigen::Vector3d(8, -5, 12);
+  return pointsToShape(P) - s0;
+}
+
+// Central differences of f (any vector output) with a relative step.
+Eigen::MatrixXd numericJacobian(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
+                                const Eigen::VectorXd& x0) {
+  const Eigen::Index m = f(x0).size();
+  Eigen::MatrixXd J(m, x0.size());
+  for (Eigen::Index j = 0; j < x0.size(); ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+    Eigen::VectorXd a = x0, b = x0;
+    a[j] += h;
+    b[j] -= h;
+    J.col(j) = (f(a) - f(b)) / (2 * h);
+  }
+  return J;
+}
+
+// Largest entry error relative to the largest entry of the reference.
+double relativeError(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numeric) {
+  return (analytic - numeric).cwiseAbs().maxCoeff() / numeric.cwiseAbs().maxCoeff();
+}
+
+Eigen::VectorXd flatten(const std::vector<Eigen::Vector2d>& xs) {
+  Eigen::VectorXd out(2 * xs.size());
+  for (size_t k = 0; k < xs.size(); ++k) out.segment<2>(2 * k) = xs[k];
+  return out;
+}
+
+Eigen::VectorXd flatten(const Eigen::Matrix2Xd& xs) {
+  return Eigen::Map<const Eigen::VectorXd>(xs.data(), xs.size());  // column-major: x, y, ...
+}
+
+// The texture frame over the projected base mesh, shifted to a small frame.
+TextureFrame frameOf(const Model& m) {
+  std::vector<Eigen::Vector2d> s0p = projectedInstance(m, {}, {}, {});
+  Eigen::Vector2d lo = s0p[0], hi = s0p[0];
+  for (const auto& x : s0p) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  for (auto& x : s0p) x += Eigen::Vector2d(2, 2) - lo;
+  return makeTextureFrame(s0p, m.triangles, static_cast<int>(hi.x() - lo.x()) + 5,
+                          static_cast<int>(hi.y() - lo.y()) + 5);
+}
+
+TEST(WarpJacobian, PoseBasisHasTheStructureOfEq5) {
+  std::mt19937 rng(1);
+  const Model m = smallModel(rng);
+  const Eigen::VectorXd s_psi = rotatedOffset(m.pdm.s0);
+  const Eigen::MatrixXd psi = poseBasis(m.pdm.s0, s_psi);
+  const int v = m.pdm.vertexCount();
+  ASSERT_EQ(psi.rows(), 3 * v);
+  ASSERT_EQ(psi.cols(), 6);
+  const Points3 B = shapeToPoints(m.pdm.s0 + s_psi);
+  for (int k = 0; k < v; ++k) {
+    const double X = B(0, k), Y = B(1, k), Z = B(2, k);
+    Eigen::Matrix<double, 3, 6> expected;
+    expected << 0, Z, -Y, 1, 0, 0, -Z, 0, X, 0, 1, 0, Y, -X, 0, 0, 0, 1;
+    Eigen::Matrix<double, 3, 6> got;
+    got << psi.row(k), psi.row(v + k), psi.row(2 * v + k);
+    EXPECT_EQ(got, expected) << "vertex " << k;
+  }
+  // Without an offset it is evaluated at s0.
+  EXPECT_EQ(poseBasis(m.pdm.s0, {}), poseBasis(m.pdm.s0, Eigen::VectorXd::Zero(3 * v)));
+}
+
+TEST(WarpJacobian, SmallPoseIncrementIsTheRigidMotionToFirstOrder) {
+  std::mt19937 rng(2);
+  const Model m = smallModel(rng);
+  const Eigen::VectorXd s_psi = rotatedOffset(m.pdm.s0);
+  const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 10.0);
+  Eigen::VectorXd q0(6);
+  q0 << 0.3, -0.5, 0.4, 2.0, -3.0, 1.5;  // direction; scaled by eps below
+  const Points3 base = shapeToPoints(m.pdm.s0 + s_psi);
+  double previous = 0;
+  for (double eps : {1e-2, 5e-3, 2.5e-3}) {
+    const Eigen::VectorXd q = eps * q0;
+    const Eigen::Vector3d w = q.head<3>();
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(w.norm(), w.normalized()).matrix();
+    Points3 rigid = R * base;
+    rigid.colwise() += q.tail<3>();
+    const Eigen::VectorXd expected = pointsToShape(rigid) + m.pdm.phi * p;
+    const double err = (pdmInstance(m.pdm, p, q, s_psi) - expected).cwiseAbs().maxCoeff();
+    // Second-order remainder: |R - I - w^| |b| <= |w|^2 |b| / 2 (|b| < 150 mm here).
+    EXPECT_LT(err, 0.5 * w.squaredNorm() * 150);
+    if (previous > 0) {
+      EXPECT_NEAR(previous / err, 4.0, 0.1);  // halving eps quarters it
+    }
+    previous = err;
+  }
+  // q = 0 is exactly the offset shape.
+  EXPECT_LT(
+      (pdmInstance(m.pdm, p, Eigen::VectorXd::Zero(6), s_psi) - (m.pdm.s0 + s_psi + m.pdm.phi * p))
+          .cwiseAbs()
+          .maxCoeff(),
+      1e-12);
+}
+
+TEST(WarpJacobian, ProjectionMatchesProjectPointAndItsJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(3);
+  const Model m = smallModel(rng);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    // Off-axis points (normalised radius up to ~0.6) so the distortion terms matter.
+    const Eigen::Vector3d Xc =
+        Eigen::Vector3d(randomMatrix(rng, 3, 1, 1.0)).cwiseProduct(Eigen::Vector3d(250, 250, 100)) +
+        Eigen::Vector3d(0, 0, 500);
+    auto f = [&](const Eigen::VectorXd& X) -> Eigen::VectorXd { return projectPoint(m.camera, X); };
+    const double err = relativeError(projectionJacobian(m.camera, Xc), numericJacobian(f, Xc));
+    worst = std::max(worst, err);
+    EXPECT_LT(err, 1e-7);
+  }
+  std::printf("projectionJacobian: max relative FD error %.3g\n", worst);
+  // projectedInstance is projectPoint under the base pose.
+  const auto xs = projectedInstance(m, {}, {}, {});
+  const Points3 P = shapeToPoints(m.pdm.s0);
+  for (int k = 0; k < m.pdm.vertexCount(); ++k)
+    EXPECT_LT((xs[k] - projectPoint(m.camera, m.base_pose.apply(P.col(k)))).norm(), 1e-9);
+}
+
+class WarpJacobianFD : public ::testing::TestWithParam<bool> {};  // param: far pose offset
+
+TEST_P(WarpJacobianFD, VertexAndWarpJacobiansMatchFiniteDifferences) {
+  std::mt19937 rng(GetParam() ? 11 : 12);
+  const Model m = smallModel(rng);
+  const TextureFrame frame = frameOf(m);
+  ASSERT_GT(frame.pixelCount(), 1000);
+  const Eigen::VectorXd s_psi =
+      GetParam() ? rotatedOffset(m.pdm.s0) : Eigen::VectorXd::Zero(m.pdm.s0.size());
+  double worst_vp = 0, worst_vq = 0, worst_wp = 0, worst_wq = 0;
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 15.0);
+    Eigen::VectorXd q(6);
+    q << randomMatrix(rng, 3, 1, 0.08), randomMatrix(rng, 3, 1, 10.0);
+
+    const VertexJacobians vj = vertexJacobians(m, p, q, s_psi);
+    auto vertices_p = [&](const Eigen::VectorXd& x) {
+      return flatten(projectedInstance(m, x, q, s_psi));
+    };
+    auto vertices_q = [&](const Eigen::VectorXd& x) {
+      return flatten(projectedInstance(m, p, x, s_psi));
+    };
+    const double e_vp = relativeError(vj.dp, numericJacobian(vertices_p, p));
+    const double e_vq = relativeError(vj.dq, numericJacobian(vertices_q, q));
+
+    const WarpJacobians wj = warpJacobians(frame, vj);
+    ASSERT_EQ(wj.dp.rows(), 2 * frame.pixelCount());
+    auto warp_p = [&](const Eigen::VectorXd& x) {
+      return flatten(warpPositions(frame, projectedInstance(m, x, q, s_psi)));
+    };
+    auto warp_q = [&](const Eigen::VectorXd& x) {
+      return flatten(warpPositions(frame, projectedInstance(m, p, x, s_psi)));
+    };
+    const double e_wp = relativeError(wj.dp, numericJacobian(warp_p, p));
+    const double e_wq = relativeError(wj.dq, numericJacobian(warp_q, q));
+    EXPECT_LT(e_vp, 1e-6);
+    EXPECT_LT(e_vq, 1e-6);
+    EXPECT_LT(e_wp, 1e-6);
+    EXPECT_LT(e_wq, 1e-6);
+    worst_vp = std::max(worst_vp, e_vp);
+    worst_vq = std::max(worst_vq, e_vq);
+    worst_wp = std::max(worst_wp, e_wp);
+    worst_wq = std::max(worst_wq, e_wq);
+  }
+  std::printf("offset %s: max relative FD error dx/dp %.3g dx/dq %.3g dW/dp %.3g dW/dq %.3g\n",
+              GetParam() ? "40deg" : "zero", worst_vp, worst_vq, worst_wp, worst_wq);
+}
+
+INSTANTIATE_TEST_SUITE_P(PoseOffset, WarpJacobianFD, ::testing::Bool());
+
+TEST(WarpJacobian, SparseSumEqualsTheSumOverAllVertexImages) {
+  // Eq. 41 literally: sum over every vertex k of its weight image times d x_k / dp.
+  std::mt19937 rng(5);
+  const Model m = smallModel(rng);
+  const TextureFrame frame = frameOf(m);
+  const Eigen::VectorXd s_psi = rotatedOffset(m.pdm.s0);
+  Eigen::VectorXd q(6);
+  q << 0.02, -0.03, 0.01, 1, 2, -3;
+  const VertexJacobians vj = vertexJacobians(m, randomMatrix(rng, 3, 1, 10.0), q, s_psi);
+  const WarpJacobians wj = warpJacobians(frame, vj);
+  Eigen::MatrixXd dp = Eigen::MatrixXd::Zero(wj.dp.rows(), wj.dp.cols());
+  Eigen::MatrixXd dq = Eigen::MatrixXd::Zero(wj.dq.rows(), 6);
+  for (int k = 0; k < m.pdm.vertexCount(); ++k)
+    for (const auto& [i, w] : frame.vertex_pixels[k]) {
+      dp.middleRows(2 * i, 2) += w * vj.dp.middleRows(2 * k, 2);
+      dq.middleRows(2 * i, 2) += w * vj.dq.middleRows(2 * k, 2);
+    }
+  EXPECT_LT((dp - wj.dp).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((dq - wj.dq).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(WarpJacobian, WithoutDistortionMatchesAppendixA) {
+  // Eqs. 43 and A.2-A.3 with M0 = K [R0 | t0]: d x_k / d p_i = (xi1 Xi3 - Xi1 xi3) / Xi3^2.
+  std::mt19937 rng(6);
+  Model m = smallModel(rng);
+  m.camera.D.setZero();
+  const Eigen::VectorXd s_psi = rotatedOffset(m.pdm.s0);
+  const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 10.0);
+  Eigen::VectorXd q(6);
+  q << 0.05, 0.02, -0.04, 3, -1, 2;
+  const VertexJacobians vj = vertexJacobians(m, p, q, s_psi);
+  Eigen::Matrix<double, 3, 4> M0;
+  M0 << m.base_pose.R, m.base_pose.t;
+  M0 = m.camera.K * M0;
+  const Eigen::VectorXd s = pdmInstance(m.pdm, p, q, s_psi);
+  const Eigen::MatrixXd psi = poseBasis(m.pdm.s0, s_psi);
+  const int v = m.pdm.vertexCount();
+  for (int k = 0; k < v; ++k) {
+    const Eigen::Vector3d Xi = M0 * Eigen::Vector4d(s[k], s[v + k], s[2 * v + k], 1);
+    auto check = [&](const Eigen::MatrixXd& basis, int col, double dx, double dy) {
+      const Eigen::Vector3d xi =
+          M0.leftCols<3>() *
+          Eigen::Vector3d(basis(k, col), basis(v + k, col), basis(2 * v + k, col));
+      EXPECT_NEAR(dx, (xi[0] * Xi[2] - Xi[0] * xi[2]) / (Xi[2] * Xi[2]), 1e-9);
+      EXPECT_NEAR(dy, (xi[1] * Xi[2] - Xi[1] * xi[2]) / (Xi[2] * Xi[2]), 1e-9);
+    };
+    for (int i = 0; i < m.pdm.modeCount(); ++i)
+      check(m.pdm.phi, i, vj.dp(2 * k, i), vj.dp(2 * k + 1, i));
+    for (int j = 0; j < 6; ++j) check(psi, j, vj.dq(2 * k, j), vj.dq(2 * k + 1, j));
+  }
+}
+
+}  // namespace
+}  // namespace aam25d
