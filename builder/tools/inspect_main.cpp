@@ -22,13 +22,10 @@ const char* const kUsage =
     "                  appearance_mode_K.png and the mean 3D mesh as mean_shape.obj / .ply\n";
 
 Json summaryJson(const Model& m) {
-  const Points3 s0 = shapeToPoints(m.pdm.s0);
-  Json mean = Json::array();
-  for (Eigen::Index i = 0; i < s0.cols(); ++i) mean.push_back({s0(0, i), s0(1, i), s0(2, i)});
-  Json D = Json::array();
-  for (Eigen::Index i = 0; i < m.camera.D.size(); ++i) D.push_back(m.camera.D[i]);
-  Json variances = Json::array();
-  for (Eigen::Index i = 0; i < m.pdm.variances.size(); ++i) variances.push_back(m.pdm.variances[i]);
+  // One [x, y, z] row per landmark.
+  const Json mean = matrixToJson(shapeToPoints(m.pdm.s0).transpose());
+  const Json D = vectorToJson(m.camera.D);
+  const Json variances = vectorToJson(m.pdm.variances);
   const double ipd = interPupillaryDistance(m);
   return {{"format_version", m.format_version},
           {"tool_version", m.tool_version},
