@@ -4,13 +4,6 @@
 
 namespace aam25d {
 
-Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M) {
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
-  return svd.matrixU() * S * svd.matrixV().transpose();
-}
-
 PdmFrame estimatePdmFrame(const GpaResult& gpa) {
   // Mean orientation of the training faces in camera 1 (chordal L2 mean of the GPA rotations).
   Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();

@@ -14,7 +14,4 @@ struct PdmFrame {
 
 PdmFrame estimatePdmFrame(const GpaResult& gpa);
 
-// Nearest rotation (Frobenius) to a 3x3 matrix, e.g. a sum of rotations (chordal mean).
-Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M);
-
 }  // namespace aam25d

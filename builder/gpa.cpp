@@ -14,12 +14,16 @@ double centroidSize(const Points3& centred) { return std::sqrt(centred.squaredNo
 
 }  // namespace
 
-Eigen::Matrix3d optimalRotation(const Points3& source, const Points3& target) {
-  const Eigen::Matrix3d H = target * source.transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
   if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
   return svd.matrixU() * S * svd.matrixV().transpose();
+}
+
+Eigen::Matrix3d optimalRotation(const Points3& source, const Points3& target) {
+  // Kabsch: the rotation nearest to the cross-covariance.
+  return nearestRotation(target * source.transpose());
 }
 
 Points3 alignSimilarity(const Points3& source, const Points3& target) {

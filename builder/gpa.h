@@ -24,6 +24,9 @@ struct GpaOptions {
 
 GpaResult generalisedProcrustes(const std::vector<Points3>& shapes, const GpaOptions& options = {});
 
+// Nearest rotation (Frobenius) to a 3x3 matrix, e.g. a sum of rotations (chordal mean).
+Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M);
+
 // Rotation R minimising |R * source - target| over centred point sets (Kabsch, no reflection).
 Eigen::Matrix3d optimalRotation(const Points3& source, const Points3& target);
 
