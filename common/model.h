@@ -40,7 +40,10 @@ struct AppearanceModel {
   Eigen::MatrixXd modes;        // pixels x m, orthonormal eigen-images A_i
   Eigen::VectorXd variances;    // m eigenvalues (grey levels^2)
   Eigen::MatrixXd gain_offset;  // pixels x 2: orthonormalised A0 and 1, orthogonal to `modes`
-  double variance_kept = 0;     // fraction of the training texture variance the modes keep
+  // Per pixel, the robust fitters' Talwar threshold (eq. 32), grey levels, estimated from the
+  // residuals of fits to the training images (MAD); empty when not estimated.
+  Eigen::VectorXd robust_scale;
+  double variance_kept = 0;  // fraction of the training texture variance the modes keep
   int training_textures = 0;
   int modeCount() const { return static_cast<int>(modes.cols()); }
   bool empty() const { return mean.size() == 0; }

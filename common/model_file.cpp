@@ -112,7 +112,9 @@ const char* const kKnownRecords[] = {
     "pdm.phi", "pdm.variances", "mesh.triangles",
     // format 1.1: the base mesh geometry and the appearance model (absent in shape-only models)
     "base_mesh.size", "base_mesh.transform", "base_mesh.vertices", "base_mesh.pixels",
-    "appearance.mean", "appearance.modes", "appearance.variances", "appearance.gain_offset"};
+    "appearance.mean", "appearance.modes", "appearance.variances", "appearance.gain_offset",
+    // format 1.2: the robust fitters' per-pixel Talwar thresholds (optional)
+    "appearance.robust_scale"};
 
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
@@ -145,6 +147,9 @@ void validateAppearance(const Model& model, const std::string& source) {
   if (!a.mean.allFinite() || !a.modes.allFinite() || !a.variances.allFinite() ||
       !a.gain_offset.allFinite())
     throw Error(source, "the appearance model holds non-finite numbers");
+  if (a.robust_scale.size() != 0 && (a.robust_scale.size() != n || !a.robust_scale.allFinite() ||
+                                     (a.robust_scale.array() <= 0).any()))
+    throw Error(source, "the robust scale must hold one positive number per base mesh pixel");
 }
 
 }  // namespace
@@ -234,6 +239,8 @@ void saveModel(const Model& model, const std::string& path) {
     add("appearance.modes", doubleRecord(a.modes, false));
     add("appearance.variances", doubleRecord(a.variances, true));
     add("appearance.gain_offset", doubleRecord(a.gain_offset, false));
+    if (a.robust_scale.size() != 0)
+      add("appearance.robust_scale", doubleRecord(a.robust_scale, true));
   }
   for (const auto& [name, record] : model.extra_records)
     if (!isKnownRecord(name)) add(name, record);
@@ -301,6 +308,8 @@ Model loadModel(const std::string& path) {
     a.modes = in.matrix("appearance.modes", n);
     a.variances = in.vector("appearance.variances", a.modes.cols());
     a.gain_offset = in.matrix("appearance.gain_offset", n, 2);
+    if (file.records.count("appearance.robust_scale"))
+      a.robust_scale = in.vector("appearance.robust_scale", n);
     try {
       a.variance_kept = meta.at("appearance_variance_kept").get<double>();
       a.training_textures = meta.at("training_textures").get<int>();

@@ -8,7 +8,7 @@ namespace aam25d {
 
 inline constexpr char kModelMagic[] = "AAM25DMF";
 inline constexpr uint16_t kModelFormatMajor = 1;
-inline constexpr uint16_t kModelFormatMinor = 1;  // 1.1 added base mesh + appearance
+inline constexpr uint16_t kModelFormatMinor = 2;  // 1.1: base mesh + appearance; 1.2: robust scale
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

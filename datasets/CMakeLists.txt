@@ -5,6 +5,7 @@ add_library(aam25d_datasets
   synthetic_face.cpp
   synthetic_render.cpp
   synthetic_captures.cpp
+  model_render.cpp
 )
 target_link_libraries(aam25d_datasets PUBLIC aam25d_common ${OpenCV_LIBS})
 target_include_directories(aam25d_datasets PUBLIC ${OpenCV_INCLUDE_DIRS})

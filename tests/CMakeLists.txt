@@ -11,7 +11,8 @@ function(aam25d_test_folder folder)
     return()
   endif()
   set(target ${folder}_tests)
-  add_executable(${target} ${sources} test_data.cpp)
+  file(GLOB helpers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_fixture.cpp)
+  add_executable(${target} ${sources} ${helpers} test_data.cpp)
   target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE
@@ -19,7 +20,11 @@ function(aam25d_test_folder folder)
     AAM25D_REPO_DATA="${AAM25D_DATA_DIR}"
     AAM25D_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin"
     AAM25D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+  set(props LABELS ${folder})
+  if(folder STREQUAL "fitter")
+    list(APPEND props FIXTURES_REQUIRED fit_model)
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
 aam25d_test_folder(common aam25d_common aam25d_datasets)
@@ -27,10 +32,24 @@ aam25d_test_folder(datasets aam25d_datasets)
 aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)
+aam25d_test_folder(fitter aam25d_fitter aam25d_datasets)
+
+# The fitter tests share one small model built by the tools; ctest builds it first, once.
+set(AAM25D_FIT_FIXTURE_DIR "${PROJECT_BINARY_DIR}/test-fixtures/fit-model")
+target_compile_definitions(fitter_tests PRIVATE AAM25D_FIT_FIXTURE_DIR="${AAM25D_FIT_FIXTURE_DIR}")
+add_test(NAME fitter_fixture_model
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${AAM25D_FIT_FIXTURE_DIR}
+  COMMAND_EXPAND_LISTS)
+add_test(NAME fitter_fixture_model_build
+  COMMAND fitter_tests --gtest_filter=FitFixture.Builds)
+set_tests_properties(fitter_fixture_model PROPERTIES FIXTURES_SETUP fit_model_clean)
+set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_model
+  FIXTURES_REQUIRED fit_model_clean)
 
 # Tests that drive the command-line tools need them built first.
 foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
-             "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic")
+             "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic"
+             "fitter_tests;aam25d-build;aam25d-synth")
   list(GET pair 0 test_target)
   list(SUBLIST pair 1 -1 tools)
   foreach(tool ${tools})

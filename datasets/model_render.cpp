@@ -1,0 +1,104 @@
+#include "datasets/model_render.h"
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "common/texture_frame.h"
+#include "common/warp.h"
+#include "common/warp_jacobian.h"
+
+namespace aam25d {
+namespace {
+
+Eigen::VectorXd instanceShape(const Model& model, const ModelInstance& instance) {
+  const RigidTransform offset = model.base_pose.inverse() * instance.pose;
+  const Eigen::VectorXd& s0 = model.pdm.s0;
+  const int v = model.pdm.vertexCount();
+  Eigen::VectorXd s_psi(s0.size());
+  for (int k = 0; k < v; ++k) {
+    const Eigen::Vector3d X(s0[k], s0[v + k], s0[2 * v + k]);
+    const Eigen::Vector3d d = offset.apply(X) - X;
+    s_psi[k] = d.x();
+    s_psi[v + k] = d.y();
+    s_psi[2 * v + k] = d.z();
+  }
+  return pdmInstance(model.pdm, instance.p, {}, s_psi);
+}
+
+}  // namespace
+
+cv::Mat modelTexture(const Model& model, const Eigen::VectorXd& lambda) {
+  if (model.appearance.empty()) throw Error("the model has no appearance to render");
+  const TextureFrame frame = textureFrameOf(model);
+  const AppearanceModel& a = model.appearance;
+  Eigen::VectorXd tex = a.mean;
+  if (lambda.size()) {
+    if (lambda.size() != a.modes.cols() + 2)
+      throw Error("renderModelInstance: lambda needs " + std::to_string(a.modes.cols() + 2) +
+                  " entries");
+    tex += a.modes * lambda.head(a.modes.cols()) + a.gain_offset * lambda.tail(2);
+  }
+  cv::Mat value = textureToImage(frame, tex.cast<float>(), 0.f);
+  cv::Mat known(value.size(), CV_8U, cv::Scalar(0));
+  for (const Eigen::Vector2i& p : frame.pixels) known.at<uint8_t>(p.y(), p.x()) = 1;
+  // Grow the texture outwards: each unknown pixel next to known ones takes their mean.
+  for (int pass = 0; pass < 4; ++pass) {
+    cv::Mat next_value = value.clone(), next_known = known.clone();
+    for (int y = 0; y < value.rows; ++y)
+      for (int x = 0; x < value.cols; ++x) {
+        if (known.at<uint8_t>(y, x)) continue;
+        double sum = 0;
+        int count = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= value.cols || yy >= value.rows) continue;
+            if (!known.at<uint8_t>(yy, xx)) continue;
+            sum += value.at<float>(yy, xx);
+            ++count;
+          }
+        if (count) {
+          next_value.at<float>(y, x) = static_cast<float>(sum / count);
+          next_known.at<uint8_t>(y, x) = 1;
+        }
+      }
+    value = next_value;
+    known = next_known;
+  }
+  cv::Mat grey8, bgr;
+  value.convertTo(grey8, CV_8U);
+  cv::cvtColor(grey8, bgr, cv::COLOR_GRAY2BGR);
+  return bgr;
+}
+
+Points3 instanceCameraPoints(const Model& model, const ModelInstance& instance) {
+  const Eigen::VectorXd s = instanceShape(model, instance);
+  const int v = model.pdm.vertexCount();
+  Points3 P(3, v);
+  for (int k = 0; k < v; ++k)
+    P.col(k) = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
+  return P;
+}
+
+std::vector<Eigen::Vector2d> instanceLandmarks(const Model& model, const ModelInstance& instance) {
+  const Points3 P = instanceCameraPoints(model, instance);
+  std::vector<Eigen::Vector2d> out;
+  for (int k = 0; k < P.cols(); ++k) out.push_back(projectPoint(model.camera, P.col(k)));
+  return out;
+}
+
+cv::Mat renderModelInstance(const Model& model, const ModelInstance& instance,
+                            const cv::Mat& background, MeshRenderParams params) {
+  const cv::Mat texture = modelTexture(model, instance.lambda);
+  TexturedMesh mesh;
+  mesh.vertices = instanceCameraPoints(model, instance);
+  mesh.triangles = model.triangles;
+  const BaseMeshGeometry& g = model.base_mesh;
+  for (const Eigen::Vector2d& f : g.vertices)
+    mesh.uv.emplace_back((f.x() + 0.5) / texture.cols, 1.0 - (f.y() + 0.5) / texture.rows);
+  if (!background.empty()) params.background_image = background;
+  return renderTexturedMesh(model.camera, RigidTransform{}, mesh, mesh.vertices, texture, params);
+}
+
+}  // namespace aam25d

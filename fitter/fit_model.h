@@ -1,0 +1,77 @@
+#pragma once
+// What fitting needs from a model, computed once and then shared read-only by every fit and
+// thread: the texture frame, the appearance basis in single precision, the frame-gradient
+// stencil, the gradient of A0 (ENFA) and, on first use, the coupling of the appearance
+// gradients with the basis (ESFA, ERSFA).
+#include <Eigen/Core>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "common/model.h"
+#include "common/texture_frame.h"
+
+namespace aam25d {
+
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The gradient of a texture (one value per frame pixel) in camera pixels: central differences
+// between mesh pixels, one-sided at the mesh border, times the frame scale (a frame pixel is
+// 1/scale camera pixels at the base pose). Linear, so the gradient of A0 + sum lambda_i A_i is
+// the same combination of the gradients of the A_i (eq. 28).
+class FrameGradient {
+ public:
+  FrameGradient() = default;
+  FrameGradient(const TextureFrame& frame, double scale);
+  Eigen::Matrix2Xf operator()(const Eigen::VectorXf& texture) const;
+
+ private:
+  // Per pixel: the two samples and the factor of each axis' difference (-1: none).
+  std::vector<Eigen::Vector2i> x_pair_, y_pair_;
+  std::vector<Eigen::Vector2f> factor_;
+};
+
+class FitModel {
+ public:
+  // Throws Error if the model has no appearance model.
+  explicit FitModel(Model model);
+
+  const Model& model() const { return model_; }
+  const TextureFrame& frame() const { return frame_; }
+  int pixelCount() const { return frame_.pixelCount(); }
+  int vertexCount() const { return model_.pdm.vertexCount(); }
+  int shapeCount() const { return model_.pdm.modeCount(); }
+  int appearanceCount() const { return static_cast<int>(basis_.cols()); }  // m + 2
+
+  const Eigen::VectorXf& mean() const { return mean_; }  // A0
+  // [A_1 .. A_m, A_{m+1}, A_{m+2}]: the modes and the orthonormalised gain and offset images.
+  const RowMatrixXf& basis() const { return basis_; }
+  const Eigen::VectorXd& basisDotMean() const { return basis_dot_mean_; }  // A^T A0
+  const FrameGradient& gradient() const { return gradient_; }
+  const Eigen::Matrix2Xf& meanGradient() const { return mean_gradient_; }  // grad A0
+  // Triangle signed areas of s0p in the frame: back-face culling compares against their sign.
+  const std::vector<double>& baseOrientation() const { return base_orientation_; }
+  // Per-pixel Talwar threshold from training fits; empty when the model holds none.
+  const Eigen::VectorXf& madScale() const { return mad_scale_; }
+
+  // For ESFA: coupling[i] (2v x (m+2)), i = 0 for A0 and i = 1..m+2 for A_i, with row 2k + d
+  // = sum over the pixels x of vertex k of w_k(x) d_d A_i(x) [A_1(x) .. A_{m+2}(x)]. The
+  // coupling of grad A(lambda) with the basis is then coupling[0] + sum lambda_i coupling[i].
+  // Computed on first call (thread-safe).
+  const std::vector<Eigen::MatrixXd>& efficientCoupling() const;
+
+ private:
+  Model model_;
+  TextureFrame frame_;
+  Eigen::VectorXf mean_;
+  RowMatrixXf basis_;
+  Eigen::VectorXd basis_dot_mean_;
+  FrameGradient gradient_;
+  Eigen::Matrix2Xf mean_gradient_;
+  std::vector<double> base_orientation_;
+  Eigen::VectorXf mad_scale_;
+  mutable std::once_flag coupling_once_;
+  mutable std::vector<Eigen::MatrixXd> coupling_;
+};
+
+}  // namespace aam25d

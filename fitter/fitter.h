@@ -1,0 +1,122 @@
+#pragma once
+// The public fitting API: fit a 2.5D AAM model file to an image (paper section 3, appendix B).
+//
+//   aam25d::Model model = aam25d::loadModel("face.aam25d");
+//   aam25d::Fitter fitter(model);                      // precomputes; shareable across threads
+//   aam25d::FitResult r = fitter.fit(image, aam25d::InitialEstimate::fromPose(...));
+//
+// A Fitter is immutable after construction: fit() may run on several threads at once. Each
+// fit's state (p, pose offset s_psi, lambda, iterates) lives in its FitResult, never in the
+// model or the fitter.
+#include <Eigen/Core>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/model.h"
+#include "common/model_file.h"
+
+namespace aam25d {
+
+// The eight algorithms: {simultaneous, normalisation} x {exact, efficient} x {plain, robust}.
+enum class Algorithm { kSfa, kNfa, kEsfa, kEnfa, kRsfa, kRnfa, kErsfa, kErnfa };
+
+// "esfa" -> kEsfa etc. (case-insensitive); throws Error on an unknown name.
+Algorithm algorithmFromName(const std::string& name);
+std::string algorithmName(Algorithm a);  // lower case, as the command line spells it
+bool isSimultaneous(Algorithm a);        // SFA family: solves lambda with p, q
+bool isEfficient(Algorithm a);           // gradients of the appearance, not of the image
+bool isRobust(Algorithm a);              // Talwar weights + back-face culling
+
+// How the robust methods set the Talwar threshold sigma (eq. 32).
+enum class RobustScale {
+  kFraction,  // per iteration: the largest `outlier_fraction` of |E| are outliers
+  kModelMad,  // per pixel, from the training-fit residuals stored in the model (MAD)
+};
+
+struct Params {
+  Algorithm algorithm = Algorithm::kEsfa;
+  int max_iterations = 40;
+  // Stop when the shape/pose update is this small: ||(dp [mm], dq [rad, mm])||. The paper's
+  // ||dr|| also holds lambda (grey levels), whose scale depends on the frame size.
+  double epsilon = 1e-3;
+  RobustScale robust_scale = RobustScale::kFraction;
+  double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
+  bool back_face_culling = true;   // robust methods: hidden triangles get zero weight
+  // A fit whose mesh has more than this share of its pixels outside the image diverged.
+  double max_outside_fraction = 0.5;
+  int threads = 1;  // per fit; 0 = all cores
+};
+
+enum class FitStatus { kConverged, kIterationLimit, kDiverged, kNoFace };
+std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "diverged", "no_face"
+
+// Where a fit starts: a rigid pose of the mean shape (PDM frame -> camera frame) and, optionally,
+// shape and appearance parameters.
+struct InitialEstimate {
+  RigidTransform pose;     // PDM frame -> camera frame, i.e. base pose composed with T_AAM
+  Eigen::VectorXd p;       // empty: the mean shape
+  Eigen::VectorXd lambda;  // empty: the mean appearance (m + 2 entries otherwise)
+
+  static InitialEstimate fromPose(const RigidTransform& pose) { return {pose, {}, {}}; }
+};
+
+struct HeadPose {
+  RigidTransform pdm_to_camera;  // R, t (mm): the PDM frame in the camera frame
+  // Degrees, R = Ry(yaw) * Rx(pitch) * Rz(roll) in OpenCV camera axes; a face looking straight
+  // at the camera with the PDM frame's axes along the camera's has all three zero.
+  double yaw = 0, pitch = 0, roll = 0;
+};
+
+struct FitResult {
+  FitStatus status = FitStatus::kDiverged;
+  Algorithm algorithm = Algorithm::kEsfa;
+  Eigen::VectorXd p;  // n shape parameters
+  // The accumulated pose of eq. 1 in the PDM frame, as the rigid motion T with
+  // s0 + s_psi = T(s0): q = (rotation vector w, translation t). Each iteration's increment
+  // (the linear q of eqs. 5-6) is folded into it exactly, so q itself is the total pose offset.
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::VectorXd s_psi;   // 3v pose offset of eq. 7 (PDM frame, mm)
+  Eigen::VectorXd lambda;  // m + 2 appearance parameters (modes, then gain and offset)
+  std::vector<Eigen::Vector2d> landmarks;  // v projected landmarks (image pixels)
+  Eigen::Matrix3Xd shape_camera;           // 3 x v: the 3D shape in the camera frame, mm
+  HeadPose head_pose;
+  int iterations = 0;
+  double error = 0;             // final RMS of the error image, grey levels
+  std::vector<double> cost;     // RMS of the error image at each iteration (before update)
+  double visible_fraction = 1;  // robust methods: share of pixels with non-zero weight
+  std::string message;          // why the fit diverged, when it did
+};
+
+class FitModel;  // precomputed, read-only fitting data of a model (fitter/fit_model.h)
+
+class Fitter {
+ public:
+  // Throws Error if the model has no appearance (a shape-only model cannot be fitted), or if
+  // the robust scale asks for MAD scales the model does not hold.
+  explicit Fitter(Model model, Params params = {});
+  Fitter(std::shared_ptr<const FitModel> fit_model, Params params);
+
+  // Fits `image` (8-bit or float, grey or BGR, of the model camera's size) from `start`.
+  // Throws Error on an image of another size; a fit that fails is a status, not an exception.
+  FitResult fit(const cv::Mat& image, const InitialEstimate& start) const;
+
+  const Model& model() const;
+  const Params& params() const { return params_; }
+  std::shared_ptr<const FitModel> fitModel() const { return fit_model_; }
+
+ private:
+  std::shared_ptr<const FitModel> fit_model_;
+  Params params_;
+};
+
+// The PDM instance of a result in the camera frame and its projection, for (p, s_psi).
+FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidTransform& pose);
+
+// 2D point RMS (pixels) between two landmark sets of the same size.
+double pointRms(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b);
+
+}  // namespace aam25d

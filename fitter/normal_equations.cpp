@@ -1,0 +1,129 @@
+#include "fitter/normal_equations.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+
+#include "fitter/parallel.h"
+
+namespace aam25d {
+
+VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
+                        const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads) {
+  const int n = frame.pixelCount();
+  const int T = static_cast<int>(frame.triangles.size());
+  using Mat6 = Eigen::Matrix<float, 6, 6>;
+  using Vec6 = Eigen::Matrix<float, 6, 1>;
+  // Per triangle (its 6 vertex coordinates are fixed), then scattered once.
+  const int chunks = chunkCount(threads, n);
+  std::vector<std::vector<Mat6>> hess(chunks, std::vector<Mat6>(T, Mat6::Zero()));
+  std::vector<std::vector<Vec6>> rhs(chunks, std::vector<Vec6>(T, Vec6::Zero()));
+  parallelChunks(threads, n, [&](int chunk, int begin, int end) {
+    std::vector<Mat6>& h = hess[chunk];
+    std::vector<Vec6>& r = rhs[chunk];
+    for (int i = begin; i < end; ++i) {
+      const float rho = weights ? (*weights)[i] : 1.f;
+      if (rho == 0.f) continue;
+      const int t = frame.pixel_triangle[i];
+      Vec6 b;
+      for (int j = 0; j < 3; ++j) {
+        const float w = static_cast<float>(frame.weights(j, i));
+        b[2 * j] = w * gradient(0, i);
+        b[2 * j + 1] = w * gradient(1, i);
+      }
+      h[t].noalias() += (rho * b) * b.transpose();
+      r[t] += (rho * error[i]) * b;
+    }
+  });
+  const int v = static_cast<int>(frame.vertices.size());
+  VertexTerms out{Eigen::MatrixXd::Zero(2 * v, 2 * v), Eigen::VectorXd::Zero(2 * v)};
+  for (int c = 0; c < chunks; ++c)
+    for (int t = 0; t < T; ++t) {
+      const Eigen::Vector3i& tri = frame.triangles[t];
+      for (int a = 0; a < 6; ++a) {
+        const int ra = 2 * tri[a / 2] + a % 2;
+        out.BtWE[ra] += rhs[c][t][a];
+        for (int b = 0; b < 6; ++b) out.BtWB(ra, 2 * tri[b / 2] + b % 2) += hess[c][t](a, b);
+      }
+    }
+  return out;
+}
+
+Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
+                                      const RowMatrixXf& basis, const std::vector<int>* pixels,
+                                      int threads) {
+  const int v = static_cast<int>(frame.vertices.size());
+  const int M = static_cast<int>(basis.cols());
+  const int count = pixels ? static_cast<int>(pixels->size()) : frame.pixelCount();
+  const int chunks = chunkCount(threads, count);
+  std::vector<RowMatrixXf> acc(chunks, RowMatrixXf::Zero(2 * v, M));
+  parallelChunks(threads, count, [&](int chunk, int begin, int end) {
+    RowMatrixXf& out = acc[chunk];
+    for (int j = begin; j < end; ++j) {
+      const int i = pixels ? (*pixels)[j] : j;
+      const Eigen::Vector3i& tri = frame.triangles[frame.pixel_triangle[i]];
+      const auto row = basis.row(i);
+      for (int k = 0; k < 3; ++k) {
+        const float w = static_cast<float>(frame.weights(k, i));
+        out.row(2 * tri[k]).noalias() += (w * gradient(0, i)) * row;
+        out.row(2 * tri[k] + 1).noalias() += (w * gradient(1, i)) * row;
+      }
+    }
+  });
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(2 * v, M);
+  for (const RowMatrixXf& a : acc) sum += a.cast<double>();
+  return sum;
+}
+
+Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<int>& outliers) {
+  const int M = static_cast<int>(basis.cols());
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Identity(M, M);
+  if (outliers.empty()) return gram;
+  RowMatrixXf rows(outliers.size(), M);
+  for (size_t j = 0; j < outliers.size(); ++j) rows.row(j) = basis.row(outliers[j]);
+  gram -= (rows.transpose() * rows).cast<double>();
+  return gram;
+}
+
+Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
+                             const Eigen::VectorXf* weights, int threads) {
+  const int n = static_cast<int>(basis.rows());
+  const int chunks = chunkCount(threads, n);
+  std::vector<Eigen::VectorXf> acc(chunks, Eigen::VectorXf::Zero(basis.cols()));
+  parallelChunks(threads, n, [&](int chunk, int begin, int end) {
+    const int len = end - begin;
+    if (weights)
+      acc[chunk].noalias() += basis.middleRows(begin, len).transpose() *
+                              (e.segment(begin, len).cwiseProduct(weights->segment(begin, len)));
+    else
+      acc[chunk].noalias() += basis.middleRows(begin, len).transpose() * e.segment(begin, len);
+  });
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(basis.cols());
+  for (const Eigen::VectorXf& a : acc) sum += a.cast<double>();
+  return sum;
+}
+
+Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {
+  const int n = fm.pixelCount();
+  Eigen::VectorXf a(n);
+  const Eigen::VectorXf l = lambda.cast<float>();
+  parallelChunks(threads, n, [&](int, int begin, int end) {
+    const int len = end - begin;
+    a.segment(begin, len) = fm.mean().segment(begin, len);
+    a.segment(begin, len).noalias() += fm.basis().middleRows(begin, len) * l;
+  });
+  return a;
+}
+
+Eigen::VectorXd solveSymmetric(const Eigen::MatrixXd& H, const Eigen::VectorXd& b) {
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+    const Eigen::VectorXd x = ldlt.solve(b);
+    if (x.allFinite()) return x;
+  }
+  const double ridge = 1e-9 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
+  Eigen::MatrixXd Hr = H;
+  Hr.diagonal().array() += ridge;
+  return Hr.ldlt().solve(b);
+}
+
+}  // namespace aam25d

@@ -1,0 +1,47 @@
+#pragma once
+// The one Gauss-Newton core the eight algorithms share. The steepest-descent images of the
+// paper (eqs. 14, 21, 29, 30) are never formed pixel by pixel: the warp moves each pixel by its
+// three triangle vertices (eqs. 41, 44), so SD = B V with
+//   B (N x 2v): row x holds w_k(x) grad(x) at columns (2k, 2k+1) of its triangle's vertices,
+//   V (2v x (n+6)): the vertex Jacobians d(x_k, y_k)/d(p, q) (eqs. 43, 46),
+// and every Hessian block follows from the small products B^T W B, B^T W E and B^T W A. The
+// result equals the paper's sum over pixels of SD^T W SD exactly (up to rounding).
+#include <Eigen/Core>
+#include <vector>
+
+#include "common/texture_frame.h"
+#include "fitter/fit_model.h"
+
+namespace aam25d {
+
+struct VertexTerms {
+  Eigen::MatrixXd BtWB;  // 2v x 2v
+  Eigen::VectorXd BtWE;  // 2v
+};
+
+// `gradient` is the per-pixel image (or appearance) gradient in camera pixels, `error` E(x),
+// `weights` the robust weights (nullptr: all one).
+VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
+                        const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads);
+
+// B^T A over the pixels listed (all pixels when `pixels` is null), 2v x M, unweighted. The
+// robust fitters' B^T W A with 0/1 weights is B^T A minus this over the outliers.
+Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
+                                      const RowMatrixXf& basis, const std::vector<int>* pixels,
+                                      int threads);
+
+// A^T W A for 0/1 weights: the identity of the orthonormal basis minus the outliers' part.
+Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<int>& outliers);
+
+// A^T (w .* e) (w null: all one).
+Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
+                             const Eigen::VectorXf* weights, int threads);
+
+// A0 + A lambda.
+Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads);
+
+// Solves H x = b by a symmetric factorisation, with a tiny ridge if H is singular (e.g. a
+// robust fit whose visible pixels cannot constrain a parameter).
+Eigen::VectorXd solveSymmetric(const Eigen::MatrixXd& H, const Eigen::VectorXd& b);
+
+}  // namespace aam25d

@@ -1,0 +1,80 @@
+#include "fit_fixture.h"
+
+#include <filesystem>
+#include <mutex>
+
+#include "common/error.h"
+#include "common/model_file.h"
+#include "datasets/synthetic_render.h"
+#include "fitter/pose.h"
+#include "test_data.h"
+
+namespace aam25d::test {
+
+namespace fs = std::filesystem;
+
+std::string fitFixtureModelPath() {
+  const std::string dir = AAM25D_FIT_FIXTURE_DIR;
+  const std::string model = dir + "/face.aam25d";
+  if (fs::exists(model)) return model;
+  fs::create_directories(dir);
+  std::string out;
+  const std::string q = "'";
+  if (runCommand(q + toolPath("aam25d-synth") + q + " -o " + q + dir + "/cap" + q +
+                     " --faces 20 --cameras 2 --noise 0.3 --seed 5",
+                 &out) != 0 ||
+      runCommand(q + toolPath("aam25d-build") + q + " --stereo " + q + dir + "/cap/faces/cam1" + q +
+                     " " + q + dir + "/cap/faces/cam2" + q + " --calib " + q + dir +
+                     "/cap/rig_truth.yml" + q + " -o " + q + model + q,
+                 &out) != 0)
+    throw Error("building the fitter fixture model failed:\n" + out);
+  return model;
+}
+
+const Model& fitFixtureModel() {
+  static const Model model = loadModel(fitFixtureModelPath());
+  return model;
+}
+
+ModelInstance randomInstance(const Model& model, std::mt19937& rng, double shape_sd, double app_sd,
+                             double yaw_deg) {
+  std::normal_distribution<double> g(0, 1);
+  ModelInstance inst;
+  const int n = model.pdm.modeCount(), m = model.appearance.modeCount();
+  inst.p.resize(n);
+  for (int i = 0; i < n; ++i) inst.p[i] = shape_sd * std::sqrt(model.pdm.variances[i]) * g(rng);
+  inst.lambda = Eigen::VectorXd::Zero(m + 2);
+  for (int i = 0; i < m; ++i)
+    inst.lambda[i] = app_sd * std::sqrt(model.appearance.variances[i]) * g(rng);
+  // Turn the head about its own centre (the PDM origin) by yaw.
+  const Eigen::Matrix3d turn = rotationFromVector(Eigen::Vector3d(0, yaw_deg * M_PI / 180, 0));
+  inst.pose = model.base_pose * RigidTransform{turn, Eigen::Vector3d::Zero()};
+  return inst;
+}
+
+ModelInstance perturbed(const Model& model, const ModelInstance& truth, double k,
+                        std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  ModelInstance start = truth;
+  for (int i = 0; i < start.p.size(); ++i)
+    start.p[i] += k * std::sqrt(model.pdm.variances[i]) * g(rng);
+  for (int i = 0; i < model.appearance.modeCount(); ++i)
+    start.lambda[i] += k * std::sqrt(model.appearance.variances[i]) * g(rng);
+  return start;
+}
+
+cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigned seed) {
+  MeshRenderParams params;
+  params.blur_sigma = 0.5;
+  params.noise_sigma = 1.0;
+  params.noise_seed = seed;
+  const cv::Mat background =
+      makeProceduralBackground(cv::Size(model.camera.width, model.camera.height), seed);
+  return renderModelInstance(model, instance, background, params);
+}
+
+double shapeRmsMm(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+  return std::sqrt((a - b).colwise().squaredNorm().mean());
+}
+
+}  // namespace aam25d::test

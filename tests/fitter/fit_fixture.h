@@ -1,0 +1,33 @@
+#pragma once
+// A small real model for fitter tests, built once by the tools from synthetic stereo captures
+// (aam25d-synth -> aam25d-build with the true rig), and synthetic renders of its own instances
+// with known parameters.
+#include <random>
+#include <string>
+
+#include "common/model.h"
+#include "datasets/model_render.h"
+
+namespace aam25d::test {
+
+// Path of the fixture model; builds it (about 20 s) when it is not there yet. ctest builds it
+// first through the fit_model fixture, so parallel tests do not race.
+std::string fitFixtureModelPath();
+const Model& fitFixtureModel();
+
+// A ground-truth instance: p ~ N(0, (shape_sd * sigma_p)^2), lambda ~ N(0, (app_sd *
+// sigma_lambda)^2) on the modes (gain and offset zero), the base pose turned by `yaw_deg`.
+ModelInstance randomInstance(const Model& model, std::mt19937& rng, double shape_sd = 0.5,
+                             double app_sd = 0.5, double yaw_deg = 0);
+
+// Eqs. 48-49: p + N(0, k sigma_p), lambda + N(0, k sigma_lambda) (modes only).
+ModelInstance perturbed(const Model& model, const ModelInstance& truth, double k,
+                        std::mt19937& rng);
+
+// The instance rendered over a procedural background, with mild blur and noise.
+cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigned seed);
+
+// Eq. 50: RMS over vertices of the 3D distance (mm).
+double shapeRmsMm(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b);
+
+}  // namespace aam25d::test

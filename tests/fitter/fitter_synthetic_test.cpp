@@ -1,0 +1,79 @@
+// The algorithms on renders of the fixture model's own instances with known parameters, from
+// starts perturbed by the paper's eqs. 48-49 (section 6.1).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "fit_fixture.h"
+#include "fitter/fitter.h"
+
+namespace aam25d {
+namespace {
+
+struct TrialStats {
+  int trials = 0, converged = 0;
+  double shape_mm_sum = 0;
+  int shape_count = 0;
+  double iterations = 0;
+};
+
+// `images` ground-truth renders x `per_image` perturbed starts at scale k.
+TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, unsigned seed) {
+  const Model& model = test::fitFixtureModel();
+  Params params;
+  params.algorithm = algorithm;
+  params.max_iterations = 30;
+  const Fitter fitter(model, params);
+  std::mt19937 rng(seed);
+  TrialStats s;
+  for (int i = 0; i < images; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, seed * 100 + i);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
+    const Eigen::Matrix3Xd truth_3d = instanceCameraPoints(model, truth);
+    for (int j = 0; j < per_image; ++j) {
+      const ModelInstance start = test::perturbed(model, truth, k, rng);
+      const FitResult r = fitter.fit(image, {start.pose, start.p, start.lambda});
+      ++s.trials;
+      if (pointRms(r.landmarks, truth_2d) <= 1.0) {
+        ++s.converged;
+        s.shape_mm_sum += test::shapeRmsMm(r.shape_camera, truth_3d);
+        ++s.shape_count;
+        s.iterations += r.iterations;
+      }
+    }
+  }
+  std::printf("%s k=%.1f: %d/%d within 1 px, mean 3D error %.2f mm, mean iterations %.1f\n",
+              algorithmName(algorithm).c_str(), k, s.converged, s.trials,
+              s.shape_count ? s.shape_mm_sum / s.shape_count : 0.0,
+              s.converged ? s.iterations / s.converged : 0.0);
+  return s;
+}
+
+TEST(FitterSynthetic, EsfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kEsfa, 20, 5, 1.0, 11);
+  EXPECT_GE(s.converged, 95);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
+}
+
+TEST(FitterSynthetic, SfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kSfa, 20, 5, 1.0, 12);
+  EXPECT_GE(s.converged, 95);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
+}
+
+TEST(FitterSynthetic, EnfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kEnfa, 20, 5, 1.0, 13);
+  EXPECT_GE(s.converged, 85);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
+}
+
+TEST(FitterSynthetic, NfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kNfa, 20, 5, 1.0, 14);
+  EXPECT_GE(s.converged, 85);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
+}
+
+}  // namespace
+}  // namespace aam25d

@@ -1,0 +1,119 @@
+// The block products of the shared Gauss-Newton core equal the paper's per-pixel sums over the
+// steepest-descent images (eqs. 14, 17, 21, 24, 34), built here the slow, literal way.
+#include "fitter/normal_equations.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/warp_jacobian.h"
+#include "fit_fixture.h"
+#include "fitter/fit_model.h"
+
+namespace aam25d {
+namespace {
+
+class NormalEquations : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fm_ = std::make_unique<FitModel>(test::fitFixtureModel());
+    std::mt19937 rng(3);
+    std::normal_distribution<float> g(0, 1);
+    const int N = fm_->pixelCount();
+    gradient_.resize(2, N);
+    error_.resize(N);
+    weights_.resize(N);
+    for (int i = 0; i < N; ++i) {
+      gradient_(0, i) = g(rng) * 10;
+      gradient_(1, i) = g(rng) * 10;
+      error_[i] = g(rng) * 5;
+      weights_[i] = (i % 7 == 0) ? 0.f : 1.f;
+      if (weights_[i] == 0.f) outliers_.push_back(i);
+    }
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(fm_->shapeCount());
+    p[0] = 0.7 * std::sqrt(fm_->model().pdm.variances[0]);
+    const VertexJacobians vj = vertexJacobians(fm_->model(), p, {}, {});
+    V_.resize(vj.dp.rows(), vj.dp.cols() + 6);
+    V_ << vj.dp, vj.dq;
+    // The literal SD images: grad(x) . dW/d(p, q)(x), one row per pixel.
+    WarpJacobians wj;
+    wj.dp = Eigen::MatrixXd::Zero(2 * N, vj.dp.cols());
+    const WarpJacobians J = warpJacobians(fm_->frame(), vj);
+    SD_.resize(N, V_.cols());
+    for (int i = 0; i < N; ++i) {
+      Eigen::MatrixXd Ji(2, V_.cols());
+      Ji << J.dp.middleRows(2 * i, 2), J.dq.middleRows(2 * i, 2);
+      SD_.row(i) = gradient_.col(i).cast<double>().transpose() * Ji;
+    }
+  }
+  std::unique_ptr<FitModel> fm_;
+  Eigen::Matrix2Xf gradient_;
+  Eigen::VectorXf error_, weights_;
+  std::vector<int> outliers_;
+  Eigen::MatrixXd V_, SD_;
+};
+
+TEST_F(NormalEquations, WeightedHessianAndGradientMatchPerPixelSums) {
+  const VertexTerms t = vertexTerms(fm_->frame(), gradient_, error_, &weights_, 2);
+  const Eigen::MatrixXd H = V_.transpose() * t.BtWB * V_;
+  const Eigen::VectorXd b = V_.transpose() * t.BtWE;
+  const Eigen::VectorXd w = weights_.cast<double>();
+  const Eigen::MatrixXd H_ref = SD_.transpose() * w.asDiagonal() * SD_;
+  const Eigen::VectorXd b_ref = SD_.transpose() * w.cwiseProduct(error_.cast<double>());
+  EXPECT_LT((H - H_ref).norm() / H_ref.norm(), 1e-5);
+  EXPECT_LT((b - b_ref).norm() / b_ref.norm(), 1e-5);
+}
+
+TEST_F(NormalEquations, CouplingAndGramMatchPerPixelSums) {
+  const Eigen::MatrixXd A = fm_->basis().cast<double>();
+  const Eigen::MatrixXd BtA =
+      gradientBasisCoupling(fm_->frame(), gradient_, fm_->basis(), nullptr, 2) -
+      gradientBasisCoupling(fm_->frame(), gradient_, fm_->basis(), &outliers_, 1);
+  const Eigen::VectorXd w = weights_.cast<double>();
+  const Eigen::MatrixXd ref = SD_.transpose() * w.asDiagonal() * A;  // (BV)^T W A
+  EXPECT_LT((V_.transpose() * BtA - ref).norm() / ref.norm(), 1e-5);
+  const Eigen::MatrixXd gram = weightedBasisGram(fm_->basis(), outliers_);
+  const Eigen::MatrixXd gram_ref = A.transpose() * w.asDiagonal() * A;
+  EXPECT_LT((gram - gram_ref).norm(), 1e-4);
+  const Eigen::VectorXd proj = basisProject(fm_->basis(), error_, &weights_, 2);
+  const Eigen::VectorXd proj_ref = A.transpose() * w.cwiseProduct(error_.cast<double>());
+  EXPECT_LT((proj - proj_ref).norm() / proj_ref.norm(), 1e-5);
+}
+
+// ESFA's precomputed coupling, contracted with lambda, equals the coupling computed from the
+// gradient of the appearance instance (eq. 28 is linear in lambda).
+TEST_F(NormalEquations, EfficientCouplingIsLinearInLambda) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  Eigen::VectorXd lambda(fm_->appearanceCount());
+  for (int i = 0; i < lambda.size(); ++i) lambda[i] = 300 * g(rng);
+  const Eigen::Matrix2Xf grad = fm_->gradient()(appearanceInstance(*fm_, lambda, 1));
+  const Eigen::MatrixXd direct =
+      gradientBasisCoupling(fm_->frame(), grad, fm_->basis(), nullptr, 1);
+  const std::vector<Eigen::MatrixXd>& c = fm_->efficientCoupling();
+  Eigen::MatrixXd contracted = c[0];
+  for (int i = 0; i < lambda.size(); ++i) contracted += lambda[i] * c[i + 1];
+  EXPECT_LT((contracted - direct).norm() / direct.norm(), 1e-4);
+}
+
+// The frame gradient of a linear ramp is the ramp's slope in camera pixels.
+TEST_F(NormalEquations, FrameGradientOfARamp) {
+  const TextureFrame& f = fm_->frame();
+  Eigen::VectorXf ramp(f.pixelCount());
+  for (int i = 0; i < f.pixelCount(); ++i) ramp[i] = 2.f * f.pixels[i].x() - 3.f * f.pixels[i].y();
+  const Eigen::Matrix2Xf g = fm_->gradient()(ramp);
+  const double s = fm_->model().base_mesh.scale;
+  int checked = 0;
+  for (int i = 0; i < f.pixelCount(); ++i) {
+    if (f.indexAt(f.pixels[i].x() - 1, f.pixels[i].y()) < 0 ||
+        f.indexAt(f.pixels[i].x(), f.pixels[i].y() + 1) < 0)
+      continue;
+    EXPECT_NEAR(g(0, i), 2 * s, 1e-4);
+    EXPECT_NEAR(g(1, i), -3 * s, 1e-4);
+    ++checked;
+  }
+  EXPECT_GT(checked, f.pixelCount() / 2);
+}
+
+}  // namespace
+}  // namespace aam25d
