@@ -63,6 +63,9 @@ struct Model {
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
   BaseMeshGeometry base_mesh;              // empty in a shape-only model
   AppearanceModel appearance;              // empty in a shape-only model
+  // Where the landmarks lie relative to a Viola-Jones detection box (fitter/initial_estimate.h),
+  // measured on the training images: (dx, dy, width) in box widths; empty when not measured.
+  Eigen::VectorXd detector_box_relation;
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;

@@ -114,7 +114,7 @@ const char* const kKnownRecords[] = {
     "base_mesh.size", "base_mesh.transform", "base_mesh.vertices", "base_mesh.pixels",
     "appearance.mean", "appearance.modes", "appearance.variances", "appearance.gain_offset",
     // format 1.2: the robust fitters' per-pixel Talwar thresholds (optional)
-    "appearance.robust_scale"};
+    "appearance.robust_scale", "detector.box_relation"};
 
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
@@ -167,6 +167,9 @@ void validateModel(const Model& model, const std::string& source) {
   if (model.pdm.variances.size() != model.pdm.phi.cols())
     throw Error(source, "shape variances and shape modes disagree in count");
   if ((model.pdm.variances.array() < 0).any()) throw Error(source, "negative shape variance");
+  const Eigen::VectorXd& box = model.detector_box_relation;
+  if (box.size() != 0 && (box.size() != 3 || !box.allFinite() || !(box[2] > 0)))
+    throw Error(source, "the detector box relation must be 3 finite numbers with a positive width");
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
     throw Error(source, "the shape model holds non-finite numbers");
   const Camera& c = model.camera;
@@ -242,6 +245,8 @@ void saveModel(const Model& model, const std::string& path) {
     if (a.robust_scale.size() != 0)
       add("appearance.robust_scale", doubleRecord(a.robust_scale, true));
   }
+  if (model.detector_box_relation.size() != 0)
+    add("detector.box_relation", doubleRecord(model.detector_box_relation, true));
   for (const auto& [name, record] : model.extra_records)
     if (!isKnownRecord(name)) add(name, record);
 
@@ -317,6 +322,8 @@ Model loadModel(const std::string& path) {
       throw Error(path, std::string("the meta record lacks the appearance fields: ") + e.what());
     }
   }
+  if (file.records.count("detector.box_relation"))
+    model.detector_box_relation = in.vector("detector.box_relation", 3);
   for (const auto& [name, record] : file.records)
     if (!isKnownRecord(name)) model.extra_records[name] = record;
   validateModel(model, path);

@@ -1,0 +1,132 @@
+#include "fitter/initial_estimate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "common/pdm.h"
+#include "fitter/pose.h"
+
+namespace aam25d {
+
+BoxRelation boxRelationOf(const Model& model) {
+  BoxRelation r;
+  const Eigen::VectorXd& v = model.detector_box_relation;
+  if (v.size() == 3) {
+    r.dx = v[0];
+    r.dy = v[1];
+    r.width = v[2];
+  }
+  return r;
+}
+
+std::string defaultFaceCascadePath() {
+  if (const char* env = std::getenv("AAM25D_FACE_CASCADE")) return env;
+  return "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+}
+
+FaceDetector::FaceDetector(const std::string& cascade_path) {
+  if (!cascade_.load(cascade_path))
+    throw Error(cascade_path, "cannot load the face detector cascade (Debian package opencv-data)");
+}
+
+std::vector<cv::Rect> FaceDetector::detect(const cv::Mat& image, int min_width) const {
+  if (image.empty()) return {};
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else
+    grey = image;
+  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
+  cv::equalizeHist(grey, grey);
+  std::vector<cv::Rect> faces;
+  cascade_.detectMultiScale(grey, faces, 1.1, 4, 0, cv::Size(min_width, min_width));
+  std::sort(faces.begin(), faces.end(),
+            [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  return faces;
+}
+
+InitialEstimate initialEstimateFromLandmarks(const Model& model,
+                                             const std::vector<Eigen::Vector2d>& landmarks) {
+  const int v = model.pdm.vertexCount();
+  if (static_cast<int>(landmarks.size()) != v)
+    throw Error("initial estimate: " + std::to_string(landmarks.size()) +
+                " landmarks for a model of " + std::to_string(v));
+  const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  for (int k = 0; k < v; ++k) {
+    if (!landmarks[k].allFinite()) throw Error("initial estimate: a landmark is not finite");
+    object.emplace_back(s0(0, k), s0(1, k), s0(2, k));
+    image.emplace_back(landmarks[k].x(), landmarks[k].y());
+  }
+  cv::Mat K, D;
+  cv::eigen2cv(model.camera.K, K);
+  cv::eigen2cv(model.camera.D, D);
+  // Start from the base pose scaled to the landmarks' spread: robust where EPnP is not (e.g.
+  // nearly planar point sets), then refine.
+  const std::vector<Eigen::Vector2d> s0p = projectPoints(model.camera, model.base_pose, s0);
+  auto spread = [](const std::vector<Eigen::Vector2d>& pts) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& p : pts) mean += p;
+    mean /= pts.size();
+    double s = 0;
+    for (const auto& p : pts) s += (p - mean).squaredNorm();
+    return std::make_pair(mean, std::sqrt(s / pts.size()));
+  };
+  const auto [c0, r0] = spread(s0p);
+  const auto [c1, r1] = spread(landmarks);
+  RigidTransform guess = model.base_pose;
+  guess.t *= r0 / std::max(r1, 1e-6);
+  const Eigen::Vector2d n1 = pixelToNormalized(model.camera, c1);
+  const Eigen::Vector2d n0 = pixelToNormalized(model.camera, c0);
+  guess.t.x() += (n1.x() - n0.x()) * guess.t.z();
+  guess.t.y() += (n1.y() - n0.y()) * guess.t.z();
+  cv::Mat rvec, tvec;
+  cv::Mat R;
+  cv::eigen2cv(guess.R, R);
+  cv::Rodrigues(R, rvec);
+  cv::eigen2cv(Eigen::Vector3d(guess.t), tvec);
+  cv::solvePnP(object, image, K, D, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  Eigen::Vector3d w, t;
+  cv::cv2eigen(rvec, w);
+  cv::cv2eigen(tvec, t);
+  InitialEstimate est;
+  est.pose = {rotationFromVector(w), t};
+  if (!est.pose.R.allFinite() || !est.pose.t.allFinite() || est.pose.t.z() <= 0) est.pose = guess;
+  return est;
+}
+
+InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box) {
+  const BoxRelation rel = boxRelationOf(model);
+  const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
+  std::vector<Eigen::Vector2d> s0p = projectPoints(model.camera, model.base_pose, s0);
+  Eigen::Vector2d lo = s0p[0], hi = s0p[0];
+  for (const auto& p : s0p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  const double scale = rel.width * box.width / std::max(1e-6, hi.x() - lo.x());
+  const Eigen::Vector2d target(box.x + 0.5 * box.width + rel.dx * box.width,
+                               box.y + 0.5 * box.height + rel.dy * box.width);
+  for (auto& p : s0p) p = target + scale * (p - centre);
+  return initialEstimateFromLandmarks(model, s0p);
+}
+
+std::optional<InitialEstimate> detectInitialEstimate(const Model& model,
+                                                     const FaceDetector& detector,
+                                                     const cv::Mat& image, cv::Rect* box) {
+  const std::vector<cv::Rect> faces = detector.detect(image);
+  if (faces.empty()) return std::nullopt;
+  if (box) *box = faces[0];
+  return initialEstimateFromBox(model, cv::Rect2d(faces[0]));
+}
+
+}  // namespace aam25d
