@@ -1,6 +1,7 @@
 # The fitting library downstream trackers link: depends on common/ only, never on builder/.
 find_package(OpenMP)
 add_library(aam25d_fitter
+  camera_rescale.cpp
   fit_model.cpp
   initial_estimate.cpp
   fitter.cpp
@@ -13,3 +14,8 @@ target_link_libraries(aam25d_fitter PUBLIC aam25d_common)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(aam25d_fitter PRIVATE OpenMP::OpenMP_CXX)
 endif()
+
+# aam25d-fit: images, folders and videos -> landmarks, 3D shape, pose (JSON, .pts, overlays).
+# The output writers live with the tool, so the library stays lean and free of datasets/.
+add_executable(aam25d-fit tools/fit_main.cpp fit_output.cpp)
+target_link_libraries(aam25d-fit PRIVATE aam25d_fitter aam25d_datasets)

@@ -1,0 +1,268 @@
+#include "fitter/fit_output.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <utility>
+
+#include "common/atomic_file.h"
+#include "common/eigen_json.h"
+#include "common/error.h"
+
+namespace aam25d {
+
+using Json = nlohmann::json;
+
+namespace {
+
+constexpr int kShift = 4;  // sub-pixel bits of the drawing calls
+constexpr double kOne = 1 << kShift;
+
+cv::Point fixedPoint(double x, double y) {
+  return {static_cast<int>(std::lround(x * kOne)), static_cast<int>(std::lround(y * kOne))};
+}
+
+cv::Mat toBgr8(const cv::Mat& image) {
+  cv::Mat out = image;
+  if (out.depth() != CV_8U) {
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(out.reshape(1), &lo, &hi);
+    out.convertTo(out, CV_8U, hi <= 1.0 ? 255.0 : 1.0);
+  }
+  if (out.channels() == 1)
+    cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+  else if (out.channels() == 4)
+    cv::cvtColor(out, out, cv::COLOR_BGRA2BGR);
+  return out.clone();
+}
+
+cv::Scalar statusColour(FitStatus s) {
+  switch (s) {
+    case FitStatus::kConverged:
+      return {80, 220, 80};
+    case FitStatus::kIterationLimit:
+      return {60, 200, 230};
+    default:
+      return {70, 70, 235};
+  }
+}
+
+// Unique undirected edges of the triangles.
+std::vector<std::pair<int, int>> meshEdges(const std::vector<Eigen::Vector3i>& triangles) {
+  std::set<std::pair<int, int>> edges;
+  for (const Eigen::Vector3i& t : triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  return {edges.begin(), edges.end()};
+}
+
+// One orthographic view of the 3D mesh: panel axes (u right, v down) and the direction towards
+// the viewer, all in the camera frame.
+struct View {
+  const char* name;
+  Eigen::Vector3d u, v, towards_viewer;
+};
+
+void drawMeshView(cv::Mat& panel, const View& view, const Eigen::Matrix3Xd& shape,
+                  const std::vector<Eigen::Vector3i>& triangles, double mm_to_px,
+                  const Eigen::Vector3d& centre, const cv::Scalar& colour) {
+  const double half = 0.5 * panel.cols;
+  auto at = [&](int k) {
+    const Eigen::Vector3d d = shape.col(k) - centre;
+    return Eigen::Vector2d(half + mm_to_px * view.u.dot(d), half + mm_to_px * view.v.dot(d));
+  };
+  // Painter's algorithm: far triangles first, Lambert shading by the facing of each triangle.
+  std::vector<std::pair<double, int>> order;
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const Eigen::Vector3i& t = triangles[i];
+    const Eigen::Vector3d c = (shape.col(t[0]) + shape.col(t[1]) + shape.col(t[2])) / 3.0;
+    order.push_back({view.towards_viewer.dot(c), static_cast<int>(i)});
+  }
+  std::sort(order.begin(), order.end());
+  const int thickness = std::max(1, panel.cols / 300);
+  for (const auto& [depth, i] : order) {
+    (void)depth;
+    const Eigen::Vector3i& t = triangles[i];
+    const Eigen::Vector3d n =
+        (shape.col(t[1]) - shape.col(t[0])).cross(shape.col(t[2]) - shape.col(t[0]));
+    const double facing = n.norm() > 0 ? std::abs(n.normalized().dot(view.towards_viewer)) : 0;
+    const double shade = 0.25 + 0.6 * facing;
+    std::vector<cv::Point> polygon;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d p = at(t[k]);
+      polygon.push_back(fixedPoint(p.x(), p.y()));
+    }
+    cv::fillConvexPoly(panel, polygon, cv::Scalar(215, 205, 195) * shade, cv::LINE_AA, kShift);
+    cv::polylines(panel, polygon, true, colour, thickness, cv::LINE_AA, kShift);
+  }
+  const double font = std::max(0.35, panel.cols / 400.0);
+  cv::putText(panel, view.name, cv::Point(6, static_cast<int>(6 + 22 * font)),
+              cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+}
+
+void drawInfo(cv::Mat& panel, const FitRecord& r) {
+  const FitResult& f = r.fit;
+  std::vector<std::string> lines;
+  char buf[160];
+  lines.push_back(algorithmName(f.algorithm) + "  " + fitStatusName(f.status));
+  if (r.frame >= 0) {
+    std::snprintf(buf, sizeof buf, "frame %d%s", r.frame, r.redetected ? "  re-detected" : "");
+    lines.push_back(buf);
+  }
+  lines.push_back("init " + r.init);
+  if (f.status != FitStatus::kNoFace) {
+    std::snprintf(buf, sizeof buf, "%d iterations, %.0f ms", f.iterations, r.time_ms);
+    lines.push_back(buf);
+    std::snprintf(buf, sizeof buf, "error %.2f grey levels", f.error);
+    lines.push_back(buf);
+    std::snprintf(buf, sizeof buf, "yaw %.1f pitch %.1f roll %.1f", f.head_pose.yaw,
+                  f.head_pose.pitch, f.head_pose.roll);
+    lines.push_back(buf);
+    const Eigen::Vector3d& t = f.head_pose.pdm_to_camera.t;
+    std::snprintf(buf, sizeof buf, "t (%.0f, %.0f, %.0f) mm", t.x(), t.y(), t.z());
+    lines.push_back(buf);
+  }
+  const double font = std::max(0.3, panel.cols / 560.0);
+  const int step = static_cast<int>(std::ceil(26 * font)) + 2;
+  int y = 8 + step;
+  for (const std::string& line : lines) {
+    cv::putText(panel, line, cv::Point(8, y), cv::FONT_HERSHEY_SIMPLEX, font,
+                cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+    y += step;
+  }
+}
+
+}  // namespace
+
+Json fitRecordJson(const FitRecord& r) {
+  const FitResult& f = r.fit;
+  const bool fitted = f.status != FitStatus::kNoFace && f.shape_camera.cols() > 0;
+  Json j;
+  j["image"] = r.image;
+  if (r.frame >= 0) {
+    j["frame"] = r.frame;
+    j["frame_time_s"] = r.frame_time_s;
+    j["redetected"] = r.redetected;
+  }
+  j["image_size"] = {r.image_size.width, r.image_size.height};
+  j["camera_rescaled"] = r.camera_rescaled;
+  j["algorithm"] = algorithmName(f.algorithm);
+  j["status"] = fitStatusName(f.status);
+  j["message"] = f.message;
+  j["init"] = r.init;
+  if (r.detection)
+    j["detection_box"] = {{"x", r.detection->x},
+                          {"y", r.detection->y},
+                          {"width", r.detection->width},
+                          {"height", r.detection->height}};
+  else
+    j["detection_box"] = nullptr;
+  j["iterations"] = f.iterations;
+  j["error"] = fitted ? Json(f.error) : Json();
+  j["cost"] = f.cost;
+  j["visible_fraction"] = fitted ? Json(f.visible_fraction) : Json();
+  Json landmarks = Json::array();
+  for (const Eigen::Vector2d& p : f.landmarks) landmarks.push_back({p.x(), p.y()});
+  j["landmarks"] = landmarks;
+  j["shape_camera_mm"] = fitted ? matrixToJson(f.shape_camera.transpose()) : Json::array();
+  if (fitted) {
+    const HeadPose& h = f.head_pose;
+    const Eigen::Vector3d& t = h.pdm_to_camera.t;
+    j["pose"] = {{"R", matrixToJson(h.pdm_to_camera.R)},
+                 {"t_mm", {t.x(), t.y(), t.z()}},
+                 {"yaw_deg", h.yaw},
+                 {"pitch_deg", h.pitch},
+                 {"roll_deg", h.roll}};
+  } else {
+    j["pose"] = nullptr;
+  }
+  j["p"] = vectorToJson(f.p);
+  j["lambda"] = vectorToJson(f.lambda);
+  j["time_ms"] = r.time_ms;
+  return j;
+}
+
+Landmarks2D fitLandmarks(const Model& model, const FitResult& fit) {
+  Landmarks2D l;
+  l.points = fit.landmarks;
+  l.scheme = model.landmark_scheme;
+  return l;
+}
+
+cv::Mat drawFitOverlay(const cv::Mat& image, const Model& model, const FitRecord& record) {
+  const cv::Mat input = toBgr8(image);
+  const int W = input.cols, H = input.rows;
+  const int P = (H + 1) / 2;  // panel side
+  const int left = W + W % 2;
+  cv::Mat canvas(2 * P, left + 2 * P, CV_8UC3, cv::Scalar(28, 28, 28));
+  input.copyTo(canvas(cv::Rect(0, 0, W, H)));
+  const FitResult& f = record.fit;
+  const cv::Scalar colour = statusColour(f.status);
+  if (record.detection)
+    cv::rectangle(canvas, *record.detection, cv::Scalar(230, 160, 60), std::max(1, H / 400),
+                  cv::LINE_AA);
+  const int v = static_cast<int>(f.landmarks.size());
+  const bool fitted =
+      f.status != FitStatus::kNoFace && v == model.pdm.vertexCount() && f.shape_camera.cols() == v;
+  if (fitted) {
+    cv::Mat view = canvas(cv::Rect(0, 0, W, H));
+    const int thickness = std::max(1, H / 500);
+    for (const auto& [a, b] : meshEdges(model.triangles)) {
+      if (a >= v || b >= v) continue;
+      cv::line(view, fixedPoint(f.landmarks[a].x(), f.landmarks[a].y()),
+               fixedPoint(f.landmarks[b].x(), f.landmarks[b].y()), colour, thickness, cv::LINE_AA,
+               kShift);
+    }
+    const int radius = std::max(2, H / 250);
+    for (const Eigen::Vector2d& p : f.landmarks)
+      cv::circle(view, fixedPoint(p.x(), p.y()), static_cast<int>(radius * kOne),
+                 cv::Scalar(40, 40, 240), -1, cv::LINE_AA, kShift);
+
+    const Eigen::Vector3d lo = f.shape_camera.rowwise().minCoeff();
+    const Eigen::Vector3d hi = f.shape_camera.rowwise().maxCoeff();
+    const Eigen::Vector3d centre = 0.5 * (lo + hi), extent = hi - lo;
+    const double mm_to_px = 0.85 * P / std::max(1e-6, extent.maxCoeff());
+    const View views[3] = {
+        {"front", {1, 0, 0}, {0, 1, 0}, {0, 0, -1}},
+        {"side", {0, 0, 1}, {0, 1, 0}, {1, 0, 0}},
+        {"top", {1, 0, 0}, {0, 0, -1}, {0, -1, 0}},
+    };
+    const cv::Point origins[3] = {{left, 0}, {left + P, 0}, {left, P}};
+    for (int i = 0; i < 3; ++i) {
+      cv::Mat panel = canvas(cv::Rect(origins[i], cv::Size(P, P)));
+      drawMeshView(panel, views[i], f.shape_camera, model.triangles, mm_to_px, centre, colour);
+    }
+  }
+  cv::Mat info = canvas(cv::Rect(left + P, P, P, P));
+  drawInfo(info, record);
+  // Thin separators between the panels.
+  const cv::Scalar line(70, 70, 70);
+  cv::line(canvas, {left, 0}, {left, 2 * P - 1}, line);
+  cv::line(canvas, {left + P, 0}, {left + P, 2 * P - 1}, line);
+  cv::line(canvas, {left, P}, {left + 2 * P - 1, P}, line);
+  return canvas;
+}
+
+void writeJsonFile(const std::string& path, const Json& json) {
+  writeFileAtomically(path, [&](std::ostream& out) { out << json.dump(2) << "\n"; });
+}
+
+void writeImageFile(const std::string& path, const cv::Mat& image) {
+  writePathAtomically(path, [&](const std::string& tmp) {
+    bool ok = false;
+    try {
+      ok = cv::imwrite(tmp, image);
+    } catch (const cv::Exception& e) {
+      throw Error(path, std::string("cannot write the image: ") + e.what());
+    }
+    if (!ok) throw Error(path, "cannot write the image");
+  });
+}
+
+}  // namespace aam25d

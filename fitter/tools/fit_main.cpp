@@ -1,0 +1,698 @@
+// aam25d-fit: fits a 2.5D AAM model file to images, folders of images and videos; writes the 2D
+// landmarks, the metric 3D shape and the head pose of every image or frame.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "common/atomic_file.h"
+#include "common/cli.h"
+#include "common/error.h"
+#include "common/model_file.h"
+#include "common/progress.h"
+#include "datasets/image_folder.h"
+#include "datasets/landmark_io.h"
+#include "fitter/camera_rescale.h"
+#include "fitter/fit_model.h"
+#include "fitter/fit_output.h"
+#include "fitter/fitter.h"
+#include "fitter/initial_estimate.h"
+#include "fitter/tracker.h"
+
+namespace {
+
+using namespace aam25d;
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+const char* const kUsage = R"(usage:
+  aam25d-fit --model MODEL [options] INPUT... -o OUT
+inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pgm; not their
+  subfolders), video files (.mp4 .avi .mov .mkv .webm .m4v, or any other file OpenCV opens as a
+  video). Images of another size than the model camera are fitted with the camera rescaled when
+  the aspect ratio agrees within 1 % (with a warning), refused otherwise.
+options:
+  --model FILE          the model file (aam25d-build)
+  -o DIR                output folder (created; outputs are written atomically)
+  --algorithm NAME      esfa (default), sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa
+  --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,
+                        the largest F of the errors are outliers) or mad (per-pixel scales the
+                        model stores)
+  --max-iterations N    iteration limit per fit (default 40)
+  --threads N           threads per fit (default 1; 0 = all cores)
+  --init detector       start from a Viola-Jones detection and PnP (default); videos are tracked:
+                        each frame starts from the previous one, re-detected when a fit fails
+  --init landmarks      start from the landmark file beside each image (same stem, .pts .json
+                        .dat or .asf) by PnP; for a video the file beside the video
+                        (VIDEO_STEM.pts ...) starts frame 0, then the video is tracked
+  --overlay             also draw each fit: the input with the projected mesh and landmarks, the
+                        3D mesh from the front, the side and above, and the fit's numbers
+outputs in OUT, per image IMAGE.ext:
+  IMAGE.json            image, algorithm, status (converged, iteration_limit, diverged, no_face),
+                        message, init, detection_box, iterations, error, cost (per iteration),
+                        landmarks, shape_camera_mm (v x 3, camera frame), pose {R, t_mm, yaw_deg,
+                        pitch_deg, roll_deg}, p, lambda, time_ms
+  IMAGE.pts             the fitted landmarks (iBUG .pts, 1-based), whatever the status (see
+                        the JSON); not written when no face was found
+  IMAGE_overlay.png     with --overlay
+per video VIDEO.ext:
+  VIDEO.json            {"video", "algorithm", "fps", "summary", "frames": [one object per frame
+                        as IMAGE.json, plus frame, frame_time_s, redetected; init is "tracked"
+                        for frames started from the previous frame]}
+  VIDEO_pts/VIDEO_000123.pts  the fitted landmarks of frame 123
+  VIDEO_overlay.mp4     with --overlay (mp4v)
+A single image without a face is an error; in a folder or a video such images or frames are
+recorded with status no_face. Exit status: 0 when at least one input was fitted, 1 on bad input
+or when no face was found at all, 2 on a usage error.
+)";
+
+enum class InitKind { kDetector, kLandmarks };
+
+struct Options {
+  std::string model_path, out_dir;
+  std::vector<std::string> inputs;
+  Params params;
+  bool robust_scale_given = false;
+  InitKind init = InitKind::kDetector;
+  bool overlay = false;
+};
+
+RobustScale parseRobustScale(const std::string& text, double* fraction) {
+  if (text == "mad") return RobustScale::kModelMad;
+  if (text == "fraction") return RobustScale::kFraction;
+  const std::string prefix = "fraction:";
+  if (text.rfind(prefix, 0) == 0) {
+    const std::string v = text.substr(prefix.size());
+    try {
+      size_t used = 0;
+      const double f = std::stod(v, &used);
+      if (used == v.size() && f >= 0 && f < 1) {
+        *fraction = f;
+        return RobustScale::kFraction;
+      }
+    } catch (const std::exception&) {
+    }
+    throw UsageError("--robust-scale fraction:F needs 0 <= F < 1, got '" + v + "'");
+  }
+  throw UsageError("--robust-scale expects mad or fraction:F, got '" + text + "'");
+}
+
+std::optional<Options> parseOptions(int argc, char** argv) {
+  ArgList args(argc, argv);
+  Options o;
+  while (!args.empty()) {
+    const std::string a = args.next();
+    if (a == "-h" || a == "--help") {
+      std::cout << kUsage;
+      return std::nullopt;
+    } else if (a == "--model") {
+      o.model_path = args.value(a);
+    } else if (a == "-o" || a == "--output") {
+      o.out_dir = args.value(a);
+    } else if (a == "--algorithm") {
+      const std::string name = args.value(a);
+      try {
+        o.params.algorithm = algorithmFromName(name);
+      } catch (const Error&) {
+        throw UsageError("unknown algorithm '" + name +
+                         "' (esfa, sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa)");
+      }
+    } else if (a == "--robust-scale") {
+      o.params.robust_scale = parseRobustScale(args.value(a), &o.params.outlier_fraction);
+      o.robust_scale_given = true;
+    } else if (a == "--max-iterations") {
+      o.params.max_iterations = args.integer(a);
+      if (o.params.max_iterations < 1 || o.params.max_iterations > 10000)
+        throw UsageError("--max-iterations must be in 1..10000");
+    } else if (a == "--threads") {
+      o.params.threads = args.integer(a);
+      if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");
+    } else if (a == "--init") {
+      const std::string v = args.value(a);
+      if (v == "detector")
+        o.init = InitKind::kDetector;
+      else if (v == "landmarks")
+        o.init = InitKind::kLandmarks;
+      else
+        throw UsageError("--init expects detector or landmarks, got '" + v + "'");
+    } else if (a == "--overlay") {
+      o.overlay = true;
+    } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
+      throw UsageError("unknown option '" + a + "'");
+    } else {
+      o.inputs.push_back(a);
+    }
+  }
+  if (o.model_path.empty()) throw UsageError("give the model file with --model");
+  if (o.inputs.empty()) throw UsageError("give at least one image, folder or video");
+  if (o.out_dir.empty()) throw UsageError("give the output folder with -o");
+  return o;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inputs
+
+struct Input {
+  std::string path;
+  bool video = false;
+  std::string stem;       // output name stem
+  Landmarks2D landmarks;  // --init landmarks: the start (read before anything is written)
+};
+
+std::string lowerExtension(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+bool isVideoExtension(const std::string& ext) {
+  for (const char* e : {".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v"})
+    if (ext == e) return true;
+  return false;
+}
+
+bool isImageExtension(const std::string& ext) {
+  for (const char* e : {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"})
+    if (ext == e) return true;
+  return false;
+}
+
+// Probing a file that is not a video makes OpenCV's video back ends complain on stderr; the
+// tool says what is wrong itself.
+class QuietVideoBackends {
+ public:
+  QuietVideoBackends()
+      : previous_(cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT)) {}
+  ~QuietVideoBackends() { cv::utils::logging::setLogLevel(previous_); }
+
+ private:
+  cv::utils::logging::LogLevel previous_;
+};
+
+bool opensAsVideo(const std::string& path) {
+  const QuietVideoBackends quiet;
+  cv::VideoCapture cap;
+  try {
+    if (!cap.open(path)) return false;
+    cv::Mat frame;
+    return cap.read(frame) && !frame.empty();
+  } catch (const cv::Exception&) {
+    return false;
+  }
+}
+
+// Folders expand to their images; every file is classified (image or video) or refused.
+std::vector<Input> expandInputs(const std::vector<std::string>& args) {
+  std::vector<Input> inputs;
+  for (const std::string& a : args) {
+    std::error_code ec;
+    if (!fs::exists(a, ec)) throw Error(a, "no such file or folder");
+    if (fs::is_directory(a, ec)) {
+      for (const std::string& image : listImages(a)) inputs.push_back(Input{image, false, {}, {}});
+      continue;
+    }
+    const std::string ext = lowerExtension(a);
+    bool video = false;
+    if (isVideoExtension(ext)) {
+      video = true;
+    } else if (isImageExtension(ext)) {
+      video = false;
+    } else {
+      bool image_reader = false;
+      try {
+        image_reader = cv::haveImageReader(a);
+      } catch (const cv::Exception&) {
+      }
+      if (image_reader)
+        video = false;
+      else if (opensAsVideo(a))
+        video = true;
+      else
+        throw Error(a, "neither an image nor a video OpenCV can open");
+    }
+    inputs.push_back(Input{a, video, {}, {}});
+  }
+  for (Input& in : inputs) in.stem = fs::path(in.path).stem().string();
+  return inputs;
+}
+
+// Two inputs with the same stem would write the same outputs; an output must never replace an
+// input's own landmark file (OUT = the input folder).
+void checkOutputNames(const std::vector<Input>& inputs, const std::string& out_dir) {
+  std::map<std::string, std::string> owner;
+  for (const Input& in : inputs) {
+    const auto [it, fresh] = owner.emplace(in.stem, in.path);
+    if (!fresh)
+      throw Error(in.path, "its outputs would overwrite those of '" + it->second +
+                               "' (same name stem '" + in.stem +
+                               "'); fit them in separate runs or into separate -o folders");
+    const std::optional<std::string> landmarks = findLandmarkFile(in.path);
+    if (!landmarks) continue;
+    for (const char* ext : {".pts", ".json"}) {
+      const fs::path target = fs::path(out_dir) / (in.stem + ext);
+      std::error_code ec;
+      if (fs::exists(target, ec) && fs::equivalent(target, *landmarks, ec))
+        throw Error(out_dir, "writing " + target.string() +
+                                 " would replace the landmark file of '" + in.path +
+                                 "'; choose another -o folder");
+    }
+  }
+}
+
+void prepareOutputFolder(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw Error(dir, "the output path exists and is not a folder");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw Error(dir,
+                "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw Error(dir, "the output folder is not writable");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Models per image size
+
+class FitterCache {
+ public:
+  FitterCache(const Model& model, const Params& params, const std::string& model_path)
+      : model_(model), params_(params), model_path_(model_path) {
+    // The model size's fitter now, so a model that cannot be fitted fails before any output.
+    entry(model.camera.width, model.camera.height, model_path);
+  }
+
+  // The fitter for images of this size; the first image of a new size warns (rescaled camera)
+  // or is refused (another aspect ratio). Its one-time precomputation is done here, so that the
+  // first fit's time is the fit's.
+  const Fitter& get(int width, int height, const std::string& input, bool* rescaled = nullptr) {
+    if (rescaled) *rescaled = width != model_.camera.width || height != model_.camera.height;
+    Entry& e = entry(width, height, input);
+    if (!e.warm && isEfficient(params_.algorithm) && isSimultaneous(params_.algorithm))
+      e.fitter->fitModel()->efficientCoupling();
+    e.warm = true;
+    return *e.fitter;
+  }
+
+ private:
+  struct Entry {
+    std::unique_ptr<Fitter> fitter;
+    bool warm = false;
+  };
+
+  Entry& entry(int width, int height, const std::string& input) {
+    const bool same = width == model_.camera.width && height == model_.camera.height;
+    auto it = fitters_.find({width, height});
+    if (it != fitters_.end()) return it->second;
+    Model model = model_;
+    if (!same) {
+      if (!sameAspectRatio(model_.camera, width, height))
+        throw Error(input, "the image is " + sizeText(width, height) + " but the model's camera (" +
+                               model_path_ + ") is " +
+                               sizeText(model_.camera.width, model_.camera.height) +
+                               ", another aspect ratio: fit it with a model of this camera");
+      model = withCameraSize(model_, width, height);
+      std::fprintf(stderr,
+                   "aam25d-fit: warning: '%s' is %s but the model's camera is %s: fitting with "
+                   "the camera rescaled by %.4g (same aspect ratio)\n",
+                   input.c_str(), sizeText(width, height).c_str(),
+                   sizeText(model_.camera.width, model_.camera.height).c_str(),
+                   static_cast<double>(width) / model_.camera.width);
+    }
+    std::unique_ptr<Fitter> fitter;
+    try {
+      fitter = std::make_unique<Fitter>(std::move(model), params_);
+    } catch (const Error& e) {
+      throw Error(model_path_, e.what());
+    }
+    return fitters_.emplace(std::make_pair(width, height), Entry{std::move(fitter), false})
+        .first->second;
+  }
+
+  static std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+  const Model& model_;
+  Params params_;
+  std::string model_path_;
+  std::map<std::pair<int, int>, Entry> fitters_;
+};
+
+// --init landmarks: every input's landmark file, read up front so that a missing or wrong one
+// stops the run before anything is written.
+void readStartLandmarks(std::vector<Input>& inputs, int vertex_count) {
+  for (Input& in : inputs) {
+    const std::optional<std::string> file = findLandmarkFile(in.path);
+    if (!file)
+      throw Error(in.path, "--init landmarks: no landmark file beside it (" + in.stem +
+                               ".pts, .json, .dat or .asf)");
+    in.landmarks = readLandmarks(*file, vertex_count);
+    in.landmarks.source = *file;
+  }
+}
+
+InitialEstimate landmarkStart(const Model& model, const Input& in) {
+  try {
+    return initialEstimateFromLandmarks(model, in.landmarks.points);
+  } catch (const Error& e) {
+    throw Error(in.landmarks.source, e.what());
+  }
+}
+
+double millisecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Counting
+
+struct Summary {
+  int inputs = 0, fits = 0, converged = 0, iteration_limit = 0, diverged = 0, no_face = 0;
+  int redetections = 0, videos = 0;
+  double iterations = 0, time_ms = 0;
+
+  void add(const FitRecord& r) {
+    switch (r.fit.status) {
+      case FitStatus::kNoFace:
+        ++no_face;
+        return;
+      case FitStatus::kConverged:
+        ++converged;
+        break;
+      case FitStatus::kIterationLimit:
+        ++iteration_limit;
+        break;
+      case FitStatus::kDiverged:
+        ++diverged;
+        break;
+    }
+    ++fits;
+    iterations += r.fit.iterations;
+    time_ms += r.time_ms;
+  }
+  int records() const { return fits + no_face; }
+  Json json() const {
+    return {{"frames", records()},
+            {"converged", converged},
+            {"iteration_limit", iteration_limit},
+            {"diverged", diverged},
+            {"no_face", no_face},
+            {"redetections", redetections},
+            {"mean_iterations", fits ? Json(iterations / fits) : Json()},
+            {"mean_time_ms", fits ? Json(time_ms / fits) : Json()}};
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Images
+
+struct Context {
+  Options options;
+  const Model* model = nullptr;
+  std::unique_ptr<FitterCache> fitters;
+  std::unique_ptr<FaceDetector> detector;
+};
+
+cv::Mat readImage(const std::string& path) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception&) {
+  }
+  if (image.empty())
+    throw Error(path, "cannot read the image (corrupt, truncated or an unsupported format)");
+  return image;
+}
+
+FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool single) {
+  FitRecord r;
+  r.image = in.path;
+  r.image_size = image.size();
+  const Fitter& fitter = ctx.fitters->get(image.cols, image.rows, in.path, &r.camera_rescaled);
+  const Clock::time_point t0 = Clock::now();
+  InitialEstimate start;
+  if (ctx.options.init == InitKind::kLandmarks) {
+    start = landmarkStart(fitter.model(), in);
+    r.init = "landmarks";
+  } else {
+    r.init = "detector";
+    cv::Rect box;
+    const std::optional<InitialEstimate> s =
+        detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
+    if (!s) {
+      if (single) throw Error("no face detected in '" + in.path + "'");
+      r.fit.status = FitStatus::kNoFace;
+      r.fit.algorithm = ctx.options.params.algorithm;
+      r.fit.message = "no face detected";
+      r.time_ms = millisecondsSince(t0);
+      return r;
+    }
+    start = *s;
+    r.detection = box;
+  }
+  r.fit = fitter.fit(image, start);
+  r.time_ms = millisecondsSince(t0);
+  return r;
+}
+
+void writeImageOutputs(Context& ctx, const Input& in, const cv::Mat& image, const FitRecord& r) {
+  const fs::path out(ctx.options.out_dir);
+  const std::string pts = (out / (in.stem + ".pts")).string();
+  if (r.fit.status != FitStatus::kNoFace) {
+    writePts(pts, fitLandmarks(*ctx.model, r.fit));
+  } else {
+    std::error_code ec;
+    fs::remove(pts, ec);  // a stale fit of an earlier run would contradict the JSON
+  }
+  if (ctx.options.overlay)
+    writeImageFile(
+        (out / (in.stem + "_overlay.png")).string(),
+        drawFitOverlay(image, ctx.fitters->get(image.cols, image.rows, in.path).model(), r));
+  writeJsonFile((out / (in.stem + ".json")).string(), fitRecordJson(r));
+}
+
+void fitImages(Context& ctx, const std::vector<const Input*>& images, bool single,
+               Summary* summary) {
+  if (images.empty()) return;
+  std::optional<ProgressLine> progress;
+  if (images.size() > 1) progress.emplace("fitting");
+  for (size_t i = 0; i < images.size(); ++i) {
+    const Input& in = *images[i];
+    const cv::Mat image = readImage(in.path);
+    const FitRecord r = fitImage(ctx, in, image, single);
+    writeImageOutputs(ctx, in, image, r);
+    summary->add(r);
+    ++summary->inputs;
+    if (progress) progress->update(static_cast<int>(i + 1), static_cast<int>(images.size()));
+  }
+  if (progress) progress->finish();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Videos
+
+// A folder filled under a temporary name and renamed into place when complete; removed if it
+// never is.
+class PendingFolder {
+ public:
+  explicit PendingFolder(const fs::path& target) : target_(target) {
+    std::random_device rd;
+    tmp_ =
+        target.parent_path() / ("." + target.filename().string() + ".tmp-" +
+                                std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000));
+    std::error_code ec;
+    fs::create_directories(tmp_, ec);
+    if (ec) throw Error(target.string(), "cannot create the folder: " + ec.message());
+  }
+  ~PendingFolder() {
+    if (!committed_) {
+      std::error_code ec;
+      fs::remove_all(tmp_, ec);
+    }
+  }
+  PendingFolder(const PendingFolder&) = delete;
+  PendingFolder& operator=(const PendingFolder&) = delete;
+  fs::path path() const { return tmp_; }
+  void commit() {
+    std::error_code ec;
+    fs::remove_all(target_, ec);
+    fs::rename(tmp_, target_, ec);
+    if (ec)
+      throw Error(target_.string(), "cannot move the finished folder into place: " + ec.message());
+    committed_ = true;
+  }
+
+ private:
+  fs::path target_, tmp_;
+  bool committed_ = false;
+};
+
+std::string frameName(const std::string& stem, int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_%06d", frame);
+  return stem + buf;
+}
+
+void fitVideo(Context& ctx, const Input& in, Summary* total) {
+  cv::VideoCapture cap;
+  try {
+    const QuietVideoBackends quiet;
+    cap.open(in.path);
+  } catch (const cv::Exception&) {
+  }
+  if (!cap.isOpened()) throw Error(in.path, "cannot open the video");
+  cv::Mat frame;
+  if (!cap.read(frame) || frame.empty()) throw Error(in.path, "the video holds no readable frame");
+  const cv::Size size = frame.size();
+  const double fps = cap.get(cv::CAP_PROP_FPS);
+  const int frame_count = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT));
+  bool rescaled = false;
+  const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path, &rescaled);
+  const Model& model = fitter.model();
+  Tracker tracker(fitter, *ctx.detector);
+  const bool seeded = ctx.options.init == InitKind::kLandmarks;
+  if (seeded) tracker.seed(landmarkStart(model, in));
+
+  const fs::path out(ctx.options.out_dir);
+  PendingFolder pts_dir(out / (in.stem + "_pts"));
+  Summary summary;
+  Json frames = Json::array();
+  auto track = [&](cv::VideoWriter* writer) {
+    ProgressLine progress("tracking " + fs::path(in.path).filename().string());
+    int index = 0;
+    do {
+      FitRecord r;
+      r.image = in.path;
+      r.frame = index;
+      r.frame_time_s = fps > 0 ? index / fps : -1;
+      r.image_size = size;
+      r.camera_rescaled = rescaled;
+      const Clock::time_point t0 = Clock::now();
+      const TrackedFrame tf = tracker.track(frame);
+      r.time_ms = millisecondsSince(t0);
+      r.fit = tf.fit;
+      r.fit.algorithm = ctx.options.params.algorithm;
+      r.redetected = tf.redetected;
+      r.init = tf.redetected ? "detector" : (index == 0 && seeded ? "landmarks" : "tracked");
+      summary.add(r);
+      if (tf.redetected) ++summary.redetections;
+      if (r.fit.status != FitStatus::kNoFace)
+        writePts((pts_dir.path() / (frameName(in.stem, index) + ".pts")).string(),
+                 fitLandmarks(model, r.fit));
+      frames.push_back(fitRecordJson(r));
+      if (writer) writer->write(drawFitOverlay(frame, model, r));
+      ++index;
+      progress.update(index, std::max(index, frame_count));
+    } while (cap.read(frame) && !frame.empty());
+    progress.finish();
+  };
+  if (ctx.options.overlay) {
+    const std::string path = (out / (in.stem + "_overlay.mp4")).string();
+    const int P = (size.height + 1) / 2;
+    const cv::Size overlay_size(size.width + size.width % 2 + 2 * P, 2 * P);
+    writePathAtomically(path, [&](const std::string& tmp) {
+      cv::VideoWriter writer(tmp, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 25,
+                             overlay_size);
+      if (!writer.isOpened()) throw Error(path, "cannot open an mp4v video writer");
+      track(&writer);
+      writer.release();
+    });
+  } else {
+    track(nullptr);
+  }
+  pts_dir.commit();
+  Json j = {{"video", in.path},
+            {"algorithm", algorithmName(ctx.options.params.algorithm)},
+            {"init", seeded ? "landmarks" : "detector"},
+            {"fps", fps > 0 ? Json(fps) : Json()},
+            {"image_size", {size.width, size.height}},
+            {"camera_rescaled", rescaled},
+            {"summary", summary.json()},
+            {"frames", frames}};
+  writeJsonFile((out / (in.stem + ".json")).string(), j);
+  std::printf(
+      "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
+      "re-detections\n",
+      in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
+      summary.diverged, summary.no_face, summary.redetections);
+  total->fits += summary.fits;
+  total->converged += summary.converged;
+  total->iteration_limit += summary.iteration_limit;
+  total->diverged += summary.diverged;
+  total->no_face += summary.no_face;
+  total->iterations += summary.iterations;
+  total->time_ms += summary.time_ms;
+  total->redetections += summary.redetections;
+  ++total->videos;
+  ++total->inputs;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+int run(int argc, char** argv) {
+  std::optional<Options> parsed = parseOptions(argc, argv);
+  if (!parsed) return 0;
+  Context ctx;
+  ctx.options = *parsed;
+  const Options& o = ctx.options;
+  if (o.robust_scale_given && !isRobust(o.params.algorithm))
+    std::fprintf(stderr,
+                 "aam25d-fit: warning: --robust-scale only affects the robust algorithms "
+                 "(ersfa, rsfa, ernfa, rnfa), not %s\n",
+                 algorithmName(o.params.algorithm).c_str());
+
+  const Model model = loadModel(o.model_path);
+  ctx.model = &model;
+  ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path);
+
+  std::vector<Input> inputs = expandInputs(o.inputs);
+  checkOutputNames(inputs, o.out_dir);
+  if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.pdm.vertexCount());
+  std::vector<const Input*> images, videos;
+  for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
+  if (o.init == InitKind::kDetector || !videos.empty())
+    ctx.detector = std::make_unique<FaceDetector>();
+  prepareOutputFolder(o.out_dir);
+
+  // One image given as such: no face is an error. In a folder, a list or a video: a status.
+  const bool single =
+      inputs.size() == 1 && images.size() == 1 && !fs::is_directory(o.inputs.front());
+  Summary summary;
+  fitImages(ctx, images, single, &summary);
+  for (const Input* v : videos) fitVideo(ctx, *v, &summary);
+
+  std::printf(
+      "aam25d-fit: %d input%s, %d %s: %d converged, %d iteration limit, %d diverged, %d no face",
+      summary.inputs, summary.inputs == 1 ? "" : "s", summary.records(),
+      summary.records() == 1 ? "image or frame" : "images or frames", summary.converged,
+      summary.iteration_limit, summary.diverged, summary.no_face);
+  if (summary.fits)
+    std::printf("; mean %.1f iterations, %.1f ms per fit", summary.iterations / summary.fits,
+                summary.time_ms / summary.fits);
+  if (summary.videos) std::printf("; %d re-detections", summary.redetections);
+  std::printf("\n");
+  std::fflush(stdout);
+  if (summary.fits == 0)
+    throw Error("no face found in any input (" + std::to_string(summary.records()) +
+                " images or frames); outputs are in '" + o.out_dir + "'");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return aam25d::runTool("aam25d-fit", kUsage, [&] { return run(argc, argv); });
+}

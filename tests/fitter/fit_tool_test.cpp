@@ -1,0 +1,506 @@
+// aam25d-fit end to end: renders of the fixture model's own instances (known landmarks) fitted
+// from perturbed landmark files, as a folder, a single image with an overlay, a half-size image
+// and a tracked video; and every kind of bad input refused with a message naming the file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
+
+#include "common/model_file.h"
+#include "datasets/landmark_io.h"
+#include "fit_fixture.h"
+#include "fitter/fitter.h"
+#include "fitter/initial_estimate.h"
+#include "fitter/pose.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using Points = std::vector<Eigen::Vector2d>;
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+struct ToolRun {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+ToolRun runFit(const std::string& args, const std::string& model = test::fitFixtureModelPath()) {
+  ToolRun r;
+  r.code = test::runCommand(
+      quoted(test::toolPath("aam25d-fit")) + " --model " + quoted(model) + " " + args, &r.output);
+  return r;
+}
+
+// The truth moved by a common shift of (1.5, -1.5) px and N(0, 1 px) per coordinate: an RMS
+// start error of about 2.5 px.
+Points perturbedLandmarks(const Points& truth, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1.0);
+  Points out = truth;
+  for (Eigen::Vector2d& p : out) p += Eigen::Vector2d(1.5 + g(rng), -1.5 + g(rng));
+  return out;
+}
+
+void writeLandmarks(const std::string& path, const Points& points) {
+  Landmarks2D l;
+  l.points = points;
+  l.scheme = "ibug68";
+  writePts(path, l);
+}
+
+struct Render {
+  std::string image;
+  Points truth;
+};
+
+// `count` instances rendered to DIR/face_K.png with perturbed landmarks in DIR/face_K.pts.
+std::vector<Render> renderFolder(const std::string& dir, int count, unsigned seed) {
+  const Model& model = test::fitFixtureModel();
+  std::mt19937 rng(seed);
+  std::vector<Render> renders;
+  fs::create_directories(dir);
+  for (int k = 0; k < count; ++k) {
+    const ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 8.0 * (k - 1));
+    Render r;
+    r.image = dir + "/face_" + std::to_string(k) + ".png";
+    r.truth = instanceLandmarks(model, truth);
+    EXPECT_TRUE(cv::imwrite(r.image, test::renderForTest(model, truth, seed + k)));
+    writeLandmarks(dir + "/face_" + std::to_string(k) + ".pts",
+                   perturbedLandmarks(r.truth, seed + 100 + k));
+    renders.push_back(r);
+  }
+  return renders;
+}
+
+Json readJson(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  Json j;
+  if (in) in >> j;
+  return j;
+}
+
+Points jsonPoints(const Json& j) {
+  Points p;
+  for (const Json& xy : j) p.emplace_back(xy.at(0).get<double>(), xy.at(1).get<double>());
+  return p;
+}
+
+bool allFinite(const Json& j) {
+  if (j.is_number()) return std::isfinite(j.get<double>());
+  if (j.is_array() || j.is_object()) {
+    for (const Json& e : j)
+      if (!allFinite(e)) return false;
+    return true;
+  }
+  return !j.is_null();
+}
+
+// Files (at any depth) under `dir`; none when it does not exist.
+std::vector<std::string> filesUnder(const std::string& dir) {
+  std::vector<std::string> files;
+  if (!fs::exists(dir)) return files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) files.push_back(e.path().string());
+  return files;
+}
+
+// One fitted image's JSON record, checked field by field; returns the landmarks. `tracked`: a
+// video frame, where the iteration limit is accepted too (ESFA can keep stepping along a weakly
+// determined direction on the cost plateau; the landmarks are checked against the truth).
+Points checkRecord(const Json& j, const std::string& init, bool tracked = false) {
+  const Model& model = test::fitFixtureModel();
+  const int v = model.pdm.vertexCount();
+  for (const char* key :
+       {"image", "algorithm", "status", "message", "iterations", "error", "cost", "landmarks",
+        "shape_camera_mm", "pose", "p", "lambda", "init", "detection_box", "time_ms"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j.value("algorithm", ""), "esfa");
+  const std::string status = j.value("status", "");
+  if (tracked) {
+    EXPECT_TRUE(status == "converged" || status == "iteration_limit") << status;
+  } else {
+    EXPECT_EQ(status, "converged") << j.value("message", "");
+  }
+  EXPECT_EQ(j.value("init", ""), init);
+  EXPECT_GT(j.value("iterations", 0), 0);
+  EXPECT_EQ(j["cost"].size(), static_cast<size_t>(j.value("iterations", 0)));
+  EXPECT_TRUE(allFinite(j["cost"]));
+  EXPECT_TRUE(allFinite(j["error"]));
+  EXPECT_LT(j.value("error", 1e9), 10.0);  // grey levels; the renders have noise sigma 1
+  EXPECT_TRUE(allFinite(j["time_ms"]));
+  EXPECT_EQ(j["landmarks"].size(), static_cast<size_t>(v));
+  EXPECT_TRUE(allFinite(j["landmarks"]));
+  EXPECT_EQ(j["shape_camera_mm"].size(), static_cast<size_t>(v));
+  for (const Json& row : j["shape_camera_mm"]) EXPECT_EQ(row.size(), 3u);
+  EXPECT_TRUE(allFinite(j["shape_camera_mm"]));
+  const Json& pose = j["pose"];
+  EXPECT_EQ(pose["R"].size(), 3u);
+  EXPECT_EQ(pose["t_mm"].size(), 3u);
+  EXPECT_TRUE(allFinite(pose));
+  EXPECT_GT(pose["t_mm"][2].get<double>(), 100.0);  // in front of the camera, mm
+  for (const char* angle : {"yaw_deg", "pitch_deg", "roll_deg"}) EXPECT_TRUE(pose.contains(angle));
+  EXPECT_EQ(j["p"].size(), static_cast<size_t>(model.pdm.modeCount()));
+  EXPECT_EQ(j["lambda"].size(), static_cast<size_t>(model.appearance.modeCount() + 2));
+  EXPECT_TRUE(allFinite(j["p"]));
+  EXPECT_TRUE(allFinite(j["lambda"]));
+  return jsonPoints(j["landmarks"]);
+}
+
+TEST(FitTool, FolderFromLandmarkFilesConverges) {
+  const std::string dir = test::makeScratchDir("fit-tool-folder");
+  const std::vector<Render> renders = renderFolder(dir + "/in", 3, 21);
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit("--init landmarks " + quoted(dir + "/in") + " -o " + quoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("3 converged"), std::string::npos) << run.output;
+  for (const Render& r : renders) {
+    const std::string stem = fs::path(r.image).stem().string();
+    const Json j = readJson(out + "/" + stem + ".json");
+    EXPECT_EQ(j.value("image", ""), r.image);
+    const Points fitted = checkRecord(j, "landmarks");
+    const Points start = readPts(fs::path(r.image).replace_extension(".pts").string()).points;
+    const Points written = readPts(out + "/" + stem + ".pts").points;
+    ASSERT_EQ(written.size(), r.truth.size());
+    const double rms = pointRms(written, r.truth);
+    std::printf("%s: start %.2f px, fit %.3f px from the truth, %d iterations\n", stem.c_str(),
+                pointRms(start, r.truth), rms, j.value("iterations", 0));
+    EXPECT_LT(rms, 1.5);
+    EXPECT_LT(pointRms(written, fitted), 1e-6);  // the .pts holds the JSON's landmarks
+  }
+  for (const std::string& f : filesUnder(out))
+    EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
+  EXPECT_EQ(filesUnder(out).size(), 2 * renders.size());
+}
+
+TEST(FitTool, OverlayOfOneImage) {
+  const std::string dir = test::makeScratchDir("fit-tool-overlay");
+  const std::vector<Render> renders = renderFolder(dir, 1, 31);
+  const std::string out = dir + "/out";
+  const ToolRun run =
+      runFit("--init landmarks --overlay " + quoted(renders[0].image) + " -o " + quoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  const cv::Mat input = cv::imread(renders[0].image);
+  const cv::Mat overlay = cv::imread(out + "/face_0_overlay.png");
+  ASSERT_FALSE(overlay.empty());
+  // The input beside a 2 x 2 grid of panels as high as it.
+  EXPECT_EQ(overlay.rows, input.rows);
+  EXPECT_EQ(overlay.cols, input.cols + input.rows);
+  EXPECT_GT(fs::file_size(out + "/face_0_overlay.png"), fs::file_size(renders[0].image));
+  // The mesh is drawn on the image, and the three mesh views are not empty.
+  cv::Mat diff;
+  cv::absdiff(overlay(cv::Rect(0, 0, input.cols, input.rows)), input, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  const int drawn = cv::countNonZero(diff > 40);
+  const int P = input.rows / 2;
+  int panel_pixels[3];
+  const cv::Rect panels[3] = {
+      {input.cols, 0, P, P}, {input.cols + P, 0, P, P}, {input.cols, P, P, P}};
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat grey;
+    cv::cvtColor(overlay(panels[i]), grey, cv::COLOR_BGR2GRAY);
+    panel_pixels[i] = cv::countNonZero(grey > 60);
+  }
+  std::printf("overlay %dx%d: %d image pixels drawn; mesh views %d, %d, %d pixels\n", overlay.cols,
+              overlay.rows, drawn, panel_pixels[0], panel_pixels[1], panel_pixels[2]);
+  EXPECT_GT(drawn, 2000);
+  for (int n : panel_pixels) EXPECT_GT(n, 2000);
+  EXPECT_TRUE(fs::exists(out + "/face_0.json"));
+  EXPECT_TRUE(fs::exists(out + "/face_0.pts"));
+}
+
+TEST(FitTool, HalfSizeImageFitsWithTheCameraRescaled) {
+  const std::string dir = test::makeScratchDir("fit-tool-half");
+  const std::vector<Render> renders = renderFolder(dir + "/full", 1, 41);
+  const cv::Mat full = cv::imread(renders[0].image);
+  cv::Mat half;
+  cv::resize(full, half, cv::Size(full.cols / 2, full.rows / 2), 0, 0, cv::INTER_AREA);
+  const std::string image = dir + "/half.png";
+  ASSERT_TRUE(cv::imwrite(image, half));
+  // Pixel centres: x_half = (x_full + 0.5) / 2 - 0.5.
+  auto toHalf = [](Points p) {
+    for (Eigen::Vector2d& x : p) x = (x.array() + 0.5) * 0.5 - 0.5;
+    return p;
+  };
+  const Points truth = toHalf(renders[0].truth);
+  writeLandmarks(dir + "/half.pts", toHalf(perturbedLandmarks(renders[0].truth, 42)));
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit("--init landmarks " + quoted(image) + " -o " + quoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("warning"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("rescaled"), std::string::npos) << run.output;
+  const Json j = readJson(out + "/half.json");
+  EXPECT_TRUE(j.value("camera_rescaled", false));
+  const double rms = pointRms(checkRecord(j, "landmarks"), truth);
+  std::printf("half-size image: %.3f px (half-size pixels) from the truth\n", rms);
+  EXPECT_LT(rms, 1.0);
+}
+
+// `frames` frames of one instance turning from -4 to +4 degrees of yaw and drifting sideways.
+struct Clip {
+  std::string path;
+  std::vector<Points> truth;
+};
+
+Clip writeClip(const std::string& dir, int frames, unsigned seed) {
+  const Model& model = test::fitFixtureModel();
+  std::mt19937 rng(seed);
+  const ModelInstance base = test::randomInstance(model, rng, 0.4, 0.4, 0.0);
+  Clip clip;
+  clip.path = dir + "/clip.avi";
+  cv::VideoWriter writer(clip.path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                         cv::Size(model.camera.width, model.camera.height));
+  EXPECT_TRUE(writer.isOpened());
+  writer.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
+  for (int f = 0; f < frames; ++f) {
+    ModelInstance inst = base;
+    const double yaw = (-4.0 + 8.0 * f / (frames - 1)) * M_PI / 180;
+    inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
+                                                 Eigen::Vector3d(1.5 * f, 0.5 * f, 0)};
+    clip.truth.push_back(instanceLandmarks(model, inst));
+    writer.write(test::renderForTest(model, inst, seed + f));
+  }
+  writer.release();
+  return clip;
+}
+
+TEST(FitTool, TracksAVideoFromTheLandmarksOfItsFirstFrame) {
+  const std::string dir = test::makeScratchDir("fit-tool-video");
+  const int frames = 6;
+  const Clip clip = writeClip(dir, frames, 51);
+  writeLandmarks(dir + "/clip.pts", perturbedLandmarks(clip.truth[0], 52));
+  const std::string out = dir + "/out";
+  const ToolRun run =
+      runFit("--init landmarks --overlay " + quoted(clip.path) + " -o " + quoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("re-detections"), std::string::npos) << run.output;
+  const Json j = readJson(out + "/clip.json");
+  EXPECT_EQ(j.value("video", ""), clip.path);
+  ASSERT_EQ(j["frames"].size(), static_cast<size_t>(frames));
+  const int converged = j["summary"].value("converged", -1);
+  EXPECT_EQ(converged + j["summary"].value("iteration_limit", -1), frames);
+  EXPECT_GE(converged, frames - 2);
+  double worst = 0;
+  for (int f = 0; f < frames; ++f) {
+    const Json& fr = j["frames"][f];
+    EXPECT_EQ(fr.value("frame", -1), f);
+    EXPECT_FALSE(fr.value("redetected", true));
+    const Points fitted = checkRecord(fr, f == 0 ? "landmarks" : "tracked", true);
+    const double rms = pointRms(fitted, clip.truth[f]);
+    worst = std::max(worst, rms);
+    char name[64];
+    std::snprintf(name, sizeof name, "/clip_pts/clip_%06d.pts", f);
+    const Points written = readPts(out + name).points;
+    EXPECT_LT(pointRms(written, fitted), 1e-6);
+    EXPECT_LT(rms, 1.5) << "frame " << f;
+  }
+  std::printf(
+      "video: %d frames, %d converged, worst frame %.3f px from the truth, mean %.1f "
+      "iterations\n",
+      frames, converged, worst, j["summary"].value("mean_iterations", 0.0));
+  cv::VideoCapture overlay(out + "/clip_overlay.mp4");
+  ASSERT_TRUE(overlay.isOpened());
+  int overlay_frames = 0;
+  cv::Mat frame;
+  while (overlay.read(frame)) {
+    EXPECT_EQ(frame.rows, test::fitFixtureModel().camera.height);
+    ++overlay_frames;
+  }
+  EXPECT_EQ(overlay_frames, frames);
+  for (const std::string& f : filesUnder(out))
+    EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
+}
+
+// The Viola-Jones start. OpenCV's Haar cascade finds few of the fixture's renders (and the fixture
+// model stores no box relation for its synthetic faces), so this checks the bookkeeping on one
+// training capture it does find, next to an image without a face: exit 0, the box recorded.
+TEST(FitTool, DetectorStartRecordsTheBoxAndNoFaceImages) {
+  const std::string dir = test::makeScratchDir("fit-tool-detector");
+  fs::create_directories(dir + "/in");
+  const std::string capture =
+      fs::path(test::fitFixtureModelPath()).parent_path().string() + "/cap/faces/cam1/face_002.png";
+  ASSERT_TRUE(fs::exists(capture));
+  fs::copy_file(capture, dir + "/in/face.png");
+  const Model& model = test::fitFixtureModel();
+  ASSERT_TRUE(cv::imwrite(dir + "/in/blank.png", cv::Mat(model.camera.height, model.camera.width,
+                                                         CV_8UC3, cv::Scalar(128, 128, 128))));
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit(quoted(dir + "/in") + " -o " + quoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("1 no face"), std::string::npos) << run.output;
+  const Json face = readJson(out + "/face.json");
+  EXPECT_EQ(face.value("init", ""), "detector");
+  EXPECT_NE(face.value("status", ""), "no_face");
+  ASSERT_TRUE(face["detection_box"].is_object());
+  EXPECT_GT(face["detection_box"].value("width", 0), 100);
+  EXPECT_TRUE(fs::exists(out + "/face.pts"));
+  const Json blank = readJson(out + "/blank.json");
+  EXPECT_EQ(blank.value("status", ""), "no_face");
+  EXPECT_TRUE(blank["detection_box"].is_null());
+  EXPECT_FALSE(fs::exists(out + "/blank.pts"));
+  std::printf("detector: box %s, %s after %d iterations\n", face["detection_box"].dump().c_str(),
+              face.value("status", "").c_str(), face.value("iterations", 0));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input: a non-zero exit below 128, a message naming the file, nothing written.
+
+void expectRefused(const ToolRun& run, const std::string& names, const std::string& out,
+                   const std::string& says = "") {
+  EXPECT_GT(run.code, 0) << run.output;
+  EXPECT_LT(run.code, 128) << run.output;
+  EXPECT_NE(run.output.find(names), std::string::npos) << run.output;
+  if (!says.empty()) {
+    EXPECT_NE(run.output.find(says), std::string::npos) << run.output;
+  }
+  EXPECT_TRUE(filesUnder(out).empty()) << run.output;
+  std::printf("exit %d: %s", run.code, run.output.substr(0, run.output.find('\n') + 1).c_str());
+}
+
+std::string blankImage(const std::string& path) {
+  const Model& model = test::fitFixtureModel();
+  EXPECT_TRUE(cv::imwrite(
+      path, cv::Mat(model.camera.height, model.camera.width, CV_8UC3, cv::Scalar(128, 128, 128))));
+  return path;
+}
+
+TEST(FitTool, RefusesAMissingModel) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  const std::string model = dir + "/none.aam25d";
+  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out");
+}
+
+TEST(FitTool, RefusesATruncatedModel) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  const std::string model = dir + "/truncated.aam25d";
+  fs::copy_file(test::fitFixtureModelPath(), model);
+  fs::resize_file(model, fs::file_size(model) / 2);
+  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out");
+}
+
+TEST(FitTool, RefusesAShapeOnlyModel) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  Model shape_only = test::fitFixtureModel();
+  shape_only.appearance = AppearanceModel{};
+  shape_only.base_mesh = BaseMeshGeometry{};
+  const std::string model = dir + "/shape_only.aam25d";
+  saveModel(shape_only, model);
+  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out",
+                "appearance");
+}
+
+TEST(FitTool, RefusesAMissingInput) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  expectRefused(runFit(quoted(dir + "/nothing.png") + " -o " + quoted(dir + "/out")),
+                dir + "/nothing.png", dir + "/out", "no such file");
+}
+
+TEST(FitTool, RefusesAFileThatIsNeitherImageNorVideo) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  std::ofstream(dir + "/notes.txt") << "not a picture\n";
+  expectRefused(runFit(quoted(dir + "/notes.txt") + " -o " + quoted(dir + "/out")),
+                dir + "/notes.txt", dir + "/out", "neither an image nor a video");
+  std::ofstream(dir + "/broken.png") << "\x89PNG garbage";
+  expectRefused(runFit(quoted(dir + "/broken.png") + " -o " + quoted(dir + "/out")),
+                dir + "/broken.png", dir + "/out", "cannot read the image");
+  std::ofstream(dir + "/broken.avi") << "RIFF garbage";
+  expectRefused(runFit(quoted(dir + "/broken.avi") + " -o " + quoted(dir + "/out")),
+                dir + "/broken.avi", dir + "/out", "video");
+}
+
+TEST(FitTool, RefusesAnEmptyFolder) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  fs::create_directories(dir + "/empty");
+  expectRefused(runFit(quoted(dir + "/empty") + " -o " + quoted(dir + "/out")), dir + "/empty",
+                dir + "/out");
+}
+
+TEST(FitTool, NoFaceInASingleImageIsAnError) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/blank.png");
+  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out")), image, dir + "/out",
+                "no face detected in");
+}
+
+TEST(FitTool, NoFaceInAFolderIsRecorded) {
+  const std::string dir = test::makeScratchDir("fit-tool-noface");
+  fs::create_directories(dir + "/in");
+  blankImage(dir + "/in/blank_1.png");
+  blankImage(dir + "/in/blank_2.png");
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit(quoted(dir + "/in") + " -o " + quoted(out));
+  // Nothing fitted at all: exit 1, but each image has its record.
+  EXPECT_EQ(run.code, 1) << run.output;
+  EXPECT_NE(run.output.find("2 no face"), std::string::npos) << run.output;
+  for (const char* stem : {"blank_1", "blank_2"}) {
+    const Json j = readJson(out + "/" + stem + ".json");
+    EXPECT_EQ(j.value("status", ""), "no_face");
+    EXPECT_TRUE(j["landmarks"].empty());
+    EXPECT_TRUE(j["pose"].is_null());
+    EXPECT_FALSE(fs::exists(out + "/" + stem + ".pts"));
+  }
+}
+
+TEST(FitTool, RefusesAnImageOfAnotherAspectRatio) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const Model& model = test::fitFixtureModel();
+  const std::string image = dir + "/wide.png";
+  const int w = model.camera.width, h = model.camera.height / 2;
+  ASSERT_TRUE(cv::imwrite(image, cv::Mat(h, w, CV_8UC3, cv::Scalar(90, 90, 90))));
+  const std::string image_size = std::to_string(w) + "x" + std::to_string(h);
+  const std::string model_size =
+      std::to_string(model.camera.width) + "x" + std::to_string(model.camera.height);
+  const ToolRun run = runFit(quoted(image) + " -o " + quoted(dir + "/out"));
+  expectRefused(run, image, dir + "/out", image_size);
+  EXPECT_NE(run.output.find(model_size), std::string::npos) << run.output;
+}
+
+TEST(FitTool, RefusesMissingOrWrongLandmarkFiles) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  expectRefused(runFit("--init landmarks " + quoted(image) + " -o " + quoted(dir + "/out")), image,
+                dir + "/out", "no landmark file");
+  writeLandmarks(dir + "/a.pts", Points(5, Eigen::Vector2d(100, 100)));
+  expectRefused(runFit("--init landmarks " + quoted(image) + " -o " + quoted(dir + "/out")),
+                dir + "/a.pts", dir + "/out", "holds 5 points, expected 68");
+}
+
+TEST(FitTool, RefusesAnOutputFolderItCannotCreate) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  std::ofstream(dir + "/file") << "x";
+  const ToolRun run = runFit(quoted(image) + " -o " + quoted(dir + "/file/out"));
+  expectRefused(run, dir + "/file/out", dir + "/file/out", "output folder");
+}
+
+TEST(FitTool, UsageErrorsExitWithTwo) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  const std::string out = " -o " + quoted(dir + "/out");
+  for (const std::string& args :
+       {"--algorithm xyz " + quoted(image) + out,
+        "--robust-scale fraction:2 " + quoted(image) + out, "--init magic " + quoted(image) + out,
+        quoted(image), "--max-iterations 0 " + quoted(image) + out}) {
+    const ToolRun run = runFit(args);
+    EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
+    EXPECT_NE(run.output.find("usage:"), std::string::npos) << run.output;
+  }
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+}  // namespace
+}  // namespace aam25d
