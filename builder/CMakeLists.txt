@@ -12,10 +12,13 @@ add_library(aam25d_builder
   shape_model_builder.cpp
   shape_pca.cpp
   stereo_shapes.cpp
+  training_fits.cpp
   training_textures.cpp
   texture_pca.cpp
 )
-target_link_libraries(aam25d_builder PUBLIC aam25d_common aam25d_calib aam25d_datasets CGAL::CGAL)
+# The builder runs the fitter on its training images (robust scale, detector box relation).
+target_link_libraries(aam25d_builder PUBLIC aam25d_common aam25d_calib aam25d_datasets
+  aam25d_fitter CGAL::CGAL)
 
 function(aam25d_tool name source)
   add_executable(${name} ${source})

@@ -14,7 +14,8 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
   for (const TriangulatedFrame& f : frames)
     for (size_t c = 0; c < rig.size() && c < f.images.size(); ++c) {
       if (f.images[c].empty()) continue;
-      samples.push_back({f.images[c], projectPoints(rig.cameras[c], rig.poses[c], f.points)});
+      samples.push_back(
+          {f.images[c], projectPoints(rig.cameras[c], rig.poses[c], f.points), static_cast<int>(c)});
     }
   return samples;
 }

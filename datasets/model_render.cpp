@@ -1,6 +1,7 @@
 #include "datasets/model_render.h"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
@@ -97,8 +98,37 @@ cv::Mat renderModelInstance(const Model& model, const ModelInstance& instance,
   const BaseMeshGeometry& g = model.base_mesh;
   for (const Eigen::Vector2d& f : g.vertices)
     mesh.uv.emplace_back((f.x() + 0.5) / texture.cols, 1.0 - (f.y() + 0.5) / texture.rows);
-  if (!background.empty()) params.background_image = background;
-  return renderTexturedMesh(model.camera, RigidTransform{}, mesh, mesh.vertices, texture, params);
+  const Camera& camera = model.camera;
+  cv::Mat full = background.empty()
+                     ? cv::Mat(camera.height, camera.width, CV_8UC3, params.background)
+                     : background.clone();
+  // Render only the face's bounding box (plus a margin for the blur): a camera cropped to a
+  // window is the same camera with its principal point moved, distortion included.
+  Eigen::Vector2d lo(camera.width, camera.height), hi(0, 0);
+  for (int k = 0; k < mesh.vertices.cols(); ++k) {
+    if (mesh.vertices(2, k) <= 0) continue;
+    const Eigen::Vector2d p = projectPoint(camera, mesh.vertices.col(k));
+    if (!p.allFinite()) continue;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const int margin = 8 + static_cast<int>(std::ceil(3 * params.blur_sigma));
+  const cv::Rect window = cv::Rect(cv::Point(static_cast<int>(std::floor(lo.x())) - margin,
+                                             static_cast<int>(std::floor(lo.y())) - margin),
+                                   cv::Point(static_cast<int>(std::ceil(hi.x())) + margin + 1,
+                                             static_cast<int>(std::ceil(hi.y())) + margin + 1)) &
+                          cv::Rect(0, 0, camera.width, camera.height);
+  if (window.area() == 0) return full;
+  Camera crop = camera;
+  crop.K(0, 2) -= window.x;
+  crop.K(1, 2) -= window.y;
+  crop.width = window.width;
+  crop.height = window.height;
+  params.background_image = full(window).clone();
+  params.undistortion = nullptr;
+  renderTexturedMesh(crop, RigidTransform{}, mesh, mesh.vertices, texture, params)
+      .copyTo(full(window));
+  return full;
 }
 
 }  // namespace aam25d

@@ -12,6 +12,7 @@
 #include "builder/multiview_reconstruction.h"
 #include "builder/shape_model_builder.h"
 #include "builder/stereo_shapes.h"
+#include "builder/training_fits.h"
 #include "calib/calibration_io.h"
 #include "common/atomic_file.h"
 #include "common/cli.h"
@@ -307,6 +308,8 @@ int run(int argc, char** argv) {
 
   AppearanceReport texture_report;
   if (!o.shape_only) texture_report = addAppearance(model, src.samples, o.appearance);
+  TrainingFitReport fit_report;
+  if (!o.shape_only) fit_report = addTrainingFitStatistics(model, src.samples);
 
   const double ipd = interPupillaryDistance(model);
   std::printf("shape model: %d landmarks (%s), %d modes keep %.1f %% of the variance\n",
@@ -321,6 +324,20 @@ int run(int argc, char** argv) {
         "frame\n",
         texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
         model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+    if (fit_report.fits > 0)
+      std::printf(
+          "robust scale: %d training fits (ESFA), error RMS median %.1f, Talwar threshold "
+          "median %.1f grey levels\n",
+          fit_report.fits, fit_report.median_rms, fit_report.median_sigma);
+    if (model.detector_box_relation.size() == 3)
+      std::printf(
+          "detector box: landmarks at (%+.3f, %+.3f) box widths from its centre, %.3f box "
+          "widths wide (%d detections)\n",
+          model.detector_box_relation[0], model.detector_box_relation[1],
+          model.detector_box_relation[2], fit_report.detections);
+    else
+      std::printf("detector box: %d detections on the training images, default relation kept\n",
+                  fit_report.detections);
     if (texture_report.outside_samples > 0)
       std::printf("  %d textures reach beyond their image (border pixels repeated)\n",
                   texture_report.outside_samples);

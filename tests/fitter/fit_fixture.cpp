@@ -68,8 +68,18 @@ cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigne
   params.blur_sigma = 0.5;
   params.noise_sigma = 1.0;
   params.noise_seed = seed;
-  const cv::Mat background =
-      makeProceduralBackground(cv::Size(model.camera.width, model.camera.height), seed);
+  // A few backgrounds, made once: they cost more than the render itself.
+  static std::mutex mutex;
+  static std::vector<cv::Mat> backgrounds;
+  cv::Mat background;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (backgrounds.empty())
+      for (unsigned i = 0; i < 4; ++i)
+        backgrounds.push_back(
+            makeProceduralBackground(cv::Size(model.camera.width, model.camera.height), 77 + i));
+    background = backgrounds[seed % backgrounds.size()];
+  }
   return renderModelInstance(model, instance, background, params);
 }
 

@@ -1,0 +1,112 @@
+#include "builder/training_fits.h"
+
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.h"
+#include "common/progress.h"
+#include "common/warp.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/initial_estimate.h"
+
+namespace aam25d {
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t k = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// Evenly spread picks of at most `count` of the indices.
+std::vector<int> spread(const std::vector<int>& indices, int count) {
+  if (static_cast<int>(indices.size()) <= count) return indices;
+  std::vector<int> out;
+  for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
+  return out;
+}
+
+}  // namespace
+
+TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
+                                           const TrainingFitOptions& options) {
+  TrainingFitReport report;
+  std::vector<int> own_camera;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0) own_camera.push_back(static_cast<int>(i));
+  if (own_camera.empty()) return report;
+
+  // Robust scale from training fits.
+  Params params;
+  params.algorithm = Algorithm::kEsfa;
+  params.max_iterations = options.max_iterations;
+  const auto fit_model = std::make_shared<const FitModel>(model);
+  const Fitter fitter(fit_model, params);
+  const std::vector<int> picked = spread(own_camera, options.max_fits);
+  const int N = fit_model->pixelCount();
+  std::vector<std::vector<float>> residuals(N);
+  std::vector<double> rms;
+  ProgressLine progress("training fits");
+  for (size_t j = 0; j < picked.size(); ++j) {
+    progress.update(static_cast<int>(j), static_cast<int>(picked.size()));
+    const int i = picked[j];
+    const TextureSample& s = samples[i];
+    const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
+    if (image.empty()) throw Error(s.image, "cannot read the training image");
+    if (image.cols != model.camera.width || image.rows != model.camera.height) continue;
+    const FitResult r = fitter.fit(image, initialEstimateFromLandmarks(model, s.vertices));
+    if (r.status == FitStatus::kDiverged) continue;
+    // The error image at the fitted parameters.
+    const Eigen::VectorXf warped = warpToFrame(toGreyFloat(image), fit_model->frame(), r.landmarks);
+    Eigen::VectorXf appearance = fit_model->mean();
+    appearance.noalias() += fit_model->basis() * r.lambda.cast<float>();
+    const Eigen::VectorXf E = appearance - warped;
+    for (int x = 0; x < N; ++x) residuals[x].push_back(std::abs(E[x]));
+    rms.push_back(r.error);
+  }
+  progress.finish();
+  report.fits = static_cast<int>(rms.size());
+  if (report.fits >= 3) {
+    Eigen::VectorXd sigma(N);
+    std::vector<double> all;
+    for (int x = 0; x < N; ++x) {
+      std::vector<float>& v = residuals[x];
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      sigma[x] = std::max(options.min_sigma, options.talwar_constant * 1.4826 * v[v.size() / 2]);
+      all.push_back(sigma[x]);
+    }
+    model.appearance.robust_scale = sigma;
+    report.median_rms = median(rms);
+    report.median_sigma = median(all);
+  }
+
+  // Where the landmarks sit in a detection box.
+  const FaceDetector detector;
+  std::vector<double> dx, dy, width;
+  for (int i : spread(own_camera, options.max_detections)) {
+    const TextureSample& s = samples[i];
+    const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
+    if (image.empty()) continue;
+    Eigen::Vector2d lo = s.vertices[0], hi = s.vertices[0];
+    for (const auto& p : s.vertices) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector2d centre = 0.5 * (lo + hi);
+    for (const cv::Rect& box : detector.detect(image)) {
+      if (!box.contains(cv::Point(int(centre.x()), int(centre.y())))) continue;
+      dx.push_back((centre.x() - (box.x + 0.5 * box.width)) / box.width);
+      dy.push_back((centre.y() - (box.y + 0.5 * box.height)) / box.width);
+      width.push_back((hi.x() - lo.x()) / box.width);
+      break;
+    }
+  }
+  report.detections = static_cast<int>(dx.size());
+  if (report.detections >= 3)
+    model.detector_box_relation = Eigen::Vector3d(median(dx), median(dy), median(width));
+  return report;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,38 @@
+#pragma once
+// Build-time statistics that need the fitter: fits of the training images give the robust
+// fitters' per-pixel scale (paper section 3.4.1: "the scale estimation can be moved into the AAM
+// model building process by ... fitting every (unoccluded) training image and then estimate the
+// MAD fitting error"), and detections on the training images give where the landmarks sit in a
+// Viola-Jones box (section 5, "scale adjusted to the average AdaBoost detection").
+#include <vector>
+
+#include "builder/training_textures.h"
+#include "common/model.h"
+
+namespace aam25d {
+
+struct TrainingFitOptions {
+  int max_fits = 120;       // training images fitted (evenly spread over the samples)
+  int max_iterations = 20;  // ESFA iterations per fit
+  // Talwar threshold = constant * 1.4826 * median |E(x)| (the MAD scale of a zero-median
+  // residual); 2.795 is the Talwar constant for 95 % Gaussian efficiency.
+  double talwar_constant = 2.795;
+  double min_sigma = 2.0;  // grey levels: a floor against pixels the model reproduces exactly
+  int max_detections = 60;
+};
+
+struct TrainingFitReport {
+  int fits = 0;
+  double median_rms = 0;    // grey levels, of the training fits' error images
+  double median_sigma = 0;  // grey levels, over pixels
+  int detections = 0;       // training images where the detector found the face
+};
+
+// Fits the samples taken by the model's camera (view 0) with ESFA, starting from their own
+// vertices, and sets model.appearance.robust_scale; runs the face detector on the samples and
+// sets model.detector_box_relation (median over detections containing the landmarks' centre;
+// left empty under 3 detections). Shows progress on a terminal.
+TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
+                                           const TrainingFitOptions& options = {});
+
+}  // namespace aam25d

@@ -1,0 +1,117 @@
+// The robust algorithms (section 3.4) on renders with a covered quarter of the face, and the
+// pose recovery over large head rotations tracked frame by frame (section 6.3, figure 11).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "fit_fixture.h"
+#include "fitter/fitter.h"
+#include "fitter/pose.h"
+
+namespace aam25d {
+namespace {
+
+// Covers the quarter of the face's landmark box that holds its lower-right corner with an
+// unrelated texture (another procedural background).
+cv::Mat occludeQuarter(const cv::Mat& image, const std::vector<Eigen::Vector2d>& landmarks,
+                       unsigned seed) {
+  Eigen::Vector2d lo = landmarks[0], hi = landmarks[0];
+  for (const auto& p : landmarks) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d mid = 0.5 * (lo + hi);
+  const cv::Rect quarter(cv::Point(int(mid.x()), int(mid.y())),
+                         cv::Point(int(hi.x()), int(hi.y())));
+  const cv::Mat other = makeProceduralBackground(image.size(), seed + 999);
+  cv::Mat out = image.clone();
+  cv::Mat patch = other(quarter).clone();
+  // High-contrast stripes so that the cover does not look like skin.
+  for (int y = 0; y < patch.rows; ++y)
+    for (int x = 0; x < patch.cols; ++x)
+      if (((x / 6) + (y / 6)) % 2) patch.at<cv::Vec3b>(y, x) = cv::Vec3b(20, 20, 20);
+  patch.copyTo(out(quarter));
+  return out;
+}
+
+TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
+  const Model& model = test::fitFixtureModel();
+  Params plain, robust;
+  plain.algorithm = Algorithm::kEsfa;
+  robust.algorithm = Algorithm::kErsfa;
+  // The scale from the training fits' MAD (section 3.4.1): a quarter of the face is occluded,
+  // more than a fixed 10 % outlier fraction would reject.
+  robust.robust_scale = RobustScale::kModelMad;
+  plain.max_iterations = robust.max_iterations = 30;
+  const Fitter esfa(model, plain), ersfa(model, robust);
+  std::mt19937 rng(41);
+  int robust_only = 0, robust_ok = 0, plain_ok = 0;
+  const int trials = 50;
+  for (int t = 0; t < trials; ++t) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
+    const cv::Mat image = occludeQuarter(test::renderForTest(model, truth, 500 + t), truth_2d, t);
+    const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
+    const InitialEstimate init{start.pose, start.p, start.lambda};
+    const double rms_a = pointRms(esfa.fit(image, init).landmarks, truth_2d);
+    const double rms_b = pointRms(ersfa.fit(image, init).landmarks, truth_2d);
+    if (t < 5) std::printf("trial %d: ESFA %.2f px, ERSFA %.2f px\n", t, rms_a, rms_b);
+    const bool a = rms_a <= 1.0, b = rms_b <= 1.0;
+    plain_ok += a;
+    robust_ok += b;
+    robust_only += b && !a;
+  }
+  std::printf("occluded quarter: ESFA %d/%d, ERSFA %d/%d within 1 px; ERSFA only: %d\n", plain_ok,
+              trials, robust_ok, trials, robust_only);
+  EXPECT_GT(robust_only, trials / 2);
+}
+
+// A head turning in yaw by 1-degree steps to +-75 degrees, each frame fitted from the previous
+// frame's result: ERSFA stays under 3 px, and the pose follows the truth without drifting.
+TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
+  const Model& model = test::fitFixtureModel();
+  Params params;
+  params.algorithm = Algorithm::kErsfa;
+  params.robust_scale = RobustScale::kModelMad;
+  params.max_iterations = 20;
+  if (const char* a = std::getenv("SWEEP_ALG")) params.algorithm = algorithmFromName(a);
+  if (std::getenv("SWEEP_FRACTION")) params.robust_scale = RobustScale::kFraction;
+  const Fitter fitter(model, params);
+  std::mt19937 rng(7);
+  ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 0);
+  const ModelInstance frontal = truth;
+  InitialEstimate current{truth.pose, truth.p, truth.lambda};
+  double worst_rms = 0, worst_angle = 0, worst_yaw_error = 0;
+  std::vector<int> sweep;
+  for (int a = 0; a <= 75; ++a) sweep.push_back(a);
+  for (int a = 74; a >= -75; --a) sweep.push_back(a);
+  for (int a = -74; a <= 0; ++a) sweep.push_back(a);
+  for (size_t f = 0; f < sweep.size(); ++f) {
+    const int angle = sweep[f];
+    truth.pose = frontal.pose *
+                 RigidTransform{rotationFromVector(Eigen::Vector3d(0, angle * M_PI / 180.0, 0)),
+                                Eigen::Vector3d::Zero()};
+    const cv::Mat image = test::renderForTest(model, truth, 1000 + f);
+    const FitResult r = fitter.fit(image, current);
+    const double rms = pointRms(r.landmarks, instanceLandmarks(model, truth));
+    const double yaw_error =
+        rotationVector(r.head_pose.pdm_to_camera.R * truth.pose.R.transpose()).norm() * 180 / M_PI;
+    if (rms > worst_rms) {
+      worst_rms = rms;
+      worst_angle = angle;
+    }
+    worst_yaw_error = std::max(worst_yaw_error, yaw_error);
+    current = InitialEstimate{r.head_pose.pdm_to_camera, r.p, r.lambda};
+  }
+  std::printf(
+      "yaw sweep 0 -> 75 -> -75 -> 0 (%zu frames): worst RMS %.2f px at %.0f deg, worst "
+      "rotation error %.2f deg\n",
+      sweep.size(), worst_rms, worst_angle, worst_yaw_error);
+  EXPECT_LT(worst_rms, 3.0);
+  EXPECT_LT(worst_yaw_error, 5.0);
+}
+
+}  // namespace
+}  // namespace aam25d
