@@ -14,7 +14,9 @@ option(AAM25D_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(AAM25D_WITH_DLIB "Build the dlib landmark bootstrapper" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d objdetect videoio)
+# The installed package config (cmake/aam25dConfig.cmake.in) finds the same components.
+set(AAM25D_OPENCV_COMPONENTS core imgproc imgcodecs calib3d objdetect videoio)
+find_package(OpenCV REQUIRED COMPONENTS ${AAM25D_OPENCV_COMPONENTS})
 find_package(Ceres REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -31,6 +33,10 @@ add_subdirectory(datasets)
 add_subdirectory(calib)
 add_subdirectory(builder)
 add_subdirectory(fitter)
+
+# cmake --install: libraries common + fitter, their headers, find_package(aam25d) config.
+include(GNUInstallDirs)
+include(cmake/aam25dInstall.cmake)
 
 if(AAM25D_BUILD_TESTS)
   enable_testing()

@@ -34,6 +34,18 @@ aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)
 aam25d_test_folder(fitter aam25d_fitter aam25d_datasets)
 
+# integration/install_test.cpp installs this build tree into a scratch prefix and builds
+# tests/install_consumer against it: the installed libraries must be built, and the test needs
+# the tree, the toolchain and the install layout.
+target_compile_definitions(integration_tests PRIVATE
+  AAM25D_BUILD_DIR="${PROJECT_BINARY_DIR}"
+  AAM25D_CMAKE_COMMAND="${CMAKE_COMMAND}"
+  AAM25D_CMAKE_GENERATOR="${CMAKE_GENERATOR}"
+  AAM25D_CXX_COMPILER="${CMAKE_CXX_COMPILER}"
+  AAM25D_INSTALL_INCLUDEDIR="${AAM25D_INSTALL_INCLUDEDIR}"
+  AAM25D_INSTALL_CMAKEDIR="${AAM25D_INSTALL_CMAKEDIR}")
+add_dependencies(integration_tests aam25d_common aam25d_fitter)
+
 # The fitter tests share one small model built by the tools; ctest builds it first, once.
 set(AAM25D_FIT_FIXTURE_DIR "${PROJECT_BINARY_DIR}/test-fixtures/fit-model")
 target_compile_definitions(fitter_tests PRIVATE AAM25D_FIT_FIXTURE_DIR="${AAM25D_FIT_FIXTURE_DIR}")

@@ -1,0 +1,52 @@
+# `cmake --install`: the libraries downstream code links (common, fitter), their public headers
+# and a CMake package config, so that find_package(aam25d) + aam25d::fitter work:
+#   <prefix>/lib/libaam25d_{common,fitter}.a
+#   <prefix>/include/aam25d/{common,fitter}/*.h   (included as "fitter/fitter.h", as in the repo)
+#   <prefix>/lib/cmake/aam25d/aam25d{Config,ConfigVersion,Targets}.cmake
+# The builder, calib and datasets libraries and the tools are not installed.
+include(CMakePackageConfigHelpers)
+
+set(AAM25D_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/aam25d)
+set(AAM25D_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/aam25d)
+
+set_target_properties(aam25d_common PROPERTIES EXPORT_NAME common)
+set_target_properties(aam25d_fitter PROPERTIES EXPORT_NAME fitter)
+install(TARGETS aam25d_common aam25d_fitter
+  EXPORT aam25dTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${AAM25D_INSTALL_INCLUDEDIR})
+
+# Every common/ header (fitter's public headers use several), the generated version header, and
+# fitter's public headers. fitter's other headers are internal to the library.
+file(GLOB AAM25D_COMMON_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/common/*.h)
+install(FILES ${AAM25D_COMMON_HEADERS} ${PROJECT_BINARY_DIR}/common/generated/common/version.h
+  DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/common)
+install(FILES
+  ${PROJECT_SOURCE_DIR}/fitter/fitter.h
+  ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
+  ${PROJECT_SOURCE_DIR}/fitter/fit_model.h
+  ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
+  ${PROJECT_SOURCE_DIR}/fitter/tracker.h
+  DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)
+
+install(EXPORT aam25dTargets NAMESPACE aam25d:: DESTINATION ${AAM25D_INSTALL_CMAKEDIR})
+
+# The config re-finds what the exported targets link: Eigen, OpenCV and nlohmann_json (public),
+# and OpenMP where the static fitter library uses it.
+get_target_property(_aam25d_fitter_libs aam25d_fitter LINK_LIBRARIES)
+if("OpenMP::OpenMP_CXX" IN_LIST _aam25d_fitter_libs)
+  set(AAM25D_FITTER_OPENMP ON)
+else()
+  set(AAM25D_FITTER_OPENMP OFF)
+endif()
+list(JOIN AAM25D_OPENCV_COMPONENTS " " AAM25D_OPENCV_COMPONENTS_SPACED)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/aam25dConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/aam25dConfig.cmake
+  INSTALL_DESTINATION ${AAM25D_INSTALL_CMAKEDIR})
+# 0.x: a new minor version may break the API.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/aam25dConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/aam25dConfig.cmake ${PROJECT_BINARY_DIR}/aam25dConfigVersion.cmake
+  DESTINATION ${AAM25D_INSTALL_CMAKEDIR})
