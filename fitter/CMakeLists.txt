@@ -14,6 +14,9 @@ target_link_libraries(aam25d_fitter PUBLIC aam25d_common)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(aam25d_fitter PRIVATE OpenMP::OpenMP_CXX)
 endif()
+# Params::threads is the only parallelism of a fit: Eigen must not start its own OpenMP teams
+# inside the fitter's products (a "single-threaded" fit would otherwise use every core).
+target_compile_definitions(aam25d_fitter PRIVATE EIGEN_DONT_PARALLELIZE)
 
 # aam25d-fit: images, folders and videos -> landmarks, 3D shape, pose (JSON, .pts, overlays).
 # The output writers live with the tool, so the library stays lean and free of datasets/.

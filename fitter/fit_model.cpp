@@ -4,24 +4,23 @@
 
 namespace aam25d {
 
-FrameGradient::FrameGradient(const TextureFrame& frame, double scale) {
+FrameGradient::FrameGradient(const TextureFrame& frame) {
   const int n = frame.pixelCount();
   x_pair_.resize(n);
   y_pair_.resize(n);
   factor_.resize(n);
-  const float s = static_cast<float>(scale);
   // Central difference where both neighbours are mesh pixels, one-sided where one is, none
   // where neither is; (a, b) with derivative factor * (value[b] - value[a]).
   auto axis = [&](int self, int before, int after, Eigen::Vector2i* pair, float* factor) {
     if (before >= 0 && after >= 0) {
       *pair = {before, after};
-      *factor = 0.5f * s;
+      *factor = 0.5f;
     } else if (after >= 0) {
       *pair = {self, after};
-      *factor = s;
+      *factor = 1.f;
     } else if (before >= 0) {
       *pair = {before, self};
-      *factor = s;
+      *factor = 1.f;
     } else {
       *pair = {self, self};
       *factor = 0.f;
@@ -58,7 +57,7 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
   basis_.leftCols(a.modes.cols()) = a.modes.cast<float>();
   basis_.rightCols(2) = a.gain_offset.cast<float>();
   basis_dot_mean_ = (basis_.transpose() * mean_).cast<double>();
-  gradient_ = FrameGradient(frame_, model_.base_mesh.scale);
+  gradient_ = FrameGradient(frame_);
   mean_gradient_ = gradient_(mean_);
   for (const Eigen::Vector3i& t : frame_.triangles) {
     const Eigen::Vector2d e1 = frame_.vertices[t[1]] - frame_.vertices[t[0]];
@@ -68,36 +67,35 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
   if (a.robust_scale.size() == n) mad_scale_ = a.robust_scale.cast<float>();
 }
 
-const std::vector<Eigen::MatrixXd>& FitModel::efficientCoupling() const {
+const Eigen::MatrixXf& FitModel::triangleCoupling() const {
   std::call_once(coupling_once_, [this] {
-    const int n = pixelCount(), v = vertexCount(), M = appearanceCount();
-    // Gradients of A0 and of every basis image, in camera pixels.
+    const int n = pixelCount(), M = appearanceCount();
+    const int T = static_cast<int>(frame_.triangles.size());
+    // Gradients of A0 and of every basis image, frame pixels.
     std::vector<Eigen::Matrix2Xf> grads;
     grads.push_back(mean_gradient_);
     for (int i = 0; i < M; ++i) grads.push_back(gradient_(basis_.col(i)));
-    (void)n;
-    coupling_.assign(M + 1, Eigen::MatrixXd::Zero(2 * v, M));
-    // Per vertex, one small GEMM: (pixels of k x images)^T (pixels of k x basis).
-    for (int k = 0; k < v; ++k) {
-      const auto& px = frame_.vertex_pixels[k];
+    std::vector<std::vector<int>> pixels_of(T);
+    for (int i = 0; i < n; ++i) pixels_of[frame_.pixel_triangle[i]].push_back(i);
+    coupling_.setZero(static_cast<Eigen::Index>(T) * 6 * M, M + 1);
+    // Per triangle, slot and axis, one small GEMM: (pixels x images)^T (pixels x basis).
+    for (int t = 0; t < T; ++t) {
+      const std::vector<int>& px = pixels_of[t];
       const int c = static_cast<int>(px.size());
       if (c == 0) continue;
-      Eigen::MatrixXf gx(c, M + 1), gy(c, M + 1), rows(c, M);
-      for (int j = 0; j < c; ++j) {
-        const int i = px[j].first;
-        const float w = static_cast<float>(px[j].second);
-        for (int g = 0; g <= M; ++g) {
-          gx(j, g) = w * grads[g](0, i);
-          gy(j, g) = w * grads[g](1, i);
+      RowMatrixXf rows(c, M);
+      for (int k = 0; k < c; ++k) rows.row(k) = basis_.row(px[k]);
+      for (int j = 0; j < 3; ++j)
+        for (int e = 0; e < 2; ++e) {
+          Eigen::MatrixXf g(c, M + 1);
+          for (int k = 0; k < c; ++k) {
+            const float w = static_cast<float>(frame_.weights(j, px[k]));
+            for (int i = 0; i <= M; ++i) g(k, i) = w * grads[i](e, px[k]);
+          }
+          // Block rows of (t, j, e): entry (c, i) = sum_x w g_i(x) A_c(x).
+          coupling_.middleRows(static_cast<Eigen::Index>((t * 3 + j) * 2 + e) * M, M) =
+              rows.transpose() * g;
         }
-        rows.row(j) = basis_.row(i);
-      }
-      const Eigen::MatrixXd cx = (gx.transpose() * rows).cast<double>();
-      const Eigen::MatrixXd cy = (gy.transpose() * rows).cast<double>();
-      for (int g = 0; g <= M; ++g) {
-        coupling_[g].row(2 * k) = cx.row(g);
-        coupling_[g].row(2 * k + 1) = cy.row(g);
-      }
     }
   });
   return coupling_;

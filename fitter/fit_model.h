@@ -15,14 +15,13 @@ namespace aam25d {
 
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// The gradient of a texture (one value per frame pixel) in camera pixels: central differences
-// between mesh pixels, one-sided at the mesh border, times the frame scale (a frame pixel is
-// 1/scale camera pixels at the base pose). Linear, so the gradient of A0 + sum lambda_i A_i is
-// the same combination of the gradients of the A_i (eq. 28).
+// The gradient of a texture (one value per frame pixel) in frame pixels: central differences
+// between mesh pixels, one-sided at the mesh border. Linear, so the gradient of
+// A0 + sum lambda_i A_i is the same combination of the gradients of the A_i (eq. 28).
 class FrameGradient {
  public:
   FrameGradient() = default;
-  FrameGradient(const TextureFrame& frame, double scale);
+  explicit FrameGradient(const TextureFrame& frame);
   Eigen::Matrix2Xf operator()(const Eigen::VectorXf& texture) const;
 
  private:
@@ -48,17 +47,19 @@ class FitModel {
   const RowMatrixXf& basis() const { return basis_; }
   const Eigen::VectorXd& basisDotMean() const { return basis_dot_mean_; }  // A^T A0
   const FrameGradient& gradient() const { return gradient_; }
-  const Eigen::Matrix2Xf& meanGradient() const { return mean_gradient_; }  // grad A0
+  const Eigen::Matrix2Xf& meanGradient() const { return mean_gradient_; }  // grad A0, frame px
+  double frameScale() const { return model_.base_mesh.scale; }             // frame px per camera px
   // Triangle signed areas of s0p in the frame: back-face culling compares against their sign.
   const std::vector<double>& baseOrientation() const { return base_orientation_; }
   // Per-pixel Talwar threshold from training fits; empty when the model holds none.
   const Eigen::VectorXf& madScale() const { return mad_scale_; }
 
-  // For ESFA: coupling[i] (2v x (m+2)), i = 0 for A0 and i = 1..m+2 for A_i, with row 2k + d
-  // = sum over the pixels x of vertex k of w_k(x) d_d A_i(x) [A_1(x) .. A_{m+2}(x)]. The
-  // coupling of grad A(lambda) with the basis is then coupling[0] + sum lambda_i coupling[i].
-  // Computed on first call (thread-safe).
-  const std::vector<Eigen::MatrixXd>& efficientCoupling() const;
+  // For ESFA, per triangle t, vertex slot j and frame axis e, the sums over the triangle's
+  // pixels x of w_j(x) d_e A_i(x) [A_1(x) .. A_{m+2}(x)] for every image A_i (i = 0 is A0):
+  // column i of this (T * 6 * (m+2)) x (m+3) matrix, rows ((t * 3 + j) * 2 + e) * (m+2) + c.
+  // Contracted with (1, lambda) it gives the same sums for grad A(lambda), which the fitter maps
+  // into image pixels triangle by triangle. Computed on first call (thread-safe).
+  const Eigen::MatrixXf& triangleCoupling() const;
 
  private:
   Model model_;
@@ -71,7 +72,7 @@ class FitModel {
   std::vector<double> base_orientation_;
   Eigen::VectorXf mad_scale_;
   mutable std::once_flag coupling_once_;
-  mutable std::vector<Eigen::MatrixXd> coupling_;
+  mutable Eigen::MatrixXf coupling_;
 };
 
 }  // namespace aam25d

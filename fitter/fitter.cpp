@@ -238,16 +238,23 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     result.cost.push_back(rms(E, w));
 
     // The gradient the steepest-descent images use: the warped image gradient (SFA, NFA), the
-    // gradient of the current appearance (ESFA, eq. 28-29) or of A0 (ENFA, eq. 30).
+    // gradient of the current appearance (ESFA, eq. 28-29) or of A0 (ENFA, eq. 30), the latter
+    // two mapped from frame into image pixels.
     Eigen::Matrix2Xf gradient;
+    std::vector<Eigen::Matrix2f> frame_from_image;
     if (!efficient) {
       gradient.resize(2, N);
       gradient.row(0) = sampleBilinear(grad_x, ev.positions).transpose();
       gradient.row(1) = sampleBilinear(grad_y, ev.positions).transpose();
-    } else if (simultaneous) {
-      gradient = fm.gradient()(appearance);
     } else {
-      gradient = fm.meanGradient();
+      if (params_.efficient_gradient == EfficientGradient::kWarped)
+        frame_from_image = frameFromImageJacobians(fm.frame(), ev.vertices, 4 * fm.frameScale());
+      else
+        frame_from_image.assign(fm.frame().triangles.size(),
+                                static_cast<float>(fm.frameScale()) * Eigen::Matrix2f::Identity());
+      gradient =
+          imageGradient(fm.frame(), simultaneous ? fm.gradient()(appearance) : fm.meanGradient(),
+                        frame_from_image);
     }
 
     const VertexJacobians vj = vertexJacobians(model, st.p, {}, ev.s_psi);
@@ -262,9 +269,10 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
       // SD = [B V, -A] (eqs. 14, 29): H = [V'B'WBV, -V'B'WA; -A'WBV, A'WA], b = [V'B'WE; -A'WE].
       Eigen::MatrixXd BtWA;
       if (efficient) {
-        const std::vector<Eigen::MatrixXd>& c = fm.efficientCoupling();
-        BtWA = c[0];
-        for (int i = 0; i < M; ++i) BtWA += st.lambda[i] * c[i + 1];
+        Eigen::VectorXf ext(M + 1);
+        ext << 1.f, st.lambda.cast<float>();
+        const Eigen::VectorXf contracted = fm.triangleCoupling() * ext;
+        BtWA = couplingFromTriangles(fm.frame(), contracted, frame_from_image, M);
       } else {
         BtWA = gradientBasisCoupling(fm.frame(), gradient, fm.basis(), nullptr, threads);
       }

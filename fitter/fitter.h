@@ -37,6 +37,13 @@ enum class RobustScale {
   kModelMad,  // per pixel, from the training-fit residuals stored in the model (MAD)
 };
 
+// The efficient algorithms' gradient (eq. 28): the paper equates the appearance gradient with
+// the image gradient, which holds where the warp is a pure scaling (at the base pose). kWarped
+// maps it through each triangle's current affine warp, grad I(W(x)) = grad A(x) (dW/dx)^-1,
+// which is what I(W(x)) = A(x) implies for any pose; kBasePose (default) keeps the paper's form
+// (the frame scale alone). On the synthetic tests neither wins everywhere (docs/results.md).
+enum class EfficientGradient { kWarped, kBasePose };
+
 struct Params {
   Algorithm algorithm = Algorithm::kEsfa;
   int max_iterations = 40;
@@ -46,6 +53,7 @@ struct Params {
   RobustScale robust_scale = RobustScale::kFraction;
   double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
   bool back_face_culling = true;   // robust methods: hidden triangles get zero weight
+  EfficientGradient efficient_gradient = EfficientGradient::kBasePose;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
   int threads = 1;  // per fit; 0 = all cores

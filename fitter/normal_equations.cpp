@@ -1,7 +1,10 @@
 #include "fitter/normal_equations.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
+#include <cmath>
 
 #include "fitter/parallel.h"
 
@@ -72,6 +75,54 @@ Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Ma
   Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(2 * v, M);
   for (const RowMatrixXf& a : acc) sum += a.cast<double>();
   return sum;
+}
+
+std::vector<Eigen::Matrix2f> frameFromImageJacobians(
+    const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices,
+    double max_gain) {
+  std::vector<Eigen::Matrix2f> J(frame.triangles.size());
+  for (size_t t = 0; t < frame.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = frame.triangles[t];
+    Eigen::Matrix2d F, I;
+    F << frame.vertices[tri[1]] - frame.vertices[tri[0]],
+        frame.vertices[tri[2]] - frame.vertices[tri[0]];
+    I << image_vertices[tri[1]] - image_vertices[tri[0]],
+        image_vertices[tri[2]] - image_vertices[tri[0]];
+    J[t].setZero();
+    // A triangle seen from behind shows whatever hides it: its gradient means nothing.
+    if (!I.allFinite() || !(I.determinant() * F.determinant() > 0)) continue;
+    Eigen::Matrix2d j = F * I.inverse();
+    // Nearly edge-on triangles: cap the gain so that a few squashed pixels cannot dominate.
+    Eigen::JacobiSVD<Eigen::Matrix2d> svd(j, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Vector2d sv = svd.singularValues().cwiseMin(max_gain);
+    j = svd.matrixU() * sv.asDiagonal() * svd.matrixV().transpose();
+    J[t] = j.cast<float>();
+  }
+  return J;
+}
+
+Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
+                               const std::vector<Eigen::Matrix2f>& J) {
+  Eigen::Matrix2Xf g(2, frame_gradient.cols());
+  for (Eigen::Index i = 0; i < g.cols(); ++i)
+    g.col(i) = J[frame.pixel_triangle[i]].transpose() * frame_gradient.col(i);
+  return g;
+}
+
+Eigen::MatrixXd couplingFromTriangles(const TextureFrame& frame, const Eigen::VectorXf& contracted,
+                                      const std::vector<Eigen::Matrix2f>& J, int M) {
+  const int v = static_cast<int>(frame.vertices.size());
+  RowMatrixXf out = RowMatrixXf::Zero(2 * v, M);
+  for (size_t t = 0; t < frame.triangles.size(); ++t)
+    for (int j = 0; j < 3; ++j) {
+      const int k = frame.triangles[t][j];
+      for (int e = 0; e < 2; ++e) {
+        const auto block = contracted.segment(((t * 3 + j) * 2 + e) * M, M).transpose();
+        out.row(2 * k).noalias() += J[t](e, 0) * block;
+        out.row(2 * k + 1).noalias() += J[t](e, 1) * block;
+      }
+    }
+  return out.cast<double>();
 }
 
 Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<int>& outliers) {

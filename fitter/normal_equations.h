@@ -30,6 +30,22 @@ Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Ma
                                       const RowMatrixXf& basis, const std::vector<int>* pixels,
                                       int threads);
 
+// Per triangle, d(frame position) / d(image position) of the warp's affine piece: the inverse
+// of dW/dx_p. Efficient gradients (of the appearance, in frame pixels) map into image pixels
+// through it. A triangle seen from behind gets zero; the singular values are capped at
+// `max_gain` (frame pixels per image pixel).
+std::vector<Eigen::Matrix2f> frameFromImageJacobians(
+    const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices, double max_gain);
+
+// g_image(x) = g_frame(x) J_t(x), per pixel (row vector times J).
+Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
+                               const std::vector<Eigen::Matrix2f>& J);
+
+// B^T A (2v x M) from FitModel::triangleCoupling contracted with (1, lambda): the sums per
+// triangle, slot and frame axis, mapped into image pixels by each triangle's J.
+Eigen::MatrixXd couplingFromTriangles(const TextureFrame& frame, const Eigen::VectorXf& contracted,
+                                      const std::vector<Eigen::Matrix2f>& J, int M);
+
 // A^T W A for 0/1 weights: the identity of the orthonormal basis minus the outliers' part.
 Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<int>& outliers);
 

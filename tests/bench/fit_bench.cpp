@@ -428,14 +428,16 @@ ProfiledFit profiledFit(const FitModel& fm, const Params& params, const cv::Mat&
     clock.lap(kCost);
 
     Eigen::Matrix2Xf gradient;
+    std::vector<Eigen::Matrix2f> frame_from_image;
     if (!efficient) {
       gradient.resize(2, N);
       gradient.row(0) = sampleBilinear(grad_x, positions).transpose();
       gradient.row(1) = sampleBilinear(grad_y, positions).transpose();
-    } else if (simultaneous) {
-      gradient = fm.gradient()(appearance);
     } else {
-      gradient = fm.meanGradient();
+      frame_from_image = frameFromImageJacobians(fm.frame(), vertices, 4 * fm.frameScale());
+      gradient =
+          imageGradient(fm.frame(), simultaneous ? fm.gradient()(appearance) : fm.meanGradient(),
+                        frame_from_image);
     }
     clock.lap(kGradient);
 
@@ -453,9 +455,9 @@ ProfiledFit profiledFit(const FitModel& fm, const Params& params, const cv::Mat&
     if (simultaneous) {
       Eigen::MatrixXd BtWA;
       if (efficient) {
-        const std::vector<Eigen::MatrixXd>& c = fm.efficientCoupling();
-        BtWA = c[0];
-        for (int i = 0; i < M; ++i) BtWA += lambda[i] * c[i + 1];
+        Eigen::VectorXf ext(M + 1);
+        ext << 1.f, lambda.cast<float>();
+        BtWA = couplingFromTriangles(fm.frame(), fm.triangleCoupling() * ext, frame_from_image, M);
       } else {
         BtWA = gradientBasisCoupling(fm.frame(), gradient, fm.basis(), nullptr, threads);
       }
@@ -580,7 +582,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
   {
     const FitModel other(model);
     t0 = Clock::now();
-    other.efficientCoupling();
+    other.triangleCoupling();
     run.coupling_ms = msSince(t0);
   }
   const std::shared_ptr<const FitModel> fm = esfa.fitModel();

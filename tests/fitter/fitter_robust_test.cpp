@@ -78,11 +78,18 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   params.max_iterations = 20;
   if (const char* a = std::getenv("SWEEP_ALG")) params.algorithm = algorithmFromName(a);
   if (std::getenv("SWEEP_FRACTION")) params.robust_scale = RobustScale::kFraction;
+  if (std::getenv("SWEEP_PAPER")) params.efficient_gradient = EfficientGradient::kBasePose;
+  if (const char* it = std::getenv("SWEEP_IT")) params.max_iterations = std::atoi(it);
   const Fitter fitter(model, params);
   std::mt19937 rng(7);
   ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 0);
+  // Angles count from a face looking straight at the camera (PDM axes along the camera's),
+  // not from the base pose, which holds the training captures' mean head turn.
+  const HeadPose base = headPoseOf(model.base_pose);
+  std::printf("base pose: yaw %.1f, pitch %.1f, roll %.1f deg\n", base.yaw, base.pitch, base.roll);
+  truth.pose.R.setIdentity();
   const ModelInstance frontal = truth;
-  InitialEstimate current{truth.pose, truth.p, truth.lambda};
+  InitialEstimate current{frontal.pose, truth.p, truth.lambda};
   double worst_rms = 0, worst_angle = 0, worst_yaw_error = 0;
   std::vector<int> sweep;
   for (int a = 0; a <= 75; ++a) sweep.push_back(a);
@@ -98,6 +105,9 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
     const double rms = pointRms(r.landmarks, instanceLandmarks(model, truth));
     const double yaw_error =
         rotationVector(r.head_pose.pdm_to_camera.R * truth.pose.R.transpose()).norm() * 180 / M_PI;
+    if (std::getenv("SWEEP_VERBOSE") && f % 5 == 0)
+      std::printf("  %4d deg: %.2f px, %d it, %s, visible %.2f\n", angle, rms, r.iterations,
+                  fitStatusName(r.status).c_str(), r.visible_fraction);
     if (rms > worst_rms) {
       worst_rms = rms;
       worst_angle = angle;

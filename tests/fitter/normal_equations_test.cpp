@@ -80,20 +80,37 @@ TEST_F(NormalEquations, CouplingAndGramMatchPerPixelSums) {
   EXPECT_LT((proj - proj_ref).norm() / proj_ref.norm(), 1e-5);
 }
 
-// ESFA's precomputed coupling, contracted with lambda, equals the coupling computed from the
-// gradient of the appearance instance (eq. 28 is linear in lambda).
+// ESFA's precomputed triangle coupling, contracted with lambda and mapped by per-triangle
+// Jacobians, equals the coupling computed from the mapped gradient of the appearance instance
+// (eq. 28 is linear in lambda).
 TEST_F(NormalEquations, EfficientCouplingIsLinearInLambda) {
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0, 1);
-  Eigen::VectorXd lambda(fm_->appearanceCount());
+  const int M = fm_->appearanceCount();
+  Eigen::VectorXd lambda(M);
   for (int i = 0; i < lambda.size(); ++i) lambda[i] = 300 * g(rng);
-  const Eigen::Matrix2Xf grad = fm_->gradient()(appearanceInstance(*fm_, lambda, 1));
+  std::vector<Eigen::Matrix2f> J(fm_->frame().triangles.size());
+  for (auto& j : J) j = Eigen::Matrix2f::Random() + 2 * Eigen::Matrix2f::Identity();
+  const Eigen::Matrix2Xf grad =
+      imageGradient(fm_->frame(), fm_->gradient()(appearanceInstance(*fm_, lambda, 1)), J);
   const Eigen::MatrixXd direct =
       gradientBasisCoupling(fm_->frame(), grad, fm_->basis(), nullptr, 1);
-  const std::vector<Eigen::MatrixXd>& c = fm_->efficientCoupling();
-  Eigen::MatrixXd contracted = c[0];
-  for (int i = 0; i < lambda.size(); ++i) contracted += lambda[i] * c[i + 1];
+  Eigen::VectorXf ext(M + 1);
+  ext << 1.f, lambda.cast<float>();
+  const Eigen::MatrixXd contracted =
+      couplingFromTriangles(fm_->frame(), fm_->triangleCoupling() * ext, J, M);
   EXPECT_LT((contracted - direct).norm() / direct.norm(), 1e-4);
+}
+
+// At the base pose the warp is the frame scale: the per-triangle Jacobians are scale * I.
+TEST_F(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
+  const Model& m = fm_->model();
+  const std::vector<Eigen::Vector2d> image =
+      projectedInstance(m, Eigen::VectorXd(), Eigen::VectorXd(), Eigen::VectorXd());
+  const std::vector<Eigen::Matrix2f> J = frameFromImageJacobians(fm_->frame(), image, 1e9);
+  for (const Eigen::Matrix2f& j : J)
+    EXPECT_LT((j - float(m.base_mesh.scale) * Eigen::Matrix2f::Identity()).norm(),
+              0.05 * m.base_mesh.scale);
 }
 
 // The frame gradient of a linear ramp is the ramp's slope in camera pixels.
@@ -102,7 +119,7 @@ TEST_F(NormalEquations, FrameGradientOfARamp) {
   Eigen::VectorXf ramp(f.pixelCount());
   for (int i = 0; i < f.pixelCount(); ++i) ramp[i] = 2.f * f.pixels[i].x() - 3.f * f.pixels[i].y();
   const Eigen::Matrix2Xf g = fm_->gradient()(ramp);
-  const double s = fm_->model().base_mesh.scale;
+  const double s = 1.0;  // frame pixels
   int checked = 0;
   for (int i = 0; i < f.pixelCount(); ++i) {
     if (f.indexAt(f.pixels[i].x() - 1, f.pixels[i].y()) < 0 ||
