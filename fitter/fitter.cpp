@@ -33,7 +33,8 @@ struct Evaluation {
   Eigen::Matrix2Xd positions;             // W(x_p) per pixel
   Eigen::VectorXf warped;                 // I(W(x_p))
   Eigen::VectorXd s_psi;
-  std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)
+  std::vector<double> depths;  // camera-frame z of the mesh vertices, mm
+  std::string failure;         // non-empty: the parameters are unusable (behind the camera, ...)
 };
 
 Evaluation evaluate(const FitModel& fm, const cv::Mat& grey, const FitState& st,
@@ -49,6 +50,7 @@ Evaluation evaluate(const FitModel& fm, const cv::Mat& grey, const FitState& st,
   const int v = model.pdm.vertexCount();
   for (int k = 0; k < v; ++k) {
     const Eigen::Vector3d Xc = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
+    ev.depths.push_back(Xc.z());
     if (!(Xc.z() > 1.0)) {
       ev.failure = "the face mesh moved behind the camera";
       return ev;
@@ -64,14 +66,18 @@ Evaluation evaluate(const FitModel& fm, const cv::Mat& grey, const FitState& st,
   return ev;
 }
 
-// Per-pixel visibility from back-face culling of the current projection.
-std::vector<char> pixelVisibility(const FitModel& fm, const std::vector<Eigen::Vector2d>& vertices,
-                                  bool cull) {
+// Per-pixel visibility of the current mesh: back-face culling (figure 5) and, optionally, the
+// depth test against nearer parts of the mesh.
+std::vector<char> pixelVisibility(const FitModel& fm, const Evaluation& ev, const Params& params) {
   const TextureFrame& frame = fm.frame();
   std::vector<char> visible(frame.pixelCount(), 1);
-  if (!cull) return visible;
-  const std::vector<char> tri = visibleTriangles(frame, vertices, fm.baseOrientation());
+  if (!params.back_face_culling && !params.occlusion_test) return visible;
+  const std::vector<char> tri = params.back_face_culling
+                                    ? visibleTriangles(frame, ev.vertices, fm.baseOrientation())
+                                    : std::vector<char>(frame.triangles.size(), 1);
   for (int i = 0; i < frame.pixelCount(); ++i) visible[i] = tri[frame.pixel_triangle[i]];
+  if (params.occlusion_test)
+    hideOccludedPixels(frame, ev.vertices, ev.depths, tri, ev.positions, 3.0, &visible);
   return visible;
 }
 
@@ -215,7 +221,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
 
     RobustWeights rw;
     if (robust) {
-      const std::vector<char> visible = pixelVisibility(fm, ev.vertices, params_.back_face_culling);
+      const std::vector<char> visible = pixelVisibility(fm, ev, params_);
       const bool mad = params_.robust_scale == RobustScale::kModelMad;
       const float sigma = mad ? 0.f : fractionThreshold(E, visible, params_.outlier_fraction);
       rw = talwarWeights(E, visible, sigma, mad ? fm.madScale() : Eigen::VectorXf());
@@ -324,8 +330,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     } else {
       const Eigen::VectorXf E = appearanceInstance(fm, st.lambda, threads) - ev.warped;
       if (robust) {
-        const std::vector<char> visible =
-            pixelVisibility(fm, ev.vertices, params_.back_face_culling);
+        const std::vector<char> visible = pixelVisibility(fm, ev, params_);
         const bool mad = params_.robust_scale == RobustScale::kModelMad;
         const float sigma = mad ? 0.f : fractionThreshold(E, visible, params_.outlier_fraction);
         const RobustWeights rw =

@@ -53,6 +53,9 @@ struct Params {
   RobustScale robust_scale = RobustScale::kFraction;
   double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
   bool back_face_culling = true;   // robust methods: hidden triangles get zero weight
+  // Robust methods: also zero the pixels that a nearer part of the mesh hides (a depth buffer
+  // of the current 3D mesh). Not in the paper, which uses back-face culling alone.
+  bool occlusion_test = true;
   EfficientGradient efficient_gradient = EfficientGradient::kBasePose;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace aam25d {
 
@@ -17,6 +18,61 @@ std::vector<char> visibleTriangles(const TextureFrame& frame,
     visible[t] = area * base_orientation[t] > 0;
   }
   return visible;
+}
+
+void hideOccludedPixels(const TextureFrame& frame,
+                        const std::vector<Eigen::Vector2d>& image_vertices,
+                        const std::vector<double>& vertex_depth,
+                        const std::vector<char>& visible_triangles,
+                        const Eigen::Matrix2Xd& positions, double tolerance_mm,
+                        std::vector<char>* pixel_visible) {
+  Eigen::Vector2d lo = image_vertices[0], hi = image_vertices[0];
+  for (const auto& p : image_vertices) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const int x0 = static_cast<int>(std::floor(lo.x())), y0 = static_cast<int>(std::floor(lo.y()));
+  const int w = static_cast<int>(std::ceil(hi.x())) - x0 + 2;
+  const int h = static_cast<int>(std::ceil(hi.y())) - y0 + 2;
+  if (w <= 0 || h <= 0 || static_cast<long>(w) * h > 40'000'000L) return;
+  std::vector<float> depth(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
+  for (size_t t = 0; t < frame.triangles.size(); ++t) {
+    if (!visible_triangles[t]) continue;
+    const Eigen::Vector3i& tri = frame.triangles[t];
+    const Eigen::Vector2d a = image_vertices[tri[0]], b = image_vertices[tri[1]],
+                          c = image_vertices[tri[2]];
+    const double det = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    if (std::abs(det) < 1e-9) continue;
+    const int bx0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))) - x0);
+    const int bx1 =
+        std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))) - x0);
+    const int by0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))) - y0);
+    const int by1 =
+        std::min(h - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))) - y0);
+    for (int y = by0; y <= by1; ++y)
+      for (int x = bx0; x <= bx1; ++x) {
+        const Eigen::Vector2d p(x + x0, y + y0);
+        const double l1 = ((p - a).x() * (c - a).y() - (p - a).y() * (c - a).x()) / det;
+        const double l2 = ((b - a).x() * (p - a).y() - (b - a).y() * (p - a).x()) / det;
+        const double l0 = 1 - l1 - l2;
+        if (l0 < -1e-6 || l1 < -1e-6 || l2 < -1e-6) continue;
+        const float z = static_cast<float>(l0 * vertex_depth[tri[0]] + l1 * vertex_depth[tri[1]] +
+                                           l2 * vertex_depth[tri[2]]);
+        float& d = depth[static_cast<size_t>(y) * w + x];
+        d = std::min(d, z);
+      }
+  }
+  for (int i = 0; i < frame.pixelCount(); ++i) {
+    if (!(*pixel_visible)[i]) continue;
+    const Eigen::Vector3i& tri = frame.triangles[frame.pixel_triangle[i]];
+    const double z = frame.weights(0, i) * vertex_depth[tri[0]] +
+                     frame.weights(1, i) * vertex_depth[tri[1]] +
+                     frame.weights(2, i) * vertex_depth[tri[2]];
+    const int x = static_cast<int>(std::lround(positions(0, i))) - x0;
+    const int y = static_cast<int>(std::lround(positions(1, i))) - y0;
+    if (x < 0 || y < 0 || x >= w || y >= h) continue;
+    if (z > depth[static_cast<size_t>(y) * w + x] + tolerance_mm) (*pixel_visible)[i] = 0;
+  }
 }
 
 float fractionThreshold(const Eigen::VectorXf& error, const std::vector<char>& pixel_visible,

@@ -15,6 +15,18 @@ std::vector<char> visibleTriangles(const TextureFrame& frame,
                                    const std::vector<Eigen::Vector2d>& image_vertices,
                                    const std::vector<double>& base_orientation);
 
+// Self-occlusion, which back-face culling misses (a cheek behind the nose): a pixel is hidden
+// when the mesh has a nearer surface at its image position. The front-facing triangles are
+// rasterised into a depth buffer at image resolution; a pixel whose depth (interpolated from
+// its triangle's vertex depths, `vertex_depth`, mm) lies more than `tolerance_mm` behind the
+// buffer is hidden. Pixels of hidden triangles stay hidden.
+void hideOccludedPixels(const TextureFrame& frame,
+                        const std::vector<Eigen::Vector2d>& image_vertices,
+                        const std::vector<double>& vertex_depth,
+                        const std::vector<char>& visible_triangles,
+                        const Eigen::Matrix2Xd& positions, double tolerance_mm,
+                        std::vector<char>* pixel_visible);
+
 // The Talwar threshold for a fixed outlier fraction: the (1 - fraction) quantile of |E| over
 // the visible pixels.
 float fractionThreshold(const Eigen::VectorXf& error, const std::vector<char>& pixel_visible,

@@ -68,18 +68,16 @@ TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
   EXPECT_GT(robust_only, trials / 2);
 }
 
-// A head turning in yaw by 1-degree steps to +-75 degrees, each frame fitted from the previous
-// frame's result: ERSFA stays under 3 px, and the pose follows the truth without drifting.
+// A head turning in yaw by 1-degree steps from facing the camera to +75, -75 and back, each
+// frame fitted from the previous frame's result (section 6.3): ERSFA with the MAD scale,
+// back-face culling and the depth test stays under 3 px, and the pose follows the truth without
+// drifting.
 TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   const Model& model = test::fitFixtureModel();
   Params params;
   params.algorithm = Algorithm::kErsfa;
   params.robust_scale = RobustScale::kModelMad;
   params.max_iterations = 20;
-  if (const char* a = std::getenv("SWEEP_ALG")) params.algorithm = algorithmFromName(a);
-  if (std::getenv("SWEEP_FRACTION")) params.robust_scale = RobustScale::kFraction;
-  if (std::getenv("SWEEP_PAPER")) params.efficient_gradient = EfficientGradient::kBasePose;
-  if (const char* it = std::getenv("SWEEP_IT")) params.max_iterations = std::atoi(it);
   const Fitter fitter(model, params);
   std::mt19937 rng(7);
   ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 0);
@@ -91,6 +89,7 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   const ModelInstance frontal = truth;
   InitialEstimate current{frontal.pose, truth.p, truth.lambda};
   double worst_rms = 0, worst_angle = 0, worst_yaw_error = 0;
+  double last_rotation_error = 0, last_translation_error = 0;
   std::vector<int> sweep;
   for (int a = 0; a <= 75; ++a) sweep.push_back(a);
   for (int a = 74; a >= -75; --a) sweep.push_back(a);
@@ -105,22 +104,26 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
     const double rms = pointRms(r.landmarks, instanceLandmarks(model, truth));
     const double yaw_error =
         rotationVector(r.head_pose.pdm_to_camera.R * truth.pose.R.transpose()).norm() * 180 / M_PI;
-    if (std::getenv("SWEEP_VERBOSE") && f % 5 == 0)
-      std::printf("  %4d deg: %.2f px, %d it, %s, visible %.2f\n", angle, rms, r.iterations,
-                  fitStatusName(r.status).c_str(), r.visible_fraction);
     if (rms > worst_rms) {
       worst_rms = rms;
       worst_angle = angle;
     }
     worst_yaw_error = std::max(worst_yaw_error, yaw_error);
     current = InitialEstimate{r.head_pose.pdm_to_camera, r.p, r.lambda};
+    last_rotation_error = yaw_error;
+    last_translation_error = (r.head_pose.pdm_to_camera.t - truth.pose.t).norm();
   }
   std::printf(
       "yaw sweep 0 -> 75 -> -75 -> 0 (%zu frames): worst RMS %.2f px at %.0f deg, worst "
       "rotation error %.2f deg\n",
       sweep.size(), worst_rms, worst_angle, worst_yaw_error);
+  std::printf("back at 0 deg: rotation error %.2f deg, translation error %.2f mm\n",
+              last_rotation_error, last_translation_error);
   EXPECT_LT(worst_rms, 3.0);
   EXPECT_LT(worst_yaw_error, 5.0);
+  // No drift: after 300 frames the pose is as good as at the start.
+  EXPECT_LT(last_rotation_error, 1.0);
+  EXPECT_LT(last_translation_error, 5.0);
 }
 
 }  // namespace
