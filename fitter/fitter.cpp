@@ -216,7 +216,15 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     // appearance out (eqs. 23, 25, 26), i.e. lambda = A^T (I(W) - A0).
     if (!simultaneous && !robust)
       st.lambda = basisProject(fm.basis(), ev.warped - fm.mean(), nullptr, threads);
-    Eigen::VectorXf appearance = appearanceInstance(fm, st.lambda, threads);
+    // The simultaneous methods also need A^T E; with A orthonormal it is A^T A0 + lambda -
+    // A^T I(W), so both come from one pass over the basis.
+    Eigen::VectorXf appearance;
+    Eigen::VectorXd AtE;
+    if (simultaneous && !robust)
+      AtE = fm.basisDotMean() + st.lambda -
+            appearanceAndProjection(fm, st.lambda, ev.warped, threads, &appearance);
+    else
+      appearance = appearanceInstance(fm, st.lambda, threads);
     Eigen::VectorXf E = appearance - ev.warped;
 
     RobustWeights rw;
@@ -255,6 +263,8 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     } else {
       if (params_.efficient_gradient == EfficientGradient::kWarped)
         frame_from_image = frameFromImageJacobians(fm.frame(), ev.vertices, 4 * fm.frameScale());
+      else if (params_.efficient_gradient == EfficientGradient::kSimilarity)
+        frame_from_image = frameFromImageSimilarity(fm.frame(), ev.vertices);
       else
         frame_from_image.assign(fm.frame().triangles.size(),
                                 static_cast<float>(fm.frameScale()) * Eigen::Matrix2f::Identity());
@@ -286,7 +296,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
         BtWA -= gradientBasisCoupling(fm.frame(), gradient, fm.basis(), &rw.outliers, threads);
       const Eigen::MatrixXd AtWA =
           robust ? weightedBasisGram(fm.basis(), rw.outliers) : Eigen::MatrixXd::Identity(M, M);
-      const Eigen::VectorXd AtWE = basisProject(fm.basis(), E, w, threads);
+      const Eigen::VectorXd AtWE = robust ? basisProject(fm.basis(), E, w, threads) : AtE;
       Eigen::MatrixXd H(n + 6 + M, n + 6 + M);
       const Eigen::MatrixXd Hpl = -V.transpose() * BtWA;
       H << Hpp, Hpl, Hpl.transpose(), AtWA;

@@ -38,11 +38,14 @@ enum class RobustScale {
 };
 
 // The efficient algorithms' gradient (eq. 28): the paper equates the appearance gradient with
-// the image gradient, which holds where the warp is a pure scaling (at the base pose). kWarped
-// maps it through each triangle's current affine warp, grad I(W(x)) = grad A(x) (dW/dx)^-1,
-// which is what I(W(x)) = A(x) implies for any pose; kBasePose (default) keeps the paper's form
-// (the frame scale alone). On the synthetic tests neither wins everywhere (docs/results.md).
-enum class EfficientGradient { kWarped, kBasePose };
+// the image gradient, which holds where the warp is a pure scaling (at the base pose), and
+// fails once the face turns in the image plane (a 90-degree roll swaps x and y). kSimilarity
+// (default) maps the appearance gradient through the rotation and scale of the current warp
+// (the least-squares 2D similarity from the base mesh to the current landmarks); kWarped
+// through each triangle's own affine piece, grad I(W(x)) = grad A(x) (dW/dx)^-1, which also
+// undoes foreshortening but amplifies noise on squashed triangles; kBasePose is the paper's form
+// (the frame scale alone). docs/results.md compares them.
+enum class EfficientGradient { kSimilarity, kWarped, kBasePose };
 
 struct Params {
   Algorithm algorithm = Algorithm::kEsfa;
@@ -56,7 +59,7 @@ struct Params {
   // Robust methods: also zero the pixels that a nearer part of the mesh hides (a depth buffer
   // of the current 3D mesh). Not in the paper, which uses back-face culling alone.
   bool occlusion_test = true;
-  EfficientGradient efficient_gradient = EfficientGradient::kBasePose;
+  EfficientGradient efficient_gradient = EfficientGradient::kSimilarity;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
   int threads = 1;  // per fit; 0 = all cores

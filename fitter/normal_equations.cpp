@@ -101,6 +101,33 @@ std::vector<Eigen::Matrix2f> frameFromImageJacobians(
   return J;
 }
 
+std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
+    const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices) {
+  // image = [a -b; b a] frame + t in least squares (centred coordinates).
+  const size_t v = frame.vertices.size();
+  Eigen::Vector2d fc = Eigen::Vector2d::Zero(), ic = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < v; ++k) {
+    fc += frame.vertices[k];
+    ic += image_vertices[k];
+  }
+  fc /= v;
+  ic /= v;
+  double a = 0, b = 0, norm = 0;
+  for (size_t k = 0; k < v; ++k) {
+    const Eigen::Vector2d f = frame.vertices[k] - fc, i = image_vertices[k] - ic;
+    a += f.dot(i);
+    b += f.x() * i.y() - f.y() * i.x();
+    norm += f.squaredNorm();
+  }
+  a /= norm;
+  b /= norm;
+  Eigen::Matrix2d S;
+  S << a, -b, b, a;
+  Eigen::Matrix2f J = Eigen::Matrix2f::Zero();
+  if (std::abs(S.determinant()) > 1e-12 && S.allFinite()) J = S.inverse().cast<float>();
+  return std::vector<Eigen::Matrix2f>(frame.triangles.size(), J);
+}
+
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
                                const std::vector<Eigen::Matrix2f>& J) {
   Eigen::Matrix2Xf g(2, frame_gradient.cols());
@@ -163,6 +190,30 @@ Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& la
     a.segment(begin, len).noalias() += fm.basis().middleRows(begin, len) * l;
   });
   return a;
+}
+
+Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
+                                        const Eigen::VectorXf& warped, int threads,
+                                        Eigen::VectorXf* appearance) {
+  const int n = fm.pixelCount();
+  const RowMatrixXf& A = fm.basis();
+  const Eigen::VectorXf l = lambda.cast<float>();
+  appearance->resize(n);
+  const int chunks = chunkCount(threads, n);
+  std::vector<Eigen::VectorXf> acc(chunks, Eigen::VectorXf::Zero(A.cols()));
+  parallelChunks(threads, n, [&](int chunk, int begin, int end) {
+    constexpr int kBlock = 256;
+    for (int b = begin; b < end; b += kBlock) {
+      const int len = std::min(kBlock, end - b);
+      const auto rows = A.middleRows(b, len);
+      appearance->segment(b, len) = fm.mean().segment(b, len);
+      appearance->segment(b, len).noalias() += rows * l;
+      acc[chunk].noalias() += rows.transpose() * warped.segment(b, len);
+    }
+  });
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(A.cols());
+  for (const Eigen::VectorXf& a : acc) sum += a.cast<double>();
+  return sum;
 }
 
 Eigen::VectorXd solveSymmetric(const Eigen::MatrixXd& H, const Eigen::VectorXd& b) {

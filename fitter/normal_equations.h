@@ -37,6 +37,11 @@ Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Ma
 std::vector<Eigen::Matrix2f> frameFromImageJacobians(
     const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices, double max_gain);
 
+// The same for the whole mesh at once: the inverse of the least-squares 2D similarity that maps
+// the frame vertices onto the image vertices (its rotation and scale), for every triangle.
+std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
+    const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices);
+
 // g_image(x) = g_frame(x) J_t(x), per pixel (row vector times J).
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
                                const std::vector<Eigen::Matrix2f>& J);
@@ -55,6 +60,12 @@ Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
 
 // A0 + A lambda.
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads);
+
+// a = A0 + A lambda and A^T warped in one pass over the basis (it is the memory traffic that
+// costs): block by block, each block of rows of A is used for both products while in cache.
+Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
+                                        const Eigen::VectorXf& warped, int threads,
+                                        Eigen::VectorXf* appearance);
 
 // Solves H x = b by a symmetric factorisation, with a tiny ridge if H is singular (e.g. a
 // robust fit whose visible pixels cannot constrain a parameter).

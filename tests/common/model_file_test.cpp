@@ -101,7 +101,7 @@ TEST_F(ModelFileTest, RefusesNewerMajorVersion) {
   auto bytes = readAll(path_);
   bytes[8] = 2;  // major version, little-endian u16
   writeAll(path_, bytes);
-  EXPECT_NE(loadError(path_).find("version 2.1 is not supported"), std::string::npos);
+  EXPECT_NE(loadError(path_).find("version 2.2 is not supported"), std::string::npos);
 }
 
 TEST_F(ModelFileTest, RefusesChecksumMismatch) {

@@ -126,5 +126,46 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   EXPECT_LT(last_translation_error, 5.0);
 }
 
+// The pose offset s_psi accumulates increments over a whole +-90 degree turn in the image plane
+// (roll, 2-degree steps, each frame from the previous fit): the eq. 6 basis is re-evaluated at
+// the updated mesh every iteration, so the pose is recovered at every angle and nothing drifts.
+// (With the paper's base-pose form of the efficient gradient, EfficientGradient::kBasePose,
+// ESFA loses the face beyond about 30 degrees of roll: the frame's x and y no longer point
+// along the image's.)
+TEST(FitterPose, RollSweepToNinetyDegreesWithoutDrift) {
+  const Model& model = test::fitFixtureModel();
+  Params params;
+  params.algorithm = Algorithm::kEsfa;
+  params.max_iterations = 20;
+  const Fitter fitter(model, params);
+  std::mt19937 rng(9);
+  ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 0);
+  const RigidTransform start_pose = truth.pose;
+  InitialEstimate current{truth.pose, truth.p, truth.lambda};
+  std::vector<int> sweep;
+  for (int a = 0; a <= 90; a += 2) sweep.push_back(a);
+  for (int a = 88; a >= -90; a -= 2) sweep.push_back(a);
+  for (int a = -88; a <= 0; a += 2) sweep.push_back(a);
+  double worst_rms = 0, worst_rotation = 0, last_rotation = 0;
+  for (size_t f = 0; f < sweep.size(); ++f) {
+    truth.pose = start_pose *
+                 RigidTransform{rotationFromVector(Eigen::Vector3d(0, 0, sweep[f] * M_PI / 180.0)),
+                                Eigen::Vector3d::Zero()};
+    const FitResult r = fitter.fit(test::renderForTest(model, truth, 3000 + f), current);
+    worst_rms = std::max(worst_rms, pointRms(r.landmarks, instanceLandmarks(model, truth)));
+    last_rotation =
+        rotationVector(r.head_pose.pdm_to_camera.R * truth.pose.R.transpose()).norm() * 180 / M_PI;
+    worst_rotation = std::max(worst_rotation, last_rotation);
+    current = InitialEstimate{r.head_pose.pdm_to_camera, r.p, r.lambda};
+  }
+  std::printf(
+      "roll sweep 0 -> 90 -> -90 -> 0 (%zu frames): worst RMS %.2f px, worst rotation "
+      "error %.2f deg, at the end %.2f deg\n",
+      sweep.size(), worst_rms, worst_rotation, last_rotation);
+  EXPECT_LT(worst_rms, 2.5);
+  EXPECT_LT(worst_rotation, 1.5);
+  EXPECT_LT(last_rotation, 0.5);
+}
+
 }  // namespace
 }  // namespace aam25d

@@ -113,6 +113,16 @@ TEST_F(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
               0.05 * m.base_mesh.scale);
 }
 
+TEST_F(NormalEquations, FusedAppearanceAndProjectionMatchTheSeparateProducts) {
+  Eigen::VectorXd lambda = Eigen::VectorXd::LinSpaced(fm_->appearanceCount(), -400, 300);
+  Eigen::VectorXf fused_appearance;
+  const Eigen::VectorXd fused = appearanceAndProjection(*fm_, lambda, error_, 2, &fused_appearance);
+  const Eigen::VectorXf appearance = appearanceInstance(*fm_, lambda, 1);
+  const Eigen::VectorXd projection = basisProject(fm_->basis(), error_, nullptr, 1);
+  EXPECT_LT((fused_appearance - appearance).norm() / appearance.norm(), 1e-6);
+  EXPECT_LT((fused - projection).norm() / projection.norm(), 1e-5);
+}
+
 // The frame gradient of a linear ramp is the ramp's slope in camera pixels.
 TEST_F(NormalEquations, FrameGradientOfARamp) {
   const TextureFrame& f = fm_->frame();
