@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the embedded default: synthetic 3-camera captures of 30 random faces
-# -> aam25d-calib -> aam25d-build -> aam25d-inspect -> comparison with the ground truth.
+# -> aam25d-calib -> aam25d-build -> aam25d-inspect -> comparison with the ground truth
+# -> aam25d-fit of camera 1's images from the face detector (ESFA), with overlays.
 # Usage: scripts/demo.sh [OUT_DIR]   (default: out/demo)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,3 +22,6 @@ echo "== inspecting the model"
 "$BIN/aam25d-inspect" "$OUT/face.aam25d"
 echo "== comparing with the ground truth"
 "$BIN/aam25d-check-synthetic" --truth "$OUT/captures/truth.json" --model "$OUT/face.aam25d"
+echo "== fitting the model to camera 1's images (Viola-Jones + PnP start, ESFA)"
+"$BIN/aam25d-fit" --model "$OUT/face.aam25d" "$OUT/captures/faces/cam1" -o "$OUT/fits" --overlay
+echo "== done: fits, 3D shapes and overlays in $OUT/fits"

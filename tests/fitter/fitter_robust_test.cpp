@@ -130,7 +130,7 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
 // (roll, 2-degree steps, each frame from the previous fit): the eq. 6 basis is re-evaluated at
 // the updated mesh every iteration, so the pose is recovered at every angle and nothing drifts.
 // (With the paper's base-pose form of the efficient gradient, EfficientGradient::kBasePose,
-// ESFA loses the face beyond about 30 degrees of roll: the frame's x and y no longer point
+// ESFA loses the face in this sweep, 884 px off at worst: the frame's x and y no longer point
 // along the image's.)
 TEST(FitterPose, RollSweepToNinetyDegreesWithoutDrift) {
   const Model& model = test::fitFixtureModel();
