@@ -17,6 +17,9 @@
 namespace aam25d {
 namespace {
 
+// A final error this many times the first iteration's marks a diverged fit.
+constexpr double kDivergenceGrowth = 1.25;
+
 const char* const kNames[] = {"sfa", "nfa", "esfa", "enfa", "rsfa", "rnfa", "ersfa", "ernfa"};
 
 // The state one fit iterates on (never stored in the model): shape parameters, the pose offset
@@ -349,6 +352,13 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
         result.visible_fraction = 1.0 - double(rw.outliers.size()) / N;
       } else {
         result.error = rms(E, nullptr);
+      }
+      // Gauss-Newton can walk away from a poor start without ever leaving the image: a fit that
+      // ends with a larger error than it started with has diverged, whatever its step sizes.
+      if (!result.cost.empty() && result.error > kDivergenceGrowth * result.cost.front()) {
+        result.status = FitStatus::kDiverged;
+        result.message = "the error grew from " + std::to_string(result.cost.front()) + " to " +
+                         std::to_string(result.error) + " grey levels";
       }
     }
   } else if (!result.cost.empty()) {
