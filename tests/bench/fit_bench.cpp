@@ -1,23 +1,22 @@
 // Benchmark of the eight fitting algorithms (paper section 6.6, Table 2): milliseconds per
 // iteration on synthetic models of the paper's size (n = 12 shape modes, m = 79 eigenfaces, a base
 // mesh of about 69K pixels) and of a 20K-pixel mesh, single-threaded and on all cores; the one-time
-// precomputation (Fitter construction, ESFA coupling); each algorithm's ratio to SFA measured in
-// the same run beside the paper's MATLAB times; and a per-stage breakdown of one iteration from a
-// timed copy of Fitter::fit's loop (checked against the real fit's parameters).
+// precomputation (Fitter construction, ESFA coupling); and each algorithm's ratio to SFA measured
+// in the same run beside the paper's MATLAB times.
 //
 //   aam25d-bench-fit              69K and 20K pixels, 7 repetitions of 10 iterations
 //   aam25d-bench-fit --quick      20K only, 3 repetitions (CI smoke)
 //   aam25d-bench-fit [--sizes 69000,20000] [--reps R] [--iterations I] [--threads 1,0]
-//                    [--bound-ms B] [--no-profile]
+//                    [--bound-ms B]
 // Every fit runs with epsilon = 0 and a fixed iteration count, so ms/iteration = time / iterations
 // (per-fit setup and the final evaluation included). Exits non-zero when ESFA at the paper's size
 // (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default 5; 0: no bound)
 // per iteration; --quick measures no such size and checks no bound.
 //
 // The machines are noisy: quote ratios from one run. OpenMP makes the numbers load-sensitive:
-// threads = 0 runs a thread team per parallel loop, and the fitter, built with OpenMP, lets Eigen
-// parallelise its larger matrix products even at threads = 1; on an oversubscribed machine both
-// wait on descheduled threads (compare a run under OMP_NUM_THREADS=1).
+// threads = 0 runs a thread team per parallel loop (Params::threads is the fit's only parallelism;
+// the fitter builds with EIGEN_DONT_PARALLELIZE), and on an oversubscribed machine the team waits
+// on descheduled threads (compare a run under OMP_NUM_THREADS=1).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -38,15 +37,12 @@
 #include "common/texture_frame.h"
 #include "common/version.h"
 #include "common/warp.h"
-#include "common/warp_jacobian.h"
 #include "datasets/model_render.h"
 #include "datasets/synthetic_face.h"
 #include "datasets/synthetic_render.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
-#include "fitter/normal_equations.h"
 #include "fitter/pose.h"
-#include "fitter/robust_weights.h"
 
 namespace aam25d {
 namespace {
@@ -265,258 +261,6 @@ BenchImage makeBenchImage(const Model& model, unsigned seed) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// A timed copy of Fitter::fit (fitter/fitter.cpp), stage by stage. Keep it in step with the
-// fitter: profile() compares its final parameters with Fitter::fit's.
-
-enum Stage {
-  kSetup,
-  kProject,
-  kWarpPositions,
-  kSample,
-  kNfaProject,
-  kAppearance,
-  kRobust,
-  kRnfa,
-  kOutlierGram,
-  kCost,
-  kGradient,
-  kJacobians,
-  kVertexTerms,
-  kHpp,
-  kCoupling,
-  kOutlierCoupling,
-  kAtE,
-  kSolve,
-  kUpdate,
-  kFinal,
-  kStageCount
-};
-
-const char* const kStageNames[kStageCount] = {
-    "setup: grey (+ Sobel) [per fit]",
-    "pose offset + projection",
-    "warp positions W(x)",
-    "sample I(W(x))",
-    "NFA: lambda = A'(I(W) - A0)",
-    "appearance A0 + A lambda",
-    "robust: visibility+threshold+w",
-    "RNFA: A'WE, solve, appearance",
-    "robust: A'WA outlier Gram",
-    "error RMS",
-    "gradient: sample/frame/copy",
-    "vertex Jacobians V",
-    "vertexTerms B'WB, B'WE",
-    "V'(B'WB)V, V'B'WE",
-    "coupling B'WA, -V'B'WA",
-    "robust: outlier coupling B'A",
-    "A'WE projection",
-    "assemble H + LDLT solve",
-    "parameter update",
-    "final evaluation [per fit]",
-};
-
-class StageTimer {
- public:
-  explicit StageTimer(std::vector<double>* ms) : ms_(ms), last_(Clock::now()) {}
-  void lap(Stage s) {
-    const Clock::time_point now = Clock::now();
-    (*ms_)[s] += std::chrono::duration<double, std::milli>(now - last_).count();
-    last_ = now;
-  }
-
- private:
-  std::vector<double>* ms_;
-  Clock::time_point last_;
-};
-
-struct ProfiledFit {
-  std::vector<double> stage_ms = std::vector<double>(kStageCount, 0.0);  // whole fit
-  int iterations = 0;
-  double outliers = 0;  // robust: summed over iterations
-  Eigen::VectorXd p, lambda;
-};
-
-std::vector<char> pixelVisibility(const FitModel& fm, const std::vector<Eigen::Vector2d>& vertices,
-                                  bool cull) {
-  const TextureFrame& frame = fm.frame();
-  std::vector<char> visible(frame.pixelCount(), 1);
-  if (!cull) return visible;
-  const std::vector<char> tri = visibleTriangles(frame, vertices, fm.baseOrientation());
-  for (int i = 0; i < frame.pixelCount(); ++i) visible[i] = tri[frame.pixel_triangle[i]];
-  return visible;
-}
-
-double rms(const Eigen::VectorXf& e, const Eigen::VectorXf* w) {
-  double sum = 0, count = 0;
-  for (Eigen::Index i = 0; i < e.size(); ++i) {
-    const double wi = w ? (*w)[i] : 1.0;
-    sum += wi * double(e[i]) * e[i];
-    count += wi;
-  }
-  return count > 0 ? std::sqrt(sum / count) : 0.0;
-}
-
-ProfiledFit profiledFit(const FitModel& fm, const Params& params, const cv::Mat& image,
-                        const InitialEstimate& start) {
-  ProfiledFit out;
-  StageTimer clock(&out.stage_ms);
-  const Model& model = fm.model();
-  const Algorithm alg = params.algorithm;
-  const bool simultaneous = isSimultaneous(alg), efficient = isEfficient(alg),
-             robust = isRobust(alg);
-  const int threads = params.threads;
-  const cv::Mat grey = toGreyFloat(image);
-  cv::Mat grad_x, grad_y;
-  if (!efficient) {
-    cv::Sobel(grey, grad_x, CV_32F, 1, 0, 1, 0.5);
-    cv::Sobel(grey, grad_y, CV_32F, 0, 1, 1, 0.5);
-  }
-  const int n = fm.shapeCount(), M = fm.appearanceCount(), N = fm.pixelCount();
-  Eigen::VectorXd p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
-  Eigen::VectorXd lambda = start.lambda.size() ? start.lambda : Eigen::VectorXd::Zero(M);
-  RigidTransform offset = model.base_pose.inverse() * start.pose;
-  const int v = model.pdm.vertexCount();
-  clock.lap(kSetup);
-  for (int it = 0; it < params.max_iterations; ++it) {
-    // evaluate()
-    const Eigen::VectorXd s_psi = poseOffsetShape(model.pdm.s0, offset);
-    const Eigen::VectorXd s = pdmInstance(model.pdm, p, {}, s_psi);
-    for (int k = 0; k < v; ++k)
-      if (!(model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k])).z() > 1.0))
-        throw Error("profiled fit: the mesh went behind the camera");
-    const std::vector<Eigen::Vector2d> vertices = projectedInstance(model, p, {}, s_psi);
-    clock.lap(kProject);
-    const Eigen::Matrix2Xd positions = warpPositions(fm.frame(), vertices);
-    clock.lap(kWarpPositions);
-    int outside = 0;
-    const Eigen::VectorXf warped = sampleBilinear(grey, positions, &outside);
-    if (outside > params.max_outside_fraction * N)
-      throw Error("profiled fit: the mesh left the image");
-    clock.lap(kSample);
-
-    if (!simultaneous && !robust) {
-      lambda = basisProject(fm.basis(), warped - fm.mean(), nullptr, threads);
-      clock.lap(kNfaProject);
-    }
-    Eigen::VectorXf appearance = appearanceInstance(fm, lambda, threads);
-    Eigen::VectorXf E = appearance - warped;
-    clock.lap(kAppearance);
-
-    RobustWeights rw;
-    if (robust) {
-      const std::vector<char> visible = pixelVisibility(fm, vertices, params.back_face_culling);
-      const bool mad = params.robust_scale == RobustScale::kModelMad;
-      const float sigma = mad ? 0.f : fractionThreshold(E, visible, params.outlier_fraction);
-      rw = talwarWeights(E, visible, sigma, mad ? fm.madScale() : Eigen::VectorXf());
-      if (static_cast<int>(rw.outliers.size()) >= N)
-        throw Error("profiled fit: no pixel within the robust threshold");
-      out.outliers += rw.outliers.size();
-      clock.lap(kRobust);
-      if (!simultaneous) {
-        const Eigen::MatrixXd HA = weightedBasisGram(fm.basis(), rw.outliers);
-        clock.lap(kOutlierGram);
-        const Eigen::VectorXd g = basisProject(fm.basis(), E, &rw.weights, threads);
-        lambda -= solveSymmetric(HA, g);
-        appearance = appearanceInstance(fm, lambda, threads);
-        E = appearance - warped;
-        clock.lap(kRnfa);
-      }
-    }
-    const Eigen::VectorXf* w = robust ? &rw.weights : nullptr;
-    volatile double cost = rms(E, w);
-    (void)cost;
-    clock.lap(kCost);
-
-    Eigen::Matrix2Xf gradient;
-    std::vector<Eigen::Matrix2f> frame_from_image;
-    if (!efficient) {
-      gradient.resize(2, N);
-      gradient.row(0) = sampleBilinear(grad_x, positions).transpose();
-      gradient.row(1) = sampleBilinear(grad_y, positions).transpose();
-    } else {
-      frame_from_image = frameFromImageJacobians(fm.frame(), vertices, 4 * fm.frameScale());
-      gradient =
-          imageGradient(fm.frame(), simultaneous ? fm.gradient()(appearance) : fm.meanGradient(),
-                        frame_from_image);
-    }
-    clock.lap(kGradient);
-
-    const VertexJacobians vj = vertexJacobians(model, p, {}, s_psi);
-    Eigen::MatrixXd Vm(vj.dp.rows(), n + 6);
-    Vm << vj.dp, vj.dq;
-    clock.lap(kJacobians);
-    const VertexTerms terms = vertexTerms(fm.frame(), gradient, E, w, threads);
-    clock.lap(kVertexTerms);
-    const Eigen::MatrixXd Hpp = Vm.transpose() * terms.BtWB * Vm;
-    const Eigen::VectorXd bp = Vm.transpose() * terms.BtWE;
-    clock.lap(kHpp);
-
-    Eigen::VectorXd dpq;
-    if (simultaneous) {
-      Eigen::MatrixXd BtWA;
-      if (efficient) {
-        Eigen::VectorXf ext(M + 1);
-        ext << 1.f, lambda.cast<float>();
-        BtWA = couplingFromTriangles(fm.frame(), fm.triangleCoupling() * ext, frame_from_image, M);
-      } else {
-        BtWA = gradientBasisCoupling(fm.frame(), gradient, fm.basis(), nullptr, threads);
-      }
-      clock.lap(kCoupling);
-      if (robust && !rw.outliers.empty())
-        BtWA -= gradientBasisCoupling(fm.frame(), gradient, fm.basis(), &rw.outliers, threads);
-      clock.lap(kOutlierCoupling);
-      const Eigen::MatrixXd AtWA =
-          robust ? weightedBasisGram(fm.basis(), rw.outliers) : Eigen::MatrixXd::Identity(M, M);
-      clock.lap(kOutlierGram);
-      const Eigen::MatrixXd Hpl = -Vm.transpose() * BtWA;
-      clock.lap(kCoupling);
-      const Eigen::VectorXd AtWE = basisProject(fm.basis(), E, w, threads);
-      clock.lap(kAtE);
-      Eigen::MatrixXd H(n + 6 + M, n + 6 + M);
-      H << Hpp, Hpl, Hpl.transpose(), AtWA;
-      Eigen::VectorXd b(n + 6 + M);
-      b << bp, -AtWE;
-      const Eigen::VectorXd dr = solveSymmetric(H, b);
-      dpq = dr.head(n + 6);
-      lambda += dr.tail(M);
-      clock.lap(kSolve);
-    } else {
-      dpq = solveSymmetric(Hpp, bp);
-      clock.lap(kSolve);
-    }
-    p += dpq.head(n);
-    offset = foldIncrement(offset, dpq.tail<6>());
-    out.iterations = it + 1;
-    if (!dpq.allFinite()) throw Error("profiled fit: non-finite update");
-    clock.lap(kUpdate);
-    if (dpq.norm() <= params.epsilon) break;
-  }
-  // The final description and error, as Fitter::fit does after its loop.
-  const RigidTransform pose = model.base_pose * offset;
-  const FitResult d = describeFit(model, p, pose);
-  const Eigen::VectorXd s_psi = poseOffsetShape(model.pdm.s0, offset);
-  const Eigen::Matrix2Xd positions =
-      warpPositions(fm.frame(), projectedInstance(model, p, {}, s_psi));
-  const Eigen::VectorXf E =
-      appearanceInstance(fm, lambda, threads) - sampleBilinear(grey, positions);
-  if (robust) {
-    const std::vector<char> visible =
-        pixelVisibility(fm, projectedInstance(model, p, {}, s_psi), params.back_face_culling);
-    const float sigma = fractionThreshold(E, visible, params.outlier_fraction);
-    const RobustWeights rw = talwarWeights(E, visible, sigma, Eigen::VectorXf());
-    volatile double e = rms(E, &rw.weights);
-    (void)e;
-  } else {
-    volatile double e = rms(E, nullptr);
-    (void)e;
-  }
-  clock.lap(kFinal);
-  out.p = d.p;
-  out.lambda = lambda;
-  return out;
-}
-
-// ---------------------------------------------------------------------------------------------
 
 struct Cell {  // one (size, threads, algorithm)
   std::vector<double> ms_per_it;
@@ -529,9 +273,6 @@ struct SizeRun {
   int target = 0, pixels = 0, frame_w = 0, frame_h = 0;
   double model_ms = 0, construct_ms = 0, first_esfa_ms = 0, coupling_ms = 0, start_rms = 0;
   std::vector<std::vector<Cell>> cells;  // [threads index][algorithm]
-  // Profile, threads = 1: per algorithm, per stage, ms per iteration (median over fits).
-  std::vector<std::vector<double>> stage_ms;
-  std::vector<double> profile_total, replica_dp, outliers;
 };
 
 std::vector<int> parseInts(const std::string& s) {
@@ -549,7 +290,7 @@ std::string threadLabel(int t) {
 }
 
 SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& thread_counts,
-                int reps, int iterations, bool profile) {
+                int reps, int iterations) {
   SizeRun run;
   run.target = target;
   Clock::time_point t0 = Clock::now();
@@ -616,51 +357,18 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
     std::printf("  (ms/it)\n");
     std::fflush(stdout);
   }
-
-  if (profile) {
-    const int fits = std::max(3, reps / 2);
-    run.stage_ms.assign(8, std::vector<double>(kStageCount, 0.0));
-    run.profile_total.assign(8, 0.0);
-    run.replica_dp.assign(8, 0.0);
-    run.outliers.assign(8, 0.0);
-    for (int ai = 0; ai < 8; ++ai) {
-      Params params = base;
-      params.algorithm = kAlgorithms[ai];
-      params.threads = 1;
-      std::vector<std::vector<double>> per_stage(kStageCount);
-      std::vector<double> totals;
-      ProfiledFit last;
-      for (int f = 0; f <= fits; ++f) {
-        last = profiledFit(*fm, params, bi.image, bi.start);
-        if (f == 0) continue;  // warm-up
-        double total = 0;
-        for (int s = 0; s < kStageCount; ++s) {
-          per_stage[s].push_back(last.stage_ms[s] / last.iterations);
-          total += last.stage_ms[s] / last.iterations;
-        }
-        totals.push_back(total);
-      }
-      for (int s = 0; s < kStageCount; ++s) run.stage_ms[ai][s] = median(per_stage[s]);
-      run.profile_total[ai] = median(totals);
-      run.outliers[ai] = last.outliers / last.iterations;
-      const FitResult real = Fitter(fm, params).fit(bi.image, bi.start);
-      run.replica_dp[ai] = (real.p - last.p).cwiseAbs().maxCoeff() /
-                           std::max(1e-12, model.pdm.variances.cwiseSqrt().minCoeff());
-    }
-  }
   return run;
 }
 
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
-           int iterations, bool profile, double bound_ms) {
+           int iterations, double bound_ms) {
   std::printf(
       "fitting benchmark: n = %d shape modes, m = %d eigenfaces (+ gain, offset), 68 vertices, "
       "640x480 camera; %d reps x %d iterations per cell, epsilon 0; %u hardware threads\n",
       kShapeModes, kAppearanceModes, reps, iterations, std::thread::hardware_concurrency());
   const TexturedMesh mesh = loadCanonicalFaceMesh(AAM25D_DATA_DIR "/canonical_face_model.obj");
   std::vector<SizeRun> runs;
-  for (int target : sizes)
-    runs.push_back(runSize(mesh, target, thread_counts, reps, iterations, profile));
+  for (int target : sizes) runs.push_back(runSize(mesh, target, thread_counts, reps, iterations));
 
   // Precomputation.
   std::printf("\n== one-time costs (ms) ==\n");
@@ -704,32 +412,6 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
       "(start RMS %.2f px; the rms column shows the fits do converge, not a speed figure)\n",
       runs[0].start_rms);
 
-  if (profile) {
-    for (const SizeRun& r : runs) {
-      std::printf(
-          "\n== stage breakdown, %d px, 1 thread: ms per iteration (median; [per fit] "
-          "stages divided by %d) ==\n",
-          r.pixels, iterations);
-      std::printf("%-32s", "stage");
-      for (Algorithm a : kAlgorithms) std::printf(" %7s", algorithmName(a).c_str());
-      std::printf("\n");
-      for (int s = 0; s < kStageCount; ++s) {
-        std::printf("%-32s", kStageNames[s]);
-        for (int ai = 0; ai < 8; ++ai) std::printf(" %7.3f", r.stage_ms[ai][s]);
-        std::printf("\n");
-      }
-      std::printf("%-32s", "total (profiled copy)");
-      for (int ai = 0; ai < 8; ++ai) std::printf(" %7.3f", r.profile_total[ai]);
-      std::printf("\n%-32s", "Fitter::fit (timed above)");
-      for (int ai = 0; ai < 8; ++ai) std::printf(" %7.3f", median(r.cells[0][ai].ms_per_it));
-      std::printf("\n%-32s", "copy vs fit: max|dp|/sigma_min");
-      for (int ai = 0; ai < 8; ++ai) std::printf(" %7.0e", r.replica_dp[ai]);
-      std::printf("\n%-32s", "robust: outlier pixels per it");
-      for (int ai = 0; ai < 8; ++ai) std::printf(" %7.0f", r.outliers[ai]);
-      std::printf("\n");
-    }
-  }
-
   // The target: ESFA at the largest size, single-threaded.
   int status = 0;
   const SizeRun& big =
@@ -761,7 +443,6 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
 int benchMain(int argc, char** argv) {
   std::vector<int> sizes = {69000, 20000}, thread_counts = {1, 0};
   int reps = 7, iterations = 10;
-  bool profile = true;
   double bound_ms = 5.0;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -782,19 +463,17 @@ int benchMain(int argc, char** argv) {
       iterations = std::stoi(value());
     } else if (arg == "--bound-ms") {
       bound_ms = std::stod(value());
-    } else if (arg == "--no-profile") {
-      profile = false;
     } else {
       throw Error("unknown argument '" + arg +
                   "' (use --quick, --sizes P1,P2, --threads 1,0, --reps R, --iterations I, "
-                  "--bound-ms B, --no-profile)");
+                  "--bound-ms B)");
     }
   }
   if (sizes.empty() || thread_counts.empty() || reps < 1 || iterations < 1)
     throw Error("bad --sizes, --threads, --reps or --iterations");
   for (int s : sizes)
     if (s < 1000) throw Error("--sizes: each base mesh needs at least 1000 pixels");
-  return runAll(sizes, thread_counts, reps, iterations, profile, bound_ms);
+  return runAll(sizes, thread_counts, reps, iterations, bound_ms);
 }
 
 }  // namespace
