@@ -101,4 +101,19 @@ const Eigen::MatrixXf& FitModel::triangleCoupling() const {
   return coupling_;
 }
 
+const Eigen::MatrixXf& FitModel::vertexCoupling() const {
+  std::call_once(vertex_coupling_once_, [this] {
+    const Eigen::MatrixXf& tri = triangleCoupling();
+    const int M = appearanceCount();
+    vertex_coupling_.setZero(static_cast<Eigen::Index>(vertexCount()) * 2 * M, M + 1);
+    for (size_t t = 0; t < frame_.triangles.size(); ++t)
+      for (int j = 0; j < 3; ++j)
+        for (int e = 0; e < 2; ++e)
+          vertex_coupling_.middleRows(static_cast<Eigen::Index>(frame_.triangles[t][j] * 2 + e) * M,
+                                      M) +=
+              tri.middleRows(static_cast<Eigen::Index>((t * 3 + j) * 2 + e) * M, M);
+  });
+  return vertex_coupling_;
+}
+
 }  // namespace aam25d

@@ -60,6 +60,10 @@ class FitModel {
   // Contracted with (1, lambda) it gives the same sums for grad A(lambda), which the fitter maps
   // into image pixels triangle by triangle. Computed on first call (thread-safe).
   const Eigen::MatrixXf& triangleCoupling() const;
+  // The same summed over the triangles of each vertex k, rows ((k * 2 + e) * (m+2)) + c: enough
+  // when one Jacobian maps every triangle (the similarity and base-pose gradients), and a
+  // quarter of the size, so the per-iteration contraction reads a quarter of the memory.
+  const Eigen::MatrixXf& vertexCoupling() const;
 
  private:
   Model model_;
@@ -73,6 +77,8 @@ class FitModel {
   Eigen::VectorXf mad_scale_;
   mutable std::once_flag coupling_once_;
   mutable Eigen::MatrixXf coupling_;
+  mutable std::once_flag vertex_coupling_once_;
+  mutable Eigen::MatrixXf vertex_coupling_;
 };
 
 }  // namespace aam25d

@@ -290,8 +290,12 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
       if (efficient) {
         Eigen::VectorXf ext(M + 1);
         ext << 1.f, st.lambda.cast<float>();
-        const Eigen::VectorXf contracted = fm.triangleCoupling() * ext;
-        BtWA = couplingFromTriangles(fm.frame(), contracted, frame_from_image, M);
+        if (params_.efficient_gradient == EfficientGradient::kWarped)
+          BtWA =
+              couplingFromTriangles(fm.frame(), fm.triangleCoupling() * ext, frame_from_image, M);
+        else  // one Jacobian for the whole mesh
+          BtWA = couplingFromVertices(fm.vertexCoupling() * ext, frame_from_image[0],
+                                      fm.vertexCount(), M);
       } else {
         BtWA = gradientBasisCoupling(fm.frame(), gradient, fm.basis(), nullptr, threads);
       }

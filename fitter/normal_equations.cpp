@@ -2,7 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -93,9 +93,12 @@ std::vector<Eigen::Matrix2f> frameFromImageJacobians(
     if (!I.allFinite() || !(I.determinant() * F.determinant() > 0)) continue;
     Eigen::Matrix2d j = F * I.inverse();
     // Nearly edge-on triangles: cap the gain so that a few squashed pixels cannot dominate.
-    Eigen::JacobiSVD<Eigen::Matrix2d> svd(j, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Vector2d sv = svd.singularValues().cwiseMin(max_gain);
-    j = svd.matrixU() * sv.asDiagonal() * svd.matrixV().transpose();
+    // With j^T j = V diag(s^2) V^T, j V diag(min(s, cap) / s) V^T caps the singular values.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(j.transpose() * j);
+    const Eigen::Vector2d sv = eig.eigenvalues().cwiseMax(0).cwiseSqrt();
+    Eigen::Vector2d factor;
+    for (int i = 0; i < 2; ++i) factor[i] = sv[i] > max_gain ? max_gain / sv[i] : 1.0;
+    j = j * eig.eigenvectors() * factor.asDiagonal() * eig.eigenvectors().transpose();
     J[t] = j.cast<float>();
   }
   return J;
@@ -149,6 +152,18 @@ Eigen::MatrixXd couplingFromTriangles(const TextureFrame& frame, const Eigen::Ve
         out.row(2 * k + 1).noalias() += J[t](e, 1) * block;
       }
     }
+  return out.cast<double>();
+}
+
+Eigen::MatrixXd couplingFromVertices(const Eigen::VectorXf& contracted, const Eigen::Matrix2f& J,
+                                     int v, int M) {
+  RowMatrixXf out(2 * v, M);
+  for (int k = 0; k < v; ++k) {
+    const auto gx = contracted.segment((k * 2 + 0) * M, M).transpose();
+    const auto gy = contracted.segment((k * 2 + 1) * M, M).transpose();
+    out.row(2 * k) = J(0, 0) * gx + J(1, 0) * gy;
+    out.row(2 * k + 1) = J(0, 1) * gx + J(1, 1) * gy;
+  }
   return out.cast<double>();
 }
 

@@ -51,6 +51,10 @@ Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf
 Eigen::MatrixXd couplingFromTriangles(const TextureFrame& frame, const Eigen::VectorXf& contracted,
                                       const std::vector<Eigen::Matrix2f>& J, int M);
 
+// The same from FitModel::vertexCoupling when one Jacobian J maps every triangle.
+Eigen::MatrixXd couplingFromVertices(const Eigen::VectorXf& contracted, const Eigen::Matrix2f& J,
+                                     int v, int M);
+
 // A^T W A for 0/1 weights: the identity of the orthonormal basis minus the outliers' part.
 Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<int>& outliers);
 

@@ -304,7 +304,7 @@ class FitterCache {
     if (rescaled) *rescaled = width != model_.camera.width || height != model_.camera.height;
     Entry& e = entry(width, height, input);
     if (!e.warm && isEfficient(params_.algorithm) && isSimultaneous(params_.algorithm))
-      e.fitter->fitModel()->triangleCoupling();
+      e.fitter->fitModel()->vertexCoupling();
     e.warm = true;
     return *e.fitter;
   }

@@ -323,7 +323,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
   {
     const FitModel other(model);
     t0 = Clock::now();
-    other.triangleCoupling();
+    other.vertexCoupling();
     run.coupling_ms = msSince(t0);
   }
   const std::shared_ptr<const FitModel> fm = esfa.fitModel();

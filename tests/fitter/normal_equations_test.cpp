@@ -102,6 +102,20 @@ TEST_F(NormalEquations, EfficientCouplingIsLinearInLambda) {
   EXPECT_LT((contracted - direct).norm() / direct.norm(), 1e-4);
 }
 
+TEST_F(NormalEquations, VertexCouplingEqualsTriangleCouplingForOneJacobian) {
+  const int M = fm_->appearanceCount();
+  Eigen::VectorXf ext = Eigen::VectorXf::LinSpaced(M + 1, -2.f, 3.f);
+  ext[0] = 1.f;
+  Eigen::Matrix2f J;
+  J << 0.8f, -0.3f, 0.4f, 1.1f;
+  const std::vector<Eigen::Matrix2f> all(fm_->frame().triangles.size(), J);
+  const Eigen::MatrixXd by_triangle =
+      couplingFromTriangles(fm_->frame(), fm_->triangleCoupling() * ext, all, M);
+  const Eigen::MatrixXd by_vertex =
+      couplingFromVertices(fm_->vertexCoupling() * ext, J, fm_->vertexCount(), M);
+  EXPECT_LT((by_vertex - by_triangle).norm() / by_triangle.norm(), 1e-5);
+}
+
 // At the base pose the warp is the frame scale: the per-triangle Jacobians are scale * I.
 TEST_F(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
   const Model& m = fm_->model();
