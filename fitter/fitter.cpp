@@ -84,6 +84,15 @@ std::vector<char> pixelVisibility(const FitModel& fm, const Evaluation& ev, cons
   return visible;
 }
 
+// rho(E) of eq. 32 over the visible pixels, sigma from the outlier fraction or the model's MAD.
+RobustWeights robustWeights(const FitModel& fm, const Evaluation& ev, const Eigen::VectorXf& E,
+                            const Params& params) {
+  const std::vector<char> visible = pixelVisibility(fm, ev, params);
+  const bool mad = params.robust_scale == RobustScale::kModelMad;
+  const float sigma = mad ? 0.f : fractionThreshold(E, visible, params.outlier_fraction);
+  return talwarWeights(E, visible, sigma, mad ? fm.madScale() : Eigen::VectorXf());
+}
+
 double rms(const Eigen::VectorXf& e, const Eigen::VectorXf* w) {
   double sum = 0, count = 0;
   for (Eigen::Index i = 0; i < e.size(); ++i) {
@@ -232,10 +241,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
 
     RobustWeights rw;
     if (robust) {
-      const std::vector<char> visible = pixelVisibility(fm, ev, params_);
-      const bool mad = params_.robust_scale == RobustScale::kModelMad;
-      const float sigma = mad ? 0.f : fractionThreshold(E, visible, params_.outlier_fraction);
-      rw = talwarWeights(E, visible, sigma, mad ? fm.madScale() : Eigen::VectorXf());
+      rw = robustWeights(fm, ev, E, params_);
       if (static_cast<int>(rw.outliers.size()) >= N) {
         result.status = FitStatus::kDiverged;
         result.message = "no pixel is visible and within the robust threshold";
@@ -347,11 +353,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     } else {
       const Eigen::VectorXf E = appearanceInstance(fm, st.lambda, threads) - ev.warped;
       if (robust) {
-        const std::vector<char> visible = pixelVisibility(fm, ev, params_);
-        const bool mad = params_.robust_scale == RobustScale::kModelMad;
-        const float sigma = mad ? 0.f : fractionThreshold(E, visible, params_.outlier_fraction);
-        const RobustWeights rw =
-            talwarWeights(E, visible, sigma, mad ? fm.madScale() : Eigen::VectorXf());
+        const RobustWeights rw = robustWeights(fm, ev, E, params_);
         result.error = rms(E, &rw.weights);
         result.visible_fraction = 1.0 - double(rw.outliers.size()) / N;
       } else {
