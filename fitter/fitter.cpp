@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
@@ -215,8 +216,9 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
   FitResult result;
   result.algorithm = alg;
   result.status = FitStatus::kIterationLimit;
-  Eigen::VectorXf weights;
   Evaluation ev;
+  FitState best = st;
+  double best_cost = std::numeric_limits<double>::infinity();
   for (int it = 0; it < params_.max_iterations; ++it) {
     ev = evaluate(fm, grey, st, params_.max_outside_fraction);
     if (!ev.failure.empty()) {
@@ -259,6 +261,10 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     }
     const Eigen::VectorXf* w = robust ? &rw.weights : nullptr;
     result.cost.push_back(rms(E, w));
+    if (result.cost.back() < best_cost) {
+      best_cost = result.cost.back();
+      best = st;
+    }
 
     // The gradient the steepest-descent images use: the warped image gradient (SFA, NFA), the
     // gradient of the current appearance (ESFA, eq. 28-29) or of A0 (ENFA, eq. 30), the latter
@@ -333,6 +339,25 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
       result.status = FitStatus::kConverged;
       break;
     }
+  }
+
+  // Gauss-Newton does not guarantee descent (the efficient variants least of all): when the
+  // last update left the error above the best iterate's, return the best iterate instead.
+  if (result.status != FitStatus::kDiverged && std::isfinite(best_cost)) {
+    const Evaluation last = evaluate(fm, grey, st, params_.max_outside_fraction);
+    double last_cost = std::numeric_limits<double>::infinity();
+    if (last.failure.empty()) {
+      if (!simultaneous && !robust)
+        st.lambda = basisProject(fm.basis(), last.warped - fm.mean(), nullptr, threads);
+      const Eigen::VectorXf E = appearanceInstance(fm, st.lambda, threads) - last.warped;
+      if (robust) {
+        const RobustWeights rw = robustWeights(fm, last, E, params_);
+        last_cost = rms(E, &rw.weights);
+      } else {
+        last_cost = rms(E, nullptr);
+      }
+    }
+    if (last_cost > best_cost) st = best;
   }
 
   // Describe the final parameters (and their error) in the result.
