@@ -5,6 +5,7 @@ add_library(aam25d_builder
   contour_landmarks.cpp
   gpa.cpp
   model_comparison.cpp
+  model_plausibility.cpp
   model_pictures.cpp
   monocular_textures.cpp
   multiview_reconstruction.cpp

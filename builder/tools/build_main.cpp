@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "builder/appearance_builder.h"
+#include "builder/model_plausibility.h"
 #include "builder/monocular_textures.h"
 #include "builder/multiview_reconstruction.h"
 #include "builder/shape_model_builder.h"
@@ -342,6 +343,8 @@ int run(int argc, char** argv) {
       std::printf("  %d textures reach beyond their image (border pixels repeated)\n",
                   texture_report.outside_samples);
   }
+  const std::string implausible = implausibleFaceReason(model);
+  if (!implausible.empty()) throw Error(o.out_path, "not written: " + implausible);
   saveModel(model, o.out_path);
   std::printf("wrote %s\n", o.out_path.c_str());
 
