@@ -20,8 +20,10 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
     }
   }
   out.redetected = true;
+  cv::Rect box;
   const std::optional<InitialEstimate> start =
-      detectInitialEstimate(fitter_.model(), detector_, frame);
+      detectInitialEstimate(fitter_.model(), detector_, frame, &box);
+  if (start) out.detection = box;
   if (!start) {
     out.fit = FitResult{};
     out.fit.status = FitStatus::kNoFace;

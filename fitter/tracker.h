@@ -20,6 +20,7 @@ struct TrackedFrame {
   FitResult fit;
   bool redetected = false;  // the fit restarted from a new detection
   bool lost = false;        // no usable fit in this frame (no face, or the refit failed too)
+  std::optional<cv::Rect> detection;  // the detection a re-detected frame started from
 };
 
 // Holds the tracking state (the previous frame's parameters); the fitter and the detector are

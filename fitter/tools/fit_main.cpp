@@ -586,6 +586,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
       r.fit = tf.fit;
       r.fit.algorithm = ctx.options.params.algorithm;
       r.redetected = tf.redetected;
+      r.detection = tf.detection;
       r.init = tf.redetected ? "detector" : (index == 0 && seeded ? "landmarks" : "tracked");
       summary.add(r);
       if (tf.redetected) ++summary.redetections;
