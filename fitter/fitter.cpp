@@ -104,6 +104,34 @@ double rms(const Eigen::VectorXf& e, const Eigen::VectorXf* w) {
   return count > 0 ? std::sqrt(sum / count) : 0.0;
 }
 
+// The error a result reports for a state: RMS of the error image (over the robust weights'
+// inliers for the robust methods); NFA first projects lambda for the state's geometry.
+struct StateError {
+  std::string failure;  // the state is unusable (see Evaluation::failure)
+  double error = 0;
+  double visible_fraction = 1;
+};
+StateError stateError(const FitModel& fm, const cv::Mat& grey, FitState* st, const Params& params) {
+  const bool simultaneous = isSimultaneous(params.algorithm), robust = isRobust(params.algorithm);
+  StateError out;
+  const Evaluation ev = evaluate(fm, grey, *st, params.max_outside_fraction);
+  if (!ev.failure.empty()) {
+    out.failure = ev.failure;
+    return out;
+  }
+  if (!simultaneous && !robust)
+    st->lambda = basisProject(fm.basis(), ev.warped - fm.mean(), nullptr, params.threads);
+  const Eigen::VectorXf E = appearanceInstance(fm, st->lambda, params.threads) - ev.warped;
+  if (robust) {
+    const RobustWeights rw = robustWeights(fm, ev, E, params);
+    out.error = rms(E, &rw.weights);
+    out.visible_fraction = 1.0 - double(rw.outliers.size()) / fm.pixelCount();
+  } else {
+    out.error = rms(E, nullptr);
+  }
+  return out;
+}
+
 }  // namespace
 
 Algorithm algorithmFromName(const std::string& name) {
@@ -343,21 +371,14 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
 
   // Gauss-Newton does not guarantee descent (the efficient variants least of all): when the
   // last update left the error above the best iterate's, return the best iterate instead.
-  if (result.status != FitStatus::kDiverged && std::isfinite(best_cost)) {
-    const Evaluation last = evaluate(fm, grey, st, params_.max_outside_fraction);
-    double last_cost = std::numeric_limits<double>::infinity();
-    if (last.failure.empty()) {
-      if (!simultaneous && !robust)
-        st.lambda = basisProject(fm.basis(), last.warped - fm.mean(), nullptr, threads);
-      const Eigen::VectorXf E = appearanceInstance(fm, st.lambda, threads) - last.warped;
-      if (robust) {
-        const RobustWeights rw = robustWeights(fm, last, E, params_);
-        last_cost = rms(E, &rw.weights);
-      } else {
-        last_cost = rms(E, nullptr);
-      }
+  StateError final_error;
+  if (result.status != FitStatus::kDiverged) {
+    final_error = stateError(fm, grey, &st, params_);
+    if (std::isfinite(best_cost) &&
+        !(final_error.failure.empty() && final_error.error <= best_cost)) {
+      st = best;
+      final_error = stateError(fm, grey, &st, params_);
     }
-    if (last_cost > best_cost) st = best;
   }
 
   // Describe the final parameters (and their error) in the result.
@@ -371,19 +392,12 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
   result.head_pose = d.head_pose;
   result.lambda = st.lambda;
   if (result.status != FitStatus::kDiverged) {
-    ev = evaluate(fm, grey, st, params_.max_outside_fraction);
-    if (!ev.failure.empty()) {
+    if (!final_error.failure.empty()) {
       result.status = FitStatus::kDiverged;
-      result.message = ev.failure;
+      result.message = final_error.failure;
     } else {
-      const Eigen::VectorXf E = appearanceInstance(fm, st.lambda, threads) - ev.warped;
-      if (robust) {
-        const RobustWeights rw = robustWeights(fm, ev, E, params_);
-        result.error = rms(E, &rw.weights);
-        result.visible_fraction = 1.0 - double(rw.outliers.size()) / N;
-      } else {
-        result.error = rms(E, nullptr);
-      }
+      result.error = final_error.error;
+      result.visible_fraction = final_error.visible_fraction;
       // Gauss-Newton can walk away from a poor start without ever leaving the image: a fit that
       // ends with a larger error than it started with has diverged, whatever its step sizes.
       if (!result.cost.empty() && result.error > kDivergenceGrowth * result.cost.front()) {
