@@ -40,6 +40,10 @@ Eigen::MatrixXd poseBasis(const Eigen::VectorXd& s0, const Eigen::VectorXd& s_ps
 Eigen::VectorXd pdmInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
                             const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi);
 
+// s_psi = offset(s0) - s0 (shape vector layout): the pose offset of eq. 7 that a rigid motion of
+// the PDM frame (the accumulated pose, PDM -> PDM) stands for.
+Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform& offset);
+
 // Image positions x_k of the eq. 1 instance seen through the base pose (eq. 8), distortion
 // included; the same formula as projectPoint (common/projection.h's distortT).
 std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::VectorXd& p,

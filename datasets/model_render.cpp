@@ -14,17 +14,7 @@ namespace {
 
 Eigen::VectorXd instanceShape(const Model& model, const ModelInstance& instance) {
   const RigidTransform offset = model.base_pose.inverse() * instance.pose;
-  const Eigen::VectorXd& s0 = model.pdm.s0;
-  const int v = model.pdm.vertexCount();
-  Eigen::VectorXd s_psi(s0.size());
-  for (int k = 0; k < v; ++k) {
-    const Eigen::Vector3d X(s0[k], s0[v + k], s0[2 * v + k]);
-    const Eigen::Vector3d d = offset.apply(X) - X;
-    s_psi[k] = d.x();
-    s_psi[v + k] = d.y();
-    s_psi[2 * v + k] = d.z();
-  }
-  return pdmInstance(model.pdm, instance.p, {}, s_psi);
+  return pdmInstance(model.pdm, instance.p, {}, poseOffsetShape(model.pdm.s0, offset));
 }
 
 }  // namespace

@@ -21,19 +21,6 @@ RigidTransform foldIncrement(const RigidTransform& offset, const Eigen::Matrix<d
   return step * offset;
 }
 
-Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform& offset) {
-  const Eigen::Index v = s0.size() / 3;
-  Eigen::VectorXd s_psi(s0.size());
-  for (Eigen::Index k = 0; k < v; ++k) {
-    const Eigen::Vector3d X(s0[k], s0[v + k], s0[2 * v + k]);
-    const Eigen::Vector3d d = offset.apply(X) - X;
-    s_psi[k] = d.x();
-    s_psi[v + k] = d.y();
-    s_psi[2 * v + k] = d.z();
-  }
-  return s_psi;
-}
-
 Eigen::Matrix<double, 6, 1> poseVector(const RigidTransform& T) {
   Eigen::Matrix<double, 6, 1> q;
   q << rotationVector(T.R), T.t;

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 
 #include "common/camera.h"
+#include "common/warp_jacobian.h"  // poseOffsetShape
 #include "fitter/fitter.h"
 
 namespace aam25d {
@@ -16,9 +17,6 @@ Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R);
 // paper's s_psi <- s_psi + Psi q is this to first order; folding with the exact rotation keeps
 // the mesh rigid over long sequences instead of letting first-order errors accumulate.
 RigidTransform foldIncrement(const RigidTransform& offset, const Eigen::Matrix<double, 6, 1>& q);
-
-// s_psi = offset(s0) - s0 (shape vector layout).
-Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform& offset);
 
 // (w, t) of a rigid motion.
 Eigen::Matrix<double, 6, 1> poseVector(const RigidTransform& T);
