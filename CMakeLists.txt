@@ -47,3 +47,8 @@ option(AAM25D_BUILD_BENCHMARKS "Build benchmarks" ON)
 if(AAM25D_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
 endif()
+
+# The experiment drivers of docs/results.md (scripts/eval/); their --quick runs are tests.
+if(AAM25D_BUILD_TESTS)
+  add_subdirectory(tests/eval)
+endif()

@@ -10,7 +10,7 @@ PACKAGES=(cmake ninja-build g++ pkg-config
   libceres-dev libcgal-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libdlib-dev libdlib-data
-  python3-numpy)
+  python3-numpy python3-matplotlib)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
