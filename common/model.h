@@ -19,6 +19,20 @@ struct ShapeModel {
   int modeCount() const { return static_cast<int>(phi.cols()); }
 };
 
+// The standard 2D AAM's shape model (Matthews and Baker, "Active appearance models revisited",
+// 2004), the baseline the paper compares against: s = N(s0 + Phi p; q) in image pixels, with
+// N the 2D similarity whose parameters q act through the orthonormal basis `similarity`:
+// N(s0; q) = s0 + similarity * q. Units are pixels of the aligned training shapes.
+struct ShapeModel2D {
+  Eigen::VectorXd s0;          // mean shape (x1..xv, y1..yv), centred at the origin
+  Eigen::MatrixXd similarity;  // 2v x 4: s0, s0 rotated by 90 degrees, x and y shifts, normalised
+  Eigen::MatrixXd phi;         // 2v x n orthonormal modes, orthogonal to `similarity`
+  Eigen::VectorXd variances;   // n mode variances, px^2
+  int vertexCount() const { return static_cast<int>(s0.size() / 2); }
+  int modeCount() const { return static_cast<int>(phi.cols()); }
+  bool empty() const { return s0.size() == 0; }
+};
+
 // The projected base mesh s0p rasterised at the model's texture resolution (paper eq. 9): the
 // frame in which appearance images live. Pixels and barycentric coordinates are derived from
 // the vertices and triangles (common/texture_frame.h); the file stores what a reader without
@@ -59,7 +73,9 @@ struct Model {
   double shape_variance_kept = 0;  // fraction of the training variance the modes keep
   Camera camera;                   // the camera the model projects into (eq. 8)
   RigidTransform base_pose;        // R0, t0: PDM frame -> camera frame
-  ShapeModel pdm;
+  ShapeModel pdm;    // the 2.5D model's metric 3D PDM (empty in a 2D model)
+  ShapeModel2D pdm2d;  // a 2D AAM's shape model (empty in a 2.5D model); camera and base_pose
+                       // are then unused but for the image size the model was trained on
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
   BaseMeshGeometry base_mesh;              // empty in a shape-only model
   AppearanceModel appearance;              // empty in a shape-only model
@@ -69,6 +85,10 @@ struct Model {
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;
+
+  bool is2d() const { return !pdm2d.empty(); }
+  int vertexCount() const { return is2d() ? pdm2d.vertexCount() : pdm.vertexCount(); }
+  int shapeModeCount() const { return is2d() ? pdm2d.modeCount() : pdm.modeCount(); }
 };
 
 }  // namespace aam25d

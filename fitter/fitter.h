@@ -21,15 +21,19 @@
 
 namespace aam25d {
 
-// The eight algorithms: {simultaneous, normalisation} x {exact, efficient} x {plain, robust}.
-enum class Algorithm { kSfa, kNfa, kEsfa, kEnfa, kRsfa, kRnfa, kErsfa, kErnfa };
+// The eight algorithms: {simultaneous, normalisation} x {exact, efficient} x {plain, robust};
+// then the 2D AAM baselines of the paper's evaluation, for 2D models (Model::is2d): Project-Out
+// inverse compositional (Matthews and Baker 2004) and Simultaneous Inverse Compositional (Gross,
+// Matthews and Baker 2005).
+enum class Algorithm { kSfa, kNfa, kEsfa, kEnfa, kRsfa, kRnfa, kErsfa, kErnfa, kPo2d, kSic2d };
 
-// "esfa" -> kEsfa etc. (case-insensitive); throws Error on an unknown name.
+// "esfa" -> kEsfa, "po2d" -> kPo2d etc. (case-insensitive); throws Error on an unknown name.
 Algorithm algorithmFromName(const std::string& name);
 std::string algorithmName(Algorithm a);  // lower case, as the command line spells it
 bool isSimultaneous(Algorithm a);        // SFA family: solves lambda with p, q
 bool isEfficient(Algorithm a);           // gradients of the appearance, not of the image
 bool isRobust(Algorithm a);              // Talwar weights + back-face culling
+bool is2dAlgorithm(Algorithm a);         // PO 2D, SIC 2D: fit 2D models only
 
 // How the robust methods set the Talwar threshold sigma (eq. 32).
 enum class RobustScale {
@@ -63,19 +67,28 @@ struct Params {
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
   int threads = 1;  // per fit; 0 = all cores
+  // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
+  // iteration curves of the paper's figure 9b); off by default, it costs memory.
+  bool record_iterates = false;
 };
 
 enum class FitStatus { kConverged, kIterationLimit, kDiverged, kNoFace };
 std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "diverged", "no_face"
 
 // Where a fit starts: a rigid pose of the mean shape (PDM frame -> camera frame) and, optionally,
-// shape and appearance parameters.
+// shape and appearance parameters. A 2D model starts from `similarity` instead of `pose`.
 struct InitialEstimate {
   RigidTransform pose;     // PDM frame -> camera frame, i.e. base pose composed with T_AAM
   Eigen::VectorXd p;       // empty: the mean shape
   Eigen::VectorXd lambda;  // empty: the mean appearance (m + 2 entries otherwise)
+  Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
 
   static InitialEstimate fromPose(const RigidTransform& pose) { return {pose, {}, {}}; }
+  static InitialEstimate fromSimilarity(const Eigen::Vector4d& q) {
+    InitialEstimate e;
+    e.similarity = q;
+    return e;
+  }
 };
 
 struct HeadPose {
@@ -93,16 +106,20 @@ struct FitResult {
   // s0 + s_psi = T(s0): q = (rotation vector w, translation t). Each iteration's increment
   // (the linear q of eqs. 5-6) is folded into it exactly, so q itself is the total pose offset.
   Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
-  Eigen::VectorXd s_psi;   // 3v pose offset of eq. 7 (PDM frame, mm)
+  Eigen::VectorXd s_psi;   // 3v pose offset of eq. 7 (PDM frame, mm); empty for 2D models
+  Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
   Eigen::VectorXd lambda;  // m + 2 appearance parameters (modes, then gain and offset)
   std::vector<Eigen::Vector2d> landmarks;  // v projected landmarks (image pixels)
-  Eigen::Matrix3Xd shape_camera;           // 3 x v: the 3D shape in the camera frame, mm
-  HeadPose head_pose;
+  Eigen::Matrix3Xd shape_camera;  // 3 x v: the 3D shape in the camera frame, mm (2D: 3 x 0)
+  HeadPose head_pose;             // 2D models: roll only (the similarity's rotation)
   int iterations = 0;
   double error = 0;             // final RMS of the error image, grey levels
   std::vector<double> cost;     // RMS of the error image at each iteration (before update)
   double visible_fraction = 1;  // robust methods: share of pixels with non-zero weight
   std::string message;          // why the fit diverged, when it did
+  // Params::record_iterates: the landmarks of the start and of every iterate after it (the
+  // last entry is the state the fit ended in before the best-iterate rule).
+  std::vector<std::vector<Eigen::Vector2d>> iterate_landmarks;
 };
 
 class FitModel;  // precomputed, read-only fitting data of a model (fitter/fit_model.h)
@@ -114,9 +131,15 @@ class Fitter {
   explicit Fitter(Model model, Params params = {});
   Fitter(std::shared_ptr<const FitModel> fit_model, Params params);
 
-  // Fits `image` (8-bit or float, grey or BGR, of the model camera's size) from `start`.
-  // Throws Error on an image of another size; a fit that fails is a status, not an exception.
+  // Fits `image` (8-bit or float, grey or BGR, of the model camera's size; any size for a 2D
+  // model) from `start`. Throws Error on an image of another size; a fit that fails is a
+  // status, not an exception.
   FitResult fit(const cv::Mat& image, const InitialEstimate& start) const;
+
+  // The state `at` describes, without iterating: its landmarks and 3D shape, the appearance
+  // parameters that best explain the image there (lambda = A^T (I(W) - A0), the start's lambda
+  // ignored) and the RMS of the remaining error image. E.g. the lambda_GT of eq. 49.
+  FitResult describe(const cv::Mat& image, const InitialEstimate& at) const;
 
   const Model& model() const;
   const Params& params() const { return params_; }

@@ -39,11 +39,12 @@ class FaceDetector {
 };
 
 // Pose of the mean shape whose projection best matches `landmarks` (one per model vertex):
-// EPnP, then Levenberg-Marquardt on the reprojection error, distortion included.
+// EPnP, then Levenberg-Marquardt on the reprojection error, distortion included. For a 2D model:
+// the least-squares similarity of the mean shape onto the landmarks (p = 0).
 InitialEstimate initialEstimateFromLandmarks(const Model& model,
                                              const std::vector<Eigen::Vector2d>& landmarks);
 
-// s0p scaled and moved into `box` by the box relation, then PnP.
+// s0p scaled and moved into `box` by the box relation, then PnP (a 2D model: the similarity).
 InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box);
 
 // Detection + box; nullopt when the detector finds no face. `box`, when given, receives the
