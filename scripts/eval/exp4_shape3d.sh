@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# Experiment 4: 3D shape recovery from one view (the paper's section 6.4 and table 1, eq. 50).
+#
+#   scripts/eval/exp4_shape3d.sh [--quick] [OUT_DIR]
+#
+# 1. Synthetic, exact 3D truth: aam25d-synth renders 3-camera captures of random faces drawn
+#    from a known shape model (truth.json holds every face's 68 landmarks in the camera-1 frame,
+#    in mm, straight from the generator). A --stereo model is built from the first faces
+#    (against the exact rig, rig_truth.yml); the camera-1 images of the remaining faces (not in
+#    the model) are fitted; eq. 50 against the generator's 3D landmarks, all 68 points.
+# 2. UTwente 3-camera captures (calibration2, 10 mm squares, dlib landmarks): fold k leaves the
+#    k-th frame of every subject out of the model; the held-out frames' camera-1 (left) images
+#    are fitted and compared with the stereo triangulation of the same frame's dlib points
+#    (inner 51 points: the jaw line is a silhouette that does not triangulate), plus the 2D
+#    RMS against dlib's points in the fitted image.
+# Both: every algorithm in ALGOS, from the detector and from the landmarks (PnP on the .pts
+# beside each image); eq. 50 absolute and with the centroid removed ("centred").
+# Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp4-shape3d[-quick]): shape3d.csv (one
+# row per fit), summary.md, exp4-*.png, commands.txt, timings.tsv, machine.txt, logs/.
+# --quick: 12 synthetic faces (8 in the model, 4 fitted), one UTwente fold, ESFA and ERSFA;
+#    asserts bounds (see QUICK_BOUNDS below) and exits 1 when one is violated.
+# Environment: BIN (default build/bin: aam25d-synth, -build, -fit, -landmark, -calib),
+# AAM25D_DATA (default ../shared/data), MAX_ITERATIONS (aam25d-fit --max-iterations).
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+eval_init exp4-shape3d "$@"
+PY=("$PYTHON" "$ROOT/scripts/eval/exp4_shape3d.py")
+FIT_OPTS=()
+[[ -z ${MAX_ITERATIONS:-} ]] || FIT_OPTS=(--max-iterations "$MAX_ITERATIONS")
+for t in aam25d-synth aam25d-build aam25d-fit aam25d-landmark aam25d-calib; do
+  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
+done
+[[ -d $DATA/utwente-3cam ]] || { echo "no $DATA/utwente-3cam (set AAM25D_DATA)" >&2; exit 1; }
+
+if [[ $QUICK == 1 ]]; then
+  ALGOS=(esfa ersfa)
+  UT_FOLDS=(4)
+  SYN_FACES=12 SYN_TRAIN=8
+  # Bounds asserted in quick mode: means over the ESFA and ERSFA fits (synthetic from the
+  # landmarks, UTwente from the detector), about twice what was measured: synthetic centred
+  # 3.8 mm, absolute 29 mm; UTwente centred 3.6 mm, 2D 9.0 px (docs/results/exp4-shape3d.md).
+  QUICK_BOUNDS=(--max-synthetic-centred 8 --max-synthetic-abs 60 --max-utwente-centred 10
+    --max-utwente-rms2d 20)
+else
+  ALGOS=(esfa sfa enfa nfa ersfa rsfa ernfa rnfa)
+  UT_FOLDS=(0 1 2 3 4)
+  SYN_FACES=60 SYN_TRAIN=40
+  QUICK_BOUNDS=()
+fi
+INITS=(detector landmarks)
+
+# ------------------------------------------------------------------------------------------
+# 1. Synthetic faces with exact 3D truth
+part_start synthetic
+S=$OUT/synthetic
+rm -rf "$S" && mkdir -p "$S"
+run syn_render.log "$BIN/aam25d-synth" -o "$S/captures" --faces "$SYN_FACES" --boards 0 \
+  --cameras 3 --noise 0.5 --seed 7
+mkdir -p "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" "$S/test"
+for ((i = 0; i < SYN_FACES; i++)); do
+  name=$(printf 'face_%03d' "$i")
+  if ((i < SYN_TRAIN)); then
+    for c in cam1 cam2 cam3; do ln -sf "$S/captures/faces/$c/$name".{png,pts} "$S/train/$c/"; done
+  else
+    ln -sf "$S/captures/faces/cam1/$name".{png,pts} "$S/test/"
+  fi
+done
+run syn_build.log "$BIN/aam25d-build" --stereo "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" \
+  --calib "$S/captures/rig_truth.yml" -o "$S/model.aam25d" --report "$S/report.json"
+for a in "${ALGOS[@]}"; do
+  for init in "${INITS[@]}"; do
+    run "syn_fit_${a}_$init.log" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" --model "$S/model.aam25d" \
+      --algorithm "$a" --init "$init" "$S/test" -o "$S/fit_${a}_$init"
+  done
+done
+run syn_collect.log "${PY[@]}" collect-synthetic --truth "$S/captures/truth.json" \
+  --out "$S/rows.csv" "$S"
+part_end synthetic
+
+# ------------------------------------------------------------------------------------------
+# 2. UTwente 3-camera captures, held-out frames
+part_start utwente
+U=$OUT/utwente
+rm -rf "$U" && mkdir -p "$U"
+SUBJECTS=(subject1 subject2 subject4)
+CAMS=(left middle right)
+lm_dirs=()
+for s in "${SUBJECTS[@]}"; do
+  for c in "${CAMS[@]}"; do
+    mkdir -p "$U/lm/$s/$c"
+    cp "$DATA/utwente-3cam/$s/$c/"* "$U/lm/$s/$c/"
+    chmod u+w "$U/lm/$s/$c/"*
+    lm_dirs+=("$U/lm/$s/$c")
+  done
+done
+run ut_landmark.log "$BIN/aam25d-landmark" "${lm_dirs[@]}"
+CAL=$DATA/utwente-3cam/calibration2
+run ut_calib.log "$BIN/aam25d-calib" --cam "$CAL/left" --cam "$CAL/middle" --cam "$CAL/right" \
+  --board 9x6 --square 10 -o "$U/rig.yml"
+frame_of() { local n=${1##*_}; echo "${n%.*}"; }
+folds=()
+for k in "${UT_FOLDS[@]}"; do
+  F=$U/fold$k
+  stereo=()
+  mkdir -p "$F/test"
+  for s in "${SUBJECTS[@]}"; do
+    mapfile -t frames < <(for f in "$U/lm/$s/left/"*.jpg; do frame_of "$f"; done | sort -n)
+    held=${frames[$k]}
+    for c in "${CAMS[@]}"; do
+      mkdir -p "$F/train/$s/$c"
+      for img in "$U/lm/$s/$c/"*.jpg; do
+        n=$(frame_of "$img")
+        # subject1's middle camera numbers its frames 1-4 lower than left/right: a frame within
+        # 5 of the held-out one is the same moment and stays out too.
+        if ((n >= held - 5 && n <= held + 5)); then
+          if [[ $c == left ]]; then ln -sf "$img" "${img%.jpg}.pts" "$F/test/"; fi
+          continue
+        fi
+        ln -sf "$img" "$F/train/$s/$c/"
+        [[ ! -e ${img%.jpg}.pts ]] || ln -sf "${img%.jpg}.pts" "$F/train/$s/$c/"
+      done
+    done
+    stereo+=(--stereo "$F/train/$s/left" "$F/train/$s/middle" "$F/train/$s/right")
+  done
+  run "ut_fold${k}_build.log" "$BIN/aam25d-build" "${stereo[@]}" --partial-frames \
+    --calib "$U/rig.yml" -o "$F/model.aam25d" --report "$F/report.json"
+  for a in "${ALGOS[@]}"; do
+    for init in "${INITS[@]}"; do
+      run "ut_fold${k}_fit_${a}_$init.log" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" \
+        --model "$F/model.aam25d" --algorithm "$a" --init "$init" "$F/test" -o "$F/fit_${a}_$init"
+    done
+  done
+  folds+=("$F")
+done
+run ut_collect.log "${PY[@]}" collect-utwente --rig "$U/rig.yml" --lm "$U/lm" \
+  --out "$U/rows.csv" "${folds[@]}"
+part_end utwente
+
+# ------------------------------------------------------------------------------------------
+part_start report
+{
+  echo "synthetic model ($SYN_TRAIN of $SYN_FACES faces): $(grep -E '^shape model|^appearance' "$OUT/logs/syn_build.log" | tr '\n' ' ')"
+  echo "UTwente calibration: $(grep -E '^overall RMS' "$OUT/logs/ut_calib.log")"
+  for k in "${UT_FOLDS[@]}"; do
+    echo "UTwente fold $k model: $(grep -E '^shape model|^appearance' "$OUT/logs/ut_fold${k}_build.log" | tr '\n' ' ')"
+  done
+} >"$OUT/models.txt"
+rc=0
+"${PY[@]}" report --out "$OUT" --quick "$QUICK" --models "$OUT/models.txt" \
+  --machine "$OUT/machine.txt" --timings "$OUT/timings.tsv" "${QUICK_BOUNDS[@]}" \
+  "$S/rows.csv" "$U/rows.csv" >"$OUT/logs/report.log" || rc=$?
+part_end report
+echo "done: $OUT/summary.md ($SECONDS s)" >&2
+exit $rc
