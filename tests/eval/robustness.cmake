@@ -1,0 +1,8 @@
+# Experiment 3 (paper section 6.3, figure 11): the quick run of scripts/eval/exp3_robustness.sh
+# builds a 5-person IMM model, sweeps ERSFA/ESFA/RSFA/SFA over +-30 deg and asserts the bounds
+# documented in docs/results/exp3-robustness.md. aam25d-eval-robustness is part of `all`.
+add_test(NAME eval_exp3_robustness_quick
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/eval/exp3_robustness.sh --quick
+                 ${PROJECT_BINARY_DIR}/eval-quick/exp3)
+set_tests_properties(eval_exp3_robustness_quick PROPERTIES
+                     ENVIRONMENT BIN=${PROJECT_BINARY_DIR}/bin LABELS eval TIMEOUT 600)
