@@ -11,9 +11,12 @@
 # 2. aam25d-eval-convergence on test images of those persons (the paper tests on frames of its
 #    training individuals too): ground truth per image and model (annotation -> parameters ->
 #    describe -> 100 iterations of ESFA / SIC), 2D RMS <= 1 px against it counts as converged.
-#    Full: images 1 (frontal neutral) and 4 (turned ~30 deg) of each person, k = 0..4 in steps
-#    of 0.5, 10 trials, 30 iterations at most (about 25 min on one core of the 2-core machine
-#    this was written on). Quick: 5 persons' image 1, k in {0.5, 2}, 4 trials; asserts bounds.
+#    Full: images 1 (frontal neutral) and 2 (frontal happy) of each person whose ground truth
+#    stays within 4 px of the annotation (the 30-person models' refined fits sit at a median
+#    3.1 px (2D) / 3.4 px (2.5D) from the integer-pixel IMM points, so 3 px would keep only a
+#    third of them), k = 0.5..4 in steps of 0.5, 3 trials, 30 iterations at most (about
+#    1.2 s of CPU per image, k and trial for the six algorithms: ~25 min on one core).
+#    Quick: 5 persons' image 1 within 3 px, k in {0.5, 2}, 4 trials; asserts bounds.
 # 3. scripts/eval/exp1_convergence.py: fig9a_frequency.png (share converged vs k),
 #    fig9b_rate.png (mean RMS vs iteration of the converged trials, averaged over k > 0, and at
 #    k = 2), summary.md (tables), iterations_to_converge.csv (for experiment 5's cost table).
@@ -36,11 +39,13 @@ if [[ $QUICK == 1 ]]; then
   VIEWS=(1)
   K=0.5,2
   TRIALS=4
+  GT_MAX_RMS=3
 else
   PERSONS=($(persons 1 30))
-  VIEWS=(1 4)
-  K=0,0.5,1,1.5,2,2.5,3,3.5,4
-  TRIALS=10
+  VIEWS=(1 2)
+  K=0.5,1,1.5,2,2.5,3,3.5,4
+  TRIALS=3
+  GT_MAX_RMS=4
 fi
 THREADS=${THREADS:-1}
 
@@ -69,7 +74,7 @@ for p in "${PERSONS[@]}"; do
 done
 run convergence.log "$BIN/aam25d-eval-convergence" --model "$MODEL25" --model "$MODEL2D" \
   --algorithms po2d,sic2d,nfa,sfa,enfa,esfa --k "$K" --trials "$TRIALS" --max-iterations 30 \
-  --seed 1 --threads "$THREADS" "$OUT/test" -o "$OUT/fits.csv" \
+  --seed 1 --threads "$THREADS" --gt-max-rms "$GT_MAX_RMS" "$OUT/test" -o "$OUT/fits.csv" \
   --iterations-csv "$OUT/iterations.csv" --gt-csv "$OUT/gt.csv"
 part_end fits
 
