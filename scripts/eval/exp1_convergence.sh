@@ -22,7 +22,8 @@
 #    k = 2), summary.md (tables), iterations_to_converge.csv (for experiment 5's cost table).
 #
 # Environment: BIN (tools: aam25d-build, aam25d-eval-convergence; default build/bin), AAM25D_DATA,
-# MODEL25, MODEL2D, THREADS (driver threads; default 1), PYTHON (a python3 with matplotlib).
+# MODEL25, MODEL2D, THREADS (driver threads; default 1), TRIALS (full run: trials per image and
+# k, default 3), PYTHON (a python3 with matplotlib).
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp1-convergence[-quick]): fits.csv,
 # iterations.csv, gt.csv, the PNGs, summary.md, iterations_to_converge.csv, commands.txt,
 # timings.tsv, machine.txt, logs/.
@@ -44,7 +45,7 @@ else
   PERSONS=($(persons 1 30))
   VIEWS=(1 2)
   K=0.5,1,1.5,2,2.5,3,3.5,4
-  TRIALS=3
+  TRIALS=${TRIALS:-3}
   GT_MAX_RMS=4
 fi
 THREADS=${THREADS:-1}
