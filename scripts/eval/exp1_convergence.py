@@ -8,7 +8,8 @@
 Writes DIR/fig9a_frequency.png (share of converged trials vs k, one line per algorithm),
 DIR/fig9b_rate.png (mean 2D RMS vs iteration over the converged trials: averaged over every
 k > 0 as the paper's "average rate of convergence", and at k = --rate-k), DIR/summary.md and
-DIR/iterations_to_converge.csv (algorithm, mean, median: iterations until the RMS first is
+DIR/fig9c_start_rms.png (share converged vs the start's 2D RMS in pixels, bins with >= 5
+fits; not in the paper), DIR/iterations_to_converge.csv (algorithm, mean, median: iterations until the RMS first is
 within the convergence threshold, over the converged trials with k > 0; fitter_mean,
 fitter_median: the iterations the fitter ran until its own stopping rule; count).
 --assert-at-least ALG,K,SHARE: ALG converges in at least SHARE (0..1) of the trials at k = K.
@@ -84,6 +85,33 @@ def main():
         plotlib.line(ax, a, ks, [100 * share(a, k) for k in ks])
     ax.set_ylim(-3, 103)
     plotlib.save(fig, os.path.join(args.out, "fig9a_frequency.png"))
+
+    # Not in the paper: the share converged against the start's 2D RMS, since k sigma in the 2D
+    # and 2.5D models' own parameter spaces moves the landmarks by different amounts.
+    edges = [0, 2, 4, 6, 8, 10, 12.5, 15, 20, 25, 30, 40, 60]
+    binned = defaultdict(lambda: [0, 0])
+    for r in fits:
+        if float(r["k"]) <= 0:
+            continue
+        x = float(r["start_rms_px"])
+        for lo, hi in zip(edges, edges[1:]):
+            if lo <= x < hi:
+                b = binned[r["algorithm"], lo]
+                b[0] += r["converged"] == "1"
+                b[1] += 1
+    fig, ax = plotlib.figure("Convergence vs start error" + (f" ({args.title})" if args.title else ""),
+                             "start 2D point RMS against the ground truth (px, bins)", "converged (%)")
+    for a in algos:
+        xs, ys = [], []
+        for lo, hi in zip(edges, edges[1:]):
+            c, t = binned[a, lo]
+            if t >= 5:
+                xs.append((lo + hi) / 2)
+                ys.append(100 * c / t)
+        if xs:
+            plotlib.line(ax, a, xs, ys)
+    ax.set_ylim(-3, 103)
+    plotlib.save(fig, os.path.join(args.out, "fig9c_start_rms.png"))
 
     # Figure 9b: two panels, averaged over k > 0 (count-weighted) and at --rate-k.
     curves_all = defaultdict(lambda: defaultdict(lambda: [0.0, 0]))

@@ -19,7 +19,8 @@
 #    Quick: 5 persons' image 1 within 3 px, k in {0.5, 2}, 4 trials; asserts bounds.
 # 3. scripts/eval/exp1_convergence.py: fig9a_frequency.png (share converged vs k),
 #    fig9b_rate.png (mean RMS vs iteration of the converged trials, averaged over k > 0, and at
-#    k = 2), summary.md (tables), iterations_to_converge.csv (for experiment 5's cost table).
+#    k = 2), fig9c_start_rms.png (share converged vs the start RMS in px), summary.md (tables),
+#    iterations_to_converge.csv (for experiment 5's cost table).
 #
 # Environment: BIN (tools: aam25d-build, aam25d-eval-convergence; default build/bin), AAM25D_DATA,
 # MODEL25, MODEL2D, THREADS (driver threads; default 1), TRIALS (full run: trials per image and
