@@ -69,18 +69,25 @@ out, quick = sys.argv[1], sys.argv[2] == "1"
 import plotlib
 
 rows = plotlib.read_csv(os.path.join(out, "opencv_aam.csv"))
+# Training time: FacemarkAAM::training() itself (the driver's log), and the whole step
+# (image reading and the detector runs for the box relation included; timings.tsv).
 train_s = {}
 with open(os.path.join(out, "timings.tsv")) as f:
     for line in f.read().splitlines()[1:]:
         part, sec = line.split("\t")
         if part.startswith("train_"):
-            train_s[part[6:]] = int(sec)
+            own = "-"
+            with open(os.path.join(out, "logs", part + ".log")) as log:
+                for l in log:
+                    if l.strip().startswith("training time"):
+                        own = l.split()[2]
+            train_s[part[6:]] = "%s (%s)" % (own, sec)
 paper = {"100": (28.7, 56.2), "75": (27.1, 50.4), "50": (23.8, 39.6), "25": (13.6, 23.3)}
 groups = {}
 for r in rows:
     groups.setdefault((r["fraction"], r["test_set"]), []).append(r)
 lines = ["| train | test set | images | no face | failed | within 7.5 px | median RMS (px) "
-         "| time per fit (s) | training (s) | paper PO 2D / SIC 2D |",
+         "| time per fit (s) | training (s): FacemarkAAM (step) | paper PO 2D / SIC 2D |",
          "|---|---|---|---|---|---|---|---|---|---|"]
 order = sorted(groups, key=lambda k: (-int(k[0]), k[1] != "all"))
 for key in order:
@@ -100,7 +107,8 @@ with open(os.path.join(out, "machine.txt")) as f:
 with open(os.path.join(out, "summary.md"), "w") as f:
     f.write("# OpenCV FacemarkAAM on IMM%s\n\n" % (" (quick)" if quick else ""))
     f.write("Share within 7.5 px counts every test image (no face / failed count as misses); "
-            "median RMS is over the fitted images.\n\n")
+            "median RMS is over the fitted images; time per fit is the median fitConfig call. "
+            "Unseen rows are the all-set fits of the persons outside the training set.\n\n")
     f.write("\n".join(lines) + "\n\nMachine: %s\n" % machine)
 
 fig, axes = plotlib.plt.subplots(1, 2, figsize=(10, 4), dpi=110)
@@ -112,7 +120,8 @@ for ax, ts in zip(axes, ("all", "unseen")):
         rms = sorted(float(r["rms_px"]) for r in g if r["rms_px"])
         xs = [0.25 * i for i in range(0, 81)]
         ys = [100.0 * sum(1 for v in rms if v <= x) / len(g) for x in xs]
-        ax.plot(xs, ys, label="train %s %%" % key[0], linewidth=1.4)
+        colour = {"100": "#1f77b4", "75": "#ff7f0e", "50": "#2ca02c", "25": "#d62728"}.get(key[0])
+        ax.plot(xs, ys, label="train %s %%" % key[0], linewidth=1.4, color=colour)
     ax.axvline(7.5, color="#888888", linestyle="--", linewidth=1)
     ax.set_title("FacemarkAAM, test: %s" % ("all 180 images" if ts == "all" else "unseen persons"),
                  fontsize=11)
