@@ -1,4 +1,6 @@
 add_library(aam25d_builder
+  aam2d_builder.cpp
+  aam_landmark_source.cpp
   appearance_builder.cpp
   base_mesh.cpp
   base_pose.cpp
@@ -11,6 +13,7 @@ add_library(aam25d_builder
   multiview_reconstruction.cpp
   pdm_landmark_fit.cpp
   shape_model_builder.cpp
+  shape_model_2d.cpp
   shape_pca.cpp
   stereo_shapes.cpp
   training_fits.cpp

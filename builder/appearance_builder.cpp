@@ -12,8 +12,14 @@ namespace aam25d {
 AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
                                const AppearanceOptions& options) {
   if (samples.size() < 2) throw Error("an appearance model needs at least two training images");
-  const std::vector<Eigen::Vector2d> s0p =
-      projectPoints(model.camera, model.base_pose, shapeToPoints(model.pdm.s0));
+  // The base mesh: s0 projected through the base pose, or a 2D model's own mean shape.
+  std::vector<Eigen::Vector2d> s0p;
+  if (model.is2d()) {
+    const int v = model.pdm2d.vertexCount();
+    for (int k = 0; k < v; ++k) s0p.emplace_back(model.pdm2d.s0[k], model.pdm2d.s0[v + k]);
+  } else {
+    s0p = projectPoints(model.camera, model.base_pose, shapeToPoints(model.pdm.s0));
+  }
   model.base_mesh = layoutBaseMesh(s0p, model.triangles, options.mesh_width, options.target_pixels);
   const TextureFrame frame = textureFrameOf(model);
   WarpedTextureSource source(frame, std::move(samples));

@@ -82,10 +82,19 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     report.median_sigma = median(all);
   }
 
+  report.detections = addDetectorBoxRelation(model, samples, options.max_detections);
+  return report;
+}
+
+int addDetectorBoxRelation(Model& model, const std::vector<TextureSample>& samples,
+                           int max_detections) {
+  std::vector<int> own_camera;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0) own_camera.push_back(static_cast<int>(i));
   // Where the landmarks sit in a detection box.
   const FaceDetector detector;
   std::vector<double> dx, dy, width;
-  for (int i : spread(own_camera, options.max_detections)) {
+  for (int i : spread(own_camera, max_detections)) {
     const TextureSample& s = samples[i];
     const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
     if (image.empty()) continue;
@@ -103,10 +112,9 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
       break;
     }
   }
-  report.detections = static_cast<int>(dx.size());
-  if (report.detections >= 3)
+  if (dx.size() >= 3)
     model.detector_box_relation = Eigen::Vector3d(median(dx), median(dy), median(width));
-  return report;
+  return static_cast<int>(dx.size());
 }
 
 }  // namespace aam25d

@@ -35,4 +35,10 @@ struct TrainingFitReport {
 TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
                                            const TrainingFitOptions& options = {});
 
+// The detector half alone (2D models have no ESFA training fits): sets
+// model.detector_box_relation from at most `max_detections` of the view-0 samples; returns the
+// number of detections used.
+int addDetectorBoxRelation(Model& model, const std::vector<TextureSample>& samples,
+                           int max_detections = 60);
+
 }  // namespace aam25d

@@ -28,6 +28,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
   ${PROJECT_SOURCE_DIR}/fitter/fit_model.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
+  ${PROJECT_SOURCE_DIR}/fitter/shape2d.h
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)
 

@@ -114,7 +114,9 @@ const char* const kKnownRecords[] = {
     "base_mesh.size", "base_mesh.transform", "base_mesh.vertices", "base_mesh.pixels",
     "appearance.mean", "appearance.modes", "appearance.variances", "appearance.gain_offset",
     // format 1.2: the robust fitters' per-pixel Talwar thresholds (optional)
-    "appearance.robust_scale", "detector.box_relation"};
+    "appearance.robust_scale", "detector.box_relation",
+    // format 1.3: a 2D AAM's shape model, in place of the pdm.* records
+    "pdm2d.s0", "pdm2d.similarity", "pdm2d.phi", "pdm2d.variances"};
 
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
@@ -130,7 +132,7 @@ void validateAppearance(const Model& model, const std::string& source) {
     throw Error(source, "a model needs both the base mesh and the appearance, or neither");
   if (g.width <= 0 || g.height <= 0 || static_cast<long>(g.width) * g.height > 50'000'000L)
     throw Error(source, "base mesh size is invalid");
-  if (static_cast<int>(g.vertices.size()) != model.pdm.vertexCount())
+  if (static_cast<int>(g.vertices.size()) != model.vertexCount())
     throw Error(source, "base mesh vertices disagree with the shape model's vertex count");
   if (!(g.scale > 0) || !std::isfinite(g.scale) || !g.offset.allFinite())
     throw Error(source, "base mesh transform is invalid");
@@ -152,16 +154,43 @@ void validateAppearance(const Model& model, const std::string& source) {
     throw Error(source, "the robust scale must hold one positive number per base mesh pixel");
 }
 
+void validateShape2d(const Model& model, const std::string& source) {
+  const ShapeModel2D& s = model.pdm2d;
+  const int v = s.vertexCount();
+  if (v < 3 || s.s0.size() != 2 * v)
+    throw Error(source, "the 2D mean shape must hold 2 coordinates for at least 3 vertices");
+  if (model.pdm.s0.size() != 0 || model.pdm.phi.size() != 0)
+    throw Error(source, "a model holds either a 3D or a 2D shape model, not both");
+  if (s.similarity.rows() != 2 * v || s.similarity.cols() != 4 || s.phi.rows() != 2 * v ||
+      s.variances.size() != s.phi.cols())
+    throw Error(source,
+                "the 2D shape model's sizes disagree with its " + std::to_string(v) + " vertices");
+  if (!s.s0.allFinite() || !s.similarity.allFinite() || !s.phi.allFinite() ||
+      !s.variances.allFinite() || (s.variances.array() < 0).any())
+    throw Error(source, "the 2D shape model holds non-finite numbers or negative variances");
+  Eigen::MatrixXd basis(2 * v, 4 + s.phi.cols());
+  basis << s.similarity, s.phi;
+  const double off =
+      (basis.transpose() * basis - Eigen::MatrixXd::Identity(basis.cols(), basis.cols()))
+          .cwiseAbs()
+          .maxCoeff();
+  if (off > 1e-6)
+    throw Error(source,
+                "the 2D shape basis is not orthonormal (deviation " + std::to_string(off) + ")");
+}
+
 }  // namespace
 
 void validateModel(const Model& model, const std::string& source) {
-  const int v = model.pdm.vertexCount();
-  if (v < 3 || model.pdm.s0.size() != 3 * v)
+  const int v = model.vertexCount();
+  if (model.is2d())
+    validateShape2d(model, source);
+  else if (v < 3 || model.pdm.s0.size() != 3 * v)
     throw Error(source, "the mean shape must hold 3 coordinates for at least 3 vertices");
   if (model.landmark_count != v)
     throw Error(source, "landmark count " + std::to_string(model.landmark_count) +
                             " disagrees with the " + std::to_string(v) + " shape vertices");
-  if (model.pdm.phi.rows() != 3 * v)
+  if (!model.is2d() && model.pdm.phi.rows() != 3 * v)
     throw Error(source, "shape modes have " + std::to_string(model.pdm.phi.rows()) +
                             " rows, expected " + std::to_string(3 * v));
   if (model.pdm.variances.size() != model.pdm.phi.cols())
@@ -209,7 +238,7 @@ void saveModel(const Model& model, const std::string& path) {
                {"landmark_count", model.landmark_count},
                {"training_shapes", model.training_shapes},
                {"shape_variance_kept", model.shape_variance_kept},
-               {"units", "mm"}};
+               {"units", model.is2d() ? "px" : "mm"}};
   if (!model.appearance.empty()) {
     meta["appearance_variance_kept"] = model.appearance.variance_kept;
     meta["training_textures"] = model.appearance.training_textures;
@@ -220,9 +249,16 @@ void saveModel(const Model& model, const std::string& path) {
   add("camera.image_size", intRecord({model.camera.width, model.camera.height}, 1, 2));
   add("base_pose.r", doubleRecord(model.base_pose.R, false));
   add("base_pose.t", doubleRecord(model.base_pose.t, true));
-  add("pdm.s0", doubleRecord(model.pdm.s0, true));
-  add("pdm.phi", doubleRecord(model.pdm.phi, false));
-  add("pdm.variances", doubleRecord(model.pdm.variances, true));
+  if (model.is2d()) {
+    add("pdm2d.s0", doubleRecord(model.pdm2d.s0, true));
+    add("pdm2d.similarity", doubleRecord(model.pdm2d.similarity, false));
+    add("pdm2d.phi", doubleRecord(model.pdm2d.phi, false));
+    add("pdm2d.variances", doubleRecord(model.pdm2d.variances, true));
+  } else {
+    add("pdm.s0", doubleRecord(model.pdm.s0, true));
+    add("pdm.phi", doubleRecord(model.pdm.phi, false));
+    add("pdm.variances", doubleRecord(model.pdm.variances, true));
+  }
   std::vector<int32_t> tri;
   for (const Eigen::Vector3i& t : model.triangles) tri.insert(tri.end(), {t[0], t[1], t[2]});
   add("mesh.triangles", intRecord(tri, model.triangles.size(), 3));
@@ -287,9 +323,18 @@ Model loadModel(const std::string& path) {
   model.camera.height = size[1];
   model.base_pose.R = in.matrix("base_pose.r", 3, 3);
   model.base_pose.t = in.vector("base_pose.t", 3);
-  model.pdm.s0 = in.vector("pdm.s0");
-  model.pdm.phi = in.matrix("pdm.phi", model.pdm.s0.size());
-  model.pdm.variances = in.vector("pdm.variances", model.pdm.phi.cols());
+  if (file.records.count("pdm2d.s0")) {  // a 2D AAM (format 1.3)
+    ShapeModel2D& s2 = model.pdm2d;
+    s2.s0 = in.vector("pdm2d.s0");
+    if (s2.s0.size() < 6 || s2.s0.size() % 2) throw Error(path, "record 'pdm2d.s0' is malformed");
+    s2.similarity = in.matrix("pdm2d.similarity", s2.s0.size(), 4);
+    s2.phi = in.matrix("pdm2d.phi", s2.s0.size());
+    s2.variances = in.vector("pdm2d.variances", s2.phi.cols());
+  } else {
+    model.pdm.s0 = in.vector("pdm.s0");
+    model.pdm.phi = in.matrix("pdm.phi", model.pdm.s0.size());
+    model.pdm.variances = in.vector("pdm.variances", model.pdm.phi.cols());
+  }
   const std::vector<int32_t> tri = in.ints("mesh.triangles", 3, &rows);
   for (uint64_t i = 0; i < rows; ++i)
     model.triangles.emplace_back(tri[3 * i], tri[3 * i + 1], tri[3 * i + 2]);
@@ -303,7 +348,7 @@ Model loadModel(const std::string& path) {
     const Eigen::VectorXd transform = in.vector("base_mesh.transform", 3);
     g.scale = transform[0];
     g.offset = transform.tail<2>();
-    const Eigen::MatrixXd vertices = in.matrix("base_mesh.vertices", model.pdm.vertexCount(), 2);
+    const Eigen::MatrixXd vertices = in.matrix("base_mesh.vertices", model.vertexCount(), 2);
     for (Eigen::Index i = 0; i < vertices.rows(); ++i)
       g.vertices.push_back(vertices.row(i).transpose());
     const std::vector<int32_t> pixels = in.ints("base_mesh.pixels", 2, &rows);

@@ -8,7 +8,8 @@ namespace aam25d {
 
 inline constexpr char kModelMagic[] = "AAM25DMF";
 inline constexpr uint16_t kModelFormatMajor = 1;
-inline constexpr uint16_t kModelFormatMinor = 2;  // 1.1: base mesh + appearance; 1.2: robust scale
+// 1.1: base mesh + appearance; 1.2: robust scale, detector box; 1.3: 2D AAM models (pdm2d.*)
+inline constexpr uint16_t kModelFormatMinor = 3;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

@@ -24,6 +24,7 @@ std::vector<Eigen::Vector2d> projectPoints(const Camera& camera, const RigidTran
 namespace aam25d {
 
 double interPupillaryDistance(const Model& model) {
+  if (model.is2d()) return std::nan("");  // a 2D model has no metric shape
   const auto groups = eyeLandmarkGroups(model.landmark_scheme, model.landmark_count);
   if (groups.size() != 2) return std::nan("");
   const Points3 s0 = shapeToPoints(model.pdm.s0);

@@ -5,6 +5,8 @@ add_library(aam25d_fitter
   fit_model.cpp
   initial_estimate.cpp
   fitter.cpp
+  inverse_compositional.cpp
+  shape2d.cpp
   normal_equations.cpp
   pose.cpp
   robust_weights.cpp

@@ -1,6 +1,7 @@
 #include "fitter/fit_model.h"
 
 #include "common/error.h"
+#include "fitter/inverse_compositional.h"
 
 namespace aam25d {
 
@@ -65,6 +66,44 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
     base_orientation_.push_back(e1.x() * e2.y() - e1.y() * e2.x());
   }
   if (a.robust_scale.size() == n) mad_scale_ = a.robust_scale.cast<float>();
+  vertex_triangles_.resize(model_.vertexCount());
+  for (size_t t = 0; t < frame_.triangles.size(); ++t)
+    for (int j = 0; j < 3; ++j)
+      vertex_triangles_[frame_.triangles[t][j]].push_back(static_cast<int>(t));
+}
+
+const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {
+  std::call_once(warp_jacobian_once_, [this] {
+    if (!model_.is2d()) throw Error("the 2D warp Jacobian exists for 2D models only");
+    const ShapeModel2D& pdm = model_.pdm2d;
+    const int v = pdm.vertexCount(), P = 4 + pdm.modeCount(), N = frame_.pixelCount();
+    // Frame pixels moved per unit of r: the frame holds s0 at the base mesh scale.
+    Eigen::MatrixXd S(2 * v, P);
+    S << pdm.similarity, pdm.phi;
+    const Eigen::MatrixXf Sf = (frameScale() * S).cast<float>();
+    warp_jacobian_.dx.setZero(N, P);
+    warp_jacobian_.dy.setZero(N, P);
+    for (int i = 0; i < N; ++i) {
+      const Eigen::Vector3i& t = frame_.triangles[frame_.pixel_triangle[i]];
+      for (int j = 0; j < 3; ++j) {
+        const float w = static_cast<float>(frame_.weights(j, i));
+        warp_jacobian_.dx.row(i) += w * Sf.row(t[j]);
+        warp_jacobian_.dy.row(i) += w * Sf.row(v + t[j]);
+      }
+    }
+  });
+  return warp_jacobian_;
+}
+
+const FitModel::ProjectOut2d& FitModel::projectOut2d() const {
+  std::call_once(project_out_once_, [this] {
+    if (!model_.is2d()) throw Error("project-out terms exist for 2D models only");
+    RowMatrixXf sd = steepestDescent2d(*this, mean_gradient_);
+    sd -= basis_ * (basis_.transpose() * sd).eval();  // the basis is orthonormal
+    project_out_.hessian = (sd.transpose() * sd).cast<double>();
+    project_out_.sd = std::move(sd);
+  });
+  return project_out_;
 }
 
 const Eigen::MatrixXf& FitModel::triangleCoupling() const {

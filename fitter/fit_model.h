@@ -38,8 +38,8 @@ class FitModel {
   const Model& model() const { return model_; }
   const TextureFrame& frame() const { return frame_; }
   int pixelCount() const { return frame_.pixelCount(); }
-  int vertexCount() const { return model_.pdm.vertexCount(); }
-  int shapeCount() const { return model_.pdm.modeCount(); }
+  int vertexCount() const { return model_.vertexCount(); }
+  int shapeCount() const { return model_.shapeModeCount(); }
   int appearanceCount() const { return static_cast<int>(basis_.cols()); }  // m + 2
 
   const Eigen::VectorXf& mean() const { return mean_; }  // A0
@@ -65,6 +65,22 @@ class FitModel {
   // quarter of the size, so the per-iteration contraction reads a quarter of the memory.
   const Eigen::MatrixXf& vertexCoupling() const;
 
+  // 2D models, PO 2D: the steepest-descent images of A0 with the appearance basis projected out
+  // (N x (4 + n)) and their Hessian; constant, computed on first call (thread-safe).
+  struct ProjectOut2d {
+    RowMatrixXf sd;
+    Eigen::MatrixXd hessian;
+  };
+  const ProjectOut2d& projectOut2d() const;
+  // 2D models: dW/dr at r = 0 per pixel, the x and the y components (N x (4 + n) each, frame
+  // pixels per unit of r); constant, computed on first call (thread-safe).
+  struct WarpJacobian2d {
+    RowMatrixXf dx, dy;
+  };
+  const WarpJacobian2d& warpJacobian2d() const;
+  // 2D models: for each vertex, the triangles that use it (the composition averages over them).
+  const std::vector<std::vector<int>>& vertexTriangles() const { return vertex_triangles_; }
+
  private:
   Model model_;
   TextureFrame frame_;
@@ -79,6 +95,11 @@ class FitModel {
   mutable Eigen::MatrixXf coupling_;
   mutable std::once_flag vertex_coupling_once_;
   mutable Eigen::MatrixXf vertex_coupling_;
+  mutable std::once_flag warp_jacobian_once_;
+  mutable WarpJacobian2d warp_jacobian_;
+  mutable std::once_flag project_out_once_;
+  mutable ProjectOut2d project_out_;
+  std::vector<std::vector<int>> vertex_triangles_;
 };
 
 }  // namespace aam25d

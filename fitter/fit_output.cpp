@@ -142,7 +142,8 @@ void drawInfo(cv::Mat& panel, const FitRecord& r) {
 
 Json fitRecordJson(const FitRecord& r) {
   const FitResult& f = r.fit;
-  const bool fitted = f.status != FitStatus::kNoFace && f.shape_camera.cols() > 0;
+  const bool is2d = f.shape_camera.cols() == 0 && !f.landmarks.empty();
+  const bool fitted = f.status != FitStatus::kNoFace && !f.landmarks.empty();
   Json j;
   j["image"] = r.image;
   if (r.frame >= 0) {
@@ -170,8 +171,12 @@ Json fitRecordJson(const FitRecord& r) {
   Json landmarks = Json::array();
   for (const Eigen::Vector2d& p : f.landmarks) landmarks.push_back({p.x(), p.y()});
   j["landmarks"] = landmarks;
-  j["shape_camera_mm"] = fitted ? matrixToJson(f.shape_camera.transpose()) : Json::array();
-  if (fitted) {
+  j["shape_camera_mm"] = fitted && !is2d ? matrixToJson(f.shape_camera.transpose()) : Json::array();
+  if (fitted && is2d) {
+    // A 2D AAM has no 3D pose: its similarity N(x; q) instead (roll = its rotation).
+    j["pose"] = nullptr;
+    j["similarity"] = {{"q", vectorToJson(f.similarity)}, {"roll_deg", f.head_pose.roll}};
+  } else if (fitted) {
     const HeadPose& h = f.head_pose;
     const Eigen::Vector3d& t = h.pdm_to_camera.t;
     j["pose"] = {{"R", matrixToJson(h.pdm_to_camera.R)},
@@ -208,8 +213,7 @@ cv::Mat drawFitOverlay(const cv::Mat& image, const Model& model, const FitRecord
     cv::rectangle(canvas, *record.detection, cv::Scalar(230, 160, 60), std::max(1, H / 400),
                   cv::LINE_AA);
   const int v = static_cast<int>(f.landmarks.size());
-  const bool fitted =
-      f.status != FitStatus::kNoFace && v == model.pdm.vertexCount() && f.shape_camera.cols() == v;
+  const bool fitted = f.status != FitStatus::kNoFace && v == model.vertexCount();
   if (fitted) {
     cv::Mat view = canvas(cv::Rect(0, 0, W, H));
     const int thickness = std::max(1, H / 500);
@@ -223,7 +227,8 @@ cv::Mat drawFitOverlay(const cv::Mat& image, const Model& model, const FitRecord
     for (const Eigen::Vector2d& p : f.landmarks)
       cv::circle(view, fixedPoint(p.x(), p.y()), static_cast<int>(radius * kOne),
                  cv::Scalar(40, 40, 240), -1, cv::LINE_AA, kShift);
-
+  }
+  if (fitted && f.shape_camera.cols() == v) {  // 2.5D: the 3D mesh from three sides
     const Eigen::Vector3d lo = f.shape_camera.rowwise().minCoeff();
     const Eigen::Vector3d hi = f.shape_camera.rowwise().maxCoeff();
     const Eigen::Vector3d centre = 0.5 * (lo + hi), extent = hi - lo;

@@ -10,6 +10,7 @@
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/fit_model.h"
+#include "fitter/inverse_compositional.h"
 #include "fitter/normal_equations.h"
 #include "fitter/parallel.h"
 #include "fitter/pose.h"
@@ -21,7 +22,9 @@ namespace {
 // A final error this many times the first iteration's marks a diverged fit.
 constexpr double kDivergenceGrowth = 1.25;
 
-const char* const kNames[] = {"sfa", "nfa", "esfa", "enfa", "rsfa", "rnfa", "ersfa", "ernfa"};
+const char* const kNames[] = {"sfa",  "nfa",   "esfa",  "enfa", "rsfa",
+                              "rnfa", "ersfa", "ernfa", "po2d", "sic2d"};
+constexpr int kAlgorithmCount = sizeof(kNames) / sizeof(kNames[0]);
 
 // The state one fit iterates on (never stored in the model): shape parameters, the pose offset
 // as a rigid motion of the PDM frame (s0 + s_psi = offset(s0)), appearance parameters.
@@ -137,15 +140,16 @@ StateError stateError(const FitModel& fm, const cv::Mat& grey, FitState* st, con
 Algorithm algorithmFromName(const std::string& name) {
   std::string lower;
   for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (int i = 0; i < 8; ++i)
+  for (int i = 0; i < kAlgorithmCount; ++i)
     if (lower == kNames[i]) return static_cast<Algorithm>(i);
   throw Error("unknown algorithm '" + name + "' (expected sfa, nfa, esfa, enfa, rsfa, rnfa, " +
-              "ersfa or ernfa)");
+              "ersfa, ernfa, or for 2D models po2d, sic2d)");
 }
 std::string algorithmName(Algorithm a) { return kNames[static_cast<int>(a)]; }
+bool is2dAlgorithm(Algorithm a) { return a == Algorithm::kPo2d || a == Algorithm::kSic2d; }
 bool isSimultaneous(Algorithm a) {
-  return a == Algorithm::kSfa || a == Algorithm::kEsfa || a == Algorithm::kRsfa ||
-         a == Algorithm::kErsfa;
+  return a == Algorithm::kSic2d || a == Algorithm::kSfa || a == Algorithm::kEsfa ||
+         a == Algorithm::kRsfa || a == Algorithm::kErsfa;
 }
 bool isEfficient(Algorithm a) {
   return a == Algorithm::kEsfa || a == Algorithm::kEnfa || a == Algorithm::kErsfa ||
@@ -209,12 +213,45 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
     throw Error(
         "the model holds no robust scale estimates (MAD of training fits); rebuild it "
         "with this version of aam25d-build, or use --robust-scale fraction:0.1");
+  const bool model_2d = fit_model_->model().is2d();
+  if (model_2d != is2dAlgorithm(params_.algorithm))
+    throw Error(model_2d ? "this is a 2D AAM: fit it with po2d or sic2d, not " +
+                               algorithmName(params_.algorithm)
+                         : "this is a 2.5D model: " + algorithmName(params_.algorithm) +
+                               " fits 2D AAMs (aam25d-build --2d) only");
+}
+
+FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) const {
+  const FitModel& fm = *fit_model_;
+  if (fm.model().is2d()) return describe2d(fm, image, at);
+  const Model& model = fm.model();
+  if (image.cols != model.camera.width || image.rows != model.camera.height)
+    throw Error("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                " but the model's camera is " + std::to_string(model.camera.width) + "x" +
+                std::to_string(model.camera.height));
+  FitState st;
+  st.p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
+  if (st.p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
+  st.offset = model.base_pose.inverse() * at.pose;
+  FitResult r = describeFit(model, st.p, at.pose);
+  const Evaluation ev = evaluate(fm, toGreyFloat(image), st, 1.0);
+  r.status = FitStatus::kConverged;
+  if (!ev.failure.empty()) {
+    r.status = FitStatus::kDiverged;
+    r.message = ev.failure;
+    return r;
+  }
+  const Eigen::VectorXf e = ev.warped - fm.mean();
+  r.lambda = basisProject(fm.basis(), e, nullptr, 1);
+  r.error = rms(Eigen::VectorXf(e - fm.basis() * r.lambda.cast<float>()), nullptr);
+  return r;
 }
 
 const Model& Fitter::model() const { return fit_model_->model(); }
 
 FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const {
   const FitModel& fm = *fit_model_;
+  if (fm.model().is2d()) return fitInverseCompositional(fm, params_, image, start);
   const Model& model = fm.model();
   const Algorithm alg = params_.algorithm;
   const bool simultaneous = isSimultaneous(alg), efficient = isEfficient(alg),
@@ -249,6 +286,8 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
   double best_cost = std::numeric_limits<double>::infinity();
   for (int it = 0; it < params_.max_iterations; ++it) {
     ev = evaluate(fm, grey, st, params_.max_outside_fraction);
+    if (params_.record_iterates && !ev.vertices.empty())
+      result.iterate_landmarks.push_back(ev.vertices);
     if (!ev.failure.empty()) {
       result.status = FitStatus::kDiverged;
       result.message = ev.failure;
@@ -373,6 +412,9 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
   // last update left the error above the best iterate's, return the best iterate instead.
   StateError final_error;
   if (result.status != FitStatus::kDiverged) {
+    if (params_.record_iterates)
+      result.iterate_landmarks.push_back(
+          projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset)));
     final_error = stateError(fm, grey, &st, params_);
     if (std::isfinite(best_cost) &&
         !(final_error.failure.empty() && final_error.error <= best_cost)) {

@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "common/pdm.h"
 #include "fitter/pose.h"
+#include "fitter/shape2d.h"
 
 namespace aam25d {
 
@@ -54,10 +55,15 @@ std::vector<cv::Rect> FaceDetector::detect(const cv::Mat& image, int min_width) 
 
 InitialEstimate initialEstimateFromLandmarks(const Model& model,
                                              const std::vector<Eigen::Vector2d>& landmarks) {
-  const int v = model.pdm.vertexCount();
+  const int v = model.vertexCount();
   if (static_cast<int>(landmarks.size()) != v)
     throw Error("initial estimate: " + std::to_string(landmarks.size()) +
                 " landmarks for a model of " + std::to_string(v));
+  if (model.is2d()) {
+    for (const Eigen::Vector2d& x : landmarks)
+      if (!x.allFinite()) throw Error("initial estimate: a landmark is not finite");
+    return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, landmarks, false).q);
+  }
   const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
@@ -105,8 +111,10 @@ InitialEstimate initialEstimateFromLandmarks(const Model& model,
 
 InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box) {
   const BoxRelation rel = boxRelationOf(model);
-  const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
-  std::vector<Eigen::Vector2d> s0p = projectPoints(model.camera, model.base_pose, s0);
+  std::vector<Eigen::Vector2d> s0p =
+      model.is2d() ? shapeInstance2d(model.pdm2d, {}, Eigen::Vector4d::Zero())
+                   : projectPoints(model.camera, model.base_pose,
+                                   shapeInstance(model.pdm, Eigen::VectorXd()));
   Eigen::Vector2d lo = s0p[0], hi = s0p[0];
   for (const auto& p : s0p) {
     lo = lo.cwiseMin(p);

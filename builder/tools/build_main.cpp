@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "builder/aam2d_builder.h"
 #include "builder/appearance_builder.h"
 #include "builder/model_plausibility.h"
 #include "builder/monocular_textures.h"
@@ -30,6 +31,7 @@ using namespace aam25d;
 const char* const kUsage = R"(usage:
   aam25d-build --stereo DIR DIR [DIR...] [--stereo ...] --calib RIG.yml -o MODEL [options]
   aam25d-build --multiview DIR [--views 1,3,4,5] [--focal PX] [--ipd MM] -o MODEL [options]
+  aam25d-build --2d DIR [--2d DIR...] -o MODEL [options]
 sources of 3D shapes:
   --stereo DIRS      one folder per rig camera (calibration order), images with landmark files
                      (.pts/.json/.dat/.asf, same stem) beside them; repeat per capture session
@@ -40,6 +42,9 @@ sources of 3D shapes:
   --views LIST       the view numbers that show the neutral face (default 1,3,4,5)
   --focal PX         the known focal length (default: estimated)
   --ipd MM           metric scale prior: mean inter-pupillary distance (default 63)
+  --2d DIR           a standard 2D AAM (Matthews and Baker 2004, the paper's PO/SIC 2D baseline)
+                     from the annotated images in DIR (repeatable); fit it with
+                     aam25d-fit --algorithm po2d|sic2d
 options:
   -o FILE            model file to write (written to a temporary file, then renamed)
   --monocular DIR    more annotated images taken with the model's camera: the 3D PDM is fitted
@@ -66,6 +71,7 @@ struct Options {
   std::string calib_path, multiview_dir, out_path, report_path, fits_path;
   std::vector<int> views = {1, 3, 4, 5};
   std::vector<std::string> monocular_dirs;
+  std::vector<std::string> dirs_2d;
   MultiviewOptions multiview;
   ShapePcaOptions pca;
   StereoShapeOptions stereo;
@@ -108,6 +114,8 @@ Options parse(int argc, char** argv) {
       o.multiview.focal_px = args.number(a);
     else if (a == "--ipd")
       o.multiview.inter_pupillary_mm = args.number(a);
+    else if (a == "--2d")
+      o.dirs_2d.push_back(args.value(a));
     else if (a == "--monocular")
       o.monocular_dirs.push_back(args.value(a));
     else if (a == "--fits")
@@ -140,8 +148,11 @@ Options parse(int argc, char** argv) {
     } else
       throw UsageError("unknown argument '" + a + "'");
   }
-  if (o.sessions.empty() == o.multiview_dir.empty())
-    throw UsageError("give --stereo sessions or one --multiview folder");
+  const int sources = !o.sessions.empty() + !o.multiview_dir.empty() + !o.dirs_2d.empty();
+  if (sources != 1)
+    throw UsageError("give --stereo sessions, one --multiview folder or --2d folders");
+  if (!o.dirs_2d.empty() && (o.shape_only || !o.monocular_dirs.empty() || !o.fits_path.empty()))
+    throw UsageError("--2d takes no --shape-only, --monocular or --fits");
   if (!o.sessions.empty() && o.calib_path.empty()) throw UsageError("--stereo needs --calib");
   if (o.out_path.empty()) throw UsageError("-o is required");
   if (!(o.pca.variance_fraction > 0 && o.pca.variance_fraction <= 1))
@@ -278,8 +289,44 @@ nlohmann::json fitsJson(const std::vector<MonocularFit>& fits) {
   return out;
 }
 
+int run2d(const Options& o) {
+  Aam2dOptions options{o.pca, o.appearance};
+  Aam2dReport rep;
+  const Model model = build2dModel(o.dirs_2d, options, &rep);
+  for (const std::string& w : rep.warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
+  std::printf(
+      "2D shape model: %d images, %d landmarks (%s), %d modes keep %.1f %% of the "
+      "non-similarity variance; mean shape %.1f px wide\n",
+      rep.images, model.landmark_count, model.landmark_scheme.c_str(), model.pdm2d.modeCount(),
+      100 * model.shape_variance_kept,
+      model.pdm2d.s0.head(model.landmark_count).maxCoeff() -
+          model.pdm2d.s0.head(model.landmark_count).minCoeff());
+  std::printf(
+      "appearance: %d textures, %d modes keep %.1f %% of the variance; %zu pixels in a %dx%d "
+      "frame\n",
+      rep.texture.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
+      model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+  std::printf("detector box: %d detections on the training images%s\n", rep.detections,
+              model.detector_box_relation.size() == 3 ? "" : ", default relation kept");
+  saveModel(model, o.out_path);
+  std::printf("wrote %s\n", o.out_path.c_str());
+  if (!o.report_path.empty()) {
+    const nlohmann::json report = {{"kind", "2d"},
+                                   {"images", rep.images},
+                                   {"shape_modes", model.pdm2d.modeCount()},
+                                   {"shape_variance_kept", model.shape_variance_kept},
+                                   {"appearance_modes", model.appearance.modeCount()},
+                                   {"appearance_variance_kept", model.appearance.variance_kept},
+                                   {"pixels", model.base_mesh.pixels.size()},
+                                   {"warnings", rep.warnings}};
+    writeFileAtomically(o.report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   const Options o = parse(argc, argv);
+  if (!o.dirs_2d.empty()) return run2d(o);
   ShapeSource src = o.sessions.empty() ? fromMultiview(o) : fromStereo(o);
   Model& model = src.build.model;
 

@@ -7,6 +7,7 @@
 #include "builder/model_pictures.h"
 #include "common/cli.h"
 #include "common/eigen_json.h"
+#include "common/error.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
 
@@ -21,13 +22,39 @@ const char* const kUsage =
     "  --pictures DIR  write shape_modes.png (figure 2 of the paper), mean_appearance.png,\n"
     "                  appearance_mode_K.png and the mean 3D mesh as mean_shape.obj / .ply\n";
 
+// A 2D AAM: its 2D shape model in pixels instead of the metric PDM, camera and base pose.
+Json summaryJson2d(const Model& m) {
+  const int v = m.landmark_count;
+  Json mean = Json::array();
+  for (int k = 0; k < v; ++k) mean.push_back({m.pdm2d.s0[k], m.pdm2d.s0[v + k]});
+  return {{"format_version", m.format_version},
+          {"kind", "2d"},
+          {"tool_version", m.tool_version},
+          {"created", m.created},
+          {"landmark_scheme", m.landmark_scheme},
+          {"landmarks", m.landmark_count},
+          {"training_shapes", m.training_shapes},
+          {"shape_modes", m.pdm2d.modeCount()},
+          {"shape_variance_kept", m.shape_variance_kept},
+          {"shape_mode_variances_px2", vectorToJson(m.pdm2d.variances)},
+          {"mean_shape_px", mean},
+          {"training_image_size", {m.camera.width, m.camera.height}},
+          {"triangles", m.triangles.size()},
+          {"appearance_modes", m.appearance.modeCount()},
+          {"pixels", m.base_mesh.pixels.size()},
+          {"appearance_variance_kept", m.appearance.variance_kept},
+          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}}};
+}
+
 Json summaryJson(const Model& m) {
+  if (m.is2d()) return summaryJson2d(m);
   // One [x, y, z] row per landmark.
   const Json mean = matrixToJson(shapeToPoints(m.pdm.s0).transpose());
   const Json D = vectorToJson(m.camera.D);
   const Json variances = vectorToJson(m.pdm.variances);
   const double ipd = interPupillaryDistance(m);
   return {{"format_version", m.format_version},
+          {"kind", "2.5d"},
           {"tool_version", m.tool_version},
           {"created", m.created},
           {"landmark_scheme", m.landmark_scheme},
@@ -59,18 +86,25 @@ void printSummary(const std::string& path, const Model& m) {
               m.tool_version.c_str(), m.created.c_str());
   std::printf("  landmarks: %d (%s), training shapes: %d\n", m.landmark_count,
               m.landmark_scheme.c_str(), m.training_shapes);
-  std::printf("  shape modes: %d, keeping %.1f %% of the variance; std dev (mm):",
-              m.pdm.modeCount(), 100 * m.shape_variance_kept);
-  for (Eigen::Index i = 0; i < m.pdm.variances.size() && i < 8; ++i)
-    std::printf(" %.2f", std::sqrt(m.pdm.variances[i]));
-  std::printf("%s\n", m.pdm.variances.size() > 8 ? " ..." : "");
+  const Eigen::VectorXd& variances = m.is2d() ? m.pdm2d.variances : m.pdm.variances;
+  std::printf("  %s shape modes: %d, keeping %.1f %% of the variance; std dev (%s):",
+              m.is2d() ? "2D AAM:" : "metric 3D PDM:", m.shapeModeCount(),
+              100 * m.shape_variance_kept, m.is2d() ? "px" : "mm");
+  for (Eigen::Index i = 0; i < variances.size() && i < 8; ++i)
+    std::printf(" %.2f", std::sqrt(variances[i]));
+  std::printf("%s\n", variances.size() > 8 ? " ..." : "");
   const double ipd = interPupillaryDistance(m);
   if (std::isfinite(ipd)) std::printf("  mean shape inter-pupillary distance: %.1f mm\n", ipd);
-  std::printf("  camera: %dx%d, fx %.1f fy %.1f cx %.1f cy %.1f, %ld distortion coefficients\n",
-              m.camera.width, m.camera.height, m.camera.K(0, 0), m.camera.K(1, 1), m.camera.K(0, 2),
-              m.camera.K(1, 2), static_cast<long>(m.camera.D.size()));
-  std::printf("  base pose: t0 = (%.1f, %.1f, %.1f) mm\n", m.base_pose.t.x(), m.base_pose.t.y(),
-              m.base_pose.t.z());
+  if (m.is2d()) {
+    std::printf("  trained on %dx%d images (a 2D model fits images of any size)\n", m.camera.width,
+                m.camera.height);
+  } else {
+    std::printf("  camera: %dx%d, fx %.1f fy %.1f cx %.1f cy %.1f, %ld distortion coefficients\n",
+                m.camera.width, m.camera.height, m.camera.K(0, 0), m.camera.K(1, 1),
+                m.camera.K(0, 2), m.camera.K(1, 2), static_cast<long>(m.camera.D.size()));
+    std::printf("  base pose: t0 = (%.1f, %.1f, %.1f) mm\n", m.base_pose.t.x(), m.base_pose.t.y(),
+                m.base_pose.t.z());
+  }
   std::printf("  base mesh: %zu triangles\n", m.triangles.size());
   if (m.appearance.empty())
     std::printf("  appearance: none (shape-only model)\n");
@@ -111,6 +145,8 @@ int run(int argc, char** argv) {
     std::cout << summaryJson(model).dump(2) << "\n";
   else
     printSummary(path, model);
+  if (!pictures.empty() && model.is2d())
+    throw Error(path, "--pictures draws the 3D PDM; this is a 2D AAM");
   if (!pictures.empty())
     for (const std::string& f : writeModelPictures(model, pictures))
       std::cerr << "wrote " << f << "\n";

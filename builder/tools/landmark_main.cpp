@@ -1,5 +1,6 @@
-// aam25d-landmark: writes dlib 68-point landmarks (.pts) for every image of one or more folders,
-// the bootstrap annotation the builder needs for camera images that come without landmarks.
+// aam25d-landmark: writes landmarks (.pts) for every image of one or more folders, the bootstrap
+// annotation the builder needs for camera images that come without landmarks: dlib's 68 points,
+// or a fitted model (a 2D AAM, as the paper annotated its stereo pairs).
 //
 // Exit status: 0 when at least one image has landmarks (written now or kept), 1 on bad input
 // (missing folder, no images, unreadable predictor, clashing outputs) or when no face was found
@@ -15,6 +16,7 @@
 
 #include "builder/landmark_source.h"
 #include "common/error.h"
+#include "common/model_file.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 
@@ -23,13 +25,18 @@ namespace fs = std::filesystem;
 namespace {
 
 void printUsage(std::ostream& out) {
-  out << "usage: aam25d-landmark DIR... [-o OUTDIR] [--predictor PATH] [--overwrite]\n"
+  out << "usage: aam25d-landmark DIR... [-o OUTDIR] [--predictor PATH | --model MODEL] "
+         "[--overwrite]\n"
          "  Finds the largest face in every image of each DIR with dlib and writes its 68\n"
          "  iBUG landmarks as <stem>.pts beside the image, or in OUTDIR/<folder name>/.\n"
          "  -o OUTDIR          write under OUTDIR/<folder name>/ instead of beside the images\n"
          "  --predictor PATH   dlib shape predictor (default "
       << aam25d::kDefaultDlibPredictorPath
       << ")\n"
+         "  --model MODEL      fit this model instead of dlib (Viola-Jones start): a 2D AAM\n"
+         "                     (aam25d-build --2d; SIC) or a 2.5D model (ESFA); its scheme\n"
+         "  --algorithm NAME   the fitting algorithm with --model (sic2d, po2d, esfa, ...)\n"
+         "  --max-iterations N iterations per fit with --model (default 60)\n"
          "  --overwrite        replace existing .pts files (default: keep them)\n"
          "Exit: 0 if any image has landmarks, 1 on bad input or no face at all, 2 on usage.\n";
 }
@@ -38,6 +45,9 @@ struct Options {
   std::vector<std::string> dirs;
   std::string out_dir;
   std::string predictor = aam25d::kDefaultDlibPredictorPath;
+  std::string model, algorithm;
+  int max_iterations = 60;
+  bool predictor_given = false;
   bool overwrite = false;
 };
 
@@ -60,6 +70,22 @@ bool parseArgs(int argc, char** argv, Options* opt, bool* help) {
       if (!value(&opt->out_dir)) return false;
     } else if (a == "--predictor") {
       if (!value(&opt->predictor)) return false;
+      opt->predictor_given = true;
+    } else if (a == "--model") {
+      if (!value(&opt->model)) return false;
+    } else if (a == "--algorithm") {
+      if (!value(&opt->algorithm)) return false;
+    } else if (a == "--max-iterations") {
+      std::string n;
+      if (!value(&n)) return false;
+      try {
+        size_t used = 0;
+        opt->max_iterations = std::stoi(n, &used);
+        if (used != n.size() || opt->max_iterations < 1) throw std::invalid_argument(n);
+      } catch (const std::exception&) {
+        std::cerr << "aam25d-landmark: --max-iterations needs a positive integer\n";
+        return false;
+      }
     } else if (a == "--overwrite") {
       opt->overwrite = true;
     } else if (a.size() > 1 && a[0] == '-') {
@@ -71,6 +97,14 @@ bool parseArgs(int argc, char** argv, Options* opt, bool* help) {
   }
   if (opt->dirs.empty()) {
     std::cerr << "aam25d-landmark: no image folder given\n";
+    return false;
+  }
+  if (!opt->model.empty() && opt->predictor_given) {
+    std::cerr << "aam25d-landmark: give --predictor or --model, not both\n";
+    return false;
+  }
+  if (opt->model.empty() && !opt->algorithm.empty()) {
+    std::cerr << "aam25d-landmark: --algorithm needs --model\n";
     return false;
   }
   return true;
@@ -124,8 +158,20 @@ int run(const Options& opt) {
     folders.push_back(report);
   }
 
-  std::cerr << "loading " << opt.predictor << "\n";
-  aam25d::DlibLandmarkSource source(opt.predictor);
+  std::unique_ptr<aam25d::LandmarkSource> source_owner;
+  if (opt.model.empty()) {
+    std::cerr << "loading " << opt.predictor << "\n";
+    source_owner = std::make_unique<aam25d::DlibLandmarkSource>(opt.predictor);
+  } else {
+    std::cerr << "loading " << opt.model << "\n";
+    try {
+      source_owner = std::make_unique<aam25d::AamLandmarkSource>(aam25d::loadModel(opt.model),
+                                                                 opt.algorithm, opt.max_iterations);
+    } catch (const aam25d::Error& e) {
+      throw aam25d::Error(opt.model, e.what());
+    }
+  }
+  aam25d::LandmarkSource& source = *source_owner;
 
   std::error_code ec;
   double detect_seconds = 0;

@@ -49,7 +49,8 @@ inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pg
 options:
   --model FILE          the model file (aam25d-build)
   -o DIR                output folder (created; outputs are written atomically)
-  --algorithm NAME      esfa (default), sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa
+  --algorithm NAME      esfa (default), sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa; for a 2D AAM
+                        (aam25d-build --2d): sic2d (its default) or po2d
   --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,
                         the largest F of the errors are outliers) or mad (per-pixel scales the
                         model stores)
@@ -88,6 +89,7 @@ struct Options {
   std::vector<std::string> inputs;
   Params params;
   bool robust_scale_given = false;
+  bool algorithm_given = false;
   InitKind init = InitKind::kDetector;
   bool overlay = false;
 };
@@ -126,11 +128,12 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       o.out_dir = args.value(a);
     } else if (a == "--algorithm") {
       const std::string name = args.value(a);
+      o.algorithm_given = true;
       try {
         o.params.algorithm = algorithmFromName(name);
       } catch (const Error&) {
         throw UsageError("unknown algorithm '" + name +
-                         "' (esfa, sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa)");
+                         "' (esfa, sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa, po2d, sic2d)");
       }
     } else if (a == "--robust-scale") {
       o.params.robust_scale = parseRobustScale(args.value(a), &o.params.outlier_fraction);
@@ -301,6 +304,10 @@ class FitterCache {
   // or is refused (another aspect ratio). Its one-time precomputation is done here, so that the
   // first fit's time is the fit's.
   const Fitter& get(int width, int height, const std::string& input, bool* rescaled = nullptr) {
+    if (model_.is2d()) {  // a 2D AAM has no camera: one fitter for every image size
+      width = model_.camera.width;
+      height = model_.camera.height;
+    }
     if (rescaled) *rescaled = width != model_.camera.width || height != model_.camera.height;
     Entry& e = entry(width, height, input);
     if (!e.warm && isEfficient(params_.algorithm) && isSimultaneous(params_.algorithm))
@@ -648,6 +655,9 @@ int run(int argc, char** argv) {
   if (!parsed) return 0;
   Context ctx;
   ctx.options = *parsed;
+  const Model model = loadModel(ctx.options.model_path);
+  if (model.is2d() && !ctx.options.algorithm_given)
+    ctx.options.params.algorithm = Algorithm::kSic2d;
   const Options& o = ctx.options;
   if (o.robust_scale_given && !isRobust(o.params.algorithm))
     std::fprintf(stderr,
@@ -655,13 +665,12 @@ int run(int argc, char** argv) {
                  "(ersfa, rsfa, ernfa, rnfa), not %s\n",
                  algorithmName(o.params.algorithm).c_str());
 
-  const Model model = loadModel(o.model_path);
   ctx.model = &model;
   ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path);
 
   std::vector<Input> inputs = expandInputs(o.inputs);
   checkOutputNames(inputs, o.out_dir);
-  if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.pdm.vertexCount());
+  if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
   if (o.init == InitKind::kDetector || !videos.empty())

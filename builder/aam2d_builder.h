@@ -1,0 +1,31 @@
+#pragma once
+// `aam25d-build --2d`: a standard 2D AAM (Matthews and Baker 2004) from annotated images, the
+// baseline of the paper's evaluation, written in the same model file format (pdm2d records).
+#include <string>
+#include <vector>
+
+#include "builder/appearance_builder.h"
+#include "builder/shape_pca.h"
+#include "common/model.h"
+
+namespace aam25d {
+
+struct Aam2dOptions {
+  ShapePcaOptions pca;
+  AppearanceOptions appearance;
+};
+
+struct Aam2dReport {
+  int images = 0;
+  std::vector<std::string> warnings;  // images skipped (no landmark file)
+  AppearanceReport texture;
+  int detections = 0;  // training images where the face detector found the face
+};
+
+// Every image in `dirs` with a landmark file beside it (same stem); images may differ in size
+// (the model records the first one's). Throws Error naming the file for unreadable images or
+// landmark files, or landmark counts that differ from the first image's.
+Model build2dModel(const std::vector<std::string>& dirs, const Aam2dOptions& options,
+                   Aam2dReport* report);
+
+}  // namespace aam25d

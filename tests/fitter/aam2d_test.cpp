@@ -1,0 +1,241 @@
+// The 2D AAM baselines (PO 2D, SIC 2D): shape geometry, the warp Jacobian against finite
+// differences, the inverse composition, and fits of renders with known parameters.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "common/error.h"
+#include "common/model_file.h"
+#include "common/texture_frame.h"
+#include "common/warp.h"
+#include "datasets/model_render.h"
+#include "datasets/synthetic_render.h"
+#include "fit_fixture.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/inverse_compositional.h"
+#include "fitter/shape2d.h"
+#include "test_data.h"
+
+namespace aam25d::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A 2D AAM of the fixture's camera-1 training images, built once by aam25d-build --2d.
+const Model& model2d() {
+  static const Model model = [] {
+    const std::string dir = fs::path(fitFixtureModelPath()).parent_path().string();
+    const std::string path = dir + "/face2d.aam25d";
+    if (!fs::exists(path)) {
+      std::string out;
+      if (runCommand("'" + toolPath("aam25d-build") + "' --2d '" + dir + "/cap/faces/cam1' -o '" +
+                         path + "'",
+                     &out) != 0)
+        throw Error("building the 2D fixture model failed:\n" + out);
+    }
+    return loadModel(path);
+  }();
+  return model;
+}
+
+// The 2D instance (q, p, lambda) rendered over `background`: each triangle of the appearance
+// texture mapped by its own affine piece (the forward form of the piecewise affine warp).
+cv::Mat render2d(const Model& model, const Eigen::Vector4d& q, const Eigen::VectorXd& p,
+                 const Eigen::VectorXd& lambda, const cv::Mat& background) {
+  const cv::Mat texture = modelTexture(model, lambda);
+  const std::vector<Eigen::Vector2d> image_vertices = shapeInstance2d(model.pdm2d, p, q);
+  const std::vector<Eigen::Vector2d>& frame_vertices = model.base_mesh.vertices;
+  cv::Mat out = background.clone();
+  for (const Eigen::Vector3i& t : model.triangles) {
+    cv::Point2f src[3], dst[3];
+    cv::Point poly[3];
+    for (int j = 0; j < 3; ++j) {
+      src[j] = cv::Point2f(frame_vertices[t[j]].x(), frame_vertices[t[j]].y());
+      dst[j] = cv::Point2f(image_vertices[t[j]].x(), image_vertices[t[j]].y());
+      poly[j] = cv::Point(static_cast<int>(std::lround(dst[j].x * 16)),
+                          static_cast<int>(std::lround(dst[j].y * 16)));
+    }
+    cv::Mat warped;
+    cv::warpAffine(texture, warped, cv::getAffineTransform(src, dst), out.size(), cv::INTER_LINEAR,
+                   cv::BORDER_REPLICATE);
+    cv::Mat mask(out.size(), CV_8U, cv::Scalar(0));
+    cv::fillConvexPoly(mask, poly, 3, cv::Scalar(255), cv::LINE_8, 4);
+    warped.copyTo(out, mask);
+  }
+  return out;
+}
+
+// A similarity that puts the mean shape at the image centre, `scale` times its size, turned.
+Eigen::Vector4d centredSimilarity(const Model& model, double scale, double angle_deg,
+                                  Eigen::Vector2d shift = Eigen::Vector2d::Zero()) {
+  Similarity2d N;
+  const double a = angle_deg * M_PI / 180;
+  N.A << scale * std::cos(a), -scale * std::sin(a), scale * std::sin(a), scale * std::cos(a);
+  N.t = Eigen::Vector2d(0.5 * model.camera.width, 0.5 * model.camera.height) + shift;
+  return similarityParameters(model.pdm2d, N);
+}
+
+TEST(Aam2dShape, ParametersOfAnInstanceAreRecoveredExactly) {
+  const Model& m = model2d();
+  ASSERT_TRUE(m.is2d());
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  for (int trial = 0; trial < 10; ++trial) {
+    Eigen::VectorXd p(m.pdm2d.modeCount());
+    for (int i = 0; i < p.size(); ++i) p[i] = std::sqrt(m.pdm2d.variances[i]) * g(rng);
+    const Eigen::Vector4d q = centredSimilarity(m, 0.8 + 0.1 * trial, 20 * g(rng));
+    const Shape2dParameters r = shapeParameters2d(m.pdm2d, shapeInstance2d(m.pdm2d, p, q));
+    EXPECT_LT((r.q - q).norm(), 1e-8 * q.norm());
+    EXPECT_LT((r.p - p).norm(), 1e-8 * (1 + p.norm()));
+  }
+}
+
+TEST(Aam2dShape, ModelFileRoundTripAndOrthonormalBasisCheck) {
+  Model m = model2d();
+  const std::string dir = makeScratchDir("aam2d");
+  saveModel(m, dir + "/m.aam25d");
+  const Model back = loadModel(dir + "/m.aam25d");
+  ASSERT_TRUE(back.is2d());
+  EXPECT_EQ(back.format_version, "1.3");
+  EXPECT_EQ((back.pdm2d.phi - m.pdm2d.phi).norm(), 0.0);
+  EXPECT_EQ((back.pdm2d.similarity - m.pdm2d.similarity).norm(), 0.0);
+  EXPECT_EQ(back.pdm.s0.size(), 0);
+  m.pdm2d.phi.col(0) *= 1.01;  // no longer orthonormal
+  try {
+    saveModel(m, dir + "/bad.aam25d");
+    FAIL() << "a non-orthonormal 2D basis was written";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("orthonormal"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir + "/bad.aam25d"));
+}
+
+// SD_j(x) = grad A0(x) . dW/dr_j against d/dr_j A0(W(x; r)) by central differences, where
+// W(x; r) is the piecewise affine warp of the frame onto the base mesh moved by S r.
+TEST(Aam2dWarp, SteepestDescentImagesMatchFiniteDifferences) {
+  const Model& m = model2d();
+  const FitModel fm(m);
+  const TextureFrame& frame = fm.frame();
+  // Bilinear lookups of A0 at the pixels' moved positions need A0 beyond the mesh: grow it.
+  cv::Mat grey;
+  cv::cvtColor(modelTexture(m, Eigen::VectorXd()), grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey, CV_32F);
+  const RowMatrixXf sd = steepestDescent2d(fm, fm.meanGradient());
+  const int v = m.pdm2d.vertexCount(), P = 4 + m.pdm2d.modeCount();
+  Eigen::MatrixXd S(2 * v, P);
+  S << m.pdm2d.similarity, m.pdm2d.phi;
+  // Interior pixels only: the frame gradient is one-sided at the mesh border.
+  std::vector<int> interior;
+  for (int i = 0; i < frame.pixelCount(); ++i) {
+    const int x = frame.pixels[i].x(), y = frame.pixels[i].y();
+    if (frame.indexAt(x - 2, y) >= 0 && frame.indexAt(x + 2, y) >= 0 &&
+        frame.indexAt(x, y - 2) >= 0 && frame.indexAt(x, y + 2) >= 0)
+      interior.push_back(i);
+  }
+  ASSERT_GT(interior.size(), frame.pixelCount() / 2u);
+  for (int j = 0; j < P; ++j) {
+    // A step that moves the mesh by at most a tenth of a frame pixel.
+    const double move = fm.frameScale() * S.col(j).cwiseAbs().maxCoeff();
+    const double h = 0.1 / move;
+    auto sampled = [&](double step) {
+      std::vector<Eigen::Vector2d> verts(v);
+      for (int k = 0; k < v; ++k)
+        verts[k] =
+            frame.vertices[k] + fm.frameScale() * step * Eigen::Vector2d(S(k, j), S(v + k, j));
+      return sampleBilinear(grey, warpPositions(frame, verts));
+    };
+    const Eigen::VectorXf fd = (sampled(h) - sampled(-h)) / static_cast<float>(2 * h);
+    double num = 0, den = 0;
+    for (int i : interior) {
+      num += std::pow(double(fd[i]) - sd(i, j), 2);
+      den += std::pow(double(fd[i]), 2);
+    }
+    EXPECT_LT(std::sqrt(num / den), 0.08) << "parameter " << j;
+  }
+}
+
+TEST(Aam2dCompose, ZeroIncrementKeepsTheShapeAndASimilarityIncrementComposesExactly) {
+  const Model& m = model2d();
+  const FitModel fm(m);
+  const Eigen::Vector4d q = centredSimilarity(m, 1.1, 12);
+  const std::vector<Eigen::Vector2d> current = shapeInstance2d(m.pdm2d, {}, q);
+  const int P = 4 + m.pdm2d.modeCount();
+  const std::vector<Eigen::Vector2d> same =
+      composeInverseIncrement(fm, current, Eigen::VectorXd::Zero(P));
+  for (size_t k = 0; k < current.size(); ++k) EXPECT_LT((same[k] - current[k]).norm(), 1e-9);
+  // With p = 0 the current warp is one similarity N, so the composition is N(s0 - S_sim dq).
+  Eigen::VectorXd dr = Eigen::VectorXd::Zero(P);
+  dr.head<4>() << 3.0, -2.0, 1.5, 4.0;
+  const std::vector<Eigen::Vector2d> composed = composeInverseIncrement(fm, current, dr);
+  const Similarity2d N = similarityOf(m.pdm2d, q);
+  const Eigen::VectorXd moved = m.pdm2d.s0 - m.pdm2d.similarity * dr.head<4>();
+  const int v = m.pdm2d.vertexCount();
+  for (int k = 0; k < v; ++k)
+    EXPECT_LT((composed[k] - N.apply(Eigen::Vector2d(moved[k], moved[v + k]))).norm(), 1e-9);
+}
+
+TEST(Aam2dFit, AlgorithmAndModelKindMustAgree) {
+  Params po;
+  po.algorithm = Algorithm::kPo2d;
+  EXPECT_THROW(Fitter(fitFixtureModel(), po), Error);
+  Params esfa;
+  EXPECT_THROW(Fitter(model2d(), esfa), Error);
+  EXPECT_EQ(algorithmFromName("SIC2D"), Algorithm::kSic2d);
+  EXPECT_TRUE(is2dAlgorithm(Algorithm::kPo2d));
+  EXPECT_TRUE(isSimultaneous(Algorithm::kSic2d));
+}
+
+// Renders of known 2D instances; starts perturbed by eq. 48 (k = 1 on p) plus a small
+// similarity error (2 px shift, 3 % scale, 3 degrees); converged within 1 px of the truth.
+TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
+  const Model& m = model2d();
+  const auto fm = std::make_shared<const FitModel>(m);
+  Params po_params, sic_params;
+  po_params.algorithm = Algorithm::kPo2d;
+  sic_params.algorithm = Algorithm::kSic2d;
+  po_params.max_iterations = sic_params.max_iterations = 60;
+  const Fitter po(fm, po_params), sic(fm, sic_params);
+  const cv::Mat background =
+      makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 11);
+  std::mt19937 rng(21);
+  std::normal_distribution<double> g(0, 1);
+  const int trials = 20;
+  int po_ok = 0, sic_ok = 0;
+  double sic_start = 0;
+  for (int t = 0; t < trials; ++t) {
+    Eigen::VectorXd p(m.pdm2d.modeCount()),
+        lambda = Eigen::VectorXd::Zero(m.appearance.modeCount() + 2);
+    for (int i = 0; i < p.size(); ++i) p[i] = 0.5 * std::sqrt(m.pdm2d.variances[i]) * g(rng);
+    for (int i = 0; i < m.appearance.modeCount(); ++i)
+      lambda[i] = 0.5 * std::sqrt(m.appearance.variances[i]) * g(rng);
+    const Eigen::Vector4d q = centredSimilarity(m, 1.0, 5 * g(rng));
+    const cv::Mat image = render2d(m, q, p, lambda, background);
+    const std::vector<Eigen::Vector2d> truth = shapeInstance2d(m.pdm2d, p, q);
+
+    InitialEstimate start;
+    start.p = p;
+    for (int i = 0; i < p.size(); ++i) start.p[i] += std::sqrt(m.pdm2d.variances[i]) * g(rng);
+    const Similarity2d Nt = similarityOf(m.pdm2d, q);
+    const double ds = 1 + 0.03 * g(rng), da = 3 * g(rng) * M_PI / 180;
+    Eigen::Matrix2d E;
+    E << ds * std::cos(da), -ds * std::sin(da), ds * std::sin(da), ds * std::cos(da);
+    Similarity2d Ns;
+    Ns.A = E * Nt.A;
+    Ns.t = Nt.t + Eigen::Vector2d(2 * g(rng), 2 * g(rng));
+    start.similarity = similarityParameters(m.pdm2d, Ns);
+    sic_start += pointRms(shapeInstance2d(m.pdm2d, start.p, start.similarity), truth);
+    const FitResult a = po.fit(image, start), b = sic.fit(image, start);
+    po_ok += pointRms(a.landmarks, truth) <= 1.0;
+    sic_ok += pointRms(b.landmarks, truth) <= 1.0;
+  }
+  std::printf("2D renders, %d trials (mean start RMS %.2f px): PO %d, SIC %d converged\n", trials,
+              sic_start / trials, po_ok, sic_ok);
+  EXPECT_GE(sic_ok, trials * 85 / 100);
+  EXPECT_GE(po_ok, trials * 70 / 100);
+}
+
+}  // namespace
+}  // namespace aam25d::test
