@@ -1,4 +1,5 @@
-// Benchmark of the eight fitting algorithms (paper section 6.6, Table 2): milliseconds per
+// Benchmark of the eight fitting algorithms and the 2D AAM baselines PO 2D and SIC 2D (paper
+// section 6.6, Table 2): milliseconds per
 // iteration on synthetic models of the paper's size (n = 12 shape modes, m = 79 eigenfaces, a base
 // mesh of about 69K pixels) and of a 20K-pixel mesh, single-threaded and on all cores; the one-time
 // precomputation (Fitter construction, ESFA coupling); and each algorithm's ratio to SFA measured
@@ -7,7 +8,7 @@
 //   aam25d-bench-fit              69K and 20K pixels, 7 repetitions of 10 iterations
 //   aam25d-bench-fit --quick      20K only, 3 repetitions (CI smoke)
 //   aam25d-bench-fit [--sizes 69000,20000] [--reps R] [--iterations I] [--threads 1,0]
-//                    [--bound-ms B]
+//                    [--bound-ms B] [--csv FILE]
 // Every fit runs with epsilon = 0 and a fixed iteration count, so ms/iteration = time / iterations
 // (per-fit setup and the final evaluation included). Exits non-zero when ESFA at the paper's size
 // (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default 5; 0: no bound)
@@ -31,6 +32,7 @@
 #include <vector>
 
 #include "builder/base_mesh.h"
+#include "builder/shape_model_2d.h"
 #include "builder/texture_pca.h"
 #include "common/error.h"
 #include "common/model_file.h"
@@ -43,6 +45,7 @@
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/pose.h"
+#include "fitter/shape2d.h"
 
 namespace aam25d {
 namespace {
@@ -63,9 +66,10 @@ double median(std::vector<double> v) {
 constexpr int kShapeModes = 12;       // n of the paper's model
 constexpr int kAppearanceModes = 79;  // m of the paper's model
 
-const Algorithm kAlgorithms[] = {Algorithm::kSfa,   Algorithm::kNfa,  Algorithm::kEsfa,
-                                 Algorithm::kEnfa,  Algorithm::kRsfa, Algorithm::kRnfa,
-                                 Algorithm::kErsfa, Algorithm::kErnfa};
+const Algorithm kAlgorithms[] = {
+    Algorithm::kSfa,  Algorithm::kNfa,   Algorithm::kEsfa,  Algorithm::kEnfa, Algorithm::kRsfa,
+    Algorithm::kRnfa, Algorithm::kErsfa, Algorithm::kErnfa, Algorithm::kPo2d, Algorithm::kSic2d};
+constexpr int kAlgorithmCount = sizeof(kAlgorithms) / sizeof(kAlgorithms[0]);
 
 // Table 2 of the paper (MATLAB, 3 GHz i7, 68970 pixels): ms per iteration; 0 = not reported.
 double paperMs(Algorithm a) {
@@ -78,6 +82,10 @@ double paperMs(Algorithm a) {
       return 1820;
     case Algorithm::kEsfa:
       return 780;
+    case Algorithm::kPo2d:
+      return 310;
+    case Algorithm::kSic2d:
+      return 460;
     default:
       return 0;
   }
@@ -89,6 +97,8 @@ double paperMs(Algorithm a) {
 // a 640x480 camera with mild distortion and the face about 69K camera pixels large, the Delaunay
 // base mesh laid out at `target_pixels`, A0 from the procedural face texture, 79 orthonormal
 // smooth random eigen-images and the orthonormalised gain/offset images.
+
+void addBenchAppearance(Model& model, const TexturedMesh& mesh, unsigned seed);
 
 Model makeBenchModel(const TexturedMesh& mesh, int target_pixels, unsigned seed) {
   const std::vector<int> lm = ibug68LandmarkVertices();
@@ -163,6 +173,15 @@ Model makeBenchModel(const TexturedMesh& mesh, int target_pixels, unsigned seed)
   const std::vector<Eigen::Vector2d> s0p = projectedMesh(model, {}, model.base_pose);
   model.triangles = delaunayTriangles(s0p);
   model.base_mesh = layoutBaseMesh(s0p, model.triangles, 0, target_pixels);
+  addBenchAppearance(model, mesh, seed);
+  validateModel(model, "benchmark model (" + std::to_string(target_pixels) + " pixels)");
+  return model;
+}
+
+// The appearance over the model's base mesh (2.5D or 2D): A0 from the procedural face texture
+// at the UVs of the landmark vertices, interpolated over each triangle, then the modes.
+void addBenchAppearance(Model& model, const TexturedMesh& mesh, unsigned seed) {
+  const std::vector<int> lm = ibug68LandmarkVertices();
   const TextureFrame frame = textureFrameOf(model);
   const int N = frame.pixelCount();
 
@@ -214,8 +233,43 @@ Model makeBenchModel(const TexturedMesh& mesh, int target_pixels, unsigned seed)
   }
   a.variance_kept = 0.95;
   a.training_textures = 200;
-  validateModel(model, "benchmark model (" + std::to_string(target_pixels) + " pixels)");
-  return model;
+}
+
+// The standard 2D AAM of the same face: a 2D shape model of 60 projections of random 3D
+// instances (the 2D modes absorb the head turns, as a 2D AAM's do), its own base mesh of the
+// same pixel count and the same kind of appearance.
+Model makeBench2dModel(const Model& model3d, const TexturedMesh& mesh, int target_pixels,
+                       unsigned seed) {
+  std::mt19937 rng(seed * 31u + 7u);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<std::vector<Eigen::Vector2d>> shapes;
+  for (int i = 0; i < 60; ++i) {
+    Eigen::VectorXd p(model3d.pdm.modeCount());
+    for (int j = 0; j < p.size(); ++j) p[j] = std::sqrt(model3d.pdm.variances[j]) * g(rng);
+    const Eigen::Matrix3d turn =
+        rotationFromVector(Eigen::Vector3d(0.15 * g(rng), 0.25 * g(rng), 0.1 * g(rng)));
+    shapes.push_back(projectedMesh(model3d, p, model3d.base_pose * RigidTransform{turn, {}}));
+  }
+  ShapePcaOptions pca;
+  pca.variance_fraction = 0.95;
+  Model m;
+  m.format_version = "1.3";
+  m.tool_version = kToolVersion;
+  m.landmark_scheme = model3d.landmark_scheme;
+  m.landmark_count = model3d.landmark_count;
+  m.training_shapes = 60;
+  const ShapeModel2dResult shape = buildShapeModel2d(shapes, pca);
+  m.pdm2d = shape.pdm;
+  m.shape_variance_kept = shape.variance_kept;
+  m.camera = model3d.camera;
+  std::vector<Eigen::Vector2d> s0;
+  const int v = m.landmark_count;
+  for (int k = 0; k < v; ++k) s0.emplace_back(m.pdm2d.s0[k], m.pdm2d.s0[v + k]);
+  m.triangles = delaunayTriangles(s0);
+  m.base_mesh = layoutBaseMesh(s0, m.triangles, 0, target_pixels);
+  addBenchAppearance(m, mesh, seed);
+  validateModel(m, "2D benchmark model");
+  return m;
 }
 
 // A render of a known instance and a start perturbed from it (eqs. 48-49 with k = 0.3, plus a
@@ -272,6 +326,7 @@ struct Cell {  // one (size, threads, algorithm)
 struct SizeRun {
   int target = 0, pixels = 0, frame_w = 0, frame_h = 0;
   double model_ms = 0, construct_ms = 0, first_esfa_ms = 0, coupling_ms = 0, start_rms = 0;
+  int n2d = 0, pixels2d = 0;             // the 2D baseline model: shape modes, base mesh pixels
   std::vector<std::vector<Cell>> cells;  // [threads index][algorithm]
 };
 
@@ -327,22 +382,39 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
     run.coupling_ms = msSince(t0);
   }
   const std::shared_ptr<const FitModel> fm = esfa.fitModel();
+  // The 2D baselines fit the same render from the true landmarks' similarity, p perturbed alike.
+  const Model model2d = makeBench2dModel(model, mesh, target, 5);
+  const auto fm2d = std::make_shared<const FitModel>(model2d);
+  fm2d->projectOut2d();
+  InitialEstimate start2d;
+  {
+    const Shape2dParameters truth = shapeParameters2d(model2d.pdm2d, bi.truth_landmarks);
+    std::mt19937 rng(23);
+    std::normal_distribution<double> g(0, 1);
+    start2d.similarity = truth.q;
+    start2d.p = truth.p;
+    for (int i = 0; i < start2d.p.size(); ++i)
+      start2d.p[i] += 0.3 * std::sqrt(model2d.pdm2d.variances[i]) * g(rng);
+  }
+  run.n2d = model2d.pdm2d.modeCount();
+  run.pixels2d = static_cast<int>(model2d.base_mesh.pixels.size());
 
-  run.cells.assign(thread_counts.size(), std::vector<Cell>(8));
+  run.cells.assign(thread_counts.size(), std::vector<Cell>(kAlgorithmCount));
   for (size_t ti = 0; ti < thread_counts.size(); ++ti) {
     std::vector<Fitter> fitters;
     for (Algorithm a : kAlgorithms) {
       Params params = base;
       params.algorithm = a;
       params.threads = thread_counts[ti];
-      fitters.emplace_back(fm, params);
+      fitters.emplace_back(is2dAlgorithm(a) ? fm2d : fm, params);
     }
-    for (int ai = 0; ai < 8; ++ai) fitters[ai].fit(bi.image, bi.start);  // warm-up
+    auto startOf = [&](int ai) { return is2dAlgorithm(kAlgorithms[ai]) ? start2d : bi.start; };
+    for (int ai = 0; ai < kAlgorithmCount; ++ai) fitters[ai].fit(bi.image, startOf(ai));  // warm-up
     // Round robin, so that the machine's drift hits every algorithm alike.
     for (int r = 0; r < reps; ++r)
-      for (int ai = 0; ai < 8; ++ai) {
+      for (int ai = 0; ai < kAlgorithmCount; ++ai) {
         t0 = Clock::now();
-        const FitResult res = fitters[ai].fit(bi.image, bi.start);
+        const FitResult res = fitters[ai].fit(bi.image, startOf(ai));
         const double ms = msSince(t0);
         Cell& c = run.cells[ti][ai];
         c.iterations = res.iterations;
@@ -351,7 +423,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
         c.status = fitStatusName(res.status);
       }
     std::printf("  threads %-7s:", threadLabel(thread_counts[ti]).c_str());
-    for (int ai = 0; ai < 8; ++ai)
+    for (int ai = 0; ai < kAlgorithmCount; ++ai)
       std::printf(" %s %.2f", algorithmName(kAlgorithms[ai]).c_str(),
                   median(run.cells[ti][ai].ms_per_it));
     std::printf("  (ms/it)\n");
@@ -361,7 +433,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
 }
 
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
-           int iterations, double bound_ms) {
+           int iterations, double bound_ms, const std::string& csv_path) {
   std::printf(
       "fitting benchmark: n = %d shape modes, m = %d eigenfaces (+ gain, offset), 68 vertices, "
       "640x480 camera; %d reps x %d iterations per cell, epsilon 0; %u hardware threads\n",
@@ -392,7 +464,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
       std::printf(" | %-21s", h);
     }
   std::printf(" | %-16s | %s\n", "paper MATLAB 69K", "rms px (1st col)");
-  for (int ai = 0; ai < 8; ++ai) {
+  for (int ai = 0; ai < kAlgorithmCount; ++ai) {
     std::printf("%-6s", algorithmName(kAlgorithms[ai]).c_str());
     for (const SizeRun& r : runs)
       for (size_t ti = 0; ti < thread_counts.size(); ++ti) {
@@ -409,8 +481,25 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
     std::printf(" | %.2f (%s, %d it)\n", c.rms, c.status.c_str(), c.iterations);
   }
   std::printf(
-      "(start RMS %.2f px; the rms column shows the fits do converge, not a speed figure)\n",
-      runs[0].start_rms);
+      "(start RMS %.2f px; the rms column shows the fits do converge, not a speed figure; the 2D "
+      "baselines use a 2D model of n = %d modes and %d pixels)\n",
+      runs[0].start_rms, runs[0].n2d, runs[0].pixels2d);
+  if (!csv_path.empty()) {
+    // One row per (pixels, threads, algorithm): what scripts/eval/exp5_cost.sh tabulates.
+    std::FILE* f = std::fopen(csv_path.c_str(), "w");
+    if (!f) throw Error(csv_path, "cannot write the CSV");
+    std::fprintf(f, "pixels,threads,algorithm,ms_per_iteration,ratio_to_sfa,paper_ms,rms_px\n");
+    for (const SizeRun& r : runs)
+      for (size_t ti = 0; ti < thread_counts.size(); ++ti)
+        for (int ai = 0; ai < kAlgorithmCount; ++ai) {
+          const double ms = median(r.cells[ti][ai].ms_per_it);
+          std::fprintf(f, "%d,%d,%s,%.4f,%.4f,%.0f,%.3f\n", r.pixels, thread_counts[ti],
+                       algorithmName(kAlgorithms[ai]).c_str(), ms,
+                       ms / median(r.cells[ti][0].ms_per_it), paperMs(kAlgorithms[ai]),
+                       r.cells[ti][ai].rms);
+        }
+    std::fclose(f);
+  }
 
   // The target: ESFA at the largest size, single-threaded.
   int status = 0;
@@ -444,6 +533,7 @@ int benchMain(int argc, char** argv) {
   std::vector<int> sizes = {69000, 20000}, thread_counts = {1, 0};
   int reps = 7, iterations = 10;
   double bound_ms = 5.0;
+  std::string csv_path;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto value = [&]() -> std::string {
@@ -463,17 +553,19 @@ int benchMain(int argc, char** argv) {
       iterations = std::stoi(value());
     } else if (arg == "--bound-ms") {
       bound_ms = std::stod(value());
+    } else if (arg == "--csv") {
+      csv_path = value();
     } else {
       throw Error("unknown argument '" + arg +
                   "' (use --quick, --sizes P1,P2, --threads 1,0, --reps R, --iterations I, "
-                  "--bound-ms B)");
+                  "--bound-ms B, --csv FILE)");
     }
   }
   if (sizes.empty() || thread_counts.empty() || reps < 1 || iterations < 1)
     throw Error("bad --sizes, --threads, --reps or --iterations");
   for (int s : sizes)
     if (s < 1000) throw Error("--sizes: each base mesh needs at least 1000 pixels");
-  return runAll(sizes, thread_counts, reps, iterations, bound_ms);
+  return runAll(sizes, thread_counts, reps, iterations, bound_ms, csv_path);
 }
 
 }  // namespace
