@@ -2,6 +2,7 @@
 // differences, the inverse composition, and fits of renders with known parameters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -10,6 +11,7 @@
 #include "common/model_file.h"
 #include "common/texture_frame.h"
 #include "common/warp.h"
+#include "datasets/landmark_io.h"
 #include "datasets/model_render.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
@@ -235,6 +237,50 @@ TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
               sic_start / trials, po_ok, sic_ok);
   EXPECT_GE(sic_ok, trials * 85 / 100);
   EXPECT_GE(po_ok, trials * 70 / 100);
+}
+
+// aam25d-landmark --model: the 2D AAM as the builder's landmark source (the paper annotated its
+// stereo pairs this way). Images copied without their landmark files; most written .pts must lie
+// near the true landmarks (the Haar start on these renders is weak: a detection on the
+// background gives a far-off fit, which the tool cannot tell from a face).
+TEST(Aam2dLandmarkTool, FitsTheModelAndWritesItsLandmarks) {
+  const Model& m = model2d();
+  const std::string cam1 =
+      fs::path(fitFixtureModelPath()).parent_path().string() + "/cap/faces/cam1";
+  const std::string dir = makeScratchDir("aam2d-landmark") + "/images with space";
+  fs::create_directories(dir);
+  const std::string model_path =
+      fs::path(cam1).parent_path().parent_path().parent_path().string() + "/face2d.aam25d";
+  ASSERT_TRUE(fs::exists(model_path));
+  for (int i = 0; i < 6; ++i) {
+    const std::string stem = "face_00" + std::to_string(i);
+    fs::copy_file(cam1 + "/" + stem + ".png", dir + "/" + stem + ".png");
+  }
+  std::string out;
+  const int rc = runCommand(
+      "'" + toolPath("aam25d-landmark") + "' --model '" + model_path + "' '" + dir + "'", &out);
+  ASSERT_EQ(rc, 0) << out;
+  std::vector<double> rms;
+  for (int i = 0; i < 6; ++i) {
+    const std::string stem = "face_00" + std::to_string(i);
+    if (!fs::exists(dir + "/" + stem + ".pts")) continue;
+    const Landmarks2D fitted = readLandmarks(dir + "/" + stem + ".pts", m.landmark_count);
+    const Landmarks2D truth = readLandmarks(cam1 + "/" + stem + ".pts", m.landmark_count);
+    EXPECT_EQ(fitted.scheme, m.landmark_scheme);
+    rms.push_back(pointRms(fitted.points, truth.points));
+  }
+  ASSERT_GE(rms.size(), 3u) << out;
+  std::sort(rms.begin(), rms.end());
+  EXPECT_LT(rms[rms.size() / 2], 5.0) << "median point RMS of the written landmarks\n" << out;
+  // A 2.5D-only algorithm for a 2D model is refused before anything is written.
+  const std::string dir2 = makeScratchDir("aam2d-landmark-bad");
+  fs::copy_file(cam1 + "/face_000.png", dir2 + "/face_000.png");
+  EXPECT_NE(runCommand("'" + toolPath("aam25d-landmark") + "' --model '" + model_path +
+                           "' --algorithm esfa '" + dir2 + "'",
+                       &out),
+            0);
+  EXPECT_NE(out.find("2D AAM"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir2 + "/face_000.pts"));
 }
 
 }  // namespace
