@@ -66,6 +66,17 @@ def fmt(x):
     return f"{x:.2f}" if isinstance(x, float) else str(x)
 
 
+def save_small(fig, path):
+    """Saves a PNG quantised to a 256-colour palette: these plots hold few colours, and the
+    copies in docs/results stay well under 150 KB."""
+    fig.savefig(path)
+    plotlib.plt.close(fig)
+    from PIL import Image  # matplotlib's own dependency
+    with Image.open(path) as im:
+        small = im.convert("RGB").quantize(256)
+    small.save(path, optimize=True)
+
+
 def plot_rms(rows, algs, occ, path, title):
     fig, axes = plotlib.plt.subplots(1, 3, figsize=(13.5, 4.2), dpi=80, sharey=True)
     for ax, axis in zip(axes, AXES):
@@ -80,12 +91,11 @@ def plot_rms(rows, algs, occ, path, title):
         ax.set_xlabel(f"{axis} angle (deg)")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("2D point RMS (px), clipped at %g" % YCLIP)
-    fig.suptitle(title, fontsize=11)
+    fig.suptitle(title, fontsize=11, x=0.01, ha="left")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=len(algs))
+    fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=len(algs) // 2 or 1)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
-    fig.savefig(path)
-    plotlib.plt.close(fig)
+    save_small(fig, path)
 
 
 def plot_rotation(rows, algs, path):
@@ -107,8 +117,7 @@ def plot_rotation(rows, algs, path):
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper right", fontsize=8, ncol=len(algs))
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path)
-    plotlib.plt.close(fig)
+    save_small(fig, path)
 
 
 def plot_frames(frames_dir, path):
@@ -138,8 +147,7 @@ def plot_frames(frames_dir, path):
             if j == 0:
                 ax.set_ylabel(label, fontsize=7)
     fig.tight_layout(pad=0.2)
-    fig.savefig(path)
-    plotlib.plt.close(fig)
+    save_small(fig, path)
     return True
 
 
@@ -196,7 +204,7 @@ def main():
                               "striped block over a quarter of the face")):
         if occ in occs:
             plot_rms(rows, algs, occ, os.path.join(out, name),
-                     f"Head rotation, tracked frame by frame from frontal: {title}")
+                     f"RMS vs head rotation, tracked from frontal:\n{title}")
             pngs.append(name)
     plot_rotation(rows, algs, os.path.join(out, "exp3_rotation_error.png"))
     pngs.append("exp3_rotation_error.png")

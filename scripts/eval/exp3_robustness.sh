@@ -17,7 +17,8 @@
 #    first algorithm's fit), summary.md.
 #
 # Environment: BIN (tools: aam25d-build, aam25d-eval-robustness; default build/bin), AAM25D_DATA,
-# MODEL, IMAGE (default IMM 01-1m.jpg), STEP, THREADS (sequences in parallel; default 1),
+# MODEL, IMAGE (default IMM 01-1m.jpg), STEP, MAX_ITERATIONS (per tracked frame; default 40),
+# THREADS (sequences in parallel; default 1),
 # PYTHON (a python3 with matplotlib).
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp3-robustness[-quick]):
 # exp3_robustness.csv, the PNGs, summary.md, frames/, commands.txt, timings.tsv, machine.txt, logs/.
@@ -30,6 +31,7 @@ done
 [[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
 IMAGE=${IMAGE:-$DATA/imm/01-1m.jpg}
 THREADS=${THREADS:-1}
+MAX_ITERATIONS=${MAX_ITERATIONS:-40}
 
 # shellcheck disable=SC2207  # word splitting of seq output is intended
 if [[ $QUICK == 1 ]]; then
@@ -58,8 +60,8 @@ part_start sweeps
 rm -rf "$OUT/frames"
 run robustness.log "$BIN/aam25d-eval-robustness" --model "$MODEL" --image "$IMAGE" \
   --algorithms "$ALGORITHMS" --axes roll,pitch,yaw --occlusion none,block \
-  --max-angle "$MAX_ANGLE" --step "$STEP" --threads "$THREADS" --frames "$OUT/frames" \
-  -o "$OUT/exp3_robustness.csv"
+  --max-angle "$MAX_ANGLE" --step "$STEP" --max-iterations "$MAX_ITERATIONS" \
+  --threads "$THREADS" --frames "$OUT/frames" -o "$OUT/exp3_robustness.csv"
 part_end sweeps
 
 # ------------------------------------------------------------------------------------------
