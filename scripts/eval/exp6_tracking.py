@@ -5,13 +5,14 @@
       iBUG .pts of SRC/*.pts mapped into an image letterboxed from SRC_WxSRC_H into WxH
       (scaled to fit, centred; as aam25d-eval-video-tool letterbox), written to DST.
   report --out DIR --ref DIR [--train-step N] [--quick 0|1] [--model F] [--machine F]
-         [--timings F] [--min-tracked SHARE] [--max-mean-rms PX] [--max-median-ms MS]
+         [--timings F] [--logs DIR] [--min-tracked SHARE] [--max-mean-rms PX] [--max-median-ms MS]
          ALG=VIDEO.json...
       frames.csv (frame, algorithm, rms_vs_dlib_px or empty, status, ms, ...), summary.md and
       exp6-*.png from aam25d-fit's video JSONs; agreement with dlib's 68 points on the frames
       whose STEM_NNNNNN.pts are in --ref. Frames that are multiples of --train-step were model
       training images (dlib's points): they are reported apart and left out of the legend
-      values. With the --min/--max bounds (quick mode), exits 1 when one is violated (each
+      values. --logs DIR: DIR/track_ALG.log holds 'cpu_seconds USER SYS' (/usr/bin/time) for
+      the CPU time per frame. With the --min/--max bounds (quick mode), exits 1 when one is violated (each
       algorithm is checked).
 
 A frame counts as tracked when it started from the previous frame (init "tracked", no
@@ -104,7 +105,19 @@ def tracked(f):
             f["status"] not in ("diverged", "no_face"))
 
 
-def analyse(alg, path, ref, train_step):
+def cpu_seconds(log):
+    """user + system seconds of the tracking process ('cpu_seconds U S' from /usr/bin/time)."""
+    if not log or not os.path.exists(log):
+        return None
+    found = None
+    for line in open(log, errors="replace"):
+        if line.startswith("cpu_seconds "):
+            t = line.split()
+            found = float(t[1]) + float(t[2])
+    return found
+
+
+def analyse(alg, path, ref, train_step, log=None):
     v = json.load(open(path))
     frames = v["frames"]
     rows, agree, agree_inner, agree_train = [], [], [], []
@@ -144,6 +157,8 @@ def analyse(alg, path, ref, train_step):
         "mean_rms_train": mean(agree_train), "std_rms_train": std(agree_train),
         "times": times, "video": v["video"],
     }
+    cpu = cpu_seconds(log)
+    res["cpu_ms_per_frame"] = 1000 * cpu / n if cpu is not None and n else float("nan")
     return rows, res
 
 
@@ -184,6 +199,7 @@ def cmd_report(args):
     model = option(args, "--model")
     machine = option(args, "--machine")
     timings = option(args, "--timings")
+    logs = option(args, "--logs")
     bounds = {k: float(option(args, "--" + k)) for k in
               ("min-tracked", "max-mean-rms", "max-median-ms") if "--" + k in args}
     ref, ref_missing = {}, []
@@ -196,7 +212,8 @@ def cmd_report(args):
     rows, results = [], []
     for a in args:
         alg, _, path = a.partition("=")
-        r, res = analyse(alg, path, ref, train_step)
+        log = os.path.join(logs, "track_%s.log" % alg) if logs else None
+        r, res = analyse(alg, path, ref, train_step, log)
         rows += r
         results.append(res)
     results.sort(key=lambda r: ALG_ORDER.index(r["algorithm"])
@@ -219,14 +236,17 @@ def cmd_report(args):
         L += ["```", open(model).read().strip(), "```", ""]
     L += ["## Tracking", "",
           "tracked: started from the previous frame (no re-detection) and not diverged or "
-          "no_face. Times per frame include everything aam25d-fit does for a frame (1 thread).",
+          "no_face. ms/frame: wall-clock time aam25d-fit records per frame (1 thread), which "
+          "grows with the machine's load; CPU ms/frame: the tracking process's user + system "
+          "time over the frames (from /usr/bin/time), which does not.",
           "", "| algorithm | frames | tracked | re-detections | statuses | mean iterations | "
-          "ms/frame median | mean | 95th pct |", "|---" * 9 + "|"]
+          "ms/frame median | mean | 95th pct | CPU ms/frame |", "|---" * 10 + "|"]
     for r in results:
-        L.append("| %s | %d | %.2f %% (%d) | %d | %s | %.1f | %.1f | %.1f | %.1f |" % (
+        L.append("| %s | %d | %.2f %% (%d) | %d | %s | %.1f | %.1f | %.1f | %.1f | %s |" % (
             r["algorithm"].upper(), r["frames"], 100 * r["share_tracked"], r["tracked"],
             r["redetections"], ", ".join("%s %d" % kv for kv in sorted(r["statuses"].items())),
-            r["mean_iterations"], r["median_ms"], r["mean_ms"], r["p95_ms"]))
+            r["mean_iterations"], r["median_ms"], r["mean_ms"], r["p95_ms"],
+            fmt(r["cpu_ms_per_frame"], 1)))
     L += ["", "## Agreement with dlib's 68 points (figure 13's legend values)", "",
           "dlib is an independent detector, **not ground truth** (the FGNET annotation is not in "
           "our data). Reference frames: every %d-th frame, %d in all%s. The %d multiples of %d "

@@ -44,8 +44,8 @@ if [[ $QUICK == 1 ]]; then
   # 28 m away, which aam25d-build refuses as degenerate): fix it near what 30 persons give.
   MV_OPTS=(--focal 3200)
   REF_STEP=25  # 12 reference frames, 9 of them not training frames
-  # Bounds asserted in quick mode, with a margin on what was measured (299/300 tracked, 3.2 px
-  # mean vs dlib, 39 ms median per frame at load 7; docs/results/exp6-tracking.md).
+  # Bounds asserted in quick mode, with a margin on what was measured (299/300 tracked, 2.94 px
+  # mean vs dlib, 21-39 ms median per frame at load 7; docs/results/exp6-tracking.md).
   QUICK_BOUNDS=(--min-tracked 0.95 --max-mean-rms 6.0 --max-median-ms 250)
 else
   # The 2.5D algorithms of figure 13 (the robust ones are not in the paper's figure). The 2D
@@ -107,6 +107,8 @@ fi
 
 # ------------------------------------------------------------------------------------------
 tracks=()
+TIME_CMD=()
+[[ ! -x /usr/bin/time ]] || TIME_CMD=(/usr/bin/time -f 'cpu_seconds %U %S')
 for a in "${ALGOS[@]}"; do
   part_start "track-$a"
   model=$T/franck.aam25d
@@ -114,8 +116,10 @@ for a in "${ALGOS[@]}"; do
     [[ -n $MODEL_2D ]] || { echo "$a needs a 2D model: aam25d-build has no --2d" >&2; exit 1; }
     model=$MODEL_2D
   fi
-  run "track_$a.log" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" --model "$model" --algorithm "$a" \
-    "$VIDEO" -o "$T/track_$a"
+  # /usr/bin/time: the CPU time per frame, which (unlike the wall time aam25d-fit records per
+  # frame) does not grow with the load of a shared machine.
+  run "track_$a.log" "${TIME_CMD[@]}" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" --model "$model" \
+    --algorithm "$a" "$VIDEO" -o "$T/track_$a"
   tracks+=("$a=$T/track_$a/$(basename "${VIDEO%.*}").json")
   part_end "track-$a"
 done
@@ -132,6 +136,7 @@ run ref_landmark.log "$BIN/aam25d-landmark" "$T/ref_frames"
 rc=0
 "${PY[@]}" report --out "$OUT" --quick "$QUICK" --ref "$T/ref_frames" --train-step "$TRAIN_STEP" \
   --model "$OUT/model.txt" --machine "$OUT/machine.txt" --timings "$OUT/timings.tsv" \
+  --logs "$OUT/logs" \
   "${QUICK_BOUNDS[@]}" "${tracks[@]}" >"$OUT/logs/report.log" || rc=$?
 part_end reference-and-report
 echo "done: $OUT/summary.md ($SECONDS s)" >&2
