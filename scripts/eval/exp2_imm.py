@@ -133,7 +133,8 @@ def groups_of(rows):
         g.setdefault((r["fraction"], r["test_set"], r["algorithm"]), []).append(r)
         if r["test_set"] == "all":
             last = LAST_PERSON.get(r["fraction"], 30)
-            if int(r["image"][:2]) <= last:
+            # "seen" only where it differs from "all" (a split with unseen persons).
+            if last < 30 and int(r["image"][:2]) <= last:
                 g.setdefault((r["fraction"], "seen", r["algorithm"]), []).append(r)
     return g
 
