@@ -42,6 +42,17 @@ class Reader {
 
   cv::Mat matrix(const std::string& k) const {
     if (!has(k)) throw Error(path_, "missing key '" + k + "'");
+    // OpenCV (4.6) allocates rows x cols before it reads the data: a mangled "rows:" made it ask
+    // for 16 GiB (found by tests/fuzz/fuzz_calib_yaml). Check the header against the data first.
+    const cv::FileNode node = fs_[k];
+    if (node.isMap()) {
+      const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+      if (!rows.isInt() || !cols.isInt() || !data.isSeq() || static_cast<int>(rows) < 0 ||
+          static_cast<int>(cols) < 0 ||
+          static_cast<int64_t>(static_cast<int>(rows)) * static_cast<int>(cols) !=
+              static_cast<int64_t>(data.size()))
+        throw Error(path_, "key '" + k + "' is not a matrix (rows x cols disagree with its data)");
+    }
     cv::Mat m;
     try {
       fs_[k] >> m;

@@ -110,6 +110,24 @@ TEST(CalibrationIoTest, UnparsableFileNamesTheFile) {
   expectReadError(writeText(dir, "empty.yml", ""), {"empty.yml"});
 }
 
+// Found by tests/fuzz/fuzz_calib_yaml (docs/fuzzing.md): OpenCV allocated rows x cols from the
+// header before reading the data, so a mangled or huge "rows:" asked for gigabytes.
+TEST(CalibrationIoTest, MatrixHeaderDisagreeingWithItsDataIsRefused) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  const std::string head = "%YAML:1.0\n---\nnum_cameras: 1\nimage_size: [ 640, 480 ]\n";
+  auto matrix = [](const std::string& rows, const std::string& cols, const std::string& data) {
+    return "K1: !!opencv-matrix\n   rows: " + rows + "\n   cols: " + cols +
+           "\n   dt: d\n   data: [ " + data + " ]\n";
+  };
+  expectReadError(writeText(dir, "mangled.yml", head + matrix("=", "1", "1., 2., 3.")),
+                  {"mangled.yml", "K1", "disagree"});
+  expectReadError(
+      writeText(dir, "huge.yml", head + matrix("2000000000", "2000000000", "1., 2., 3.")),
+      {"huge.yml", "K1", "disagree"});
+  expectReadError(writeText(dir, "short.yml", head + matrix("3", "3", "1., 0., 320.")),
+                  {"short.yml", "K1", "disagree"});
+}
+
 TEST(CalibrationIoTest, MissingKeyNamesFileAndKey) {
   const std::string dir = test::makeScratchDir("calib-io");
   const std::string path = dir + "/rig.yml";
