@@ -34,6 +34,12 @@ add_subdirectory(calib)
 add_subdirectory(builder)
 add_subdirectory(fitter)
 
+# libFuzzer targets of the readers and the fitter (clang only; scripts/fuzz.sh, docs/fuzzing.md).
+option(AAM25D_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(AAM25D_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
 # cmake --install: libraries common + fitter, their headers, find_package(aam25d) config.
 include(GNUInstallDirs)
 include(cmake/aam25dInstall.cmake)
