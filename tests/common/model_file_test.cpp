@@ -101,7 +101,9 @@ TEST_F(ModelFileTest, RefusesNewerMajorVersion) {
   auto bytes = readAll(path_);
   bytes[8] = 2;  // major version, little-endian u16
   writeAll(path_, bytes);
-  EXPECT_NE(loadError(path_).find("version 2.2 is not supported"), std::string::npos);
+  const std::string version =
+      "version 2." + std::to_string(kModelFormatMinor) + " is not supported";
+  EXPECT_NE(loadError(path_).find(version), std::string::npos) << loadError(path_);
 }
 
 TEST_F(ModelFileTest, RefusesChecksumMismatch) {

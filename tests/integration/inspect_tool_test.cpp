@@ -52,7 +52,8 @@ TEST_F(InspectTool, JsonSummaryHasTheDocumentedKeys) {
   std::string out;
   ASSERT_EQ(inspect("--json '" + path_ + "'", &out), 0) << out;
   const nlohmann::json j = nlohmann::json::parse(out);
-  EXPECT_EQ(j["format_version"], "1.2");
+  EXPECT_EQ(j["format_version"], "1." + std::to_string(kModelFormatMinor));
+  EXPECT_EQ(j["kind"], "2.5d");
   EXPECT_EQ(j["landmarks"], 3);
   EXPECT_EQ(j["shape_modes"], 1);
   EXPECT_EQ(j["triangles"], 1);
