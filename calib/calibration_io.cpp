@@ -167,14 +167,19 @@ void writeRig(const std::string& path, const Rig& rig) {
   if (rig.poses.size() != rig.cameras.size())
     throw Error(path, "rig has " + std::to_string(rig.cameras.size()) + " cameras but " +
                           std::to_string(rig.poses.size()) + " poses");
-  writePathAtomically(path, [&](const std::string& tmp) {
+  // Composed in memory and written through writeFileAtomically: cv::FileStorage does not report
+  // a failed write (a full disk), so writing it to the file directly could rename a truncated
+  // file into place.
+  std::string text;
+  {
     cv::FileStorage fs;
     try {
-      fs.open(tmp, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+      fs.open(".yml",
+              cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     } catch (const cv::Exception& e) {
-      throw Error(path, "cannot create output file (" + std::string(e.err) + ")");
+      throw Error(path, "cannot compose the calibration file (" + std::string(e.err) + ")");
     }
-    if (!fs.isOpened()) throw Error(path, "cannot create output file");
+    if (!fs.isOpened()) throw Error(path, "cannot compose the calibration file");
     const int n = static_cast<int>(rig.cameras.size());
     fs << "num_cameras" << n;
     fs << "image_size" << cv::Size(rig.cameras[0].width, rig.cameras[0].height);
@@ -193,8 +198,9 @@ void writeRig(const std::string& path, const Rig& rig) {
       if (static_cast<size_t>(i - 1) < rig.camera_rms.size())
         fs << key("rms", i) << rig.camera_rms[i - 1];
     }
-    fs.release();
-  });
+    text = fs.releaseAndGetString();
+  }
+  writeFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
 Rig readRig(const std::string& path) {

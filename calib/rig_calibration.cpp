@@ -149,15 +149,18 @@ BoardDetections detectBoards(const std::vector<std::vector<std::string>>& frames
   det.image_sizes.assign(num_cameras, cv::Size());
   std::vector<std::string> first_of_camera(num_cameras);
   std::vector<std::string> all_files, unreadable;
+  std::vector<std::vector<std::string>> camera_files(num_cameras), camera_unreadable(num_cameras);
   size_t found_any = 0;
   for (size_t f = 0; f < frames.size(); ++f) {
     for (size_t c = 0; c < frames[f].size(); ++c) {
       const std::string& path = frames[f][c];
       if (path.empty()) continue;
       all_files.push_back(path);
+      camera_files[c].push_back(path);
       cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
       if (image.empty()) {
         unreadable.push_back(path);
+        camera_unreadable[c].push_back(path);
         if (report)
           report->skipped.push_back({f, static_cast<int>(c), {path}, "cannot read image"});
         continue;
@@ -188,6 +191,10 @@ BoardDetections detectBoards(const std::vector<std::vector<std::string>>& frames
     throw Error("none of the " + std::to_string(all_files.size()) +
                 " images could be read: " + listFiles(unreadable));
   }
+  for (size_t c = 0; c < num_cameras; ++c)  // else "the chessboard was found in 0 images"
+    if (!camera_files[c].empty() && camera_unreadable[c].size() == camera_files[c].size())
+      throw Error("none of the " + std::to_string(camera_files[c].size()) + " images of camera " +
+                  std::to_string(c + 1) + " could be read: " + listFiles(camera_unreadable[c]));
   if (found_any == 0) {
     std::ostringstream msg;
     msg << "no " << params.board.width << "x" << params.board.height

@@ -3,7 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -35,6 +37,42 @@ void syncFile(const std::string& tmp, const std::string& path) {
   if (rc != 0) throw Error(path, std::string("cannot flush to disk: ") + std::strerror(errno));
 }
 
+// The temporaries being written, for the interrupt handler: fixed slots of plain characters, a
+// slot's path complete before `used` is set, so the handler only reads finished strings.
+constexpr int kSlots = 8;
+constexpr size_t kMaxPath = 4096;
+struct TemporarySlot {
+  std::atomic<bool> used{false};
+  char path[kMaxPath];
+};
+TemporarySlot g_slots[kSlots];
+std::atomic<bool> g_slot_taken[kSlots];
+
+int registerTemporary(const std::string& tmp) {
+  if (tmp.size() >= kMaxPath) return -1;
+  for (int i = 0; i < kSlots; ++i) {
+    bool expected = false;
+    if (!g_slot_taken[i].compare_exchange_strong(expected, true)) continue;
+    std::memcpy(g_slots[i].path, tmp.c_str(), tmp.size() + 1);
+    g_slots[i].used.store(true);
+    return i;
+  }
+  return -1;  // more concurrent writes than slots: that one is not cleaned on interrupt
+}
+
+void unregisterTemporary(int slot) {
+  if (slot < 0) return;
+  g_slots[slot].used.store(false);
+  g_slot_taken[slot].store(false);
+}
+
+void onInterrupt(int sig) {
+  for (int i = 0; i < kSlots; ++i)
+    if (g_slots[i].used.load()) ::unlink(g_slots[i].path);
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
 void commit(const std::string& tmp, const std::string& path) {
   syncFile(tmp, path);
   std::error_code ec;
@@ -50,6 +88,7 @@ void writePathAtomically(const std::string& path,
   if (!parent.empty() && !fs::is_directory(parent))
     throw Error(path, "the output folder does not exist");
   const std::string tmp = temporaryPathFor(path);
+  const int slot = registerTemporary(tmp);
   try {
     write(tmp);
     if (!fs::exists(tmp)) throw Error(path, "the writer produced no output");
@@ -57,7 +96,20 @@ void writePathAtomically(const std::string& path,
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
+    unregisterTemporary(slot);
     throw;
+  }
+  unregisterTemporary(slot);
+}
+
+void removeTemporariesOnInterrupt() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // nohup
+    struct sigaction sa {};
+    sa.sa_handler = onInterrupt;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(sig, &sa, nullptr);
   }
 }
 

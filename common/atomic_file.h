@@ -17,4 +17,9 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
 void writePathAtomically(const std::string& path,
                          const std::function<void(const std::string& tmp_path)>& write);
 
+// Installs SIGINT/SIGTERM/SIGHUP handlers that unlink the temporary files of the atomic writes in
+// progress and then end the process by the same signal (exit status 128 + signal), so an
+// interrupted tool leaves neither a partial target nor a temporary beside it. Async-signal-safe.
+void removeTemporariesOnInterrupt();
+
 }  // namespace aam25d

@@ -1,8 +1,10 @@
 #include "common/cli.h"
 
 #include <cmath>
+#include <csignal>
 #include <iostream>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace aam25d {
@@ -45,7 +47,13 @@ std::vector<std::string> ArgList::values(const std::string& flag, size_t min_cou
   return out;
 }
 
+void prepareToolProcess() {
+  std::signal(SIGXFSZ, SIG_IGN);
+  removeTemporariesOnInterrupt();
+}
+
 int runTool(const std::string& tool, const std::string& usage, const std::function<int()>& body) {
+  prepareToolProcess();
   try {
     return body();
   } catch (const UsageError& e) {

@@ -30,6 +30,11 @@ class ArgList {
   size_t pos_ = 1;
 };
 
+// What every tool does first (runTool calls it): a write beyond `ulimit -f` fails with EFBIG and
+// is reported instead of SIGXFSZ killing the process; SIGINT/SIGTERM/SIGHUP remove the temporary
+// files of the atomic writes in progress before the process ends by that signal.
+void prepareToolProcess();
+
 // Runs body(); prints errors as "<tool>: error: ..." and maps them to exit codes.
 int runTool(const std::string& tool, const std::string& usage, const std::function<int()>& body);
 

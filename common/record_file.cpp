@@ -1,6 +1,7 @@
 #include "common/record_file.h"
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -185,6 +186,8 @@ RecordFile decodeRecordFile(const std::vector<uint8_t>& data, const std::string&
 }
 
 std::vector<uint8_t> readFileBytes(const std::string& path, uint64_t max_bytes) {
+  std::error_code ec;  // a folder opens as a stream of "implausible" size: say what it is
+  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a folder, not a file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path, "cannot open file (missing or unreadable)");
   const std::streamoff size = in.tellg();

@@ -11,6 +11,7 @@
 
 #include "calib/calibration_io.h"
 #include "calib/rig_calibration.h"
+#include "common/cli.h"
 #include "common/error.h"
 #include "datasets/image_folder.h"
 
@@ -147,6 +148,7 @@ void printReport(const std::vector<aam25d::FrameGroup>& groups,
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::prepareToolProcess();  // write errors reported, temporaries removed on SIGINT
   Options opt;
   try {
     opt = parse(argc, argv);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "builder/landmark_source.h"
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/model_file.h"
 #include "datasets/image_folder.h"
@@ -168,6 +169,7 @@ int run(const Options& opt) {
       source_owner = std::make_unique<aam25d::AamLandmarkSource>(aam25d::loadModel(opt.model),
                                                                  opt.algorithm, opt.max_iterations);
     } catch (const aam25d::Error& e) {
+      if (std::string(e.what()).find(opt.model) != std::string::npos) throw;  // named already
       throw aam25d::Error(opt.model, e.what());
     }
   }
@@ -249,6 +251,7 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::prepareToolProcess();  // write errors reported, temporaries removed on SIGINT
   Options opt;
   bool help = false;
   if (!parseArgs(argc, argv, &opt, &help)) {
