@@ -16,7 +16,8 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp5-cost "$@"
 
 part_start bench
-bench=("$BIN/aam25d-bench-fit" --threads 1 --csv "$OUT/cost.csv")
+# No speed bound here (the benchmark's own CI check): a loaded machine must not stop the table.
+bench=("$BIN/aam25d-bench-fit" --threads 1 --bound-ms 0 --csv "$OUT/cost.csv")
 if [[ $QUICK == 1 ]]; then bench+=(--quick); else bench+=(--sizes 69000,20000); fi
 run bench.log "${bench[@]}"
 part_end bench
