@@ -33,6 +33,11 @@ class Reader {
         throw Error(path, "cannot open as an OpenCV YAML/XML calibration file");
     } catch (const cv::Exception& e) {
       throw Error(path, "not a valid OpenCV YAML/XML file (" + std::string(e.err) + ")");
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      // OpenCV's parser lets std::length_error escape on an empty key (found by fuzzing).
+      throw Error(path, "not a valid OpenCV YAML/XML file (" + std::string(e.what()) + ")");
     }
     if (fs_.root().empty() || !fs_.root().isMap())
       throw Error(path, "no calibration entries (empty or not a key/value file)");

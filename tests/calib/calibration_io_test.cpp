@@ -128,6 +128,15 @@ TEST(CalibrationIoTest, MatrixHeaderDisagreeingWithItsDataIsRefused) {
                   {"short.yml", "K1", "disagree"});
 }
 
+// Found by tests/fuzz/fuzz_calib_yaml: OpenCV's YAML parser throws std::length_error (not
+// cv::Exception) on an empty key inside a map; it must reach the caller as an Error.
+TEST(CalibrationIoTest, EmptyKeyInsideAMatrixIsAnError) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  expectReadError(
+      writeText(dir, "emptykey.yml", "%YAML:1.0\n---\nD1: !!opencv-matrix\n   rows: 1\n   : d\n"),
+      {"emptykey.yml", "not a valid OpenCV YAML/XML file"});
+}
+
 TEST(CalibrationIoTest, MissingKeyNamesFileAndKey) {
   const std::string dir = test::makeScratchDir("calib-io");
   const std::string path = dir + "/rig.yml";
