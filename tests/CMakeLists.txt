@@ -60,7 +60,7 @@ set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_mo
 
 # Tests that drive the command-line tools need them built first.
 foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
-             "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic"
+             "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic;aam25d-fit;aam25d-landmark"
              "fitter_tests;aam25d-build;aam25d-synth;aam25d-fit;aam25d-landmark")
   list(GET pair 0 test_target)
   list(SUBLIST pair 1 -1 tools)
