@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <sstream>
 
@@ -28,6 +30,15 @@ class Reader {
     if (!std::filesystem::exists(path)) throw Error(path, "file not found");
     if (std::filesystem::is_directory(path))
       throw Error(path, "is a folder, not a calibration file");
+    // OpenCV 4.6's XML parser dereferences NULL on a NUL byte in the text (found by fuzzing): a
+    // calibration file is text, so one holding NUL bytes is refused before OpenCV parses it.
+    if (path.size() < 3 || path.compare(path.size() - 3, 3, ".gz") != 0) {
+      std::ifstream in(path, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+      if (text.find('\0') != std::string::npos)
+        throw Error(path, "not a YAML/XML text file (it holds NUL bytes)");
+    }
     try {
       if (!fs_.open(path, cv::FileStorage::READ))
         throw Error(path, "cannot open as an OpenCV YAML/XML calibration file");

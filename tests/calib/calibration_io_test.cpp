@@ -137,6 +137,15 @@ TEST(CalibrationIoTest, EmptyKeyInsideAMatrixIsAnError) {
       {"emptykey.yml", "not a valid OpenCV YAML/XML file"});
 }
 
+// Found by tests/fuzz/fuzz_calib_yaml: NUL bytes after an XML declaration crash OpenCV 4.6's XML
+// parser (SEGV); the reader refuses them first.
+TEST(CalibrationIoTest, NulBytesAreRefusedBeforeOpenCvParses) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  expectReadError(
+      writeText(dir, "nul.xml", "<?xml version=" + std::string(50, '\0') + "v_storage>\n"),
+      {"nul.xml", "NUL bytes"});
+}
+
 TEST(CalibrationIoTest, MissingKeyNamesFileAndKey) {
   const std::string dir = test::makeScratchDir("calib-io");
   const std::string path = dir + "/rig.yml";
