@@ -12,7 +12,7 @@
 #   apt-get install -y clang libclang-rt-14-dev      (clang 14 ships libclang_rt.fuzzer-x86_64.a)
 # Not part of scripts/setup.sh: the CI build (g++) does not fuzz. Override the compiler with
 # CXX=clang++-15 etc. Environment: FUZZ_BUILD_JOBS (default 1), FUZZ_NO_BUILD=1, FUZZ_MAX_LEN
-# (default 65536 bytes per input).
+# (default 65536 bytes per input), FUZZ_TIMEOUT (seconds per input, default 10).
 #
 # Layout: build-fuzz/ (the clang build, configured with -DAAM25D_FUZZ=ON), build-fuzz/corpus/T/
 # (the corpus a run grows; tests/fuzz/corpus/T/ holds the committed seeds, read only), crash,
@@ -79,7 +79,7 @@ for t in "${targets[@]}"; do
   echo "== fuzz_$t: ${runs:+$runs inputs}${runs:-$seconds s} (log $log)"
   start=$(date +%s)
   set +e
-  nice -n 19 "$BUILD/fuzz/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 -timeout=10 \
+  nice -n 19 "$BUILD/fuzz/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 -timeout="${FUZZ_TIMEOUT:-10}" \
     -max_len="${FUZZ_MAX_LEN:-65536}" -print_final_stats=1 -artifact_prefix="$crashes/" \
     "$work" "tests/fuzz/corpus/$t" >"$log" 2>&1
   rc=$?
