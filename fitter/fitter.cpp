@@ -41,13 +41,16 @@ struct Evaluation {
   Eigen::VectorXf warped;                 // I(W(x_p))
   Eigen::VectorXd s_psi;
   std::vector<double> depths;  // camera-frame z of the mesh vertices, mm
-  std::string failure;         // non-empty: the parameters are unusable (behind the camera, ...)
+  int image_width = 0, image_height = 0;
+  std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)
 };
 
 Evaluation evaluate(const FitModel& fm, const cv::Mat& grey, const FitState& st,
                     double max_outside) {
   const Model& model = fm.model();
   Evaluation ev;
+  ev.image_width = grey.cols;
+  ev.image_height = grey.rows;
   ev.s_psi = poseOffsetShape(model.pdm.s0, st.offset);
   if (!st.p.allFinite() || !ev.s_psi.allFinite()) {
     ev.failure = "the parameters became non-finite";
@@ -84,7 +87,8 @@ std::vector<char> pixelVisibility(const FitModel& fm, const Evaluation& ev, cons
                                     : std::vector<char>(frame.triangles.size(), 1);
   for (int i = 0; i < frame.pixelCount(); ++i) visible[i] = tri[frame.pixel_triangle[i]];
   if (params.occlusion_test)
-    hideOccludedPixels(frame, ev.vertices, ev.depths, tri, ev.positions, 3.0, &visible);
+    hideOccludedPixels(frame, ev.vertices, ev.depths, tri, ev.positions, 3.0, ev.image_width,
+                       ev.image_height, &visible);
   return visible;
 }
 

@@ -24,13 +24,18 @@ void hideOccludedPixels(const TextureFrame& frame,
                         const std::vector<Eigen::Vector2d>& image_vertices,
                         const std::vector<double>& vertex_depth,
                         const std::vector<char>& visible_triangles,
-                        const Eigen::Matrix2Xd& positions, double tolerance_mm,
-                        std::vector<char>* pixel_visible) {
+                        const Eigen::Matrix2Xd& positions, double tolerance_mm, int image_width,
+                        int image_height, std::vector<char>* pixel_visible) {
   Eigen::Vector2d lo = image_vertices[0], hi = image_vertices[0];
   for (const auto& p : image_vertices) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
+  // Clip to the image (one pixel of margin): a mesh blown up far beyond it must not cost a
+  // buffer and a rasterisation of its own size (found by fuzzing: 40-90 s for one fit).
+  lo = lo.cwiseMax(Eigen::Vector2d(-1, -1));
+  hi = hi.cwiseMin(Eigen::Vector2d(image_width, image_height));
+  if (!lo.allFinite() || !hi.allFinite() || lo.x() > hi.x() || lo.y() > hi.y()) return;
   const int x0 = static_cast<int>(std::floor(lo.x())), y0 = static_cast<int>(std::floor(lo.y()));
   const int w = static_cast<int>(std::ceil(hi.x())) - x0 + 2;
   const int h = static_cast<int>(std::ceil(hi.y())) - y0 + 2;

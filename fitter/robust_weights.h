@@ -19,13 +19,16 @@ std::vector<char> visibleTriangles(const TextureFrame& frame,
 // when the mesh has a nearer surface at its image position. The front-facing triangles are
 // rasterised into a depth buffer at image resolution; a pixel whose depth (interpolated from
 // its triangle's vertex depths, `vertex_depth`, mm) lies more than `tolerance_mm` behind the
-// buffer is hidden. Pixels of hidden triangles stay hidden.
+// buffer is hidden. Pixels of hidden triangles stay hidden. The buffer covers the mesh's bounding
+// box clipped to the image (`image_width` x `image_height`), so its size and the rasterisation
+// time are bounded by the image whatever the mesh does; pixels outside the image stay visible
+// (they sample the border, and the fitter's outside-fraction test handles them).
 void hideOccludedPixels(const TextureFrame& frame,
                         const std::vector<Eigen::Vector2d>& image_vertices,
                         const std::vector<double>& vertex_depth,
                         const std::vector<char>& visible_triangles,
-                        const Eigen::Matrix2Xd& positions, double tolerance_mm,
-                        std::vector<char>* pixel_visible);
+                        const Eigen::Matrix2Xd& positions, double tolerance_mm, int image_width,
+                        int image_height, std::vector<char>* pixel_visible);
 
 // The Talwar threshold for a fixed outlier fraction: the (1 - fraction) quantile of |E| over
 // the visible pixels.
