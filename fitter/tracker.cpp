@@ -1,6 +1,16 @@
 #include "fitter/tracker.h"
 
 namespace aam25d {
+namespace {
+
+// The next frame starts where this one ended: the pose (2.5D) or the similarity (2D), p, lambda.
+InitialEstimate startFrom(const FitResult& r) {
+  InitialEstimate next{r.head_pose.pdm_to_camera, r.p, r.lambda};
+  next.similarity = r.similarity;
+  return next;
+}
+
+}  // namespace
 
 Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params)
     : fitter_(fitter), detector_(detector), params_(params) {}
@@ -15,7 +25,7 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
   if (previous_) {
     out.fit = fitter_.fit(frame, *previous_);
     if (acceptable(out.fit)) {
-      previous_ = InitialEstimate{out.fit.head_pose.pdm_to_camera, out.fit.p, out.fit.lambda};
+      previous_ = startFrom(out.fit);
       return out;
     }
   }
@@ -37,7 +47,7 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
   if (out.lost)
     previous_.reset();
   else
-    previous_ = InitialEstimate{out.fit.head_pose.pdm_to_camera, out.fit.p, out.fit.lambda};
+    previous_ = startFrom(out.fit);
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -19,6 +20,7 @@
 #include "fitter/fitter.h"
 #include "fitter/inverse_compositional.h"
 #include "fitter/shape2d.h"
+#include "fitter/tracker.h"
 #include "test_data.h"
 
 namespace aam25d::test {
@@ -237,6 +239,31 @@ TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
               sic_start / trials, po_ok, sic_ok);
   EXPECT_GE(sic_ok, trials * 85 / 100);
   EXPECT_GE(po_ok, trials * 70 / 100);
+}
+
+// Video tracking with a 2D model: the next frame must start from this frame's similarity (a
+// start at q = 0 would put a tiny mean shape at the image origin and force a re-detection).
+TEST(Aam2dTracker, TheNextFrameStartsFromThePreviousSimilarity) {
+  Params params;
+  params.algorithm = Algorithm::kSic2d;
+  const Fitter fitter(model2d(), params);
+  const FaceDetector detector;
+  const fs::path cam1 = fs::path(fitFixtureModelPath()).parent_path() / "cap/faces/cam1";
+  std::vector<fs::path> images;
+  for (const auto& e : fs::directory_iterator(cam1))
+    if (e.path().extension() == ".png") images.push_back(e.path());
+  std::sort(images.begin(), images.end());
+  for (const fs::path& path : images) {
+    const cv::Mat image = cv::imread(path.string());
+    Tracker tracker(fitter, detector);
+    const TrackedFrame first = tracker.track(image);
+    if (first.lost || first.fit.status == FitStatus::kNoFace) continue;
+    const TrackedFrame second = tracker.track(image);
+    EXPECT_FALSE(second.redetected) << path;
+    EXPECT_LT(pointRms(second.fit.landmarks, first.fit.landmarks), 1.0) << path;
+    return;
+  }
+  FAIL() << "no fixture capture was detected and fitted";
 }
 
 // aam25d-landmark --model: the 2D AAM as the builder's landmark source (the paper annotated its
