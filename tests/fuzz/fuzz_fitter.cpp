@@ -89,9 +89,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       (flags & 0x40) ? aam25d::RobustScale::kModelMad : aam25d::RobustScale::kFraction;
   params.efficient_gradient = static_cast<aam25d::EfficientGradient>((flags >> 7) + in.u8() % 2);
   params.occlusion_test = in.u8() & 1;
-  // AAM25D_FUZZ_NO_OCCLUSION=1 keeps the robust fitters' occlusion test off: its depth buffer is
-  // not bounded by the image (docs/fuzzing.md, finding 3, open), and its slow inputs would stop
-  // every run before the rest of the fitter is fuzzed.
+  // AAM25D_FUZZ_NO_OCCLUSION=1 keeps the robust fitters' occlusion test off. Its depth buffer was
+  // not bounded by the image before 74033b4 (docs/fuzzing.md, finding 4), and those slow inputs
+  // stopped every run; kept to repeat the runs of that time.
   static const bool no_occlusion = std::getenv("AAM25D_FUZZ_NO_OCCLUSION") != nullptr;
   if (no_occlusion) params.occlusion_test = false;
 
