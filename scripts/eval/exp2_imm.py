@@ -201,6 +201,16 @@ def plot(groups, fractions, algos, test_set, path, quick):
             ax.plot(xs, ys, color=colour, linewidth=1.5,
                     linestyle="--" if a == "opencv-aam" else "-", label=label)
         ax.axvline(THRESHOLD_PX, color="#888888", linestyle=":", linewidth=1.2)
+        # The paper's table (figure 10, test all): its value at 7.5 px, one marker per algorithm.
+        if test_set == "all":
+            for a in algos:
+                p = PAPER.get(f, {}).get(a)
+                if p is not None:
+                    colour, _, _ = plotlib.style(a)
+                    ax.plot([THRESHOLD_PX], [p], marker="x", markersize=8, markeredgewidth=2,
+                            color=colour, linestyle="none")
+            ax.plot([], [], marker="x", color="#444444", linestyle="none",
+                    label="paper at 7.5 px")
         n = max(len(groups.get((f, test_set, a), [])) for a in algos)
         letter = PANEL.get((test_set, f))
         what = "all %d images" % n if test_set == "all" else "unseen %d images" % n
