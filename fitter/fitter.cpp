@@ -10,6 +10,7 @@
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/fit_model.h"
+#include "fitter/fit_outcome.h"
 #include "fitter/inverse_compositional.h"
 #include "fitter/normal_equations.h"
 #include "fitter/parallel.h"
@@ -18,9 +19,6 @@
 
 namespace aam25d {
 namespace {
-
-// A final error this many times the first iteration's marks a diverged fit.
-constexpr double kDivergenceGrowth = 1.25;
 
 const char* const kNames[] = {"sfa",  "nfa",   "esfa",  "enfa", "rsfa",
                               "rnfa", "ersfa", "ernfa", "po2d", "sic2d"};
@@ -442,15 +440,8 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
       result.status = FitStatus::kDiverged;
       result.message = final_error.failure;
     } else {
-      result.error = final_error.error;
       result.visible_fraction = final_error.visible_fraction;
-      // Gauss-Newton can walk away from a poor start without ever leaving the image: a fit that
-      // ends with a larger error than it started with has diverged, whatever its step sizes.
-      if (!result.cost.empty() && result.error > kDivergenceGrowth * result.cost.front()) {
-        result.status = FitStatus::kDiverged;
-        result.message = "the error grew from " + std::to_string(result.cost.front()) + " to " +
-                         std::to_string(result.error) + " grey levels";
-      }
+      judgeFinalError(&result, final_error.error);
     }
   } else if (!result.cost.empty()) {
     result.error = result.cost.back();

@@ -7,13 +7,12 @@
 
 #include "common/error.h"
 #include "common/warp.h"
+#include "fitter/fit_outcome.h"
 #include "fitter/normal_equations.h"
 #include "fitter/shape2d.h"
 
 namespace aam25d {
 namespace {
-
-constexpr double kDivergenceGrowth = 1.25;  // as the 2.5D fitter (fitter.cpp)
 
 // The 2D basis S = [similarity, phi] (2v x (4 + n)).
 Eigen::MatrixXd shapeBasis2d(const ShapeModel2D& pdm) {
@@ -229,12 +228,7 @@ FitResult fitInverseCompositional(const FitModel& fm, const Params& params, cons
   }
   describeState(fm, st, &result);
   if (result.status != FitStatus::kDiverged) {
-    result.error = final_error;
-    if (!result.cost.empty() && result.error > kDivergenceGrowth * result.cost.front()) {
-      result.status = FitStatus::kDiverged;
-      result.message = "the error grew from " + std::to_string(result.cost.front()) + " to " +
-                       std::to_string(result.error) + " grey levels";
-    }
+    judgeFinalError(&result, final_error);
   } else if (!result.cost.empty()) {
     result.error = result.cost.back();
   }
