@@ -22,6 +22,7 @@ import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from evalutil import option  # noqa: E402
 
 THRESHOLD_PX = 7.5
 COLUMNS = ["algorithm", "fraction", "test_set", "image", "rms_px", "status", "iterations",
@@ -39,15 +40,6 @@ PAPER = {
 LAST_PERSON = {"100": 30, "75": 23, "50": 15, "25": 8, "17": 5}
 PANEL = {("all", "100"): "a", ("all", "75"): "b", ("all", "50"): "c", ("all", "25"): "d",
          ("unseen", "75"): "e", ("unseen", "50"): "f", ("unseen", "25"): "g"}
-
-
-def option(args, name, default=None):
-    if name in args:
-        i = args.index(name)
-        value = args[i + 1]
-        del args[i:i + 2]
-        return value
-    return default
 
 
 def options(args, name):

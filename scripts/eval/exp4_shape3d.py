@@ -29,6 +29,7 @@ import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from evalutil import option, mean, std, read_pts, rms2d  # noqa: E402
 
 IBUG_INNER = list(range(17, 68))  # iBUG points 18-68: everything but the jaw line (1-17)
 ALL68 = list(range(68))
@@ -43,41 +44,10 @@ PAPER_TABLE1 = (4.99, 0.83)  # BU-4DFE, ESFA, overall mean and std of eq. 50, mm
 # small helpers
 
 
-def option(args, name, default=None):
-    if name in args:
-        i = args.index(name)
-        value = args[i + 1]
-        del args[i:i + 2]
-        return value
-    return default
-
-
-def mean(v):
-    return sum(v) / len(v) if v else float("nan")
-
-
-def std(v):
-    return statistics.pstdev(v) if len(v) > 1 else 0.0
-
-
 def fmt(x, digits=2):
     if x is None or x == "" or (isinstance(x, float) and math.isnan(x)):
         return "-"
     return "%.*f" % (digits, float(x))
-
-
-def read_pts(path):
-    """iBUG .pts -> 0-based pixel coordinates (aam25d's convention)."""
-    text = open(path).read()
-    body = text[text.index("{") + 1:text.index("}")].split()
-    v = [float(t) for t in body]
-    return [(v[i] - 1.0, v[i + 1] - 1.0) for i in range(0, len(v), 2)]
-
-
-def rms2d(a, b, idx=None):
-    idx = range(len(b)) if idx is None else idx
-    return math.sqrt(sum((a[i][0] - b[i][0]) ** 2 + (a[i][1] - b[i][1]) ** 2 for i in idx) /
-                     len(idx))
 
 
 def rms3d(a, b, idx):

@@ -24,34 +24,13 @@ import json
 import math
 import os
 import re
-import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from evalutil import option, mean, median, std, read_pts, rms2d  # noqa: E402
 
 IBUG_INNER = list(range(17, 68))
 ALG_ORDER = ["po2d", "sic2d", "nfa", "enfa", "sfa", "esfa", "rnfa", "ernfa", "rsfa", "ersfa"]
-
-
-def option(args, name, default=None):
-    if name in args:
-        i = args.index(name)
-        value = args[i + 1]
-        del args[i:i + 2]
-        return value
-    return default
-
-
-def mean(v):
-    return sum(v) / len(v) if v else float("nan")
-
-
-def median(v):
-    return statistics.median(v) if v else float("nan")
-
-
-def std(v):
-    return statistics.pstdev(v) if len(v) > 1 else 0.0
 
 
 def fmt(x, digits=2):
@@ -60,25 +39,12 @@ def fmt(x, digits=2):
     return "%.*f" % (digits, x)
 
 
-def read_pts(path):
-    text = open(path).read()
-    body = text[text.index("{") + 1:text.index("}")].split()
-    v = [float(t) for t in body]
-    return [(v[i] - 1.0, v[i + 1] - 1.0) for i in range(0, len(v), 2)]
-
-
 def write_pts(path, pts):
     with open(path, "w") as f:
         f.write("version: 1\nn_points: %d\n{\n" % len(pts))
         for x, y in pts:
             f.write("%.3f %.3f\n" % (x + 1.0, y + 1.0))
         f.write("}\n")
-
-
-def rms2d(a, b, idx=None):
-    idx = range(len(b)) if idx is None else idx
-    return math.sqrt(sum((a[i][0] - b[i][0]) ** 2 + (a[i][1] - b[i][1]) ** 2 for i in idx) /
-                     len(idx))
 
 
 def frame_number(path):
