@@ -1,6 +1,7 @@
 add_library(aam25d_calib
   calibration_io.cpp
   chessboard.cpp
+  opencv_text_check.cpp
   rig_calibration.cpp
   triangulation.cpp
 )

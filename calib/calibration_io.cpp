@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "calib/opencv_text_check.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
 
@@ -30,14 +31,13 @@ class Reader {
     if (!std::filesystem::exists(path)) throw Error(path, "file not found");
     if (std::filesystem::is_directory(path))
       throw Error(path, "is a folder, not a calibration file");
-    // OpenCV 4.6's XML parser dereferences NULL on a NUL byte in the text (found by fuzzing): a
-    // calibration file is text, so one holding NUL bytes is refused before OpenCV parses it.
+    // Inputs that crash or hang OpenCV 4.6's parser are refused before it sees them (found by
+    // fuzzing). A compressed file cannot be checked here; OpenCV reads it as it is.
     if (path.size() < 3 || path.compare(path.size() - 3, 3, ".gz") != 0) {
       std::ifstream in(path, std::ios::binary);
       const std::string text((std::istreambuf_iterator<char>(in)),
                              std::istreambuf_iterator<char>());
-      if (text.find('\0') != std::string::npos)
-        throw Error(path, "not a YAML/XML text file (it holds NUL bytes)");
+      checkCalibrationText(path, text);
     }
     try {
       if (!fs_.open(path, cv::FileStorage::READ))

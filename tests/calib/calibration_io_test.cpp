@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 
 #include "common/error.h"
@@ -144,6 +145,41 @@ TEST(CalibrationIoTest, NulBytesAreRefusedBeforeOpenCvParses) {
   expectReadError(
       writeText(dir, "nul.xml", "<?xml version=" + std::string(50, '\0') + "v_storage>\n"),
       {"nul.xml", "NUL bytes"});
+}
+
+// Found by tests/fuzz/fuzz_calib_yaml (tests/fuzz/crashes/calib_yaml/timeout-2342...): OpenCV
+// 4.6's YAML parser loops forever when a first document closed by indentation or by "..." is
+// followed by a '-' that does not start "---". The reader refuses such files before parsing; if
+// the check regressed, these cases would hang until the ctest timeout.
+TEST(CalibrationIoTest, YamlThatHangsOpenCvIsRefusedBeforeParsing) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  const std::string fuzzed =
+      "%YAML:1.-matr\xe2x\n   ol: 3\n :1.-matr\xe2x\n   ol: 3\n   :5  :5.75eM\x01";
+  expectReadError(writeText(dir, "fuzzed.yml", fuzzed), {"fuzzed.yml", "column 0", "line 2"});
+  expectReadError(writeText(dir, "indented.yml", "%YAML:1.0\n a: 1\nxy\n-\n"),
+                  {"indented.yml", "column 0"});
+  expectReadError(writeText(dir, "twodocs.yml", "%YAML:1.0\na: 1\n...\n-\n"),
+                  {"twodocs.yml", "more than one YAML document", "line 3"});
+  expectReadError(writeText(dir, "inline.yml", "%YAML:1.0\n--- a: 1\nxy\n-\n"),
+                  {"inline.yml", "'---' line"});
+}
+
+// The structure check refuses only what OpenCV itself never writes: comments, blank lines, CRLF
+// line ends and a leading "---" are still read.
+TEST(CalibrationIoTest, YamlCheckKeepsOrdinaryFiles) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  const std::string path = dir + "/rig.yml";
+  const Rig rig = makeRig();
+  writeRig(path, rig);
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(text.rfind("%YAML", 0), 0u);
+  std::string edited;
+  for (char c : text) edited += (c == '\n') ? std::string("\r\n") : std::string(1, c);
+  edited.insert(edited.find("\r\n") + 2, "# written by a test\r\n\r\n");
+  const Rig back = readRig(writeText(dir, "edited.yml", edited));
+  ASSERT_EQ(back.cameras.size(), rig.cameras.size());
+  EXPECT_NEAR((back.cameras[1].K - rig.cameras[1].K).norm(), 0.0, 1e-9);
 }
 
 TEST(CalibrationIoTest, MissingKeyNamesFileAndKey) {
