@@ -6,6 +6,7 @@
 #include "builder/gpa.h"
 #include "common/error.h"
 #include "common/shape.h"
+#include "common/thin_svd.h"
 
 namespace aam25d {
 
@@ -28,10 +29,7 @@ Eigen::MatrixXd similarityTangent(const Points3& mean) {
          Eigen::MatrixXd::Identity(3 * v, 7);
 }
 
-Eigen::MatrixXd orthonormalColumns(const Eigen::MatrixXd& M) {
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(M, Eigen::ComputeThinU);
-  return svd.matrixU();
-}
+Eigen::MatrixXd orthonormalColumns(const Eigen::MatrixXd& M) { return thinSvd(M).u; }
 
 }  // namespace
 
@@ -59,9 +57,9 @@ ShapeModelComparison compareShapeModels(const ShapeModel& recovered,
   modes -= S * (S.transpose() * modes);
   const Eigen::MatrixXd Qt = orthonormalColumns(modes);
   const Eigen::MatrixXd Qr = orthonormalColumns(recovered.phi.leftCols(k));
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Qt.transpose() * Qr);
+  const Eigen::VectorXd cosines = singularValues(Qt.transpose() * Qr);
   for (Eigen::Index i = 0; i < k; ++i) {
-    const double c = std::clamp(svd.singularValues()[i], -1.0, 1.0);
+    const double c = std::clamp(cosines[i], -1.0, 1.0);
     out.principal_angles_deg.push_back(std::acos(c) * 180.0 / M_PI);
   }
   std::sort(out.principal_angles_deg.begin(), out.principal_angles_deg.end());

@@ -1,9 +1,9 @@
 #include "builder/shape_model_2d.h"
 
-#include <Eigen/SVD>
 #include <cmath>
 
 #include "common/error.h"
+#include "common/thin_svd.h"
 
 namespace aam25d {
 namespace {
@@ -80,9 +80,9 @@ ShapeModel2dResult buildShapeModel2d(const std::vector<std::vector<Eigen::Vector
   Eigen::MatrixXd R(2 * v, aligned.size());
   for (size_t i = 0; i < aligned.size(); ++i) R.col(i) = stacked(aligned[i]) - pdm.s0;
   R -= pdm.similarity * (pdm.similarity.transpose() * R);
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeThinU);
+  const ThinSvd svd = thinSvd(R);
   const Eigen::VectorXd variances =
-      svd.singularValues().array().square() / double(aligned.size() - 1);
+      svd.singular_values.array().square() / double(aligned.size() - 1);
   const double total = variances.sum();
   const Eigen::Index limit = options.max_modes >= 0
                                  ? std::min<Eigen::Index>(options.max_modes, variances.size())
@@ -94,7 +94,7 @@ ShapeModel2dResult buildShapeModel2d(const std::vector<std::vector<Eigen::Vector
     kept += variances[keep];
     ++keep;
   }
-  pdm.phi = svd.matrixU().leftCols(keep);
+  pdm.phi = svd.u.leftCols(keep);
   // Re-orthogonalise against the similarity basis (rounding) and normalise.
   pdm.phi -= pdm.similarity * (pdm.similarity.transpose() * pdm.phi);
   for (Eigen::Index j = 0; j < keep; ++j) pdm.phi.col(j).normalize();

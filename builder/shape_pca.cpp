@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include "common/error.h"
+#include "common/thin_svd.h"
 
 namespace aam25d {
 
@@ -19,8 +20,8 @@ ShapePcaResult shapePca(const std::vector<Points3>& aligned, const ShapePcaOptio
 
   // Thin SVD of the centred data (3v x N): the left singular vectors are the modes, and the
   // sample variances are sigma^2 / (N - 1). Works for N < 3v as well as N > 3v.
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeThinU);
-  const Eigen::VectorXd variances = svd.singularValues().array().square() / double(n - 1);
+  const ThinSvd svd = thinSvd(X);
+  const Eigen::VectorXd variances = svd.singular_values.array().square() / double(n - 1);
   const double total = variances.sum();
   ShapePcaResult result;
   result.total_variance = total;
@@ -35,7 +36,7 @@ ShapePcaResult shapePca(const std::vector<Points3>& aligned, const ShapePcaOptio
     ++keep;
   }
   result.model.s0 = mean;
-  result.model.phi = svd.matrixU().leftCols(keep);
+  result.model.phi = svd.u.leftCols(keep);
   result.model.variances = variances.head(keep);
   // Fix each mode's sign so the output is deterministic (largest component positive).
   for (Eigen::Index k = 0; k < keep; ++k) {

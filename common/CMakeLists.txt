@@ -4,6 +4,7 @@ add_library(aam25d_common
   atomic_file.cpp
   camera.cpp
   cli.cpp
+  created_folders.cpp
   landmarks.cpp
   crc32.cpp
   model_file.cpp
@@ -11,6 +12,7 @@ add_library(aam25d_common
   progress.cpp
   record_file.cpp
   texture_frame.cpp
+  thin_svd.cpp
   warp.cpp
   warp_jacobian.cpp
 )

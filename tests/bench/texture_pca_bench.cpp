@@ -23,6 +23,7 @@
 
 #include "builder/texture_pca.h"
 #include "common/error.h"
+#include "common/thin_svd.h"
 
 namespace aam25d {
 namespace {
@@ -152,8 +153,7 @@ int runDirect(const std::string& method, int n, int pixels) {
   x.colwise() -= mean;
   Eigen::VectorXd variances;
   if (method == "svd") {
-    Eigen::BDCSVD<Eigen::MatrixXd> svd(x, Eigen::ComputeThinU);
-    variances = svd.singularValues().array().square() / double(n - 1);
+    variances = thinSvd(x).singular_values.array().square() / double(n - 1);
   } else {
     const Eigen::MatrixXd gram = x.transpose() * x;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(gram);

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "common/thin_svd.h"
 
 namespace aam25d {
 namespace {
@@ -52,7 +53,7 @@ Synthetic makeSynthetic(int pixels, int n, const Eigen::VectorXd& variances, dou
 // Largest principal angle's sine between the column spans of orthonormal a and b.
 double subspaceSine(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   const Eigen::MatrixXd residual = b - a * (a.transpose() * b);
-  return Eigen::JacobiSVD<Eigen::MatrixXd>(residual).singularValues()(0);
+  return singularValues(residual)(0);
 }
 
 void fixSigns(Eigen::MatrixXd* modes) {
@@ -87,9 +88,9 @@ TEST(TexturePca, MatchesDirectSvdOfTheDataMatrix) {
   const Eigen::MatrixXd x = s.textures.cast<double>();
   const Eigen::VectorXd mean = x.rowwise().mean();
   const Eigen::MatrixXd centred = x.colwise() - mean;
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinU);
-  const Eigen::VectorXd variances = svd.singularValues().array().square() / 19.0;
-  Eigen::MatrixXd u = svd.matrixU().leftCols(19);  // rank N - 1 after centring
+  const ThinSvd svd = thinSvd(centred);
+  const Eigen::VectorXd variances = svd.singular_values.array().square() / 19.0;
+  Eigen::MatrixXd u = svd.u.leftCols(19);  // rank N - 1 after centring
   fixSigns(&u);
 
   TexturePcaOptions options;
