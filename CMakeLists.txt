@@ -11,6 +11,22 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 
 option(AAM25D_BUILD_TESTS "Build the GoogleTest suite" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer for the whole build (scripts/test_sanitized.sh).
+# Every UB report is fatal, so a test with undefined behaviour fails instead of printing a warning.
+# Three UBSan checks are left out because they double the compile time of this template-heavy
+# code for little: null (a null dereference is a SEGV, which ASan reports with its stack),
+# alignment (Eigen asserts its own alignment; x86 tolerates the rest) and vptr (no polymorphic
+# casts of our own).
+option(AAM25D_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(AAM25D_SANITIZE)
+  set(AAM25D_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize=null,alignment,vptr
+      -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  string(REPLACE ";" " " AAM25D_SANITIZER_FLAGS_STRING "${AAM25D_SANITIZER_FLAGS}")
+  add_compile_options(${AAM25D_SANITIZER_FLAGS})
+  add_link_options(${AAM25D_SANITIZER_FLAGS})
+  # Eigen's index assertions are what ASan checks anyway, at a third of the run time.
+  add_compile_definitions(EIGEN_NO_DEBUG)
+endif()
 option(AAM25D_WITH_DLIB "Build the dlib landmark bootstrapper" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -55,6 +71,7 @@ if(AAM25D_BUILD_BENCHMARKS)
 endif()
 
 # The experiment drivers of docs/results.md (scripts/eval/); their --quick runs are tests.
-if(AAM25D_BUILD_TESTS)
+option(AAM25D_BUILD_EVAL "Build the experiment drivers and their --quick tests (label eval)" ON)
+if(AAM25D_BUILD_TESTS AND AAM25D_BUILD_EVAL)
   add_subdirectory(tests/eval)
 endif()

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/atomic_file.h"
+#include "common/created_folders.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "common/texture_frame.h"
@@ -121,6 +122,7 @@ std::string meshPly(const Model& m) {
 
 std::vector<std::string> writeModelPictures(const Model& model, const std::string& dir,
                                             int appearance_modes) {
+  CreatedFolders created(dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw Error(dir, "cannot create the output folder");
@@ -145,6 +147,7 @@ std::vector<std::string> writeModelPictures(const Model& model, const std::strin
     writeFileAtomically(path(name), [&](std::ostream& o) { o << text; });
     written.push_back(path(name));
   }
+  created.keep();
   return written;
 }
 

@@ -302,7 +302,7 @@ SyntheticCaptureTruth generateSyntheticCaptures(
   std::vector<UndistortionMap> maps;
   for (const Camera& c : truth.rig.cameras) maps.push_back(makeUndistortionMap(c));
   const std::vector<RigidTransform> from_world = cameraFromWorld(params);
-  const int total = (params.num_board_views + params.num_faces) * n;
+  const int total = ((params.board_images ? params.num_board_views : 0) + params.num_faces) * n;
   int done = 0;
   auto step = [&] {
     ++done;
@@ -357,6 +357,7 @@ SyntheticCaptureTruth generateSyntheticCaptures(
       const Camera& cam = truth.rig.cameras[i];
       const RigidTransform cam_from_board = truth.rig.poses[i] * view.pose;
       view.corners.push_back(chessboardCornerPixels(cam, cam_from_board, corners, s));
+      if (!params.board_images) continue;
       ChessboardRenderParams rp;
       cv::cvtColor(makeProceduralBackground(cv::Size(cam.width, cam.height),
                                             params.seed * 7919u + v * 31u + i),

@@ -23,6 +23,10 @@ struct SyntheticCaptureParams {
   int num_cameras = 2;  // 2 or 3, side by side, camera 1 on the left
   int num_faces = 20;
   int num_board_views = 12;
+  // false: the board views are drawn (truth.json lists them, the faces stay the same) but their
+  // images are not rendered, for builds against the exact rig (rig_truth.yml); rendering the
+  // supersampled chessboards is most of the time otherwise.
+  bool board_images = true;
   double landmark_noise_px = 0.5;  // Gaussian noise of the .pts files (truth stays exact)
   unsigned seed = 1;
   int image_width = 1024;

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian packages aam25d needs (skipping what is there) and builds it (Release).
-# Usage: scripts/setup.sh [BUILD_DIR]   (default: build/)
+# Usage: scripts/setup.sh [BUILD_DIR [CMAKE_ARGS...]]   (default: build/; later -D options win,
+# e.g. scripts/test_sanitized.sh passes its sanitizer build's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${1:-build}
+shift || true
 
 PACKAGES=(cmake ninja-build g++ pkg-config
   libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
@@ -26,5 +28,5 @@ fi
 
 # Two cores and heavy headers (CGAL, Ceres, OpenCV): two jobs is the most that fits in memory.
 JOBS=${AAM25D_JOBS:-$(nproc)}
-cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@"
 cmake --build "$BUILD_DIR" -j "$JOBS"

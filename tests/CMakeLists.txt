@@ -43,7 +43,10 @@ target_compile_definitions(integration_tests PRIVATE
   AAM25D_CMAKE_GENERATOR="${CMAKE_GENERATOR}"
   AAM25D_CXX_COMPILER="${CMAKE_CXX_COMPILER}"
   AAM25D_INSTALL_INCLUDEDIR="${AAM25D_INSTALL_INCLUDEDIR}"
-  AAM25D_INSTALL_CMAKEDIR="${AAM25D_INSTALL_CMAKEDIR}")
+  AAM25D_INSTALL_CMAKEDIR="${AAM25D_INSTALL_CMAKEDIR}"
+  # A sanitized library needs its consumer compiled the same way: the sanitizer runtimes, and
+  # Eigen's allocator, which under -fsanitize=address aligns by hand and frees accordingly.
+  AAM25D_CONSUMER_FLAGS="$<$<BOOL:${AAM25D_SANITIZE}>:${AAM25D_SANITIZER_FLAGS_STRING}>")
 add_dependencies(integration_tests aam25d_common aam25d_fitter)
 
 # The fitter tests share one small model built by the tools; ctest builds it first, once.

@@ -32,6 +32,11 @@ std::string makeScratchDir(const std::string& tag) {
   return dir.string();
 }
 
+bool quickMode() {
+  const char* quick = std::getenv("AAM25D_TEST_QUICK");
+  return quick != nullptr && std::string(quick) == "1";
+}
+
 int runCommand(const std::string& command, std::string* output) {
   std::string full = command + " 2>&1";
   FILE* pipe = ::popen(full.c_str(), "r");

@@ -11,6 +11,9 @@ bool haveSharedData();
 std::string repoData(const std::string& rel);        // files carried by the repository
 std::string toolPath(const std::string& name);       // built command-line tool
 std::string makeScratchDir(const std::string& tag);  // empty temporary folder, unique per call
+// AAM25D_TEST_QUICK=1 (scripts/test_sanitized.sh): the slowest tests run fewer trials, frames or
+// angles, with the same pass criteria, so the instrumented suite fits in CI time.
+bool quickMode();
 int runCommand(const std::string& command,
                std::string* output = nullptr);  // exit code + stdout/err
 

@@ -14,12 +14,16 @@ namespace {
 
 void usage(std::ostream& os) {
   os << "usage: aam25d-synth -o DIR [--faces N] [--boards N] [--cameras 2|3] [--noise PX]\n"
-        "                    [--seed S] [--modes K] [--no-distortion] [--mesh OBJ]\n"
+        "                    [--seed S] [--modes K] [--no-distortion] [--no-board-images]\n"
+        "                    [--mesh OBJ]\n"
         "Writes DIR/calib/camI/board_NNN.png, DIR/faces/camI/face_NNN.{png,pts}, DIR/texture.png\n"
         "and DIR/truth.json (rig, shape model, true 3D and 2D landmarks, head poses), and\n"
         "DIR/rig_truth.yml (the exact rig in aam25d-calib's format).\n"
         "  --noise PX   landmark noise of the .pts files, pixels (default 0.5)\n"
-        "  --mesh OBJ   default " AAM25D_DATA_DIR "/canonical_face_model.obj\n";
+        "  --mesh OBJ   default " AAM25D_DATA_DIR
+        "/canonical_face_model.obj\n"
+        "  --no-board-images  draw the board views but write no chessboard images (builds\n"
+        "               against rig_truth.yml need none; the faces are the same)\n";
 }
 
 int parseInt(const std::string& flag, const std::string& value) {
@@ -60,6 +64,8 @@ int main(int argc, char** argv) {
         params.num_faces = parseInt(arg, value());
       } else if (arg == "--boards") {
         params.num_board_views = parseInt(arg, value());
+      } else if (arg == "--no-board-images") {
+        params.board_images = false;
       } else if (arg == "--cameras") {
         params.num_cameras = parseInt(arg, value());
         if (params.num_cameras != 2 && params.num_cameras != 3) {

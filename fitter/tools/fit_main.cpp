@@ -21,6 +21,7 @@
 
 #include "common/atomic_file.h"
 #include "common/cli.h"
+#include "common/created_folders.h"
 #include "common/error.h"
 #include "common/model_file.h"
 #include "common/progress.h"
@@ -675,6 +676,7 @@ int run(int argc, char** argv) {
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
   if (o.init == InitKind::kDetector || !videos.empty())
     ctx.detector = std::make_unique<FaceDetector>();
+  CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
 
   // One image given as such: no face is an error. In a folder, a list or a video: a status.
@@ -695,6 +697,7 @@ int run(int argc, char** argv) {
   if (summary.videos) std::printf("; %d re-detections", summary.redetections);
   std::printf("\n");
   std::fflush(stdout);
+  created.keep();
   if (summary.fits == 0)
     throw Error("no face found in any input (" + std::to_string(summary.records()) +
                 " images or frames); outputs are in '" + o.out_dir + "'");

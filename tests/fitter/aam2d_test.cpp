@@ -206,7 +206,7 @@ TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
       makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 11);
   std::mt19937 rng(21);
   std::normal_distribution<double> g(0, 1);
-  const int trials = 20;
+  const int trials = test::quickMode() ? 10 : 20;  // quick: the sanitizer run
   int po_ok = 0, sic_ok = 0;
   double sic_start = 0;
   for (int t = 0; t < trials; ++t) {

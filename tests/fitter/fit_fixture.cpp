@@ -21,7 +21,7 @@ std::string fitFixtureModelPath() {
   std::string out;
   const std::string q = "'";
   if (runCommand(q + toolPath("aam25d-synth") + q + " -o " + q + dir + "/cap" + q +
-                     " --faces 20 --cameras 2 --noise 0.3 --seed 5",
+                     " --faces 20 --cameras 2 --noise 0.3 --seed 5 --no-board-images",
                  &out) != 0 ||
       runCommand(q + toolPath("aam25d-build") + q + " --stereo " + q + dir + "/cap/faces/cam1" + q +
                      " " + q + dir + "/cap/faces/cam2" + q + " --calib " + q + dir +

@@ -9,6 +9,7 @@
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
 #include "fitter/pose.h"
+#include "test_data.h"
 
 namespace aam25d {
 namespace {
@@ -48,7 +49,7 @@ TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
   const Fitter esfa(model, plain), ersfa(model, robust);
   std::mt19937 rng(41);
   int robust_only = 0, robust_ok = 0, plain_ok = 0;
-  const int trials = 50;
+  const int trials = test::quickMode() ? 20 : 50;  // quick: the sanitizer run
   for (int t = 0; t < trials; ++t) {
     const ModelInstance truth = test::randomInstance(model, rng);
     const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
@@ -90,10 +91,12 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   InitialEstimate current{frontal.pose, truth.p, truth.lambda};
   double worst_rms = 0, worst_angle = 0, worst_yaw_error = 0;
   double last_rotation_error = 0, last_translation_error = 0;
+  // Quick mode (the sanitizer run): 3-degree steps, 100 frames instead of 300.
+  const int step = test::quickMode() ? 3 : 1;
   std::vector<int> sweep;
-  for (int a = 0; a <= 75; ++a) sweep.push_back(a);
-  for (int a = 74; a >= -75; --a) sweep.push_back(a);
-  for (int a = -74; a <= 0; ++a) sweep.push_back(a);
+  for (int a = 0; a <= 75; a += step) sweep.push_back(a);
+  for (int a = 75 - step; a >= -75; a -= step) sweep.push_back(a);
+  for (int a = -75 + step; a <= 0; a += step) sweep.push_back(a);
   for (size_t f = 0; f < sweep.size(); ++f) {
     const int angle = sweep[f];
     truth.pose = frontal.pose *
@@ -142,10 +145,12 @@ TEST(FitterPose, RollSweepToNinetyDegreesWithoutDrift) {
   ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 0);
   const RigidTransform start_pose = truth.pose;
   InitialEstimate current{truth.pose, truth.p, truth.lambda};
+  // Quick mode (the sanitizer run): 6-degree steps, 60 frames instead of 180.
+  const int step = test::quickMode() ? 6 : 2;
   std::vector<int> sweep;
-  for (int a = 0; a <= 90; a += 2) sweep.push_back(a);
-  for (int a = 88; a >= -90; a -= 2) sweep.push_back(a);
-  for (int a = -88; a <= 0; a += 2) sweep.push_back(a);
+  for (int a = 0; a <= 90; a += step) sweep.push_back(a);
+  for (int a = 90 - step; a >= -90; a -= step) sweep.push_back(a);
+  for (int a = -90 + step; a <= 0; a += step) sweep.push_back(a);
   double worst_rms = 0, worst_rotation = 0, last_rotation = 0;
   for (size_t f = 0; f < sweep.size(); ++f) {
     truth.pose = start_pose *

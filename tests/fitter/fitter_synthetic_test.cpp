@@ -2,11 +2,13 @@
 // starts perturbed by the paper's eqs. 48-49 (section 6.1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
+#include "test_data.h"
 
 namespace aam25d {
 namespace {
@@ -18,8 +20,10 @@ struct TrialStats {
   double iterations = 0;
 };
 
-// `images` ground-truth renders x `per_image` perturbed starts at scale k.
+// `images` ground-truth renders x `per_image` perturbed starts at scale k; quick mode (the
+// sanitizer run) renders a third of the images.
 TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, unsigned seed) {
+  if (test::quickMode()) images = std::max(1, images / 3);
   const Model& model = test::fitFixtureModel();
   Params params;
   params.algorithm = algorithm;
@@ -53,25 +57,25 @@ TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, u
 
 TEST(FitterSynthetic, EsfaConvergesFromPerturbedStarts) {
   const TrialStats s = runTrials(Algorithm::kEsfa, 20, 5, 1.0, 11);
-  EXPECT_GE(s.converged, 95);
+  EXPECT_GE(s.converged, s.trials * 95 / 100);
   EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
 }
 
 TEST(FitterSynthetic, SfaConvergesFromPerturbedStarts) {
   const TrialStats s = runTrials(Algorithm::kSfa, 20, 5, 1.0, 12);
-  EXPECT_GE(s.converged, 95);
+  EXPECT_GE(s.converged, s.trials * 95 / 100);
   EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
 }
 
 TEST(FitterSynthetic, EnfaConvergesFromPerturbedStarts) {
   const TrialStats s = runTrials(Algorithm::kEnfa, 20, 5, 1.0, 13);
-  EXPECT_GE(s.converged, 85);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
   EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
 }
 
 TEST(FitterSynthetic, NfaConvergesFromPerturbedStarts) {
   const TrialStats s = runTrials(Algorithm::kNfa, 20, 5, 1.0, 14);
-  EXPECT_GE(s.converged, 85);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
   EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
 }
 

@@ -159,12 +159,10 @@ void runCase(const std::string& tool, const Case& c) {
     EXPECT_NE(out.find(r.names), std::string::npos) << "expected '" << r.names << "' in:\n" << out;
     for (const std::string& s : r.says)
       EXPECT_NE(out.find(s), std::string::npos) << "expected '" << s << "' in:\n" << out;
-    // An output folder created and left empty holds no partial file (aam25d-fit creates -o
-    // after checking its inputs, before writing); anything else new is left behind.
+    // Nothing new is left behind, not even an empty output folder (aam25d-fit creates -o
+    // before it fits and removes it again when the run fails before writing into it).
     for (const auto& [path, e] : after)
-      EXPECT_TRUE(before.count(path) || (e.dir && fs::is_empty(path)))
-          << "left behind: " << path << "\n"
-          << out;
+      EXPECT_TRUE(before.count(path)) << "left behind: " << path << "\n" << out;
     for (const auto& [path, e] : before) {
       auto it = after.find(path);
       EXPECT_TRUE(it != after.end() && it->second == e) << "modified or removed: " << path;

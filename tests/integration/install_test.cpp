@@ -32,7 +32,7 @@ std::string buildModel(const std::string& dir) {
   std::string out;
   const std::string model = dir + "/face.aam25d";
   EXPECT_EQ(runCommand(quoted(toolPath("aam25d-synth")) + " -o " + quoted(dir + "/cap") +
-                           " --faces 20 --cameras 2 --noise 0.3 --seed 5",
+                           " --faces 20 --cameras 2 --noise 0.3 --seed 5 --no-board-images",
                        &out),
             0)
       << out;
@@ -73,7 +73,9 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
                            quoted(std::string(AAM25D_SOURCE_DIR) + "/tests/install_consumer") +
                            " -B " + quoted(build) + " -G " + quoted(AAM25D_CMAKE_GENERATOR) +
                            " -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=" +
-                           quoted(AAM25D_CXX_COMPILER) + " -DCMAKE_PREFIX_PATH=" + quoted(prefix),
+                           quoted(AAM25D_CXX_COMPILER) + " -DCMAKE_PREFIX_PATH=" + quoted(prefix) +
+                           " -DCMAKE_CXX_FLAGS=" + quoted(AAM25D_CONSUMER_FLAGS) +
+                           " -DCMAKE_EXE_LINKER_FLAGS=" + quoted(AAM25D_CONSUMER_FLAGS),
                        &out),
             0)
       << out;
