@@ -73,3 +73,4 @@ foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
     endif()
   endforeach()
 endforeach()
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay.cmake)

@@ -49,7 +49,7 @@ TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
   const Fitter esfa(model, plain), ersfa(model, robust);
   std::mt19937 rng(41);
   int robust_only = 0, robust_ok = 0, plain_ok = 0;
-  const int trials = test::quickMode() ? 20 : 50;  // quick: the sanitizer run
+  const int trials = test::quickMode() ? 12 : 50;  // quick: the sanitizer run
   for (int t = 0; t < trials; ++t) {
     const ModelInstance truth = test::randomInstance(model, rng);
     const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
@@ -91,12 +91,12 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
   InitialEstimate current{frontal.pose, truth.p, truth.lambda};
   double worst_rms = 0, worst_angle = 0, worst_yaw_error = 0;
   double last_rotation_error = 0, last_translation_error = 0;
-  // Quick mode (the sanitizer run): 3-degree steps, 100 frames instead of 300.
-  const int step = test::quickMode() ? 3 : 1;
+  // Quick mode (the sanitizer run): 3-degree steps to +-45 degrees, 60 frames instead of 300.
+  const int step = test::quickMode() ? 3 : 1, turn = test::quickMode() ? 45 : 75;
   std::vector<int> sweep;
-  for (int a = 0; a <= 75; a += step) sweep.push_back(a);
-  for (int a = 75 - step; a >= -75; a -= step) sweep.push_back(a);
-  for (int a = -75 + step; a <= 0; a += step) sweep.push_back(a);
+  for (int a = 0; a <= turn; a += step) sweep.push_back(a);
+  for (int a = turn - step; a >= -turn; a -= step) sweep.push_back(a);
+  for (int a = -turn + step; a <= 0; a += step) sweep.push_back(a);
   for (size_t f = 0; f < sweep.size(); ++f) {
     const int angle = sweep[f];
     truth.pose = frontal.pose *
@@ -117,9 +117,9 @@ TEST(FitterRobust, YawSweepTrackedFrameByFrame) {
     last_translation_error = (r.head_pose.pdm_to_camera.t - truth.pose.t).norm();
   }
   std::printf(
-      "yaw sweep 0 -> 75 -> -75 -> 0 (%zu frames): worst RMS %.2f px at %.0f deg, worst "
+      "yaw sweep 0 -> %d -> -%d -> 0 (%zu frames): worst RMS %.2f px at %.0f deg, worst "
       "rotation error %.2f deg\n",
-      sweep.size(), worst_rms, worst_angle, worst_yaw_error);
+      turn, turn, sweep.size(), worst_rms, worst_angle, worst_yaw_error);
   std::printf("back at 0 deg: rotation error %.2f deg, translation error %.2f mm\n",
               last_rotation_error, last_translation_error);
   EXPECT_LT(worst_rms, 3.0);

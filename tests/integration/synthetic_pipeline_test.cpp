@@ -33,7 +33,10 @@ class SyntheticPipeline : public ::testing::Test {
     // cameras the depth noise (~0.75 mm per landmark at 600 mm) leaves the weakest true mode at
     // 9-11 degrees with 40 faces; three cameras are what such a build should use.
     ASSERT_EQ(runCommand(quoted(toolPath("aam25d-synth")) + " -o " + quoted(dir_ + "/cap") +
-                             " --faces 30 --cameras 3 --noise 0.5 --seed 21",
+                             " --faces 30 --cameras 3 --noise 0.5 --seed 21" +
+                             // Quick mode (the sanitizer run): half the chessboard views, whose
+                             // supersampled renders are most of this test's time.
+                             (test::quickMode() ? " --boards 6" : ""),
                          &out),
               0)
         << out;
