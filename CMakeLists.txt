@@ -24,7 +24,7 @@ if(AAM25D_SANITIZE)
   string(REPLACE ";" " " AAM25D_SANITIZER_FLAGS_STRING "${AAM25D_SANITIZER_FLAGS}")
   add_compile_options(${AAM25D_SANITIZER_FLAGS})
   add_link_options(${AAM25D_SANITIZER_FLAGS})
-  # Eigen's index assertions are what ASan checks anyway, at a third of the run time.
+  # Eigen's index assertions check what ASan checks anyway, and slow Eigen's inner loops.
   add_compile_definitions(EIGEN_NO_DEBUG)
 endif()
 option(AAM25D_WITH_DLIB "Build the dlib landmark bootstrapper" ON)
