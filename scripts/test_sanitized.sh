@@ -5,7 +5,7 @@
 # way). AAM25D_TEST_QUICK=1 makes the slowest tests use their quick settings (fewer trials,
 # frames or angles), so that this run fits in CI time on two cores. Every unit and integration
 # test runs; the experiment reruns (label eval, scripts/eval/) and the benchmarks are left to
-# scripts/test.sh: instrumented, they would take longer than the rest together.
+# scripts/test.sh: instrumented, they would add about 15 minutes of CPU (docs/testing.md).
 #
 #   scripts/test_sanitized.sh [CTEST_ARGS...]      e.g. -R Fitter
 set -euo pipefail
