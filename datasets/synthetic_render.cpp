@@ -375,11 +375,50 @@ cv::Mat renderChessboard(const Camera& camera, const RigidTransform& board_pose,
   const double sq_x0 = -s, sq_x1 = inner_corners.width * s;
   const double sq_y0 = -s, sq_y1 = inner_corners.height * s;
   const std::vector<Eigen::Vector2d> offsets = nRooksOffsets(params.supersample);
+  // Which uniform region of the board plane the ray through pinhole position p meets, or
+  // kMixed: 0 = behind the camera or parallel, 1-4 = beyond one side of the outer border, 5 + k
+  // = square k of the checkered area. Each region is convex, and so is a pixel's footprint (the
+  // samples lie in the parallelogram J [-1/2, 1/2]^2 around its centre, mapped to the board by
+  // one homography when all of it is in front): if its four corners meet one region, every
+  // sample does, and the pixel needs one shade instead of n^2 (the sum below stays the same).
+  constexpr long kMixed = -1;
+  const long columns = inner_corners.width + 1;
+  auto region = [&](const Eigen::Vector2d& p) -> long {
+    const Eigen::Vector3d d = pinholeRay(camera.K, p);
+    const double nd = n.dot(d);
+    const double lambda = std::abs(nd) > 1e-12 ? nt / nd : -1.0;
+    if (lambda <= 0) return 0;
+    const Eigen::Vector3d b = board_pose.R.transpose() * (lambda * d - board_pose.t);
+    if (b.x() < sq_x0 - m) return 1;
+    if (b.x() > sq_x1 + m) return 2;
+    if (b.y() < sq_y0 - m) return 3;
+    if (b.y() > sq_y1 + m) return 4;
+    if (b.x() < sq_x0 || b.x() >= sq_x1 || b.y() < sq_y0 || b.y() >= sq_y1) return kMixed;
+    const long i = static_cast<long>(std::floor(b.x() / s));
+    const long j = static_cast<long>(std::floor(b.y() / s));
+    return 5 + (j + 1) * (columns + 1) + (i + 1);
+  };
+  const Eigen::Vector2d corners_of_pixel[4] = {{-0.5, -0.5}, {0.5, -0.5}, {-0.5, 0.5}, {0.5, 0.5}};
   cv::Mat accum(H, W, CV_32F);
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const double bg = params.background_image.empty() ? params.background
                                                         : params.background_image.at<uint8_t>(y, x);
+      const long r = region(samplePosition(map, x, y, corners_of_pixel[0]));
+      bool uniform = r != kMixed;
+      for (int c = 1; c < 4 && uniform; ++c)
+        uniform = region(samplePosition(map, x, y, corners_of_pixel[c])) == r;
+      if (uniform) {
+        double value = bg;
+        if (r >= 5) {
+          const long k = r - 5, i = k % (columns + 1) - 1, j = k / (columns + 1) - 1;
+          value = ((i + j) % 2 == 0) ? params.black : params.white;
+        }
+        double sum = 0;
+        for (size_t k = 0; k < offsets.size(); ++k) sum += value;
+        accum.at<float>(y, x) = static_cast<float>(sum / offsets.size());
+        continue;
+      }
       double sum = 0;
       for (const Eigen::Vector2d& o : offsets) {
         const Eigen::Vector3d d = pinholeRay(camera.K, samplePosition(map, x, y, o));
