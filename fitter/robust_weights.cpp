@@ -47,13 +47,16 @@ void hideOccludedPixels(const TextureFrame& frame,
     const Eigen::Vector2d a = image_vertices[tri[0]], b = image_vertices[tri[1]],
                           c = image_vertices[tri[2]];
     const double det = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (std::abs(det) < 1e-9) continue;
-    const int bx0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))) - x0);
-    const int bx1 =
-        std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))) - x0);
-    const int by0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))) - y0);
-    const int by1 =
-        std::min(h - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))) - y0);
+    if (!std::isfinite(det) || std::abs(det) < 1e-9) continue;
+    // The bounding box clamped in double first: a vertex far outside (found by fuzzing, x at
+    // 2.8e9) would overflow the int cast.
+    auto clamped = [](double v, int lo, int hi) {
+      return static_cast<int>(std::clamp(v, static_cast<double>(lo), static_cast<double>(hi)));
+    };
+    const int bx0 = clamped(std::floor(std::min({a.x(), b.x(), c.x()})) - x0, 0, w);
+    const int bx1 = clamped(std::ceil(std::max({a.x(), b.x(), c.x()})) - x0, -1, w - 1);
+    const int by0 = clamped(std::floor(std::min({a.y(), b.y(), c.y()})) - y0, 0, h);
+    const int by1 = clamped(std::ceil(std::max({a.y(), b.y(), c.y()})) - y0, -1, h - 1);
     for (int y = by0; y <= by1; ++y)
       for (int x = bx0; x <= bx1; ++x) {
         const Eigen::Vector2d p(x + x0, y + y0);
