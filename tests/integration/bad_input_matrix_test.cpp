@@ -26,6 +26,7 @@
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
 #include "gtest/gtest.h"
+#include "small_model_fixture.h"
 #include "test_data.h"
 
 // The case tables list only the fields of Run a case needs.
@@ -229,25 +230,6 @@ std::string valid2dModel() {
 }
 
 // A small 3D shape model (three points), as inspect_tool_test.cpp.
-Model smallShapeModel() {
-  Model m;
-  m.tool_version = "test";
-  m.created = "2026-12-15T00:00:00Z";
-  m.landmark_scheme = "custom3";
-  m.landmark_count = 3;
-  m.training_shapes = 2;
-  m.shape_variance_kept = 1.0;
-  m.camera.K << 900, 0, 320, 0, 900, 240, 0, 0, 1;
-  m.camera.width = 640;
-  m.camera.height = 480;
-  m.base_pose.t = Eigen::Vector3d(0, 0, 500);
-  m.pdm.s0.resize(9);
-  m.pdm.s0 << 0, 30, 0, 0, 0, 40, 0, 0, 0;
-  m.pdm.phi = Eigen::MatrixXd::Identity(9, 1);
-  m.pdm.variances = Eigen::VectorXd::Constant(1, 4.0);
-  m.triangles = {{0, 1, 2}};
-  return m;
-}
 
 // ------------------------------------------------------------------------------------------
 // aam25d-calib: the OpenCV stereo sample, 5 pairs, no joint refinement (about a second).
@@ -601,7 +583,7 @@ INSTANTIATE_TEST_SUITE_P(BadInput, BuildMatrix, ::testing::ValuesIn(buildCases()
 
 std::vector<Case> inspectCases() {
   auto model = [](const std::string& d) {
-    saveModel(smallShapeModel(), d + "/m.aam25d");
+    saveModel(test::smallShapeModel(), d + "/m.aam25d");
     return d + "/m.aam25d";
   };
   return {
@@ -661,7 +643,7 @@ std::vector<Case> inspectCases() {
       {"SpacesAndNonAsciiNamesWork",
        [](const std::string& d) {
          const std::string m = d + "/mödel ñ 1.aam25d";
-         saveModel(smallShapeModel(), m);
+         saveModel(test::smallShapeModel(), m);
          return Run{q(m) + " --pictures " + q(d + "/bilder ü"), "", {}, {m, d + "/bilder ü"}};
        }},
   };
