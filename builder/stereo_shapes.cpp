@@ -9,6 +9,7 @@
 #include "builder/contour_landmarks.h"
 #include "common/error.h"
 #include "common/landmarks.h"
+#include "common/statistics.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 
@@ -45,12 +46,6 @@ double allObservationsRms(const std::vector<TriangulatedFrame>& frames,
 }
 
 namespace {
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 TriangulatedFrame triangulateFrame(const Rig& rig, const std::vector<Landmarks2D>& views,
                                    const std::vector<bool>& present, const std::string& name,

@@ -5,6 +5,7 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "common/statistics.h"
 #include "common/warp.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
@@ -12,13 +13,6 @@
 
 namespace aam25d {
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t k = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
 
 // Evenly spread picks of at most `count` of the indices.
 std::vector<int> spread(const std::vector<int>& indices, int count) {

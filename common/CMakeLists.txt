@@ -10,6 +10,7 @@ add_library(aam25d_common
   model_file.cpp
   pdm.cpp
   progress.cpp
+  statistics.cpp
   record_file.cpp
   texture_frame.cpp
   thin_svd.cpp

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "common/error.h"
+#include "common/text_case.h"
 
 namespace aam25d {
 namespace {
@@ -15,16 +16,10 @@ namespace fs = std::filesystem;
 
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
 bool isImageName(const std::string& name) {
   static const std::set<std::string> exts = {".jpg", ".jpeg", ".png", ".bmp",
                                              ".tif", ".tiff", ".ppm", ".pgm"};
-  return exts.count(lower(fs::path(name).extension().string())) > 0;
+  return exts.count(lowerCase(fs::path(name).extension().string())) > 0;
 }
 
 // Digit runs compare by value (leading zeros ignored), everything else bytewise, so UTF-8 names
@@ -151,8 +146,9 @@ std::vector<FrameGroup> pairFrames(const std::vector<std::string>& dirs, bool al
       }
     }
     if (!first_dir.empty()) {
-      throw Error(first_dir, problem + " (the camera folders hold different frame sets; allow "
-                  "partial pairing to keep only matched frames)");
+      throw Error(first_dir, problem +
+                                 " (the camera folders hold different frame sets; allow "
+                                 "partial pairing to keep only matched frames)");
     }
   }
 

@@ -7,31 +7,19 @@
 #include <fstream>
 #include <iomanip>
 #include <locale>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/text_case.h"
 
 namespace aam25d {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-std::string upper(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  return s;
-}
 
 std::string trim(const std::string& s) {
   const char* ws = " \t\r\n\f\v";
@@ -157,8 +145,9 @@ Landmarks2D readPts(const std::string& path) {
       if (n_points < 0) throw Error(path, lineTag(line_no) + "negative n_points");
       continue;
     }
-    throw Error(path, lineTag(line_no) + "unexpected '" + line + "' in the header (expected "
-                "'version:', 'n_points:' or '{')");
+    throw Error(path, lineTag(line_no) + "unexpected '" + line +
+                          "' in the header (expected "
+                          "'version:', 'n_points:' or '{')");
   }
   if (!opened) throw Error(path, "no '{' opening the point list: not an iBUG .pts file");
   if (n_points < 0) throw Error(path, "no 'n_points:' line in the header");
@@ -184,8 +173,8 @@ Landmarks2D readPts(const std::string& path) {
   if (!closed) throw Error(path, "missing '}' closing the point list (truncated file?)");
   if (static_cast<long>(points.size()) != n_points) {
     throw Error(path, "n_points: " + std::to_string(n_points) + " (line " +
-                          std::to_string(n_points_line) + ") but " +
-                          std::to_string(points.size()) + " points follow");
+                          std::to_string(n_points_line) + ") but " + std::to_string(points.size()) +
+                          " points follow");
   }
   return finish(std::move(points), path);
 }
@@ -203,8 +192,9 @@ Landmarks2D readDat(const std::string& path) {
     }
     long index = parseInteger(t[0], path, line_no, "index");
     if (index < 1) {
-      throw Error(path, lineTag(line_no) + "index " + t[0] + " is not positive (indices are "
-                  "1-based)");
+      throw Error(path, lineTag(line_no) + "index " + t[0] +
+                            " is not positive (indices are "
+                            "1-based)");
     }
     if (index <= static_cast<long>(points.size())) {
       throw Error(path, lineTag(line_no) + "duplicate index " + std::to_string(index) +
@@ -252,8 +242,8 @@ Landmarks2D readAsf(const std::string& path, cv::Size image_size) {
                               " but only " + std::to_string(relative.size()) +
                               " point lines come before '" + line + "'");
       }
-      throw Error(path, lineTag(line_no) + "expected 'path type x y point from to', got '" +
-                            line + "'");
+      throw Error(path,
+                  lineTag(line_no) + "expected 'path type x y point from to', got '" + line + "'");
     }
     parseInteger(t[0], path, line_no, "path number");
     parseInteger(t[1], path, line_no, "point type");
@@ -288,16 +278,19 @@ Landmarks2D readAsf(const std::string& path, cv::Size image_size) {
     if (!host_image.empty()) tried.push_back(dir / host_image);
     for (const char* ext : {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"}) {
       tried.push_back(fs::path(path).replace_extension(ext));
-      tried.push_back(fs::path(path).replace_extension(upper(ext)));
+      tried.push_back(fs::path(path).replace_extension(upperCase(ext)));
     }
     for (const fs::path& p : tried) {
       image_size = imageSize(p);
       if (!image_size.empty()) break;
     }
     if (image_size.empty()) {
-      throw Error(path, "coordinates are relative to the image size, but no readable image was "
-                  "found beside it (host image '" + host_image + "', or the same name with an "
-                  "image extension); pass the image size");
+      throw Error(path,
+                  "coordinates are relative to the image size, but no readable image was "
+                  "found beside it (host image '" +
+                      host_image +
+                      "', or the same name with an "
+                      "image extension); pass the image size");
     }
   }
   std::vector<Eigen::Vector2d> points;
@@ -332,8 +325,8 @@ Landmarks2D readLandmarksJson(const std::string& path) {
   for (size_t i = 0; i < arr.size(); ++i) {
     const nlohmann::json& p = arr[i];
     if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) {
-      throw Error(path, "points[" + std::to_string(i) + "] is not an [x, y] pair of numbers: " +
-                            p.dump());
+      throw Error(
+          path, "points[" + std::to_string(i) + "] is not an [x, y] pair of numbers: " + p.dump());
     }
     Eigen::Vector2d v(p[0].get<double>(), p[1].get<double>());
     if (!v.allFinite()) throw Error(path, "points[" + std::to_string(i) + "] is not finite");
@@ -343,7 +336,7 @@ Landmarks2D readLandmarksJson(const std::string& path) {
 }
 
 Landmarks2D readLandmarks(const std::string& path, int expected_count) {
-  const std::string ext = lower(fs::path(path).extension().string());
+  const std::string ext = lowerCase(fs::path(path).extension().string());
   Landmarks2D lm;
   if (ext == ".pts") {
     lm = readPts(path);
@@ -354,8 +347,8 @@ Landmarks2D readLandmarks(const std::string& path, int expected_count) {
   } else if (ext == ".json") {
     lm = readLandmarksJson(path);
   } else {
-    throw Error(path, "unknown landmark file extension '" + ext +
-                          "' (expected .pts, .asf, .dat or .json)");
+    throw Error(
+        path, "unknown landmark file extension '" + ext + "' (expected .pts, .asf, .dat or .json)");
   }
   if (expected_count >= 0 && lm.size() != static_cast<size_t>(expected_count)) {
     throw Error(path, "holds " + std::to_string(lm.size()) + " points, expected " +
@@ -393,7 +386,7 @@ std::optional<std::string> findLandmarkFile(const std::string& image_path,
   fs::path dir = landmark_dir.empty() ? image.parent_path() : fs::path(landmark_dir);
   const std::string stem = image.stem().string();
   for (const std::string& ext : landmarkExtensions()) {
-    for (const std::string& e : {ext, upper(ext)}) {
+    for (const std::string& e : {ext, upperCase(ext)}) {
       fs::path candidate = dir / (stem + e);
       std::error_code ec;
       if (fs::is_regular_file(candidate, ec)) return candidate.string();

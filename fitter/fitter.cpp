@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
+#include "common/text_case.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/fit_model.h"
@@ -140,8 +141,7 @@ StateError stateError(const FitModel& fm, const cv::Mat& grey, FitState* st, con
 }  // namespace
 
 Algorithm algorithmFromName(const std::string& name) {
-  std::string lower;
-  for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string lower = lowerCase(name);
   for (int i = 0; i < kAlgorithmCount; ++i)
     if (lower == kNames[i]) return static_cast<Algorithm>(i);
   throw Error("unknown algorithm '" + name + "' (expected sfa, nfa, esfa, enfa, rsfa, rnfa, " +

@@ -1,7 +1,9 @@
 #pragma once
 // Where tests find data: the real files (AAM25D_DATA, default ../shared/data beside the
 // repository), the repository's own data/ folder, the built tools, and a fresh scratch folder.
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace aam25d::test {
 
@@ -16,5 +18,8 @@ std::string makeScratchDir(const std::string& tag);  // empty temporary folder, 
 bool quickMode();
 int runCommand(const std::string& command,
                std::string* output = nullptr);  // exit code + stdout/err
+// `s` as one word of a /bin/sh command line (single quotes; an embedded ' kept).
+std::string shellQuoted(const std::string& s);
+std::vector<uint8_t> fileBytes(const std::string& path);  // empty when unreadable
 
 }  // namespace aam25d::test

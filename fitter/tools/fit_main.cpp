@@ -25,6 +25,7 @@
 #include "common/error.h"
 #include "common/model_file.h"
 #include "common/progress.h"
+#include "common/text_case.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 #include "fitter/camera_rescale.h"
@@ -179,9 +180,7 @@ struct Input {
 };
 
 std::string lowerExtension(const std::string& path) {
-  std::string e = fs::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
+  return lowerCase(fs::path(path).extension().string());
 }
 
 bool isVideoExtension(const std::string& ext) {

@@ -36,6 +36,7 @@
 #include "builder/texture_pca.h"
 #include "common/error.h"
 #include "common/model_file.h"
+#include "common/statistics.h"
 #include "common/texture_frame.h"
 #include "common/version.h"
 #include "common/warp.h"
@@ -54,13 +55,6 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const size_t h = v.size() / 2;
-  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
 constexpr int kShapeModes = 12;       // n of the paper's model

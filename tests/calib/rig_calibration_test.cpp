@@ -13,6 +13,8 @@
 
 namespace aam25d {
 namespace {
+
+using test::shellQuoted;
 namespace fs = std::filesystem;
 
 std::vector<std::vector<std::string>> openCvPairs() {
@@ -159,8 +161,6 @@ TEST(RigCalibrationTest, OpenCvStereoSample) {
 
 // --- the aam25d-calib tool ---
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
-
 std::string copySample(const std::string& root, const std::string& prefix, const std::string& sub,
                        int skip = -1) {
   const std::string dir = root + "/" + sub;
@@ -182,9 +182,9 @@ TEST(CalibToolTest, CalibratesTheOpenCvSample) {
   const std::string right = copySample(root, "right", "right cam");
   const std::string out = root + "/rig.yml";
   std::string output;
-  int rc = test::runCommand(quoted(test::toolPath("aam25d-calib")) + " --left " + quoted(left) +
-                                " --right " + quoted(right) + " --board 9x6 --square 25 -o " +
-                                quoted(out),
+  int rc = test::runCommand(shellQuoted(test::toolPath("aam25d-calib")) + " --left " +
+                                shellQuoted(left) + " --right " + shellQuoted(right) +
+                                " --board 9x6 --square 25 -o " + shellQuoted(out),
                             &output);
   ASSERT_EQ(rc, 0) << output;
   EXPECT_NE(output.find("baseline"), std::string::npos) << output;
@@ -201,15 +201,17 @@ TEST(CalibToolTest, UnmatchedFramesFailWithoutOutput) {
   const std::string right = copySample(root, "right", "right", 5);  // right05.jpg removed
   const std::string out = root + "/rig.yml";
   std::string output;
-  int rc = test::runCommand(quoted(test::toolPath("aam25d-calib")) + " --left " + quoted(left) +
-                                " --right " + quoted(right) + " -o " + quoted(out),
+  int rc = test::runCommand(shellQuoted(test::toolPath("aam25d-calib")) + " --left " +
+                                shellQuoted(left) + " --right " + shellQuoted(right) + " -o " +
+                                shellQuoted(out),
                             &output);
   EXPECT_NE(rc, 0) << output;
   EXPECT_NE(output.find("left05.jpg"), std::string::npos) << output;
   EXPECT_FALSE(fs::exists(out));
   // --partial drops the unmatched frame and calibrates from the rest.
-  rc = test::runCommand(quoted(test::toolPath("aam25d-calib")) + " --left " + quoted(left) +
-                            " --right " + quoted(right) + " --partial -o " + quoted(out),
+  rc = test::runCommand(shellQuoted(test::toolPath("aam25d-calib")) + " --left " +
+                            shellQuoted(left) + " --right " + shellQuoted(right) +
+                            " --partial -o " + shellQuoted(out),
                         &output);
   EXPECT_EQ(rc, 0) << output;
   EXPECT_TRUE(fs::exists(out));
@@ -228,10 +230,10 @@ TEST(CalibToolTest, NoBoardAnywhereFailsWithoutOutput) {
   }
   const std::string out = root + "/rig.yml";
   std::string output;
-  int rc =
-      test::runCommand(quoted(test::toolPath("aam25d-calib")) + " --cam " + quoted(root + "/a") +
-                           " --cam " + quoted(root + "/b") + " -o " + quoted(out),
-                       &output);
+  int rc = test::runCommand(shellQuoted(test::toolPath("aam25d-calib")) + " --cam " +
+                                shellQuoted(root + "/a") + " --cam " + shellQuoted(root + "/b") +
+                                " -o " + shellQuoted(out),
+                            &output);
   EXPECT_EQ(rc, 1) << output;
   EXPECT_NE(output.find("chessboard"), std::string::npos) << output;
   EXPECT_NE(output.find("face_1.jpg"), std::string::npos) << output;
@@ -240,7 +242,7 @@ TEST(CalibToolTest, NoBoardAnywhereFailsWithoutOutput) {
 
 TEST(CalibToolTest, UsageErrorsExitTwo) {
   ASSERT_TRUE(fs::exists(test::toolPath("aam25d-calib"))) << "build aam25d-calib first";
-  const std::string tool = quoted(test::toolPath("aam25d-calib"));
+  const std::string tool = shellQuoted(test::toolPath("aam25d-calib"));
   EXPECT_EQ(test::runCommand(tool + " --left a --right b"), 2);  // no -o
   EXPECT_EQ(test::runCommand(tool + " --left a --right b --board 9 -o x.yml"), 2);
   EXPECT_EQ(test::runCommand(tool + " --left a -o x.yml"), 2);  // one camera

@@ -29,6 +29,7 @@
 #include "common/cli.h"
 #include "common/error.h"
 #include "common/progress.h"
+#include "common/statistics.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 #include "fitter/initial_estimate.h"
@@ -143,13 +144,6 @@ Bounds boundsOf(const std::vector<cv::Point2f>& pts) {
     b.hi.y = std::max(b.hi.y, double(p.y));
   }
   return b;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {

@@ -24,11 +24,11 @@
 namespace aam25d {
 namespace {
 
+using test::shellQuoted;
+
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 using Points = std::vector<Eigen::Vector2d>;
-
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 struct ToolRun {
   int code = -1;
@@ -38,7 +38,8 @@ struct ToolRun {
 ToolRun runFit(const std::string& args, const std::string& model = test::fitFixtureModelPath()) {
   ToolRun r;
   r.code = test::runCommand(
-      quoted(test::toolPath("aam25d-fit")) + " --model " + quoted(model) + " " + args, &r.output);
+      shellQuoted(test::toolPath("aam25d-fit")) + " --model " + shellQuoted(model) + " " + args,
+      &r.output);
   return r;
 }
 
@@ -162,7 +163,8 @@ TEST(FitTool, FolderFromLandmarkFilesConverges) {
   const std::string dir = test::makeScratchDir("fit-tool-folder");
   const std::vector<Render> renders = renderFolder(dir + "/in", 3, 21);
   const std::string out = dir + "/out";
-  const ToolRun run = runFit("--init landmarks " + quoted(dir + "/in") + " -o " + quoted(out));
+  const ToolRun run =
+      runFit("--init landmarks " + shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("3 converged"), std::string::npos) << run.output;
   for (const Render& r : renders) {
@@ -188,8 +190,8 @@ TEST(FitTool, OverlayOfOneImage) {
   const std::string dir = test::makeScratchDir("fit-tool-overlay");
   const std::vector<Render> renders = renderFolder(dir, 1, 31);
   const std::string out = dir + "/out";
-  const ToolRun run =
-      runFit("--init landmarks --overlay " + quoted(renders[0].image) + " -o " + quoted(out));
+  const ToolRun run = runFit("--init landmarks --overlay " + shellQuoted(renders[0].image) +
+                             " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   const cv::Mat input = cv::imread(renders[0].image);
   const cv::Mat overlay = cv::imread(out + "/face_0_overlay.png");
@@ -236,7 +238,7 @@ TEST(FitTool, HalfSizeImageFitsWithTheCameraRescaled) {
   const Points truth = toHalf(renders[0].truth);
   writeLandmarks(dir + "/half.pts", toHalf(perturbedLandmarks(renders[0].truth, 42)));
   const std::string out = dir + "/out";
-  const ToolRun run = runFit("--init landmarks " + quoted(image) + " -o " + quoted(out));
+  const ToolRun run = runFit("--init landmarks " + shellQuoted(image) + " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("warning"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("rescaled"), std::string::npos) << run.output;
@@ -282,7 +284,7 @@ TEST(FitTool, TracksAVideoFromTheLandmarksOfItsFirstFrame) {
   writeLandmarks(dir + "/clip.pts", perturbedLandmarks(clip.truth[0], 52));
   const std::string out = dir + "/out";
   const ToolRun run =
-      runFit("--init landmarks --overlay " + quoted(clip.path) + " -o " + quoted(out));
+      runFit("--init landmarks --overlay " + shellQuoted(clip.path) + " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("re-detections"), std::string::npos) << run.output;
   const Json j = readJson(out + "/clip.json");
@@ -336,7 +338,7 @@ TEST(FitTool, DetectorStartRecordsTheBoxAndNoFaceImages) {
   ASSERT_TRUE(cv::imwrite(dir + "/in/blank.png", cv::Mat(model.camera.height, model.camera.width,
                                                          CV_8UC3, cv::Scalar(128, 128, 128))));
   const std::string out = dir + "/out";
-  const ToolRun run = runFit(quoted(dir + "/in") + " -o " + quoted(out));
+  const ToolRun run = runFit(shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("1 no face"), std::string::npos) << run.output;
   const Json face = readJson(out + "/face.json");
@@ -379,7 +381,8 @@ TEST(FitTool, RefusesAMissingModel) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/a.png");
   const std::string model = dir + "/none.aam25d";
-  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out");
+  expectRefused(runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out"), model), model,
+                dir + "/out");
 }
 
 TEST(FitTool, RefusesATruncatedModel) {
@@ -388,7 +391,8 @@ TEST(FitTool, RefusesATruncatedModel) {
   const std::string model = dir + "/truncated.aam25d";
   fs::copy_file(test::fitFixtureModelPath(), model);
   fs::resize_file(model, fs::file_size(model) / 2);
-  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out");
+  expectRefused(runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out"), model), model,
+                dir + "/out");
 }
 
 TEST(FitTool, RefusesAShapeOnlyModel) {
@@ -399,41 +403,41 @@ TEST(FitTool, RefusesAShapeOnlyModel) {
   shape_only.base_mesh = BaseMeshGeometry{};
   const std::string model = dir + "/shape_only.aam25d";
   saveModel(shape_only, model);
-  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out"), model), model, dir + "/out",
-                "appearance");
+  expectRefused(runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out"), model), model,
+                dir + "/out", "appearance");
 }
 
 TEST(FitTool, RefusesAMissingInput) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
-  expectRefused(runFit(quoted(dir + "/nothing.png") + " -o " + quoted(dir + "/out")),
+  expectRefused(runFit(shellQuoted(dir + "/nothing.png") + " -o " + shellQuoted(dir + "/out")),
                 dir + "/nothing.png", dir + "/out", "no such file");
 }
 
 TEST(FitTool, RefusesAFileThatIsNeitherImageNorVideo) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   std::ofstream(dir + "/notes.txt") << "not a picture\n";
-  expectRefused(runFit(quoted(dir + "/notes.txt") + " -o " + quoted(dir + "/out")),
+  expectRefused(runFit(shellQuoted(dir + "/notes.txt") + " -o " + shellQuoted(dir + "/out")),
                 dir + "/notes.txt", dir + "/out", "neither an image nor a video");
   std::ofstream(dir + "/broken.png") << "\x89PNG garbage";
-  expectRefused(runFit(quoted(dir + "/broken.png") + " -o " + quoted(dir + "/out")),
+  expectRefused(runFit(shellQuoted(dir + "/broken.png") + " -o " + shellQuoted(dir + "/out")),
                 dir + "/broken.png", dir + "/out", "cannot read the image");
   std::ofstream(dir + "/broken.avi") << "RIFF garbage";
-  expectRefused(runFit(quoted(dir + "/broken.avi") + " -o " + quoted(dir + "/out")),
+  expectRefused(runFit(shellQuoted(dir + "/broken.avi") + " -o " + shellQuoted(dir + "/out")),
                 dir + "/broken.avi", dir + "/out", "video");
 }
 
 TEST(FitTool, RefusesAnEmptyFolder) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   fs::create_directories(dir + "/empty");
-  expectRefused(runFit(quoted(dir + "/empty") + " -o " + quoted(dir + "/out")), dir + "/empty",
-                dir + "/out");
+  expectRefused(runFit(shellQuoted(dir + "/empty") + " -o " + shellQuoted(dir + "/out")),
+                dir + "/empty", dir + "/out");
 }
 
 TEST(FitTool, NoFaceInASingleImageIsAnError) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/blank.png");
-  expectRefused(runFit(quoted(image) + " -o " + quoted(dir + "/out")), image, dir + "/out",
-                "no face detected in");
+  expectRefused(runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out")), image,
+                dir + "/out", "no face detected in");
 }
 
 TEST(FitTool, NoFaceInAFolderIsRecorded) {
@@ -442,7 +446,7 @@ TEST(FitTool, NoFaceInAFolderIsRecorded) {
   blankImage(dir + "/in/blank_1.png");
   blankImage(dir + "/in/blank_2.png");
   const std::string out = dir + "/out";
-  const ToolRun run = runFit(quoted(dir + "/in") + " -o " + quoted(out));
+  const ToolRun run = runFit(shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
   // Nothing fitted at all: exit 1, but each image has its record.
   EXPECT_EQ(run.code, 1) << run.output;
   EXPECT_NE(run.output.find("2 no face"), std::string::npos) << run.output;
@@ -464,7 +468,7 @@ TEST(FitTool, RefusesAnImageOfAnotherAspectRatio) {
   const std::string image_size = std::to_string(w) + "x" + std::to_string(h);
   const std::string model_size =
       std::to_string(model.camera.width) + "x" + std::to_string(model.camera.height);
-  const ToolRun run = runFit(quoted(image) + " -o " + quoted(dir + "/out"));
+  const ToolRun run = runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out"));
   expectRefused(run, image, dir + "/out", image_size);
   EXPECT_NE(run.output.find(model_size), std::string::npos) << run.output;
 }
@@ -472,29 +476,31 @@ TEST(FitTool, RefusesAnImageOfAnotherAspectRatio) {
 TEST(FitTool, RefusesMissingOrWrongLandmarkFiles) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/a.png");
-  expectRefused(runFit("--init landmarks " + quoted(image) + " -o " + quoted(dir + "/out")), image,
-                dir + "/out", "no landmark file");
+  expectRefused(
+      runFit("--init landmarks " + shellQuoted(image) + " -o " + shellQuoted(dir + "/out")), image,
+      dir + "/out", "no landmark file");
   writeLandmarks(dir + "/a.pts", Points(5, Eigen::Vector2d(100, 100)));
-  expectRefused(runFit("--init landmarks " + quoted(image) + " -o " + quoted(dir + "/out")),
-                dir + "/a.pts", dir + "/out", "holds 5 points, expected 68");
+  expectRefused(
+      runFit("--init landmarks " + shellQuoted(image) + " -o " + shellQuoted(dir + "/out")),
+      dir + "/a.pts", dir + "/out", "holds 5 points, expected 68");
 }
 
 TEST(FitTool, RefusesAnOutputFolderItCannotCreate) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/a.png");
   std::ofstream(dir + "/file") << "x";
-  const ToolRun run = runFit(quoted(image) + " -o " + quoted(dir + "/file/out"));
+  const ToolRun run = runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/file/out"));
   expectRefused(run, dir + "/file/out", dir + "/file/out", "output folder");
 }
 
 TEST(FitTool, UsageErrorsExitWithTwo) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/a.png");
-  const std::string out = " -o " + quoted(dir + "/out");
-  for (const std::string& args :
-       {"--algorithm xyz " + quoted(image) + out,
-        "--robust-scale fraction:2 " + quoted(image) + out, "--init magic " + quoted(image) + out,
-        quoted(image), "--max-iterations 0 " + quoted(image) + out}) {
+  const std::string out = " -o " + shellQuoted(dir + "/out");
+  for (const std::string& args : {"--algorithm xyz " + shellQuoted(image) + out,
+                                  "--robust-scale fraction:2 " + shellQuoted(image) + out,
+                                  "--init magic " + shellQuoted(image) + out, shellQuoted(image),
+                                  "--max-iterations 0 " + shellQuoted(image) + out}) {
     const ToolRun run = runFit(args);
     EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
     EXPECT_NE(run.output.find("usage:"), std::string::npos) << run.output;

@@ -35,14 +35,10 @@
 namespace aam25d {
 namespace {
 
+using test::fileBytes;
+using test::shellQuoted;
+
 namespace fs = std::filesystem;
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
-
-std::vector<uint8_t> bytesOf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
 
 void writeBytes(const std::string& path, const std::vector<uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -71,7 +67,7 @@ size_t recordDims(const std::vector<uint8_t>& bytes, const std::string& name) {
 // A model whose `pdm.variances` (or `pdm2d.variances`) claims one more mode than `phi` has: its
 // dims edited, the data given one more value so the record layout stays consistent, CRC resealed.
 void makeSizesDisagree(const std::string& path, const std::string& record) {
-  std::vector<uint8_t> b = bytesOf(path);
+  std::vector<uint8_t> b = fileBytes(path);
   const size_t dims = recordDims(b, record);
   uint64_t n = 0;
   std::memcpy(&n, b.data() + dims, 8);
@@ -87,7 +83,7 @@ void makeSizesDisagree(const std::string& path, const std::string& record) {
 }
 
 void setVersion(const std::string& path, uint16_t major, uint16_t minor) {
-  std::vector<uint8_t> b = bytesOf(path);
+  std::vector<uint8_t> b = fileBytes(path);
   std::memcpy(b.data() + 8, &major, 2);
   std::memcpy(b.data() + 10, &minor, 2);
   writeBytes(path, b);
@@ -110,7 +106,7 @@ std::map<std::string, Entry> snapshot(const std::string& root) {
     e.dir = it->is_directory();
     if (!e.dir) {
       e.mtime = fs::last_write_time(it->path());
-      e.bytes = bytesOf(it->path().string());
+      e.bytes = fileBytes(it->path().string());
     }
     out[it->path().string()] = std::move(e);
   }
@@ -142,7 +138,7 @@ void runCase(const std::string& tool, const Case& c) {
     GTEST_SKIP() << "running as root: chmod 000 does not stop reading";
   }
   const auto before = snapshot(dir);
-  std::string cmd = q(test::toolPath(tool)) + " " + r.args;
+  std::string cmd = shellQuoted(test::toolPath(tool)) + " " + r.args;
   if (r.ulimit_kb >= 0) {
     // Inside the bash -c '...' wrapper the (quote-free) paths are double-quoted instead.
     for (char& ch : cmd)
@@ -222,7 +218,8 @@ std::string valid2dModel() {
   copyImm(images);
   fs::create_directories(dir);
   std::string out;
-  if (test::runCommand(q(test::toolPath("aam25d-build")) + " --2d " + q(images) + " -o " + q(model),
+  if (test::runCommand(shellQuoted(test::toolPath("aam25d-build")) + " --2d " +
+                           shellQuoted(images) + " -o " + shellQuoted(model),
                        &out) != 0)
     throw Error("building the matrix's 2D model failed:\n" + out);
   fs::remove_all(images);
@@ -244,7 +241,8 @@ void copyChessboard(const std::string& dir, const std::string& side, int from = 
 }
 
 std::string calibArgs(const std::string& left, const std::string& right, const std::string& out) {
-  return "--left " + q(left) + " --right " + q(right) + " --no-refine -o " + q(out);
+  return "--left " + shellQuoted(left) + " --right " + shellQuoted(right) + " --no-refine -o " +
+         shellQuoted(out);
 }
 
 std::vector<Case> calibCases() {
@@ -405,8 +403,8 @@ std::string stereoCapture(const std::string& d, const std::string& left = "left"
       writePts(stem + ".pts", lm);
     }
   }
-  return "--stereo " + q(d + "/" + left) + " " + q(d + "/" + right) + " --calib " +
-         q(d + "/rig.yml");
+  return "--stereo " + shellQuoted(d + "/" + left) + " " + shellQuoted(d + "/" + right) +
+         " --calib " + shellQuoted(d + "/rig.yml");
 }
 
 // Replaces the second point of a .pts file by `value` (e.g. "nan 12", "inf 3").
@@ -422,13 +420,13 @@ void poisonPts(const std::string& path, const std::string& value) {
 }
 
 std::vector<Case> buildCases() {
-  auto o = [](const std::string& d) { return " -o " + q(d + "/out.aam25d"); };
+  auto o = [](const std::string& d) { return " -o " + shellQuoted(d + "/out.aam25d"); };
   return {
       {"StereoMissingFolder",
        [o](const std::string& d) {
          stereoCapture(d);
-         return Run{"--stereo " + q(d + "/left") + " " + q(d + "/gone") + " --calib " +
-                        q(d + "/rig.yml") + o(d),
+         return Run{"--stereo " + shellQuoted(d + "/left") + " " + shellQuoted(d + "/gone") +
+                        " --calib " + shellQuoted(d + "/rig.yml") + o(d),
                     d + "/gone",
                     {"not found"}};
        }},
@@ -437,8 +435,8 @@ std::vector<Case> buildCases() {
          writeRig(d + "/rig.yml", syntheticRig());
          fs::create_directories(d + "/left");
          fs::create_directories(d + "/right");
-         return Run{"--stereo " + q(d + "/left") + " " + q(d + "/right") + " --calib " +
-                        q(d + "/rig.yml") + o(d),
+         return Run{"--stereo " + shellQuoted(d + "/left") + " " + shellQuoted(d + "/right") +
+                        " --calib " + shellQuoted(d + "/rig.yml") + o(d),
                     d + "/left",
                     {"no images"}};
        }},
@@ -471,8 +469,9 @@ std::vector<Case> buildCases() {
        [o](const std::string& d) {
          stereoCapture(d);
          fs::copy(d + "/right", d + "/third");
-         return Run{"--stereo " + q(d + "/left") + " " + q(d + "/right") + " " + q(d + "/third") +
-                        " --calib " + q(d + "/rig.yml") + o(d),
+         return Run{"--stereo " + shellQuoted(d + "/left") + " " + shellQuoted(d + "/right") + " " +
+                        shellQuoted(d + "/third") + " --calib " + shellQuoted(d + "/rig.yml") +
+                        o(d),
                     d + "/left",
                     {"3 folders but the calibration has 2 cameras"}};
        }},
@@ -493,23 +492,24 @@ std::vector<Case> buildCases() {
        [](const std::string& d) {
          const std::string a = stereoCapture(d);
          writeText(d + "/file", "x");
-         return Run{
-             a + " -o " + q(d + "/file/out.aam25d"), d + "/file/out.aam25d", {"output folder"}};
+         return Run{a + " -o " + shellQuoted(d + "/file/out.aam25d"),
+                    d + "/file/out.aam25d",
+                    {"output folder"}};
        }},
       {"StereoSpacesAndNonAsciiNamesWork",
        [](const std::string& d) {
          const std::string a = stereoCapture(d, "caméra gauche", "右 camera");
          const std::string out = d + "/modèle 1.aam25d";
-         return Run{a + " -o " + q(out), "", {}, {out}};
+         return Run{a + " -o " + shellQuoted(out), "", {}, {out}};
        }},
       {"TwoDMissingFolder",
        [o](const std::string& d) {
-         return Run{"--2d " + q(d + "/nothere") + o(d), d + "/nothere", {"not found"}};
+         return Run{"--2d " + shellQuoted(d + "/nothere") + o(d), d + "/nothere", {"not found"}};
        }},
       {"TwoDEmptyFolder",
        [o](const std::string& d) {
          fs::create_directories(d + "/imm");
-         return Run{"--2d " + q(d + "/imm") + o(d), d + "/imm", {"no images"}};
+         return Run{"--2d " + shellQuoted(d + "/imm") + o(d), d + "/imm", {"no images"}};
        }},
       {"TwoDWrongLandmarkCount",
        [o](const std::string& d) {
@@ -518,7 +518,9 @@ std::vector<Case> buildCases() {
          Landmarks2D lm;
          for (int i = 0; i < 5; ++i) lm.points.emplace_back(100 + 10 * i, 200);
          writePts(d + "/imm/02-1m.pts", lm);
-         return Run{"--2d " + q(d + "/imm") + o(d), "02-1m.pts", {"holds 5 points, expected 58"}};
+         return Run{"--2d " + shellQuoted(d + "/imm") + o(d),
+                    "02-1m.pts",
+                    {"holds 5 points, expected 58"}};
        }},
       {"TwoDNaNLandmark",
        [o](const std::string& d) {
@@ -527,46 +529,54 @@ std::vector<Case> buildCases() {
          Landmarks2D lm = readLandmarks(test::sharedData("imm/01-2m.dat"));
          writePts(d + "/imm/01-2m.pts", lm);
          poisonPts(d + "/imm/01-2m.pts", "nan 250");
-         return Run{"--2d " + q(d + "/imm") + o(d), "01-2m.pts", {"'nan' is not a finite number"}};
+         return Run{"--2d " + shellQuoted(d + "/imm") + o(d),
+                    "01-2m.pts",
+                    {"'nan' is not a finite number"}};
        }},
       {"TwoDNonImageFile",
        [o](const std::string& d) {
          copyImm(d + "/imm");
          writeText(d + "/imm/02-2m.jpg", "no jpeg here");
-         return Run{"--2d " + q(d + "/imm") + o(d), "02-2m.jpg", {"cannot read the image"}};
+         return Run{
+             "--2d " + shellQuoted(d + "/imm") + o(d), "02-2m.jpg", {"cannot read the image"}};
        }},
       {"TwoDFailureKeepsThePreviousModel",
        [](const std::string& d) {
          copyImm(d + "/imm");
          fs::copy_file(valid2dModel(), d + "/out.aam25d");
          writeText(d + "/imm/02-2m.jpg", "no jpeg here");
-         return Run{"--2d " + q(d + "/imm") + " -o " + q(d + "/out.aam25d"), "02-2m.jpg", {}};
+         return Run{"--2d " + shellQuoted(d + "/imm") + " -o " + shellQuoted(d + "/out.aam25d"),
+                    "02-2m.jpg",
+                    {}};
        }},
       {"TwoDOutputIsAFolder",
        [](const std::string& d) {
          copyImm(d + "/imm");
          fs::create_directories(d + "/out.aam25d");
-         return Run{"--2d " + q(d + "/imm") + " -o " + q(d + "/out.aam25d"),
+         return Run{"--2d " + shellQuoted(d + "/imm") + " -o " + shellQuoted(d + "/out.aam25d"),
                     d + "/out.aam25d",
                     {"Is a directory"}};
        }},
       {"TwoDDiskFullInTheTextureCache",
        [o](const std::string& d) {
          copyImm(d + "/imm");
-         return Run{"--2d " + q(d + "/imm") + o(d), "temporary file", {"disk full"}, {}, 50};
+         return Run{
+             "--2d " + shellQuoted(d + "/imm") + o(d), "temporary file", {"disk full"}, {}, 50};
        }},
       {"TwoDDiskFullWritingTheModel",
        [o](const std::string& d) {
          copyImm(d + "/imm");
          // Above the texture cache (4 textures of ~25,000 floats), below the model's size.
          const long kb = static_cast<long>(fs::file_size(valid2dModel()) / 1024 / 2);
-         return Run{"--2d " + q(d + "/imm") + o(d), d + "/out.aam25d", {"write failed"}, {}, kb};
+         return Run{
+             "--2d " + shellQuoted(d + "/imm") + o(d), d + "/out.aam25d", {"write failed"}, {}, kb};
        }},
       {"TwoDSpacesAndNonAsciiNamesWork",
        [](const std::string& d) {
          copyImm(d + "/visages été", 4, "Gesicht Nr ");
          const std::string out = d + "/modèle 2d.aam25d";
-         return Run{"--2d " + q(d + "/visages été") + " -o " + q(out), "", {}, {out}};
+         return Run{
+             "--2d " + shellQuoted(d + "/visages été") + " -o " + shellQuoted(out), "", {}, {out}};
        }},
   };
 }
@@ -591,60 +601,65 @@ std::vector<Case> inspectCases() {
        [model](const std::string& d) {
          const std::string m = model(d);
          setVersion(m, 2, 0);
-         return Run{q(m), m, {"version 2.0 is not supported"}};
+         return Run{shellQuoted(m), m, {"version 2.0 is not supported"}};
        }},
       {"NewerMinorVersionWorks",
        [model](const std::string& d) {
          const std::string m = model(d);
          setVersion(m, 1, 9);
-         return Run{q(m) + " --json", "", {}, {m}};
+         return Run{shellQuoted(m) + " --json", "", {}, {m}};
        }},
       {"SizesDisagree",
        [model](const std::string& d) {
          const std::string m = model(d);
          makeSizesDisagree(m, "pdm.variances");
-         return Run{q(m), m, {"pdm.variances"}};
+         return Run{shellQuoted(m), m, {"pdm.variances"}};
        }},
       {"ChecksumMismatch",
        [model](const std::string& d) {
          const std::string m = model(d);
-         std::vector<uint8_t> b = bytesOf(m);
+         std::vector<uint8_t> b = fileBytes(m);
          b[b.size() - 5] ^= 0x10;
          writeBytes(m, b);
-         return Run{q(m), m, {"checksum"}};
+         return Run{shellQuoted(m), m, {"checksum"}};
        }},
       {"EmptyFile",
        [](const std::string& d) {
          writeText(d + "/m.aam25d", "");
-         return Run{q(d + "/m.aam25d"), d + "/m.aam25d", {"truncated"}};
+         return Run{shellQuoted(d + "/m.aam25d"), d + "/m.aam25d", {"truncated"}};
        }},
       {"FolderGivenAsModel",
        [](const std::string& d) {
          fs::create_directories(d + "/m.aam25d");
-         return Run{q(d + "/m.aam25d"), d + "/m.aam25d", {"is a folder"}};
+         return Run{shellQuoted(d + "/m.aam25d"), d + "/m.aam25d", {"is a folder"}};
        }},
       {"UnreadableModel",
        [model](const std::string& d) {
          const std::string m = model(d);
          fs::permissions(m, fs::perms::none);
-         return Run{q(m), m, {}, {}, -1, true};
+         return Run{shellQuoted(m), m, {}, {}, -1, true};
        }},
       {"PicturesUnderARegularFile",
        [model](const std::string& d) {
          const std::string m = model(d);
          writeText(d + "/file", "x");
-         return Run{q(m) + " --pictures " + q(d + "/file/pics"), d + "/file/pics", {}};
+         return Run{
+             shellQuoted(m) + " --pictures " + shellQuoted(d + "/file/pics"), d + "/file/pics", {}};
        }},
       {"PicturesDiskFull",
        [model](const std::string& d) {
          const std::string m = model(d);
-         return Run{q(m) + " --pictures " + q(d + "/pics"), d + "/pics", {}, {}, 0};
+         return Run{
+             shellQuoted(m) + " --pictures " + shellQuoted(d + "/pics"), d + "/pics", {}, {}, 0};
        }},
       {"SpacesAndNonAsciiNamesWork",
        [](const std::string& d) {
          const std::string m = d + "/mödel ñ 1.aam25d";
          saveModel(test::smallShapeModel(), m);
-         return Run{q(m) + " --pictures " + q(d + "/bilder ü"), "", {}, {m, d + "/bilder ü"}};
+         return Run{shellQuoted(m) + " --pictures " + shellQuoted(d + "/bilder ü"),
+                    "",
+                    {},
+                    {m, d + "/bilder ü"}};
        }},
   };
 }
@@ -670,8 +685,9 @@ std::string fitImage(const std::string& d, const std::string& stem = "face") {
 }
 
 std::string fitArgs(const std::string& model, const std::string& input, const std::string& out) {
-  return "--model " + q(model) + " --algorithm sic2d --max-iterations 10 --init landmarks " +
-         q(input) + " -o " + q(out);
+  return "--model " + shellQuoted(model) +
+         " --algorithm sic2d --max-iterations 10 --init landmarks " + shellQuoted(input) + " -o " +
+         shellQuoted(out);
 }
 
 std::vector<Case> fitCases() {
@@ -743,8 +759,8 @@ INSTANTIATE_TEST_SUITE_P(BadInput, FitMatrix, ::testing::ValuesIn(fitCases()), c
 
 std::string landmarkArgs(const std::string& dir, const std::string& model,
                          const std::string& out = "") {
-  return q(dir) + " --model " + q(model) + " --algorithm sic2d --max-iterations 10" +
-         (out.empty() ? "" : " -o " + q(out));
+  return shellQuoted(dir) + " --model " + shellQuoted(model) +
+         " --algorithm sic2d --max-iterations 10" + (out.empty() ? "" : " -o " + shellQuoted(out));
 }
 
 std::vector<Case> landmarkCases() {

@@ -28,13 +28,10 @@
 namespace aam25d {
 namespace {
 
+using test::fileBytes;
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-std::vector<uint8_t> bytesOf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
 
 bool isTemporary(const std::string& name) { return name.find(".tmp-") != std::string::npos; }
 
@@ -135,7 +132,7 @@ class BuildInterruption : public ::testing::Test {
       EXPECT_TRUE(previous.empty()) << when << ": the previous model is gone";
       return;
     }
-    const std::vector<uint8_t> now = bytesOf(target_);
+    const std::vector<uint8_t> now = fileBytes(target_);
     if (now == previous) return;
     EXPECT_NO_THROW(loadModel(target_)) << when << ": the target is not a complete model";
   }
@@ -144,7 +141,7 @@ class BuildInterruption : public ::testing::Test {
 
 TEST_F(BuildInterruption, SigkillLeavesThePreviousModelOrACompleteOne) {
   const double seconds = completeBuild();
-  std::vector<uint8_t> previous = bytesOf(target_);
+  std::vector<uint8_t> previous = fileBytes(target_);
   ASSERT_FALSE(previous.empty());
   // Kill times spread over the run, from start-up to past the final write.
   std::mt19937 rng(20261215);
@@ -162,8 +159,8 @@ TEST_F(BuildInterruption, SigkillLeavesThePreviousModelOrACompleteOne) {
     const auto tmp = temporariesIn(dir_ + "/out");
     for (const auto& t : tmp) EXPECT_EQ(t[0], '.') << "not a hidden temporary name: " << t;
     std::printf("kill at %.2f s of %.2f: exit %d, target %s, %zu temporaries\n", at, seconds, rc,
-                bytesOf(target_) == previous ? "previous" : "new complete", tmp.size());
-    previous = bytesOf(target_);
+                fileBytes(target_) == previous ? "previous" : "new complete", tmp.size());
+    previous = fileBytes(target_);
   }
   // Killed inside the final write: as its temporary appears, and once it is written and closed
   // (before the fsync and rename).
@@ -182,8 +179,8 @@ TEST_F(BuildInterruption, SigkillLeavesThePreviousModelOrACompleteOne) {
     expectPreviousOrComplete(previous, "killed in the final write");
     std::printf("kill at the temporary's %s: target %s\n",
                 event == IN_CREATE ? "creation" : "close",
-                bytesOf(target_) == previous ? "previous" : "new complete");
-    previous = bytesOf(target_);
+                fileBytes(target_) == previous ? "previous" : "new complete");
+    previous = fileBytes(target_);
     const auto tmp = temporariesIn(dir_ + "/out");
     for (const auto& t : tmp) EXPECT_EQ(t[0], '.') << "not a hidden temporary name: " << t;
     ++kills;
@@ -200,13 +197,13 @@ TEST_F(BuildInterruption, SigkillLeavesThePreviousModelOrACompleteOne) {
 
 TEST_F(BuildInterruption, SigintStopsCleanly) {
   completeBuild();
-  const std::vector<uint8_t> previous = bytesOf(target_);
+  const std::vector<uint8_t> previous = fileBytes(target_);
   // During the computation...
   pid_t pid = startBuild(images_, target_, log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, SIGINT);
   EXPECT_EQ(waitStatus(pid), 128 + SIGINT) << log();
-  EXPECT_EQ(bytesOf(target_), previous);
+  EXPECT_EQ(fileBytes(target_), previous);
   EXPECT_TRUE(temporariesIn(dir_ + "/out").empty());
   // ...and inside the final write, when the temporary exists: the handler removes it.
   const int fd = ::inotify_init1(IN_NONBLOCK);

@@ -13,20 +13,22 @@
 namespace aam25d {
 namespace {
 
-namespace fs = std::filesystem;
+using test::shellQuoted;
 
-std::string q(const std::string& s) { return "'" + s + "'"; }
+namespace fs = std::filesystem;
 
 TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   const std::string data = test::sharedData("imm");
   if (!fs::is_directory(data)) GTEST_SKIP() << "no real data at " << data;
   const std::string dir = test::makeScratchDir("imm");
   std::string out;
-  ASSERT_EQ(test::runCommand(q(test::toolPath("aam25d-build")) + " --multiview " + q(data) +
-                                 " --views 1,3,4,5 -o " + q(dir + "/imm.aam25d") + " --fits " +
-                                 q(dir + "/fits.json") + " --report " + q(dir + "/report.json"),
-                             &out),
-            0)
+  ASSERT_EQ(
+      test::runCommand(
+          shellQuoted(test::toolPath("aam25d-build")) + " --multiview " + shellQuoted(data) +
+              " --views 1,3,4,5 -o " + shellQuoted(dir + "/imm.aam25d") + " --fits " +
+              shellQuoted(dir + "/fits.json") + " --report " + shellQuoted(dir + "/report.json"),
+          &out),
+      0)
       << out;
   std::ifstream report_in(dir + "/report.json");
   const nlohmann::json r = nlohmann::json::parse(report_in);

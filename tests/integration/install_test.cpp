@@ -21,27 +21,27 @@
 namespace aam25d {
 namespace {
 
+using test::shellQuoted;
+
 namespace fs = std::filesystem;
 using test::runCommand;
 using test::toolPath;
-
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 // A small real model through the tools, as the fitter tests' fixture builds it (about 20 s).
 std::string buildModel(const std::string& dir) {
   std::string out;
   const std::string model = dir + "/face.aam25d";
-  EXPECT_EQ(runCommand(quoted(toolPath("aam25d-synth")) + " -o " + quoted(dir + "/cap") +
+  EXPECT_EQ(runCommand(shellQuoted(toolPath("aam25d-synth")) + " -o " + shellQuoted(dir + "/cap") +
                            " --faces 20 --cameras 2 --noise 0.3 --seed 5 --no-board-images",
                        &out),
             0)
       << out;
-  EXPECT_EQ(
-      runCommand(quoted(toolPath("aam25d-build")) + " --stereo " + quoted(dir + "/cap/faces/cam1") +
-                     " " + quoted(dir + "/cap/faces/cam2") + " --calib " +
-                     quoted(dir + "/cap/rig_truth.yml") + " -o " + quoted(model),
-                 &out),
-      0)
+  EXPECT_EQ(runCommand(shellQuoted(toolPath("aam25d-build")) + " --stereo " +
+                           shellQuoted(dir + "/cap/faces/cam1") + " " +
+                           shellQuoted(dir + "/cap/faces/cam2") + " --calib " +
+                           shellQuoted(dir + "/cap/rig_truth.yml") + " -o " + shellQuoted(model),
+                       &out),
+            0)
       << out;
   return model;
 }
@@ -49,12 +49,12 @@ std::string buildModel(const std::string& dir) {
 TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
   const std::string dir = test::makeScratchDir("install");
   const std::string prefix = dir + "/prefix";
-  const std::string cmake = quoted(AAM25D_CMAKE_COMMAND);
+  const std::string cmake = shellQuoted(AAM25D_CMAKE_COMMAND);
   std::string out;
 
   // 1. Install (DESTDIR would redirect it, so it is cleared).
-  ASSERT_EQ(runCommand("env -u DESTDIR " + cmake + " --install " + quoted(AAM25D_BUILD_DIR) +
-                           " --prefix " + quoted(prefix),
+  ASSERT_EQ(runCommand("env -u DESTDIR " + cmake + " --install " + shellQuoted(AAM25D_BUILD_DIR) +
+                           " --prefix " + shellQuoted(prefix),
                        &out),
             0)
       << out;
@@ -69,22 +69,23 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
 
   // 2. Configure and build the consumer against the prefix only.
   const std::string build = dir + "/consumer-build";
-  ASSERT_EQ(runCommand(cmake + " -S " +
-                           quoted(std::string(AAM25D_SOURCE_DIR) + "/tests/install_consumer") +
-                           " -B " + quoted(build) + " -G " + quoted(AAM25D_CMAKE_GENERATOR) +
-                           " -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=" +
-                           quoted(AAM25D_CXX_COMPILER) + " -DCMAKE_PREFIX_PATH=" + quoted(prefix) +
-                           " -DCMAKE_CXX_FLAGS=" + quoted(AAM25D_CONSUMER_FLAGS) +
-                           " -DCMAKE_EXE_LINKER_FLAGS=" + quoted(AAM25D_CONSUMER_FLAGS),
-                       &out),
-            0)
+  ASSERT_EQ(
+      runCommand(
+          cmake + " -S " + shellQuoted(std::string(AAM25D_SOURCE_DIR) + "/tests/install_consumer") +
+              " -B " + shellQuoted(build) + " -G " + shellQuoted(AAM25D_CMAKE_GENERATOR) +
+              " -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=" +
+              shellQuoted(AAM25D_CXX_COMPILER) + " -DCMAKE_PREFIX_PATH=" + shellQuoted(prefix) +
+              " -DCMAKE_CXX_FLAGS=" + shellQuoted(AAM25D_CONSUMER_FLAGS) +
+              " -DCMAKE_EXE_LINKER_FLAGS=" + shellQuoted(AAM25D_CONSUMER_FLAGS),
+          &out),
+      0)
       << out;
   // find_package must have found this prefix's package, not another installed copy.
   std::ifstream cache(build + "/CMakeCache.txt");
   const std::string cache_text((std::istreambuf_iterator<char>(cache)),
                                std::istreambuf_iterator<char>());
   EXPECT_NE(cache_text.find("aam25d_DIR:PATH=" + cmake_dir), std::string::npos) << cache_text;
-  ASSERT_EQ(runCommand(cmake + " --build " + quoted(build), &out), 0) << out;
+  ASSERT_EQ(runCommand(cmake + " --build " + shellQuoted(build), &out), 0) << out;
   const std::string consumer = build + "/aam25d-consumer";
   ASSERT_TRUE(fs::exists(consumer)) << out;
 
@@ -120,10 +121,10 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
   writePts(dir + "/start.pts", start);
 
   // 4. The consumer's fit.
-  const int rc =
-      runCommand(quoted(consumer) + " " + quoted(model_path) + " " + quoted(dir + "/face.png") +
-                     " " + quoted(dir + "/start.pts") + " " + quoted(dir + "/truth.pts"),
-                 &out);
+  const int rc = runCommand(
+      shellQuoted(consumer) + " " + shellQuoted(model_path) + " " + shellQuoted(dir + "/face.png") +
+          " " + shellQuoted(dir + "/start.pts") + " " + shellQuoted(dir + "/truth.pts"),
+      &out);
   std::printf("%s", out.c_str());
   EXPECT_EQ(rc, 0) << out;
   std::smatch m;

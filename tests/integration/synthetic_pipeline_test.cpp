@@ -16,11 +16,11 @@
 namespace aam25d {
 namespace {
 
+using test::shellQuoted;
+
 namespace fs = std::filesystem;
 using test::runCommand;
 using test::toolPath;
-
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 // ctest runs each test in its own process, so the chain (about 30 s) runs once, in one test,
 // and the checks below are its parts.
@@ -32,33 +32,36 @@ class SyntheticPipeline : public ::testing::Test {
     // 30 random faces, a 3-camera rig like the real UTwente one, 0.5 px landmark noise. With two
     // cameras the depth noise (~0.75 mm per landmark at 600 mm) leaves the weakest true mode at
     // 9-11 degrees with 40 faces; three cameras are what such a build should use.
-    ASSERT_EQ(runCommand(quoted(toolPath("aam25d-synth")) + " -o " + quoted(dir_ + "/cap") +
-                             " --faces 30 --cameras 3 --noise 0.5 --seed 21" +
-                             // Quick mode (the sanitizer run): half the chessboard views, whose
-                             // supersampled renders are most of this test's time.
-                             (test::quickMode() ? " --boards 6" : ""),
+    ASSERT_EQ(
+        runCommand(shellQuoted(toolPath("aam25d-synth")) + " -o " + shellQuoted(dir_ + "/cap") +
+                       " --faces 30 --cameras 3 --noise 0.5 --seed 21" +
+                       // Quick mode (the sanitizer run): half the chessboard views, whose
+                       // supersampled renders are most of this test's time.
+                       (test::quickMode() ? " --boards 6" : ""),
+                   &out),
+        0)
+        << out;
+    ASSERT_EQ(runCommand(shellQuoted(toolPath("aam25d-calib")) + " --cam " +
+                             shellQuoted(dir_ + "/cap/calib/cam1") + " --cam " +
+                             shellQuoted(dir_ + "/cap/calib/cam2") + " --cam " +
+                             shellQuoted(dir_ + "/cap/calib/cam3") +
+                             " --board 9x6 --square 25 -o " + shellQuoted(dir_ + "/rig.yml"),
                          &out),
               0)
         << out;
     ASSERT_EQ(
-        runCommand(quoted(toolPath("aam25d-calib")) + " --cam " + quoted(dir_ + "/cap/calib/cam1") +
-                       " --cam " + quoted(dir_ + "/cap/calib/cam2") + " --cam " +
-                       quoted(dir_ + "/cap/calib/cam3") + " --board 9x6 --square 25 -o " +
-                       quoted(dir_ + "/rig.yml"),
+        runCommand(shellQuoted(toolPath("aam25d-build")) + " --stereo " +
+                       shellQuoted(dir_ + "/cap/faces/cam1") + " " +
+                       shellQuoted(dir_ + "/cap/faces/cam2") + " " +
+                       shellQuoted(dir_ + "/cap/faces/cam3") +
+                       // Keep enough modes to compare all four true ones.
+                       " --variance 0.99 --calib " + shellQuoted(dir_ + "/rig.yml") + " -o " +
+                       shellQuoted(dir_ + "/face.aam25d") + " --report " +
+                       shellQuoted(dir_ + "/report.json") +
+                       // Camera 1's images again as monocular ones: their fits have known truth.
+                       " --monocular " + shellQuoted(dir_ + "/cap/faces/cam1") + " --fits " +
+                       shellQuoted(dir_ + "/fits.json"),
                    &out),
-        0)
-        << out;
-    ASSERT_EQ(
-        runCommand(
-            quoted(toolPath("aam25d-build")) + " --stereo " + quoted(dir_ + "/cap/faces/cam1") +
-                " " + quoted(dir_ + "/cap/faces/cam2") + " " + quoted(dir_ + "/cap/faces/cam3") +
-                // Keep enough modes to compare all four true ones.
-                " --variance 0.99 --calib " + quoted(dir_ + "/rig.yml") + " -o " +
-                quoted(dir_ + "/face.aam25d") + " --report " + quoted(dir_ + "/report.json") +
-                // Camera 1's images again as monocular ones: their fits have known truth.
-                " --monocular " + quoted(dir_ + "/cap/faces/cam1") + " --fits " +
-                quoted(dir_ + "/fits.json"),
-            &out),
         0)
         << out;
   }
@@ -72,11 +75,11 @@ class SyntheticPipeline : public ::testing::Test {
 
 void SyntheticPipeline::checkMeanAndModes() {
   std::string out;
-  ASSERT_EQ(
-      runCommand(quoted(toolPath("aam25d-check-synthetic")) + " --json --truth " +
-                     quoted(dir_ + "/cap/truth.json") + " --model " + quoted(dir_ + "/face.aam25d"),
-                 &out),
-      0)
+  ASSERT_EQ(runCommand(shellQuoted(toolPath("aam25d-check-synthetic")) + " --json --truth " +
+                           shellQuoted(dir_ + "/cap/truth.json") + " --model " +
+                           shellQuoted(dir_ + "/face.aam25d"),
+                       &out),
+            0)
       << out;
   const nlohmann::json j = nlohmann::json::parse(out);
   // Against the true mean of the captured faces; the population mean differs by sampling error.
@@ -106,10 +109,10 @@ void SyntheticPipeline::checkModelFile() {
   EXPECT_GT(m.triangles.size(), 100u);
   EXPECT_GT(m.base_pose.t.z(), 400);  // faces ~600 mm in front of the rig
   std::string out;
-  ASSERT_EQ(
-      runCommand(quoted(toolPath("aam25d-inspect")) + " --json " + quoted(dir_ + "/face.aam25d"),
-                 &out),
-      0);
+  ASSERT_EQ(runCommand(shellQuoted(toolPath("aam25d-inspect")) + " --json " +
+                           shellQuoted(dir_ + "/face.aam25d"),
+                       &out),
+            0);
   const nlohmann::json j = nlohmann::json::parse(out);
   for (const char* key : {"format_version", "landmarks", "shape_modes", "shape_variance_kept",
                           "mean_shape_mm", "camera", "base_pose", "triangles"})

@@ -14,11 +14,11 @@
 namespace aam25d {
 namespace {
 
+using test::shellQuoted;
+
 namespace fs = std::filesystem;
 using test::runCommand;
 using test::toolPath;
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
 
 TEST(UtwenteBuild, MetricModelFromRealCaptures) {
   const std::string data = test::sharedData("utwente-3cam");
@@ -34,29 +34,33 @@ TEST(UtwenteBuild, MetricModelFromRealCaptures) {
       for (const auto& e : fs::directory_iterator(data + "/" + s + "/" + c))
         fs::copy_file(e.path(), dir + "/" + s + "/" + c + "/" + e.path().filename().string());
     }
-    ASSERT_EQ(runCommand(q(toolPath("aam25d-landmark")) + " " + q(dir + "/" + s + "/left") + " " +
-                             q(dir + "/" + s + "/middle") + " " + q(dir + "/" + s + "/right"),
+    ASSERT_EQ(runCommand(shellQuoted(toolPath("aam25d-landmark")) + " " +
+                             shellQuoted(dir + "/" + s + "/left") + " " +
+                             shellQuoted(dir + "/" + s + "/middle") + " " +
+                             shellQuoted(dir + "/" + s + "/right"),
                          &out),
               0)
         << out;
-    stereo += " --stereo " + q(dir + "/" + s + "/left") + " " + q(dir + "/" + s + "/middle") + " " +
-              q(dir + "/" + s + "/right");
+    stereo += " --stereo " + shellQuoted(dir + "/" + s + "/left") + " " +
+              shellQuoted(dir + "/" + s + "/middle") + " " + shellQuoted(dir + "/" + s + "/right");
   }
   // Session 2 is the one that matches the face captures (README, data section).
   const std::string cal = data + "/calibration2";
-  ASSERT_EQ(runCommand(q(toolPath("aam25d-calib")) + " --cam " + q(cal + "/left") + " --cam " +
-                           q(cal + "/middle") + " --cam " + q(cal + "/right") +
-                           " --board 9x6 --square 10 -o " + q(dir + "/rig.yml"),
+  ASSERT_EQ(runCommand(shellQuoted(toolPath("aam25d-calib")) + " --cam " +
+                           shellQuoted(cal + "/left") + " --cam " + shellQuoted(cal + "/middle") +
+                           " --cam " + shellQuoted(cal + "/right") +
+                           " --board 9x6 --square 10 -o " + shellQuoted(dir + "/rig.yml"),
                        &out),
             0)
       << out;
   // subject1's middle camera has other frame numbers than its left and right: those frames are
   // triangulated from left and right only.
-  ASSERT_EQ(runCommand(q(toolPath("aam25d-build")) + stereo + " --partial-frames --calib " +
-                           q(dir + "/rig.yml") + " -o " + q(dir + "/face.aam25d") + " --report " +
-                           q(dir + "/report.json"),
-                       &out),
-            0)
+  ASSERT_EQ(
+      runCommand(shellQuoted(toolPath("aam25d-build")) + stereo + " --partial-frames --calib " +
+                     shellQuoted(dir + "/rig.yml") + " -o " + shellQuoted(dir + "/face.aam25d") +
+                     " --report " + shellQuoted(dir + "/report.json"),
+                 &out),
+      0)
       << out;
   std::ifstream in(dir + "/report.json");
   const nlohmann::json r = nlohmann::json::parse(in);
@@ -91,10 +95,11 @@ TEST(UtwenteBuild, MetricModelFromRealCaptures) {
   EXPECT_GT(m.base_pose.t.z(), 350.0);
   EXPECT_LT(m.base_pose.t.z(), 700.0);
   // The pictures a person looks at: figure 2's mode panels and the mean appearance.
-  ASSERT_EQ(runCommand(q(toolPath("aam25d-inspect")) + " " + q(dir + "/face.aam25d") +
-                           " --pictures " + q(dir + "/pics"),
-                       &out),
-            0)
+  ASSERT_EQ(
+      runCommand(shellQuoted(toolPath("aam25d-inspect")) + " " + shellQuoted(dir + "/face.aam25d") +
+                     " --pictures " + shellQuoted(dir + "/pics"),
+                 &out),
+      0)
       << out;
   const cv::Mat mean_texture = cv::imread(dir + "/pics/mean_appearance.png", cv::IMREAD_GRAYSCALE);
   EXPECT_EQ(mean_texture.cols, 2 * m.base_mesh.width);
