@@ -8,6 +8,11 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# Unity build: the sources of a target are compiled in batches of 8, so Eigen, OpenCV and CGAL
+# are parsed, and their templates instantiated, once per batch instead of once per file. A full
+# build takes about half the CPU time (docs/testing.md), which pays for CI's second, sanitized
+# build. Editing one file recompiles its batch; -DCMAKE_UNITY_BUILD=OFF compiles file by file.
+set(CMAKE_UNITY_BUILD ON CACHE BOOL "Compile each target's sources in batches")
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 
 option(AAM25D_BUILD_TESTS "Build the GoogleTest suite" ON)
