@@ -28,6 +28,9 @@ if(AAM25D_SANITIZE)
       -fno-sanitize-recover=all -fno-omit-frame-pointer)
   string(REPLACE ";" " " AAM25D_SANITIZER_FLAGS_STRING "${AAM25D_SANITIZER_FLAGS}")
   add_compile_options(${AAM25D_SANITIZER_FLAGS})
+  # The instrumentation makes GCC 12 warn about libstdc++'s own std::regex and std::function
+  # members (-Wmaybe-uninitialized false positives); the Release build keeps the warning.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(${AAM25D_SANITIZER_FLAGS})
   # Eigen's index assertions check what ASan checks anyway, and slow Eigen's inner loops.
   add_compile_definitions(EIGEN_NO_DEBUG)
