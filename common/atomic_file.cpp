@@ -66,7 +66,15 @@ void unregisterTemporary(int slot) {
   g_slot_taken[slot].store(false);
 }
 
+// deferInterrupts(): the first signal is kept here for throwIfInterrupted().
+std::atomic<bool> g_defer{false};
+std::atomic<int> g_deferred_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
+              "the signal handler needs lock-free atomics");
+
 void onInterrupt(int sig) {
+  int none = 0;
+  if (g_defer.load() && g_deferred_signal.compare_exchange_strong(none, sig)) return;
   for (int i = 0; i < kSlots; ++i)
     if (g_slots[i].used.load()) ::unlink(g_slots[i].path);
   std::signal(sig, SIG_DFL);
@@ -111,6 +119,12 @@ void removeTemporariesOnInterrupt() {
     sigemptyset(&sa.sa_mask);
     ::sigaction(sig, &sa, nullptr);
   }
+}
+
+void deferInterrupts() { g_defer.store(true); }
+
+void throwIfInterrupted() {
+  if (const int sig = g_deferred_signal.load()) throw Interrupted{sig};
 }
 
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {

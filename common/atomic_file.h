@@ -22,4 +22,19 @@ void writePathAtomically(const std::string& path,
 // interrupted tool leaves neither a partial target nor a temporary beside it. Async-signal-safe.
 void removeTemporariesOnInterrupt();
 
+// A run stopped by a deferred SIGINT/SIGTERM/SIGHUP (below), thrown by throwIfInterrupted(). Not
+// an std::exception on purpose: no handler of one failed input may take it for that input's
+// error and go on. runTool() catches it and ends the process by the same signal.
+struct Interrupted {
+  int signal;
+};
+
+// For tools made of many short steps (aam25d-fit: one image or video frame per step). From now on
+// the first signal only marks the run as interrupted, and throwIfInterrupted(), called between
+// steps, throws Interrupted, so that the destructors remove what the run had not finished (a
+// video's pending landmark folder, an output folder still empty). A second signal ends the
+// process at once, temporaries removed, as without deferral.
+void deferInterrupts();
+void throwIfInterrupted();
+
 }  // namespace aam25d

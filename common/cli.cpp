@@ -56,6 +56,12 @@ int runTool(const std::string& tool, const std::string& usage, const std::functi
   prepareToolProcess();
   try {
     return body();
+  } catch (const Interrupted& e) {
+    // The run's destructors have removed what it had not finished; end as the signal would.
+    std::cerr << tool << ": interrupted; finished outputs are kept, unfinished ones removed\n";
+    std::signal(e.signal, SIG_DFL);
+    std::raise(e.signal);
+    return 128 + e.signal;
   } catch (const UsageError& e) {
     std::cerr << tool << ": " << e.what() << "\n" << usage;
     return 2;

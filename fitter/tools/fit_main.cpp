@@ -81,7 +81,9 @@ per video VIDEO.ext:
   VIDEO_overlay.mp4     with --overlay (mp4v)
 A single image without a face is an error; in a folder or a video such images or frames are
 recorded with status no_face. Exit status: 0 when at least one input was fitted, 1 on bad input
-or when no face was found at all, 2 on a usage error.
+or when no face was found at all, 2 on a usage error. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops
+after the current image or frame: the outputs of finished images stay, an unfinished video's
+are removed, and the exit status is that of the signal (130 for SIGINT).
 )";
 
 enum class InitKind { kDetector, kLandmarks };
@@ -497,6 +499,7 @@ void fitImages(Context& ctx, const std::vector<const Input*>& images, bool singl
   std::optional<ProgressLine> progress;
   if (images.size() > 1) progress.emplace("fitting");
   for (size_t i = 0; i < images.size(); ++i) {
+    throwIfInterrupted();
     const Input& in = *images[i];
     const cv::Mat image = readImage(in.path);
     const FitRecord r = fitImage(ctx, in, image, single);
@@ -581,6 +584,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
     ProgressLine progress("tracking " + fs::path(in.path).filename().string());
     int index = 0;
     do {
+      throwIfInterrupted();
       FitRecord r;
       r.image = in.path;
       r.frame = index;
@@ -651,6 +655,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
 // ---------------------------------------------------------------------------------------------
 
 int run(int argc, char** argv) {
+  deferInterrupts();  // stop between images and frames, so that nothing unfinished stays
   std::optional<Options> parsed = parseOptions(argc, argv);
   if (!parsed) return 0;
   Context ctx;

@@ -1,9 +1,14 @@
 // aam25d-fit end to end: renders of the fixture model's own instances (known landmarks) fitted
 // from perturbed landmark files, as a folder, a single image with an overlay, a half-size image
 // and a tracked video; and every kind of bad input refused with a message naming the file.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <thread>
 
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
@@ -322,6 +328,64 @@ TEST(FitTool, TracksAVideoFromTheLandmarksOfItsFirstFrame) {
   EXPECT_EQ(overlay_frames, frames);
   for (const std::string& f : filesUnder(out))
     EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
+}
+
+// SIGINT while a video is tracked: the tool stops after the current frame, removes the video's
+// pending landmark folder and the output folder it created (nothing else was in it yet), and
+// ends by the signal. Sent once the pending folder holds a frame's landmarks.
+TEST(FitTool, SigintStopsAVideoBetweenFramesAndRemovesItsUnfinishedOutputs) {
+  const std::string dir = test::makeScratchDir("fit-tool-sigint");
+  const Clip clip = writeClip(dir, 40, 61);
+  writeLandmarks(dir + "/clip.pts", perturbedLandmarks(clip.truth[0], 62));
+  const std::string out = dir + "/out", log = dir + "/log.txt", tool = test::toolPath("aam25d-fit");
+  const std::string model = test::fitFixtureModelPath();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    ::execl(tool.c_str(), tool.c_str(), "--model", model.c_str(), "--init", "landmarks",
+            clip.path.c_str(), "-o", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  auto pendingFrames = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec))
+      if (e.path().filename().string().rfind(".clip_pts.tmp-", 0) == 0)
+        return std::distance(fs::directory_iterator(e.path(), ec), fs::directory_iterator());
+    return std::ptrdiff_t{0};
+  };
+  int status = 0;
+  bool signalled = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+       std::chrono::steady_clock::now() < deadline;) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) break;  // ended before any frame
+    if (pendingFrames() > 0) {
+      ::kill(pid, SIGINT);
+      signalled = true;
+      ::waitpid(pid, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::ifstream log_in(log);
+  const std::string output((std::istreambuf_iterator<char>(log_in)), {});
+  ASSERT_TRUE(signalled) << "the pending folder never held a frame\n" << output;
+  if (WIFEXITED(status)) {
+    // The signal came after the last frame's check: then everything must be complete.
+    std::printf("the fit finished before SIGINT stopped it\n");
+    ASSERT_EQ(WEXITSTATUS(status), 0) << output;
+    EXPECT_EQ(readJson(out + "/clip.json")["frames"].size(), 40u);
+  } else {
+    ASSERT_TRUE(WIFSIGNALED(status)) << output;
+    EXPECT_EQ(WTERMSIG(status), SIGINT) << output;
+    EXPECT_NE(output.find("interrupted"), std::string::npos) << output;
+    EXPECT_FALSE(fs::exists(out)) << (fs::exists(out) ? filesUnder(out).size() : 0)
+                                  << " files left in " << out;
+  }
+  fs::remove_all(dir);
 }
 
 // The Viola-Jones start. OpenCV's Haar cascade finds few of the fixture's renders (and the fixture
