@@ -45,6 +45,7 @@ find_package(Ceres REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # gzipped calibration files, checked before OpenCV parses them
 if(AAM25D_WITH_DLIB)
   find_package(dlib REQUIRED)  # Debian libdlib-dev ships dlibConfig.cmake (dlib::dlib)
 endif()

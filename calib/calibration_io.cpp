@@ -3,12 +3,10 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <opencv2/core.hpp>
 #include <sstream>
 
-#include "calib/opencv_text_check.h"
+#include "calib/calibration_text.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
 
@@ -31,16 +29,10 @@ class Reader {
     if (!std::filesystem::exists(path)) throw Error(path, "file not found");
     if (std::filesystem::is_directory(path))
       throw Error(path, "is a folder, not a calibration file");
-    // Inputs that crash or hang OpenCV 4.6's parser are refused before it sees them (found by
-    // fuzzing). A compressed file cannot be checked here; OpenCV reads it as it is.
-    if (path.size() < 3 || path.compare(path.size() - 3, 3, ".gz") != 0) {
-      std::ifstream in(path, std::ios::binary);
-      const std::string text((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-      checkCalibrationText(path, text);
-    }
+    // OpenCV parses the text that was read and checked (calibration_text.h), not the file again.
+    const std::string text = readCalibrationText(path);
     try {
-      if (!fs_.open(path, cv::FileStorage::READ))
+      if (!fs_.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
         throw Error(path, "cannot open as an OpenCV YAML/XML calibration file");
     } catch (const cv::Exception& e) {
       throw Error(path, "not a valid OpenCV YAML/XML file (" + std::string(e.err) + ")");
@@ -216,6 +208,9 @@ void writeRig(const std::string& path, const Rig& rig) {
     }
     text = fs.releaseAndGetString();
   }
+  // A .gz name gets gzip data, as OpenCV writes it, so that both can read the file back.
+  const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
+  if (gz) text = gzipText(text);
   writeFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 

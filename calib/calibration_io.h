@@ -9,7 +9,8 @@
 
 namespace aam25d {
 
-// Writes atomically (temporary file renamed into place), always as YAML.
+// Writes atomically (temporary file renamed into place), always as YAML; gzipped when `path`
+// ends in .gz, as OpenCV does.
 void writeRig(const std::string& path, const Rig& rig);
 
 // Reads a rig written by writeRig (or by hand, same keys). R1/T1 may be absent (identity); R<i>

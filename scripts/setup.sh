@@ -9,7 +9,7 @@ shift || true
 
 PACKAGES=(cmake ninja-build g++ pkg-config
   libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
-  libceres-dev libcgal-dev nlohmann-json3-dev
+  libceres-dev libcgal-dev nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libdlib-dev libdlib-data
   python3-numpy python3-matplotlib)

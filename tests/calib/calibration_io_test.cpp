@@ -8,6 +8,7 @@
 #include <iterator>
 #include <opencv2/core.hpp>
 
+#include "calib/calibration_text.h"
 #include "common/error.h"
 #include "test_data.h"
 
@@ -162,6 +163,41 @@ TEST(CalibrationIoTest, YamlThatHangsOpenCvIsRefusedBeforeParsing) {
                   {"twodocs.yml", "more than one YAML document", "line 3"});
   expectReadError(writeText(dir, "inline.yml", "%YAML:1.0\n--- a: 1\nxy\n-\n"),
                   {"inline.yml", "'---' line"});
+}
+
+// A .gz calibration (OpenCV reads and writes them) is gunzipped and checked like a plain one:
+// before, OpenCV decompressed it unchecked, so a gzipped hanging file hung the reader.
+TEST(CalibrationIoTest, GzippedFileIsReadAndCheckedLikeAPlainOne) {
+  const std::string dir = test::makeScratchDir("calib-io");
+  const Rig rig = makeRig();
+  writeRig(dir + "/rig.yml.gz", rig);
+  std::ifstream in(dir + "/rig.yml.gz", std::ios::binary);
+  const std::string packed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(packed.size(), 2u);
+  EXPECT_EQ(packed.substr(0, 2), "\x1f\x8b");  // gzip data, not plain text under a .gz name
+  const Rig back = readRig(dir + "/rig.yml.gz");
+  ASSERT_EQ(back.cameras.size(), rig.cameras.size());
+  EXPECT_NEAR((back.cameras[1].K - rig.cameras[1].K).norm(), 0.0, 1e-9);
+  // Plain OpenCV reads it too.
+  cv::FileStorage opencv(dir + "/rig.yml.gz", cv::FileStorage::READ);
+  ASSERT_TRUE(opencv.isOpened());
+  EXPECT_EQ(static_cast<int>(opencv["num_cameras"]), static_cast<int>(rig.cameras.size()));
+  cv::Mat K2;
+  opencv["K2"] >> K2;
+  EXPECT_NEAR(K2.at<double>(0, 0), rig.cameras[1].K(0, 0), 1e-9);
+
+  expectReadError(writeText(dir, "hang.yml.gz", gzipText("%YAML:1.0\na: 1\n...\n-\n")),
+                  {"hang.yml.gz", "more than one YAML document"});
+  expectReadError(writeText(dir, "cut.yml.gz", packed.substr(0, packed.size() / 2)),
+                  {"cut.yml.gz", "truncated gzip data"});
+  std::string corrupt = packed;
+  for (size_t i = 20; i < 40 && i < corrupt.size(); ++i)
+    corrupt[i] = static_cast<char>(~corrupt[i]);
+  expectReadError(writeText(dir, "corrupt.yml.gz", corrupt), {"corrupt.yml.gz", "gzip"});
+  // 65 MB of spaces packed into about 64 kB: refused while decompressing, not held in memory.
+  expectReadError(writeText(dir, "bomb.yml.gz", gzipText(std::string(65u << 20, ' '))),
+                  {"bomb.yml.gz", "decompresses to more than 64 MB"});
+  std::filesystem::remove_all(dir);
 }
 
 // The structure check refuses only what OpenCV itself never writes: comments, blank lines, CRLF
