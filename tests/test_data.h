@@ -21,5 +21,9 @@ int runCommand(const std::string& command,
 // `s` as one word of a /bin/sh command line (single quotes; an embedded ' kept).
 std::string shellQuoted(const std::string& s);
 std::vector<uint8_t> fileBytes(const std::string& path);  // empty when unreadable
+// Starts `args` (args[0]: the program's path) as a child process, its stdout and stderr to the
+// file `log`, for tests that signal a running tool; waitStatus() reaps it.
+int startProcess(const std::vector<std::string>& args, const std::string& log);
+int waitStatus(int pid);  // the exit status as a shell reports it: the code, or 128 + signal
 
 }  // namespace aam25d::test

@@ -1,10 +1,8 @@
 // aam25d-fit end to end: renders of the fixture model's own instances (known landmarks) fitted
 // from perturbed landmark files, as a folder, a single image with an overlay, a half-size image
 // and a tracked video; and every kind of bad input refused with a message naming the file.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -337,19 +335,11 @@ TEST(FitTool, SigintStopsAVideoBetweenFramesAndRemovesItsUnfinishedOutputs) {
   const std::string dir = test::makeScratchDir("fit-tool-sigint");
   const Clip clip = writeClip(dir, 40, 61);
   writeLandmarks(dir + "/clip.pts", perturbedLandmarks(clip.truth[0], 62));
-  const std::string out = dir + "/out", log = dir + "/log.txt", tool = test::toolPath("aam25d-fit");
-  const std::string model = test::fitFixtureModelPath();
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-    }
-    ::execl(tool.c_str(), tool.c_str(), "--model", model.c_str(), "--init", "landmarks",
-            clip.path.c_str(), "-o", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  const std::string out = dir + "/out", log = dir + "/log.txt";
+  const int pid =
+      test::startProcess({test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(),
+                          "--init", "landmarks", clip.path, "-o", out},
+                         log);
   auto pendingFrames = [&] {
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(out, ec))

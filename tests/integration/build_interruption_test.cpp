@@ -7,7 +7,6 @@
 // Found: a SIGKILL inside the final write leaves the hidden temporary .face.tmp-PID-N.aam25d
 // beside the target (nothing can remove it after SIGKILL); it is never read, and later builds
 // write their own and replace the target. SIGINT removes it (common/atomic_file.h).
-#include <fcntl.h>
 #include <signal.h>
 #include <sys/inotify.h>
 #include <sys/wait.h>
@@ -29,6 +28,7 @@ namespace aam25d {
 namespace {
 
 using test::fileBytes;
+using test::waitStatus;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -44,26 +44,7 @@ std::vector<std::string> temporariesIn(const std::string& dir) {
 
 // The build as a child process (stdout/stderr to `log`).
 pid_t startBuild(const std::string& images, const std::string& target, const std::string& log) {
-  const std::string tool = test::toolPath("aam25d-build");
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-    }
-    ::execl(tool.c_str(), tool.c_str(), "--2d", images.c_str(), "-o", target.c_str(),
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  return pid;
-}
-
-// Exit status as a shell reports it: the code, or 128 + the signal.
-int waitStatus(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return test::startProcess({test::toolPath("aam25d-build"), "--2d", images, "-o", target}, log);
 }
 
 // Waits for inotify `mask` on a temporary file in the watched folder (or the child's end), then
