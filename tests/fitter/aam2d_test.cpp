@@ -248,13 +248,8 @@ TEST(Aam2dTracker, TheNextFrameStartsFromThePreviousSimilarity) {
   params.algorithm = Algorithm::kSic2d;
   const Fitter fitter(model2d(), params);
   const FaceDetector detector;
-  const fs::path cam1 = fs::path(fitFixtureModelPath()).parent_path() / "cap/faces/cam1";
-  std::vector<fs::path> images;
-  for (const auto& e : fs::directory_iterator(cam1))
-    if (e.path().extension() == ".png") images.push_back(e.path());
-  std::sort(images.begin(), images.end());
-  for (const fs::path& path : images) {
-    const cv::Mat image = cv::imread(path.string());
+  for (const std::string& path : fitFixtureCamera1Images()) {
+    const cv::Mat image = cv::imread(path);
     Tracker tracker(fitter, detector);
     const TrackedFrame first = tracker.track(image);
     if (first.lost || first.fit.status == FitStatus::kNoFace) continue;

@@ -1,5 +1,6 @@
 #include "fit_fixture.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <mutex>
 
@@ -34,6 +35,15 @@ std::string fitFixtureModelPath() {
 const Model& fitFixtureModel() {
   static const Model model = loadModel(fitFixtureModelPath());
   return model;
+}
+
+std::vector<std::string> fitFixtureCamera1Images() {
+  std::vector<std::string> images;
+  for (const auto& e :
+       fs::directory_iterator(fs::path(fitFixtureModelPath()).parent_path() / "cap/faces/cam1"))
+    if (e.path().extension() == ".png") images.push_back(e.path().string());
+  std::sort(images.begin(), images.end());
+  return images;
 }
 
 ModelInstance randomInstance(const Model& model, std::mt19937& rng, double shape_sd, double app_sd,

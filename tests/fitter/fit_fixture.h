@@ -4,6 +4,7 @@
 // with known parameters.
 #include <random>
 #include <string>
+#include <vector>
 
 #include "common/model.h"
 #include "datasets/model_render.h"
@@ -14,6 +15,8 @@ namespace aam25d::test {
 // first through the fit_model fixture, so parallel tests do not race.
 std::string fitFixtureModelPath();
 const Model& fitFixtureModel();
+// The fixture's training captures seen by camera 1 (cap/faces/cam1/*.png), in name order.
+std::vector<std::string> fitFixtureCamera1Images();
 
 // A ground-truth instance: p ~ N(0, (shape_sd * sigma_p)^2), lambda ~ N(0, (app_sd *
 // sigma_lambda)^2) on the modes (gain and offset zero), the base pose turned by `yaw_deg`.

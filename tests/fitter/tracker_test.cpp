@@ -19,13 +19,8 @@ TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
   const Model& model = test::fitFixtureModel();
   const Fitter fitter(model);
   const FaceDetector detector;
-  const fs::path cam1 = fs::path(test::fitFixtureModelPath()).parent_path() / "cap/faces/cam1";
-  std::vector<fs::path> images;
-  for (const auto& e : fs::directory_iterator(cam1))
-    if (e.path().extension() == ".png") images.push_back(e.path());
-  std::sort(images.begin(), images.end());
-  for (const fs::path& path : images) {
-    const cv::Mat image = cv::imread(path.string());
+  for (const std::string& path : test::fitFixtureCamera1Images()) {
+    const cv::Mat image = cv::imread(path);
     const std::vector<cv::Rect> faces = detector.detect(image);
     if (faces.empty()) continue;
     Tracker tracker(fitter, detector);

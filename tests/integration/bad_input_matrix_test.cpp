@@ -28,6 +28,7 @@
 #include "gtest/gtest.h"
 #include "small_model_fixture.h"
 #include "test_data.h"
+#include "two_camera_rig_fixture.h"
 
 // The case tables list only the fields of Run a case needs.
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
@@ -363,29 +364,13 @@ TEST_P(CalibMatrix, Case) {
 INSTANTIATE_TEST_SUITE_P(BadInput, CalibMatrix, ::testing::ValuesIn(calibCases()), caseName);
 
 // ------------------------------------------------------------------------------------------
-// aam25d-build --stereo: the synthetic two-camera rig of build_bad_input_test.cpp (three frames
+// aam25d-build --stereo: the synthetic two-camera rig test::twoCameraRig() (three frames
 // of a five-point face), and --2d on four IMM images.
-
-Rig syntheticRig() {
-  Rig rig;
-  for (int c = 0; c < 2; ++c) {
-    Camera cam;
-    cam.K << 800, 0, 160, 0, 800, 120, 0, 0, 1;
-    cam.width = 320;
-    cam.height = 240;
-    rig.cameras.push_back(cam);
-    const Eigen::Matrix3d R =
-        Eigen::AngleAxisd(-0.2 * c, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    rig.poses.push_back({R, -R * Eigen::Vector3d(120.0 * c, 0, 0)});
-  }
-  rig.camera_rms = {0, 0};
-  return rig;
-}
 
 // Writes rig.yml and DIR/<left,right>/img_N.{png,pts}; returns the build arguments before -o.
 std::string stereoCapture(const std::string& d, const std::string& left = "left",
                           const std::string& right = "right") {
-  const Rig rig = syntheticRig();
+  const Rig rig = test::twoCameraRig();
   writeRig(d + "/rig.yml", rig);
   const std::string cams[2] = {left, right};
   for (int c = 0; c < 2; ++c) {
@@ -432,7 +417,7 @@ std::vector<Case> buildCases() {
        }},
       {"StereoEmptyFolders",
        [o](const std::string& d) {
-         writeRig(d + "/rig.yml", syntheticRig());
+         writeRig(d + "/rig.yml", test::twoCameraRig());
          fs::create_directories(d + "/left");
          fs::create_directories(d + "/right");
          return Run{"--stereo " + shellQuoted(d + "/left") + " " + shellQuoted(d + "/right") +

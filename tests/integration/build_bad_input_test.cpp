@@ -9,6 +9,7 @@
 #include "calib/calibration_io.h"
 #include "datasets/landmark_io.h"
 #include "test_data.h"
+#include "two_camera_rig_fixture.h"
 
 namespace aam25d {
 namespace {
@@ -19,18 +20,7 @@ class BuildBadInput : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = test::makeScratchDir("build-bad-input");
-    Rig rig;
-    for (int c = 0; c < 2; ++c) {
-      Camera cam;
-      cam.K << 800, 0, 160, 0, 800, 120, 0, 0, 1;
-      cam.width = 320;
-      cam.height = 240;
-      rig.cameras.push_back(cam);
-      const Eigen::Matrix3d R =
-          Eigen::AngleAxisd(-0.2 * c, Eigen::Vector3d::UnitY()).toRotationMatrix();
-      rig.poses.push_back({R, -R * Eigen::Vector3d(120.0 * c, 0, 0)});
-    }
-    rig.camera_rms = {0, 0};
+    const Rig rig = test::twoCameraRig();
     writeRig(dir_ + "/rig.yml", rig);
     rig_ = rig;
     // Three frames of a 5-point "face" seen by both cameras.
