@@ -209,8 +209,7 @@ void writeRig(const std::string& path, const Rig& rig) {
     text = fs.releaseAndGetString();
   }
   // A .gz name gets gzip data, as OpenCV writes it, so that both can read the file back.
-  const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
-  if (gz) text = gzipText(text);
+  if (isGzipPath(path)) text = gzipText(text);
   writeFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 

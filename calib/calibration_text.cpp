@@ -13,11 +13,6 @@
 namespace aam25d {
 namespace {
 
-bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 std::string tooLarge(const char* what) {
   return std::string(what) + " more than " + std::to_string(kMaxCalibrationTextBytes >> 20) +
          " MB: not a calibration file";
@@ -70,9 +65,13 @@ std::string readCalibrationText(const std::string& path) {
   if (static_cast<size_t>(size) > kMaxCalibrationTextBytes) throw Error(path, tooLarge("holds"));
   std::string bytes(static_cast<size_t>(size), '\0');
   if (!in.read(bytes.data(), size)) throw Error(path, "cannot read the whole file");
-  const std::string text = endsWith(path, ".gz") ? gunzip(path, bytes) : bytes;
+  const std::string text = isGzipPath(path) ? gunzip(path, bytes) : bytes;
   checkCalibrationText(path, text);
   return text;
+}
+
+bool isGzipPath(const std::string& path) {
+  return path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
 }
 
 std::string gzipText(const std::string& text) {

@@ -15,6 +15,9 @@ constexpr size_t kMaxCalibrationTextBytes = size_t(64) << 20;
 // its text exceeds kMaxCalibrationTextBytes, or checkCalibrationText refuses it.
 std::string readCalibrationText(const std::string& path);
 
+// Whether `path` names a gzip file (ends in .gz), as OpenCV decides it.
+bool isGzipPath(const std::string& path);
+
 // `text` as a gzip file (what OpenCV writes for a .gz name), for writing a .gz calibration.
 std::string gzipText(const std::string& text);
 
