@@ -1,11 +1,19 @@
 # The fitting library downstream trackers link: depends on common/ only, never on builder/.
 find_package(OpenMP)
 add_library(aam25d_fitter
+  algorithms.cpp
+  appearance_policy.cpp
   camera_rescale.cpp
+  experiment_measures.cpp
+  fit_driver.cpp
   fit_model.cpp
+  gradient_policy.cpp
   initial_estimate.cpp
   fitter.cpp
   inverse_compositional.cpp
+  iteration_25d.cpp
+  robust_weighting.cpp
+  warp_evaluation.cpp
   shape2d.cpp
   normal_equations.cpp
   pose.cpp

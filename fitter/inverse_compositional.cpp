@@ -7,7 +7,7 @@
 
 #include "common/error.h"
 #include "common/warp.h"
-#include "fitter/fit_outcome.h"
+#include "fitter/algorithms.h"
 #include "fitter/normal_equations.h"
 #include "fitter/shape2d.h"
 
@@ -21,30 +21,24 @@ Eigen::MatrixXd shapeBasis2d(const ShapeModel2D& pdm) {
   return S;
 }
 
-struct State2d {
-  Eigen::Vector4d q;
-  Eigen::VectorXd p;
-  Eigen::VectorXd lambda;
-};
-
 struct Warped2d {
   std::vector<Eigen::Vector2d> vertices;
   Eigen::VectorXf warped;
   std::string failure;
 };
 
-Warped2d warp2d(const FitModel& fm, const cv::Mat& grey, const State2d& st, double max_outside) {
+Warped2d warp2d(const FitModel& fm, const cv::Mat& grey, const FitState& st, double max_outside) {
   Warped2d w;
-  if (!st.q.allFinite() || !st.p.allFinite()) {
+  if (!st.similarity.allFinite() || !st.p.allFinite()) {
     w.failure = "the parameters became non-finite";
     return w;
   }
-  const Similarity2d N = similarityOf(fm.model().pdm2d, st.q);
+  const Similarity2d N = similarityOf(fm.model().pdm2d, st.similarity);
   if (!(std::abs(N.A.determinant()) > 1e-8)) {
     w.failure = "the shape collapsed (zero scale)";
     return w;
   }
-  w.vertices = shapeInstance2d(fm.model().pdm2d, st.p, st.q);
+  w.vertices = shapeInstance2d(fm.model().pdm2d, st.p, st.similarity);
   int outside = 0;
   w.warped = sampleBilinear(grey, warpPositions(fm.frame(), w.vertices), &outside);
   if (outside > max_outside * fm.pixelCount())
@@ -57,16 +51,12 @@ double rms(const Eigen::VectorXf& e) {
   return e.size() ? std::sqrt(e.cast<double>().squaredNorm() / e.size()) : 0.0;
 }
 
-// The residual the algorithm minimises: PO the error with the appearance projected out (and
-// lambda its projection), SIC the error of the current appearance.
-double residual2d(const FitModel& fm, const Eigen::VectorXf& warped, bool simultaneous,
-                  Eigen::VectorXd* lambda, int threads) {
-  if (!simultaneous) {
-    const Eigen::VectorXf e = warped - fm.mean();
-    *lambda = basisProject(fm.basis(), e, nullptr, threads);
-    return rms(e - fm.basis() * lambda->cast<float>());
-  }
-  return rms(warped - appearanceInstance(fm, *lambda, threads));
+// PO's residual: the error with the appearance projected out, lambda its projection.
+double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
+                            Eigen::VectorXd* lambda, int threads) {
+  const Eigen::VectorXf e = warped - fm.mean();
+  *lambda = basisProject(fm.basis(), e, nullptr, threads);
+  return rms(e - fm.basis() * lambda->cast<float>());
 }
 
 HeadPose rollOnly(const ShapeModel2D& pdm, const Eigen::Vector4d& q) {
@@ -78,15 +68,15 @@ HeadPose rollOnly(const ShapeModel2D& pdm, const Eigen::Vector4d& q) {
   return h;
 }
 
-void describeState(const FitModel& fm, const State2d& st, FitResult* r) {
+void describeState(const FitModel& fm, const FitState& st, FitResult* r) {
   r->p = st.p;
-  r->similarity = st.q;
+  r->similarity = st.similarity;
   r->q.setZero();
   r->s_psi.resize(0);
   r->lambda = st.lambda;
-  r->landmarks = shapeInstance2d(fm.model().pdm2d, st.p, st.q);
+  r->landmarks = shapeInstance2d(fm.model().pdm2d, st.p, st.similarity);
   r->shape_camera.resize(3, 0);
-  r->head_pose = rollOnly(fm.model().pdm2d, st.q);
+  r->head_pose = rollOnly(fm.model().pdm2d, st.similarity);
 }
 
 }  // namespace
@@ -129,115 +119,129 @@ std::vector<Eigen::Vector2d> composeInverseIncrement(
   return out;
 }
 
-FitResult fitInverseCompositional(const FitModel& fm, const Params& params, const cv::Mat& image,
-                                  const InitialEstimate& start) {
-  const Model& model = fm.model();
-  if (!model.is2d()) throw Error("PO 2D and SIC 2D fit 2D models (aam25d-build --2d)");
-  const bool simultaneous = params.algorithm == Algorithm::kSic2d;
-  const int threads = params.threads;
-  const int n = fm.shapeCount(), M = fm.appearanceCount(), P = 4 + n;
-  State2d st;
-  st.q = start.similarity;
-  st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
-  st.lambda = start.lambda.size() ? start.lambda : Eigen::VectorXd::Zero(M);
-  if (st.p.size() != n || st.lambda.size() != M)
-    throw Error("the initial estimate has " + std::to_string(st.p.size()) + " shape and " +
-                std::to_string(st.lambda.size()) + " appearance parameters; the model has " +
-                std::to_string(n) + " and " + std::to_string(M));
-  const cv::Mat grey = toGreyFloat(image);
-  const FitModel::ProjectOut2d* po = simultaneous ? nullptr : &fm.projectOut2d();
+namespace {
 
-  FitResult result;
-  result.algorithm = params.algorithm;
-  result.status = FitStatus::kIterationLimit;
-  State2d best = st;
-  double best_cost = std::numeric_limits<double>::infinity();
-  Warped2d w;
-  for (int it = 0; it < params.max_iterations; ++it) {
-    w = warp2d(fm, grey, st, params.max_outside_fraction);
-    if (params.record_iterates && !w.vertices.empty())
-      result.iterate_landmarks.push_back(w.vertices);
-    if (!w.failure.empty()) {
-      result.status = FitStatus::kDiverged;
-      result.message = w.failure;
-      break;
-    }
-    Eigen::VectorXd dr;
-    if (!simultaneous) {
-      // PO: dr = H^-1 SD_po^T (I(W) - A0); the projected-out SD images make the appearance part
-      // of the error drop out by themselves.
-      const Eigen::VectorXf e = w.warped - fm.mean();
-      Eigen::VectorXd lambda = basisProject(fm.basis(), e, nullptr, threads);
-      result.cost.push_back(rms(e - fm.basis() * lambda.cast<float>()));
-      st.lambda = lambda;
-      if (result.cost.back() < best_cost) {
-        best_cost = result.cost.back();
-        best = st;
-      }
-      dr = solveSymmetric(po->hessian, (po->sd.transpose() * e).cast<double>());
-    } else {
-      // SIC: SD = [grad A(lambda) dW/dr, A_1 .. A_M], error I(W) - A(lambda).
-      const Eigen::VectorXf a = appearanceInstance(fm, st.lambda, threads);
-      const Eigen::VectorXf e = w.warped - a;
-      result.cost.push_back(rms(e));
-      if (result.cost.back() < best_cost) {
-        best_cost = result.cost.back();
-        best = st;
-      }
-      const RowMatrixXf sd = steepestDescent2d(fm, fm.gradient()(a));
-      Eigen::MatrixXd H(P + M, P + M);
-      const Eigen::MatrixXd Hsa = (sd.transpose() * fm.basis()).cast<double>();
-      H << (sd.transpose() * sd).cast<double>(), Hsa, Hsa.transpose(),
-          Eigen::MatrixXd::Identity(M, M);
-      Eigen::VectorXd b(P + M);
-      b << (sd.transpose() * e).cast<double>(), basisProject(fm.basis(), e, nullptr, threads);
-      const Eigen::VectorXd d = solveSymmetric(H, b);
-      dr = d.head(P);
-      st.lambda += d.tail(M);
-    }
-    result.iterations = it + 1;
-    if (!dr.allFinite()) {
-      result.status = FitStatus::kDiverged;
-      result.message = "the parameter update became non-finite";
-      break;
-    }
+// The steps both 2D variants share: the warp of (similarity, p), the composition update and
+// the description of a state. Each variant forms its own error image and solves its own system.
+class InverseCompositional2d : public FitIteration {
+ public:
+  InverseCompositional2d(const FitModel& fm, const Params& params, const cv::Mat& grey)
+      : fm_(fm), params_(params), grey_(grey) {}
+
+  std::string evaluateWarp(const FitState& st) override {
+    w_ = warp2d(fm_, grey_, st, params_.max_outside_fraction);
+    return w_.failure;
+  }
+  std::vector<Eigen::Vector2d> warpLandmarks() const override { return w_.vertices; }
+
+  // W(x; r) <- W(x; r) o W(x; dr)^-1, read back as (similarity, p).
+  void update(const Increment& d, FitState* st) const override {
+    if (d.appearance.size()) st->lambda += d.appearance;
     const Shape2dParameters next =
-        shapeParameters2d(model.pdm2d, composeInverseIncrement(fm, w.vertices, dr));
-    st.q = next.q;
-    st.p = next.p;
-    if (dr.norm() <= params.epsilon) {
-      result.status = FitStatus::kConverged;
-      break;
-    }
+        shapeParameters2d(fm_.model().pdm2d, composeInverseIncrement(fm_, w_.vertices, d.warp));
+    st->similarity = next.q;
+    st->p = next.p;
   }
 
-  double final_error = std::numeric_limits<double>::infinity();
-  if (result.status != FitStatus::kDiverged) {
-    w = warp2d(fm, grey, st, params.max_outside_fraction);
-    if (params.record_iterates && !w.vertices.empty())
-      result.iterate_landmarks.push_back(w.vertices);
-    if (w.failure.empty())
-      final_error = residual2d(fm, w.warped, simultaneous, &st.lambda, threads);
-    // Gauss-Newton does not guarantee descent: return the best iterate if the last was worse.
-    if (std::isfinite(best_cost) && !(final_error <= best_cost)) {
-      st = best;
-      w = warp2d(fm, grey, st, params.max_outside_fraction);
-      final_error = w.failure.empty() ? residual2d(fm, w.warped, simultaneous, &st.lambda, threads)
-                                      : best_cost;
-    }
+  StateError stateError(FitState* st) override {
+    StateError out;
+    const Warped2d w = warp2d(fm_, grey_, *st, params_.max_outside_fraction);
+    if (!w.failure.empty())
+      out.failure = w.failure;
+    else
+      out.error = residual(w.warped, &st->lambda);
+    return out;
   }
-  describeState(fm, st, &result);
-  if (result.status != FitStatus::kDiverged) {
-    judgeFinalError(&result, final_error);
-  } else if (!result.cost.empty()) {
-    result.error = result.cost.back();
+  std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
+    return shapeInstance2d(fm_.model().pdm2d, st.p, st.similarity);
   }
-  return result;
+  void describe(const FitState& st, FitResult* result) const override {
+    describeState(fm_, st, result);
+  }
+
+ protected:
+  // The residual the variant minimises at a warped image (it may set lambda).
+  virtual double residual(const Eigen::VectorXf& warped, Eigen::VectorXd* lambda) const = 0;
+
+  const FitModel& fm_;
+  Params params_;
+  cv::Mat grey_;
+  Warped2d w_;
+};
+
+// PO: dr = H^-1 SD_po^T (I(W) - A0); the projected-out steepest-descent images (constant, as
+// their Hessian) make the appearance part of the error drop out by themselves.
+class ProjectOut2d : public InverseCompositional2d {
+ public:
+  using InverseCompositional2d::InverseCompositional2d;
+
+  double formErrorImage(FitState* st, std::string*) override {
+    e_ = w_.warped - fm_.mean();
+    const Eigen::VectorXd lambda = basisProject(fm_.basis(), e_, nullptr, params_.threads);
+    st->lambda = lambda;
+    return rms(e_ - fm_.basis() * lambda.cast<float>());
+  }
+  Increment solveIncrement(const FitState&) override {
+    const FitModel::ProjectOut2d& po = fm_.projectOut2d();
+    return {solveSymmetric(po.hessian, (po.sd.transpose() * e_).cast<double>()), {}};
+  }
+
+ protected:
+  double residual(const Eigen::VectorXf& warped, Eigen::VectorXd* lambda) const override {
+    return projectedOutResidual(fm_, warped, lambda, params_.threads);
+  }
+
+ private:
+  Eigen::VectorXf e_;
+};
+
+// SIC: SD = [grad A(lambda) dW/dr, A_1 .. A_M], error I(W) - A(lambda); the steepest-descent
+// images and the Hessian are recomputed every iteration.
+class SimultaneousInverseCompositional2d : public InverseCompositional2d {
+ public:
+  using InverseCompositional2d::InverseCompositional2d;
+
+  double formErrorImage(FitState* st, std::string*) override {
+    a_ = appearanceInstance(fm_, st->lambda, params_.threads);
+    e_ = w_.warped - a_;
+    return rms(e_);
+  }
+  Increment solveIncrement(const FitState&) override {
+    const int P = 4 + fm_.shapeCount(), M = fm_.appearanceCount();
+    const RowMatrixXf sd = steepestDescent2d(fm_, fm_.gradient()(a_));
+    Eigen::MatrixXd H(P + M, P + M);
+    const Eigen::MatrixXd Hsa = (sd.transpose() * fm_.basis()).cast<double>();
+    H << (sd.transpose() * sd).cast<double>(), Hsa, Hsa.transpose(),
+        Eigen::MatrixXd::Identity(M, M);
+    Eigen::VectorXd b(P + M);
+    b << (sd.transpose() * e_).cast<double>(),
+        basisProject(fm_.basis(), e_, nullptr, params_.threads);
+    const Eigen::VectorXd d = solveSymmetric(H, b);
+    return {d.head(P), d.tail(M)};
+  }
+
+ protected:
+  double residual(const Eigen::VectorXf& warped, Eigen::VectorXd* lambda) const override {
+    return rms(warped - appearanceInstance(fm_, *lambda, params_.threads));
+  }
+
+ private:
+  Eigen::VectorXf a_, e_;
+};
+
+}  // namespace
+
+std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
+                                              const cv::Mat& grey) {
+  if (!fm.model().is2d()) throw Error("PO 2D and SIC 2D fit 2D models (aam25d-build --2d)");
+  if (isSimultaneous(params.algorithm))
+    return std::make_unique<SimultaneousInverseCompositional2d>(fm, params, grey);
+  return std::make_unique<ProjectOut2d>(fm, params, grey);
 }
 
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at) {
-  State2d st;
-  st.q = at.similarity;
+  FitState st;
+  st.similarity = at.similarity;
   st.p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
   st.lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
   if (st.p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
@@ -249,7 +253,7 @@ FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEsti
     r.status = FitStatus::kDiverged;
     r.message = w.failure;
   } else {
-    r.error = residual2d(fm, w.warped, false, &st.lambda, 1);
+    r.error = projectedOutResidual(fm, w.warped, &st.lambda, 1);
   }
   describeState(fm, st, &r);
   return r;

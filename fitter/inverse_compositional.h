@@ -13,9 +13,11 @@
 // that point under the affine maps of the triangles around it (Matthews and Baker 2004,
 // section 4.1). Fit state lives in the result, never in the FitModel.
 #include <Eigen/Core>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "fitter/fit_driver.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 
@@ -31,8 +33,9 @@ std::vector<Eigen::Vector2d> composeInverseIncrement(
     const FitModel& fm, const std::vector<Eigen::Vector2d>& image_vertices,
     const Eigen::VectorXd& dr);
 
-FitResult fitInverseCompositional(const FitModel& fm, const Params& params, const cv::Mat& image,
-                                  const InitialEstimate& start);
+// The iteration of PO 2D or SIC 2D (params.algorithm), on the fit driver (fitter/fit_driver.h).
+std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
+                                              const cv::Mat& grey);
 
 // Fitter::describe for a 2D model.
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at);

@@ -51,8 +51,8 @@ inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pg
 options:
   --model FILE          the model file (aam25d-build)
   -o DIR                output folder (created; outputs are written atomically)
-  --algorithm NAME      esfa (default), sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa; for a 2D AAM
-                        (aam25d-build --2d): sic2d (its default) or po2d
+  --algorithm NAME      {ALGORITHMS_25D} (default esfa); for a 2D AAM
+                        (aam25d-build --2d): {ALGORITHMS_2D} (default sic2d)
   --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,
                         the largest F of the errors are outliers) or mad (per-pixel scales the
                         model stores)
@@ -85,6 +85,17 @@ or when no face was found at all, 2 on a usage error. Ctrl-C (SIGINT, SIGTERM, S
 after the current image or frame: the outputs of finished images stay, an unfinished video's
 are removed, and the exit status is that of the signal (130 for SIGINT).
 )";
+
+// kUsage with the algorithm names of the table (fitter/algorithms.h).
+std::string usage() {
+  std::string text = kUsage;
+  auto put = [&](const std::string& key, const std::string& value) {
+    text.replace(text.find(key), key.size(), value);
+  };
+  put("{ALGORITHMS_25D}", algorithmNames(AlgorithmFamily::kForwardsAdditive25d));
+  put("{ALGORITHMS_2D}", algorithmNames(AlgorithmFamily::kInverseCompositional2d));
+  return text;
+}
 
 enum class InitKind { kDetector, kLandmarks };
 
@@ -124,7 +135,7 @@ std::optional<Options> parseOptions(int argc, char** argv) {
   while (!args.empty()) {
     const std::string a = args.next();
     if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
+      std::cout << usage();
       return std::nullopt;
     } else if (a == "--model") {
       o.model_path = args.value(a);
@@ -136,8 +147,9 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       try {
         o.params.algorithm = algorithmFromName(name);
       } catch (const Error&) {
-        throw UsageError("unknown algorithm '" + name +
-                         "' (esfa, sfa, enfa, nfa, ersfa, rsfa, ernfa, rnfa, po2d, sic2d)");
+        throw UsageError("unknown algorithm '" + name + "' (" +
+                         algorithmNames(AlgorithmFamily::kForwardsAdditive25d) + ", " +
+                         algorithmNames(AlgorithmFamily::kInverseCompositional2d) + ")");
       }
     } else if (a == "--robust-scale") {
       o.params.robust_scale = parseRobustScale(args.value(a), &o.params.outlier_fraction);
@@ -312,8 +324,7 @@ class FitterCache {
     }
     if (rescaled) *rescaled = width != model_.camera.width || height != model_.camera.height;
     Entry& e = entry(width, height, input);
-    if (!e.warm && isEfficient(params_.algorithm) && isSimultaneous(params_.algorithm))
-      e.fitter->fitModel()->vertexCoupling();
+    if (!e.warm) e.fitter->precompute();
     e.warm = true;
     return *e.fitter;
   }
@@ -667,7 +678,10 @@ int run(int argc, char** argv) {
   if (o.robust_scale_given && !isRobust(o.params.algorithm))
     std::fprintf(stderr,
                  "aam25d-fit: warning: --robust-scale only affects the robust algorithms "
-                 "(ersfa, rsfa, ernfa, rnfa), not %s\n",
+                 "(%s), not %s\n",
+                 algorithmNames([](const AlgorithmInfo& row) {
+                   return row.weighting == Weighting::kRobust;
+                 }).c_str(),
                  algorithmName(o.params.algorithm).c_str());
 
   ctx.model = &model;
@@ -711,5 +725,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return aam25d::runTool("aam25d-fit", kUsage, [&] { return run(argc, argv); });
+  return aam25d::runTool("aam25d-fit", usage().c_str(), [&] { return run(argc, argv); });
 }

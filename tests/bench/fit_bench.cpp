@@ -43,6 +43,7 @@
 #include "datasets/model_render.h"
 #include "datasets/synthetic_face.h"
 #include "datasets/synthetic_render.h"
+#include "fitter/experiment_measures.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/pose.h"
@@ -60,10 +61,13 @@ double msSince(Clock::time_point since) {
 constexpr int kShapeModes = 12;       // n of the paper's model
 constexpr int kAppearanceModes = 79;  // m of the paper's model
 
-const Algorithm kAlgorithms[] = {
-    Algorithm::kSfa,  Algorithm::kNfa,   Algorithm::kEsfa,  Algorithm::kEnfa, Algorithm::kRsfa,
-    Algorithm::kRnfa, Algorithm::kErsfa, Algorithm::kErnfa, Algorithm::kPo2d, Algorithm::kSic2d};
-constexpr int kAlgorithmCount = sizeof(kAlgorithms) / sizeof(kAlgorithms[0]);
+// Every algorithm of the table, in its order (SFA first: the ratios are to it).
+const std::vector<Algorithm> kAlgorithms = [] {
+  std::vector<Algorithm> out;
+  for (const AlgorithmInfo& row : algorithmTable()) out.push_back(row.id);
+  return out;
+}();
+const int kAlgorithmCount = static_cast<int>(kAlgorithms.size());
 
 // Table 2 of the paper (MATLAB, 3 GHz i7, 68970 pixels): ms per iteration; 0 = not reported.
 double paperMs(Algorithm a) {
@@ -297,10 +301,11 @@ BenchImage makeBenchImage(const Model& model, unsigned seed) {
       makeProceduralBackground(cv::Size(model.camera.width, model.camera.height), seed), params);
   b.truth_landmarks = instanceLandmarks(model, truth);
   b.start.p = truth.p;
-  for (int i = 0; i < n; ++i) b.start.p[i] += 0.3 * std::sqrt(model.pdm.variances[i]) * g(rng);
   b.start.lambda = truth.lambda;
-  for (int i = 0; i < m; ++i)
-    b.start.lambda[i] += 0.3 * std::sqrt(model.appearance.variances[i]) * g(rng);
+  perturbParameters(
+      0.3, standardDeviations(model.pdm.variances).head(n),
+      standardDeviations(model.appearance.variances).head(m), [&] { return g(rng); }, &b.start.p,
+      &b.start.lambda);
   b.start.pose =
       truth.pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0.01, -0.015, 0.005)),
                                   Eigen::Vector3d(1.0, -1.0, 2.0)};
@@ -387,8 +392,10 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
     std::normal_distribution<double> g(0, 1);
     start2d.similarity = truth.q;
     start2d.p = truth.p;
-    for (int i = 0; i < start2d.p.size(); ++i)
-      start2d.p[i] += 0.3 * std::sqrt(model2d.pdm2d.variances[i]) * g(rng);
+    Eigen::VectorXd unused;
+    perturbParameters(
+        0.3, standardDeviations(model2d.pdm2d.variances).head(start2d.p.size()), Eigen::VectorXd(),
+        [&] { return g(rng); }, &start2d.p, &unused);
   }
   run.n2d = model2d.pdm2d.modeCount();
   run.pixels2d = static_cast<int>(model2d.base_mesh.pixels.size());

@@ -42,6 +42,7 @@
 #include "common/progress.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
+#include "fitter/experiment_measures.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
@@ -311,11 +312,8 @@ InitialEstimate perturb(const ModelKind& mk, const Truth& t, const std::string& 
   std::mt19937_64 rng(sq);
   std::normal_distribution<double> g(0.0, 1.0);
   InitialEstimate s = t.state;
-  for (Eigen::Index i = 0; i < s.p.size(); ++i) s.p[i] += k * mk.sigma_p[i] * g(rng);
-  for (Eigen::Index i = 0; i < s.lambda.size(); ++i) {
-    const double z = g(rng);
-    s.lambda[i] += k * mk.sigma_lambda[i] * z;
-  }
+  perturbParameters(
+      k, mk.sigma_p, mk.sigma_lambda, [&] { return g(rng); }, &s.p, &s.lambda);
   return s;
 }
 

@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "fit_fixture.h"
+#include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
 
@@ -81,8 +82,7 @@ TEST(CameraRescale, HalfSizeFitAgreesWithTheFullSizeFit) {
       "full: %d iterations, %.3f px from the truth; half: %d iterations, %.3f half-size px from "
       "the truth; full vs half %.3f half-size px; 3D shapes %.2f mm apart\n",
       rf.iterations, pointRms(rf.landmarks, instanceLandmarks(model, truth)), rh.iterations,
-      pointRms(rh.landmarks, truth_in_half), agree,
-      test::shapeRmsMm(rf.shape_camera, rh.shape_camera));
+      pointRms(rh.landmarks, truth_in_half), agree, shapeRms3d(rf.shape_camera, rh.shape_camera));
   EXPECT_LT(agree, 1.0);
   EXPECT_LT(pointRms(rh.landmarks, truth_in_half), 1.0);
 }

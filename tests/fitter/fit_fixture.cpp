@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "common/model_file.h"
 #include "datasets/synthetic_render.h"
+#include "fitter/experiment_measures.h"
 #include "fitter/pose.h"
 #include "test_data.h"
 
@@ -66,10 +67,9 @@ ModelInstance perturbed(const Model& model, const ModelInstance& truth, double k
                         std::mt19937& rng) {
   std::normal_distribution<double> g(0, 1);
   ModelInstance start = truth;
-  for (int i = 0; i < start.p.size(); ++i)
-    start.p[i] += k * std::sqrt(model.pdm.variances[i]) * g(rng);
-  for (int i = 0; i < model.appearance.modeCount(); ++i)
-    start.lambda[i] += k * std::sqrt(model.appearance.variances[i]) * g(rng);
+  perturbParameters(
+      k, standardDeviations(model.pdm.variances), standardDeviations(model.appearance.variances),
+      [&] { return g(rng); }, &start.p, &start.lambda);
   return start;
 }
 
@@ -91,10 +91,6 @@ cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigne
     background = backgrounds[seed % backgrounds.size()];
   }
   return renderModelInstance(model, instance, background, params);
-}
-
-double shapeRmsMm(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
-  return std::sqrt((a - b).colwise().squaredNorm().mean());
 }
 
 }  // namespace aam25d::test

@@ -30,7 +30,4 @@ ModelInstance perturbed(const Model& model, const ModelInstance& truth, double k
 // The instance rendered over a procedural background, with mild blur and noise.
 cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigned seed);
 
-// Eq. 50: RMS over vertices of the 3D distance (mm).
-double shapeRmsMm(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b);
-
 }  // namespace aam25d::test

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "common/statistics.h"
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
 #include "fitter/pose.h"
@@ -37,36 +38,83 @@ cv::Mat occludeQuarter(const cv::Mat& image, const std::vector<Eigen::Vector2d>&
   return out;
 }
 
-TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
+struct OcclusionCounts {
+  int trials = 0, plain_ok = 0, robust_ok = 0, robust_only = 0;
+  int robust_closer = 0;  // trials where the robust fit ends nearer the truth
+  double plain_median_px = 0, robust_median_px = 0;
+};
+
+// Renders of known instances with a covered quarter, each fitted from one perturbed start by
+// `plain` and by its robust counterpart `robust` (the robust scale from the training fits' MAD,
+// section 3.4.1: a quarter of the face is more than a fixed 10 % outlier fraction rejects).
+OcclusionCounts occlusionTrials(Algorithm plain_algorithm, Algorithm robust_algorithm,
+                                int full_trials, unsigned seed) {
   const Model& model = test::fitFixtureModel();
   Params plain, robust;
-  plain.algorithm = Algorithm::kEsfa;
-  robust.algorithm = Algorithm::kErsfa;
-  // The scale from the training fits' MAD (section 3.4.1): a quarter of the face is occluded,
-  // more than a fixed 10 % outlier fraction would reject.
+  plain.algorithm = plain_algorithm;
+  robust.algorithm = robust_algorithm;
   robust.robust_scale = RobustScale::kModelMad;
   plain.max_iterations = robust.max_iterations = 30;
-  const Fitter esfa(model, plain), ersfa(model, robust);
-  std::mt19937 rng(41);
-  int robust_only = 0, robust_ok = 0, plain_ok = 0;
-  const int trials = test::quickMode() ? 12 : 50;  // quick: the sanitizer run
-  for (int t = 0; t < trials; ++t) {
+  const Fitter plain_fitter(model, plain), robust_fitter(model, robust);
+  std::mt19937 rng(seed);
+  OcclusionCounts c;
+  std::vector<double> plain_rms, robust_rms;
+  c.trials = test::quickMode() ? std::max(6, full_trials / 4) : full_trials;  // quick: sanitizer
+  for (int t = 0; t < c.trials; ++t) {
     const ModelInstance truth = test::randomInstance(model, rng);
     const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
     const cv::Mat image = occludeQuarter(test::renderForTest(model, truth, 500 + t), truth_2d, t);
     const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
     const InitialEstimate init{start.pose, start.p, start.lambda};
-    const double rms_a = pointRms(esfa.fit(image, init).landmarks, truth_2d);
-    const double rms_b = pointRms(ersfa.fit(image, init).landmarks, truth_2d);
-    if (t < 5) std::printf("trial %d: ESFA %.2f px, ERSFA %.2f px\n", t, rms_a, rms_b);
+    const double rms_a = pointRms(plain_fitter.fit(image, init).landmarks, truth_2d);
+    const double rms_b = pointRms(robust_fitter.fit(image, init).landmarks, truth_2d);
+    if (t < 5)
+      std::printf("trial %d: %s %.2f px, %s %.2f px\n", t, algorithmName(plain_algorithm).c_str(),
+                  rms_a, algorithmName(robust_algorithm).c_str(), rms_b);
     const bool a = rms_a <= 1.0, b = rms_b <= 1.0;
-    plain_ok += a;
-    robust_ok += b;
-    robust_only += b && !a;
+    c.plain_ok += a;
+    c.robust_ok += b;
+    c.robust_only += b && !a;
+    c.robust_closer += rms_b < rms_a;
+    plain_rms.push_back(rms_a);
+    robust_rms.push_back(rms_b);
   }
-  std::printf("occluded quarter: ESFA %d/%d, ERSFA %d/%d within 1 px; ERSFA only: %d\n", plain_ok,
-              trials, robust_ok, trials, robust_only);
-  EXPECT_GT(robust_only, trials / 2);
+  c.plain_median_px = median(plain_rms);
+  c.robust_median_px = median(robust_rms);
+  const std::string p = algorithmName(plain_algorithm), r = algorithmName(robust_algorithm);
+  std::printf("occluded quarter: %s %d/%d, %s %d/%d within 1 px; %s only: %d\n", p.c_str(),
+              c.plain_ok, c.trials, r.c_str(), c.robust_ok, c.trials, r.c_str(), c.robust_only);
+  std::printf("  median RMS %s %.2f px, %s %.2f px; %s nearer the truth in %d/%d\n", p.c_str(),
+              c.plain_median_px, r.c_str(), c.robust_median_px, r.c_str(), c.robust_closer,
+              c.trials);
+  return c;
+}
+
+TEST(FitterRobust, ErsfaConvergesUnderOcclusionWhereEsfaDoesNot) {
+  const OcclusionCounts c = occlusionTrials(Algorithm::kEsfa, Algorithm::kErsfa, 50, 41);
+  EXPECT_GT(c.robust_only, c.trials / 2);
+}
+
+// The exact robust algorithms take the input image's gradient, and the stripes' strong edges
+// keep pulling wherever a covered pixel's error stays under its threshold: they do not converge
+// under this cover (as in experiment 3, docs/results/exp3-robustness.md, where RSFA and RNFA
+// track only a few degrees with the block), but they end nearer the truth than their
+// least-squares counterparts in most trials (18/24 and 19/24 here).
+TEST(FitterRobust, RsfaEndsNearerTheTruthUnderOcclusionThanSfa) {
+  const OcclusionCounts c = occlusionTrials(Algorithm::kSfa, Algorithm::kRsfa, 24, 42);
+  EXPECT_GE(3 * c.robust_closer, 2 * c.trials);
+  EXPECT_LT(c.robust_median_px, c.plain_median_px);
+}
+
+TEST(FitterRobust, RnfaEndsNearerTheTruthUnderOcclusionThanNfa) {
+  const OcclusionCounts c = occlusionTrials(Algorithm::kNfa, Algorithm::kRnfa, 24, 43);
+  EXPECT_GE(3 * c.robust_closer, 2 * c.trials);
+  EXPECT_LT(c.robust_median_px, c.plain_median_px);
+}
+
+TEST(FitterRobust, ErnfaConvergesUnderOcclusionWhereEnfaDoesNot) {
+  const OcclusionCounts c = occlusionTrials(Algorithm::kEnfa, Algorithm::kErnfa, 24, 44);
+  EXPECT_GT(c.robust_only, c.trials / 2);
 }
 
 // A head turning in yaw by 1-degree steps from facing the camera to +75, -75 and back, each

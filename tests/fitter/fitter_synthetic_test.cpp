@@ -7,6 +7,7 @@
 #include <random>
 
 #include "fit_fixture.h"
+#include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
 #include "test_data.h"
 
@@ -22,12 +23,13 @@ struct TrialStats {
 
 // `images` ground-truth renders x `per_image` perturbed starts at scale k; quick mode (the
 // sanitizer run) renders a third of the images.
-TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, unsigned seed) {
+TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, unsigned seed,
+                     int max_iterations = 30) {
   if (test::quickMode()) images = std::max(1, images / 3);
   const Model& model = test::fitFixtureModel();
   Params params;
   params.algorithm = algorithm;
-  params.max_iterations = 30;
+  params.max_iterations = max_iterations;
   const Fitter fitter(model, params);
   std::mt19937 rng(seed);
   TrialStats s;
@@ -42,7 +44,7 @@ TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, u
       ++s.trials;
       if (pointRms(r.landmarks, truth_2d) <= 1.0) {
         ++s.converged;
-        s.shape_mm_sum += test::shapeRmsMm(r.shape_camera, truth_3d);
+        s.shape_mm_sum += shapeRms3d(r.shape_camera, truth_3d);
         ++s.shape_count;
         s.iterations += r.iterations;
       }
@@ -77,6 +79,36 @@ TEST(FitterSynthetic, NfaConvergesFromPerturbedStarts) {
   const TrialStats s = runTrials(Algorithm::kNfa, 20, 5, 1.0, 14);
   EXPECT_GE(s.converged, s.trials * 85 / 100);
   EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
+}
+
+// The robust algorithms on unoccluded renders, with their default scale (the largest 10 % of
+// |E| are outliers in every iteration): they give up a tenth of the pixels, not convergence,
+// but take smaller steps (the largest errors, which pull hardest, are the ones dropped), hence
+// 60 iterations. Depth is what they lose: 2.9-3.8 mm of 3D error here against 0.5-1.4 mm for
+// the least-squares fits (with the model's MAD scales instead, 0.4-2.0 mm, but 45-56 of 60
+// converge), hence the wider 3D bound.
+TEST(FitterSynthetic, ErsfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kErsfa, 12, 5, 1.0, 15, 60);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
+}
+
+TEST(FitterSynthetic, RsfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kRsfa, 12, 5, 1.0, 16, 60);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
+}
+
+TEST(FitterSynthetic, ErnfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kErnfa, 12, 5, 1.0, 17, 60);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
+}
+
+TEST(FitterSynthetic, RnfaConvergesFromPerturbedStarts) {
+  const TrialStats s = runTrials(Algorithm::kRnfa, 12, 5, 1.0, 18, 60);
+  EXPECT_GE(s.converged, s.trials * 85 / 100);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
 }
 
 }  // namespace

@@ -1,0 +1,134 @@
+#include "fitter/appearance_policy.h"
+
+#include "fitter/algorithms.h"
+#include "fitter/normal_equations.h"
+
+namespace aam25d {
+namespace {
+
+// Applies the weighting step to `out`; fails when no pixel is left.
+std::string weigh(const FitModel& fm, const RobustWeighting& weighting, const WarpEvaluation& ev,
+                  ErrorImage* out) {
+  out->weighted = true;
+  out->robust = weighting(ev, out->error);
+  if (static_cast<int>(out->robust.outliers.size()) >= fm.pixelCount())
+    return "no pixel is visible and within the robust threshold";
+  return "";
+}
+
+class Simultaneous : public AppearancePolicy {
+ public:
+  Simultaneous(const FitModel& fm, int threads, const RobustWeighting* weighting)
+      : fm_(fm), threads_(threads), weighting_(weighting) {}
+
+  std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
+                             ErrorImage* out) const override {
+    if (!weighting_)  // A^T E = A^T A0 + lambda - A^T I(W) (A orthonormal): one pass over A
+      out->AtE = fm_.basisDotMean() + st->lambda -
+                 appearanceAndProjection(fm_, st->lambda, ev.warped, threads_, &out->appearance);
+    else
+      out->appearance = appearanceInstance(fm_, st->lambda, threads_);
+    out->error = out->appearance - ev.warped;
+    return weighting_ ? weigh(fm_, *weighting_, ev, out) : "";
+  }
+
+  const Eigen::VectorXf* gradientTexture(const ErrorImage& e) const override {
+    return &e.appearance;
+  }
+
+  // H = [V'B'WBV, -V'B'WA; -A'WBV, A'WA], b = [V'B'WE; -A'WE].
+  Increment solve(const ShapePoseSystem& sys, const Gradient& gradient,
+                  const GradientPolicy& gradient_policy, const ErrorImage& e,
+                  const FitState& st) const override {
+    const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
+    Eigen::MatrixXd BtWA = gradient_policy.basisCoupling(gradient, st.lambda);
+    if (e.weighted && !e.robust.outliers.empty())
+      BtWA -= gradientBasisCoupling(fm_.frame(), gradient.image, fm_.basis(), &e.robust.outliers,
+                                    threads_);
+    const Eigen::MatrixXd AtWA = e.weighted ? weightedBasisGram(fm_.basis(), e.robust.outliers)
+                                            : Eigen::MatrixXd::Identity(M, M);
+    const Eigen::VectorXd AtWE =
+        e.weighted ? basisProject(fm_.basis(), e.error, e.weights(), threads_) : e.AtE;
+    Eigen::MatrixXd H(P + M, P + M);
+    const Eigen::MatrixXd Hpl = -sys.V.transpose() * BtWA;
+    H << sys.H, Hpl, Hpl.transpose(), AtWA;
+    Eigen::VectorXd b(P + M);
+    b << sys.b, -AtWE;
+    const Eigen::VectorXd dr = solveSymmetric(H, b);
+    return {dr.head(P), dr.tail(M)};
+  }
+
+ private:
+  const FitModel& fm_;
+  int threads_;
+  const RobustWeighting* weighting_;
+};
+
+class Projected : public AppearancePolicy {
+ public:
+  Projected(const FitModel& fm, int threads) : fm_(fm), threads_(threads) {}
+
+  std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
+                             ErrorImage* out) const override {
+    prepareReport(ev, st);
+    out->appearance = appearanceInstance(fm_, st->lambda, threads_);
+    out->error = out->appearance - ev.warped;
+    return "";
+  }
+  const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
+  Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
+                  const ErrorImage&, const FitState&) const override {
+    return {solveSymmetric(sys.H, sys.b), {}};
+  }
+  void prepareReport(const WarpEvaluation& ev, FitState* st) const override {
+    st->lambda = basisProject(fm_.basis(), ev.warped - fm_.mean(), nullptr, threads_);
+  }
+
+ private:
+  const FitModel& fm_;
+  int threads_;
+};
+
+class RobustNormalisation : public AppearancePolicy {
+ public:
+  RobustNormalisation(const FitModel& fm, int threads, const RobustWeighting& weighting)
+      : fm_(fm), threads_(threads), weighting_(weighting) {}
+
+  // E with the current lambda gives the weights; the weighted least-squares update of lambda
+  // (eq. 40: (A^T W A)^-1 A^T W E), then E again.
+  std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
+                             ErrorImage* out) const override {
+    out->appearance = appearanceInstance(fm_, st->lambda, threads_);
+    out->error = out->appearance - ev.warped;
+    const std::string failure = weigh(fm_, weighting_, ev, out);
+    if (!failure.empty()) return failure;
+    const Eigen::MatrixXd HA = weightedBasisGram(fm_.basis(), out->robust.outliers);
+    const Eigen::VectorXd g = basisProject(fm_.basis(), out->error, out->weights(), threads_);
+    st->lambda -= solveSymmetric(HA, g);
+    out->appearance = appearanceInstance(fm_, st->lambda, threads_);
+    out->error = out->appearance - ev.warped;
+    return "";
+  }
+  const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
+  Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
+                  const ErrorImage&, const FitState&) const override {
+    return {solveSymmetric(sys.H, sys.b), {}};
+  }
+
+ private:
+  const FitModel& fm_;
+  int threads_;
+  const RobustWeighting& weighting_;
+};
+
+}  // namespace
+
+std::unique_ptr<AppearancePolicy> makeAppearancePolicy(const FitModel& fm, const Params& params,
+                                                       const RobustWeighting* weighting) {
+  if (algorithmInfo(params.algorithm).appearance == AppearanceHandling::kSimultaneous)
+    return std::make_unique<Simultaneous>(fm, params.threads, weighting);
+  if (weighting) return std::make_unique<RobustNormalisation>(fm, params.threads, *weighting);
+  return std::make_unique<Projected>(fm, params.threads);
+}
+
+}  // namespace aam25d

@@ -1,0 +1,88 @@
+#include "fitter/fit_driver.h"
+
+#include <cmath>
+#include <limits>
+
+namespace aam25d {
+
+void judgeFinalError(FitResult* result, double final_error) {
+  result->error = final_error;
+  if (!result->cost.empty() && result->error > kDivergenceGrowth * result->cost.front()) {
+    result->status = FitStatus::kDiverged;
+    result->message = "the error grew from " + std::to_string(result->cost.front()) + " to " +
+                      std::to_string(result->error) + " grey levels";
+  }
+}
+
+FitResult runFit(FitIteration& iteration, FitState st, const Params& params) {
+  FitResult result;
+  result.algorithm = params.algorithm;
+  result.status = FitStatus::kIterationLimit;
+  FitState best = st;
+  double best_cost = std::numeric_limits<double>::infinity();
+  auto diverge = [&](const std::string& why) {
+    result.status = FitStatus::kDiverged;
+    result.message = why;
+  };
+  for (int it = 0; it < params.max_iterations; ++it) {
+    const std::string failure = iteration.evaluateWarp(st);
+    if (params.record_iterates) {
+      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
+      if (!landmarks.empty()) result.iterate_landmarks.push_back(std::move(landmarks));
+    }
+    if (!failure.empty()) {
+      diverge(failure);
+      break;
+    }
+    std::string error_failure;
+    const double cost = iteration.formErrorImage(&st, &error_failure);
+    if (!error_failure.empty()) {
+      diverge(error_failure);
+      break;
+    }
+    result.cost.push_back(cost);
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = st;
+    }
+    const Increment increment = iteration.solveIncrement(st);
+    result.iterations = it + 1;
+    if (!increment.warp.allFinite()) {
+      diverge("the parameter update became non-finite");
+      break;
+    }
+    iteration.update(increment, &st);
+    if (increment.warp.norm() <= params.epsilon) {
+      result.status = FitStatus::kConverged;
+      break;
+    }
+  }
+
+  // Gauss-Newton does not guarantee descent (the efficient variants least of all): when the
+  // last update left the error above the best iterate's, return the best iterate instead.
+  StateError final_error;
+  if (result.status != FitStatus::kDiverged) {
+    if (params.record_iterates) result.iterate_landmarks.push_back(iteration.landmarksOf(st));
+    final_error = iteration.stateError(&st);
+    if (std::isfinite(best_cost) &&
+        !(final_error.failure.empty() && final_error.error <= best_cost)) {
+      st = best;
+      final_error = iteration.stateError(&st);
+    }
+  }
+
+  iteration.describe(st, &result);
+  if (result.status != FitStatus::kDiverged) {
+    if (!final_error.failure.empty()) {
+      diverge(final_error.failure);
+    } else {
+      result.visible_fraction = final_error.visible_fraction;
+      judgeFinalError(&result, final_error.error);
+    }
+  } else if (!result.cost.empty()) {
+    result.error = result.cost.back();
+  }
+  return result;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,133 @@
+#include "fitter/iteration_25d.h"
+
+#include "common/warp_jacobian.h"
+#include "fitter/algorithms.h"
+#include "fitter/appearance_policy.h"
+#include "fitter/fitter.h"
+#include "fitter/gradient_policy.h"
+#include "fitter/normal_equations.h"
+#include "fitter/pose.h"
+#include "fitter/robust_weighting.h"
+#include "fitter/warp_evaluation.h"
+
+namespace aam25d {
+namespace {
+
+class Iteration25d : public FitIteration {
+ public:
+  Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& grey)
+      : fm_(fm), params_(params), grey_(grey) {
+    if (isRobust(params.algorithm)) weighting_ = std::make_unique<RobustWeighting>(fm, params);
+    appearance_ = makeAppearancePolicy(fm, params, weighting_.get());
+    gradient_ = makeGradientPolicy(fm, params, grey);
+  }
+
+  std::string evaluateWarp(const FitState& st) override {
+    ev_ = evaluateWarp25d(fm_, grey_, st, params_.max_outside_fraction);
+    return ev_.failure;
+  }
+  std::vector<Eigen::Vector2d> warpLandmarks() const override { return ev_.vertices; }
+
+  double formErrorImage(FitState* st, std::string* failure) override {
+    *failure = appearance_->formErrorImage(ev_, st, &error_);
+    return failure->empty() ? weightedRms(error_.error, error_.weights()) : 0.0;
+  }
+
+  // The steepest-descent images are never formed pixel by pixel: SD = B V (fitter/
+  // normal_equations.h), so the shape/pose system is V^T (B^T W B) V and V^T (B^T W E).
+  Increment solveIncrement(const FitState& st) override {
+    const Gradient gradient = gradient_->compute(ev_, appearance_->gradientTexture(error_));
+    const VertexJacobians vj = vertexJacobians(fm_.model(), st.p, {}, ev_.s_psi);
+    ShapePoseSystem sys;
+    sys.V.resize(vj.dp.rows(), fm_.shapeCount() + 6);
+    sys.V << vj.dp, vj.dq;
+    const VertexTerms terms =
+        vertexTerms(fm_.frame(), gradient.image, error_.error, error_.weights(), params_.threads);
+    sys.H = sys.V.transpose() * terms.BtWB * sys.V;
+    sys.b = sys.V.transpose() * terms.BtWE;
+    return appearance_->solve(sys, gradient, *gradient_, error_, st);
+  }
+
+  void update(const Increment& d, FitState* st) const override {
+    st->p += d.warp.head(fm_.shapeCount());
+    st->offset = foldIncrement(st->offset, d.warp.tail<6>());
+    if (d.appearance.size()) st->lambda += d.appearance;
+  }
+
+  // The RMS of the error image of the current appearance (over the weights' inliers for the
+  // robust algorithms).
+  StateError stateError(FitState* st) override {
+    StateError out;
+    const WarpEvaluation ev = evaluateWarp25d(fm_, grey_, *st, params_.max_outside_fraction);
+    if (!ev.failure.empty()) {
+      out.failure = ev.failure;
+      return out;
+    }
+    appearance_->prepareReport(ev, st);
+    const Eigen::VectorXf E = appearanceInstance(fm_, st->lambda, params_.threads) - ev.warped;
+    if (weighting_) {
+      const RobustWeights rw = (*weighting_)(ev, E);
+      out.error = weightedRms(E, &rw.weights);
+      out.visible_fraction = 1.0 - double(rw.outliers.size()) / fm_.pixelCount();
+    } else {
+      out.error = weightedRms(E, nullptr);
+    }
+    return out;
+  }
+
+  std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
+    const Model& model = fm_.model();
+    return projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset));
+  }
+
+  void describe(const FitState& st, FitResult* result) const override {
+    const Model& model = fm_.model();
+    const FitResult d = describeFit(model, st.p, model.base_pose * st.offset);
+    result->p = d.p;
+    result->q = d.q;
+    result->s_psi = d.s_psi;
+    result->landmarks = d.landmarks;
+    result->shape_camera = d.shape_camera;
+    result->head_pose = d.head_pose;
+    result->lambda = st.lambda;
+  }
+
+ private:
+  const FitModel& fm_;
+  Params params_;
+  cv::Mat grey_;
+  std::unique_ptr<RobustWeighting> weighting_;
+  std::unique_ptr<AppearancePolicy> appearance_;
+  std::unique_ptr<GradientPolicy> gradient_;
+  WarpEvaluation ev_;
+  ErrorImage error_;
+};
+
+}  // namespace
+
+std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
+                                               const cv::Mat& grey) {
+  return std::make_unique<Iteration25d>(fm, params, grey);
+}
+
+FitResult describe25d(const FitModel& fm, const cv::Mat& grey, const Eigen::VectorXd& p,
+                      const RigidTransform& pose) {
+  const Model& model = fm.model();
+  FitState at;
+  at.p = p;
+  at.offset = model.base_pose.inverse() * pose;
+  FitResult r = describeFit(model, at.p, pose);
+  const WarpEvaluation ev = evaluateWarp25d(fm, grey, at, 1.0);
+  r.status = FitStatus::kConverged;
+  if (!ev.failure.empty()) {
+    r.status = FitStatus::kDiverged;
+    r.message = ev.failure;
+    return r;
+  }
+  const Eigen::VectorXf e = ev.warped - fm.mean();
+  r.lambda = basisProject(fm.basis(), e, nullptr, 1);
+  r.error = weightedRms(Eigen::VectorXf(e - fm.basis() * r.lambda.cast<float>()), nullptr);
+  return r;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,27 @@
+#pragma once
+// The 2.5D algorithms' iteration (section 3): the forwards additive Gauss-Newton step of the
+// pose-augmented PDM through the calibrated camera, composed from the policies of the
+// algorithm's row (fitter/algorithms.h): the appearance treatment (fitter/appearance_policy.h),
+// the gradient (fitter/gradient_policy.h) and, for the robust ones, the weighting
+// (fitter/robust_weighting.h). The steps every variant shares live here: the warp (eqs. 1-8,
+// 41), the vertex Jacobians and the shape/pose normal equations (eqs. 41-46 through
+// fitter/normal_equations.h), and the update (p += dp, the pose increment folded exactly).
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "fitter/fit_driver.h"
+#include "fitter/fit_model.h"
+#include "fitter/types.h"
+
+namespace aam25d {
+
+// `grey` is the input as toGreyFloat gives it, of the model camera's size.
+std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
+                                               const cv::Mat& grey);
+
+// Fitter::describe for a 2.5D model: shape parameters `p` (n of them) at `pose` (PDM frame ->
+// camera frame).
+FitResult describe25d(const FitModel& fm, const cv::Mat& grey, const Eigen::VectorXd& p,
+                      const RigidTransform& pose);
+
+}  // namespace aam25d

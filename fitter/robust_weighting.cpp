@@ -1,0 +1,39 @@
+#include "fitter/robust_weighting.h"
+
+#include <cmath>
+
+namespace aam25d {
+
+std::vector<char> RobustWeighting::pixelVisibility(const WarpEvaluation& ev) const {
+  const TextureFrame& frame = fm_.frame();
+  std::vector<char> visible(frame.pixelCount(), 1);
+  if (!params_.back_face_culling && !params_.occlusion_test) return visible;
+  const std::vector<char> tri = params_.back_face_culling
+                                    ? visibleTriangles(frame, ev.vertices, fm_.baseOrientation())
+                                    : std::vector<char>(frame.triangles.size(), 1);
+  for (int i = 0; i < frame.pixelCount(); ++i) visible[i] = tri[frame.pixel_triangle[i]];
+  if (params_.occlusion_test)
+    hideOccludedPixels(frame, ev.vertices, ev.depths, tri, ev.positions, 3.0, ev.image_width,
+                       ev.image_height, &visible);
+  return visible;
+}
+
+RobustWeights RobustWeighting::operator()(const WarpEvaluation& ev,
+                                          const Eigen::VectorXf& error) const {
+  const std::vector<char> visible = pixelVisibility(ev);
+  const bool mad = params_.robust_scale == RobustScale::kModelMad;
+  const float sigma = mad ? 0.f : fractionThreshold(error, visible, params_.outlier_fraction);
+  return talwarWeights(error, visible, sigma, mad ? fm_.madScale() : Eigen::VectorXf());
+}
+
+double weightedRms(const Eigen::VectorXf& e, const Eigen::VectorXf* w) {
+  double sum = 0, count = 0;
+  for (Eigen::Index i = 0; i < e.size(); ++i) {
+    const double wi = w ? (*w)[i] : 1.0;
+    sum += wi * double(e[i]) * e[i];
+    count += wi;
+  }
+  return count > 0 ? std::sqrt(sum / count) : 0.0;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,30 @@
+#pragma once
+// The weighting step of the robust algorithms (section 3.4): per pixel, the visibility of the
+// current mesh (back-face culling, figure 5, and optionally a depth test) times the Talwar
+// weight of its error (eq. 32), the threshold sigma from a fixed outlier fraction or from the
+// model's per-pixel MAD scales.
+#include <Eigen/Core>
+
+#include "fitter/fit_model.h"
+#include "fitter/robust_weights.h"
+#include "fitter/types.h"
+#include "fitter/warp_evaluation.h"
+
+namespace aam25d {
+
+class RobustWeighting {
+ public:
+  RobustWeighting(const FitModel& fm, const Params& params) : fm_(fm), params_(params) {}
+  // rho(E) over the pixels of the mesh `ev` describes.
+  RobustWeights operator()(const WarpEvaluation& ev, const Eigen::VectorXf& error) const;
+
+ private:
+  std::vector<char> pixelVisibility(const WarpEvaluation& ev) const;
+  const FitModel& fm_;
+  Params params_;
+};
+
+// RMS of an error image, weighted (weights null: all one); zero when nothing is weighted.
+double weightedRms(const Eigen::VectorXf& error, const Eigen::VectorXf* weights);
+
+}  // namespace aam25d

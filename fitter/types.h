@@ -1,0 +1,106 @@
+#pragma once
+// The fitting library's value types: the algorithms, their parameters, where a fit starts and
+// what it returns. Plain data, no behaviour; fitter/algorithms.h names and describes the
+// algorithms, fitter/fitter.h fits.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "common/camera.h"
+
+namespace aam25d {
+
+// The eight algorithms: {simultaneous, normalisation} x {exact, efficient} x {plain, robust};
+// then the 2D AAM baselines of the paper's evaluation, for 2D models (Model::is2d): Project-Out
+// inverse compositional (Matthews and Baker 2004) and Simultaneous Inverse Compositional (Gross,
+// Matthews and Baker 2005).
+enum class Algorithm { kSfa, kNfa, kEsfa, kEnfa, kRsfa, kRnfa, kErsfa, kErnfa, kPo2d, kSic2d };
+
+// How the robust methods set the Talwar threshold sigma (eq. 32).
+enum class RobustScale {
+  kFraction,  // per iteration: the largest `outlier_fraction` of |E| are outliers
+  kModelMad,  // per pixel, from the training-fit residuals stored in the model (MAD)
+};
+
+// The efficient algorithms' gradient (eq. 28): the paper equates the appearance gradient with
+// the image gradient, which holds where the warp is a pure scaling (at the base pose), and
+// fails once the face turns in the image plane (a 90-degree roll swaps x and y). kSimilarity
+// (default) maps the appearance gradient through the rotation and scale of the current warp
+// (the least-squares 2D similarity from the base mesh to the current landmarks); kWarped
+// through each triangle's own affine piece, grad I(W(x)) = grad A(x) (dW/dx)^-1, which also
+// undoes foreshortening but amplifies noise on squashed triangles; kBasePose is the paper's form
+// (the frame scale alone). docs/results.md compares them.
+enum class EfficientGradient { kSimilarity, kWarped, kBasePose };
+
+struct Params {
+  Algorithm algorithm = Algorithm::kEsfa;
+  int max_iterations = 40;
+  // Stop when the shape/pose update is this small: ||(dp [mm], dq [rad, mm])||. The paper's
+  // ||dr|| also holds lambda (grey levels), whose scale depends on the frame size.
+  double epsilon = 1e-3;
+  RobustScale robust_scale = RobustScale::kFraction;
+  double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
+  bool back_face_culling = true;   // robust methods: hidden triangles get zero weight
+  // Robust methods: also zero the pixels that a nearer part of the mesh hides (a depth buffer
+  // of the current 3D mesh). Not in the paper, which uses back-face culling alone.
+  bool occlusion_test = true;
+  EfficientGradient efficient_gradient = EfficientGradient::kSimilarity;
+  // A fit whose mesh has more than this share of its pixels outside the image diverged.
+  double max_outside_fraction = 0.5;
+  int threads = 1;  // per fit; 0 = all cores
+  // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
+  // iteration curves of the paper's figure 9b); off by default, it costs memory.
+  bool record_iterates = false;
+};
+
+enum class FitStatus { kConverged, kIterationLimit, kDiverged, kNoFace };
+std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "diverged", "no_face"
+
+// Where a fit starts: a rigid pose of the mean shape (PDM frame -> camera frame) and, optionally,
+// shape and appearance parameters. A 2D model starts from `similarity` instead of `pose`.
+struct InitialEstimate {
+  RigidTransform pose;     // PDM frame -> camera frame, i.e. base pose composed with T_AAM
+  Eigen::VectorXd p;       // empty: the mean shape
+  Eigen::VectorXd lambda;  // empty: the mean appearance (m + 2 entries otherwise)
+  Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
+
+  static InitialEstimate fromPose(const RigidTransform& pose) { return {pose, {}, {}}; }
+  static InitialEstimate fromSimilarity(const Eigen::Vector4d& q) {
+    InitialEstimate e;
+    e.similarity = q;
+    return e;
+  }
+};
+
+struct HeadPose {
+  RigidTransform pdm_to_camera;  // R, t (mm): the PDM frame in the camera frame
+  // Degrees, R = Ry(yaw) * Rx(pitch) * Rz(roll) in OpenCV camera axes; a face looking straight
+  // at the camera with the PDM frame's axes along the camera's has all three zero.
+  double yaw = 0, pitch = 0, roll = 0;
+};
+
+struct FitResult {
+  FitStatus status = FitStatus::kDiverged;
+  Algorithm algorithm = Algorithm::kEsfa;
+  Eigen::VectorXd p;  // n shape parameters
+  // The accumulated pose of eq. 1 in the PDM frame, as the rigid motion T with
+  // s0 + s_psi = T(s0): q = (rotation vector w, translation t). Each iteration's increment
+  // (the linear q of eqs. 5-6) is folded into it exactly, so q itself is the total pose offset.
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::VectorXd s_psi;  // 3v pose offset of eq. 7 (PDM frame, mm); empty for 2D models
+  Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
+  Eigen::VectorXd lambda;  // m + 2 appearance parameters (modes, then gain and offset)
+  std::vector<Eigen::Vector2d> landmarks;  // v projected landmarks (image pixels)
+  Eigen::Matrix3Xd shape_camera;  // 3 x v: the 3D shape in the camera frame, mm (2D: 3 x 0)
+  HeadPose head_pose;             // 2D models: roll only (the similarity's rotation)
+  int iterations = 0;
+  double error = 0;             // final RMS of the error image, grey levels
+  std::vector<double> cost;     // RMS of the error image at each iteration (before update)
+  double visible_fraction = 1;  // robust methods: share of pixels with non-zero weight
+  std::string message;          // why the fit diverged, when it did
+  // Params::record_iterates: the landmarks of the start and of every iterate after it (the
+  // last entry is the state the fit ended in before the best-iterate rule).
+  std::vector<std::vector<Eigen::Vector2d>> iterate_landmarks;
+};
+
+}  // namespace aam25d

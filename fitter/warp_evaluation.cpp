@@ -1,0 +1,41 @@
+#include "fitter/warp_evaluation.h"
+
+#include <algorithm>
+
+#include "common/warp.h"
+#include "common/warp_jacobian.h"
+
+namespace aam25d {
+
+WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& grey, const FitState& st,
+                               double max_outside) {
+  const Model& model = fm.model();
+  WarpEvaluation ev;
+  ev.image_width = grey.cols;
+  ev.image_height = grey.rows;
+  ev.s_psi = poseOffsetShape(model.pdm.s0, st.offset);
+  if (!st.p.allFinite() || !ev.s_psi.allFinite()) {
+    ev.failure = "the parameters became non-finite";
+    return ev;
+  }
+  const Eigen::VectorXd s = pdmInstance(model.pdm, st.p, {}, ev.s_psi);
+  const int v = model.pdm.vertexCount();
+  for (int k = 0; k < v; ++k) {
+    const Eigen::Vector3d Xc = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
+    ev.depths.push_back(Xc.z());
+    if (!(Xc.z() > 1.0)) {
+      ev.failure = "the face mesh moved behind the camera";
+      return ev;
+    }
+  }
+  ev.vertices = projectedInstance(model, st.p, {}, ev.s_psi);
+  ev.positions = warpPositions(fm.frame(), ev.vertices);
+  int outside = 0;
+  ev.warped = sampleBilinear(grey, ev.positions, &outside);
+  if (outside > max_outside * fm.pixelCount())
+    ev.failure = "the face mesh left the image (" +
+                 std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";
+  return ev;
+}
+
+}  // namespace aam25d
