@@ -18,18 +18,24 @@ install(TARGETS aam25d_common aam25d_fitter
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${AAM25D_INSTALL_INCLUDEDIR})
 
-# Every common/ header (fitter's public headers use several), the generated version header, and
-# fitter's public headers. fitter's other headers are internal to the library.
-file(GLOB AAM25D_COMMON_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/common/*.h)
-install(FILES ${AAM25D_COMMON_HEADERS} ${PROJECT_BINARY_DIR}/common/generated/common/version.h
+# The public API only: the value types, the fitter, the initial estimate, the tracker, and the
+# model and camera types of common/ they use. Everything else (FitModel, the normal equations,
+# the policies, the command-line and file helpers) is internal and may change between versions.
+install(FILES
+  ${PROJECT_SOURCE_DIR}/common/camera.h
+  ${PROJECT_SOURCE_DIR}/common/error.h
+  ${PROJECT_SOURCE_DIR}/common/model.h
+  ${PROJECT_SOURCE_DIR}/common/model_file.h
+  ${PROJECT_SOURCE_DIR}/common/record_file.h
+  ${PROJECT_BINARY_DIR}/common/generated/common/version.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/common)
 install(FILES
-  ${PROJECT_SOURCE_DIR}/fitter/fitter.h
+  ${PROJECT_SOURCE_DIR}/fitter/algorithms.h
   ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
-  ${PROJECT_SOURCE_DIR}/fitter/fit_model.h
+  ${PROJECT_SOURCE_DIR}/fitter/fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
-  ${PROJECT_SOURCE_DIR}/fitter/shape2d.h
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
+  ${PROJECT_SOURCE_DIR}/fitter/types.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)
 
 install(EXPORT aam25dTargets NAMESPACE aam25d:: DESTINATION ${AAM25D_INSTALL_CMAKEDIR})

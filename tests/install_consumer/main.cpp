@@ -18,7 +18,6 @@
 #include "common/model_file.h"
 #include "common/version.h"
 #include "fitter/camera_rescale.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/tracker.h"

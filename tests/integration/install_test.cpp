@@ -66,6 +66,11 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
         cmake_dir + "/aam25dConfig.cmake", cmake_dir + "/aam25dConfigVersion.cmake",
         cmake_dir + "/aam25dTargets.cmake"})
     EXPECT_TRUE(fs::exists(file)) << file << " not installed:\n" << out;
+  // Internal headers stay out of the package: the installed API is the small, stable one.
+  for (const char* internal :
+       {"fitter/fit_model.h", "fitter/normal_equations.h", "fitter/pose.h", "fitter/fit_driver.h",
+        "common/cli.h", "common/progress.h", "common/atomic_file.h"})
+    EXPECT_FALSE(fs::exists(include_dir + "/" + internal)) << internal << " is installed";
 
   // 2. Configure and build the consumer against the prefix only.
   const std::string build = dir + "/consumer-build";
