@@ -14,49 +14,53 @@ void judgeFinalError(FitResult* result, double final_error) {
   }
 }
 
+namespace {
+
+void diverge(FitResult* result, const std::string& why) {
+  result->status = FitStatus::kDiverged;
+  result->message = why;
+}
+
+// The iterations: each one's named steps, until a stopping rule holds. Leaves the state the
+// last step reached in `st` and the lowest-cost iterate in `best`.
+void iterate(FitIteration& iteration, const Params& params, FitState* st, FitState* best,
+             double* best_cost, FitResult* result) {
+  for (int it = 0; it < params.max_iterations; ++it) {
+    const std::string failure = iteration.evaluateWarp(*st);
+    if (params.record_iterates) {
+      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
+      if (!landmarks.empty()) result->iterate_landmarks.push_back(std::move(landmarks));
+    }
+    if (!failure.empty()) return diverge(result, failure);
+    std::string error_failure;
+    const double cost = iteration.formErrorImage(st, &error_failure);
+    if (!error_failure.empty()) return diverge(result, error_failure);
+    result->cost.push_back(cost);
+    if (cost < *best_cost) {
+      *best_cost = cost;
+      *best = *st;
+    }
+    const Increment increment = iteration.solveIncrement(*st);
+    result->iterations = it + 1;
+    if (!increment.warp.allFinite())
+      return diverge(result, "the parameter update became non-finite");
+    iteration.update(increment, st);
+    if (increment.warp.norm() <= params.epsilon) {
+      result->status = FitStatus::kConverged;
+      return;
+    }
+  }
+}
+
+}  // namespace
+
 FitResult runFit(FitIteration& iteration, FitState st, const Params& params) {
   FitResult result;
   result.algorithm = params.algorithm;
   result.status = FitStatus::kIterationLimit;
   FitState best = st;
   double best_cost = std::numeric_limits<double>::infinity();
-  auto diverge = [&](const std::string& why) {
-    result.status = FitStatus::kDiverged;
-    result.message = why;
-  };
-  for (int it = 0; it < params.max_iterations; ++it) {
-    const std::string failure = iteration.evaluateWarp(st);
-    if (params.record_iterates) {
-      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
-      if (!landmarks.empty()) result.iterate_landmarks.push_back(std::move(landmarks));
-    }
-    if (!failure.empty()) {
-      diverge(failure);
-      break;
-    }
-    std::string error_failure;
-    const double cost = iteration.formErrorImage(&st, &error_failure);
-    if (!error_failure.empty()) {
-      diverge(error_failure);
-      break;
-    }
-    result.cost.push_back(cost);
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = st;
-    }
-    const Increment increment = iteration.solveIncrement(st);
-    result.iterations = it + 1;
-    if (!increment.warp.allFinite()) {
-      diverge("the parameter update became non-finite");
-      break;
-    }
-    iteration.update(increment, &st);
-    if (increment.warp.norm() <= params.epsilon) {
-      result.status = FitStatus::kConverged;
-      break;
-    }
-  }
+  iterate(iteration, params, &st, &best, &best_cost, &result);
 
   // Gauss-Newton does not guarantee descent (the efficient variants least of all): when the
   // last update left the error above the best iterate's, return the best iterate instead.
@@ -74,7 +78,7 @@ FitResult runFit(FitIteration& iteration, FitState st, const Params& params) {
   iteration.describe(st, &result);
   if (result.status != FitStatus::kDiverged) {
     if (!final_error.failure.empty()) {
-      diverge(final_error.failure);
+      diverge(&result, final_error.failure);
     } else {
       result.visible_fraction = final_error.visible_fraction;
       judgeFinalError(&result, final_error.error);

@@ -30,9 +30,9 @@
 #include "datasets/landmark_io.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fit_model.h"
-#include "fitter/fit_output.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/tools/fit_output.h"
 #include "fitter/tracker.h"
 
 namespace {

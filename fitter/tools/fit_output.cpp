@@ -1,4 +1,4 @@
-#include "fitter/fit_output.h"
+#include "fitter/tools/fit_output.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
