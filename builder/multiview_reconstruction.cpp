@@ -18,6 +18,7 @@
 
 #include "builder/contour_landmarks.h"
 #include "common/error.h"
+#include "common/projection.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 
@@ -28,6 +29,14 @@ namespace {
 namespace fs = std::filesystem;
 
 using Pose6 = std::array<double, 6>;  // angle-axis, translation (subject frame -> view camera)
+
+// The views' camera: focal f, the principal point at the image centre, no distortion or skew.
+Camera pinholeCamera(double f, const Eigen::Vector2d& centre) {
+  Camera camera;
+  camera.K << f, 0, centre.x(), 0, f, centre.y(), 0, 0, 1;
+  camera.D.resize(0);
+  return camera;
+}
 
 // One landmark in one view: pinhole with focal f and the principal point at the image centre.
 struct ViewResidual {
@@ -40,8 +49,13 @@ struct ViewResidual {
     ceres::AngleAxisRotatePoint(pose, X, Xc);
     for (int r = 0; r < 3; ++r) Xc[r] += pose[3 + r];
     if (Xc[2] <= T(1e-6)) return false;
-    residual[0] = f[0] * Xc[0] / Xc[2] + T(centre.x()) - T(observed.x());
-    residual[1] = f[0] * Xc[1] / Xc[2] + T(centre.y()) - T(observed.y());
+    // The camera model (common/projection.h) without distortion or skew.
+    const T intrinsics[5] = {f[0], f[0], T(centre.x()), T(centre.y()), T(0)};
+    const T d[kDistortionCoefficients] = {T(0), T(0), T(0), T(0), T(0), T(0), T(0), T(0)};
+    T pixel[2];
+    imgFromCamT(intrinsics, d, Xc, pixel);
+    residual[0] = pixel[0] - T(observed.x());
+    residual[1] = pixel[1] - T(observed.y());
     return true;
   }
 
@@ -138,11 +152,12 @@ Points3 initialShape(const Landmarks2D& lm, double f, const Eigen::Vector2d& cen
 double poseError(const Points3& shape, const Landmarks2D& lm, double f,
                  const Eigen::Vector2d& centre, const Pose6& q) {
   const RigidTransform T = toRigid(q);
+  const Camera camera = pinholeCamera(f, centre);
   double sum2 = 0;
   for (Eigen::Index i = 0; i < shape.cols(); ++i) {
     const Eigen::Vector3d Xc = T.apply(shape.col(i));
     if (Xc.z() <= 0) return std::numeric_limits<double>::infinity();
-    sum2 += (f * Xc.head<2>() / Xc.z() + centre - lm.points[i]).squaredNorm();
+    sum2 += (projectPoint(camera, Xc) - lm.points[i]).squaredNorm();
   }
   return sum2 / shape.cols();
 }
@@ -473,8 +488,8 @@ MultiviewResult reconstructMultiview(const std::vector<MultiviewSubject>& subjec
 
   MultiviewResult result;
   result.focal_px = f;
-  result.camera.K << f, 0, centre.x(), 0, f, centre.y(), 0, 0, 1;
-  result.camera.D = Eigen::VectorXd::Zero(5);
+  result.camera = pinholeCamera(f, centre);
+  result.camera.D = Eigen::VectorXd::Zero(5);  // as calibration files hold it
   result.camera.width = width;
   result.camera.height = height;
   result.iterations = iterations;

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/projection.h"
 
 namespace aam25d {
 
@@ -69,14 +70,6 @@ Pose reversedBoardPose(const Pose& board_in_cam, cv::Size board, double square) 
   return board_in_cam * flip;
 }
 
-template <typename T>
-void distortOpenCv(const T* d, const T& x, const T& y, T* xd, T* yd) {
-  const T r2 = x * x + y * y;
-  const T radial = T(1) + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
-  *xd = x * radial + T(2) * d[2] * x * y + d[3] * (r2 + T(2) * x * x);
-  *yd = y * radial + d[2] * (r2 + T(2) * y * y) + T(2) * d[3] * x * y;
-}
-
 // Reprojection of one board corner: board frame -> camera 1 (board pose) -> camera c (rig pose)
 // -> pixel. Blocks: intrinsics (fx, fy, cx, cy), distortion (k1 k2 p1 p2 k3), rig pose and board
 // pose (angle-axis, translation).
@@ -92,12 +85,15 @@ struct CornerResidual {
     for (int i = 0; i < 3; ++i) q[i] += board[3 + i];
     ceres::AngleAxisRotatePoint(rig, q, r);
     for (int i = 0; i < 3; ++i) r[i] += rig[3 + i];
-    const T x = r[0] / r[2], y = r[1] / r[2];
-    T xd, yd;
-    distortOpenCv(dist, x, y, &xd, &yd);
+    // The camera model (common/projection.h) with k4..k6 = 0 and no skew, as calibrated.
+    const T d[kDistortionCoefficients] = {dist[0], dist[1], dist[2], dist[3],
+                                          dist[4], T(0),    T(0),    T(0)};
     const T fy = fy_over_fx_ > 0 ? intr[0] * T(fy_over_fx_) : intr[1];
-    res[0] = intr[0] * xd + intr[2] - T(uv_.x);
-    res[1] = fy * yd + intr[3] - T(uv_.y);
+    const T intrinsics[5] = {intr[0], fy, intr[2], intr[3], T(0)};
+    T pixel[2];
+    imgFromCamT(intrinsics, d, r, pixel);
+    res[0] = pixel[0] - T(uv_.x);
+    res[1] = pixel[1] - T(uv_.y);
     return true;
   }
 

@@ -7,8 +7,10 @@
 namespace aam25d {
 
 Eigen::Vector2d distortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xn) {
+  double d[kDistortionCoefficients];
+  for (int i = 0; i < kDistortionCoefficients; ++i) d[i] = i < D.size() ? D[i] : 0.0;
   Eigen::Vector2d out;
-  distortT(D, xn.x(), xn.y(), &out.x(), &out.y());
+  distortNormalizedT(d, xn.x(), xn.y(), &out.x(), &out.y());
   return out;
 }
 
@@ -34,15 +36,15 @@ Eigen::Vector2d undistortNormalized(const Eigen::VectorXd& D, const Eigen::Vecto
 
 Eigen::Vector2d projectPoint(const Camera& camera, const Eigen::Vector3d& Xc) {
   // Points behind the camera still get the formula's value, as callers check depth themselves.
-  const Eigen::Vector2d xd =
-      distortNormalized(camera.D, Eigen::Vector2d(Xc.x() / Xc.z(), Xc.y() / Xc.z()));
-  const Eigen::Vector3d p = camera.K * Eigen::Vector3d(xd.x(), xd.y(), 1.0);
-  return p.head<2>();
+  double intrinsics[5], d[kDistortionCoefficients];
+  cameraParametersT(camera, intrinsics, d);
+  Eigen::Vector2d pixel;
+  imgFromCamT(intrinsics, d, Xc.data(), pixel.data());
+  return pixel;
 }
 
 Eigen::Vector2d pixelToNormalized(const Camera& camera, const Eigen::Vector2d& pixel) {
-  const Eigen::Vector3d xd = camera.K.inverse() * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
-  return undistortNormalized(camera.D, xd.head<2>() / xd.z());
+  return undistortNormalized(camera.D, distortedFromPixel(camera.K, pixel));
 }
 
 Eigen::Vector2d undistortPixel(const Camera& camera, const Eigen::Vector2d& pixel) {

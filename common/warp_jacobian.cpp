@@ -19,14 +19,6 @@ Eigen::Vector3d cameraPoint(const RigidTransform& pose, const Eigen::VectorXd& s
   return pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
 }
 
-Eigen::Vector2d project(const Camera& camera, const Eigen::Vector3d& Xc) {
-  // distortT directly (not projectPointT) so that, like projectPoint, depth is not checked.
-  double xd, yd;
-  distortT(camera.D, Xc.x() / Xc.z(), Xc.y() / Xc.z(), &xd, &yd);
-  const Eigen::Matrix3d& K = camera.K;
-  return {K(0, 0) * xd + K(0, 1) * yd + K(0, 2), K(1, 1) * yd + K(1, 2)};
-}
-
 }  // namespace
 
 Eigen::MatrixXd poseBasis(const Eigen::VectorXd& s0, const Eigen::VectorXd& s_psi) {
@@ -77,7 +69,8 @@ std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::
   const Eigen::VectorXd s = pdmInstance(model.pdm, p, q, s_psi);
   const int v = model.pdm.vertexCount();
   std::vector<Eigen::Vector2d> out(v);
-  for (int k = 0; k < v; ++k) out[k] = project(model.camera, cameraPoint(model.base_pose, s, k, v));
+  for (int k = 0; k < v; ++k)
+    out[k] = projectPoint(model.camera, cameraPoint(model.base_pose, s, k, v));
   return out;
 }
 
@@ -90,7 +83,7 @@ Eigen::Matrix<double, 2, 3> projectionJacobian(const Camera& camera, const Eigen
   const double x = Xc.x() * iz, y = Xc.y() * iz;
   const double r2 = x * x + y * y;
 
-  // Rational radial factor of distortT and its derivative with respect to r2.
+  // Rational radial factor of distortNormalizedT and its derivative with respect to r2.
   const double num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
   const double den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
   const double dnum = k1 + r2 * (2 * k2 + 3 * k3 * r2);

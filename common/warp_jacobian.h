@@ -45,7 +45,7 @@ Eigen::VectorXd pdmInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
 Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform& offset);
 
 // Image positions x_k of the eq. 1 instance seen through the base pose (eq. 8), distortion
-// included; the same formula as projectPoint (common/projection.h's distortT).
+// included, through projectPoint (common/projection.h's camera model).
 std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::VectorXd& p,
                                                const Eigen::VectorXd& q,
                                                const Eigen::VectorXd& s_psi);

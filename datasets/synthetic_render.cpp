@@ -8,6 +8,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "common/projection.h"
 
 namespace aam25d {
 namespace {
@@ -68,11 +69,9 @@ std::vector<Eigen::Vector2d> nRooksOffsets(int n) {
   return offsets;
 }
 
-// Pinhole pixel -> normalised ray (x, y, 1); K may have skew.
+// Pinhole pixel -> normalised ray (x, y, 1): the camera model's inverse pinhole, no distortion.
 Eigen::Vector3d pinholeRay(const Eigen::Matrix3d& K, const Eigen::Vector2d& p) {
-  const double yn = (p.y() - K(1, 2)) / K(1, 1);
-  const double xn = (p.x() - K(0, 2) - K(0, 1) * yn) / K(0, 0);
-  return {xn, yn, 1.0};
+  return distortedFromPixel(K, p).homogeneous();
 }
 
 cv::Vec3f bilinear3(const cv::Mat& image, double x, double y) {

@@ -140,6 +140,26 @@ TEST_F(ModelFileTest, RefusesSizesThatDisagree) {
   EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
 }
 
+// The camera model reads 8 coefficients: a 12 or 14 coefficient distortion (thin prism, tilted
+// sensor) would be projected without its extra terms, so it is refused, on writing and on
+// reading alike (both validate the same way).
+TEST_F(ModelFileTest, RefusesDistortionModelsTheProjectionDoesNotRead) {
+  for (int count : {12, 14}) {
+    Model m = makeModel();
+    m.camera.D = Eigen::VectorXd::Zero(count);
+    m.camera.D[8] = 1e-3;
+    try {
+      saveModel(m, dir_ + "/bad.aam25d");
+      ADD_FAILURE() << count << " coefficients accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::to_string(count) + " coefficients"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
+  }
+}
+
 TEST_F(ModelFileTest, RefusesNonFiniteNumbers) {
   auto bytes = readAll(path_);
   // Find the pdm.s0 record and poison its first value.
