@@ -64,9 +64,25 @@ class Simultaneous : public AppearancePolicy {
   const RobustWeighting* weighting_;
 };
 
-class Projected : public AppearancePolicy {
+// What the normalisation policies share: lambda is settled before the solve, so the
+// efficient gradient is A0's (eq. 30) and the system is the shape/pose one alone (eqs. 27, 36).
+class Normalised : public AppearancePolicy {
  public:
-  Projected(const FitModel& fm, int threads) : fm_(fm), threads_(threads) {}
+  Normalised(const FitModel& fm, int threads) : fm_(fm), threads_(threads) {}
+  const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
+  Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
+                  const ErrorImage&, const FitState&) const override {
+    return {solveSymmetric(sys.H, sys.b), {}};
+  }
+
+ protected:
+  const FitModel& fm_;
+  int threads_;
+};
+
+class Projected : public Normalised {
+ public:
+  using Normalised::Normalised;
 
   std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
                              ErrorImage* out) const override {
@@ -75,24 +91,15 @@ class Projected : public AppearancePolicy {
     out->error = out->appearance - ev.warped;
     return "";
   }
-  const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
-  Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
-                  const ErrorImage&, const FitState&) const override {
-    return {solveSymmetric(sys.H, sys.b), {}};
-  }
   void prepareReport(const WarpEvaluation& ev, FitState* st) const override {
     st->lambda = basisProject(fm_.basis(), ev.warped - fm_.mean(), nullptr, threads_);
   }
-
- private:
-  const FitModel& fm_;
-  int threads_;
 };
 
-class RobustNormalisation : public AppearancePolicy {
+class RobustNormalisation : public Normalised {
  public:
   RobustNormalisation(const FitModel& fm, int threads, const RobustWeighting& weighting)
-      : fm_(fm), threads_(threads), weighting_(weighting) {}
+      : Normalised(fm, threads), weighting_(weighting) {}
 
   // E with the current lambda gives the weights; the weighted least-squares update of lambda
   // (eq. 40: (A^T W A)^-1 A^T W E), then E again.
@@ -109,15 +116,8 @@ class RobustNormalisation : public AppearancePolicy {
     out->error = out->appearance - ev.warped;
     return "";
   }
-  const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
-  Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
-                  const ErrorImage&, const FitState&) const override {
-    return {solveSymmetric(sys.H, sys.b), {}};
-  }
 
  private:
-  const FitModel& fm_;
-  int threads_;
   const RobustWeighting& weighting_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <ostream>
 #include <random>
 
 #include "fit_fixture.h"
@@ -24,7 +25,7 @@ struct TrialStats {
 // `images` ground-truth renders x `per_image` perturbed starts at scale k; quick mode (the
 // sanitizer run) renders a third of the images.
 TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, unsigned seed,
-                     int max_iterations = 30) {
+                     int max_iterations) {
   if (test::quickMode()) images = std::max(1, images / 3);
   const Model& model = test::fitFixtureModel();
   Params params;
@@ -57,29 +58,16 @@ TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, u
   return s;
 }
 
-TEST(FitterSynthetic, EsfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kEsfa, 20, 5, 1.0, 11);
-  EXPECT_GE(s.converged, s.trials * 95 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
-}
-
-TEST(FitterSynthetic, SfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kSfa, 20, 5, 1.0, 12);
-  EXPECT_GE(s.converged, s.trials * 95 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
-}
-
-TEST(FitterSynthetic, EnfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kEnfa, 20, 5, 1.0, 13);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
-}
-
-TEST(FitterSynthetic, NfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kNfa, 20, 5, 1.0, 14);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 2.0);
-}
+// One row per algorithm: renders, seed, iteration limit, the share that must end within 1 px
+// and the bound on their mean 3D error (eq. 50).
+struct ConvergenceCase {
+  Algorithm algorithm;
+  int images;
+  unsigned seed;
+  int max_iterations;
+  int min_converged_percent;
+  double max_shape_mm;
+};
 
 // The robust algorithms on unoccluded renders, with their default scale (the largest 10 % of
 // |E| are outliers in every iteration): they give up a tenth of the pixels, not convergence,
@@ -87,29 +75,28 @@ TEST(FitterSynthetic, NfaConvergesFromPerturbedStarts) {
 // 60 iterations. Depth is what they lose: 2.9-3.8 mm of 3D error here against 0.5-1.4 mm for
 // the least-squares fits (with the model's MAD scales instead, 0.4-2.0 mm, but 45-56 of 60
 // converge), hence the wider 3D bound.
-TEST(FitterSynthetic, ErsfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kErsfa, 12, 5, 1.0, 15, 60);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
+const ConvergenceCase kConvergenceCases[] = {
+    {Algorithm::kEsfa, 20, 11, 30, 95, 2.0},  {Algorithm::kSfa, 20, 12, 30, 95, 2.0},
+    {Algorithm::kEnfa, 20, 13, 30, 85, 2.0},  {Algorithm::kNfa, 20, 14, 30, 85, 2.0},
+    {Algorithm::kErsfa, 12, 15, 60, 85, 5.0}, {Algorithm::kRsfa, 12, 16, 60, 85, 5.0},
+    {Algorithm::kErnfa, 12, 17, 60, 85, 5.0}, {Algorithm::kRnfa, 12, 18, 60, 85, 5.0},
+};
+
+void PrintTo(const ConvergenceCase& c, std::ostream* os) { *os << algorithmName(c.algorithm); }
+
+class FitterSynthetic : public ::testing::TestWithParam<ConvergenceCase> {};
+
+TEST_P(FitterSynthetic, ConvergesFromPerturbedStarts) {
+  const ConvergenceCase& c = GetParam();
+  const TrialStats s = runTrials(c.algorithm, c.images, 5, 1.0, c.seed, c.max_iterations);
+  EXPECT_GE(s.converged, s.trials * c.min_converged_percent / 100);
+  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), c.max_shape_mm);
 }
 
-TEST(FitterSynthetic, RsfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kRsfa, 12, 5, 1.0, 16, 60);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
-}
-
-TEST(FitterSynthetic, ErnfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kErnfa, 12, 5, 1.0, 17, 60);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
-}
-
-TEST(FitterSynthetic, RnfaConvergesFromPerturbedStarts) {
-  const TrialStats s = runTrials(Algorithm::kRnfa, 12, 5, 1.0, 18, 60);
-  EXPECT_GE(s.converged, s.trials * 85 / 100);
-  EXPECT_LT(s.shape_mm_sum / std::max(1, s.shape_count), 5.0);
-}
+INSTANTIATE_TEST_SUITE_P(EveryAlgorithm, FitterSynthetic, ::testing::ValuesIn(kConvergenceCases),
+                         [](const ::testing::TestParamInfo<ConvergenceCase>& info) {
+                           return algorithmName(info.param.algorithm);
+                         });
 
 }  // namespace
 }  // namespace aam25d
