@@ -45,9 +45,11 @@ std::vector<cv::Rect> FaceDetector::detect(const cv::Mat& image, int min_width) 
   else
     grey = image;
   if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
-  cv::equalizeHist(grey, grey);
+  // Into its own buffer: an 8-bit grey `grey` still shares the caller's pixels.
+  cv::Mat equalised;
+  cv::equalizeHist(grey, equalised);
   std::vector<cv::Rect> faces;
-  cascade_.detectMultiScale(grey, faces, 1.1, 4, 0, cv::Size(min_width, min_width));
+  cascade_.detectMultiScale(equalised, faces, 1.1, 4, 0, cv::Size(min_width, min_width));
   std::sort(faces.begin(), faces.end(),
             [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   return faces;
