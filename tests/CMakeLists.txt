@@ -73,4 +73,9 @@ foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
     endif()
   endforeach()
 endforeach()
+# Under CI=true, missing real data fails a test binary instead of skipping its tests.
+add_test(NAME CiData.MissingDataFailsTheIntegrationTests
+  COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:integration_tests> -DFILTER=ImmBuild.*
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/ci_requires_data.cmake)
+set_tests_properties(CiData.MissingDataFailsTheIntegrationTests PROPERTIES LABELS integration)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay.cmake)

@@ -1,6 +1,7 @@
 #include "test_data.h"
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +24,36 @@ std::string sharedDataDir() {
 std::string sharedData(const std::string& rel) { return sharedDataDir() + "/" + rel; }
 
 bool haveSharedData() { return fs::is_directory(sharedDataDir()); }
+
+namespace {
+
+// Under CI=true (set by CI, .ci/run) the real data is required: a missing folder fails every
+// test binary at start, naming it, instead of letting the tests that need it skip.
+bool ciRequiresSharedData() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string(ci) == "true";
+}
+
+// The data sets the tests read (tests skip per test when one is absent, outside CI).
+const char* const kSharedDataFolders[] = {"imm", "stereo-chessboard", "utwente-3cam"};
+
+class SharedDataRequiredUnderCi : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    if (!ciRequiresSharedData()) return;
+    if (!haveSharedData())
+      FAIL() << "CI=true and no real data folder at " << sharedDataDir()
+             << " (AAM25D_DATA, default ../shared/data beside the repository)";
+    for (const char* folder : kSharedDataFolders)
+      if (!fs::is_directory(sharedData(folder)))
+        FAIL() << "CI=true and the real data folder " << sharedData(folder) << " is missing";
+  }
+};
+
+[[maybe_unused]] const ::testing::Environment* const kSharedDataCheck =
+    ::testing::AddGlobalTestEnvironment(new SharedDataRequiredUnderCi);
+
+}  // namespace
 
 std::string repoData(const std::string& rel) { return std::string(AAM25D_REPO_DATA) + "/" + rel; }
 

@@ -7,7 +7,9 @@
 
 namespace aam25d::test {
 
-std::string sharedDataDir();                     // real data; tests skip when it is absent
+// Real data; tests skip when it is absent, except under CI=true, where a missing data folder
+// fails every test binary at start (a gtest environment in test_data.cpp).
+std::string sharedDataDir();
 std::string sharedData(const std::string& rel);  // sharedDataDir() + "/" + rel
 bool haveSharedData();
 std::string repoData(const std::string& rel);        // files carried by the repository
