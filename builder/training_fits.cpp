@@ -24,6 +24,17 @@ std::vector<int> spread(const std::vector<int>& indices, int count) {
 
 }  // namespace
 
+Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residuals,
+                                 const TrainingFitOptions& options) {
+  Eigen::VectorXd sigma(static_cast<Eigen::Index>(residuals.size()));
+  for (size_t x = 0; x < residuals.size(); ++x) {
+    const std::vector<float>& v = residuals[x];
+    sigma[x] = std::max(options.min_sigma, options.talwar_constant * 1.4826 *
+                                               median(std::vector<double>(v.begin(), v.end())));
+  }
+  return sigma;
+}
+
 TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
                                            const TrainingFitOptions& options) {
   TrainingFitReport report;
@@ -63,17 +74,10 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   progress.finish();
   report.fits = static_cast<int>(rms.size());
   if (report.fits >= 3) {
-    Eigen::VectorXd sigma(N);
-    std::vector<double> all;
-    for (int x = 0; x < N; ++x) {
-      std::vector<float>& v = residuals[x];
-      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-      sigma[x] = std::max(options.min_sigma, options.talwar_constant * 1.4826 * v[v.size() / 2]);
-      all.push_back(sigma[x]);
-    }
-    model.appearance.robust_scale = sigma;
+    model.appearance.robust_scale = talwarThresholds(residuals, options);
+    const Eigen::VectorXd& sigma = model.appearance.robust_scale;
     report.median_rms = median(rms);
-    report.median_sigma = median(all);
+    report.median_sigma = median(std::vector<double>(sigma.data(), sigma.data() + sigma.size()));
   }
 
   report.detections = addDetectorBoxRelation(model, samples, options.max_detections);

@@ -28,6 +28,12 @@ struct TrainingFitReport {
   int detections = 0;       // training images where the detector found the face
 };
 
+// Per pixel, the Talwar threshold from the training fits' residuals |E(x)| (residuals[x]: one per
+// fit): talwar_constant * 1.4826 * median, the median of an even count being the mean of the two
+// middle values (common/statistics.h), and at least min_sigma.
+Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residuals,
+                                 const TrainingFitOptions& options = {});
+
 // Fits the samples taken by the model's camera (view 0) with ESFA, starting from their own
 // vertices, and sets model.appearance.robust_scale; runs the face detector on the samples and
 // sets model.detector_box_relation (median over detections containing the landmarks' centre;

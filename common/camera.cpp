@@ -52,10 +52,4 @@ Eigen::Vector2d undistortPixel(const Camera& camera, const Eigen::Vector2d& pixe
   return (camera.K * Eigen::Vector3d(xn.x(), xn.y(), 1.0)).head<2>();
 }
 
-Eigen::Matrix<double, 3, 4> projectionMatrix(const Camera& camera, const RigidTransform& pose) {
-  Eigen::Matrix<double, 3, 4> Rt;
-  Rt << pose.R, pose.t;
-  return camera.K * Rt;
-}
-
 }  // namespace aam25d

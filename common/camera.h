@@ -43,7 +43,4 @@ Eigen::Vector2d pixelToNormalized(const Camera& camera, const Eigen::Vector2d& p
 // Pixel -> undistorted pixel (the pinhole pixel the same ray would hit without distortion).
 Eigen::Vector2d undistortPixel(const Camera& camera, const Eigen::Vector2d& pixel);
 
-// 3x4 projection matrix K [R | t] of a camera at the given pose (distortion not included).
-Eigen::Matrix<double, 3, 4> projectionMatrix(const Camera& camera, const RigidTransform& pose);
-
 }  // namespace aam25d

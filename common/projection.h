@@ -8,8 +8,8 @@
 //   builder and the fitter's warp (common/warp_jacobian.cpp, whose analytic Jacobian
 //   projectionJacobian is tested against projectPoint);
 //   the Ceres costs of the rig calibration (calib/rig_calibration.cpp), the triangulation
-//   (calib/triangulation.cpp) and the builder's multi-view bundle adjustment
-//   (builder/multiview_reconstruction.cpp).
+//   (calib/triangulation.cpp), the builder's monocular PDM fit (builder/pdm_landmark_fit.cpp)
+//   and its multi-view bundle adjustment (builder/multiview_reconstruction.cpp).
 // Another camera model would be another pair of functions here (distortion and its inverse),
 // its Jacobian beside projectionJacobian, and its coefficients in the file formats.
 #include "common/camera.h"

@@ -22,6 +22,7 @@
 #include "common/error.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
+#include "common/statistics.h"
 #include "datasets/image_folder.h"
 
 namespace {
@@ -258,13 +259,12 @@ ShapeSource fromMultiview(const Options& o) {
   mv.scheme =
       subjects[0].views[0].scheme.empty() ? schemeForCount(count) : subjects[0].views[0].scheme;
   const MultiviewResult r = reconstructMultiview(subjects, mv);
-  std::vector<double> sorted = r.subject_rms_px;
-  std::sort(sorted.begin(), sorted.end());
   std::printf(
       "multiview: %zu persons x %zu views, focal %.1f px%s, reprojection RMS %.2f px "
       "(per person median %.2f, max %.2f)\n",
       subjects.size(), o.views.size(), r.focal_px, o.multiview.focal_px ? " (given)" : "", r.rms_px,
-      sorted[sorted.size() / 2], sorted.back());
+      median(r.subject_rms_px),
+      *std::max_element(r.subject_rms_px.begin(), r.subject_rms_px.end()));
   ShapeSource src{buildShapeModel(r.shapes, r.camera, mv.scheme, o.pca), {}, {}, {}};
   nlohmann::json persons = nlohmann::json::array();
   for (size_t i = 0; i < subjects.size(); ++i)
@@ -345,9 +345,8 @@ int run(int argc, char** argv) {
   if (!fits.empty()) {
     std::vector<double> rms;
     for (const MonocularFit& f : fits) rms.push_back(f.fit.rms_px);
-    std::sort(rms.begin(), rms.end());
     std::printf("monocular fits: %zu images, landmark RMS median %.2f px, max %.2f px\n",
-                fits.size(), rms[rms.size() / 2], rms.back());
+                fits.size(), median(rms), *std::max_element(rms.begin(), rms.end()));
     if (!o.shape_only) {
       const std::vector<TextureSample> more = monocularTextureSamples(model, fits);
       src.samples.insert(src.samples.end(), more.begin(), more.end());
