@@ -136,8 +136,24 @@ void validateAppearance(const Model& model, const std::string& source) {
     throw Error(source, "base mesh vertices disagree with the shape model's vertex count");
   if (!(g.scale > 0) || !std::isfinite(g.scale) || !g.offset.allFinite())
     throw Error(source, "base mesh transform is invalid");
-  for (const Eigen::Vector2d& p : g.vertices)
+  // The vertices lie in the texture frame (layoutBaseMesh keeps a margin), give or take a pixel:
+  // one far outside would overflow the rasteriser's int pixel coordinates.
+  for (size_t i = 0; i < g.vertices.size(); ++i) {
+    const Eigen::Vector2d& p = g.vertices[i];
     if (!p.allFinite()) throw Error(source, "base mesh vertices hold non-finite numbers");
+    if (p.x() < -1 || p.y() < -1 || p.x() > g.width || p.y() > g.height)
+      throw Error(source, "base mesh vertex " + std::to_string(i) + " at (" +
+                              std::to_string(p.x()) + ", " + std::to_string(p.y()) +
+                              ") lies outside the " + std::to_string(g.width) + "x" +
+                              std::to_string(g.height) + " texture frame");
+  }
+  double area = 0;
+  for (const Eigen::Vector3i& t : model.triangles) {
+    const Eigen::Vector2d u = g.vertices[t[1]] - g.vertices[t[0]];
+    const Eigen::Vector2d v = g.vertices[t[2]] - g.vertices[t[0]];
+    area += 0.5 * std::abs(u.x() * v.y() - u.y() * v.x());
+  }
+  if (!(area >= 1)) throw Error(source, "the base mesh triangles cover no texture frame pixels");
   for (const Eigen::Vector2i& p : g.pixels)
     if (p.x() < 0 || p.y() < 0 || p.x() >= g.width || p.y() >= g.height)
       throw Error(source, "a base mesh pixel lies outside the texture frame");
@@ -217,10 +233,14 @@ void validateModel(const Model& model, const std::string& source) {
   if (!model.base_pose.R.allFinite() || (RtR - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       model.base_pose.R.determinant() < 0)
     throw Error(source, "base pose R0 is not a rotation");
-  for (const Eigen::Vector3i& t : model.triangles)
+  for (const Eigen::Vector3i& t : model.triangles) {
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= v)
         throw Error(source, "triangle vertex index " + std::to_string(t[k]) + " out of range");
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+      throw Error(source, "a triangle repeats vertex " + std::to_string(t[t[0] == t[1] ? 0 : 2]) +
+                              " (a degenerate mesh)");
+  }
   validateAppearance(model, source);
 }
 

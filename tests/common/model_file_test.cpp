@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "common/crc32.h"
 #include "common/error.h"
+#include "common/record_file.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -232,6 +235,50 @@ TEST_F(ModelFileTest, RefusesAppearanceSizesThatDisagree) {
   m.base_mesh.pixels.push_back({100, 100});
   EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
   EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
+}
+
+// Rewrites one record of a saved model file (the checksum recomputed), to reach the reader's
+// checks with geometry saveModel would refuse.
+void rewriteRecord(const std::string& path, const std::string& name,
+                   const std::function<void(Record&)>& edit) {
+  RecordFile file = decodeRecordFile(readAll(path), path, kModelMagic);
+  edit(file.records.at(name));
+  writeAll(path, encodeRecordFile(file));
+}
+
+void setDouble(Record& r, size_t index, double value) {
+  std::memcpy(r.bytes.data() + 8 * index, &value, 8);
+}
+
+// A vertex at 3e9 passed the finite check and reached undefined behaviour in makeTextureFrame's
+// float-to-int cast (UBSan: "3e+09 is outside the range of representable values of type 'int'").
+TEST_F(ModelFileTest, RefusesABaseMeshVertexFarOutsideTheFrame) {
+  saveModel(withAppearance(), path_);
+  rewriteRecord(path_, "base_mesh.vertices", [](Record& r) { setDouble(r, 0, 3e9); });
+  const std::string err = loadError(path_);
+  EXPECT_NE(err.find(path_), std::string::npos) << err;
+  EXPECT_NE(err.find("base mesh vertex 0"), std::string::npos) << err;
+  EXPECT_NE(err.find("outside the 8x6 texture frame"), std::string::npos) << err;
+}
+
+TEST_F(ModelFileTest, RefusesABaseMeshWithoutArea) {
+  saveModel(withAppearance(), path_);
+  rewriteRecord(path_, "base_mesh.vertices", [](Record& r) {
+    for (size_t i = 0; i < 8; ++i) setDouble(r, i, 2.0);  // all four vertices at (2, 2)
+  });
+  const std::string err = loadError(path_);
+  EXPECT_NE(err.find(path_), std::string::npos) << err;
+  EXPECT_NE(err.find("cover no texture frame pixels"), std::string::npos) << err;
+}
+
+TEST_F(ModelFileTest, RefusesATriangleThatRepeatsAVertex) {
+  rewriteRecord(path_, "mesh.triangles", [](Record& r) {
+    const int32_t first = 0;
+    std::memcpy(r.bytes.data() + 4, &first, 4);  // triangle (0, 1, 2) -> (0, 0, 2)
+  });
+  const std::string err = loadError(path_);
+  EXPECT_NE(err.find(path_), std::string::npos) << err;
+  EXPECT_NE(err.find("repeats vertex 0"), std::string::npos) << err;
 }
 
 TEST(Crc32, MatchesTheStandardCheckValue) {

@@ -29,7 +29,7 @@ function(aam25d_fuzz_target name)
 endfunction()
 
 aam25d_fuzz_target(record_file aam25d_common)
-aam25d_fuzz_target(model_file aam25d_common)
+aam25d_fuzz_target(model_file aam25d_fitter)
 aam25d_fuzz_target(landmark_pts aam25d_datasets)
 aam25d_fuzz_target(landmark_asf aam25d_datasets)
 aam25d_fuzz_target(landmark_dat aam25d_datasets)

@@ -3,7 +3,7 @@
 set(_fuzz_dir ${PROJECT_SOURCE_DIR}/tests/fuzz)
 add_library(aam25d_fuzz_replay STATIC ${_fuzz_dir}/fuzz_support.cpp ${_fuzz_dir}/replay_main.cpp)
 target_link_libraries(aam25d_fuzz_replay PUBLIC aam25d_common)
-foreach(pair "record_file;aam25d_common" "model_file;aam25d_common"
+foreach(pair "record_file;aam25d_common" "model_file;aam25d_fitter"
              "landmark_pts;aam25d_datasets" "landmark_asf;aam25d_datasets"
              "landmark_dat;aam25d_datasets" "landmark_json;aam25d_datasets"
              "calib_yaml;aam25d_calib" "fitter;aam25d_fitter")
