@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
 #include "calib/triangulation.h"
+#include "common/rig.h"
 #include "common/shape.h"
 
 namespace aam25d {

@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "builder/contour_landmarks.h"
-#include "calib/rig.h"
 #include "calib/triangulation.h"
+#include "common/rig.h"
 #include "common/shape.h"
 
 namespace aam25d {

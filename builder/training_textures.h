@@ -7,7 +7,7 @@
 
 #include "builder/stereo_shapes.h"
 #include "builder/texture_pca.h"
-#include "calib/rig.h"
+#include "common/rig.h"
 #include "common/texture_frame.h"
 
 namespace aam25d {
@@ -16,7 +16,7 @@ namespace aam25d {
 struct TextureSample {
   std::string image;
   std::vector<Eigen::Vector2d> vertices;  // image pixels of the mesh vertices
-  int view = 0;  // rig camera that took the image (0: the model's camera)
+  int view = 0;                           // rig camera that took the image (0: the model's camera)
 };
 
 // Every view of every triangulated frame: the frame's 3D shape (camera 1) moved into camera c

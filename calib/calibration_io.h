@@ -4,8 +4,8 @@
 // mm), image_size<i>; plus num_cameras, image_size (camera 1), rms, camera_rms, rms<i>.
 #include <string>
 
-#include "calib/rig.h"
 #include "common/camera.h"
+#include "common/rig.h"
 
 namespace aam25d {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "calib/chessboard.h"
-#include "calib/rig.h"
+#include "common/rig.h"
 
 namespace aam25d {
 

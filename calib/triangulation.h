@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "calib/rig.h"
+#include "common/rig.h"
 
 namespace aam25d {
 

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
 #include "common/landmarks.h"
+#include "common/rig.h"
 #include "datasets/obj_mesh.h"
 #include "datasets/synthetic_face.h"
 
