@@ -13,6 +13,7 @@ add_library(aam25d_common
   statistics.cpp
   record_file.cpp
   texture_frame.cpp
+  triangle_raster.cpp
   thin_svd.cpp
   warp.cpp
   warp_jacobian.cpp

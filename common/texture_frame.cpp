@@ -4,23 +4,11 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/triangle_raster.h"
 
 namespace aam25d {
 
 namespace {
-
-// Barycentric (alpha, beta) of p in triangle (a, b, c) as in eq. 9: p = a + alpha (b - a) + beta (c
-// - a).
-bool barycentric(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
-                 const Eigen::Vector2d& p, double* alpha, double* beta) {
-  const Eigen::Vector2d u = b - a, v = c - a, w = p - a;
-  const double det = u.x() * v.y() - u.y() * v.x();
-  if (std::abs(det) < 1e-12) return false;
-  *alpha = (w.x() * v.y() - w.y() * v.x()) / det;
-  *beta = (u.x() * w.y() - u.y() * w.x()) / det;
-  const double eps = 1e-9;
-  return *alpha >= -eps && *beta >= -eps && *alpha + *beta <= 1 + eps;
-}
 
 double triangleArea(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   const Eigen::Vector2d u = b - a, v = c - a;
@@ -42,27 +30,18 @@ TextureFrame makeTextureFrame(const std::vector<Eigen::Vector2d>& vertices,
   f.triangles = triangles;
   f.index.assign(static_cast<size_t>(width) * height, -1);
   std::vector<int> tri_of(f.index.size(), -1);
-  std::vector<Eigen::Vector2d> bary(f.index.size());
+  std::vector<Eigen::Vector2d> bary(f.index.size());  // (alpha, beta) of eq. 9
+  const RasterWindow window{0, 0, width, height};
   for (size_t t = 0; t < triangles.size(); ++t) {
     const Eigen::Vector2d& a = vertices.at(triangles[t][0]);
     const Eigen::Vector2d& b = vertices.at(triangles[t][1]);
     const Eigen::Vector2d& c = vertices.at(triangles[t][2]);
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-    const int x1 =
-        std::min(width - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
-    const int y1 =
-        std::min(height - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const size_t k = static_cast<size_t>(y) * width + x;
-        if (tri_of[k] >= 0) continue;
-        double alpha, beta;
-        if (barycentric(a, b, c, Eigen::Vector2d(x, y), &alpha, &beta)) {
-          tri_of[k] = static_cast<int>(t);
-          bary[k] = Eigen::Vector2d(alpha, beta);
-        }
-      }
+    rasteriseTriangle(a, b, c, window, 1e-9, 1e-12, [&](int x, int y, const Eigen::Vector3d& w) {
+      const size_t k = static_cast<size_t>(y) * width + x;
+      if (tri_of[k] >= 0) return;  // an edge pixel keeps the first triangle
+      tri_of[k] = static_cast<int>(t);
+      bary[k] = w.tail<2>();
+    });
   }
   // Row-major pixel order, so images are read and written in memory order.
   for (int y = 0; y < height; ++y)

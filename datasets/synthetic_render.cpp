@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/projection.h"
+#include "common/triangle_raster.h"
 
 namespace aam25d {
 namespace {
@@ -238,6 +239,7 @@ cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
     cv::Mat color(gh, gw, CV_32FC3, cv::Scalar::all(0));  // premultiplied by coverage
     cv::Mat alpha(gh, gw, CV_32F, cv::Scalar(0));
     cv::Mat zbuf(gh, gw, CV_64F, cv::Scalar(kInf));
+    const RasterWindow grid{0, 0, gw, gh};
 
     for (const Eigen::Vector3i& t : mesh.triangles) {
       const int a = t[0], b = t[1], c = t[2];
@@ -248,41 +250,26 @@ cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
       }
       const Eigen::Vector2d g0 = S * (pin[a] - origin), g1 = S * (pin[b] - origin),
                             g2 = S * (pin[c] - origin);
-      const double area = (g1 - g0).x() * (g2 - g0).y() - (g1 - g0).y() * (g2 - g0).x();
-      if (std::abs(area) < 1e-12) continue;
-      const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({g0.x(), g1.x(), g2.x()}))));
-      const int x1 =
-          std::min(gw - 1, static_cast<int>(std::floor(std::max({g0.x(), g1.x(), g2.x()}))));
-      const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({g0.y(), g1.y(), g2.y()}))));
-      const int y1 =
-          std::min(gh - 1, static_cast<int>(std::floor(std::max({g0.y(), g1.y(), g2.y()}))));
       const double iz[3] = {1.0 / cam(2, a), 1.0 / cam(2, b), 1.0 / cam(2, c)};
       const Eigen::Vector2d uv[3] = {mesh.uv[a], mesh.uv[b], mesh.uv[c]};
       const double sh[3] = {shade[a], shade[b], shade[c]};
-      for (int y = y0; y <= y1; ++y) {
-        for (int x = x0; x <= x1; ++x) {
-          const Eigen::Vector2d p(x, y);
-          // Barycentric weights from signed sub-areas; dividing by `area` makes them positive
-          // inside whatever the winding.
-          const double l0 = ((g1 - p).x() * (g2 - p).y() - (g1 - p).y() * (g2 - p).x()) / area;
-          const double l1 = ((g2 - p).x() * (g0 - p).y() - (g2 - p).y() * (g0 - p).x()) / area;
-          const double l2 = 1.0 - l0 - l1;
-          if (l0 < 0 || l1 < 0 || l2 < 0) continue;
-          const double w0 = l0 * iz[0], w1 = l1 * iz[1], w2 = l2 * iz[2];
-          const double wsum = w0 + w1 + w2;
-          const double z = 1.0 / wsum;
-          double& zb = zbuf.at<double>(y, x);
-          if (z >= zb) continue;
-          zb = z;
-          // Perspective-correct: attributes are linear in screen space only after division by z.
-          const Eigen::Vector2d q = (w0 * uv[0] + w1 * uv[1] + w2 * uv[2]) / wsum;
-          const double s = (w0 * sh[0] + w1 * sh[1] + w2 * sh[2]) / wsum;
-          const cv::Vec3f texel =
-              bilinear3(tex, q.x() * tex.cols - 0.5, (1.0 - q.y()) * tex.rows - 0.5);
-          color.at<cv::Vec3f>(y, x) = texel * static_cast<float>(s);
-          alpha.at<float>(y, x) = 1.0f;
-        }
-      }
+      // Grid samples inside the triangle (no tolerance: a sample on a shared edge is drawn by
+      // both triangles, the depth test keeps the first).
+      rasteriseTriangle(g0, g1, g2, grid, 0.0, 1e-12, [&](int x, int y, const Eigen::Vector3d& l) {
+        const double w0 = l[0] * iz[0], w1 = l[1] * iz[1], w2 = l[2] * iz[2];
+        const double wsum = w0 + w1 + w2;
+        const double z = 1.0 / wsum;
+        double& zb = zbuf.at<double>(y, x);
+        if (z >= zb) return;
+        zb = z;
+        // Perspective-correct: attributes are linear in screen space only after division by z.
+        const Eigen::Vector2d q = (w0 * uv[0] + w1 * uv[1] + w2 * uv[2]) / wsum;
+        const double s = (w0 * sh[0] + w1 * sh[1] + w2 * sh[2]) / wsum;
+        const cv::Vec3f texel =
+            bilinear3(tex, q.x() * tex.cols - 0.5, (1.0 - q.y()) * tex.rows - 0.5);
+        color.at<cv::Vec3f>(y, x) = texel * static_cast<float>(s);
+        alpha.at<float>(y, x) = 1.0f;
+      });
     }
 
     const std::vector<Eigen::Vector2d> offsets = subsampleOffsets(S);

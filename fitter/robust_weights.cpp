@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "common/triangle_raster.h"
+
 namespace aam25d {
 
 std::vector<char> visibleTriangles(const TextureFrame& frame,
@@ -41,34 +43,20 @@ void hideOccludedPixels(const TextureFrame& frame,
   const int h = static_cast<int>(std::ceil(hi.y())) - y0 + 2;
   if (w <= 0 || h <= 0 || static_cast<long>(w) * h > 40'000'000L) return;
   std::vector<float> depth(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
+  const RasterWindow window{x0, y0, w, h};
   for (size_t t = 0; t < frame.triangles.size(); ++t) {
     if (!visible_triangles[t]) continue;
     const Eigen::Vector3i& tri = frame.triangles[t];
-    const Eigen::Vector2d a = image_vertices[tri[0]], b = image_vertices[tri[1]],
-                          c = image_vertices[tri[2]];
-    const double det = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (!std::isfinite(det) || std::abs(det) < 1e-9) continue;
-    // The bounding box clamped in double first: a vertex far outside (found by fuzzing, x at
-    // 2.8e9) would overflow the int cast.
-    auto clamped = [](double v, int lo, int hi) {
-      return static_cast<int>(std::clamp(v, static_cast<double>(lo), static_cast<double>(hi)));
-    };
-    const int bx0 = clamped(std::floor(std::min({a.x(), b.x(), c.x()})) - x0, 0, w);
-    const int bx1 = clamped(std::ceil(std::max({a.x(), b.x(), c.x()})) - x0, -1, w - 1);
-    const int by0 = clamped(std::floor(std::min({a.y(), b.y(), c.y()})) - y0, 0, h);
-    const int by1 = clamped(std::ceil(std::max({a.y(), b.y(), c.y()})) - y0, -1, h - 1);
-    for (int y = by0; y <= by1; ++y)
-      for (int x = bx0; x <= bx1; ++x) {
-        const Eigen::Vector2d p(x + x0, y + y0);
-        const double l1 = ((p - a).x() * (c - a).y() - (p - a).y() * (c - a).x()) / det;
-        const double l2 = ((b - a).x() * (p - a).y() - (b - a).y() * (p - a).x()) / det;
-        const double l0 = 1 - l1 - l2;
-        if (l0 < -1e-6 || l1 < -1e-6 || l2 < -1e-6) continue;
-        const float z = static_cast<float>(l0 * vertex_depth[tri[0]] + l1 * vertex_depth[tri[1]] +
-                                           l2 * vertex_depth[tri[2]]);
-        float& d = depth[static_cast<size_t>(y) * w + x];
-        d = std::min(d, z);
-      }
+    // The rasteriser clamps the bounding box in double before the int cast (a vertex far outside,
+    // found by fuzzing at x = 2.8e9, overflowed it) and skips non-finite triangles.
+    rasteriseTriangle(image_vertices[tri[0]], image_vertices[tri[1]], image_vertices[tri[2]],
+                      window, 1e-6, 1e-9, [&](int x, int y, const Eigen::Vector3d& l) {
+                        const float z = static_cast<float>(l[0] * vertex_depth[tri[0]] +
+                                                           l[1] * vertex_depth[tri[1]] +
+                                                           l[2] * vertex_depth[tri[2]]);
+                        float& d = depth[static_cast<size_t>(y - y0) * w + (x - x0)];
+                        d = std::min(d, z);
+                      });
   }
   for (int i = 0; i < frame.pixelCount(); ++i) {
     if (!(*pixel_visible)[i]) continue;

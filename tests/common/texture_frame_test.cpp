@@ -48,6 +48,14 @@ TEST(TextureFrame, VertexImagesAreTheWeights) {
   EXPECT_NEAR(at_vertex, 1.0, 1e-12);
 }
 
+// A vertex far outside the frame (3e9, beyond int) is clamped in double before the int cast
+// (common/triangle_raster.h): the triangle still covers its pixels in the frame. The unclamped
+// cast was undefined behaviour; here it produced INT_MIN and the triangle lost every pixel.
+TEST(TextureFrame, TriangleWithAFarVertexKeepsItsPixelsInTheFrame) {
+  const TextureFrame f = makeTextureFrame({{0, 0}, {3e9, 0}, {0, 10}}, {{0, 1, 2}}, 20, 10);
+  EXPECT_EQ(f.pixelCount(), 20 * 10);  // x 0..19, y 0..9: all inside, y / 10 + x / 3e9 < 1
+}
+
 TEST(TextureFrame, LayoutHitsTheRequestedSize) {
   const std::vector<Eigen::Vector2d> cam = {{400, 300}, {600, 300}, {600, 550}, {400, 550}};
   const std::vector<Eigen::Vector3i> tris = {{0, 1, 2}, {0, 2, 3}};
