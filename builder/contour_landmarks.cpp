@@ -4,14 +4,14 @@
 #include <cmath>
 #include <limits>
 
+#include "common/landmark_schemes.h"
+
 namespace aam25d {
 
 std::vector<bool> contourLandmarks(const std::string& scheme, int count) {
   std::vector<bool> contour(count, false);
-  if (scheme == "ibug68" && count == 68)
-    for (int i = 0; i <= 16; ++i) contour[i] = true;
-  if (scheme == "imm58" && count == 58)  // IMM: the jaw line, points 1-13
-    for (int i = 0; i <= 12; ++i) contour[i] = true;
+  if (const LandmarkScheme* s = findLandmarkScheme(scheme, static_cast<size_t>(count)))
+    for (int i : s->contour) contour[i] = true;
   return contour;
 }
 

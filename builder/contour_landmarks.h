@@ -22,8 +22,8 @@
 
 namespace aam25d {
 
-// True for the landmarks of `scheme` that lie on the occluding contour (iBUG 68: points 1-17;
-// IMM 58: points 1-13).
+// True for the landmarks of `scheme` that lie on the occluding contour: the scheme's contour in
+// common/landmark_schemes.h (iBUG 68: points 1-17; IMM 58: points 1-13); none for an unknown one.
 std::vector<bool> contourLandmarks(const std::string& scheme, int count);
 
 // Index of the camera (among those with present[c]) whose view of the face is most frontal:

@@ -6,6 +6,7 @@ add_library(aam25d_common
   cli.cpp
   created_folders.cpp
   landmarks.cpp
+  landmark_schemes.cpp
   crc32.cpp
   model_file.cpp
   pdm.cpp

@@ -10,6 +10,7 @@
 
 #include "builder/gpa.h"
 #include "common/error.h"
+#include "common/landmark_schemes.h"
 #include "common/landmarks.h"
 #include "test_data.h"
 
@@ -110,11 +111,7 @@ double rmsAfterSimilarity(const Points3& estimate, const Points3& truth) {
   return std::sqrt((aligned - truth).squaredNorm() / truth.cols());
 }
 
-std::vector<int> jaw() {
-  std::vector<int> indices;
-  for (int i = 0; i <= 12; ++i) indices.push_back(i);
-  return indices;
-}
+std::vector<int> jaw() { return findLandmarkScheme("imm58", 58)->contour; }  // points 0-12
 
 TEST(MultiviewReconstruction, RecoversFocalShapesAndPosesOfSyntheticFaces) {
   const double f = 800;
