@@ -153,10 +153,11 @@ UndistortionMap makeUndistortionMap(const Camera& camera) {
   return map;
 }
 
-cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
-                           const TexturedMesh& mesh, const Points3& vertices,
-                           const cv::Mat& texture, const MeshRenderParams& params, cv::Mat* depth) {
-  const char* what = "mesh render";
+namespace {
+
+void checkMeshRenderInputs(const Camera& camera, const TexturedMesh& mesh, const Points3& vertices,
+                           const cv::Mat& texture, const MeshRenderParams& params,
+                           const char* what) {
   checkCamera(camera, what);
   if (vertices.cols() != static_cast<Eigen::Index>(mesh.numVertices()) ||
       mesh.uv.size() != mesh.numVertices()) {
@@ -169,11 +170,165 @@ cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
     throw Error(what, "the texture must be a non-empty 8-bit BGR or grey image");
   }
   if (params.supersample < 1) throw Error(what, "supersample must be at least 1");
-  const int W = camera.width, H = camera.height, S = params.supersample;
-  if (!params.background_image.empty() && (params.background_image.size() != cv::Size(W, H) ||
-                                           params.background_image.type() != CV_8UC3)) {
+  if (!params.background_image.empty() &&
+      (params.background_image.size() != cv::Size(camera.width, camera.height) ||
+       params.background_image.type() != CV_8UC3)) {
     throw Error(what, "the background image must be CV_8UC3 of the camera's size");
   }
+}
+
+// Vertices in the camera frame and on the pinhole image; lo/hi bound those in front.
+struct PinholeMesh {
+  Points3 cam;
+  std::vector<Eigen::Vector2d> pin;
+  std::vector<bool> valid;
+  Eigen::Vector2d lo{kInf, kInf}, hi{-kInf, -kInf};
+};
+
+PinholeMesh projectToPinhole(const Camera& camera, const RigidTransform& pose,
+                             const Points3& vertices) {
+  const Eigen::Index nv = vertices.cols();
+  PinholeMesh m;
+  m.cam.resize(3, nv);
+  m.pin.resize(nv);
+  m.valid.resize(nv);
+  for (Eigen::Index i = 0; i < nv; ++i) {
+    m.cam.col(i) = pose.apply(vertices.col(i));
+    m.valid[i] = m.cam(2, i) > 1e-6;
+    if (!m.valid[i]) continue;
+    m.pin[i] = (camera.K * (m.cam.col(i) / m.cam(2, i))).head<2>();
+    m.lo = m.lo.cwiseMin(m.pin[i]);
+    m.hi = m.hi.cwiseMax(m.pin[i]);
+  }
+  return m;
+}
+
+// The background colour of output pixel (x, y).
+struct Background {
+  const cv::Mat& image;  // CV_8UC3 of the camera's size, or empty
+  cv::Vec3f constant;
+  cv::Vec3f operator()(int x, int y) const {
+    if (image.empty()) return constant;
+    const cv::Vec3b& b = image.at<cv::Vec3b>(y, x);
+    return cv::Vec3f(b[0], b[1], b[2]);
+  }
+};
+
+// The supersampled pinhole grid the triangles are drawn into: sample (i, j) sits at pinhole
+// pixel origin + (i, j) / S.
+struct SampleGrid {
+  Eigen::Vector2d origin;
+  int gw = 0, gh = 0;
+  cv::Mat color;  // premultiplied by coverage
+  cv::Mat alpha;
+  cv::Mat zbuf;
+};
+
+// Draws the mesh's triangles (perspective-correct texture and shading, z-buffered) into a grid
+// covering [lo, hi].
+SampleGrid drawMesh(const TexturedMesh& mesh, const PinholeMesh& pm,
+                    const std::vector<double>& shade, const cv::Mat& tex, bool cull_back_faces,
+                    int S, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
+  SampleGrid grid;
+  // The origin's offset makes a distortion-free render sample exactly the box-filter positions of
+  // each output pixel.
+  grid.origin = (lo.array().floor() - 1.0 + 0.5 / S - 0.5).matrix();
+  grid.gw = static_cast<int>(std::ceil((hi.x() - grid.origin.x()) * S)) + 3;
+  grid.gh = static_cast<int>(std::ceil((hi.y() - grid.origin.y()) * S)) + 3;
+  grid.color = cv::Mat(grid.gh, grid.gw, CV_32FC3, cv::Scalar::all(0));
+  grid.alpha = cv::Mat(grid.gh, grid.gw, CV_32F, cv::Scalar(0));
+  grid.zbuf = cv::Mat(grid.gh, grid.gw, CV_64F, cv::Scalar(kInf));
+  const RasterWindow window{0, 0, grid.gw, grid.gh};
+  const Points3& cam = pm.cam;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const int a = t[0], b = t[1], c = t[2];
+    if (!pm.valid[a] || !pm.valid[b] || !pm.valid[c]) continue;
+    if (cull_back_faces) {
+      const Eigen::Vector3d n = (cam.col(b) - cam.col(a)).cross(cam.col(c) - cam.col(a));
+      if (n.dot(cam.col(a)) >= 0) continue;
+    }
+    const Eigen::Vector2d g0 = S * (pm.pin[a] - grid.origin), g1 = S * (pm.pin[b] - grid.origin),
+                          g2 = S * (pm.pin[c] - grid.origin);
+    const double iz[3] = {1.0 / cam(2, a), 1.0 / cam(2, b), 1.0 / cam(2, c)};
+    const Eigen::Vector2d uv[3] = {mesh.uv[a], mesh.uv[b], mesh.uv[c]};
+    const double sh[3] = {shade[a], shade[b], shade[c]};
+    // Grid samples inside the triangle (no tolerance: a sample on a shared edge is drawn by
+    // both triangles, the depth test keeps the first).
+    rasteriseTriangle(g0, g1, g2, window, 0.0, 1e-12, [&](int x, int y, const Eigen::Vector3d& l) {
+      const double w0 = l[0] * iz[0], w1 = l[1] * iz[1], w2 = l[2] * iz[2];
+      const double wsum = w0 + w1 + w2;
+      const double z = 1.0 / wsum;
+      double& zb = grid.zbuf.at<double>(y, x);
+      if (z >= zb) return;
+      zb = z;
+      // Perspective-correct: attributes are linear in screen space only after division by z.
+      const Eigen::Vector2d q = (w0 * uv[0] + w1 * uv[1] + w2 * uv[2]) / wsum;
+      const double s = (w0 * sh[0] + w1 * sh[1] + w2 * sh[2]) / wsum;
+      const cv::Vec3f texel =
+          bilinear3(tex, q.x() * tex.cols - 0.5, (1.0 - q.y()) * tex.rows - 0.5);
+      grid.color.at<cv::Vec3f>(y, x) = texel * static_cast<float>(s);
+      grid.alpha.at<float>(y, x) = 1.0f;
+    });
+  }
+  return grid;
+}
+
+// Each output pixel: the mean of its S x S samples (through the distortion map) of the grid
+// over the background; `depth_out`, when not empty, the nearest grid depth at its centre.
+void resampleGrid(const SampleGrid& grid, const UndistortionMap& map, int S,
+                  const Background& background, cv::Mat* accum, cv::Mat* depth_out) {
+  const int gw = grid.gw, gh = grid.gh;
+  const std::vector<Eigen::Vector2d> offsets = subsampleOffsets(S);
+  const float inv_n = 1.0f / static_cast<float>(offsets.size());
+  for (int y = 0; y < accum->rows; ++y) {
+    for (int x = 0; x < accum->cols; ++x) {
+      const cv::Vec3f bg = background(x, y);
+      cv::Vec3f sum(0, 0, 0);
+      for (const Eigen::Vector2d& o : offsets) {
+        const Eigen::Vector2d g = S * (samplePosition(map, x, y, o) - grid.origin);
+        if (g.x() < 0 || g.y() < 0 || g.x() > gw - 1 || g.y() > gh - 1) {
+          sum += bg;
+          continue;
+        }
+        const int gx = std::min(static_cast<int>(g.x()), gw - 2);
+        const int gy = std::min(static_cast<int>(g.y()), gh - 2);
+        const float ax = static_cast<float>(g.x() - gx), ay = static_cast<float>(g.y() - gy);
+        const float k00 = (1 - ax) * (1 - ay), k10 = ax * (1 - ay), k01 = (1 - ax) * ay,
+                    k11 = ax * ay;
+        const cv::Mat& color = grid.color;
+        const cv::Mat& alpha = grid.alpha;
+        const cv::Vec3f c =
+            color.at<cv::Vec3f>(gy, gx) * k00 + color.at<cv::Vec3f>(gy, gx + 1) * k10 +
+            color.at<cv::Vec3f>(gy + 1, gx) * k01 + color.at<cv::Vec3f>(gy + 1, gx + 1) * k11;
+        const float al = alpha.at<float>(gy, gx) * k00 + alpha.at<float>(gy, gx + 1) * k10 +
+                         alpha.at<float>(gy + 1, gx) * k01 + alpha.at<float>(gy + 1, gx + 1) * k11;
+        sum += c + bg * (1.0f - al);
+      }
+      accum->at<cv::Vec3f>(y, x) = sum * inv_n;
+      if (!depth_out->empty()) {
+        const Eigen::Vector2d g =
+            S * (samplePosition(map, x, y, Eigen::Vector2d::Zero()) - grid.origin);
+        if (g.x() >= 0 && g.y() >= 0 && g.x() <= gw - 1 && g.y() <= gh - 1) {
+          const int gx = std::min(static_cast<int>(g.x()), gw - 2);
+          const int gy = std::min(static_cast<int>(g.y()), gh - 2);
+          const cv::Mat& zbuf = grid.zbuf;
+          depth_out->at<double>(y, x) =
+              std::min({zbuf.at<double>(gy, gx), zbuf.at<double>(gy, gx + 1),
+                        zbuf.at<double>(gy + 1, gx), zbuf.at<double>(gy + 1, gx + 1)});
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
+                           const TexturedMesh& mesh, const Points3& vertices,
+                           const cv::Mat& texture, const MeshRenderParams& params, cv::Mat* depth) {
+  const char* what = "mesh render";
+  checkMeshRenderInputs(camera, mesh, vertices, texture, params, what);
+  const int W = camera.width, H = camera.height, S = params.supersample;
   UndistortionMap local;
   const UndistortionMap& map = mapFor(camera, params.undistortion, &local, what);
 
@@ -185,21 +340,8 @@ cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
     texture.convertTo(tex, CV_32FC3);
   }
 
-  // Vertices in the camera frame and on the pinhole image.
-  const Eigen::Index nv = vertices.cols();
-  Points3 cam(3, nv);
-  std::vector<Eigen::Vector2d> pin(nv);
-  std::vector<bool> valid(nv);
-  Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
-  for (Eigen::Index i = 0; i < nv; ++i) {
-    cam.col(i) = pose.apply(vertices.col(i));
-    valid[i] = cam(2, i) > 1e-6;
-    if (!valid[i]) continue;
-    pin[i] = (camera.K * (cam.col(i) / cam(2, i))).head<2>();
-    lo = lo.cwiseMin(pin[i]);
-    hi = hi.cwiseMax(pin[i]);
-  }
-  const std::vector<double> shade = vertexShading(mesh, cam, params.shading);
+  const PinholeMesh pm = projectToPinhole(camera, pose, vertices);
+  const std::vector<double> shade = vertexShading(mesh, pm.cam, params.shading);
 
   // Pinhole region the output can see, intersected with the mesh's extent.
   Eigen::Vector2d view_lo(0, 0), view_hi(W - 1, H - 1);
@@ -211,106 +353,23 @@ cv::Mat renderTexturedMesh(const Camera& camera, const RigidTransform& pose,
       view_hi = view_hi.cwiseMax(p);
     }
   }
-  lo = lo.cwiseMax(view_lo - Eigen::Vector2d(2, 2));
-  hi = hi.cwiseMin(view_hi + Eigen::Vector2d(2, 2));
+  const Eigen::Vector2d lo = pm.lo.cwiseMax(view_lo - Eigen::Vector2d(2, 2));
+  const Eigen::Vector2d hi = pm.hi.cwiseMin(view_hi + Eigen::Vector2d(2, 2));
 
   cv::Mat accum(H, W, CV_32FC3);
   cv::Mat depth_out;
   if (depth) depth_out = cv::Mat(H, W, CV_64F, cv::Scalar(kInf));
-  const cv::Vec3f bg_const(static_cast<float>(params.background[0]),
-                           static_cast<float>(params.background[1]),
-                           static_cast<float>(params.background[2]));
-  auto background = [&](int x, int y) {
-    if (params.background_image.empty()) return bg_const;
-    const cv::Vec3b& b = params.background_image.at<cv::Vec3b>(y, x);
-    return cv::Vec3f(b[0], b[1], b[2]);
-  };
-  const bool any = (lo.array() <= hi.array()).all();
-  if (!any) {
+  const Background background{
+      params.background_image,
+      cv::Vec3f(static_cast<float>(params.background[0]), static_cast<float>(params.background[1]),
+                static_cast<float>(params.background[2]))};
+  if (!(lo.array() <= hi.array()).all()) {
     for (int y = 0; y < H; ++y) {
       for (int x = 0; x < W; ++x) accum.at<cv::Vec3f>(y, x) = background(x, y);
     }
   } else {
-    // Grid sample (i, j) sits at pinhole pixel origin + (i, j) / S; the origin's offset makes a
-    // distortion-free render sample exactly the box-filter positions of each output pixel.
-    const Eigen::Vector2d origin = (lo.array().floor() - 1.0 + 0.5 / S - 0.5).matrix();
-    const int gw = static_cast<int>(std::ceil((hi.x() - origin.x()) * S)) + 3;
-    const int gh = static_cast<int>(std::ceil((hi.y() - origin.y()) * S)) + 3;
-    cv::Mat color(gh, gw, CV_32FC3, cv::Scalar::all(0));  // premultiplied by coverage
-    cv::Mat alpha(gh, gw, CV_32F, cv::Scalar(0));
-    cv::Mat zbuf(gh, gw, CV_64F, cv::Scalar(kInf));
-    const RasterWindow grid{0, 0, gw, gh};
-
-    for (const Eigen::Vector3i& t : mesh.triangles) {
-      const int a = t[0], b = t[1], c = t[2];
-      if (!valid[a] || !valid[b] || !valid[c]) continue;
-      if (params.cull_back_faces) {
-        const Eigen::Vector3d n = (cam.col(b) - cam.col(a)).cross(cam.col(c) - cam.col(a));
-        if (n.dot(cam.col(a)) >= 0) continue;
-      }
-      const Eigen::Vector2d g0 = S * (pin[a] - origin), g1 = S * (pin[b] - origin),
-                            g2 = S * (pin[c] - origin);
-      const double iz[3] = {1.0 / cam(2, a), 1.0 / cam(2, b), 1.0 / cam(2, c)};
-      const Eigen::Vector2d uv[3] = {mesh.uv[a], mesh.uv[b], mesh.uv[c]};
-      const double sh[3] = {shade[a], shade[b], shade[c]};
-      // Grid samples inside the triangle (no tolerance: a sample on a shared edge is drawn by
-      // both triangles, the depth test keeps the first).
-      rasteriseTriangle(g0, g1, g2, grid, 0.0, 1e-12, [&](int x, int y, const Eigen::Vector3d& l) {
-        const double w0 = l[0] * iz[0], w1 = l[1] * iz[1], w2 = l[2] * iz[2];
-        const double wsum = w0 + w1 + w2;
-        const double z = 1.0 / wsum;
-        double& zb = zbuf.at<double>(y, x);
-        if (z >= zb) return;
-        zb = z;
-        // Perspective-correct: attributes are linear in screen space only after division by z.
-        const Eigen::Vector2d q = (w0 * uv[0] + w1 * uv[1] + w2 * uv[2]) / wsum;
-        const double s = (w0 * sh[0] + w1 * sh[1] + w2 * sh[2]) / wsum;
-        const cv::Vec3f texel =
-            bilinear3(tex, q.x() * tex.cols - 0.5, (1.0 - q.y()) * tex.rows - 0.5);
-        color.at<cv::Vec3f>(y, x) = texel * static_cast<float>(s);
-        alpha.at<float>(y, x) = 1.0f;
-      });
-    }
-
-    const std::vector<Eigen::Vector2d> offsets = subsampleOffsets(S);
-    const float inv_n = 1.0f / static_cast<float>(offsets.size());
-    for (int y = 0; y < H; ++y) {
-      for (int x = 0; x < W; ++x) {
-        const cv::Vec3f bg = background(x, y);
-        cv::Vec3f sum(0, 0, 0);
-        for (const Eigen::Vector2d& o : offsets) {
-          const Eigen::Vector2d g = S * (samplePosition(map, x, y, o) - origin);
-          if (g.x() < 0 || g.y() < 0 || g.x() > gw - 1 || g.y() > gh - 1) {
-            sum += bg;
-            continue;
-          }
-          const int gx = std::min(static_cast<int>(g.x()), gw - 2);
-          const int gy = std::min(static_cast<int>(g.y()), gh - 2);
-          const float ax = static_cast<float>(g.x() - gx), ay = static_cast<float>(g.y() - gy);
-          const float k00 = (1 - ax) * (1 - ay), k10 = ax * (1 - ay), k01 = (1 - ax) * ay,
-                      k11 = ax * ay;
-          const cv::Vec3f c =
-              color.at<cv::Vec3f>(gy, gx) * k00 + color.at<cv::Vec3f>(gy, gx + 1) * k10 +
-              color.at<cv::Vec3f>(gy + 1, gx) * k01 + color.at<cv::Vec3f>(gy + 1, gx + 1) * k11;
-          const float al = alpha.at<float>(gy, gx) * k00 + alpha.at<float>(gy, gx + 1) * k10 +
-                           alpha.at<float>(gy + 1, gx) * k01 +
-                           alpha.at<float>(gy + 1, gx + 1) * k11;
-          sum += c + bg * (1.0f - al);
-        }
-        accum.at<cv::Vec3f>(y, x) = sum * inv_n;
-        if (depth) {
-          const Eigen::Vector2d g =
-              S * (samplePosition(map, x, y, Eigen::Vector2d::Zero()) - origin);
-          if (g.x() >= 0 && g.y() >= 0 && g.x() <= gw - 1 && g.y() <= gh - 1) {
-            const int gx = std::min(static_cast<int>(g.x()), gw - 2);
-            const int gy = std::min(static_cast<int>(g.y()), gh - 2);
-            depth_out.at<double>(y, x) =
-                std::min({zbuf.at<double>(gy, gx), zbuf.at<double>(gy, gx + 1),
-                          zbuf.at<double>(gy + 1, gx), zbuf.at<double>(gy + 1, gx + 1)});
-          }
-        }
-      }
-    }
+    const SampleGrid grid = drawMesh(mesh, pm, shade, tex, params.cull_back_faces, S, lo, hi);
+    resampleGrid(grid, map, S, background, &accum, &depth_out);
   }
   cv::Mat out;
   blurNoiseAndStore(accum, params.blur_sigma, params.noise_sigma, params.noise_seed, &out);
