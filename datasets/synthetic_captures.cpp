@@ -274,45 +274,34 @@ Rig makeSyntheticRig(const SyntheticCaptureParams& p) {
   return rig;
 }
 
-SyntheticCaptureTruth generateSyntheticCaptures(
-    const std::string& out_dir, const SyntheticCaptureParams& params, const TexturedMesh& mesh,
-    const cv::Mat& texture, const std::function<void(int done, int total)>& progress) {
-  checkParams(params);
-  SyntheticCaptureTruth truth;
-  truth.params = params;
-  truth.rig = makeSyntheticRig(params);
-  truth.model = makeSyntheticFaceModel(mesh, params.seed, params.num_shape_modes);
-  truth.landmark_vertices = ibug68LandmarkVertices();
+namespace {
+
+// What the board and face passes of generateSyntheticCaptures share: the output folder, the
+// parameters, the mesh and its texture, the cameras' undistortion maps and poses, and one random
+// stream (the boards draw from it first, then the faces).
+struct CaptureRun {
+  const std::string& out_dir;
+  const SyntheticCaptureParams& params;
+  const TexturedMesh& mesh;
+  const cv::Mat& tex;
+  const std::vector<UndistortionMap>& maps;
+  const std::vector<RigidTransform>& from_world;
+  std::mt19937& rng;
+  std::uniform_real_distribution<double>& u;
+  std::normal_distribution<double>& normal;
+  const std::function<void()>& step;
+};
+
+void renderBoardViews(const CaptureRun& run, SyntheticCaptureTruth* truth_out) {
+  const SyntheticCaptureParams& params = run.params;
+  const std::vector<UndistortionMap>& maps = run.maps;
+  const std::vector<RigidTransform>& from_world = run.from_world;
+  const std::string& out_dir = run.out_dir;
+  std::mt19937& rng = run.rng;
+  std::uniform_real_distribution<double>& u = run.u;
+  SyntheticCaptureTruth& truth = *truth_out;
   const int n = params.num_cameras;
-  for (int i = 0; i < n; ++i) truth.camera_names.push_back("cam" + std::to_string(i + 1));
-  const cv::Mat tex = texture.empty() ? makeProceduralFaceTexture(mesh, truth.landmark_vertices,
-                                                                  params.texture_size, params.seed)
-                                      : texture;
-
-  std::error_code ec;
-  for (const char* kind : {"calib", "faces"}) {
-    for (const std::string& cam : truth.camera_names) {
-      const fs::path dir = fs::path(out_dir) / kind / cam;
-      fs::create_directories(dir, ec);
-      if (ec) throw Error(dir.string(), "cannot create the folder: " + ec.message());
-    }
-  }
-  writeImage((fs::path(out_dir) / "texture.png").string(), tex);
-
-  std::vector<UndistortionMap> maps;
-  for (const Camera& c : truth.rig.cameras) maps.push_back(makeUndistortionMap(c));
-  const std::vector<RigidTransform> from_world = cameraFromWorld(params);
-  const int total = ((params.board_images ? params.num_board_views : 0) + params.num_faces) * n;
-  int done = 0;
-  auto step = [&] {
-    ++done;
-    if (progress) progress(done, total);
-  };
-
-  std::mt19937 rng(params.seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::normal_distribution<double> normal(0.0, 1.0);
-
+  auto step = run.step;
   // Chessboard views: random poses around the face point, kept only when the whole board (margin
   // included) is well inside every camera, so detection can succeed everywhere.
   const cv::Size corners = params.board_inner_corners;
@@ -373,7 +362,21 @@ SyntheticCaptureTruth generateSyntheticCaptures(
     }
     truth.boards.push_back(std::move(view));
   }
+}
 
+void renderFaces(const CaptureRun& run, SyntheticCaptureTruth* truth_out) {
+  const SyntheticCaptureParams& params = run.params;
+  const TexturedMesh& mesh = run.mesh;
+  const cv::Mat& tex = run.tex;
+  const std::vector<UndistortionMap>& maps = run.maps;
+  const std::vector<RigidTransform>& from_world = run.from_world;
+  const std::string& out_dir = run.out_dir;
+  std::mt19937& rng = run.rng;
+  std::uniform_real_distribution<double>& u = run.u;
+  std::normal_distribution<double>& normal = run.normal;
+  SyntheticCaptureTruth& truth = *truth_out;
+  const int n = params.num_cameras;
+  auto step = run.step;
   // Faces: a shape from the model, a random head pose near the face point, rendered in every
   // camera; landmarks are the exact projections of the landmark vertices, plus noise in .pts.
   const double max_rot = params.max_head_rotation_deg * kDeg;
@@ -432,6 +435,51 @@ SyntheticCaptureTruth generateSyntheticCaptures(
     }
     truth.faces.push_back(std::move(face));
   }
+}
+
+}  // namespace
+
+SyntheticCaptureTruth generateSyntheticCaptures(
+    const std::string& out_dir, const SyntheticCaptureParams& params, const TexturedMesh& mesh,
+    const cv::Mat& texture, const std::function<void(int done, int total)>& progress) {
+  checkParams(params);
+  SyntheticCaptureTruth truth;
+  truth.params = params;
+  truth.rig = makeSyntheticRig(params);
+  truth.model = makeSyntheticFaceModel(mesh, params.seed, params.num_shape_modes);
+  truth.landmark_vertices = ibug68LandmarkVertices();
+  const int n = params.num_cameras;
+  for (int i = 0; i < n; ++i) truth.camera_names.push_back("cam" + std::to_string(i + 1));
+  const cv::Mat tex = texture.empty() ? makeProceduralFaceTexture(mesh, truth.landmark_vertices,
+                                                                  params.texture_size, params.seed)
+                                      : texture;
+
+  std::error_code ec;
+  for (const char* kind : {"calib", "faces"}) {
+    for (const std::string& cam : truth.camera_names) {
+      const fs::path dir = fs::path(out_dir) / kind / cam;
+      fs::create_directories(dir, ec);
+      if (ec) throw Error(dir.string(), "cannot create the folder: " + ec.message());
+    }
+  }
+  writeImage((fs::path(out_dir) / "texture.png").string(), tex);
+
+  std::vector<UndistortionMap> maps;
+  for (const Camera& c : truth.rig.cameras) maps.push_back(makeUndistortionMap(c));
+  const std::vector<RigidTransform> from_world = cameraFromWorld(params);
+  const int total = ((params.board_images ? params.num_board_views : 0) + params.num_faces) * n;
+  int done = 0;
+  const std::function<void()> step = [&] {
+    ++done;
+    if (progress) progress(done, total);
+  };
+
+  std::mt19937 rng(params.seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const CaptureRun run{out_dir, params, mesh, tex, maps, from_world, rng, u, normal, step};
+  renderBoardViews(run, &truth);
+  renderFaces(run, &truth);
 
   const std::string truth_path = (fs::path(out_dir) / "truth.json").string();
   writeFileAtomically(truth_path,
