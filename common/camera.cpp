@@ -8,7 +8,7 @@ namespace aam25d {
 
 Eigen::Vector2d distortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xn) {
   double d[kDistortionCoefficients];
-  for (int i = 0; i < kDistortionCoefficients; ++i) d[i] = i < D.size() ? D[i] : 0.0;
+  distortionCoefficientsT(D, d);
   Eigen::Vector2d out;
   distortNormalizedT(d, xn.x(), xn.y(), &out.x(), &out.y());
   return out;

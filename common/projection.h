@@ -48,6 +48,12 @@ void imgFromCamT(const T* intrinsics, const T* d, const T* Xc, T* pixel) {
                       yd, pixel);
 }
 
+// The 8 coefficients of `D` (0, 4, 5 or 8 of them) as T, the missing ones 0.
+template <typename T>
+void distortionCoefficientsT(const Eigen::VectorXd& D, T* d) {
+  for (int i = 0; i < kDistortionCoefficients; ++i) d[i] = T(i < D.size() ? D[i] : 0.0);
+}
+
 // A Camera's intrinsics (fx, fy, cx, cy, skew) and its 8 distortion coefficients as T.
 template <typename T>
 void cameraParametersT(const Camera& camera, T* intrinsics, T* d) {
@@ -57,8 +63,7 @@ void cameraParametersT(const Camera& camera, T* intrinsics, T* d) {
   intrinsics[2] = T(K(0, 2));
   intrinsics[3] = T(K(1, 2));
   intrinsics[4] = T(K(0, 1));
-  for (int i = 0; i < kDistortionCoefficients; ++i)
-    d[i] = T(i < camera.D.size() ? camera.D[i] : 0.0);
+  distortionCoefficientsT(camera.D, d);
 }
 
 // Pixel of a camera-frame point Xc; false when the point is not in front of the camera.

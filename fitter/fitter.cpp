@@ -113,14 +113,10 @@ FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) cons
 
 void Fitter::precompute() const {
   const FitModel& fm = *fit_model_;
-  if (is2dAlgorithm(params_.algorithm)) {
-    if (isSimultaneous(params_.algorithm))
-      fm.warpJacobian2d();
-    else
-      fm.projectOut2d();
-  } else {
+  if (is2dAlgorithm(params_.algorithm))
+    precompute2d(fm, params_);
+  else
     precomputeGradientCoupling(fm, params_);
-  }
 }
 
 const Model& Fitter::model() const { return fit_model_->model(); }

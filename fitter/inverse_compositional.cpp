@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
-#include <limits>
 
 #include "common/error.h"
 #include "common/warp.h"
@@ -230,6 +229,13 @@ class SimultaneousInverseCompositional2d : public InverseCompositional2d {
 };
 
 }  // namespace
+
+void precompute2d(const FitModel& fm, const Params& params) {
+  if (isSimultaneous(params.algorithm))
+    fm.warpJacobian2d();  // SIC's steepest-descent images
+  else
+    fm.projectOut2d();  // PO's constant images and Hessian
+}
 
 std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
                                               const cv::Mat& grey) {

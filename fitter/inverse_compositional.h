@@ -37,6 +37,9 @@ std::vector<Eigen::Vector2d> composeInverseIncrement(
 std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
                                               const cv::Mat& grey);
 
+// What PO 2D or SIC 2D (params.algorithm) computes in the FitModel on first use, now.
+void precompute2d(const FitModel& fm, const Params& params);
+
 // Fitter::describe for a 2D model.
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at);
 
