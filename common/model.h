@@ -2,6 +2,7 @@
 // What a model file holds: a description of the face, never any fit state.
 #include <Eigen/Core>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,9 @@ struct Model {
   // Where the landmarks lie relative to a Viola-Jones detection box (fitter/initial_estimate.h),
   // measured on the training images: (dx, dy, width) in box widths; empty when not measured.
   Eigen::VectorXd detector_box_relation;
+  // The MAP fit's default prior weight (fitter/parameter_prior.h), chosen at build time by
+  // fitting held-out training persons; unset in models of format 1.3 and older.
+  std::optional<double> prior_weight;
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;

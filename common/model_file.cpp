@@ -116,7 +116,9 @@ const char* const kKnownRecords[] = {
     // format 1.2: the robust fitters' per-pixel Talwar thresholds (optional)
     "appearance.robust_scale", "detector.box_relation",
     // format 1.3: a 2D AAM's shape model, in place of the pdm.* records
-    "pdm2d.s0", "pdm2d.similarity", "pdm2d.phi", "pdm2d.variances"};
+    "pdm2d.s0", "pdm2d.similarity", "pdm2d.phi", "pdm2d.variances",
+    // format 1.4: the MAP fit's default prior weight (optional)
+    "fit.prior_weight"};
 
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
@@ -215,6 +217,8 @@ void validateModel(const Model& model, const std::string& source) {
   const Eigen::VectorXd& box = model.detector_box_relation;
   if (box.size() != 0 && (box.size() != 3 || !box.allFinite() || !(box[2] > 0)))
     throw Error(source, "the detector box relation must be 3 finite numbers with a positive width");
+  if (model.prior_weight && !(std::isfinite(*model.prior_weight) && *model.prior_weight >= 0))
+    throw Error(source, "the prior weight must be finite and not negative");
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
     throw Error(source, "the shape model holds non-finite numbers");
   const Camera& c = model.camera;
@@ -304,6 +308,8 @@ void saveModel(const Model& model, const std::string& path) {
     if (a.robust_scale.size() != 0)
       add("appearance.robust_scale", doubleRecord(a.robust_scale, true));
   }
+  if (model.prior_weight)
+    add("fit.prior_weight", doubleRecord(Eigen::VectorXd::Constant(1, *model.prior_weight), true));
   if (model.detector_box_relation.size() != 0)
     add("detector.box_relation", doubleRecord(model.detector_box_relation, true));
   for (const auto& [name, record] : model.extra_records)
@@ -392,6 +398,8 @@ Model loadModel(const std::string& path) {
   }
   if (file.records.count("detector.box_relation"))
     model.detector_box_relation = in.vector("detector.box_relation", 3);
+  if (file.records.count("fit.prior_weight"))
+    model.prior_weight = in.vector("fit.prior_weight", 1)[0];
   for (const auto& [name, record] : file.records)
     if (!isKnownRecord(name)) model.extra_records[name] = record;
   validateModel(model, path);

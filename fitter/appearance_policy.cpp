@@ -18,8 +18,9 @@ std::string weigh(const FitModel& fm, const RobustWeighting& weighting, const Wa
 
 class Simultaneous : public AppearancePolicy {
  public:
-  Simultaneous(const FitModel& fm, int threads, const RobustWeighting* weighting)
-      : fm_(fm), threads_(threads), weighting_(weighting) {}
+  Simultaneous(const FitModel& fm, int threads, const RobustWeighting* weighting,
+               const ParameterPrior& prior)
+      : fm_(fm), threads_(threads), weighting_(weighting), prior_(prior) {}
 
   std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
                              ErrorImage* out) const override {
@@ -54,6 +55,7 @@ class Simultaneous : public AppearancePolicy {
     H << sys.H, Hpl, Hpl.transpose(), AtWA;
     Eigen::VectorXd b(P + M);
     b << sys.b, -AtWE;
+    if (prior_.active()) ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
     const Eigen::VectorXd dr = solveSymmetric(H, b);
     return {dr.head(P), dr.tail(M)};
   }
@@ -62,13 +64,15 @@ class Simultaneous : public AppearancePolicy {
   const FitModel& fm_;
   int threads_;
   const RobustWeighting* weighting_;
+  const ParameterPrior& prior_;
 };
 
 // What the normalisation policies share: lambda is settled before the solve, so the
 // efficient gradient is A0's (eq. 30) and the system is the shape/pose one alone (eqs. 27, 36).
 class Normalised : public AppearancePolicy {
  public:
-  Normalised(const FitModel& fm, int threads) : fm_(fm), threads_(threads) {}
+  Normalised(const FitModel& fm, int threads, const ParameterPrior& prior)
+      : fm_(fm), threads_(threads), prior_(prior) {}
   const Eigen::VectorXf* gradientTexture(const ErrorImage&) const override { return nullptr; }
   Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
                   const ErrorImage&, const FitState&) const override {
@@ -78,6 +82,7 @@ class Normalised : public AppearancePolicy {
  protected:
   const FitModel& fm_;
   int threads_;
+  const ParameterPrior& prior_;
 };
 
 class Projected : public Normalised {
@@ -93,13 +98,15 @@ class Projected : public Normalised {
   }
   void prepareReport(const WarpEvaluation& ev, FitState* st) const override {
     st->lambda = basisProject(fm_.basis(), ev.warped - fm_.mean(), nullptr, threads_);
+    if (prior_.active()) st->lambda = prior_.shrinkAppearance(st->lambda);
   }
 };
 
 class RobustNormalisation : public Normalised {
  public:
-  RobustNormalisation(const FitModel& fm, int threads, const RobustWeighting& weighting)
-      : Normalised(fm, threads), weighting_(weighting) {}
+  RobustNormalisation(const FitModel& fm, int threads, const RobustWeighting& weighting,
+                      const ParameterPrior& prior)
+      : Normalised(fm, threads, prior), weighting_(weighting) {}
 
   // E with the current lambda gives the weights; the weighted least-squares update of lambda
   // (eq. 40: (A^T W A)^-1 A^T W E), then E again.
@@ -109,8 +116,11 @@ class RobustNormalisation : public Normalised {
     out->error = out->appearance - ev.warped;
     const std::string failure = weigh(fm_, weighting_, ev, out);
     if (!failure.empty()) return failure;
-    const Eigen::MatrixXd HA = weightedBasisGram(fm_.basis(), out->robust.outliers);
-    const Eigen::VectorXd g = basisProject(fm_.basis(), out->error, out->weights(), threads_);
+    Eigen::MatrixXd HA = weightedBasisGram(fm_.basis(), out->robust.outliers);
+    Eigen::VectorXd g = basisProject(fm_.basis(), out->error, out->weights(), threads_);
+    // lambda - delta is the update: the prior adds D to HA and D lambda to g.
+    if (prior_.active())
+      ParameterPrior::add(prior_.appearancePrecision(), st->lambda, 0, false, &HA, &g);
     st->lambda -= solveSymmetric(HA, g);
     out->appearance = appearanceInstance(fm_, st->lambda, threads_);
     out->error = out->appearance - ev.warped;
@@ -124,11 +134,13 @@ class RobustNormalisation : public Normalised {
 }  // namespace
 
 std::unique_ptr<AppearancePolicy> makeAppearancePolicy(const FitModel& fm, const Params& params,
-                                                       const RobustWeighting* weighting) {
+                                                       const RobustWeighting* weighting,
+                                                       const ParameterPrior& prior) {
   if (algorithmInfo(params.algorithm).appearance == AppearanceHandling::kSimultaneous)
-    return std::make_unique<Simultaneous>(fm, params.threads, weighting);
-  if (weighting) return std::make_unique<RobustNormalisation>(fm, params.threads, *weighting);
-  return std::make_unique<Projected>(fm, params.threads);
+    return std::make_unique<Simultaneous>(fm, params.threads, weighting, prior);
+  if (weighting)
+    return std::make_unique<RobustNormalisation>(fm, params.threads, *weighting, prior);
+  return std::make_unique<Projected>(fm, params.threads, prior);
 }
 
 }  // namespace aam25d

@@ -15,6 +15,7 @@
 #include "fitter/fit_driver.h"
 #include "fitter/fit_model.h"
 #include "fitter/gradient_policy.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/robust_weighting.h"
 #include "fitter/warp_evaluation.h"
 
@@ -53,8 +54,10 @@ class AppearancePolicy {
   virtual void prepareReport(const WarpEvaluation&, FitState*) const {}
 };
 
-// `weighting` null: least squares; otherwise it must outlive the policy.
+// `weighting` null: least squares; otherwise it must outlive the policy, as must `prior`
+// (the MAP fit's prior on lambda, inactive for the maximum-likelihood fit).
 std::unique_ptr<AppearancePolicy> makeAppearancePolicy(const FitModel& fm, const Params& params,
-                                                       const RobustWeighting* weighting);
+                                                       const RobustWeighting* weighting,
+                                                       const ParameterPrior& prior);
 
 }  // namespace aam25d

@@ -88,6 +88,8 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
   if (!(params_.epsilon >= 0)) throw Error("Fitter: epsilon must be >= 0");
   if (!(params_.outlier_fraction >= 0 && params_.outlier_fraction < 1))
     throw Error("Fitter: the outlier fraction must be in [0, 1)");
+  if (params_.prior_weight && !(*params_.prior_weight >= 0 && std::isfinite(*params_.prior_weight)))
+    throw Error("Fitter: the prior weight must be finite and not negative");
   if (isRobust(params_.algorithm) && params_.robust_scale == RobustScale::kModelMad &&
       fit_model_->madScale().size() == 0)
     throw Error(

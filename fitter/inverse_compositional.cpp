@@ -8,6 +8,7 @@
 #include "common/warp.h"
 #include "fitter/algorithms.h"
 #include "fitter/normal_equations.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/shape2d.h"
 
 namespace aam25d {
@@ -125,7 +126,7 @@ namespace {
 class InverseCompositional2d : public FitIteration {
  public:
   InverseCompositional2d(const FitModel& fm, const Params& params, const cv::Mat& grey)
-      : fm_(fm), params_(params), grey_(grey) {}
+      : fm_(fm), params_(params), grey_(grey), prior_(fm.model(), priorWeight(fm.model(), params)) {}
 
   std::string evaluateWarp(const FitState& st) override {
     w_ = warp2d(fm_, grey_, st, params_.max_outside_fraction);
@@ -162,9 +163,16 @@ class InverseCompositional2d : public FitIteration {
   // The residual the variant minimises at a warped image (it may set lambda).
   virtual double residual(const Eigen::VectorXf& warped, Eigen::VectorXd* lambda) const = 0;
 
+  // The shape prior on p, which follows the similarity's 4 rows; the composition moves p by
+  // -dp to first order.
+  void addShapePrior(const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
+    if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 4, false, H, b);
+  }
+
   const FitModel& fm_;
   Params params_;
   cv::Mat grey_;
+  ParameterPrior prior_;
   Warped2d w_;
 };
 
@@ -180,9 +188,13 @@ class ProjectOut2d : public InverseCompositional2d {
     st->lambda = lambda;
     return rms(e_ - fm_.basis() * lambda.cast<float>());
   }
-  Increment solveIncrement(const FitState&) override {
+  Increment solveIncrement(const FitState& st) override {
     const FitModel::ProjectOut2d& po = fm_.projectOut2d();
-    return {solveSymmetric(po.hessian, (po.sd.transpose() * e_).cast<double>()), {}};
+    Eigen::VectorXd b = (po.sd.transpose() * e_).cast<double>();
+    if (!prior_.active()) return {solveSymmetric(po.hessian, b), {}};
+    Eigen::MatrixXd H = po.hessian;
+    addShapePrior(st, &H, &b);
+    return {solveSymmetric(H, b), {}};
   }
 
  protected:
@@ -205,7 +217,7 @@ class SimultaneousInverseCompositional2d : public InverseCompositional2d {
     e_ = w_.warped - a_;
     return rms(e_);
   }
-  Increment solveIncrement(const FitState&) override {
+  Increment solveIncrement(const FitState& st) override {
     const int P = 4 + fm_.shapeCount(), M = fm_.appearanceCount();
     const RowMatrixXf sd = steepestDescent2d(fm_, fm_.gradient()(a_));
     Eigen::MatrixXd H(P + M, P + M);
@@ -215,6 +227,9 @@ class SimultaneousInverseCompositional2d : public InverseCompositional2d {
     Eigen::VectorXd b(P + M);
     b << (sd.transpose() * e_).cast<double>(),
         basisProject(fm_.basis(), e_, nullptr, params_.threads);
+    addShapePrior(st, &H, &b);
+    if (prior_.active())
+      ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
     const Eigen::VectorXd d = solveSymmetric(H, b);
     return {d.head(P), d.tail(M)};
   }

@@ -6,6 +6,7 @@
 #include "fitter/fitter.h"
 #include "fitter/gradient_policy.h"
 #include "fitter/normal_equations.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/pose.h"
 #include "fitter/robust_weighting.h"
 #include "fitter/warp_evaluation.h"
@@ -16,9 +17,9 @@ namespace {
 class Iteration25d : public FitIteration {
  public:
   Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& grey)
-      : fm_(fm), params_(params), grey_(grey) {
+      : fm_(fm), params_(params), grey_(grey), prior_(fm.model(), priorWeight(fm.model(), params)) {
     if (isRobust(params.algorithm)) weighting_ = std::make_unique<RobustWeighting>(fm, params);
-    appearance_ = makeAppearancePolicy(fm, params, weighting_.get());
+    appearance_ = makeAppearancePolicy(fm, params, weighting_.get(), prior_);
     gradient_ = makeGradientPolicy(fm, params, grey);
   }
 
@@ -45,6 +46,7 @@ class Iteration25d : public FitIteration {
         vertexTerms(fm_.frame(), gradient.image, error_.error, error_.weights(), params_.threads);
     sys.H = sys.V.transpose() * terms.BtWB * sys.V;
     sys.b = sys.V.transpose() * terms.BtWE;
+    if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &sys.H, &sys.b);
     return appearance_->solve(sys, gradient, *gradient_, error_, st);
   }
 
@@ -96,6 +98,7 @@ class Iteration25d : public FitIteration {
   const FitModel& fm_;
   Params params_;
   cv::Mat grey_;
+  ParameterPrior prior_;
   std::unique_ptr<RobustWeighting> weighting_;
   std::unique_ptr<AppearancePolicy> appearance_;
   std::unique_ptr<GradientPolicy> gradient_;

@@ -3,6 +3,7 @@
 // what it returns. Plain data, no behaviour; fitter/algorithms.h names and describes the
 // algorithms, fitter/fitter.h fits.
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct Params {
   EfficientGradient efficient_gradient = EfficientGradient::kSimilarity;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
+  // The MAP fit's prior weight w (fitter/parameter_prior.h): unset = the model's (chosen at
+  // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
+  std::optional<double> prior_weight;
   int threads = 1;  // per fit; 0 = all cores
   // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
   // iteration curves of the paper's figure 9b); off by default, it costs memory.

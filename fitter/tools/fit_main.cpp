@@ -57,6 +57,9 @@ options:
                         the largest F of the errors are outliers) or mad (per-pixel scales the
                         model stores)
   --max-iterations N    iteration limit per fit (default 40)
+  --prior W             the MAP fit's prior weight on the shape and appearance parameters
+                        (default: the weight the model chose at build time; 0 = no priors, the
+                        paper's maximum-likelihood fit)
   --threads N           threads per fit (default 1; 0 = all cores)
   --init detector       start from a Viola-Jones detection and PnP (default); videos are tracked:
                         each frame starts from the previous one, re-detected when a fit fails
@@ -158,6 +161,11 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       o.params.max_iterations = args.integer(a);
       if (o.params.max_iterations < 1 || o.params.max_iterations > 10000)
         throw UsageError("--max-iterations must be in 1..10000");
+    } else if (a == "--prior") {
+      const double w = args.number(a);
+      if (!(w >= 0) || !std::isfinite(w))
+        throw UsageError("--prior must be a finite number >= 0 (0 = no priors)");
+      o.params.prior_weight = w;
     } else if (a == "--threads") {
       o.params.threads = args.integer(a);
       if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");

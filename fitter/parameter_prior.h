@@ -1,0 +1,57 @@
+#pragma once
+// The MAP fit: Gaussian priors on the shape parameters p (the PDM's mode variances) and on the
+// appearance parameters lambda (the appearance modes' variances), weighed against the noise
+// variance sigma^2 of the residual outside the appearance modes, as in the probabilistic AAM
+// (Alabort-i-Medina and Zafeiriou, "Bayesian Active Appearance Models", CVPR 2014; "A Unified
+// Framework for Compositional Fitting of Active Appearance Models", IJCV 2017). Multiplied by
+// 2 sigma^2, the negative log posterior is
+//   ||E||^2 + w sigma^2 (sum_i p_i^2 / var_p_i + sum_j lambda_j^2 / var_lambda_j),
+// with w = 1 for independent pixels. Neighbouring pixels are not independent, so the data
+// term counts fewer samples than pixels: w is the pixel count over that effective sample
+// size, chosen at build time (Model::prior_weight). Pose, similarity, gain and offset have flat
+// priors. w = 0 is the maximum-likelihood fit of the paper, bit for bit.
+#include <Eigen/Core>
+
+#include "common/model.h"
+#include "fitter/types.h"
+
+namespace aam25d {
+
+// The weight a model falls back to when it stores none (format 1.3 and older models).
+inline constexpr double kFallbackPriorWeight = 1.0;
+
+// sigma^2: the training textures' mean squared residual per pixel outside the appearance
+// modes, from the PCA's kept fraction (grey levels^2); 0 for a model without appearance.
+double residualVariance(const Model& model);
+
+// The weight a fit uses: Params::prior_weight, else the model's, else the fallback.
+double priorWeight(const Model& model, const Params& params);
+
+class ParameterPrior {
+ public:
+  ParameterPrior() = default;  // inactive
+  ParameterPrior(const Model& model, double weight);
+
+  bool active() const { return active_; }
+  // Per parameter, w sigma^2 / variance: n entries for p, m + 2 for lambda (0 for the gain and
+  // offset).
+  const Eigen::VectorXd& shapePrecision() const { return shape_; }
+  const Eigen::VectorXd& appearancePrecision() const { return appearance_; }
+
+  // Adds the prior of the parameters x, whose increment d occupies rows [first, first + x.size())
+  // of the normal equations H d = b, to them. `additive`: the update is x + d (the 2.5D
+  // algorithms, lambda everywhere); otherwise it is x - d to first order (the inverse
+  // compositional 2D warps).
+  static void add(const Eigen::VectorXd& precision, const Eigen::VectorXd& x, int first,
+                  bool additive, Eigen::MatrixXd* H, Eigen::VectorXd* b);
+
+  // The MAP lambda when it is solved alone from its least-squares estimate c with a Gram
+  // matrix of identity: c_j / (1 + precision_j).
+  Eigen::VectorXd shrinkAppearance(const Eigen::VectorXd& c) const;
+
+ private:
+  bool active_ = false;
+  Eigen::VectorXd shape_, appearance_;
+};
+
+}  // namespace aam25d
