@@ -12,6 +12,7 @@ add_library(aam25d_builder
   monocular_textures.cpp
   multiview_reconstruction.cpp
   pdm_landmark_fit.cpp
+  prior_selection.cpp
   shape_model_builder.cpp
   shape_model_2d.cpp
   shape_pca.cpp
@@ -23,6 +24,11 @@ add_library(aam25d_builder
 # The builder runs the fitter on its training images (robust scale, detector box relation).
 target_link_libraries(aam25d_builder PUBLIC aam25d_common aam25d_calib aam25d_datasets
   aam25d_fitter CGAL::CGAL)
+# The prior selection fits held-out images in parallel (one single-threaded fit per thread).
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(aam25d_builder PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 function(aam25d_tool name source)
   add_executable(${name} ${source})

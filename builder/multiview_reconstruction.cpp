@@ -338,7 +338,19 @@ std::vector<bool> contourFor(const std::vector<MultiviewSubject>& subjects,
   return contour;
 }
 
+// NN-K then anything (gender letter): the person and view numbers.
+const std::regex& personViewPattern() {
+  static const std::regex pattern(R"(^(\d+)-(\d+)(.*)$)");
+  return pattern;
+}
+
 }  // namespace
+
+std::string multiviewPersonOf(const std::string& image) {
+  const std::string stem = fs::path(image).stem().string();
+  std::smatch m;
+  return std::regex_match(stem, m, personViewPattern()) ? m[1].str() : "";
+}
 
 std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
                                                        const std::vector<int>& views) {
@@ -347,14 +359,12 @@ std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
     for (size_t b = a + 1; b < views.size(); ++b)
       if (views[a] == views[b])
         throw Error(dir, "view " + std::to_string(views[a]) + " asked twice");
-  // NN-K then anything (gender letter): the person and view numbers.
-  static const std::regex pattern(R"(^(\d+)-(\d+)(.*)$)");
   std::map<int, std::map<int, std::string>> found;  // person -> view -> image
   std::map<int, std::string> person_label;
   for (const std::string& image : listImages(dir)) {
     const std::string stem = fs::path(image).stem().string();
     std::smatch m;
-    if (!std::regex_match(stem, m, pattern)) continue;
+    if (!std::regex_match(stem, m, personViewPattern())) continue;
     const int person = std::stoi(m[1].str()), view = std::stoi(m[2].str());
     person_label.emplace(person, m[1].str());
     auto [it, inserted] = found[person].emplace(view, image);

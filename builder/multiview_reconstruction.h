@@ -75,6 +75,9 @@ struct MultiviewResult {
 // that order), each with its landmark file beside it (findLandmarkFile). Files not named NN-K*
 // are ignored. A person lacking one of the views, two images of one view, a missing landmark
 // file or a landmark count differing from the first file's is an Error naming the file.
+// The person label of an IMM-style image name (NN-K*: "NN"), or "" for another name.
+std::string multiviewPersonOf(const std::string& image);
+
 std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
                                                        const std::vector<int>& views);
 

@@ -11,12 +11,14 @@ namespace aam25d {
 std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
                                                 const std::vector<TriangulatedFrame>& frames) {
   std::vector<TextureSample> samples;
-  for (const TriangulatedFrame& f : frames)
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const TriangulatedFrame& f = frames[k];
     for (size_t c = 0; c < rig.size() && c < f.images.size(); ++c) {
       if (f.images[c].empty()) continue;
-      samples.push_back(
-          {f.images[c], projectPoints(rig.cameras[c], rig.poses[c], f.points), static_cast<int>(c)});
+      samples.push_back({f.images[c], projectPoints(rig.cameras[c], rig.poses[c], f.points),
+                         static_cast<int>(c), static_cast<int>(k)});
     }
+  }
   return samples;
 }
 

@@ -17,10 +17,13 @@ struct TextureSample {
   std::string image;
   std::vector<Eigen::Vector2d> vertices;  // image pixels of the mesh vertices
   int view = 0;                           // rig camera that took the image (0: the model's camera)
+  // The training shape (person) the image shows, for leave-persons-out selections
+  // (builder/prior_selection.h); -1: none.
+  int group = -1;
 };
 
 // Every view of every triangulated frame: the frame's 3D shape (camera 1) moved into camera c
-// and projected by it (distortion included).
+// and projected by it (distortion included); a sample's group is its frame's index.
 std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
                                                 const std::vector<TriangulatedFrame>& frames);
 

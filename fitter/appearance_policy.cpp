@@ -55,7 +55,8 @@ class Simultaneous : public AppearancePolicy {
     H << sys.H, Hpl, Hpl.transpose(), AtWA;
     Eigen::VectorXd b(P + M);
     b << sys.b, -AtWE;
-    if (prior_.active()) ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
+    if (prior_.active())
+      ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
     const Eigen::VectorXd dr = solveSymmetric(H, b);
     return {dr.head(P), dr.tail(M)};
   }

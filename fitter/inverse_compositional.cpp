@@ -126,7 +126,10 @@ namespace {
 class InverseCompositional2d : public FitIteration {
  public:
   InverseCompositional2d(const FitModel& fm, const Params& params, const cv::Mat& grey)
-      : fm_(fm), params_(params), grey_(grey), prior_(fm.model(), priorWeight(fm.model(), params)) {}
+      : fm_(fm),
+        params_(params),
+        grey_(grey),
+        prior_(fm.model(), priorWeight(fm.model(), params)) {}
 
   std::string evaluateWarp(const FitState& st) override {
     w_ = warp2d(fm_, grey_, st, params_.max_outside_fraction);

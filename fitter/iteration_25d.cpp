@@ -46,7 +46,8 @@ class Iteration25d : public FitIteration {
         vertexTerms(fm_.frame(), gradient.image, error_.error, error_.weights(), params_.threads);
     sys.H = sys.V.transpose() * terms.BtWB * sys.V;
     sys.b = sys.V.transpose() * terms.BtWE;
-    if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &sys.H, &sys.b);
+    if (prior_.active())
+      ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &sys.H, &sys.b);
     return appearance_->solve(sys, gradient, *gradient_, error_, st);
   }
 

@@ -2,9 +2,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "builder/aam2d_builder.h"
@@ -12,6 +14,7 @@
 #include "builder/model_plausibility.h"
 #include "builder/monocular_textures.h"
 #include "builder/multiview_reconstruction.h"
+#include "builder/prior_selection.h"
 #include "builder/shape_model_builder.h"
 #include "builder/stereo_shapes.h"
 #include "builder/training_fits.h"
@@ -59,6 +62,9 @@ options:
   --texture-variance F  appearance variance fraction to keep (default 0.95)
   --max-texture-modes N at most N appearance modes
   --shape-only       skip the appearance model
+  --prior W|auto     the MAP fit's default prior weight stored in the model (aam25d-fit --prior);
+                     auto (default): chosen by fitting held-out training persons (3 folds of the
+                     persons; needs at least 6)
   --partial-frames   keep frames seen by at least two cameras when folders hold different frames
   --report FILE      also write the triangulation and model statistics as JSON
   --robust-scale PX  Cauchy loss scale of the triangulation with 3+ views (default 0: least
@@ -79,6 +85,7 @@ struct Options {
   AppearanceOptions appearance;
   PdmFitOptions fit;
   bool shape_only = false;
+  std::optional<double> prior_weight;  // unset: auto
 };
 
 std::vector<int> parseViews(const std::string& text) {
@@ -139,7 +146,16 @@ Options parse(int argc, char** argv) {
       o.appearance.pca.max_modes = args.integer(a);
     else if (a == "--shape-only")
       o.shape_only = true;
-    else if (a == "--robust-scale")
+    else if (a == "--prior") {
+      const std::string v = args.value(a);
+      if (v != "auto") {
+        char* end = nullptr;
+        const double w = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end || !(w >= 0) || !std::isfinite(w))
+          throw UsageError("--prior expects auto or a finite number >= 0, got '" + v + "'");
+        o.prior_weight = w;
+      }
+    } else if (a == "--robust-scale")
       o.stereo.triangulation.robust_scale_px = args.number(a);
     else if (a == "--slide-factor")
       o.stereo.contour_slide_factor = args.number(a);
@@ -168,6 +184,8 @@ Options parse(int argc, char** argv) {
 // What a source of 3D shapes hands to the rest of the build.
 struct ShapeSource {
   ShapeModelBuild build;
+  std::vector<Points3> shapes;         // the training shapes (camera-1 frame), one per person
+  std::vector<std::string> persons;    // multiview: each shape's person label (IMM "NN")
   std::vector<TextureSample> samples;  // textures that come with the source (stereo views)
   std::vector<std::string> warnings;
   nlohmann::json report;
@@ -182,7 +200,8 @@ ShapeSource fromStereo(const Options& o) {
                 " frame(s) triangulated: a shape model needs at least two");
   std::vector<Points3> shapes;
   for (const TriangulatedFrame& f : tri.kept) shapes.push_back(f.points);
-  ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca), {}, tri.warnings, {}};
+  ShapeSource src{
+      buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca), shapes, {}, {}, tri.warnings, {}};
   if (!o.shape_only) src.samples = stereoTextureSamples(rig, tri.kept);
 
   const std::vector<bool> all(tri.landmark_count, true);
@@ -265,7 +284,8 @@ ShapeSource fromMultiview(const Options& o) {
       subjects.size(), o.views.size(), r.focal_px, o.multiview.focal_px ? " (given)" : "", r.rms_px,
       median(r.subject_rms_px),
       *std::max_element(r.subject_rms_px.begin(), r.subject_rms_px.end()));
-  ShapeSource src{buildShapeModel(r.shapes, r.camera, mv.scheme, o.pca), {}, {}, {}};
+  ShapeSource src{buildShapeModel(r.shapes, r.camera, mv.scheme, o.pca), r.shapes, {}, {}, {}, {}};
+  for (const MultiviewSubject& s : subjects) src.persons.push_back(s.name);
   nlohmann::json persons = nlohmann::json::array();
   for (size_t i = 0; i < subjects.size(); ++i)
     persons.push_back({{"name", subjects[i].name}, {"rms_px", r.subject_rms_px[i]}});
@@ -348,13 +368,23 @@ int run(int argc, char** argv) {
     std::printf("monocular fits: %zu images, landmark RMS median %.2f px, max %.2f px\n",
                 fits.size(), median(rms), *std::max_element(rms.begin(), rms.end()));
     if (!o.shape_only) {
-      const std::vector<TextureSample> more = monocularTextureSamples(model, fits);
+      std::vector<TextureSample> more = monocularTextureSamples(model, fits);
+      for (TextureSample& s : more) {  // the multiview person each image shows
+        const auto it =
+            std::find(src.persons.begin(), src.persons.end(), multiviewPersonOf(s.image));
+        if (it != src.persons.end()) s.group = static_cast<int>(it - src.persons.begin());
+      }
       src.samples.insert(src.samples.end(), more.begin(), more.end());
     }
   }
 
   AppearanceReport texture_report;
   if (!o.shape_only) texture_report = addAppearance(model, src.samples, o.appearance);
+  PriorSelectionReport prior_report;
+  if (!o.shape_only && o.prior_weight)
+    model.prior_weight = *o.prior_weight;
+  else if (!o.shape_only)
+    prior_report = selectPriorWeight(model, src.shapes, src.samples, o.pca, o.appearance);
   TrainingFitReport fit_report;
   if (!o.shape_only) fit_report = addTrainingFitStatistics(model, src.samples);
 
@@ -371,6 +401,21 @@ int run(int argc, char** argv) {
         "frame\n",
         texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
         model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+    if (prior_report.selected) {
+      std::printf(
+          "prior weight: %g, from %d held-out fits of %d persons in %d folds (weight: mean "
+          "landmark RMS px, share within 7.5 px:",
+          prior_report.weight, prior_report.fits, prior_report.persons,
+          PriorSelectionOptions{}.folds);
+      for (const PriorCandidate& c : prior_report.candidates)
+        std::printf(" %g: %.2f, %.0f %%;", c.weight, c.mean_rms_px, 100 * c.within_7_5);
+      std::printf(")\n");
+    } else if (model.prior_weight) {
+      std::printf("prior weight: %g (given)\n", *model.prior_weight);
+    } else {
+      std::printf("prior weight: not chosen (%s); the fitter's fallback applies\n",
+                  prior_report.reason.c_str());
+    }
     if (fit_report.fits > 0)
       std::printf(
           "robust scale: %d training fits (ESFA), error RMS median %.1f, Talwar threshold "
@@ -406,6 +451,13 @@ int run(int argc, char** argv) {
     report["appearance_variance_kept"] = model.appearance.variance_kept;
     report["pixels"] = model.base_mesh.pixels.size();
     report["monocular_fits"] = fits.size();
+    report["prior_weight"] =
+        model.prior_weight ? nlohmann::json(*model.prior_weight) : nlohmann::json();
+    nlohmann::json tried = nlohmann::json::array();
+    for (const PriorCandidate& c : prior_report.candidates)
+      tried.push_back(
+          {{"weight", c.weight}, {"mean_rms_px", c.mean_rms_px}, {"within_7_5", c.within_7_5}});
+    report["prior_candidates"] = tried;
     report["warnings"] = src.warnings;
     writeFileAtomically(o.report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   }

@@ -1,0 +1,196 @@
+#include "builder/prior_selection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "builder/shape_model_builder.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/initial_estimate.h"
+
+namespace aam25d {
+namespace {
+
+// One held-out image: which fold's model fits it, the image, its landmarks and the start.
+struct HeldOutFit {
+  int fold = 0;
+  cv::Mat image;
+  std::vector<Eigen::Vector2d> truth;
+  std::vector<Eigen::Vector2d> start;
+};
+
+// The landmarks moved and scaled about their centre: a start as far off as a detector's.
+std::vector<Eigen::Vector2d> perturbedStart(const std::vector<Eigen::Vector2d>& v, int index,
+                                            double share) {
+  Eigen::Vector2d lo = v[0], hi = v[0];
+  for (const Eigen::Vector2d& p : v) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  const double angle = 2.39996323 * index;  // the golden angle: directions spread evenly
+  const Eigen::Vector2d shift =
+      share * (hi.x() - lo.x()) * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  const double scale = 1 + (index % 2 ? share : -share);
+  std::vector<Eigen::Vector2d> out;
+  for (const Eigen::Vector2d& p : v) out.push_back(centre + scale * (p - centre) + shift);
+  return out;
+}
+
+double landmarkRms(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < b.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
+  return std::sqrt(sum / b.size());
+}
+
+// Evenly spread picks of at most `count` of the indices.
+std::vector<int> spread(const std::vector<int>& indices, int count) {
+  if (static_cast<int>(indices.size()) <= count) return indices;
+  std::vector<int> out;
+  for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
+  return out;
+}
+
+// The model of every person outside `fold` (persons p with p % folds == fold are held out).
+std::shared_ptr<const FitModel> foldModel(const Model& full, const std::vector<Points3>& shapes,
+                                          const std::vector<TextureSample>& samples, int fold,
+                                          int folds, const ShapePcaOptions& shape_options,
+                                          const AppearanceOptions& appearance_options) {
+  std::vector<Points3> kept_shapes;
+  for (size_t p = 0; p < shapes.size(); ++p)
+    if (static_cast<int>(p) % folds != fold) kept_shapes.push_back(shapes[p]);
+  std::vector<TextureSample> kept_samples;
+  for (const TextureSample& s : samples)
+    if (s.group < 0 || s.group % folds != fold) kept_samples.push_back(s);
+  ShapeModelBuild build =
+      buildShapeModel(kept_shapes, full.camera, full.landmark_scheme, shape_options);
+  addAppearance(build.model, kept_samples, appearance_options);
+  return std::make_shared<const FitModel>(std::move(build.model));
+}
+
+// The geometric midpoints between the sorted candidate `b` and its neighbours; beyond the
+// ends (or towards 0) a factor sqrt(10), the coarse grid's half step.
+std::vector<double> refinements(const std::vector<double>& sorted, size_t b) {
+  const double w = sorted[b], half = std::sqrt(10.0);
+  if (w == 0)
+    return sorted.size() > 1 ? std::vector<double>{sorted[1] / half} : std::vector<double>{};
+  return {b > 0 && sorted[b - 1] > 0 ? std::sqrt(sorted[b - 1] * w) : w / half,
+          b + 1 < sorted.size() ? std::sqrt(w * sorted[b + 1]) : w * half};
+}
+
+}  // namespace
+
+PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>& shapes,
+                                       const std::vector<TextureSample>& samples,
+                                       const ShapePcaOptions& shape_options,
+                                       const AppearanceOptions& appearance_options,
+                                       const PriorSelectionOptions& options) {
+  PriorSelectionReport report;
+  report.persons = static_cast<int>(shapes.size());
+  const int folds = options.folds;
+  if (report.persons < std::max(options.min_persons, 2 * folds)) {
+    report.reason = std::to_string(report.persons) + " persons (at least " +
+                    std::to_string(std::max(options.min_persons, 2 * folds)) + " needed)";
+    return report;
+  }
+  // The held-out images: taken by the model's camera, of a person (group).
+  std::vector<int> candidates;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0 && samples[i].group >= 0 && samples[i].group < report.persons)
+      candidates.push_back(static_cast<int>(i));
+  std::vector<HeldOutFit> fits;
+  for (int i : spread(candidates, options.max_fits)) {
+    const TextureSample& s = samples[i];
+    HeldOutFit f;
+    f.fold = s.group % folds;
+    f.image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
+    if (f.image.empty()) throw Error(s.image, "cannot read the training image");
+    if (f.image.cols != model.camera.width || f.image.rows != model.camera.height) continue;
+    f.truth = s.vertices;
+    f.start = perturbedStart(s.vertices, static_cast<int>(fits.size()), options.start_offset);
+    fits.push_back(std::move(f));
+  }
+  if (fits.size() < 6) {
+    report.reason = std::to_string(fits.size()) + " held-out images (at least 6 needed)";
+    return report;
+  }
+  report.fits = static_cast<int>(fits.size());
+
+  ProgressLine progress("prior weight: fold models");
+  std::vector<std::shared_ptr<const FitModel>> fold_models;
+  for (int k = 0; k < folds; ++k) {
+    progress.update(k, folds);
+    fold_models.push_back(
+        foldModel(model, shapes, samples, k, folds, shape_options, appearance_options));
+  }
+  progress.finish();
+  std::vector<InitialEstimate> starts;
+  for (const HeldOutFit& f : fits)
+    starts.push_back(initialEstimateFromLandmarks(fold_models[f.fold]->model(), f.start));
+
+  ProgressLine fitting("prior weight: held-out fits");
+  auto evaluate = [&](double weight) {
+    Params params;
+    params.algorithm = Algorithm::kEsfa;
+    params.max_iterations = options.max_iterations;
+    params.prior_weight = weight;
+    std::vector<Fitter> fitters;
+    for (const auto& fm : fold_models) {
+      fitters.emplace_back(fm, params);
+      fitters.back().precompute();
+    }
+    std::vector<double> rms(fits.size());
+    const int n = static_cast<int>(fits.size());
+#ifdef _OPENMP
+    const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+#endif
+    for (int j = 0; j < n; ++j) {
+      const FitResult r = fitters[fits[j].fold].fit(fits[j].image, starts[j]);
+      rms[j] = r.status == FitStatus::kDiverged || r.landmarks.size() != fits[j].truth.size()
+                   ? options.clip_px
+                   : std::min(options.clip_px, landmarkRms(r.landmarks, fits[j].truth));
+    }
+    PriorCandidate c;
+    c.weight = weight;
+    for (double e : rms) {
+      c.mean_rms_px += e / n;
+      c.within_7_5 += (e < 7.5) / double(n);
+    }
+    report.candidates.push_back(c);
+    fitting.update(static_cast<int>(report.candidates.size()),
+                   static_cast<int>(options.coarse_weights.size()) + 2);
+  };
+  for (double w : options.coarse_weights) evaluate(w);
+  // The best coarse weight (the smaller on a tie), then the midpoints on either side of it.
+  auto best = [&] {
+    size_t b = 0;
+    for (size_t i = 1; i < report.candidates.size(); ++i)
+      if (report.candidates[i].mean_rms_px < report.candidates[b].mean_rms_px ||
+          (report.candidates[i].mean_rms_px == report.candidates[b].mean_rms_px &&
+           report.candidates[i].weight < report.candidates[b].weight))
+        b = i;
+    return report.candidates[b];
+  };
+  std::vector<double> sorted = options.coarse_weights;
+  std::sort(sorted.begin(), sorted.end());
+  const size_t at = std::find(sorted.begin(), sorted.end(), best().weight) - sorted.begin();
+  for (double w : refinements(sorted, at))
+    if (std::none_of(report.candidates.begin(), report.candidates.end(),
+                     [&](const PriorCandidate& c) { return c.weight == w; }))
+      evaluate(w);
+  fitting.finish();
+  report.selected = true;
+  report.weight = best().weight;
+  model.prior_weight = report.weight;
+  return report;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,56 @@
+#pragma once
+// The MAP fit's prior weight (fitter/parameter_prior.h), chosen at build time the way it will
+// be used: on faces the model has not seen. The training persons are split into folds; for
+// each fold a model of the other persons (shape PCA and appearance PCA, the build's own
+// options) fits the fold's images from a perturbed start, once per candidate weight, and the
+// weight whose fits land nearest the images' landmarks is kept. Deterministic: fixed folds,
+// fixed starts, each fit single-threaded.
+#include <string>
+#include <vector>
+
+#include "builder/appearance_builder.h"
+#include "builder/shape_pca.h"
+#include "builder/training_textures.h"
+#include "common/model.h"
+#include "common/shape.h"
+
+namespace aam25d {
+
+struct PriorSelectionOptions {
+  int folds = 3;
+  int min_persons = 6;      // fewer: no selection (the fitter's fallback weight applies)
+  int max_fits = 48;        // held-out images fitted per weight, spread over the folds
+  int max_iterations = 40;  // aam25d-fit's default
+  double clip_px = 15;      // a fit's landmark RMS counts at most this (a lost fit is a lost fit)
+  // The start: the sub-model's mean shape placed by PnP on the image's landmarks moved by this
+  // share of their width, in a direction that turns with the image, and scaled by 1 +- it.
+  double start_offset = 0.05;
+  // Candidates: these, then the geometric midpoints around the best of them.
+  std::vector<double> coarse_weights = {0, 100, 1000, 10000};
+  int threads = 0;  // fits at a time; 0 = all cores
+};
+
+struct PriorCandidate {
+  double weight = 0;
+  double mean_rms_px = 0;  // of the held-out fits, each clipped at clip_px
+  double within_7_5 = 0;   // share of them within 7.5 px
+};
+
+struct PriorSelectionReport {
+  bool selected = false;
+  std::string reason;  // why not, when not
+  double weight = 0;
+  int persons = 0, fits = 0;
+  std::vector<PriorCandidate> candidates;  // in the order tried
+};
+
+// `shapes`: the training shapes (camera-1 frame, mm), one per person; `samples[i].group` names
+// the shape (person) each texture shows (-1: none, always in training). `model` gives the
+// camera and landmark scheme. Sets model.prior_weight when a weight was selected.
+PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>& shapes,
+                                       const std::vector<TextureSample>& samples,
+                                       const ShapePcaOptions& shape_options,
+                                       const AppearanceOptions& appearance_options,
+                                       const PriorSelectionOptions& options = {});
+
+}  // namespace aam25d
