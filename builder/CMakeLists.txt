@@ -37,9 +37,6 @@ endfunction()
 
 # dlib 68-point landmarks bootstrap the builder's 2D landmarks (optional: AAM25D_WITH_DLIB).
 if(AAM25D_WITH_DLIB)
-  target_sources(aam25d_builder PRIVATE dlib_landmark_source.cpp)
-  target_link_libraries(aam25d_builder PRIVATE dlib::dlib)
-  target_compile_definitions(aam25d_builder PUBLIC AAM25D_WITH_DLIB=1)
   aam25d_tool(aam25d-landmark tools/landmark_main.cpp)
 endif()
 aam25d_tool(aam25d-build tools/build_main.cpp)

@@ -126,9 +126,9 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
   ProgressLine progress("prior weight: fold models");
   std::vector<std::shared_ptr<const FitModel>> fold_models;
   for (int k = 0; k < folds; ++k) {
-    progress.update(k, folds);
     fold_models.push_back(
         foldModel(model, shapes, samples, k, folds, shape_options, appearance_options));
+    progress.update(k + 1, folds);
   }
   progress.finish();
   std::vector<InitialEstimate> starts;

@@ -25,8 +25,12 @@ struct PriorSelectionOptions {
   // The start: the sub-model's mean shape placed by PnP on the image's landmarks moved by this
   // share of their width, in a direction that turns with the image, and scaled by 1 +- it.
   double start_offset = 0.05;
-  // Candidates: these, then the geometric midpoints around the best of them.
-  std::vector<double> coarse_weights = {0, 100, 1000, 10000};
+  // Candidates: these, then the geometric midpoints around the best of them (a factor
+  // sqrt(10) beyond the ends), so at most 10^3.5: a stronger prior lets the data count as fewer
+  // than about 8 independent pixels of 25,000, and biases fits of the model's own instances
+  // (on the fitter tests' synthetic model, 10^4 leaves fits started at the truth 0.15 px
+  // farther from it than no prior; 10^3.5 at most 0.06 px).
+  std::vector<double> coarse_weights = {0, 100, 1000};
   int threads = 0;  // fits at a time; 0 = all cores
 };
 

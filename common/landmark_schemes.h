@@ -5,6 +5,7 @@
 // (builder/contour_landmarks.h) read it; a new scheme is one more row.
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace aam25d {
@@ -17,6 +18,9 @@ struct LandmarkScheme {
   std::vector<int> contour;
   // 0-based eye outlines, the face's right eye (image left of a frontal view) first.
   std::vector<std::vector<int>> eyes;
+  // The points that mark what an iBUG-68 point marks: (this scheme's index, iBUG-68 index),
+  // 0-based. Lets a model of this scheme start from dlib's 68 points (aam25d-fit --init dlib).
+  std::vector<std::pair<int, int>> ibug68_shared;
 };
 
 // Every known scheme (iBUG 68, IMM 58), one row each.
@@ -24,5 +28,9 @@ const std::vector<LandmarkScheme>& landmarkSchemes();
 
 // The row of `name` with `count` points; nullptr when there is none.
 const LandmarkScheme* findLandmarkScheme(const std::string& name, size_t count);
+
+// The scheme's points shared with iBUG-68 (LandmarkScheme::ibug68_shared); empty for a scheme
+// the table does not know.
+std::vector<std::pair<int, int>> sharedWithIbug68(const std::string& name, size_t count);
 
 }  // namespace aam25d

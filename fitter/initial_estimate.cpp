@@ -61,25 +61,68 @@ InitialEstimate initialEstimateFromLandmarks(const Model& model,
   if (static_cast<int>(landmarks.size()) != v)
     throw Error("initial estimate: " + std::to_string(landmarks.size()) +
                 " landmarks for a model of " + std::to_string(v));
+  std::vector<int> all(v);
+  for (int k = 0; k < v; ++k) all[k] = k;
+  return initialEstimateFromPoints(model, all, landmarks);
+}
+
+InitialEstimate initialEstimateFromPoints(const Model& model, const std::vector<int>& vertices,
+                                          const std::vector<Eigen::Vector2d>& points) {
+  const int v = model.vertexCount();
+  const int n = static_cast<int>(vertices.size());
+  if (static_cast<int>(points.size()) != n)
+    throw Error("initial estimate: " + std::to_string(points.size()) + " points for " +
+                std::to_string(n) + " vertices");
+  if (n < (model.is2d() ? 2 : 4))
+    throw Error("initial estimate: " + std::to_string(n) +
+                " points are too few to place the model");
+  for (int i = 0; i < n; ++i) {
+    if (vertices[i] < 0 || vertices[i] >= v)
+      throw Error("initial estimate: vertex " + std::to_string(vertices[i]) + " out of range");
+    if (!points[i].allFinite()) throw Error("initial estimate: a landmark is not finite");
+  }
   if (model.is2d()) {
-    for (const Eigen::Vector2d& x : landmarks)
-      if (!x.allFinite()) throw Error("initial estimate: a landmark is not finite");
-    return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, landmarks, false).q);
+    const std::vector<Eigen::Vector2d> s0 =
+        shapeInstance2d(model.pdm2d, Eigen::VectorXd(), Eigen::Vector4d::Zero());
+    if (n == v)
+      return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, points, false).q);
+    // The least-squares similarity x -> M x + t of the mean shape's subset onto the points
+    // (M = [c -d; d c]), applied to the whole mean shape, whose similarity is then exact.
+    Eigen::Vector2d from_mean = Eigen::Vector2d::Zero(), to_mean = Eigen::Vector2d::Zero();
+    for (int i = 0; i < n; ++i) {
+      from_mean += s0[vertices[i]] / n;
+      to_mean += points[i] / n;
+    }
+    double c = 0, d = 0, norm = 0;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d a = s0[vertices[i]] - from_mean, b = points[i] - to_mean;
+      c += a.dot(b);
+      d += a.x() * b.y() - a.y() * b.x();
+      norm += a.squaredNorm();
+    }
+    if (!(norm > 0)) throw Error("initial estimate: the points coincide on the mean shape");
+    Eigen::Matrix2d M;
+    M << c / norm, -d / norm, d / norm, c / norm;
+    std::vector<Eigen::Vector2d> placed;
+    for (const Eigen::Vector2d& x : s0) placed.push_back(to_mean + M * (x - from_mean));
+    return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, placed, false).q);
   }
   const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
-  for (int k = 0; k < v; ++k) {
-    if (!landmarks[k].allFinite()) throw Error("initial estimate: a landmark is not finite");
+  std::vector<Eigen::Vector2d> s0p_used;
+  const std::vector<Eigen::Vector2d> s0p = projectPoints(model.camera, model.base_pose, s0);
+  for (int i = 0; i < n; ++i) {
+    const int k = vertices[i];
     object.emplace_back(s0(0, k), s0(1, k), s0(2, k));
-    image.emplace_back(landmarks[k].x(), landmarks[k].y());
+    image.emplace_back(points[i].x(), points[i].y());
+    s0p_used.push_back(s0p[k]);
   }
   cv::Mat K, D;
   cv::eigen2cv(model.camera.K, K);
   cv::eigen2cv(model.camera.D, D);
-  // Start from the base pose scaled to the landmarks' spread: robust where EPnP is not (e.g.
+  // Start from the base pose scaled to the points' spread: robust where EPnP is not (e.g.
   // nearly planar point sets), then refine.
-  const std::vector<Eigen::Vector2d> s0p = projectPoints(model.camera, model.base_pose, s0);
   auto spread = [](const std::vector<Eigen::Vector2d>& pts) {
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     for (const auto& p : pts) mean += p;
@@ -88,8 +131,8 @@ InitialEstimate initialEstimateFromLandmarks(const Model& model,
     for (const auto& p : pts) s += (p - mean).squaredNorm();
     return std::make_pair(mean, std::sqrt(s / pts.size()));
   };
-  const auto [c0, r0] = spread(s0p);
-  const auto [c1, r1] = spread(landmarks);
+  const auto [c0, r0] = spread(s0p_used);
+  const auto [c1, r1] = spread(points);
   RigidTransform guess = model.base_pose;
   guess.t *= r0 / std::max(r1, 1e-6);
   const Eigen::Vector2d n1 = pixelToNormalized(model.camera, c1);

@@ -44,6 +44,12 @@ class FaceDetector {
 InitialEstimate initialEstimateFromLandmarks(const Model& model,
                                              const std::vector<Eigen::Vector2d>& landmarks);
 
+// The same from some of the vertices: points[i] is where vertex vertices[i] lies (at least 4
+// for a 2.5D model, 2 for a 2D one). Used to start from another scheme's landmarks, e.g. dlib's
+// iBUG-68 points that a model's scheme shares.
+InitialEstimate initialEstimateFromPoints(const Model& model, const std::vector<int>& vertices,
+                                          const std::vector<Eigen::Vector2d>& points);
+
 // s0p scaled and moved into `box` by the box relation, then PnP (a 2D model: the similarity).
 InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box);
 

@@ -17,8 +17,11 @@
 
 namespace aam25d {
 
-// The weight a model falls back to when it stores none (format 1.3 and older models).
-inline constexpr double kFallbackPriorWeight = 1.0;
+// The weight for a model that stores none (2D models, format 1.3 and older). Measured on IMM,
+// 5 folds of 6 unseen persons, detector start, 40 iterations: within 7.5 px ESFA 57.8 % at
+// w = 0, 73.3 % at 1000 (68.3 at 300, 72.8 at 3000); SIC 2D 52.8 % at 0, 76.7 % at 1000.
+// aam25d-build's own leave-persons-out choice for persons 01-24 was 1000 as well.
+inline constexpr double kFallbackPriorWeight = 1000.0;
 
 // sigma^2: the training textures' mean squared residual per pixel outside the appearance
 // modes, from the PCA's kept fraction (grey levels^2); 0 for a model without appearance.

@@ -23,11 +23,13 @@
 #include "common/cli.h"
 #include "common/created_folders.h"
 #include "common/error.h"
+#include "common/landmark_schemes.h"
 #include "common/model_file.h"
 #include "common/progress.h"
 #include "common/text_case.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
+#include "datasets/landmark_source.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
@@ -63,6 +65,10 @@ options:
   --threads N           threads per fit (default 1; 0 = all cores)
   --init detector       start from a Viola-Jones detection and PnP (default); videos are tracked:
                         each frame starts from the previous one, re-detected when a fit fails
+  --init dlib           start from dlib's 68 points (HOG detector + shape predictor, Debian
+                        libdlib-data) on the points the model's landmark scheme shares with
+                        iBUG-68 (all of a 68-point model, 10 of IMM's 58), by PnP; videos: frame
+                        0, then tracked as with detector
   --init landmarks      start from the landmark file beside each image (same stem, .pts .json
                         .dat or .asf) by PnP; for a video the file beside the video
                         (VIDEO_STEM.pts ...) starts frame 0, then the video is tracked
@@ -100,7 +106,7 @@ std::string usage() {
   return text;
 }
 
-enum class InitKind { kDetector, kLandmarks };
+enum class InitKind { kDetector, kLandmarks, kDlib };
 
 struct Options {
   std::string model_path, out_dir;
@@ -175,8 +181,10 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         o.init = InitKind::kDetector;
       else if (v == "landmarks")
         o.init = InitKind::kLandmarks;
+      else if (v == "dlib")
+        o.init = InitKind::kDlib;
       else
-        throw UsageError("--init expects detector or landmarks, got '" + v + "'");
+        throw UsageError("--init expects detector, dlib or landmarks, got '" + v + "'");
     } else if (a == "--overlay") {
       o.overlay = true;
     } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
@@ -447,11 +455,45 @@ struct Summary {
 // ---------------------------------------------------------------------------------------------
 // Images
 
+// --init dlib: dlib's 68 points, of which the model's scheme shares `shared` (model vertex,
+// iBUG-68 index).
+struct DlibStart {
+  DlibStart(const Model& model)
+      : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)) {
+    if (shared.size() < kMinShared)
+      throw UsageError("--init dlib: the model's landmark scheme '" + model.landmark_scheme +
+                       "' (" + std::to_string(model.landmark_count) + " points) shares " +
+                       std::to_string(shared.size()) + " points with iBUG-68; at least " +
+                       std::to_string(kMinShared) + " are needed");
+#if AAM25D_WITH_DLIB
+    source = std::make_unique<DlibLandmarkSource>();
+#else
+    throw UsageError("--init dlib: this build has no dlib (AAM25D_WITH_DLIB=OFF)");
+#endif
+  }
+  // The start, or nullopt when dlib finds no face.
+  std::optional<InitialEstimate> start(const Model& model, const cv::Mat& image) {
+    const std::optional<Landmarks2D> found = source->detect(image);
+    if (!found || found->points.size() != 68) return std::nullopt;
+    std::vector<int> vertices;
+    std::vector<Eigen::Vector2d> points;
+    for (const auto& [vertex, ibug] : shared) {
+      vertices.push_back(vertex);
+      points.push_back(found->points[ibug]);
+    }
+    return initialEstimateFromPoints(model, vertices, points);
+  }
+  static constexpr size_t kMinShared = 6;
+  std::vector<std::pair<int, int>> shared;
+  std::unique_ptr<LandmarkSource> source;
+};
+
 struct Context {
   Options options;
   const Model* model = nullptr;
   std::unique_ptr<FitterCache> fitters;
   std::unique_ptr<FaceDetector> detector;
+  std::unique_ptr<DlibStart> dlib;  // --init dlib
 };
 
 cv::Mat readImage(const std::string& path) {
@@ -476,10 +518,12 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     start = landmarkStart(fitter.model(), in);
     r.init = "landmarks";
   } else {
-    r.init = "detector";
+    const bool dlib = ctx.options.init == InitKind::kDlib;
+    r.init = dlib ? "dlib" : "detector";
     cv::Rect box;
     const std::optional<InitialEstimate> s =
-        detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
+        dlib ? ctx.dlib->start(fitter.model(), image)
+             : detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
     if (!s) {
       if (single) throw Error("no face detected in '" + in.path + "'");
       r.fit.status = FitStatus::kNoFace;
@@ -489,7 +533,7 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
       return r;
     }
     start = *s;
-    r.detection = box;
+    if (!dlib) r.detection = box;
   }
   r.fit = fitter.fit(image, start);
   r.time_ms = millisecondsSince(t0);
@@ -592,8 +636,18 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path, &rescaled);
   const Model& model = fitter.model();
   Tracker tracker(fitter, *ctx.detector);
-  const bool seeded = ctx.options.init == InitKind::kLandmarks;
-  if (seeded) tracker.seed(landmarkStart(model, in));
+  // Frame 0 from the landmarks or dlib, when given; re-detections by the detector.
+  std::string seed_init;
+  if (ctx.options.init == InitKind::kLandmarks) {
+    tracker.seed(landmarkStart(model, in));
+    seed_init = "landmarks";
+  } else if (ctx.options.init == InitKind::kDlib) {
+    if (const std::optional<InitialEstimate> s = ctx.dlib->start(model, frame)) {
+      tracker.seed(*s);
+      seed_init = "dlib";
+    }
+  }
+  const bool seeded = !seed_init.empty();
 
   const fs::path out(ctx.options.out_dir);
   PendingFolder pts_dir(out / (in.stem + "_pts"));
@@ -617,7 +671,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
       r.fit.algorithm = ctx.options.params.algorithm;
       r.redetected = tf.redetected;
       r.detection = tf.detection;
-      r.init = tf.redetected ? "detector" : (index == 0 && seeded ? "landmarks" : "tracked");
+      r.init = tf.redetected ? "detector" : (index == 0 && seeded ? seed_init : "tracked");
       summary.add(r);
       if (tf.redetected) ++summary.redetections;
       if (r.fit.status != FitStatus::kNoFace)
@@ -647,7 +701,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   pts_dir.commit();
   Json j = {{"video", in.path},
             {"algorithm", algorithmName(ctx.options.params.algorithm)},
-            {"init", seeded ? "landmarks" : "detector"},
+            {"init", seeded ? seed_init : "detector"},
             {"fps", fps > 0 ? Json(fps) : Json()},
             {"image_size", {size.width, size.height}},
             {"camera_rescaled", rescaled},
@@ -700,6 +754,7 @@ int run(int argc, char** argv) {
   if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
+  if (o.init == InitKind::kDlib) ctx.dlib = std::make_unique<DlibStart>(model);
   if (o.init == InitKind::kDetector || !videos.empty())
     ctx.detector = std::make_unique<FaceDetector>();
   CreatedFolders created(o.out_dir);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "common/landmarks.h"
@@ -27,6 +28,37 @@ TEST(LandmarkSchemes, RowsAreConsistent) {
     EXPECT_EQ(schemeForCount(s.count), s.name);
     EXPECT_EQ(findLandmarkScheme(s.name, s.count), &s);
   }
+}
+
+TEST(LandmarkSchemes, SharedIbug68PointsAreDistinctAndInRange) {
+  for (const LandmarkScheme& s : landmarkSchemes()) {
+    std::set<int> own, ibug;
+    for (const auto& [i, j] : s.ibug68_shared) {
+      EXPECT_TRUE(i >= 0 && i < static_cast<int>(s.count)) << s.name << " point " << i;
+      EXPECT_TRUE(j >= 0 && j < 68) << s.name << " iBUG point " << j;
+      EXPECT_TRUE(own.insert(i).second) << s.name << " point " << i << " twice";
+      EXPECT_TRUE(ibug.insert(j).second) << s.name << " iBUG point " << j << " twice";
+    }
+  }
+  EXPECT_EQ(sharedWithIbug68("ibug68", 68).size(), 68u);
+  // IMM: eye corners, mouth corners, lip centres, subnasale, chin; the eye corners belong to
+  // the scheme's eye outlines, the chin to its contour.
+  const std::vector<std::pair<int, int>> imm = sharedWithIbug68("imm58", 58);
+  ASSERT_EQ(imm.size(), 10u);
+  const LandmarkScheme* row = findLandmarkScheme("imm58", 58);
+  for (const auto& [i, j] : imm) {
+    auto has = [&](const std::vector<int>& group) {
+      return std::count(group.begin(), group.end(), i) == 1;
+    };
+    if (j >= 36 && j <= 41) {
+      EXPECT_TRUE(has(row->eyes[0])) << i;
+    } else if (j >= 42 && j <= 47) {
+      EXPECT_TRUE(has(row->eyes[1])) << i;
+    } else if (j == 8) {
+      EXPECT_TRUE(has(row->contour)) << i;
+    }
+  }
+  EXPECT_TRUE(sharedWithIbug68("custom5", 5).empty());
 }
 
 TEST(LandmarkSchemes, KnownSchemesAsBefore) {

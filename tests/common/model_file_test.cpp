@@ -195,6 +195,30 @@ TEST_F(ModelFileTest, KeepsUnknownRecordsOfNewerMinorVersions) {
   EXPECT_EQ(loaded.extra_records.at("appearance.future").bytes.size(), 8u);
 }
 
+TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
+  EXPECT_FALSE(loadModel(path_).prior_weight.has_value());  // as a format 1.3 file has none
+  Model m = makeModel();
+  m.prior_weight = 316.25;
+  saveModel(m, path_);
+  const Model loaded = loadModel(path_);
+  ASSERT_TRUE(loaded.prior_weight.has_value());
+  EXPECT_EQ(*loaded.prior_weight, 316.25);
+  EXPECT_EQ(loaded.format_version, "1.4");
+  m.prior_weight = -1;
+  EXPECT_THROW(saveModel(m, path_), Error);
+}
+
+TEST_F(ModelFileTest, ReadsAFormat13FileWithoutAPriorWeight) {
+  // The same bytes with the minor version set back to 3: what a 1.3 tool wrote.
+  std::vector<uint8_t> bytes = readAll(path_);
+  RecordFile file = decodeRecordFile(bytes, path_, kModelMagic);
+  file.minor = 3;
+  writeAll(path_, encodeRecordFile(file));
+  const Model loaded = loadModel(path_);
+  EXPECT_EQ(loaded.format_version, "1.3");
+  EXPECT_FALSE(loaded.prior_weight.has_value());
+}
+
 Model withAppearance() {
   Model m = makeModel();
   m.base_mesh.width = 8;

@@ -287,6 +287,7 @@ int run(int argc, char** argv) {
   Params reference_params;
   reference_params.algorithm = Algorithm::kEsfa;
   reference_params.max_iterations = o.reference_iterations;
+  reference_params.prior_weight = 0;  // the paper's experiment: maximum-likelihood fits
   const FitResult ref = Fitter(model, reference_params)
                             .fit(image, initialEstimateFromLandmarks(model, landmarks.points));
   std::fprintf(stderr,
@@ -311,6 +312,7 @@ int run(int argc, char** argv) {
     Params p;
     p.algorithm = a;
     p.max_iterations = o.max_iterations;
+    p.prior_weight = 0;
     if (isRobust(a)) p.robust_scale = RobustScale::kModelMad;
     fitters.emplace_back(model, p);
   }

@@ -103,7 +103,7 @@ TEST(Aam2dShape, ModelFileRoundTripAndOrthonormalBasisCheck) {
   saveModel(m, dir + "/m.aam25d");
   const Model back = loadModel(dir + "/m.aam25d");
   ASSERT_TRUE(back.is2d());
-  EXPECT_EQ(back.format_version, "1.3");
+  EXPECT_EQ(back.format_version, "1." + std::to_string(kModelFormatMinor));
   EXPECT_EQ((back.pdm2d.phi - m.pdm2d.phi).norm(), 0.0);
   EXPECT_EQ((back.pdm2d.similarity - m.pdm2d.similarity).norm(), 0.0);
   EXPECT_EQ(back.pdm.s0.size(), 0);

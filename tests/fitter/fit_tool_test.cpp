@@ -547,14 +547,33 @@ TEST(FitTool, RefusesAnOutputFolderItCannotCreate) {
   expectRefused(run, dir + "/file/out", dir + "/file/out", "output folder");
 }
 
+// --init dlib places the model on the points its scheme shares with iBUG-68; a scheme the
+// table does not know shares none: a usage error naming the scheme, nothing written.
+TEST(FitTool, InitDlibRefusesASchemeWithoutEnoughIbugPoints) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad");
+  const std::string image = blankImage(dir + "/a.png");
+  Model custom = test::fitFixtureModel();
+  custom.landmark_scheme = "custom68";
+  saveModel(custom, dir + "/custom.aam25d");
+  const ToolRun run =
+      runFit("--init dlib " + shellQuoted(image) + " -o " + shellQuoted(dir + "/out"),
+             dir + "/custom.aam25d");
+  EXPECT_EQ(run.code, 2) << run.output;
+  EXPECT_NE(run.output.find("iBUG-68"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("custom68"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 TEST(FitTool, UsageErrorsExitWithTwo) {
   const std::string dir = test::makeScratchDir("fit-tool-bad");
   const std::string image = blankImage(dir + "/a.png");
   const std::string out = " -o " + shellQuoted(dir + "/out");
-  for (const std::string& args : {"--algorithm xyz " + shellQuoted(image) + out,
-                                  "--robust-scale fraction:2 " + shellQuoted(image) + out,
-                                  "--init magic " + shellQuoted(image) + out, shellQuoted(image),
-                                  "--max-iterations 0 " + shellQuoted(image) + out}) {
+  for (const std::string& args :
+       {"--algorithm xyz " + shellQuoted(image) + out,
+        "--robust-scale fraction:2 " + shellQuoted(image) + out,
+        "--init magic " + shellQuoted(image) + out, shellQuoted(image),
+        "--max-iterations 0 " + shellQuoted(image) + out, "--prior -1 " + shellQuoted(image) + out,
+        "--prior nan " + shellQuoted(image) + out}) {
     const ToolRun run = runFit(args);
     EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
     EXPECT_NE(run.output.find("usage:"), std::string::npos) << run.output;

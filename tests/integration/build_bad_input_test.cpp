@@ -94,6 +94,18 @@ TEST_F(BuildBadInput, CalibrationMissingKeys) {
 
 TEST_F(BuildBadInput, MissingCalibration) { expectRefused("nope.yml", dir_ + "/nope.yml"); }
 
+TEST_F(BuildBadInput, ANegativeOrNonNumericPriorIsAUsageError) {
+  for (const char* prior : {"-1", "heavy", "inf"}) {
+    std::string out;
+    const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ +
+                            "/left' '" + dir_ + "/right' --calib '" + dir_ + "/rig.yml' --prior " +
+                            prior + " -o '" + dir_ + "/out.aam25d'";
+    EXPECT_EQ(test::runCommand(cmd, &out), 2) << out;
+    EXPECT_NE(out.find("--prior"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir_ + "/out.aam25d"));
+  }
+}
+
 TEST_F(BuildBadInput, ValidInputBuilds) {
   std::string out;
   const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ +

@@ -2,12 +2,15 @@
 // views (1, 3, 4, 5) by bundle adjustment, every image fitted, and the appearance model.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "common/model_file.h"
 #include "common/pdm.h"
+#include "datasets/landmark_io.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -60,6 +63,42 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   std::sort(rms.begin(), rms.end());
   EXPECT_LT(rms[rms.size() / 2], 4.0);  // expressions (images 2, 6) included
   EXPECT_LT(rms.back(), 12.0);
+
+  // The MAP fit's weight, chosen by leave-persons-out inside the 30 persons (candidates 0 to
+  // 10^3.5, builder/prior_selection.h).
+  ASSERT_TRUE(m.prior_weight.has_value());
+  EXPECT_GE(*m.prior_weight, 0.0);
+  EXPECT_LE(*m.prior_weight, 3200.0);
+  EXPECT_NE(out.find("prior weight: "), std::string::npos) << out;
+
+  // --init dlib: PnP on the 10 points IMM shares with iBUG-68 (eye and mouth corners, lip
+  // centres, subnasale, chin), then the default fit; one frontal and one turned view of four
+  // persons.
+  const std::string in = dir + "/in";
+  fs::create_directories(in);
+  const std::vector<std::string> stems = {"01-1m", "07-3m", "14-1f", "22-4f"};
+  for (const std::string& stem : stems) fs::copy(data + "/" + stem + ".jpg", in);
+  ASSERT_EQ(test::runCommand(shellQuoted(test::toolPath("aam25d-fit")) + " --model " +
+                                 shellQuoted(dir + "/imm.aam25d") + " --init dlib " +
+                                 shellQuoted(in) + " -o " + shellQuoted(dir + "/dlib"),
+                             &out),
+            0)
+      << out;
+  int within = 0;
+  for (const std::string& stem : stems) {
+    std::ifstream fit_in(dir + "/dlib/" + stem + ".json");
+    const nlohmann::json j = nlohmann::json::parse(fit_in);
+    EXPECT_EQ(j["init"], "dlib");
+    const Landmarks2D truth = readLandmarks(data + "/" + stem + ".dat");
+    double sum = 0;
+    for (size_t k = 0; k < truth.points.size(); ++k)
+      sum += (Eigen::Vector2d(j["landmarks"][k][0], j["landmarks"][k][1]) - truth.points[k])
+                 .squaredNorm();
+    const double rms_px = std::sqrt(sum / truth.points.size());
+    std::printf("%s from dlib: %.2f px\n", stem.c_str(), rms_px);
+    within += rms_px < 7.5;
+  }
+  EXPECT_GE(within, 3);
   fs::remove_all(dir);
 }
 

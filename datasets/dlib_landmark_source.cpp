@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "builder/landmark_source.h"
+#include "datasets/landmark_source.h"
 #include "common/error.h"
 
 namespace aam25d {

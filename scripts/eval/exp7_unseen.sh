@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Experiment 7 (issue 14): fitting faces the model has never seen, with the MAP priors
+# (fitter/parameter_prior.h). Leave-persons-out on IMM persons 01-30: 5 folds of 6 persons, a
+# 2.5D model (aam25d-build --multiview, default options: the prior weight chosen inside the 24
+# training persons) and a 2D AAM (aam25d-build --2d) of the other 24, fitting the fold's 36
+# images from the detector start (aam25d-fit defaults: 40 iterations) with ESFA, SFA, SIC 2D and
+# PO 2D at the model's default prior, no prior (--prior 0) and two other weights. Seen persons:
+# a model of 01-30 fitting its own 180 images, ESFA at the default and at --prior 0.
+#
+#   scripts/eval/exp7_unseen.sh [--quick] [OUT_DIR]
+#
+# --quick: persons 01-12 in 2 folds, ESFA and SIC 2D at the default and 0, no seen set; asserts
+# the bounds measured for it (see the assert line below).
+# Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON.
+# Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
+# (set,fold,algorithm,prior,image,rms_px,status,seconds), exp7-ced-unseen.png, exp7-ced-seen.png,
+# summary.md, models/, fits/, logs/, commands.txt, timings.tsv, machine.txt.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+eval_init exp7-unseen "$@"
+
+for t in aam25d-build aam25d-fit; do
+  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
+done
+[[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
+JOBS=${JOBS:-1}
+if [[ $QUICK == 1 ]]; then
+  LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0
+else
+  LAST=30 FOLDS=5 ALGOS=(esfa sfa sic2d po2d) PRIORS=(default 0 300 3000) SEEN=1
+fi
+PER_FOLD=$((LAST / FOLDS))
+is2d() { [[ $1 == po2d || $1 == sic2d ]]; }
+prior_args() { [[ $1 == default ]] || echo "--prior $1"; }
+echo "folds $FOLDS of $PER_FOLD persons (01-$LAST), algorithms ${ALGOS[*]}, priors ${PRIORS[*]}" \
+  >>"$OUT/machine.txt"
+mkdir -p "$OUT/models" "$OUT/fits"
+
+# fit_one DIR MODEL ALG PRIOR TEST_DIR; DIR.ok marks a finished folder.
+fit_one() {
+  local dir=$1
+  rm -rf "$dir" "$dir.ok"
+  # shellcheck disable=SC2046
+  run "$(basename "$(dirname "$dir")")_$(basename "$dir").log" "$BIN/aam25d-fit" --model "$2" \
+    --algorithm "$3" $(prior_args "$4") "$5" -o "$dir"
+  touch "$dir.ok"
+}
+wait_slot() { while [[ $(jobs -rp | wc -l) -ge $JOBS ]]; do wait -n || true; done; }
+
+specs=()
+for ((k = 0; k < FOLDS; k++)); do
+  part_start "fold_$k"
+  test_persons=() train_persons=()
+  for p in $(persons 1 "$LAST"); do
+    if (( (10#$p - 1) / PER_FOLD == k )); then test_persons+=("$p"); else train_persons+=("$p"); fi
+  done
+  rm -rf "$OUT/train_$k" "$OUT/test_$k"
+  link_persons "$OUT/train_$k" "${train_persons[@]}"
+  link_persons "$OUT/test_$k" "${test_persons[@]}"
+  m25=$OUT/models/model25_$k.aam25d m2d=$OUT/models/model2d_$k.aam25d
+  run "build25_$k.log" "$BIN/aam25d-build" --multiview "$OUT/train_$k" -o "$m25"
+  run "build2d_$k.log" "$BIN/aam25d-build" --2d "$OUT/train_$k" -o "$m2d"
+  for a in "${ALGOS[@]}"; do
+    model=$m25
+    is2d "$a" && model=$m2d
+    for w in "${PRIORS[@]}"; do
+      wait_slot
+      fit_one "$OUT/fits/fold$k/$a-$w" "$model" "$a" "$w" "$OUT/test_$k" &
+      specs+=("unseen:$k:$a:$w=$OUT/fits/fold$k/$a-$w")
+    done
+  done
+  wait
+  part_end "fold_$k"
+done
+if [[ $SEEN == 1 ]]; then
+  part_start seen
+  rm -rf "$OUT/train_all"
+  mapfile -t all < <(persons 1 30)
+  link_persons "$OUT/train_all" "${all[@]}"
+  run build25_all.log "$BIN/aam25d-build" --multiview "$OUT/train_all" -o "$OUT/models/model25_all.aam25d"
+  for w in default 0; do
+    wait_slot
+    fit_one "$OUT/fits/seen/esfa-$w" "$OUT/models/model25_all.aam25d" esfa "$w" "$OUT/train_all" &
+    specs+=("seen:all:esfa:$w=$OUT/fits/seen/esfa-$w")
+  done
+  wait
+  part_end seen
+fi
+for s in "${specs[@]}"; do
+  [[ -f ${s#*=}.ok ]] || { echo "FAILED: ${s#*=} (see $OUT/logs)" >&2; exit 1; }
+done
+
+part_start report
+asserts=()
+if [[ $QUICK == 1 ]]; then
+  # With 6 training persons per model (measured on 2d4d6bd+, 72 unseen images): SIC 2D 34.7 %
+  # at the fallback weight against 20.8 % without the prior; ESFA 45.8 % either way (median
+  # 7.73 px against 8.13). Asserted: SIC 2D gains at least 7 points, ESFA loses at most 3.
+  asserts=(--assert-better sic2d:default,sic2d:0,unseen,0.07
+    --assert-better esfa:default,esfa:0,unseen,-0.03)
+fi
+"$PYTHON" "$ROOT/scripts/eval/exp7_unseen.py" --gt "$DATA/imm" --out "$OUT" \
+  --models "$OUT/models" "${asserts[@]}" "${specs[@]}"
+part_end report
+echo "results in $OUT (summary.md, exp7_unseen.csv)" >&2
