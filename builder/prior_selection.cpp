@@ -9,6 +9,7 @@
 #endif
 
 #include "builder/shape_model_builder.h"
+#include "builder/training_fits.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "fitter/fit_model.h"
@@ -41,20 +42,6 @@ std::vector<Eigen::Vector2d> perturbedStart(const std::vector<Eigen::Vector2d>& 
   const double scale = 1 + (index % 2 ? share : -share);
   std::vector<Eigen::Vector2d> out;
   for (const Eigen::Vector2d& p : v) out.push_back(centre + scale * (p - centre) + shift);
-  return out;
-}
-
-double landmarkRms(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
-  double sum = 0;
-  for (size_t i = 0; i < b.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / b.size());
-}
-
-// Evenly spread picks of at most `count` of the indices.
-std::vector<int> spread(const std::vector<int>& indices, int count) {
-  if (static_cast<int>(indices.size()) <= count) return indices;
-  std::vector<int> out;
-  for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
   return out;
 }
 
@@ -106,7 +93,7 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     if (samples[i].view == 0 && samples[i].group >= 0 && samples[i].group < report.persons)
       candidates.push_back(static_cast<int>(i));
   std::vector<HeldOutFit> fits;
-  for (int i : spread(candidates, options.max_fits)) {
+  for (int i : evenlySpread(candidates, options.max_fits)) {
     const TextureSample& s = samples[i];
     HeldOutFit f;
     f.fold = s.group % folds;
@@ -153,10 +140,13 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
 #endif
     for (int j = 0; j < n; ++j) {
-      const FitResult r = fitters[fits[j].fold].fit(fits[j].image, starts[j]);
-      rms[j] = r.status == FitStatus::kDiverged || r.landmarks.size() != fits[j].truth.size()
-                   ? options.clip_px
-                   : std::min(options.clip_px, landmarkRms(r.landmarks, fits[j].truth));
+      rms[j] = options.clip_px;  // a fit that fails in any way counts as lost
+      try {                      // no exception may leave the parallel loop
+        const FitResult r = fitters[fits[j].fold].fit(fits[j].image, starts[j]);
+        if (r.status != FitStatus::kDiverged && r.landmarks.size() == fits[j].truth.size())
+          rms[j] = std::min(options.clip_px, pointRms(r.landmarks, fits[j].truth));
+      } catch (const std::exception&) {
+      }
     }
     PriorCandidate c;
     c.weight = weight;

@@ -12,17 +12,12 @@
 #include "fitter/initial_estimate.h"
 
 namespace aam25d {
-namespace {
-
-// Evenly spread picks of at most `count` of the indices.
-std::vector<int> spread(const std::vector<int>& indices, int count) {
+std::vector<int> evenlySpread(const std::vector<int>& indices, int count) {
   if (static_cast<int>(indices.size()) <= count) return indices;
   std::vector<int> out;
   for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
   return out;
 }
-
-}  // namespace
 
 Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residuals,
                                  const TrainingFitOptions& options) {
@@ -49,7 +44,7 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   params.max_iterations = options.max_iterations;
   const auto fit_model = std::make_shared<const FitModel>(model);
   const Fitter fitter(fit_model, params);
-  const std::vector<int> picked = spread(own_camera, options.max_fits);
+  const std::vector<int> picked = evenlySpread(own_camera, options.max_fits);
   const int N = fit_model->pixelCount();
   std::vector<std::vector<float>> residuals(N);
   std::vector<double> rms;
@@ -92,7 +87,7 @@ int addDetectorBoxRelation(Model& model, const std::vector<TextureSample>& sampl
   // Where the landmarks sit in a detection box.
   const FaceDetector detector;
   std::vector<double> dx, dy, width;
-  for (int i : spread(own_camera, max_detections)) {
+  for (int i : evenlySpread(own_camera, max_detections)) {
     const TextureSample& s = samples[i];
     const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
     if (image.empty()) continue;

@@ -28,6 +28,9 @@ struct TrainingFitReport {
   int detections = 0;       // training images where the detector found the face
 };
 
+// Evenly spread picks of at most `count` of the indices (all of them when there are fewer).
+std::vector<int> evenlySpread(const std::vector<int>& indices, int count);
+
 // Per pixel, the Talwar threshold from the training fits' residuals |E(x)| (residuals[x]: one per
 // fit): talwar_constant * 1.4826 * median, the median of an even count being the mean of the two
 // middle values (common/statistics.h), and at least min_sigma.

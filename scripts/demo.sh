@@ -24,4 +24,5 @@ echo "== comparing with the ground truth"
 "$BIN/aam25d-check-synthetic" --truth "$OUT/captures/truth.json" --model "$OUT/face.aam25d"
 echo "== fitting the model to camera 1's images (Viola-Jones + PnP start, ESFA)"
 "$BIN/aam25d-fit" --model "$OUT/face.aam25d" "$OUT/captures/faces/cam1" -o "$OUT/fits" --overlay
+"$BIN/aam25d-check-synthetic" --truth "$OUT/captures/truth.json" --fits "$OUT/fits"
 echo "== done: fits, 3D shapes and overlays in $OUT/fits"
