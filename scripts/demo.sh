@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the embedded default: synthetic 3-camera captures of 30 random faces
 # -> aam25d-calib -> aam25d-build -> aam25d-inspect -> comparison with the ground truth
-# -> aam25d-fit of camera 1's images from the face detector (ESFA), with overlays.
+# -> aam25d-fit of camera 1's images from the default start (dlib, else Viola-Jones; ESFA), with
+# overlays -> the fits against the exact truth (aam25d-check-synthetic --fits).
 # Usage: scripts/demo.sh [OUT_DIR]   (default: out/demo)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,7 +23,7 @@ echo "== inspecting the model"
 "$BIN/aam25d-inspect" "$OUT/face.aam25d"
 echo "== comparing with the ground truth"
 "$BIN/aam25d-check-synthetic" --truth "$OUT/captures/truth.json" --model "$OUT/face.aam25d"
-echo "== fitting the model to camera 1's images (Viola-Jones + PnP start, ESFA)"
+echo "== fitting the model to camera 1's images (dlib or Viola-Jones + PnP start, ESFA, MAP priors)"
 "$BIN/aam25d-fit" --model "$OUT/face.aam25d" "$OUT/captures/faces/cam1" -o "$OUT/fits" --overlay
 "$BIN/aam25d-check-synthetic" --truth "$OUT/captures/truth.json" --fits "$OUT/fits"
 echo "== done: fits, 3D shapes and overlays in $OUT/fits"

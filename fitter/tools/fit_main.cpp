@@ -63,12 +63,14 @@ options:
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
   --threads N           threads per fit (default 1; 0 = all cores)
-  --init detector       start from a Viola-Jones detection and PnP (default); videos are tracked:
-                        each frame starts from the previous one, re-detected when a fit fails
+  --init auto           (default) dlib where it can start the model, the Viola-Jones detector
+                        where it cannot or finds no face
+  --init detector       start from a Viola-Jones detection and PnP; videos are tracked: each
+                        frame starts from the previous one, re-detected when a fit fails
   --init dlib           start from dlib's 68 points (HOG detector + shape predictor, Debian
                         libdlib-data) on the points the model's landmark scheme shares with
-                        iBUG-68 (all of a 68-point model, 10 of IMM's 58), by PnP; videos: frame
-                        0, then tracked as with detector
+                        iBUG-68 (all of a 68-point model, 10 of IMM's 58; at least 6), by PnP;
+                        videos: frame 0, then tracked as with detector
   --init landmarks      start from the landmark file beside each image (same stem, .pts .json
                         .dat or .asf) by PnP; for a video the file beside the video
                         (VIDEO_STEM.pts ...) starts frame 0, then the video is tracked
@@ -106,7 +108,7 @@ std::string usage() {
   return text;
 }
 
-enum class InitKind { kDetector, kLandmarks, kDlib };
+enum class InitKind { kAuto, kDetector, kLandmarks, kDlib };
 
 struct Options {
   std::string model_path, out_dir;
@@ -114,7 +116,7 @@ struct Options {
   Params params;
   bool robust_scale_given = false;
   bool algorithm_given = false;
-  InitKind init = InitKind::kDetector;
+  InitKind init = InitKind::kAuto;
   bool overlay = false;
 };
 
@@ -177,14 +179,16 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");
     } else if (a == "--init") {
       const std::string v = args.value(a);
-      if (v == "detector")
+      if (v == "auto")
+        o.init = InitKind::kAuto;
+      else if (v == "detector")
         o.init = InitKind::kDetector;
       else if (v == "landmarks")
         o.init = InitKind::kLandmarks;
       else if (v == "dlib")
         o.init = InitKind::kDlib;
       else
-        throw UsageError("--init expects detector, dlib or landmarks, got '" + v + "'");
+        throw UsageError("--init expects auto, detector, dlib or landmarks, got '" + v + "'");
     } else if (a == "--overlay") {
       o.overlay = true;
     } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
@@ -455,9 +459,20 @@ struct Summary {
 // ---------------------------------------------------------------------------------------------
 // Images
 
-// --init dlib: dlib's 68 points, of which the model's scheme shares `shared` (model vertex,
-// iBUG-68 index).
+// --init dlib (and auto): dlib's 68 points, of which the model's scheme shares `shared` (model
+// vertex, iBUG-68 index).
 struct DlibStart {
+  // Whether dlib can start `model`: enough shared points, dlib built in, its predictor installed.
+  static bool usable(const Model& model) {
+#if AAM25D_WITH_DLIB
+    std::error_code ec;
+    return sharedWithIbug68(model.landmark_scheme, model.landmark_count).size() >= kMinShared &&
+           fs::is_regular_file(kDefaultDlibPredictorPath, ec);
+#else
+    (void)model;
+    return false;
+#endif
+  }
   DlibStart(const Model& model)
       : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)) {
     if (shared.size() < kMinShared)
@@ -518,12 +533,18 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     start = landmarkStart(fitter.model(), in);
     r.init = "landmarks";
   } else {
-    const bool dlib = ctx.options.init == InitKind::kDlib;
-    r.init = dlib ? "dlib" : "detector";
+    // dlib first where it is set up (--init dlib, auto), then the detector (detector, auto).
+    std::optional<InitialEstimate> s;
+    if (ctx.dlib) {
+      s = ctx.dlib->start(fitter.model(), image);
+      r.init = "dlib";
+    }
     cv::Rect box;
-    const std::optional<InitialEstimate> s =
-        dlib ? ctx.dlib->start(fitter.model(), image)
-             : detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
+    if (!s && ctx.detector) {
+      s = detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
+      r.init = "detector";
+      if (s) r.detection = box;
+    }
     if (!s) {
       if (single) throw Error("no face detected in '" + in.path + "'");
       r.fit.status = FitStatus::kNoFace;
@@ -533,7 +554,6 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
       return r;
     }
     start = *s;
-    if (!dlib) r.detection = box;
   }
   r.fit = fitter.fit(image, start);
   r.time_ms = millisecondsSince(t0);
@@ -641,7 +661,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   if (ctx.options.init == InitKind::kLandmarks) {
     tracker.seed(landmarkStart(model, in));
     seed_init = "landmarks";
-  } else if (ctx.options.init == InitKind::kDlib) {
+  } else if (ctx.dlib) {
     if (const std::optional<InitialEstimate> s = ctx.dlib->start(model, frame)) {
       tracker.seed(*s);
       seed_init = "dlib";
@@ -754,8 +774,9 @@ int run(int argc, char** argv) {
   if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
-  if (o.init == InitKind::kDlib) ctx.dlib = std::make_unique<DlibStart>(model);
-  if (o.init == InitKind::kDetector || !videos.empty())
+  if (o.init == InitKind::kDlib || (o.init == InitKind::kAuto && DlibStart::usable(model)))
+    ctx.dlib = std::make_unique<DlibStart>(model);
+  if (o.init == InitKind::kDetector || o.init == InitKind::kAuto || !videos.empty())
     ctx.detector = std::make_unique<FaceDetector>();
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);

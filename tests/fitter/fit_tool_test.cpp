@@ -19,6 +19,7 @@
 
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
+#include "datasets/landmark_source.h"
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
@@ -392,7 +393,8 @@ TEST(FitTool, DetectorStartRecordsTheBoxAndNoFaceImages) {
   ASSERT_TRUE(cv::imwrite(dir + "/in/blank.png", cv::Mat(model.camera.height, model.camera.width,
                                                          CV_8UC3, cv::Scalar(128, 128, 128))));
   const std::string out = dir + "/out";
-  const ToolRun run = runFit(shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
+  const ToolRun run =
+      runFit("--init detector " + shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("1 no face"), std::string::npos) << run.output;
   const Json face = readJson(out + "/face.json");
@@ -545,6 +547,33 @@ TEST(FitTool, RefusesAnOutputFolderItCannotCreate) {
   std::ofstream(dir + "/file") << "x";
   const ToolRun run = runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/file/out"));
   expectRefused(run, dir + "/file/out", dir + "/file/out", "output folder");
+}
+
+// The default start (--init auto) of a 68-point model: dlib's points where dlib finds the face,
+// and the fit lands on the truth; an image without a face is recorded as such.
+TEST(FitTool, DefaultStartIsDlibForAnIbug68Model) {
+  if (!fs::exists(kDefaultDlibPredictorPath)) GTEST_SKIP() << "no " << kDefaultDlibPredictorPath;
+  const std::string dir = test::makeScratchDir("fit-tool-auto");
+  fs::create_directories(dir + "/in");
+  const std::vector<Render> renders = renderFolder(dir + "/in", 3, 61);
+  const Model& model = test::fitFixtureModel();
+  ASSERT_TRUE(cv::imwrite(dir + "/in/blank.png", cv::Mat(model.camera.height, model.camera.width,
+                                                         CV_8UC3, cv::Scalar(128, 128, 128))));
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit(shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_EQ(readJson(out + "/blank.json").value("status", ""), "no_face");
+  int from_dlib = 0;
+  for (const Render& r : renders) {
+    const Json j = readJson(out + "/" + fs::path(r.image).stem().string() + ".json");
+    if (j.value("init", "") != "dlib") continue;
+    ++from_dlib;
+    EXPECT_TRUE(j["detection_box"].is_null());
+    const double error = pointRms(jsonPoints(j["landmarks"]), r.truth);
+    std::printf("%s from dlib: %.2f px from the truth\n", r.image.c_str(), error);
+    EXPECT_LT(error, 2.0) << r.image;
+  }
+  EXPECT_GE(from_dlib, 2) << run.output;
 }
 
 // --init dlib places the model on the points its scheme shares with iBUG-68; a scheme the
