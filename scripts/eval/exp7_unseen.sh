@@ -3,7 +3,7 @@
 # (fitter/parameter_prior.h). Leave-persons-out on IMM persons 01-30: 5 folds of 6 persons, a
 # 2.5D model (aam25d-build --multiview, default options: the prior weight chosen inside the 24
 # training persons) and a 2D AAM (aam25d-build --2d) of the other 24, fitting the fold's 36
-# images from the detector start (aam25d-fit defaults: 40 iterations) with ESFA, SFA, SIC 2D and
+# images with aam25d-fit's defaults (the default start, 40 iterations) with ESFA, SFA, SIC 2D and
 # PO 2D at the model's default prior, no prior (--prior 0) and two other weights. Seen persons:
 # a model of 01-30 fitting its own 180 images, ESFA at the default and at --prior 0.
 #
