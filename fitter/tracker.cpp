@@ -13,7 +13,13 @@ InitialEstimate startFrom(const FitResult& r) {
 }  // namespace
 
 Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params)
-    : fitter_(fitter), detector_(detector), params_(params) {}
+    : fitter_(fitter), detector_(detector), params_(params) {
+  if (params_.tracked_prior_weight) {
+    Params p = fitter.params();
+    p.prior_weight = *params_.tracked_prior_weight;
+    tracked_fitter_.emplace(fitter.fitModel(), p);
+  }
+}
 
 bool Tracker::acceptable(const FitResult& r) const {
   return r.status != FitStatus::kDiverged && r.status != FitStatus::kNoFace &&
@@ -23,7 +29,9 @@ bool Tracker::acceptable(const FitResult& r) const {
 TrackedFrame Tracker::track(const cv::Mat& frame) {
   TrackedFrame out;
   if (previous_) {
-    out.fit = fitter_.fit(frame, *previous_);
+    const Fitter& f = tracked_fitter_ && !seeded_ ? *tracked_fitter_ : fitter_;
+    seeded_ = false;
+    out.fit = f.fit(frame, *previous_);
     if (acceptable(out.fit)) {
       previous_ = startFrom(out.fit);
       return out;

@@ -14,6 +14,12 @@ struct TrackerParams {
   // A frame whose fit ends with an RMS error (grey levels) above this is re-detected and
   // fitted again; infinity disables the test.
   double max_error = 30.0;
+  // The MAP prior weight of the frames started from the previous frame's fit (unset: the
+  // fitter's, as for detections and seeds). The previous fit, itself started by a MAP fit,
+  // already holds the shape near the model. Default 0: on franck.mp4 (4800 frames, ESFA) the
+  // tracked frames are 2.03 +- 0.47 px from dlib's points at 0, 2.23 at 300, 2.24 at the
+  // model's weight, with no re-detection in any case.
+  std::optional<double> tracked_prior_weight = 0.0;
 };
 
 struct TrackedFrame {
@@ -29,16 +35,25 @@ class Tracker {
  public:
   Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params = {});
   TrackedFrame track(const cv::Mat& frame);
-  void reset() { previous_.reset(); }
+  void reset() {
+    previous_.reset();
+    seeded_ = false;
+  }
   // Starts the next frame from this estimate instead of the detector (e.g. given landmarks).
-  void seed(const InitialEstimate& start) { previous_ = start; }
+  // The seed is fitted like a detection (the fitter's own prior weight).
+  void seed(const InitialEstimate& start) {
+    previous_ = start;
+    seeded_ = true;
+  }
 
  private:
   bool acceptable(const FitResult& r) const;
   const Fitter& fitter_;
+  std::optional<Fitter> tracked_fitter_;  // TrackerParams::tracked_prior_weight
   const FaceDetector& detector_;
   TrackerParams params_;
   std::optional<InitialEstimate> previous_;
+  bool seeded_ = false;  // previous_ is a seed, not a fit
 };
 
 }  // namespace aam25d

@@ -62,6 +62,8 @@ options:
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
+  --tracking-prior W    videos: the prior weight of the frames started from the previous one
+                        (default 0; frame 0 and re-detections use --prior)
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the Viola-Jones detector
                         where it cannot or finds no face
@@ -117,6 +119,7 @@ struct Options {
   bool robust_scale_given = false;
   bool algorithm_given = false;
   InitKind init = InitKind::kAuto;
+  std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
   bool overlay = false;
 };
 
@@ -174,6 +177,11 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       if (!(w >= 0) || !std::isfinite(w))
         throw UsageError("--prior must be a finite number >= 0 (0 = no priors)");
       o.params.prior_weight = w;
+    } else if (a == "--tracking-prior") {
+      const double w = args.number(a);
+      if (!(w >= 0) || !std::isfinite(w))
+        throw UsageError("--tracking-prior must be a finite number >= 0");
+      o.tracked_prior_weight = w;
     } else if (a == "--threads") {
       o.params.threads = args.integer(a);
       if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");
@@ -655,7 +663,9 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   bool rescaled = false;
   const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path, &rescaled);
   const Model& model = fitter.model();
-  Tracker tracker(fitter, *ctx.detector);
+  TrackerParams tracker_params;
+  tracker_params.tracked_prior_weight = ctx.options.tracked_prior_weight;
+  Tracker tracker(fitter, *ctx.detector, tracker_params);
   // Frame 0 from the landmarks or dlib, when given; re-detections by the detector.
   std::string seed_init;
   if (ctx.options.init == InitKind::kLandmarks) {

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/pdm.h"
 #include "fit_fixture.h"
+#include "fitter/parameter_prior.h"
 
 namespace aam25d {
 namespace {
@@ -36,6 +38,38 @@ TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
     return;
   }
   FAIL() << "no fixture capture was detected and fitted";
+}
+
+// A seed and a detection are fitted with the fitter's own prior; the frames that start from the
+// previous fit with TrackerParams::tracked_prior_weight (default 0): the same as a fit at that
+// weight from the previous result.
+TEST(Tracker, TrackedFramesUseTheTrackingPriorWeight) {
+  const Model& model = test::fitFixtureModel();
+  const Fitter fitter(model);  // the model's weight
+  ASSERT_GT(priorWeight(model, fitter.params()), 0);
+  Params ml = fitter.params();
+  ml.prior_weight = 0;
+  const Fitter ml_fitter(model, ml);
+  const FaceDetector detector;
+  const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
+  const InitialEstimate seed = initialEstimateFromLandmarks(
+      model, projectPoints(model.camera, model.base_pose, shapeInstance(model.pdm, {})));
+  Tracker tracker(fitter, detector);
+  tracker.seed(seed);
+  const TrackedFrame first = tracker.track(image);
+  EXPECT_EQ(first.fit.landmarks, fitter.fit(image, seed).landmarks);  // the seed: model's prior
+  ASSERT_FALSE(first.lost);
+  const TrackedFrame second = tracker.track(image);
+  ASSERT_FALSE(second.redetected);
+  const InitialEstimate from_first{first.fit.head_pose.pdm_to_camera, first.fit.p,
+                                   first.fit.lambda};
+  EXPECT_EQ(second.fit.landmarks, ml_fitter.fit(image, from_first).landmarks);
+  TrackerParams same;
+  same.tracked_prior_weight.reset();  // unset: the fitter's weight for every frame
+  Tracker plain(fitter, detector, same);
+  plain.seed(seed);
+  plain.track(image);
+  EXPECT_EQ(plain.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
 }
 
 }  // namespace
