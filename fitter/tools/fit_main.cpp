@@ -481,7 +481,7 @@ struct DlibStart {
     return false;
 #endif
   }
-  DlibStart(const Model& model)
+  explicit DlibStart(const Model& model)
       : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)) {
     if (shared.size() < kMinShared)
       throw UsageError("--init dlib: the model's landmark scheme '" + model.landmark_scheme +
