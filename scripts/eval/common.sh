@@ -4,7 +4,8 @@
 # Gives: QUICK (0/1), OUT (absolute output folder), BIN (tools), DATA (../shared/data),
 # PYTHON (a Python 3 with matplotlib: Debian's python3-matplotlib), ROOT (the repository);
 # run LOG CMD... (command to commands.txt, output to logs/LOG, stop on failure);
-# part_start/part_end NAME (timings.tsv); machine_line (what the numbers ran on).
+# part_start/part_end NAME (timings.tsv); machine_line (what the numbers ran on);
+# require_tools TOOL... and require_data FOLDER... (exit 1 naming what is missing).
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -81,6 +82,22 @@ part_end() {
   local dt=$((SECONDS - PART_T0))
   printf '%s\t%d\n' "$1" "$dt" >>"$OUT/timings.tsv"
   echo "   $1: ${dt} s" >&2
+}
+
+# require_tools TOOL...: each must be an executable in $BIN.
+require_tools() {
+  local t
+  for t in "$@"; do
+    [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
+  done
+}
+
+# require_data FOLDER...: each must be a folder of $DATA.
+require_data() {
+  local d
+  for d in "$@"; do
+    [[ -d $DATA/$d ]] || { echo "no $DATA/$d (set AAM25D_DATA)" >&2; exit 1; }
+  done
 }
 
 persons() { seq -f '%02g' "$1" "$2"; }

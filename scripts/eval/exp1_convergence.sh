@@ -31,10 +31,8 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp1-convergence "$@"
 
-for t in aam25d-build aam25d-eval-convergence; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-[[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
+require_tools aam25d-build aam25d-eval-convergence
+require_data imm
 
 if [[ $QUICK == 1 ]]; then
   PERSONS=($(persons 1 5))

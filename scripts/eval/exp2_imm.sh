@@ -30,10 +30,8 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp2-imm "$@"
 
-for t in aam25d-build aam25d-fit; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-[[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
+require_tools aam25d-build aam25d-fit
+require_data imm
 ITERATIONS=${ITERATIONS:-100}
 JOBS=${JOBS:-1}
 RESUME=${RESUME:-0}

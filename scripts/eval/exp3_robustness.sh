@@ -25,10 +25,8 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp3-robustness "$@"
 
-for t in aam25d-build aam25d-eval-robustness; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-[[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
+require_tools aam25d-build aam25d-eval-robustness
+require_data imm
 IMAGE=${IMAGE:-$DATA/imm/01-1m.jpg}
 THREADS=${THREADS:-1}
 MAX_ITERATIONS=${MAX_ITERATIONS:-40}

@@ -26,10 +26,8 @@ eval_init exp4-shape3d "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp4_shape3d.py")
 FIT_OPTS=()
 [[ -z ${MAX_ITERATIONS:-} ]] || FIT_OPTS=(--max-iterations "$MAX_ITERATIONS")
-for t in aam25d-synth aam25d-build aam25d-fit aam25d-landmark aam25d-calib; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-[[ -d $DATA/utwente-3cam ]] || { echo "no $DATA/utwente-3cam (set AAM25D_DATA)" >&2; exit 1; }
+require_tools aam25d-synth aam25d-build aam25d-fit aam25d-landmark aam25d-calib
+require_data utwente-3cam
 
 if [[ $QUICK == 1 ]]; then
   ALGOS=(esfa ersfa)

@@ -26,12 +26,8 @@ PY=("$PYTHON" "$ROOT/scripts/eval/exp6_tracking.py")
 FIT_OPTS=()
 [[ -z ${MAX_ITERATIONS:-} ]] || FIT_OPTS=(--max-iterations "$MAX_ITERATIONS")
 VT=$BIN/aam25d-eval-video-tool
-for t in aam25d-build aam25d-fit aam25d-landmark aam25d-eval-video-tool; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-for d in imm talking-face; do
-  [[ -d $DATA/$d ]] || { echo "no $DATA/$d (set AAM25D_DATA)" >&2; exit 1; }
-done
+require_tools aam25d-build aam25d-fit aam25d-landmark aam25d-eval-video-tool
+require_data imm talking-face
 
 ALGOS_GIVEN=${ALGOS:+1}
 TRAIN_STEP=100  # every 100th frame is a training image of the model

@@ -18,10 +18,8 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp7-unseen "$@"
 
-for t in aam25d-build aam25d-fit; do
-  [[ -x $BIN/$t ]] || { echo "no $BIN/$t (set BIN)" >&2; exit 1; }
-done
-[[ -d $DATA/imm ]] || { echo "no $DATA/imm (set AAM25D_DATA)" >&2; exit 1; }
+require_tools aam25d-build aam25d-fit
+require_data imm
 JOBS=${JOBS:-1}
 if [[ $QUICK == 1 ]]; then
   LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0
