@@ -10,6 +10,7 @@
 #include "fitter/gradient_policy.h"
 #include "fitter/inverse_compositional.h"
 #include "fitter/iteration_25d.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/pose.h"
 
 namespace aam25d {
@@ -88,7 +89,7 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
   if (!(params_.epsilon >= 0)) throw Error("Fitter: epsilon must be >= 0");
   if (!(params_.outlier_fraction >= 0 && params_.outlier_fraction < 1))
     throw Error("Fitter: the outlier fraction must be in [0, 1)");
-  if (params_.prior_weight && !(*params_.prior_weight >= 0 && std::isfinite(*params_.prior_weight)))
+  if (params_.prior_weight && !isValidPriorWeight(*params_.prior_weight))
     throw Error("Fitter: the prior weight must be finite and not negative");
   if (isRobust(params_.algorithm) && params_.robust_scale == RobustScale::kModelMad &&
       fit_model_->madScale().size() == 0)

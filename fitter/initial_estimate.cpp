@@ -82,10 +82,10 @@ InitialEstimate initialEstimateFromPoints(const Model& model, const std::vector<
     if (!points[i].allFinite()) throw Error("initial estimate: a landmark is not finite");
   }
   if (model.is2d()) {
-    const std::vector<Eigen::Vector2d> s0 =
-        shapeInstance2d(model.pdm2d, Eigen::VectorXd(), Eigen::Vector4d::Zero());
     if (n == v)
       return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, points, false).q);
+    const std::vector<Eigen::Vector2d> s0 =
+        shapeInstance2d(model.pdm2d, Eigen::VectorXd(), Eigen::Vector4d::Zero());
     // The least-squares similarity x -> M x + t of the mean shape's subset onto the points
     // (M = [c -d; d c]), applied to the whole mean shape, whose similarity is then exact.
     Eigen::Vector2d from_mean = Eigen::Vector2d::Zero(), to_mean = Eigen::Vector2d::Zero();

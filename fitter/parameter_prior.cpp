@@ -36,7 +36,7 @@ double priorWeight(const Model& model, const Params& params) {
 }
 
 ParameterPrior::ParameterPrior(const Model& model, double weight) {
-  if (!(weight >= 0) || !std::isfinite(weight))
+  if (!isValidPriorWeight(weight))
     throw Error("the prior weight must be finite and not negative, got " + std::to_string(weight));
   const double scale = weight * residualVariance(model);
   active_ = scale > 0;

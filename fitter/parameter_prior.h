@@ -11,6 +11,7 @@
 // size, chosen at build time (Model::prior_weight). Pose, similarity, gain and offset have flat
 // priors. w = 0 is the maximum-likelihood fit of the paper, bit for bit.
 #include <Eigen/Core>
+#include <cmath>
 
 #include "common/model.h"
 #include "fitter/types.h"
@@ -26,6 +27,9 @@ inline constexpr double kFallbackPriorWeight = 1000.0;
 // sigma^2: the training textures' mean squared residual per pixel outside the appearance
 // modes, from the PCA's kept fraction (grey levels^2); 0 for a model without appearance.
 double residualVariance(const Model& model);
+
+// A weight the fit accepts: finite and not negative (0: no priors).
+inline bool isValidPriorWeight(double weight) { return weight >= 0 && std::isfinite(weight); }
 
 // The weight a fit uses: Params::prior_weight, else the model's, else the fallback.
 double priorWeight(const Model& model, const Params& params);

@@ -27,6 +27,7 @@
 #include "common/pdm.h"
 #include "common/statistics.h"
 #include "datasets/image_folder.h"
+#include "fitter/parameter_prior.h"
 
 namespace {
 
@@ -151,7 +152,7 @@ Options parse(int argc, char** argv) {
       if (v != "auto") {
         char* end = nullptr;
         const double w = std::strtod(v.c_str(), &end);
-        if (v.empty() || *end || !(w >= 0) || !std::isfinite(w))
+        if (v.empty() || *end || !isValidPriorWeight(w))
           throw UsageError("--prior expects auto or a finite number >= 0, got '" + v + "'");
         o.prior_weight = w;
       }

@@ -1,5 +1,4 @@
 // aam25d-check-synthetic: compares a model built from synthetic captures with their ground truth.
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -12,6 +11,7 @@
 #include "common/model_file.h"
 #include "common/statistics.h"
 #include "datasets/synthetic_captures.h"
+#include "fitter/fitter.h"
 
 namespace {
 
@@ -47,11 +47,9 @@ void checkFits(const SyntheticCaptureTruth& truth, const std::string& dir) {
     if (lm.size() != exact.size())
       throw Error(path, "holds " + std::to_string(lm.size()) + " landmarks, the truth " +
                             std::to_string(exact.size()));
-    double sum = 0;
-    for (size_t k = 0; k < exact.size(); ++k)
-      sum += (Eigen::Vector2d(lm[k][0].get<double>(), lm[k][1].get<double>()) - exact[k])
-                 .squaredNorm();
-    rms.push_back(std::sqrt(sum / exact.size()));
+    std::vector<Eigen::Vector2d> fitted;
+    for (const nlohmann::json& x : lm) fitted.emplace_back(x[0].get<double>(), x[1].get<double>());
+    rms.push_back(pointRms(fitted, exact));
     within += rms.back() <= 2.0;
   }
   std::printf("fit accuracy vs truth: detected %zu/%d, median %.2f px, %.0f %% within 2 px\n",

@@ -34,6 +34,7 @@
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tracker.h"
 
@@ -123,6 +124,14 @@ struct Options {
   bool overlay = false;
 };
 
+// --prior W, --tracking-prior W: a finite number >= 0.
+double priorWeightOption(ArgList& args, const std::string& flag) {
+  const double w = args.number(flag);
+  if (!isValidPriorWeight(w))
+    throw UsageError(flag + " must be a finite number >= 0 (0 = no priors)");
+  return w;
+}
+
 RobustScale parseRobustScale(const std::string& text, double* fraction) {
   if (text == "mad") return RobustScale::kModelMad;
   if (text == "fraction") return RobustScale::kFraction;
@@ -173,15 +182,9 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       if (o.params.max_iterations < 1 || o.params.max_iterations > 10000)
         throw UsageError("--max-iterations must be in 1..10000");
     } else if (a == "--prior") {
-      const double w = args.number(a);
-      if (!(w >= 0) || !std::isfinite(w))
-        throw UsageError("--prior must be a finite number >= 0 (0 = no priors)");
-      o.params.prior_weight = w;
+      o.params.prior_weight = priorWeightOption(args, a);
     } else if (a == "--tracking-prior") {
-      const double w = args.number(a);
-      if (!(w >= 0) || !std::isfinite(w))
-        throw UsageError("--tracking-prior must be a finite number >= 0");
-      o.tracked_prior_weight = w;
+      o.tracked_prior_weight = priorWeightOption(args, a);
     } else if (a == "--threads") {
       o.params.threads = args.integer(a);
       if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");
