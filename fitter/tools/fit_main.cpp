@@ -544,14 +544,15 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     start = landmarkStart(fitter.model(), in);
     r.init = "landmarks";
   } else {
-    // dlib first where it is set up (--init dlib, auto), then the detector (detector, auto).
+    // dlib first where it is set up (--init dlib, auto), then the detector (detector, auto;
+    // with --init dlib it exists only to re-detect in videos).
     std::optional<InitialEstimate> s;
     if (ctx.dlib) {
       s = ctx.dlib->start(fitter.model(), image);
       r.init = "dlib";
     }
     cv::Rect box;
-    if (!s && ctx.detector) {
+    if (!s && ctx.detector && ctx.options.init != InitKind::kDlib) {
       s = detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
       r.init = "detector";
       if (s) r.detection = box;
