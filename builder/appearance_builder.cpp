@@ -1,17 +1,69 @@
 #include "builder/appearance_builder.h"
 
+#include <algorithm>
 #include <memory>
+#include <string>
 
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "common/pdm.h"
 #include "common/progress.h"
 #include "common/texture_frame.h"
 
 namespace aam25d {
 
+namespace {
+
+// The texture PCA of `samples` in `frame`, with the progress shown under `label`.
+AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<TextureSample> samples,
+                                   double image_blur, const TexturePcaOptions& options,
+                                   const std::string& label, AppearanceReport* report) {
+  WarpedTextureSource source(frame, std::move(samples), image_blur);
+  TexturePcaOptions pca = options;
+  std::unique_ptr<ProgressLine> line;
+  std::string stage;
+  pca.progress = [&](const std::string& s, int done, int total) {
+    if (s != stage) {
+      if (line) line->finish();
+      stage = s;
+      // The first pass over the textures is where the images are warped.
+      line = std::make_unique<ProgressLine>(
+          label + (s == "texture mean" ? "warping training textures" : s));
+    }
+    line->update(done, total);
+  };
+  AppearanceModel appearance = textureModel(source, pca);
+  if (line) line->finish();
+  if (report) *report = {source.count(), source.outsideSamples()};
+  return appearance;
+}
+
+// The fewest leading modes whose variances reach `fraction` of all the modes' variance.
+int modesKeeping(const Eigen::VectorXd& variances, double fraction) {
+  const double total = variances.sum();
+  double kept = 0;
+  for (int k = 0; k < variances.size(); ++k) {
+    kept += variances[k];
+    if (kept >= fraction * total * (1 - 1e-12)) return k + 1;
+  }
+  return static_cast<int>(variances.size());
+}
+
+}  // namespace
+
+std::vector<CoarseLevelOptions> coarseLevelsOf(const std::vector<int>& pixels) {
+  std::vector<CoarseLevelOptions> levels;
+  const double L = static_cast<double>(pixels.size());
+  for (size_t i = 0; i < pixels.size(); ++i) levels.push_back({pixels[i], 1 - 0.2 * (L - i) / L});
+  return levels;
+}
+
 AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
                                const AppearanceOptions& options) {
   if (samples.size() < 2) throw Error("an appearance model needs at least two training images");
+  for (const CoarseLevelOptions& l : options.coarse_levels)
+    if (l.target_pixels < 1 || !(l.shape_variance > 0 && l.shape_variance <= 1))
+      throw Error("a coarse level needs a positive pixel count and a shape variance in (0, 1]");
   // The base mesh: s0 projected through the base pose, or a 2D model's own mean shape.
   std::vector<Eigen::Vector2d> s0p;
   if (model.is2d()) {
@@ -21,24 +73,37 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
     s0p = projectPoints(model.camera, model.base_pose, shapeToPoints(model.pdm.s0));
   }
   model.base_mesh = layoutBaseMesh(s0p, model.triangles, options.mesh_width, options.target_pixels);
-  const TextureFrame frame = textureFrameOf(model);
-  WarpedTextureSource source(frame, std::move(samples));
+  AppearanceReport report;
+  model.appearance =
+      warpedTextureModel(textureFrameOf(model), samples, 0, options.pca, "", &report);
 
-  TexturePcaOptions pca = options.pca;
-  std::unique_ptr<ProgressLine> line;
-  std::string stage;
-  pca.progress = [&](const std::string& s, int done, int total) {
-    if (s != stage) {
-      if (line) line->finish();
-      stage = s;
-      // The first pass over the textures is where the images are warped.
-      line = std::make_unique<ProgressLine>(s == "texture mean" ? "warping training textures" : s);
-    }
-    line->update(done, total);
-  };
-  model.appearance = textureModel(source, pca);
-  if (line) line->finish();
-  return {source.count(), source.outsideSamples()};
+  // Coarse levels, finest first so that each can be compared with the one above it.
+  model.coarse_levels.clear();
+  const Eigen::VectorXd& shape_variances =
+      model.is2d() ? model.pdm2d.variances : model.pdm.variances;
+  size_t finer_pixels = model.base_mesh.pixels.size();
+  for (size_t i = options.coarse_levels.size(); i-- > 0;) {
+    const CoarseLevelOptions& o = options.coarse_levels[i];
+    CoarseLevel level;
+    level.base_mesh = layoutBaseMesh(s0p, model.triangles, 0, o.target_pixels);
+    if (level.base_mesh.pixels.size() > 0.7 * finer_pixels) continue;
+    finer_pixels = level.base_mesh.pixels.size();
+    level.image_blur = levelImageBlur(level.base_mesh.scale);
+    level.shape_modes = modesKeeping(shape_variances, o.shape_variance);
+    TexturePcaOptions pca = options.pca;
+    // No more appearance modes than the finest level: a coarse level explains less detail.
+    pca.max_modes = pca.max_modes < 0 ? model.appearance.modeCount()
+                                      : std::min(pca.max_modes, model.appearance.modeCount());
+    const BaseMeshGeometry& g = level.base_mesh;
+    level.appearance =
+        warpedTextureModel(makeTextureFrame(g.vertices, model.triangles, g.width, g.height),
+                           samples, level.image_blur, pca,
+                           "level " + std::to_string(i + 1) + " of " +
+                               std::to_string(options.coarse_levels.size() + 1) + ": ",
+                           nullptr);
+    model.coarse_levels.insert(model.coarse_levels.begin(), std::move(level));
+  }
+  return report;
 }
 
 }  // namespace aam25d

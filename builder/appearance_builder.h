@@ -9,10 +9,27 @@
 
 namespace aam25d {
 
+// A coarse level of the coarse-to-fine fit (Model::coarse_levels).
+struct CoarseLevelOptions {
+  int target_pixels = 0;      // about this many texture frame pixels
+  double shape_variance = 1;  // keep the fewest shape modes that reach this share of the
+                              // variance of the model's modes, in (0, 1]
+};
+
+// Coarse levels of about `pixels` texture frame pixels each, coarsest first, level i of L
+// keeping 1 - 0.2 (L - i) / L of the shape variance (80 and 90 % for two levels).
+std::vector<CoarseLevelOptions> coarseLevelsOf(const std::vector<int>& pixels);
+
 struct AppearanceOptions {
   int mesh_width = 0;  // texture frame width in pixels; 0: about target_pixels pixels
   int target_pixels = 25000;
   TexturePcaOptions pca;
+  // The levels below the finest, coarsest first: about a tenth and a third of the finest
+  // level's pixels (each level about 1.8 times finer per side than the one below), with the
+  // shape modes that keep 80 and 90 % of the variance the model's modes keep: the coarse levels
+  // find the pose and the large modes, the finest refines. A level with more than 70 % of the
+  // pixels of the level above it is left out. Empty: a one-level model.
+  std::vector<CoarseLevelOptions> coarse_levels = coarseLevelsOf({2500, 8000});
 };
 
 struct AppearanceReport {
@@ -21,7 +38,8 @@ struct AppearanceReport {
 };
 
 // Lays out the base mesh from the model's shape part (s0 projected through the base pose), warps
-// the samples and fills model.base_mesh and model.appearance. Shows progress on a terminal.
+// the samples and fills model.base_mesh and model.appearance, then the coarse levels the same
+// way from the smoothed images (model.coarse_levels). Shows progress on a terminal.
 AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
                                const AppearanceOptions& options = {});
 

@@ -30,10 +30,12 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
 // Warps each sample's image on first use and keeps the result in an unnamed temporary file, so
 // the PCA's later passes read floats back instead of decoding images again, and memory stays
 // at one texture. A sample whose mesh leaves the image is still used (border pixels repeat),
-// and counted in `outsideSamples()`.
+// and counted in `outsideSamples()`. `image_blur` > 0: the images are smoothed first, as a
+// coarse level's fit smooths them (common/model_levels.h).
 class WarpedTextureSource : public TextureSource {
  public:
-  WarpedTextureSource(const TextureFrame& frame, std::vector<TextureSample> samples);
+  WarpedTextureSource(const TextureFrame& frame, std::vector<TextureSample> samples,
+                      double image_blur = 0);
   ~WarpedTextureSource() override;
   int count() const override { return static_cast<int>(samples_.size()); }
   int pixels() const override { return frame_.pixelCount(); }
@@ -43,6 +45,7 @@ class WarpedTextureSource : public TextureSource {
  private:
   const TextureFrame& frame_;
   std::vector<TextureSample> samples_;
+  double image_blur_ = 0;
   std::vector<bool> cached_;
   std::FILE* cache_ = nullptr;
   int outside_samples_ = 0;

@@ -64,6 +64,17 @@ struct AppearanceModel {
   bool empty() const { return mean.size() == 0; }
 };
 
+// A coarser level of the coarse-to-fine fit (format 1.5): the shape model's first
+// `shape_modes` modes and a smaller texture frame with its own appearance model, learned from
+// training images smoothed by a Gaussian of `image_blur` camera pixels, as the fitter smooths
+// the image it fits at this level (common/model_levels.h).
+struct CoarseLevel {
+  int shape_modes = 0;
+  double image_blur = 0;  // Gaussian sigma, camera pixels
+  BaseMeshGeometry base_mesh;
+  AppearanceModel appearance;
+};
+
 struct Model {
   std::string format_version;  // as read from the file ("1.1"); saving writes the current
   std::string tool_version;
@@ -74,12 +85,15 @@ struct Model {
   double shape_variance_kept = 0;  // fraction of the training variance the modes keep
   Camera camera;                   // the camera the model projects into (eq. 8)
   RigidTransform base_pose;        // R0, t0: PDM frame -> camera frame
-  ShapeModel pdm;    // the 2.5D model's metric 3D PDM (empty in a 2D model)
+  ShapeModel pdm;                  // the 2.5D model's metric 3D PDM (empty in a 2D model)
   ShapeModel2D pdm2d;  // a 2D AAM's shape model (empty in a 2.5D model); camera and base_pose
                        // are then unused but for the image size the model was trained on
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
   BaseMeshGeometry base_mesh;              // empty in a shape-only model
   AppearanceModel appearance;              // empty in a shape-only model
+  // The coarse-to-fine fit's levels below the finest (base_mesh, appearance), coarsest first;
+  // empty in a one-level model (all models of format 1.4 and older).
+  std::vector<CoarseLevel> coarse_levels;
   // Where the landmarks lie relative to a Viola-Jones detection box (fitter/initial_estimate.h),
   // measured on the training images: (dx, dy, width) in box widths; empty when not measured.
   Eigen::VectorXd detector_box_relation;

@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -120,34 +121,53 @@ const char* const kKnownRecords[] = {
     // format 1.4: the MAP fit's default prior weight (optional)
     "fit.prior_weight"};
 
+// Format 1.5: coarse level i (1 = coarsest) stores its base mesh and appearance under the same
+// names with the prefix "coarse<i>.", and its scalars in "coarse<i>.level".
+const char* const kLevelRecords[] = {"level",
+                                     "base_mesh.size",
+                                     "base_mesh.transform",
+                                     "base_mesh.vertices",
+                                     "base_mesh.pixels",
+                                     "appearance.mean",
+                                     "appearance.modes",
+                                     "appearance.variances",
+                                     "appearance.gain_offset",
+                                     "appearance.robust_scale"};
+constexpr int kMaxCoarseLevels = 8;
+
+std::string levelPrefix(size_t i) { return "coarse" + std::to_string(i + 1) + "."; }
+
 bool isKnownRecord(const std::string& name) {
   for (const char* k : kKnownRecords)
     if (name == k) return true;
+  for (int i = 0; i < kMaxCoarseLevels; ++i)
+    for (const char* k : kLevelRecords)
+      if (name == levelPrefix(i) + k) return true;
   return false;
 }
 
-void validateAppearance(const Model& model, const std::string& source) {
-  const BaseMeshGeometry& g = model.base_mesh;
-  const AppearanceModel& a = model.appearance;
+// `what` names the level in messages ("" for the finest, "coarse level 1: ").
+void validateAppearance(const Model& model, const BaseMeshGeometry& g, const AppearanceModel& a,
+                        const std::string& source, const std::string& what) {
+  auto fail = [&](const std::string& message) { throw Error(source, what + message); };
   if (g.empty() && a.empty()) return;
   if (g.empty() != a.empty())
-    throw Error(source, "a model needs both the base mesh and the appearance, or neither");
+    fail("a model needs both the base mesh and the appearance, or neither");
   if (g.width <= 0 || g.height <= 0 || static_cast<long>(g.width) * g.height > 50'000'000L)
-    throw Error(source, "base mesh size is invalid");
+    fail("base mesh size is invalid");
   if (static_cast<int>(g.vertices.size()) != model.vertexCount())
-    throw Error(source, "base mesh vertices disagree with the shape model's vertex count");
+    fail("base mesh vertices disagree with the shape model's vertex count");
   if (!(g.scale > 0) || !std::isfinite(g.scale) || !g.offset.allFinite())
-    throw Error(source, "base mesh transform is invalid");
+    fail("base mesh transform is invalid");
   // The vertices lie in the texture frame (layoutBaseMesh keeps a margin), give or take a pixel:
   // one far outside would overflow the rasteriser's int pixel coordinates.
   for (size_t i = 0; i < g.vertices.size(); ++i) {
     const Eigen::Vector2d& p = g.vertices[i];
-    if (!p.allFinite()) throw Error(source, "base mesh vertices hold non-finite numbers");
+    if (!p.allFinite()) fail("base mesh vertices hold non-finite numbers");
     if (p.x() < -1 || p.y() < -1 || p.x() > g.width || p.y() > g.height)
-      throw Error(source, "base mesh vertex " + std::to_string(i) + " at (" +
-                              std::to_string(p.x()) + ", " + std::to_string(p.y()) +
-                              ") lies outside the " + std::to_string(g.width) + "x" +
-                              std::to_string(g.height) + " texture frame");
+      fail("base mesh vertex " + std::to_string(i) + " at (" + std::to_string(p.x()) + ", " +
+           std::to_string(p.y()) + ") lies outside the " + std::to_string(g.width) + "x" +
+           std::to_string(g.height) + " texture frame");
   }
   double area = 0;
   for (const Eigen::Vector3i& t : model.triangles) {
@@ -155,21 +175,20 @@ void validateAppearance(const Model& model, const std::string& source) {
     const Eigen::Vector2d v = g.vertices[t[2]] - g.vertices[t[0]];
     area += 0.5 * std::abs(u.x() * v.y() - u.y() * v.x());
   }
-  if (!(area >= 1)) throw Error(source, "the base mesh triangles cover no texture frame pixels");
+  if (!(area >= 1)) fail("the base mesh triangles cover no texture frame pixels");
   for (const Eigen::Vector2i& p : g.pixels)
     if (p.x() < 0 || p.y() < 0 || p.x() >= g.width || p.y() >= g.height)
-      throw Error(source, "a base mesh pixel lies outside the texture frame");
+      fail("a base mesh pixel lies outside the texture frame");
   const Eigen::Index n = static_cast<Eigen::Index>(g.pixels.size());
   if (a.mean.size() != n || a.modes.rows() != n || a.gain_offset.rows() != n ||
       a.gain_offset.cols() != 2 || a.variances.size() != a.modes.cols())
-    throw Error(source,
-                "appearance sizes disagree with the " + std::to_string(n) + " base mesh pixels");
+    fail("appearance sizes disagree with the " + std::to_string(n) + " base mesh pixels");
   if (!a.mean.allFinite() || !a.modes.allFinite() || !a.variances.allFinite() ||
       !a.gain_offset.allFinite())
-    throw Error(source, "the appearance model holds non-finite numbers");
+    fail("the appearance model holds non-finite numbers");
   if (a.robust_scale.size() != 0 && (a.robust_scale.size() != n || !a.robust_scale.allFinite() ||
                                      (a.robust_scale.array() <= 0).any()))
-    throw Error(source, "the robust scale must hold one positive number per base mesh pixel");
+    fail("the robust scale must hold one positive number per base mesh pixel");
 }
 
 void validateShape2d(const Model& model, const std::string& source) {
@@ -195,6 +214,80 @@ void validateShape2d(const Model& model, const std::string& source) {
   if (off > 1e-6)
     throw Error(source,
                 "the 2D shape basis is not orthonormal (deviation " + std::to_string(off) + ")");
+}
+
+void validateCoarseLevels(const Model& model, const std::string& source) {
+  if (model.coarse_levels.empty()) return;
+  if (model.appearance.empty())
+    throw Error(source, "a shape-only model cannot hold coarse-to-fine levels");
+  if (model.coarse_levels.size() > static_cast<size_t>(kMaxCoarseLevels))
+    throw Error(source, "more than " + std::to_string(kMaxCoarseLevels) + " coarse levels");
+  size_t finer_pixels = model.base_mesh.pixels.size();
+  for (size_t i = model.coarse_levels.size(); i-- > 0;) {
+    const CoarseLevel& l = model.coarse_levels[i];
+    const std::string what = "coarse level " + std::to_string(i + 1) + ": ";
+    if (l.appearance.empty() || l.base_mesh.empty())
+      throw Error(source, what + "no base mesh or appearance");
+    validateAppearance(model, l.base_mesh, l.appearance, source, what);
+    if (l.shape_modes < 0 || l.shape_modes > model.shapeModeCount())
+      throw Error(source, what + "uses " + std::to_string(l.shape_modes) +
+                              " shape modes; the shape model has " +
+                              std::to_string(model.shapeModeCount()));
+    if (!(std::isfinite(l.image_blur) && l.image_blur >= 0 && l.image_blur <= 100))
+      throw Error(source, what + "the image blur must be in [0, 100] pixels");
+    // Coarsest first: each level has fewer pixels than the next finer one.
+    if (l.base_mesh.pixels.size() >= finer_pixels)
+      throw Error(source, what + "has no fewer pixels than the level above it");
+    finer_pixels = l.base_mesh.pixels.size();
+  }
+}
+
+// Writes a base mesh and its appearance model under `prefix`.
+void addAppearanceRecords(const std::function<void(const std::string&, Record)>& add,
+                          const std::string& prefix, const BaseMeshGeometry& g,
+                          const AppearanceModel& a) {
+  add(prefix + "base_mesh.size", intRecord({g.width, g.height}, 1, 2));
+  add(prefix + "base_mesh.transform",
+      doubleRecord(Eigen::Vector3d(g.scale, g.offset.x(), g.offset.y()), true));
+  Eigen::MatrixXd vertices(g.vertices.size(), 2);
+  for (size_t i = 0; i < g.vertices.size(); ++i) vertices.row(i) = g.vertices[i].transpose();
+  add(prefix + "base_mesh.vertices", doubleRecord(vertices, false));
+  std::vector<int32_t> pixels;
+  for (const Eigen::Vector2i& p : g.pixels) pixels.insert(pixels.end(), {p.x(), p.y()});
+  add(prefix + "base_mesh.pixels", intRecord(pixels, g.pixels.size(), 2));
+  add(prefix + "appearance.mean", doubleRecord(a.mean, true));
+  add(prefix + "appearance.modes", doubleRecord(a.modes, false));
+  add(prefix + "appearance.variances", doubleRecord(a.variances, true));
+  add(prefix + "appearance.gain_offset", doubleRecord(a.gain_offset, false));
+  if (a.robust_scale.size() != 0)
+    add(prefix + "appearance.robust_scale", doubleRecord(a.robust_scale, true));
+}
+
+// Reads what addAppearanceRecords wrote (the scalars variance_kept and training_textures are
+// the caller's).
+void readAppearanceRecords(const RecordReader& in, const RecordFile& file, const std::string& path,
+                           const std::string& prefix, int vertices_count, BaseMeshGeometry* g,
+                           AppearanceModel* a) {
+  uint64_t rows = 0;
+  const std::vector<int32_t> mesh_size = in.ints(prefix + "base_mesh.size", 2, &rows);
+  if (rows != 1) throw Error(path, "record '" + prefix + "base_mesh.size' must be 1x2");
+  g->width = mesh_size[0];
+  g->height = mesh_size[1];
+  const Eigen::VectorXd transform = in.vector(prefix + "base_mesh.transform", 3);
+  g->scale = transform[0];
+  g->offset = transform.tail<2>();
+  const Eigen::MatrixXd vertices = in.matrix(prefix + "base_mesh.vertices", vertices_count, 2);
+  for (Eigen::Index i = 0; i < vertices.rows(); ++i)
+    g->vertices.push_back(vertices.row(i).transpose());
+  const std::vector<int32_t> pixels = in.ints(prefix + "base_mesh.pixels", 2, &rows);
+  for (uint64_t i = 0; i < rows; ++i) g->pixels.emplace_back(pixels[2 * i], pixels[2 * i + 1]);
+  const int64_t n = static_cast<int64_t>(rows);
+  a->mean = in.vector(prefix + "appearance.mean", n);
+  a->modes = in.matrix(prefix + "appearance.modes", n);
+  a->variances = in.vector(prefix + "appearance.variances", a->modes.cols());
+  a->gain_offset = in.matrix(prefix + "appearance.gain_offset", n, 2);
+  if (file.records.count(prefix + "appearance.robust_scale"))
+    a->robust_scale = in.vector(prefix + "appearance.robust_scale", n);
 }
 
 }  // namespace
@@ -245,7 +338,8 @@ void validateModel(const Model& model, const std::string& source) {
       throw Error(source, "a triangle repeats vertex " + std::to_string(t[t[0] == t[1] ? 0 : 2]) +
                               " (a degenerate mesh)");
   }
-  validateAppearance(model, source);
+  validateAppearance(model, model.base_mesh, model.appearance, source, "");
+  validateCoarseLevels(model, source);
 }
 
 void saveModel(const Model& model, const std::string& path) {
@@ -289,24 +383,14 @@ void saveModel(const Model& model, const std::string& path) {
   std::vector<int32_t> tri;
   for (const Eigen::Vector3i& t : model.triangles) tri.insert(tri.end(), {t[0], t[1], t[2]});
   add("mesh.triangles", intRecord(tri, model.triangles.size(), 3));
-  if (!model.appearance.empty()) {
-    const BaseMeshGeometry& g = model.base_mesh;
-    const AppearanceModel& a = model.appearance;
-    add("base_mesh.size", intRecord({g.width, g.height}, 1, 2));
-    add("base_mesh.transform",
-        doubleRecord(Eigen::Vector3d(g.scale, g.offset.x(), g.offset.y()), true));
-    Eigen::MatrixXd vertices(g.vertices.size(), 2);
-    for (size_t i = 0; i < g.vertices.size(); ++i) vertices.row(i) = g.vertices[i].transpose();
-    add("base_mesh.vertices", doubleRecord(vertices, false));
-    std::vector<int32_t> pixels;
-    for (const Eigen::Vector2i& p : g.pixels) pixels.insert(pixels.end(), {p.x(), p.y()});
-    add("base_mesh.pixels", intRecord(pixels, g.pixels.size(), 2));
-    add("appearance.mean", doubleRecord(a.mean, true));
-    add("appearance.modes", doubleRecord(a.modes, false));
-    add("appearance.variances", doubleRecord(a.variances, true));
-    add("appearance.gain_offset", doubleRecord(a.gain_offset, false));
-    if (a.robust_scale.size() != 0)
-      add("appearance.robust_scale", doubleRecord(a.robust_scale, true));
+  if (!model.appearance.empty()) addAppearanceRecords(add, "", model.base_mesh, model.appearance);
+  for (size_t i = 0; i < model.coarse_levels.size(); ++i) {
+    const CoarseLevel& l = model.coarse_levels[i];
+    add(levelPrefix(i) + "level",
+        doubleRecord(Eigen::Vector4d(l.shape_modes, l.image_blur, l.appearance.variance_kept,
+                                     l.appearance.training_textures),
+                     true));
+    addAppearanceRecords(add, levelPrefix(i), l.base_mesh, l.appearance);
   }
   if (model.prior_weight)
     add("fit.prior_weight", doubleRecord(Eigen::VectorXd::Constant(1, *model.prior_weight), true));
@@ -368,33 +452,28 @@ Model loadModel(const std::string& path) {
   for (uint64_t i = 0; i < rows; ++i)
     model.triangles.emplace_back(tri[3 * i], tri[3 * i + 1], tri[3 * i + 2]);
   if (file.records.count("appearance.mean") || file.records.count("base_mesh.size")) {
-    BaseMeshGeometry& g = model.base_mesh;
     AppearanceModel& a = model.appearance;
-    const std::vector<int32_t> mesh_size = in.ints("base_mesh.size", 2, &rows);
-    if (rows != 1) throw Error(path, "record 'base_mesh.size' must be 1x2");
-    g.width = mesh_size[0];
-    g.height = mesh_size[1];
-    const Eigen::VectorXd transform = in.vector("base_mesh.transform", 3);
-    g.scale = transform[0];
-    g.offset = transform.tail<2>();
-    const Eigen::MatrixXd vertices = in.matrix("base_mesh.vertices", model.vertexCount(), 2);
-    for (Eigen::Index i = 0; i < vertices.rows(); ++i)
-      g.vertices.push_back(vertices.row(i).transpose());
-    const std::vector<int32_t> pixels = in.ints("base_mesh.pixels", 2, &rows);
-    for (uint64_t i = 0; i < rows; ++i) g.pixels.emplace_back(pixels[2 * i], pixels[2 * i + 1]);
-    const int64_t n = static_cast<int64_t>(rows);
-    a.mean = in.vector("appearance.mean", n);
-    a.modes = in.matrix("appearance.modes", n);
-    a.variances = in.vector("appearance.variances", a.modes.cols());
-    a.gain_offset = in.matrix("appearance.gain_offset", n, 2);
-    if (file.records.count("appearance.robust_scale"))
-      a.robust_scale = in.vector("appearance.robust_scale", n);
+    readAppearanceRecords(in, file, path, "", model.vertexCount(), &model.base_mesh, &a);
     try {
       a.variance_kept = meta.at("appearance_variance_kept").get<double>();
       a.training_textures = meta.at("training_textures").get<int>();
     } catch (const Json::exception& e) {
       throw Error(path, std::string("the meta record lacks the appearance fields: ") + e.what());
     }
+  }
+  for (int i = 0; i < kMaxCoarseLevels && file.records.count(levelPrefix(i) + "level"); ++i) {
+    CoarseLevel l;
+    const Eigen::VectorXd scalars = in.vector(levelPrefix(i) + "level", 4);
+    if (scalars[0] != std::floor(scalars[0]) || scalars[3] != std::floor(scalars[3]) ||
+        std::abs(scalars[0]) > 1e6 || std::abs(scalars[3]) > 1e9)
+      throw Error(path, "record '" + levelPrefix(i) + "level' holds a non-integer count");
+    l.shape_modes = static_cast<int>(scalars[0]);
+    l.image_blur = scalars[1];
+    l.appearance.variance_kept = scalars[2];
+    l.appearance.training_textures = static_cast<int>(scalars[3]);
+    readAppearanceRecords(in, file, path, levelPrefix(i), model.vertexCount(), &l.base_mesh,
+                          &l.appearance);
+    model.coarse_levels.push_back(std::move(l));
   }
   if (file.records.count("detector.box_relation"))
     model.detector_box_relation = in.vector("detector.box_relation", 3);

@@ -1,6 +1,7 @@
 #include "fitter/fit_model.h"
 
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "fitter/inverse_compositional.h"
 
 namespace aam25d {
@@ -70,6 +71,11 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
   for (size_t t = 0; t < frame_.triangles.size(); ++t)
     for (int j = 0; j < 3; ++j)
       vertex_triangles_[frame_.triangles[t][j]].push_back(static_cast<int>(t));
+  for (int level = 0; level + 1 < levelCount(model_); ++level) {
+    auto coarse = std::make_shared<FitModel>(levelModel(model_, level));
+    coarse->image_blur_ = model_.coarse_levels[level].image_blur;
+    coarse_.push_back(std::move(coarse));
+  }
 }
 
 const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {

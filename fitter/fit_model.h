@@ -32,7 +32,7 @@ class FrameGradient {
 
 class FitModel {
  public:
-  // Throws Error if the model has no appearance model.
+  // Throws Error if the model has no appearance model. Prepares the model's coarse levels too.
   explicit FitModel(Model model);
 
   const Model& model() const { return model_; }
@@ -81,8 +81,16 @@ class FitModel {
   // 2D models: for each vertex, the triangles that use it (the composition averages over them).
   const std::vector<std::vector<int>>& vertexTriangles() const { return vertex_triangles_; }
 
+  // The coarse-to-fine fit's coarser levels (Model::coarse_levels), coarsest first: each the
+  // fitting data of levelModel(model, i) (common/model_levels.h); empty for a one-level model.
+  const std::vector<std::shared_ptr<const FitModel>>& coarseLevels() const { return coarse_; }
+  // The Gaussian sigma (camera pixels) this level's images are smoothed by (0 at the finest).
+  double imageBlur() const { return image_blur_; }
+
  private:
   Model model_;
+  std::vector<std::shared_ptr<const FitModel>> coarse_;
+  double image_blur_ = 0;
   TextureFrame frame_;
   Eigen::VectorXf mean_;
   RowMatrixXf basis_;

@@ -1,8 +1,10 @@
 #include "fitter/fitter.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/fit_driver.h"
@@ -37,6 +39,27 @@ FitState initialState(const FitModel& fm, const InitialEstimate& start) {
   st.offset = fm.model().base_pose.inverse() * start.pose;
   st.similarity = start.similarity;
   return st;
+}
+
+// `p` cut to, or padded with zeros to, `n` shape parameters (empty stays empty: the mean shape).
+Eigen::VectorXd resizedShape(const Eigen::VectorXd& p, int n) {
+  if (p.size() == 0) return p;
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(n);
+  const Eigen::Index kept = std::min<Eigen::Index>(n, p.size());
+  out.head(kept) = p.head(kept);
+  return out;
+}
+
+// One level's fit of the (already smoothed) float grey image.
+FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& grey,
+                   const InitialEstimate& start) {
+  const FitState st = initialState(fm, start);
+  // The constructor checked that the algorithm's family matches the model.
+  const std::unique_ptr<FitIteration> iteration =
+      algorithmInfo(params.algorithm).family == AlgorithmFamily::kInverseCompositional2d
+          ? makeIteration2d(fm, params, grey)
+          : makeIteration25d(fm, params, grey);
+  return runFit(*iteration, st, params);
 }
 
 }  // namespace
@@ -115,11 +138,16 @@ FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) cons
 }
 
 void Fitter::precompute() const {
-  const FitModel& fm = *fit_model_;
-  if (is2dAlgorithm(params_.algorithm))
-    precompute2d(fm, params_);
-  else
-    precomputeGradientCoupling(fm, params_);
+  std::vector<const FitModel*> levels = {fit_model_.get()};
+  if (params_.coarse_to_fine)
+    for (const std::shared_ptr<const FitModel>& l : fit_model_->coarseLevels())
+      levels.push_back(l.get());
+  for (const FitModel* fm : levels) {
+    if (is2dAlgorithm(params_.algorithm))
+      precompute2d(*fm, params_);
+    else
+      precomputeGradientCoupling(*fm, params_);
+  }
 }
 
 const Model& Fitter::model() const { return fit_model_->model(); }
@@ -128,14 +156,47 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
   const FitModel& fm = *fit_model_;
   const Model& model = fm.model();
   if (!model.is2d()) requireCameraSize(model, image);
-  const FitState st = initialState(fm, start);
   const cv::Mat grey = toGreyFloat(image);
-  // The constructor checked that the algorithm's family matches the model.
-  const std::unique_ptr<FitIteration> iteration =
-      algorithmInfo(params_.algorithm).family == AlgorithmFamily::kInverseCompositional2d
-          ? makeIteration2d(fm, params_, grey)
-          : makeIteration25d(fm, params_, grey);
-  return runFit(*iteration, st, params_);
+  if (!params_.coarse_to_fine || fm.coarseLevels().empty()) {
+    FitResult r = fitLevel(fm, params_, grey, start);
+    r.level_iterations = {r.iterations};
+    return r;
+  }
+  // Coarse to fine: each level starts from the pose and shape of the one below it (the shape
+  // parameters the level lacks at zero). A level that diverges passes its own start on. The
+  // appearance parameters belong to one level's basis: the start's lambda is the finest's.
+  InitialEstimate next = start;
+  next.lambda.resize(0);
+  FitResult coarse;
+  for (const std::shared_ptr<const FitModel>& level : fm.coarseLevels()) {
+    Params level_params = params_;
+    // The same balance of prior and data at every level: the data term sums over the level's
+    // pixels, so the weight scales with their number.
+    level_params.prior_weight = priorWeight(model, params_) * level->pixelCount() / fm.pixelCount();
+    if (level->madScale().size() == 0) level_params.robust_scale = RobustScale::kFraction;
+    InitialEstimate level_start = next;
+    level_start.p = resizedShape(next.p, level->shapeCount());
+    const FitResult r =
+        fitLevel(*level, level_params, levelImage(grey, level->imageBlur()), level_start);
+    coarse.iterations += r.iterations;
+    coarse.level_iterations.push_back(r.iterations);
+    coarse.cost.insert(coarse.cost.end(), r.cost.begin(), r.cost.end());
+    coarse.iterate_landmarks.insert(coarse.iterate_landmarks.end(), r.iterate_landmarks.begin(),
+                                    r.iterate_landmarks.end());
+    if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) continue;
+    next = {r.head_pose.pdm_to_camera, r.p, {}};
+    next.similarity = r.similarity;
+  }
+  next.p = resizedShape(next.p, fm.shapeCount());
+  next.lambda = start.lambda;
+  FitResult r = fitLevel(fm, params_, grey, next);
+  r.level_iterations = coarse.level_iterations;
+  r.level_iterations.push_back(r.iterations);
+  r.iterations += coarse.iterations;
+  r.cost.insert(r.cost.begin(), coarse.cost.begin(), coarse.cost.end());
+  r.iterate_landmarks.insert(r.iterate_landmarks.begin(), coarse.iterate_landmarks.begin(),
+                             coarse.iterate_landmarks.end());
+  return r;
 }
 
 }  // namespace aam25d

@@ -14,11 +14,10 @@ InitialEstimate startFrom(const FitResult& r) {
 
 Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params)
     : fitter_(fitter), detector_(detector), params_(params) {
-  if (params_.tracked_prior_weight) {
-    Params p = fitter.params();
-    p.prior_weight = *params_.tracked_prior_weight;
-    tracked_fitter_.emplace(fitter.fitModel(), p);
-  }
+  Params p = fitter.params();
+  if (params_.tracked_prior_weight) p.prior_weight = *params_.tracked_prior_weight;
+  p.coarse_to_fine = params_.tracked_coarse_to_fine;
+  tracked_fitter_.emplace(fitter.fitModel(), p);
 }
 
 bool Tracker::acceptable(const FitResult& r) const {

@@ -20,6 +20,10 @@ struct TrackerParams {
   // tracked frames are 2.03 +- 0.47 px from dlib's points at 0, 2.23 at 300, 2.24 at the
   // model's weight, with no re-detection in any case.
   std::optional<double> tracked_prior_weight = 0.0;
+  // Whether the frames started from the previous frame's fit run the model's coarse levels
+  // too; detections and seeds always do (Params::coarse_to_fine). The previous frame's fit is
+  // already close, and the finest level alone is the fastest.
+  bool tracked_coarse_to_fine = false;
 };
 
 struct TrackedFrame {
@@ -49,7 +53,7 @@ class Tracker {
  private:
   bool acceptable(const FitResult& r) const;
   const Fitter& fitter_;
-  std::optional<Fitter> tracked_fitter_;  // TrackerParams::tracked_prior_weight
+  std::optional<Fitter> tracked_fitter_;  // TrackerParams::tracked_prior_weight and levels
   const FaceDetector& detector_;
   TrackerParams params_;
   std::optional<InitialEstimate> previous_;

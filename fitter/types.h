@@ -51,6 +51,11 @@ struct Params {
   // The MAP fit's prior weight w (fitter/parameter_prior.h): unset = the model's (chosen at
   // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
   std::optional<double> prior_weight;
+  // Fit the model's coarse levels first (Model::coarse_levels), coarsest first, each from the
+  // previous level's result, then the finest; false: the finest alone (what the tracker does
+  // from the previous frame). max_iterations applies to each level. A one-level model fits its
+  // one level either way.
+  bool coarse_to_fine = true;
   int threads = 1;  // per fit; 0 = all cores
   // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
   // iteration curves of the paper's figure 9b); off by default, it costs memory.
@@ -97,9 +102,13 @@ struct FitResult {
   std::vector<Eigen::Vector2d> landmarks;  // v projected landmarks (image pixels)
   Eigen::Matrix3Xd shape_camera;  // 3 x v: the 3D shape in the camera frame, mm (2D: 3 x 0)
   HeadPose head_pose;             // 2D models: roll only (the similarity's rotation)
-  int iterations = 0;
+  int iterations = 0;             // all levels together
+  // The iterations of each level of a coarse-to-fine fit, coarsest first (one entry for a
+  // one-level fit).
+  std::vector<int> level_iterations;
   double error = 0;             // final RMS of the error image, grey levels
-  std::vector<double> cost;     // RMS of the error image at each iteration (before update)
+  std::vector<double> cost;     // RMS of the error image at each iteration (before update),
+                                // the levels one after the other
   double visible_fraction = 1;  // robust methods: share of pixels with non-zero weight
   std::string message;          // why the fit diverged, when it did
   // Params::record_iterates: the landmarks of the start and of every iterate after it (the

@@ -60,6 +60,9 @@ options:
   --variance F       shape variance fraction to keep (default 0.95)
   --max-modes N      at most N shape modes
   --mesh-width PX    texture frame width (default: the mesh holds about 25,000 pixels)
+  --levels LIST|none the coarse-to-fine fit's coarser levels, their texture frame pixel counts
+                     coarsest first (default 2500,8000; the finest holds about 25,000); each
+                     learned from images smoothed for its resolution; none: one level
   --texture-variance F  appearance variance fraction to keep (default 0.95)
   --max-texture-modes N at most N appearance modes
   --shape-only       skip the appearance model
@@ -106,6 +109,30 @@ std::vector<int> parseViews(const std::string& text) {
   return views;
 }
 
+// "2500,8000" (coarsest first, increasing) or "none".
+std::vector<int> parseLevels(const std::string& text) {
+  if (text == "none") return {};
+  std::vector<int> pixels;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    try {
+      size_t used = 0;
+      const int n = std::stoi(item, &used);
+      if (used != item.size() || n < 100 || n > 10'000'000 ||
+          (!pixels.empty() && n <= pixels.back()))
+        throw std::invalid_argument(item);
+      pixels.push_back(n);
+    } catch (const std::exception&) {
+      throw UsageError(
+          "--levels expects increasing pixel counts of at least 100 like 2500,8000, "
+          "or none (got '" +
+          text + "')");
+    }
+  }
+  if (pixels.empty()) throw UsageError("--levels expects pixel counts like 2500,8000, or none");
+  return pixels;
+}
+
 Options parse(int argc, char** argv) {
   ArgList args(argc, argv);
   Options o;
@@ -141,6 +168,8 @@ Options parse(int argc, char** argv) {
       o.report_path = args.value(a);
     else if (a == "--mesh-width")
       o.appearance.mesh_width = args.integer(a);
+    else if (a == "--levels")
+      o.appearance.coarse_levels = coarseLevelsOf(parseLevels(args.value(a)));
     else if (a == "--texture-variance")
       o.appearance.pca.variance_fraction = args.number(a);
     else if (a == "--max-texture-modes")
@@ -402,6 +431,14 @@ int run(int argc, char** argv) {
         "frame\n",
         texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
         model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+    for (size_t i = 0; i < model.coarse_levels.size(); ++i) {
+      const CoarseLevel& l = model.coarse_levels[i];
+      std::printf(
+          "  level %zu of %zu: %zu pixels in a %dx%d frame, images smoothed by %.2f px, %d shape "
+          "and %d appearance modes\n",
+          i + 1, model.coarse_levels.size() + 1, l.base_mesh.pixels.size(), l.base_mesh.width,
+          l.base_mesh.height, l.image_blur, l.shape_modes, l.appearance.modeCount());
+    }
     if (prior_report.selected) {
       std::printf(
           "prior weight: %g, from %d held-out fits of %d persons in %d folds (weight: mean "

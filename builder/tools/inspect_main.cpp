@@ -23,6 +23,25 @@ const char* const kUsage =
     "                  appearance_mode_K.png and the mean 3D mesh as mean_shape.obj / .ply\n";
 
 // A 2D AAM: its 2D shape model in pixels instead of the metric PDM, camera and base pose.
+// The coarse-to-fine levels, coarsest first, the finest last (one entry for a one-level model;
+// none for a shape-only model).
+Json levelsJson(const Model& m) {
+  Json levels = Json::array();
+  if (m.appearance.empty()) return levels;
+  auto add = [&](const BaseMeshGeometry& g, const AppearanceModel& a, int shape_modes,
+                 double blur) {
+    levels.push_back({{"pixels", g.pixels.size()},
+                      {"texture_frame", {g.width, g.height}},
+                      {"shape_modes", shape_modes},
+                      {"appearance_modes", a.modeCount()},
+                      {"image_blur_px", blur}});
+  };
+  for (const CoarseLevel& l : m.coarse_levels)
+    add(l.base_mesh, l.appearance, l.shape_modes, l.image_blur);
+  add(m.base_mesh, m.appearance, m.shapeModeCount(), 0);
+  return levels;
+}
+
 Json summaryJson2d(const Model& m) {
   const int v = m.landmark_count;
   Json mean = Json::array();
@@ -43,7 +62,8 @@ Json summaryJson2d(const Model& m) {
           {"appearance_modes", m.appearance.modeCount()},
           {"pixels", m.base_mesh.pixels.size()},
           {"appearance_variance_kept", m.appearance.variance_kept},
-          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}}};
+          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
+          {"levels", levelsJson(m)}};
 }
 
 Json summaryJson(const Model& m) {
@@ -77,7 +97,8 @@ Json summaryJson(const Model& m) {
           {"pixels", m.base_mesh.pixels.size()},
           {"appearance_variance_kept",
            m.appearance.empty() ? Json() : Json(m.appearance.variance_kept)},
-          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}}};
+          {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
+          {"levels", levelsJson(m)}};
 }
 
 void printSummary(const std::string& path, const Model& m) {
@@ -114,6 +135,14 @@ void printSummary(const std::string& path, const Model& m) {
         "%dx%d frame\n",
         m.appearance.modeCount(), 100 * m.appearance.variance_kept, m.appearance.training_textures,
         m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
+  for (size_t i = 0; i < m.coarse_levels.size(); ++i) {
+    const CoarseLevel& l = m.coarse_levels[i];
+    std::printf(
+        "  coarse-to-fine level %zu of %zu: %zu pixels in a %dx%d frame, images smoothed by "
+        "%.2f px, %d shape and %d appearance modes\n",
+        i + 1, m.coarse_levels.size() + 1, l.base_mesh.pixels.size(), l.base_mesh.width,
+        l.base_mesh.height, l.image_blur, l.shape_modes, l.appearance.modeCount());
+  }
   if (!m.extra_records.empty())
     std::printf("  %zu record(s) from a newer minor version kept as is\n", m.extra_records.size());
 }

@@ -59,7 +59,10 @@ options:
   --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,
                         the largest F of the errors are outliers) or mad (per-pixel scales the
                         model stores)
-  --max-iterations N    iteration limit per fit (default 40)
+  --max-iterations N    iteration limit per fit and level (default 40)
+  --levels all|finest   all (default): a model's coarse-to-fine levels, coarsest first (aam25d-
+                        build --levels); finest: its finest level alone. Videos: frames started
+                        from the previous frame always fit the finest level alone
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
@@ -183,6 +186,11 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         throw UsageError("--max-iterations must be in 1..10000");
     } else if (a == "--prior") {
       o.params.prior_weight = priorWeightOption(args, a);
+    } else if (a == "--levels") {
+      const std::string v = args.value(a);
+      if (v != "all" && v != "finest")
+        throw UsageError("--levels expects all or finest, got '" + v + "'");
+      o.params.coarse_to_fine = v == "all";
     } else if (a == "--tracking-prior") {
       o.tracked_prior_weight = priorWeightOption(args, a);
     } else if (a == "--threads") {

@@ -165,6 +165,7 @@ Json fitRecordJson(const FitRecord& r) {
   else
     j["detection_box"] = nullptr;
   j["iterations"] = f.iterations;
+  j["level_iterations"] = f.level_iterations;
   j["error"] = fitted ? Json(f.error) : Json();
   j["cost"] = f.cost;
   j["visible_fraction"] = fitted ? Json(f.visible_fraction) : Json();

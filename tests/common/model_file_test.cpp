@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -203,7 +204,7 @@ TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
   const Model loaded = loadModel(path_);
   ASSERT_TRUE(loaded.prior_weight.has_value());
   EXPECT_EQ(*loaded.prior_weight, 316.25);
-  EXPECT_EQ(loaded.format_version, "1.4");
+  EXPECT_EQ(loaded.format_version, "1.5");
   m.prior_weight = -1;
   EXPECT_THROW(saveModel(m, path_), Error);
 }
@@ -251,16 +252,6 @@ TEST_F(ModelFileTest, AppearanceRoundTripsBitForBit) {
   EXPECT_EQ(readAll(path_), readAll(again));
 }
 
-TEST_F(ModelFileTest, RefusesAppearanceSizesThatDisagree) {
-  Model m = withAppearance();
-  m.appearance.mean.conservativeResize(m.appearance.mean.size() - 1);
-  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
-  m = withAppearance();
-  m.base_mesh.pixels.push_back({100, 100});
-  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
-  EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
-}
-
 // Rewrites one record of a saved model file (the checksum recomputed), to reach the reader's
 // checks with geometry saveModel would refuse.
 void rewriteRecord(const std::string& path, const std::string& name,
@@ -272,6 +263,91 @@ void rewriteRecord(const std::string& path, const std::string& name,
 
 void setDouble(Record& r, size_t index, double value) {
   std::memcpy(r.bytes.data() + 8 * index, &value, 8);
+}
+
+// withAppearance() with one coarse level: a 3x2-pixel frame, one shape and one appearance mode.
+Model withCoarseLevel() {
+  Model m = withAppearance();
+  CoarseLevel l;
+  l.shape_modes = 1;
+  l.image_blur = 1.25;
+  l.base_mesh.width = 5;
+  l.base_mesh.height = 4;
+  l.base_mesh.scale = 0.25;
+  l.base_mesh.offset = Eigen::Vector2d(0.5, 1);
+  l.base_mesh.vertices = {{1, 1}, {3.5, 1}, {3.5, 2.5}, {1, 2.5}};
+  for (int y = 1; y <= 2; ++y)
+    for (int x = 1; x <= 3; ++x) l.base_mesh.pixels.emplace_back(x, y);
+  l.appearance.mean = Eigen::VectorXd::LinSpaced(6, 20, 120);
+  l.appearance.modes = Eigen::MatrixXd::Identity(6, 1);
+  l.appearance.variances = Eigen::VectorXd::Constant(1, 7);
+  l.appearance.gain_offset = Eigen::MatrixXd::Identity(6, 3).rightCols(2);
+  l.appearance.robust_scale = Eigen::VectorXd::Constant(6, 3.5);
+  l.appearance.variance_kept = 0.8;
+  l.appearance.training_textures = 12;
+  m.coarse_levels.push_back(l);
+  return m;
+}
+
+TEST_F(ModelFileTest, CoarseLevelsRoundTripBitForBit) {
+  const Model m = withCoarseLevel();
+  saveModel(m, path_);
+  const Model loaded = loadModel(path_);
+  ASSERT_EQ(loaded.coarse_levels.size(), 1u);
+  const CoarseLevel& l = loaded.coarse_levels[0];
+  EXPECT_EQ(l.shape_modes, 1);
+  EXPECT_EQ(l.image_blur, 1.25);
+  EXPECT_EQ(l.base_mesh.pixels, m.coarse_levels[0].base_mesh.pixels);
+  EXPECT_EQ(l.base_mesh.offset, Eigen::Vector2d(0.5, 1));
+  EXPECT_EQ(l.appearance.mean, m.coarse_levels[0].appearance.mean);
+  EXPECT_EQ(l.appearance.robust_scale, m.coarse_levels[0].appearance.robust_scale);
+  EXPECT_EQ(l.appearance.variance_kept, 0.8);
+  EXPECT_EQ(l.appearance.training_textures, 12);
+  EXPECT_TRUE(loaded.extra_records.empty());
+  EXPECT_EQ(loaded.appearance.mean, m.appearance.mean);  // the finest level is untouched
+  const std::string again = dir_ + "/again.aam25d";
+  saveModel(loaded, again);
+  EXPECT_EQ(readAll(path_), readAll(again));
+}
+
+TEST_F(ModelFileTest, RefusesCoarseLevelsThatDisagree) {
+  Model m = withCoarseLevel();
+  m.coarse_levels[0].shape_modes = 3;  // the shape model has 2
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  m = withCoarseLevel();
+  m.coarse_levels[0].appearance.mean.conservativeResize(5);
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  m = withCoarseLevel();
+  m.coarse_levels.push_back(m.coarse_levels[0]);  // a level no smaller than the one above it
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  m = withCoarseLevel();
+  m.coarse_levels[0].image_blur = -1;
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
+
+  // A file whose level lacks a record, or names a fractional mode count: the file, the record.
+  saveModel(withCoarseLevel(), path_);
+  RecordFile file = decodeRecordFile(readAll(path_), path_, kModelMagic);
+  file.records.erase("coarse1.appearance.modes");
+  file.order.erase(std::find(file.order.begin(), file.order.end(), "coarse1.appearance.modes"));
+  writeAll(path_, encodeRecordFile(file));
+  std::string err = loadError(path_);
+  EXPECT_NE(err.find(path_), std::string::npos) << err;
+  EXPECT_NE(err.find("missing record 'coarse1.appearance.modes'"), std::string::npos) << err;
+  saveModel(withCoarseLevel(), path_);
+  rewriteRecord(path_, "coarse1.level", [](Record& r) { setDouble(r, 0, 0.5); });
+  err = loadError(path_);
+  EXPECT_NE(err.find("non-integer"), std::string::npos) << err;
+}
+
+TEST_F(ModelFileTest, RefusesAppearanceSizesThatDisagree) {
+  Model m = withAppearance();
+  m.appearance.mean.conservativeResize(m.appearance.mean.size() - 1);
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  m = withAppearance();
+  m.base_mesh.pixels.push_back({100, 100});
+  EXPECT_THROW(saveModel(m, dir_ + "/bad.aam25d"), Error);
+  EXPECT_FALSE(fs::exists(dir_ + "/bad.aam25d"));
 }
 
 // A vertex at 3e9 passed the finite check and reached undefined behaviour in makeTextureFrame's

@@ -1,0 +1,46 @@
+#include "common/model_levels.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+
+namespace aam25d {
+
+Model levelModel(const Model& model, int level) {
+  if (level < 0 || level >= levelCount(model))
+    throw Error("levelModel: level " + std::to_string(level) + " of a model with " +
+                std::to_string(levelCount(model)) + " levels");
+  Model out = model;
+  out.coarse_levels.clear();
+  if (level == levelCount(model) - 1) return out;
+  const CoarseLevel& l = model.coarse_levels[level];
+  out.base_mesh = l.base_mesh;
+  out.appearance = l.appearance;
+  if (model.is2d()) {
+    out.pdm2d.phi = model.pdm2d.phi.leftCols(l.shape_modes);
+    out.pdm2d.variances = model.pdm2d.variances.head(l.shape_modes);
+  } else {
+    out.pdm.phi = model.pdm.phi.leftCols(l.shape_modes);
+    out.pdm.variances = model.pdm.variances.head(l.shape_modes);
+  }
+  return out;
+}
+
+double levelImageBlur(double frame_scale) {
+  if (!(frame_scale > 0)) throw Error("levelImageBlur: the frame scale must be positive");
+  return 0.5 * std::sqrt(std::max(0.0, 1.0 / (frame_scale * frame_scale) - 1.0));
+}
+
+cv::Mat levelImage(const cv::Mat& grey, double sigma) {
+  if (!(sigma > 0)) return grey;
+  cv::Mat out;
+  // A kernel of +-3 sigma: the Gaussian beyond holds 0.3 % of its weight.
+  const int half = static_cast<int>(std::ceil(3 * sigma));
+  cv::GaussianBlur(grey, out, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma,
+                   cv::BORDER_REPLICATE);
+  return out;
+}
+
+}  // namespace aam25d

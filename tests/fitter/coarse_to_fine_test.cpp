@@ -1,0 +1,89 @@
+// Coarse-to-fine levels (Model::coarse_levels, issue 14): the fixture model's levels on renders
+// of its own instances, from starts three times as far off as the build-time prior selection's
+// (builder/prior_selection.h: 5 % of the face width shifted, +-5 % in scale).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "common/model_levels.h"
+#include "fit_fixture.h"
+#include "fitter/fitter.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+// `truth` moved in the image by `shift` of the face width in a random direction and scaled by
+// 1 +- `scale` (the depth changed), the shape and appearance at the mean.
+InitialEstimate displacedStart(const Model& model, const ModelInstance& truth, double shift,
+                               double scale, std::mt19937& rng) {
+  const std::vector<Eigen::Vector2d> points = instanceLandmarks(model, truth);
+  double lo = points[0].x(), hi = points[0].x();
+  for (const Eigen::Vector2d& p : points) lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
+  std::uniform_int_distribution<int> sign(0, 1);
+  const double a = angle(rng), z = truth.pose.t.z();
+  const double shift_mm = shift * (hi - lo) * z / model.camera.K(0, 0);
+  RigidTransform pose = truth.pose;
+  pose.t.x() += shift_mm * std::cos(a);
+  pose.t.y() += shift_mm * std::sin(a);
+  pose.t *= 1 / (1 + (sign(rng) ? scale : -scale));  // along the ray: the image scales
+  return InitialEstimate::fromPose(pose);
+}
+
+TEST(FitterCoarseToFine, ConvergesFromStartsThreeTimesFarther) {
+  const Model& model = test::fitFixtureModel();
+  ASSERT_GE(levelCount(model), 2) << "the fixture model was built without coarse levels";
+  const Fitter levels(model);  // the defaults: coarse to fine, the model's prior
+  Params finest_params;
+  finest_params.coarse_to_fine = false;
+  const Fitter finest(model, finest_params);
+  const int images = test::quickMode() ? 4 : 10, per_image = 5;
+  std::mt19937 rng(29);
+  int converged = 0, converged_finest = 0, trials = 0;
+  for (int i = 0; i < images; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, 500 + i);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
+    for (int j = 0; j < per_image; ++j) {
+      const InitialEstimate start = displacedStart(model, truth, 0.15, 0.15, rng);
+      const FitResult r = levels.fit(image, start);
+      ++trials;
+      converged += pointRms(r.landmarks, truth_2d) <= 1.0;
+      converged_finest += pointRms(finest.fit(image, start).landmarks, truth_2d) <= 1.0;
+      EXPECT_EQ(static_cast<int>(r.level_iterations.size()), levelCount(model));
+      int sum = 0;
+      for (int n : r.level_iterations) sum += n;
+      EXPECT_EQ(sum, r.iterations);
+    }
+  }
+  std::printf("coarse to fine: %d/%d within 1 px; the finest level alone: %d/%d\n", converged,
+              trials, converged_finest, trials);
+  EXPECT_GE(converged, trials * 9 / 10);
+  EXPECT_GE(converged, converged_finest);
+}
+
+// A one-level fit (Params::coarse_to_fine off) is the finest level's fit exactly, and a model
+// without levels fits the same either way.
+TEST(FitterCoarseToFine, TheFinestLevelAloneIsTheOneLevelFit) {
+  const Model& model = test::fitFixtureModel();
+  Model one_level = model;
+  one_level.coarse_levels.clear();
+  std::mt19937 rng(31);
+  const ModelInstance truth = test::randomInstance(model, rng);
+  const cv::Mat image = test::renderForTest(model, truth, 7);
+  const InitialEstimate start = displacedStart(model, truth, 0.05, 0.05, rng);
+  Params finest_params;
+  finest_params.coarse_to_fine = false;
+  const FitResult a = Fitter(model, finest_params).fit(image, start);
+  const FitResult b = Fitter(one_level).fit(image, start);
+  ASSERT_EQ(a.landmarks.size(), b.landmarks.size());
+  EXPECT_EQ(pointRms(a.landmarks, b.landmarks), 0.0);
+  EXPECT_EQ(a.level_iterations, std::vector<int>{a.iterations});
+}
+
+}  // namespace
+}  // namespace aam25d
