@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "common/progress.h"
 #include "common/statistics.h"
 #include "common/warp.h"
@@ -47,6 +48,11 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   const std::vector<int> picked = evenlySpread(own_camera, options.max_fits);
   const int N = fit_model->pixelCount();
   std::vector<std::vector<float>> residuals(N);
+  // The coarse levels' residuals at the same fitted landmarks, each in its own frame of the
+  // image smoothed for it, with lambda projected (the normalisation algorithms' estimate).
+  const std::vector<std::shared_ptr<const FitModel>>& coarse = fit_model->coarseLevels();
+  std::vector<std::vector<std::vector<float>>> coarse_residuals(coarse.size());
+  for (size_t l = 0; l < coarse.size(); ++l) coarse_residuals[l].resize(coarse[l]->pixelCount());
   std::vector<double> rms;
   ProgressLine progress("training fits");
   for (size_t j = 0; j < picked.size(); ++j) {
@@ -64,12 +70,24 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     appearance.noalias() += fit_model->basis() * r.lambda.cast<float>();
     const Eigen::VectorXf E = appearance - warped;
     for (int x = 0; x < N; ++x) residuals[x].push_back(std::abs(E[x]));
+    for (size_t l = 0; l < coarse.size(); ++l) {
+      const FitModel& level = *coarse[l];
+      const Eigen::VectorXf w = warpToFrame(levelImage(toGreyFloat(image), level.imageBlur()),
+                                            level.frame(), r.landmarks);
+      const Eigen::VectorXf centred = w - level.mean();
+      const Eigen::VectorXf El = level.basis() * (level.basis().transpose() * centred) - centred;
+      for (int x = 0; x < level.pixelCount(); ++x)
+        coarse_residuals[l][x].push_back(std::abs(El[x]));
+    }
     rms.push_back(r.error);
   }
   progress.finish();
   report.fits = static_cast<int>(rms.size());
   if (report.fits >= 3) {
     model.appearance.robust_scale = talwarThresholds(residuals, options);
+    for (size_t l = 0; l < coarse.size(); ++l)
+      model.coarse_levels[l].appearance.robust_scale =
+          talwarThresholds(coarse_residuals[l], options);
     const Eigen::VectorXd& sigma = model.appearance.robust_scale;
     report.median_rms = median(rms);
     report.median_sigma = median(std::vector<double>(sigma.data(), sigma.data() + sigma.size()));

@@ -38,7 +38,8 @@ Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residual
                                  const TrainingFitOptions& options = {});
 
 // Fits the samples taken by the model's camera (view 0) with ESFA, starting from their own
-// vertices, and sets model.appearance.robust_scale; runs the face detector on the samples and
+// vertices, and sets model.appearance.robust_scale and each coarse level's (the residuals of the
+// same fits in that level's frame); runs the face detector on the samples and
 // sets model.detector_box_relation (median over detections containing the landmarks' centre;
 // left empty under 3 detections). Shows progress on a terminal.
 TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,

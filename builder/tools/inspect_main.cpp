@@ -8,6 +8,7 @@
 #include "common/cli.h"
 #include "common/eigen_json.h"
 #include "common/error.h"
+#include "common/landmark_schemes.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
 
@@ -23,6 +24,15 @@ const char* const kUsage =
     "                  appearance_mode_K.png and the mean 3D mesh as mean_shape.obj / .ply\n";
 
 // A 2D AAM: its 2D shape model in pixels instead of the metric PDM, camera and base pose.
+// The points the model's scheme shares with iBUG-68 (what dlib's 68 points mark), as
+// [model index, iBUG-68 index] pairs, 0-based.
+Json sharedWithIbug68Json(const Model& m) {
+  Json pairs = Json::array();
+  for (const auto& [own, ibug] : sharedWithIbug68(m.landmark_scheme, m.landmark_count))
+    pairs.push_back({own, ibug});
+  return pairs;
+}
+
 // The coarse-to-fine levels, coarsest first, the finest last (one entry for a one-level model;
 // none for a shape-only model).
 Json levelsJson(const Model& m) {
@@ -63,7 +73,8 @@ Json summaryJson2d(const Model& m) {
           {"pixels", m.base_mesh.pixels.size()},
           {"appearance_variance_kept", m.appearance.variance_kept},
           {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
-          {"levels", levelsJson(m)}};
+          {"levels", levelsJson(m)},
+          {"ibug68_shared", sharedWithIbug68Json(m)}};
 }
 
 Json summaryJson(const Model& m) {
@@ -98,7 +109,8 @@ Json summaryJson(const Model& m) {
           {"appearance_variance_kept",
            m.appearance.empty() ? Json() : Json(m.appearance.variance_kept)},
           {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
-          {"levels", levelsJson(m)}};
+          {"levels", levelsJson(m)},
+          {"ibug68_shared", sharedWithIbug68Json(m)}};
 }
 
 void printSummary(const std::string& path, const Model& m) {

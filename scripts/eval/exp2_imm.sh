@@ -119,9 +119,11 @@ asserts=()
 if [[ $QUICK == 1 ]]; then
   # Bounds the quick set supports with a margin (measured on build 83b5923+, 100 iterations:
   # ESFA 18/18 seen, 8/12 unseen, 26/30 all against PO 2D 22/30; docs/results/exp2-imm.md).
-  # ESFA beats PO 2D on the 30 images (+13.3 points); asserted with a one-image margin.
+  # With the coarse-to-fine levels (issue 14, 67ebd95+) PO 2D catches up on these 30 images:
+  # ESFA 18/18 seen, 7/12 unseen, 25/30 all, PO 2D 25/30 too (median 4.96 against 4.33 px).
+  # Asserted: ESFA at most one image behind PO 2D.
   asserts=(--assert-at-least esfa,17,seen,0.8 --assert-at-least esfa,17,unseen,0.4
-    --assert-better esfa,po2d,17,all,0.03)
+    --assert-better esfa,po2d,17,all,-0.034)
 fi
 "${PY[@]}" report --csv "$CSV" --out "$OUT" --machine "$OUT/machine.txt" \
   --iterations "$ITERATIONS" --quick "$QUICK" "${asserts[@]}"

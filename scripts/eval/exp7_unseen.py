@@ -2,15 +2,18 @@
 """Experiment 7 (issue 14) for scripts/eval/exp7_unseen.sh: unseen and seen IMM persons, MAP
 priors on and off.
 
-  exp7_unseen.py --gt DIR --out DIR [--models DIR] [--assert-better A:W,B:W,SET,MARGIN]
-                 SET:FOLD:ALG:PRIOR=FITDIR ...
-      aam25d-fit outputs (FITDIR/*.json) against the IMM ground truth (NN-K?.dat, 'index x y',
-      read as aam25d reads them) -> OUT/exp7_unseen.csv, OUT/summary.md (per set, algorithm and
-      prior: share within 7.5 px over the 58 points, median RMS, median time per image) and CED
-      plots (share vs RMS threshold) OUT/exp7-ced-unseen.png, OUT/exp7-ced-seen.png. --models:
-      the folder of the fold models, whose build logs' chosen weights the summary lists.
-      --assert-better: ALG:PRIOR of A beats that of B on SET by at least MARGIN (a share); an
-      assertion that fails prints FAIL and exits 1.
+  exp7_unseen.py --gt DIR --out DIR [--models DIR] [--shared MODEL_JSON]
+                 [--assert-better A:W,B:W,SET,MARGIN] SET:FOLD:ALG:PRIOR[:VARIANT]=FITDIR ...
+      aam25d-fit outputs (FITDIR/*.json), or landmark files (FITDIR/*.pts: dlib's 68 points,
+      FacemarkAAM's 58), against the IMM ground truth (NN-K?.dat, 'index x y', read as aam25d
+      reads them) -> OUT/exp7_unseen.csv, OUT/summary.md (per set, algorithm, prior and variant:
+      share within 7.5 px over the 58 points and over the 10 points shared with iBUG-68, median
+      RMS, median time per image) and CED plots (share vs RMS threshold) OUT/exp7-ced-unseen.png,
+      OUT/exp7-ced-seen.png. --shared: aam25d-inspect --json of an IMM model, whose
+      ibug68_shared pairs (IMM index, iBUG-68 index) pick the 10 points (68-point results are
+      scored on those alone). --models: the folder of the fold models, whose build logs' chosen
+      weights the summary lists. --assert-better: ALG:PRIOR of A beats that of B on SET by at
+      least MARGIN (a share); an assertion that fails prints FAIL and exits 1.
 """
 import csv
 import glob
@@ -23,7 +26,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from evalutil import median, option  # noqa: E402
 
 THRESHOLD_PX = 7.5
-LABEL = {"esfa": "ESFA", "sfa": "SFA", "sic2d": "SIC 2D", "po2d": "PO 2D"}
+LABEL = {"esfa": "ESFA", "sfa": "SFA", "sic2d": "SIC 2D", "po2d": "PO 2D", "dlib": "dlib 68",
+         "opencv-aam": "FacemarkAAM"}
+VARIANT = {"default": "default start, levels", "finest": "default start, finest level",
+           "haar": "Viola-Jones start, levels", "haar-finest": "Viola-Jones start, finest level",
+           "-": "its own"}
 
 
 def read_dat(path):
@@ -31,38 +38,71 @@ def read_dat(path):
             if len(t) == 3]
 
 
+def read_pts(path):
+    lines = open(path).read().split("{")[1].split("}")[0].split()
+    return [(float(lines[i]), float(lines[i + 1])) for i in range(0, len(lines) - 1, 2)]
+
+
 def rms(a, b):
     return math.sqrt(sum((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 for p, q in zip(a, b)) / len(b))
 
 
-def rows_of(spec, gt):
+def rms_shared(landmarks, truth, shared):
+    """RMS over the shared points: a 58-point result by IMM index, a 68-point one by iBUG's."""
+    if not shared or not landmarks:
+        return ""
+    column = 1 if len(landmarks) == 68 else 0
+    if len(landmarks) != (68 if column else len(truth)):
+        return ""
+    return rms([landmarks[pair[column]] for pair in shared], [truth[pair[0]] for pair in shared])
+
+
+def rows_of(spec, gt, shared):
     key, _, folder = spec.partition("=")
-    test_set, fold, alg, prior = key.split(":")
+    fields = key.split(":")
+    test_set, fold, alg, prior = fields[:4]
+    variant = fields[4] if len(fields) > 4 else ("-" if prior == "-" else "default")
     out = []
-    for path in sorted(glob.glob(os.path.join(folder, "*.json"))):
-        fit = json.load(open(path))
+    paths = sorted(glob.glob(os.path.join(folder, "*.json")))
+    pts = not paths
+    if pts:
+        paths = sorted(glob.glob(os.path.join(folder, "*.pts")))
+    for path in paths:
         stem = os.path.splitext(os.path.basename(path))[0]
         truth = read_dat(os.path.join(gt, stem + ".dat"))
-        landmarks = fit.get("landmarks") or []
+        fit = {} if pts else json.load(open(path))
+        landmarks = read_pts(path) if pts else (fit.get("landmarks") or [])
         out.append({"set": test_set, "fold": fold, "algorithm": alg, "prior": prior,
-                    "image": stem,
+                    "variant": variant, "image": stem,
                     "rms_px": rms(landmarks, truth) if len(landmarks) == len(truth) else "",
-                    "status": fit.get("status", ""),
+                    "rms10_px": rms_shared(landmarks, truth, shared),
+                    "status": fit.get("status", "landmarks" if pts else ""),
                     "seconds": fit.get("time_ms", 0) / 1000.0})
     if not out:
         sys.exit(f"no fits in {folder}")
     return out
 
 
-def summarise(rows):
-    """(set, algorithm, prior) -> (n, share within, median rms, median seconds)."""
+def summarise(rows, images_of):
+    """(set, algorithm, prior, variant) -> (n, share within over 58 points, over the 10 shared,
+    median rms, median seconds); None where a result has no such points. A missing image
+    (no face found) counts as a miss: the share is of all `images_of[set]` images."""
     groups = {}
     for r in rows:
-        groups.setdefault((r["set"], r["algorithm"], r["prior"]), []).append(r)
+        groups.setdefault((r["set"], r["algorithm"], r["prior"], r["variant"]), []).append(r)
     out = {}
     for key, g in groups.items():
+        n = images_of[key[0]]
+
+        def share(column):
+            if all(r[column] == "" for r in g):
+                return None
+            return sum(r[column] != "" and r[column] < THRESHOLD_PX for r in g) / n
+
         errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in g]
-        out[key] = (len(g), sum(e < THRESHOLD_PX for e in errors) / len(g), median(errors),
+        errors += [math.inf] * (n - len(g))
+        out[key] = (len(g), share("rms_px"), share("rms10_px"),
+                    median(errors) if share("rms_px") is not None else None,
                     median([r["seconds"] for r in g]))
     return out
 
@@ -72,12 +112,15 @@ def ced_plot(rows, test_set, path):
     fig, ax = plotlib.figure(f"IMM, {test_set} persons: cumulative error distribution",
                              "landmark RMS threshold (px, 58 points)", "share of images within")
     thresholds = [0.25 * i for i in range(0, 61)]
-    keys = sorted({(r["algorithm"], r["prior"]) for r in rows if r["set"] == test_set})
-    for alg, prior in keys:
+    keys = sorted({(r["algorithm"], r["prior"], r["variant"]) for r in rows
+                   if r["set"] == test_set and r["variant"] in ("default", "-")
+                   and r["rms_px"] != ""})
+    for alg, prior, variant in keys:
         errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in rows
-                  if r["set"] == test_set and r["algorithm"] == alg and r["prior"] == prior]
+                  if r["set"] == test_set and r["algorithm"] == alg and r["prior"] == prior
+                  and r["variant"] == variant]
         share = [sum(e <= t for e in errors) / len(errors) for t in thresholds]
-        style = "-" if prior == "default" else (":" if prior == "0" else "--")
+        style = "-" if prior in ("default", "-") else (":" if prior == "0" else "--")
         plotlib.line(ax, alg, thresholds, share, linestyle=style,
                      label=f"{LABEL.get(alg, alg)}, prior {prior}")
     ax.axvline(THRESHOLD_PX, color="grey", linewidth=0.8)
@@ -98,20 +141,30 @@ def main(args):
     gt = option(args, "--gt")
     out = option(args, "--out")
     models = option(args, "--models")
+    shared_json = option(args, "--shared")
+    shared = json.load(open(shared_json)).get("ibug68_shared", []) if shared_json else []
     asserts = []
     while "--assert-better" in args:
         asserts.append(option(args, "--assert-better"))
-    rows = [r for spec in args for r in rows_of(spec, gt)]
+    rows = [r for spec in args for r in rows_of(spec, gt, shared)]
+    images_of = {}
+    for r in rows:
+        images_of.setdefault(r["set"], set()).add(r["image"])
+    images_of = {k: len(v) for k, v in images_of.items()}
     with open(os.path.join(out, "exp7_unseen.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
-    table = summarise(rows)
-    lines = ["| set | algorithm | prior | images | within 7.5 px | median RMS px | median s/image |",
-             "|---|---|---|---|---|---|---|"]
-    for (test_set, alg, prior), (n, share, med, sec) in sorted(table.items()):
-        lines.append(f"| {test_set} | {LABEL.get(alg, alg)} | {prior} | {n} | {100 * share:.1f} % "
-                     f"| {med:.2f} | {sec:.3f} |")
+    table = summarise(rows, images_of)
+    pct = lambda x: "-" if x is None else f"{100 * x:.1f} %"  # noqa: E731
+    lines = [f"| set | algorithm | prior | start, levels | results | within 7.5 px (58 points) "
+             f"| within 7.5 px ({len(shared)} shared points) | median RMS px | median s/image |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (test_set, alg, prior, variant), (n, share, share10, med, sec) in sorted(table.items()):
+        lines.append(f"| {test_set} | {LABEL.get(alg, alg)} | {prior} | "
+                     f"{VARIANT.get(variant, variant)} | {n}/{images_of[test_set]} | {pct(share)} "
+                     f"| {pct(share10)} | {'-' if med is None else f'{med:.2f}'} | "
+                     f"{'-' if not sec else f'{sec:.3f}'} |")
     if models:
         weights = chosen_weights(models)
         if weights:
@@ -124,8 +177,8 @@ def main(args):
     failed = False
     for a in asserts:
         first, second, test_set, margin = a.split(",")
-        ka = (test_set,) + tuple(first.split(":"))
-        kb = (test_set,) + tuple(second.split(":"))
+        ka = (test_set,) + tuple(first.split(":")) + ("default",)
+        kb = (test_set,) + tuple(second.split(":")) + ("default",)
         sa, sb = table[ka][1], table[kb][1]
         ok = sa >= sb + float(margin)
         print(f"{'ok' if ok else 'FAIL'}: {first} {100 * sa:.1f} % vs {second} {100 * sb:.1f} % "

@@ -288,6 +288,7 @@ int run(int argc, char** argv) {
   reference_params.algorithm = Algorithm::kEsfa;
   reference_params.max_iterations = o.reference_iterations;
   reference_params.prior_weight = 0;  // the paper's experiment: maximum-likelihood fits
+  reference_params.coarse_to_fine = false;  // of one level
   const FitResult ref = Fitter(model, reference_params)
                             .fit(image, initialEstimateFromLandmarks(model, landmarks.points));
   std::fprintf(stderr,
@@ -313,6 +314,7 @@ int run(int argc, char** argv) {
     p.algorithm = a;
     p.max_iterations = o.max_iterations;
     p.prior_weight = 0;
+    p.coarse_to_fine = false;
     if (isRobust(a)) p.robust_scale = RobustScale::kModelMad;
     fitters.emplace_back(model, p);
   }

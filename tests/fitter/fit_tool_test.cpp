@@ -457,6 +457,7 @@ TEST(FitTool, RefusesAShapeOnlyModel) {
   Model shape_only = test::fitFixtureModel();
   shape_only.appearance = AppearanceModel{};
   shape_only.base_mesh = BaseMeshGeometry{};
+  shape_only.coarse_levels.clear();
   const std::string model = dir + "/shape_only.aam25d";
   saveModel(shape_only, model);
   expectRefused(runFit(shellQuoted(image) + " -o " + shellQuoted(dir + "/out"), model), model,

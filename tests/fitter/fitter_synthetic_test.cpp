@@ -31,9 +31,10 @@ TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, u
   Params params;
   params.algorithm = algorithm;
   params.max_iterations = max_iterations;
-  // The paper's algorithms as it states them (maximum likelihood): tests/fitter/
-  // parameter_prior_test.cpp checks what the default MAP prior does to such fits.
+  // The paper's algorithms as it states them (maximum likelihood, one level): tests/fitter/
+  // parameter_prior_test.cpp and coarse_to_fine_test.cpp check what the defaults do to them.
   params.prior_weight = 0;
+  params.coarse_to_fine = false;
   const Fitter fitter(model, params);
   std::mt19937 rng(seed);
   TrialStats s;

@@ -118,6 +118,7 @@ TEST(ParameterPrior, WeightZeroIsTheMaximumLikelihoodFit) {
   const Model& model = test::fitFixtureModel();
   Model no_noise = model;
   no_noise.appearance.variance_kept = 1.0;
+  for (CoarseLevel& l : no_noise.coarse_levels) l.appearance.variance_kept = 1.0;
   std::mt19937 rng(5);
   const ModelInstance truth = test::randomInstance(model, rng);
   const cv::Mat image = test::renderForTest(model, truth, 77);

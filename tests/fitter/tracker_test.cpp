@@ -40,16 +40,22 @@ TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
   FAIL() << "no fixture capture was detected and fitted";
 }
 
-// A seed and a detection are fitted with the fitter's own prior; the frames that start from the
-// previous fit with TrackerParams::tracked_prior_weight (default 0): the same as a fit at that
-// weight from the previous result.
-TEST(Tracker, TrackedFramesUseTheTrackingPriorWeight) {
+// A seed and a detection are fitted with the fitter's own prior and levels; the frames that
+// start from the previous fit with TrackerParams::tracked_prior_weight (default 0) and the finest
+// level alone (TrackerParams::tracked_coarse_to_fine, default false): the same as such a fit
+// from the previous result.
+TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   const Model& model = test::fitFixtureModel();
-  const Fitter fitter(model);  // the model's weight
+  ASSERT_FALSE(model.coarse_levels.empty());
+  const Fitter fitter(model);  // the model's weight, coarse to fine
   ASSERT_GT(priorWeight(model, fitter.params()), 0);
   Params ml = fitter.params();
   ml.prior_weight = 0;
+  ml.coarse_to_fine = false;
   const Fitter ml_fitter(model, ml);
+  Params finest = fitter.params();
+  finest.coarse_to_fine = false;
+  const Fitter finest_fitter(model, finest);
   const FaceDetector detector;
   const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
   const InitialEstimate seed = initialEstimateFromLandmarks(
@@ -57,19 +63,27 @@ TEST(Tracker, TrackedFramesUseTheTrackingPriorWeight) {
   Tracker tracker(fitter, detector);
   tracker.seed(seed);
   const TrackedFrame first = tracker.track(image);
-  EXPECT_EQ(first.fit.landmarks, fitter.fit(image, seed).landmarks);  // the seed: model's prior
+  // The seed: the model's prior, every level.
+  EXPECT_EQ(first.fit.landmarks, fitter.fit(image, seed).landmarks);
+  EXPECT_EQ(first.fit.level_iterations.size(), model.coarse_levels.size() + 1);
   ASSERT_FALSE(first.lost);
   const TrackedFrame second = tracker.track(image);
   ASSERT_FALSE(second.redetected);
   const InitialEstimate from_first{first.fit.head_pose.pdm_to_camera, first.fit.p,
                                    first.fit.lambda};
   EXPECT_EQ(second.fit.landmarks, ml_fitter.fit(image, from_first).landmarks);
+  EXPECT_EQ(second.fit.level_iterations.size(), 1u);
   TrackerParams same;
   same.tracked_prior_weight.reset();  // unset: the fitter's weight for every frame
   Tracker plain(fitter, detector, same);
   plain.seed(seed);
   plain.track(image);
-  EXPECT_EQ(plain.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
+  EXPECT_EQ(plain.track(image).fit.landmarks, finest_fitter.fit(image, from_first).landmarks);
+  same.tracked_coarse_to_fine = true;  // every level for every frame
+  Tracker levels(fitter, detector, same);
+  levels.seed(seed);
+  levels.track(image);
+  EXPECT_EQ(levels.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
 }
 
 }  // namespace
