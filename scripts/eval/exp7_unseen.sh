@@ -137,7 +137,9 @@ asserts=()
 if [[ $QUICK == 1 ]]; then
   # With 6 training persons per model (measured on 2d4d6bd+, 72 unseen images): SIC 2D 34.7 %
   # at the fallback weight against 20.8 % without the prior; ESFA 45.8 % either way (median
-  # 7.73 px against 8.13). Asserted: SIC 2D gains at least 7 points, ESFA loses at most 3.
+  # 7.73 px against 8.13). With the coarse-to-fine levels (ff30254+): SIC 2D 43.1 against
+  # 30.6 %, ESFA 48.6 against 45.8 %. Asserted: SIC 2D gains at least 7 points, ESFA loses at
+  # most 3.
   asserts=(--assert-better sic2d:default,sic2d:0,unseen,0.07
     --assert-better esfa:default,esfa:0,unseen,-0.03)
 fi
