@@ -16,6 +16,7 @@ add_library(aam25d_fitter
   warp_evaluation.cpp
   shape2d.cpp
   normal_equations.cpp
+  landmark_anchors.cpp
   parameter_prior.cpp
   pose.cpp
   robust_weights.cpp

@@ -58,7 +58,7 @@ FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& grey
   const std::unique_ptr<FitIteration> iteration =
       algorithmInfo(params.algorithm).family == AlgorithmFamily::kInverseCompositional2d
           ? makeIteration2d(fm, params, grey)
-          : makeIteration25d(fm, params, grey);
+          : makeIteration25d(fm, params, grey, start.anchors);
   return runFit(*iteration, st, params);
 }
 
@@ -186,6 +186,7 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) continue;
     next = {r.head_pose.pdm_to_camera, r.p, {}};
     next.similarity = r.similarity;
+    next.anchors = start.anchors;
   }
   next.p = resizedShape(next.p, fm.shapeCount());
   next.lambda = start.lambda;

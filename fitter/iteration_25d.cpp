@@ -5,6 +5,7 @@
 #include "fitter/appearance_policy.h"
 #include "fitter/fitter.h"
 #include "fitter/gradient_policy.h"
+#include "fitter/landmark_anchors.h"
 #include "fitter/normal_equations.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/pose.h"
@@ -16,8 +17,13 @@ namespace {
 
 class Iteration25d : public FitIteration {
  public:
-  Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& grey)
-      : fm_(fm), params_(params), grey_(grey), prior_(fm.model(), priorWeight(fm.model(), params)) {
+  Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& grey,
+               const LandmarkAnchors& anchors)
+      : fm_(fm),
+        params_(params),
+        grey_(grey),
+        prior_(fm.model(), priorWeight(fm.model(), params)),
+        anchors_(anchors, prior_.scale(), fm.vertexCount()) {
     if (isRobust(params.algorithm)) weighting_ = std::make_unique<RobustWeighting>(fm, params);
     appearance_ = makeAppearancePolicy(fm, params, weighting_.get(), prior_);
     gradient_ = makeGradientPolicy(fm, params, grey);
@@ -48,6 +54,7 @@ class Iteration25d : public FitIteration {
     sys.b = sys.V.transpose() * terms.BtWE;
     if (prior_.active())
       ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &sys.H, &sys.b);
+    anchors_.add(ev_.vertices, sys.V, &sys.H, &sys.b);
     return appearance_->solve(sys, gradient, *gradient_, error_, st);
   }
 
@@ -100,6 +107,7 @@ class Iteration25d : public FitIteration {
   Params params_;
   cv::Mat grey_;
   ParameterPrior prior_;
+  AnchorTerm anchors_;
   std::unique_ptr<RobustWeighting> weighting_;
   std::unique_ptr<AppearancePolicy> appearance_;
   std::unique_ptr<GradientPolicy> gradient_;
@@ -110,8 +118,9 @@ class Iteration25d : public FitIteration {
 }  // namespace
 
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
-                                               const cv::Mat& grey) {
-  return std::make_unique<Iteration25d>(fm, params, grey);
+                                               const cv::Mat& grey,
+                                               const LandmarkAnchors& anchors) {
+  return std::make_unique<Iteration25d>(fm, params, grey, anchors);
 }
 
 FitResult describe25d(const FitModel& fm, const cv::Mat& grey, const Eigen::VectorXd& p,

@@ -15,9 +15,11 @@
 
 namespace aam25d {
 
-// `grey` is the input as toGreyFloat gives it, of the model camera's size.
+// `grey` is the input as toGreyFloat gives it, of the model camera's size; `anchors`, where not
+// empty, are kept as soft constraints (fitter/landmark_anchors.h).
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
-                                               const cv::Mat& grey);
+                                               const cv::Mat& grey,
+                                               const LandmarkAnchors& anchors = {});
 
 // Fitter::describe for a 2.5D model: shape parameters `p` (n of them) at `pose` (PDM frame ->
 // camera frame).

@@ -41,6 +41,7 @@ ParameterPrior::ParameterPrior(const Model& model, double weight) {
   const double scale = weight * residualVariance(model);
   active_ = scale > 0;
   if (!active_) return;
+  scale_ = scale;
   shape_ = precisions(model.is2d() ? model.pdm2d.variances : model.pdm.variances, scale);
   appearance_ = Eigen::VectorXd::Zero(model.appearance.variances.size() + 2);
   appearance_.head(model.appearance.variances.size()) =

@@ -40,6 +40,9 @@ class ParameterPrior {
   ParameterPrior(const Model& model, double weight);
 
   bool active() const { return active_; }
+  // w sigma^2: what the prior terms (and the landmark anchors, fitter/landmark_anchors.h) are
+  // weighed by against ||E||^2; 0 when inactive.
+  double scale() const { return scale_; }
   // Per parameter, w sigma^2 / variance: n entries for p, m + 2 for lambda (0 for the gain and
   // offset).
   const Eigen::VectorXd& shapePrecision() const { return shape_; }
@@ -58,6 +61,7 @@ class ParameterPrior {
 
  private:
   bool active_ = false;
+  double scale_ = 0;
   Eigen::VectorXd shape_, appearance_;
 };
 

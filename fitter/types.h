@@ -65,6 +65,17 @@ struct Params {
 enum class FitStatus { kConverged, kIterationLimit, kDiverged, kNoFace };
 std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "diverged", "no_face"
 
+// Points a landmark detector found (dlib's 68, say) that a fit keeps as soft constraints: the
+// objective gains w sigma^2 sum_i ||x_(vertices_i) - points_i||^2 / sd_px^2, the MAP term of a
+// Gaussian observation of those vertices, weighed like the priors (fitter/landmark_anchors.h).
+// The 2.5D algorithms use them; the 2D baselines ignore them.
+struct LandmarkAnchors {
+  std::vector<int> vertices;            // model vertex indices
+  std::vector<Eigen::Vector2d> points;  // where the detector put them, image pixels
+  double sd_px = 0;                     // the detector's error per point and axis, pixels
+  bool empty() const { return vertices.empty(); }
+};
+
 // Where a fit starts: a rigid pose of the mean shape (PDM frame -> camera frame) and, optionally,
 // shape and appearance parameters. A 2D model starts from `similarity` instead of `pose`.
 struct InitialEstimate {
@@ -72,6 +83,7 @@ struct InitialEstimate {
   Eigen::VectorXd p;       // empty: the mean shape
   Eigen::VectorXd lambda;  // empty: the mean appearance (m + 2 entries otherwise)
   Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
+  LandmarkAnchors anchors = {};  // none: the image alone places the landmarks
 
   static InitialEstimate fromPose(const RigidTransform& pose) { return {pose, {}, {}}; }
   static InitialEstimate fromSimilarity(const Eigen::Vector4d& q) {

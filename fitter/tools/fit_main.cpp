@@ -34,6 +34,7 @@
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/landmark_anchors.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tracker.h"
@@ -66,6 +67,12 @@ options:
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
+  --anchors SD|off      dlib starts: keep dlib's points as soft constraints through the fit,
+                        each with this standard deviation as a share of dlib's outer-eye-corner
+                        distance (dlib's own error on IMM: 0.03), weighed like the priors
+                        (--prior 0 turns them off too). Default off: the image alone places the
+                        landmarks (on IMM the anchors bring the shared points nearer but not the
+                        whole face; docs/results/exp7-unseen.md)
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
   --threads N           threads per fit (default 1; 0 = all cores)
@@ -124,6 +131,9 @@ struct Options {
   bool algorithm_given = false;
   InitKind init = InitKind::kAuto;
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
+  // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
+  // distance; 0 (default): no anchors.
+  double anchor_sd = 0;
   bool overlay = false;
 };
 
@@ -191,6 +201,16 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       if (v != "all" && v != "finest")
         throw UsageError("--levels expects all or finest, got '" + v + "'");
       o.params.coarse_to_fine = v == "all";
+    } else if (a == "--anchors") {
+      const std::string v = args.value(a);
+      if (v == "off") {
+        o.anchor_sd = 0;
+      } else {
+        char* end = nullptr;
+        o.anchor_sd = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end || !(o.anchor_sd > 0 && o.anchor_sd <= 1))
+          throw UsageError("--anchors expects off or a share in (0, 1], got '" + v + "'");
+      }
     } else if (a == "--tracking-prior") {
       o.tracked_prior_weight = priorWeightOption(args, a);
     } else if (a == "--threads") {
@@ -492,8 +512,9 @@ struct DlibStart {
     return false;
 #endif
   }
-  explicit DlibStart(const Model& model)
-      : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)) {
+  DlibStart(const Model& model, double anchor_sd)
+      : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)),
+        anchor_sd(anchor_sd) {
     if (shared.size() < kMinShared)
       throw UsageError("--init dlib: the model's landmark scheme '" + model.landmark_scheme +
                        "' (" + std::to_string(model.landmark_count) + " points) shares " +
@@ -515,10 +536,15 @@ struct DlibStart {
       vertices.push_back(vertex);
       points.push_back(found->points[ibug]);
     }
-    return initialEstimateFromPoints(model, vertices, points);
+    InitialEstimate start = initialEstimateFromPoints(model, vertices, points);
+    // iBUG-68's outer eye corners (36, 45): the face's scale in the image.
+    const double eyes = (found->points[36] - found->points[45]).norm();
+    if (anchor_sd > 0 && eyes > 0) start.anchors = {vertices, points, anchor_sd * eyes};
+    return start;
   }
   static constexpr size_t kMinShared = 6;
   std::vector<std::pair<int, int>> shared;
+  double anchor_sd = 0;
   std::unique_ptr<LandmarkSource> source;
 };
 
@@ -797,7 +823,7 @@ int run(int argc, char** argv) {
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
   if (o.init == InitKind::kDlib || (o.init == InitKind::kAuto && DlibStart::usable(model)))
-    ctx.dlib = std::make_unique<DlibStart>(model);
+    ctx.dlib = std::make_unique<DlibStart>(model, o.anchor_sd);
   if (o.init == InitKind::kDetector || o.init == InitKind::kAuto || !videos.empty())
     ctx.detector = std::make_unique<FaceDetector>();
   CreatedFolders created(o.out_dir);

@@ -30,6 +30,7 @@ LABEL = {"esfa": "ESFA", "sfa": "SFA", "sic2d": "SIC 2D", "po2d": "PO 2D", "dlib
          "opencv-aam": "FacemarkAAM"}
 VARIANT = {"default": "default start, levels", "finest": "default start, finest level",
            "haar": "Viola-Jones start, levels", "haar-finest": "Viola-Jones start, finest level",
+           "anchors": "default start, levels, dlib anchors 0.03",
            "-": "its own"}
 
 

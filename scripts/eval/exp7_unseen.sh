@@ -6,8 +6,8 @@
 # --2d) of the other 24, fitting the fold's 36 images with aam25d-fit's defaults (the default
 # start, all levels, 40 iterations per level) with ESFA, SFA, SIC 2D and PO 2D at the model's
 # default prior, no prior (--prior 0) and two other weights; ESFA and SIC 2D also with the finest
-# level alone (--levels finest) and ESFA from the Viola-Jones start (--init detector) with and
-# without the levels. Baselines on the same images: dlib's 68-point predictor (aam25d-landmark;
+# level alone (--levels finest), ESFA from the Viola-Jones start (--init detector) with and
+# without the levels, and ESFA with dlib's points kept as soft constraints (--anchors 0.03). Baselines on the same images: dlib's 68-point predictor (aam25d-landmark;
 # trained on other data, it never saw IMM) and OpenCV's FacemarkAAM trained on the fold's 24
 # persons (aam25d-eval-opencv-aam). Every row is also scored on the 10 points IMM shares with
 # iBUG-68 (aam25d-inspect --json: ibug68_shared). Seen persons: a model of 01-30 fitting its
@@ -33,7 +33,7 @@ if [[ $QUICK == 1 ]]; then
 else
   LAST=30 FOLDS=5 ALGOS=(esfa sfa sic2d po2d) PRIORS=(default 0 300 3000) SEEN=1 BASELINES=1
   # ALGORITHM:VARIANT at the default prior; variants name aam25d-fit options (variant_args).
-  VARIANTS=(esfa:finest esfa:haar esfa:haar-finest sic2d:finest)
+  VARIANTS=(esfa:finest esfa:haar esfa:haar-finest esfa:anchors sic2d:finest)
   require_tools aam25d-landmark aam25d-eval-opencv-aam
 fi
 PER_FOLD=$((LAST / FOLDS))
@@ -45,6 +45,7 @@ variant_args() {
     finest) echo "--levels finest" ;;
     haar) echo "--init detector" ;;
     haar-finest) echo "--init detector --levels finest" ;;
+    anchors) echo "--anchors 0.03" ;;
   esac
 }
 echo "folds $FOLDS of $PER_FOLD persons (01-$LAST), algorithms ${ALGOS[*]}, priors ${PRIORS[*]}" \

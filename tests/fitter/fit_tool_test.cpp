@@ -603,7 +603,8 @@ TEST(FitTool, UsageErrorsExitWithTwo) {
         "--robust-scale fraction:2 " + shellQuoted(image) + out,
         "--init magic " + shellQuoted(image) + out, shellQuoted(image),
         "--max-iterations 0 " + shellQuoted(image) + out, "--prior -1 " + shellQuoted(image) + out,
-        "--prior nan " + shellQuoted(image) + out}) {
+        "--prior nan " + shellQuoted(image) + out, "--levels some " + shellQuoted(image) + out,
+        "--anchors 0 " + shellQuoted(image) + out, "--anchors 2 " + shellQuoted(image) + out}) {
     const ToolRun run = runFit(args);
     EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
     EXPECT_NE(run.output.find("usage:"), std::string::npos) << run.output;

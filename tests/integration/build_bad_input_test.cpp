@@ -106,6 +106,18 @@ TEST_F(BuildBadInput, ANegativeOrNonNumericPriorIsAUsageError) {
   }
 }
 
+TEST_F(BuildBadInput, BadLevelsAreAUsageError) {
+  for (const char* levels : {"8000,2500", "50", "2500,x", ""}) {
+    std::string out;
+    const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ +
+                            "/left' '" + dir_ + "/right' --calib '" + dir_ +
+                            "/rig.yml' --levels '" + levels + "' -o '" + dir_ + "/out.aam25d'";
+    EXPECT_EQ(test::runCommand(cmd, &out), 2) << levels << "\n" << out;
+    EXPECT_NE(out.find("--levels"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir_ + "/out.aam25d"));
+  }
+}
+
 TEST_F(BuildBadInput, ValidInputBuilds) {
   std::string out;
   const std::string cmd = "'" + test::toolPath("aam25d-build") + "' --stereo '" + dir_ +
