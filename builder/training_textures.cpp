@@ -24,8 +24,7 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
 }
 
 WarpedTextureSource::WarpedTextureSource(const TextureFrame& frame,
-                                         std::vector<TextureSample> samples,
-                                         double image_blur)
+                                         std::vector<TextureSample> samples, double image_blur)
     : frame_(frame),
       samples_(std::move(samples)),
       image_blur_(image_blur),

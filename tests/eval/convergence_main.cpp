@@ -463,7 +463,7 @@ int run(const Options& o) {
     params.algorithm = algorithms[a];
     params.max_iterations = o.max_iterations;
     params.record_iterates = true;
-    params.prior_weight = 0;  // the paper's experiment: maximum-likelihood fits
+    params.prior_weight = 0;        // the paper's experiment: maximum-likelihood fits
     params.coarse_to_fine = false;  // of one level
     fitters.emplace_back(kinds[algorithm_kind[a]].fit_model, params);
   }

@@ -287,7 +287,7 @@ int run(int argc, char** argv) {
   Params reference_params;
   reference_params.algorithm = Algorithm::kEsfa;
   reference_params.max_iterations = o.reference_iterations;
-  reference_params.prior_weight = 0;  // the paper's experiment: maximum-likelihood fits
+  reference_params.prior_weight = 0;        // the paper's experiment: maximum-likelihood fits
   reference_params.coarse_to_fine = false;  // of one level
   const FitResult ref = Fitter(model, reference_params)
                             .fit(image, initialEstimateFromLandmarks(model, landmarks.points));
