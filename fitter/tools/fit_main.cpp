@@ -91,7 +91,8 @@ options:
                         3D mesh from the front, the side and above, and the fit's numbers
 outputs in OUT, per image IMAGE.ext:
   IMAGE.json            image, algorithm, status (converged, iteration_limit, diverged, no_face),
-                        message, init, detection_box, iterations, error, cost (per iteration),
+                        message, init, detection_box, iterations, level_iterations (per level,
+                        coarsest first), error, cost (per iteration, the levels in turn),
                         landmarks, shape_camera_mm (v x 3, camera frame), pose {R, t_mm, yaw_deg,
                         pitch_deg, roll_deg}, p, lambda, time_ms
   IMAGE.pts             the fitted landmarks (iBUG .pts, 1-based), whatever the status (see
