@@ -34,16 +34,20 @@ InitialEstimate displacedStart(const Model& model, const ModelInstance& truth, d
 }
 
 // The paper's perturbation (eqs. 48-49) at k = 3, three times the algorithm tests' k = 1
-// (fitter_synthetic_test.cpp). Measured on the fixture model (two coarse levels): 41 of 50
-// within 1 px coarse to fine, 35 of 50 with the finest level alone; the misses end 25-40 px off
+// (fitter_synthetic_test.cpp). Measured on the fixture model (two coarse levels), no prior: 41 of
+// 50 within 1 px coarse to fine, 35 of 50 with the finest level alone; the misses end 25-40 px off
 // in a wrong minimum of the coarsest level already. A third, coarser level (aam25d-build
 // --levels 700,2500,8000) gives 42 of 50: the capture range is the appearance's, not the
 // level count's. Hence the bounds: at least 80 %, and 10 points above the finest alone.
 TEST(FitterCoarseToFine, WidensTheCaptureRangeOfThreeTimesFartherStarts) {
   const Model& model = test::fitFixtureModel();
   ASSERT_GE(levelCount(model), 2) << "the fixture model was built without coarse levels";
-  const Fitter levels(model);  // the defaults: coarse to fine, the model's prior
-  Params finest_params;
+  // Without the prior, whose build-time weight on these near-noiseless renders is a near tie
+  // (31.6 or 3162 by a hundredth of a pixel) and, when large, holds both fits near the mean.
+  Params level_params;
+  level_params.prior_weight = 0;
+  const Fitter levels(model, level_params);
+  Params finest_params = level_params;
   finest_params.coarse_to_fine = false;
   const Fitter finest(model, finest_params);
   std::mt19937 rng(29);
@@ -74,11 +78,15 @@ TEST(FitterCoarseToFine, WidensTheCaptureRangeOfThreeTimesFartherStarts) {
 
 // From a pose shifted by 10 % of the face width and scaled by 10 % (twice the prior
 // selection's perturbation), the levels bring more fits home than the finest level alone
-// (measured: 37 against 26 of 50).
+// (measured: 37 against 25 of 50).
 TEST(FitterCoarseToFine, RecoversMoreDisplacedPoses) {
+  // The same code paths as the test above: the sanitizer run (quick mode) saves its two minutes.
+  if (test::quickMode()) GTEST_SKIP() << "quick mode: covered by the k = 3 test's code paths";
   const Model& model = test::fitFixtureModel();
-  const Fitter levels(model);
-  Params finest_params;
+  Params level_params;
+  level_params.prior_weight = 0;  // as above
+  const Fitter levels(model, level_params);
+  Params finest_params = level_params;
   finest_params.coarse_to_fine = false;
   const Fitter finest(model, finest_params);
   std::mt19937 rng(29);
