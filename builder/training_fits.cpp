@@ -66,15 +66,16 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     const FitResult r = fitter.fit(image, initialEstimateFromLandmarks(model, s.vertices));
     if (r.status == FitStatus::kDiverged) continue;
     // The error image at the fitted parameters.
-    const Eigen::VectorXf warped = warpToFrame(toGreyFloat(image), fit_model->frame(), r.landmarks);
+    const cv::Mat grey = toGreyFloat(image);
+    const Eigen::VectorXf warped = warpToFrame(grey, fit_model->frame(), r.landmarks);
     Eigen::VectorXf appearance = fit_model->mean();
     appearance.noalias() += fit_model->basis() * r.lambda.cast<float>();
     const Eigen::VectorXf E = appearance - warped;
     for (int x = 0; x < N; ++x) residuals[x].push_back(std::abs(E[x]));
     for (size_t l = 0; l < coarse.size(); ++l) {
       const FitModel& level = *coarse[l];
-      const Eigen::VectorXf w = warpToFrame(levelImage(toGreyFloat(image), level.imageBlur()),
-                                            level.frame(), r.landmarks);
+      const Eigen::VectorXf w =
+          warpToFrame(levelImage(grey, level.imageBlur()), level.frame(), r.landmarks);
       const Eigen::VectorXf centred = w - level.mean();
       const Eigen::VectorXf El = level.basis() * (level.basis().transpose() * centred) - centred;
       for (int x = 0; x < level.pixelCount(); ++x)

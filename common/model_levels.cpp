@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
@@ -26,6 +27,17 @@ Model levelModel(const Model& model, int level) {
     out.pdm.variances = model.pdm.variances.head(l.shape_modes);
   }
   return out;
+}
+
+std::string coarseLevelSummary(const Model& model, size_t i) {
+  const CoarseLevel& l = model.coarse_levels.at(i);
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "level %zu of %zu: %zu pixels in a %dx%d frame, images smoothed by %.2f px, %d "
+                "shape and %d appearance modes",
+                i + 1, model.coarse_levels.size() + 1, l.base_mesh.pixels.size(), l.base_mesh.width,
+                l.base_mesh.height, l.image_blur, l.shape_modes, l.appearance.modeCount());
+  return text;
 }
 
 double levelImageBlur(double frame_scale) {

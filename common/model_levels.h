@@ -3,6 +3,7 @@
 // level samples. The builder learns each level's appearance from training images prepared by
 // levelImage and the fitter fits images prepared the same way, so the two cannot disagree.
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "common/model.h"
 
@@ -16,6 +17,10 @@ inline int levelCount(const Model& model) {
 // The model as level `level` sees it (0 = coarsest, levelCount - 1 = the finest): that level's
 // base mesh and appearance, the shape model cut to the level's first modes, no coarse levels.
 Model levelModel(const Model& model, int level);
+
+// "level 1 of 3: 2484 pixels in a 61x61 frame, images smoothed by 1.71 px, 7 shape and 42
+// appearance modes": coarse level i (0 = coarsest) as the tools print it.
+std::string coarseLevelSummary(const Model& model, size_t i);
 
 // The Gaussian sigma (camera pixels) that keeps from the image only what a texture frame of
 // `frame_scale` frame pixels per camera pixel can sample without aliasing: the frame's pixel

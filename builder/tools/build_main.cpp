@@ -24,6 +24,7 @@
 #include "common/eigen_json.h"
 #include "common/error.h"
 #include "common/model_file.h"
+#include "common/model_levels.h"
 #include "common/pdm.h"
 #include "common/statistics.h"
 #include "datasets/image_folder.h"
@@ -431,14 +432,8 @@ int run(int argc, char** argv) {
         "frame\n",
         texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
         model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
-    for (size_t i = 0; i < model.coarse_levels.size(); ++i) {
-      const CoarseLevel& l = model.coarse_levels[i];
-      std::printf(
-          "  level %zu of %zu: %zu pixels in a %dx%d frame, images smoothed by %.2f px, %d shape "
-          "and %d appearance modes\n",
-          i + 1, model.coarse_levels.size() + 1, l.base_mesh.pixels.size(), l.base_mesh.width,
-          l.base_mesh.height, l.image_blur, l.shape_modes, l.appearance.modeCount());
-    }
+    for (size_t i = 0; i < model.coarse_levels.size(); ++i)
+      std::printf("  %s\n", coarseLevelSummary(model, i).c_str());
     if (prior_report.selected) {
       std::printf(
           "prior weight: %g, from %d held-out fits of %d persons in %d folds (weight: mean "

@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "common/landmark_schemes.h"
 #include "common/model_file.h"
+#include "common/model_levels.h"
 #include "common/pdm.h"
 
 namespace {
@@ -147,14 +148,8 @@ void printSummary(const std::string& path, const Model& m) {
         "%dx%d frame\n",
         m.appearance.modeCount(), 100 * m.appearance.variance_kept, m.appearance.training_textures,
         m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
-  for (size_t i = 0; i < m.coarse_levels.size(); ++i) {
-    const CoarseLevel& l = m.coarse_levels[i];
-    std::printf(
-        "  coarse-to-fine level %zu of %zu: %zu pixels in a %dx%d frame, images smoothed by "
-        "%.2f px, %d shape and %d appearance modes\n",
-        i + 1, m.coarse_levels.size() + 1, l.base_mesh.pixels.size(), l.base_mesh.width,
-        l.base_mesh.height, l.image_blur, l.shape_modes, l.appearance.modeCount());
-  }
+  for (size_t i = 0; i < m.coarse_levels.size(); ++i)
+    std::printf("  coarse-to-fine %s\n", coarseLevelSummary(m, i).c_str());
   if (!m.extra_records.empty())
     std::printf("  %zu record(s) from a newer minor version kept as is\n", m.extra_records.size());
 }

@@ -33,6 +33,40 @@ InitialEstimate displacedStart(const Model& model, const ModelInstance& truth, d
   return InitialEstimate::fromPose(pose);
 }
 
+// Fits from the starts `startOf(truth, rng)` gives, 5 on each of 10 renders, once coarse to
+// fine and once with the finest level alone; `check` sees each coarse-to-fine result. Without
+// the prior, whose build-time weight on these near-noiseless renders is a near tie (31.6 or
+// 3162 by a hundredth of a pixel) and, when large, holds both fits near the mean.
+struct LevelComparison {
+  int converged = 0, converged_finest = 0, trials = 0;  // within 1 px of the truth
+};
+
+template <typename StartOf, typename Check>
+LevelComparison compareWithTheFinestLevel(const Model& model, StartOf startOf, Check check) {
+  Params level_params;
+  level_params.prior_weight = 0;
+  const Fitter levels(model, level_params);
+  Params finest_params = level_params;
+  finest_params.coarse_to_fine = false;
+  const Fitter finest(model, finest_params);
+  std::mt19937 rng(29);
+  LevelComparison c;
+  for (int i = 0; i < 10; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, 500 + i);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
+    for (int j = 0; j < 5; ++j) {
+      const InitialEstimate start = startOf(truth, rng);
+      const FitResult r = levels.fit(image, start);
+      check(r);
+      ++c.trials;
+      c.converged += pointRms(r.landmarks, truth_2d) <= 1.0;
+      c.converged_finest += pointRms(finest.fit(image, start).landmarks, truth_2d) <= 1.0;
+    }
+  }
+  return c;
+}
+
 // The paper's perturbation (eqs. 48-49) at k = 3, three times the algorithm tests' k = 1
 // (fitter_synthetic_test.cpp). Measured on the fixture model (two coarse levels), no prior: 41 of
 // 50 within 1 px coarse to fine, 35 of 50 with the finest level alone; the misses end 25-40 px off
@@ -42,38 +76,23 @@ InitialEstimate displacedStart(const Model& model, const ModelInstance& truth, d
 TEST(FitterCoarseToFine, WidensTheCaptureRangeOfThreeTimesFartherStarts) {
   const Model& model = test::fitFixtureModel();
   ASSERT_GE(levelCount(model), 2) << "the fixture model was built without coarse levels";
-  // Without the prior, whose build-time weight on these near-noiseless renders is a near tie
-  // (31.6 or 3162 by a hundredth of a pixel) and, when large, holds both fits near the mean.
-  Params level_params;
-  level_params.prior_weight = 0;
-  const Fitter levels(model, level_params);
-  Params finest_params = level_params;
-  finest_params.coarse_to_fine = false;
-  const Fitter finest(model, finest_params);
-  std::mt19937 rng(29);
-  int converged = 0, converged_finest = 0, trials = 0;
-  for (int i = 0; i < 10; ++i) {
-    const ModelInstance truth = test::randomInstance(model, rng);
-    const cv::Mat image = test::renderForTest(model, truth, 500 + i);
-    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
-    for (int j = 0; j < 5; ++j) {
-      const ModelInstance perturbed = test::perturbed(model, truth, 3.0, rng);
-      const InitialEstimate start{perturbed.pose, perturbed.p, perturbed.lambda};
-      const FitResult r = levels.fit(image, start);
-      ++trials;
-      converged += pointRms(r.landmarks, truth_2d) <= 1.0;
-      converged_finest += pointRms(finest.fit(image, start).landmarks, truth_2d) <= 1.0;
-      EXPECT_EQ(static_cast<int>(r.level_iterations.size()), levelCount(model));
-      int sum = 0;
-      for (int n : r.level_iterations) sum += n;
-      EXPECT_EQ(sum, r.iterations);
-      EXPECT_EQ(r.cost.size(), static_cast<size_t>(r.iterations));
-    }
-  }
-  std::printf("coarse to fine: %d/%d within 1 px; the finest level alone: %d/%d\n", converged,
-              trials, converged_finest, trials);
-  EXPECT_GE(converged, trials * 8 / 10);
-  EXPECT_GE(converged, converged_finest + trials / 10);
+  const LevelComparison c = compareWithTheFinestLevel(
+      model,
+      [&](const ModelInstance& truth, std::mt19937& rng) {
+        const ModelInstance perturbed = test::perturbed(model, truth, 3.0, rng);
+        return InitialEstimate{perturbed.pose, perturbed.p, perturbed.lambda};
+      },
+      [&](const FitResult& r) {
+        EXPECT_EQ(static_cast<int>(r.level_iterations.size()), levelCount(model));
+        int sum = 0;
+        for (int n : r.level_iterations) sum += n;
+        EXPECT_EQ(sum, r.iterations);
+        EXPECT_EQ(r.cost.size(), static_cast<size_t>(r.iterations));
+      });
+  std::printf("coarse to fine: %d/%d within 1 px; the finest level alone: %d/%d\n", c.converged,
+              c.trials, c.converged_finest, c.trials);
+  EXPECT_GE(c.converged, c.trials * 8 / 10);
+  EXPECT_GE(c.converged, c.converged_finest + c.trials / 10);
 }
 
 // From a pose shifted by 10 % of the face width and scaled by 10 % (twice the prior
@@ -83,28 +102,15 @@ TEST(FitterCoarseToFine, RecoversMoreDisplacedPoses) {
   // The same code paths as the test above: the sanitizer run (quick mode) saves its two minutes.
   if (test::quickMode()) GTEST_SKIP() << "quick mode: covered by the k = 3 test's code paths";
   const Model& model = test::fitFixtureModel();
-  Params level_params;
-  level_params.prior_weight = 0;  // as above
-  const Fitter levels(model, level_params);
-  Params finest_params = level_params;
-  finest_params.coarse_to_fine = false;
-  const Fitter finest(model, finest_params);
-  std::mt19937 rng(29);
-  int converged = 0, converged_finest = 0, trials = 0;
-  for (int i = 0; i < 10; ++i) {
-    const ModelInstance truth = test::randomInstance(model, rng);
-    const cv::Mat image = test::renderForTest(model, truth, 500 + i);
-    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
-    for (int j = 0; j < 5; ++j) {
-      const InitialEstimate start = displacedStart(model, truth, 0.10, 0.10, rng);
-      ++trials;
-      converged += pointRms(levels.fit(image, start).landmarks, truth_2d) <= 1.0;
-      converged_finest += pointRms(finest.fit(image, start).landmarks, truth_2d) <= 1.0;
-    }
-  }
+  const LevelComparison c = compareWithTheFinestLevel(
+      model,
+      [&](const ModelInstance& truth, std::mt19937& rng) {
+        return displacedStart(model, truth, 0.10, 0.10, rng);
+      },
+      [](const FitResult&) {});
   std::printf("displaced poses: %d/%d within 1 px coarse to fine, %d/%d the finest alone\n",
-              converged, trials, converged_finest, trials);
-  EXPECT_GE(converged, converged_finest + trials / 10);
+              c.converged, c.trials, c.converged_finest, c.trials);
+  EXPECT_GE(c.converged, c.converged_finest + c.trials / 10);
 }
 
 // A one-level fit (Params::coarse_to_fine off) is the finest level's fit exactly, and a model
