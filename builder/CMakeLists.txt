@@ -4,6 +4,7 @@ add_library(aam25d_builder
   appearance_builder.cpp
   base_mesh.cpp
   base_pose.cpp
+  box_relations.cpp
   contour_landmarks.cpp
   gpa.cpp
   model_comparison.cpp

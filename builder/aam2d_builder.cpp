@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "builder/base_mesh.h"
+#include "builder/box_relations.h"
 #include "builder/shape_model_2d.h"
 #include "builder/shape_model_builder.h"
 #include "builder/training_fits.h"
@@ -64,7 +65,7 @@ Model build2dModel(const std::vector<std::string>& dirs, const Aam2dOptions& opt
   for (int k = 0; k < v; ++k) s0.emplace_back(m.pdm2d.s0[k], m.pdm2d.s0[v + k]);
   m.triangles = delaunayTriangles(s0);
   rep.texture = addAppearance(m, samples, options.appearance);
-  rep.detections = addDetectorBoxRelation(m, samples);
+  rep.detections = addDetectorBoxRelations(m, samples);
   return m;
 }
 

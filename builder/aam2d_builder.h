@@ -1,6 +1,7 @@
 #pragma once
 // `aam25d-build --2d`: a standard 2D AAM (Matthews and Baker 2004) from annotated images, the
 // baseline of the paper's evaluation, written in the same model file format (pdm2d records).
+#include <map>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,7 @@ struct Aam2dReport {
   int images = 0;
   std::vector<std::string> warnings;  // images skipped (no landmark file)
   AppearanceReport texture;
-  int detections = 0;  // training images where the face detector found the face
+  std::map<std::string, int> detections;  // per detector, images where it found the face
 };
 
 // Every image in `dirs` with a landmark file beside it (same stem); images may differ in size

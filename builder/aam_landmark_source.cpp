@@ -3,6 +3,7 @@
 #include "builder/landmark_source.h"
 #include "common/error.h"
 #include "fitter/fitter.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 
 namespace aam25d {
@@ -16,7 +17,7 @@ AamLandmarkSource::AamLandmarkSource(Model model, const std::string& algorithm,
     params.algorithm = model.is2d() ? Algorithm::kSic2d : Algorithm::kEsfa;
   params.max_iterations = max_iterations;
   fitter_ = std::make_unique<Fitter>(std::move(model), params);
-  detector_ = std::make_unique<FaceDetector>();
+  detector_ = std::make_unique<HaarFaceDetector>();
 }
 
 AamLandmarkSource::~AamLandmarkSource() = default;

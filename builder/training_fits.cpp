@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <opencv2/imgcodecs.hpp>
 
+#include "builder/box_relations.h"
 #include "common/error.h"
 #include "common/model_levels.h"
 #include "common/progress.h"
@@ -95,39 +96,8 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     report.median_sigma = median(std::vector<double>(sigma.data(), sigma.data() + sigma.size()));
   }
 
-  report.detections = addDetectorBoxRelation(model, samples, options.max_detections);
+  report.detections = addDetectorBoxRelations(model, samples, options.max_detections);
   return report;
-}
-
-int addDetectorBoxRelation(Model& model, const std::vector<TextureSample>& samples,
-                           int max_detections) {
-  std::vector<int> own_camera;
-  for (size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].view == 0) own_camera.push_back(static_cast<int>(i));
-  // Where the landmarks sit in a detection box.
-  const FaceDetector detector;
-  std::vector<double> dx, dy, width;
-  for (int i : evenlySpread(own_camera, max_detections)) {
-    const TextureSample& s = samples[i];
-    const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) continue;
-    Eigen::Vector2d lo = s.vertices[0], hi = s.vertices[0];
-    for (const auto& p : s.vertices) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    const Eigen::Vector2d centre = 0.5 * (lo + hi);
-    for (const cv::Rect& box : detector.detect(image)) {
-      if (!box.contains(cv::Point(int(centre.x()), int(centre.y())))) continue;
-      dx.push_back((centre.x() - (box.x + 0.5 * box.width)) / box.width);
-      dy.push_back((centre.y() - (box.y + 0.5 * box.height)) / box.width);
-      width.push_back((hi.x() - lo.x()) / box.width);
-      break;
-    }
-  }
-  if (dx.size() >= 3)
-    model.detector_box_relation = Eigen::Vector3d(median(dx), median(dy), median(width));
-  return static_cast<int>(dx.size());
 }
 
 }  // namespace aam25d

@@ -2,8 +2,9 @@
 // Build-time statistics that need the fitter: fits of the training images give the robust
 // fitters' per-pixel scale (paper section 3.4.1: "the scale estimation can be moved into the AAM
 // model building process by ... fitting every (unoccluded) training image and then estimate the
-// MAD fitting error"), and detections on the training images give where the landmarks sit in a
-// Viola-Jones box (section 5, "scale adjusted to the average AdaBoost detection").
+// MAD fitting error"), and the face detectors' box relations (builder/box_relations.h).
+#include <map>
+#include <string>
 #include <vector>
 
 #include "builder/training_textures.h"
@@ -23,9 +24,9 @@ struct TrainingFitOptions {
 
 struct TrainingFitReport {
   int fits = 0;
-  double median_rms = 0;    // grey levels, of the training fits' error images
-  double median_sigma = 0;  // grey levels, over pixels
-  int detections = 0;       // training images where the detector found the face
+  double median_rms = 0;                  // grey levels, of the training fits' error images
+  double median_sigma = 0;                // grey levels, over pixels
+  std::map<std::string, int> detections;  // per detector, training images where it found the face
 };
 
 // Evenly spread picks of at most `count` of the indices (all of them when there are fewer).
@@ -39,16 +40,8 @@ Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residual
 
 // Fits the samples taken by the model's camera (view 0) with ESFA, starting from their own
 // vertices, and sets model.appearance.robust_scale and each coarse level's (the residuals of the
-// same fits in that level's frame); runs the face detector on the samples and
-// sets model.detector_box_relation (median over detections containing the landmarks' centre;
-// left empty under 3 detections). Shows progress on a terminal.
+// same fits in that level's frame); then addDetectorBoxRelations. Shows progress on a terminal.
 TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
                                            const TrainingFitOptions& options = {});
-
-// The detector half alone (2D models have no ESFA training fits): sets
-// model.detector_box_relation from at most `max_detections` of the view-0 samples; returns the
-// number of detections used.
-int addDetectorBoxRelation(Model& model, const std::vector<TextureSample>& samples,
-                           int max_detections = 60);
 
 }  // namespace aam25d

@@ -24,6 +24,7 @@ install(TARGETS aam25d_common aam25d_fitter
 install(FILES
   ${PROJECT_SOURCE_DIR}/common/camera.h
   ${PROJECT_SOURCE_DIR}/common/error.h
+  ${PROJECT_SOURCE_DIR}/common/face_detector.h
   ${PROJECT_SOURCE_DIR}/common/model.h
   ${PROJECT_SOURCE_DIR}/common/model_file.h
   ${PROJECT_SOURCE_DIR}/common/record_file.h
@@ -33,6 +34,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/algorithms.h
   ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
   ${PROJECT_SOURCE_DIR}/fitter/fitter.h
+  ${PROJECT_SOURCE_DIR}/fitter/haar_face_detector.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
   ${PROJECT_SOURCE_DIR}/fitter/types.h

@@ -94,9 +94,10 @@ struct Model {
   // The coarse-to-fine fit's levels below the finest (base_mesh, appearance), coarsest first;
   // empty in a one-level model (all models of format 1.4 and older).
   std::vector<CoarseLevel> coarse_levels;
-  // Where the landmarks lie relative to a Viola-Jones detection box (fitter/initial_estimate.h),
-  // measured on the training images: (dx, dy, width) in box widths; empty when not measured.
-  Eigen::VectorXd detector_box_relation;
+  // Per face detector ("haar", "dlib"; common/face_detector.h), where the landmarks lie
+  // relative to its box (fitter/initial_estimate.h), measured on the training images:
+  // (dx, dy, width) in box widths; a detector is absent when not measured.
+  std::map<std::string, Eigen::VectorXd> box_relations;
   // The MAP fit's default prior weight (fitter/parameter_prior.h), chosen at build time by
   // fitting held-out training persons; unset in models of format 1.3 and older.
   std::optional<double> prior_weight;

@@ -1,6 +1,7 @@
 #include "common/model_file.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -119,7 +120,17 @@ const char* const kKnownRecords[] = {
     // format 1.3: a 2D AAM's shape model, in place of the pdm.* records
     "pdm2d.s0", "pdm2d.similarity", "pdm2d.phi", "pdm2d.variances",
     // format 1.4: the MAP fit's default prior weight (optional)
-    "fit.prior_weight"};
+    "fit.prior_weight",
+    // format 1.6: dlib's HOG detector's box relation beside the cascade's (optional)
+    "detector.dlib.box_relation"};
+
+// The detectors whose box relations a model stores, and their records: the Viola-Jones
+// cascade's keeps its format 1.2 name.
+const char* const kBoxRelationDetectors[] = {"haar", "dlib"};
+
+std::string boxRelationRecord(const std::string& detector) {
+  return detector == "haar" ? "detector.box_relation" : "detector." + detector + ".box_relation";
+}
 
 // Format 1.5: coarse level i (1 = coarsest) stores its base mesh and appearance under the same
 // names with the prefix "coarse<i>.", and its scalars in "coarse<i>.level".
@@ -307,9 +318,15 @@ void validateModel(const Model& model, const std::string& source) {
   if (model.pdm.variances.size() != model.pdm.phi.cols())
     throw Error(source, "shape variances and shape modes disagree in count");
   if ((model.pdm.variances.array() < 0).any()) throw Error(source, "negative shape variance");
-  const Eigen::VectorXd& box = model.detector_box_relation;
-  if (box.size() != 0 && (box.size() != 3 || !box.allFinite() || !(box[2] > 0)))
-    throw Error(source, "the detector box relation must be 3 finite numbers with a positive width");
+  for (const auto& [detector, box] : model.box_relations) {
+    if (std::find(std::begin(kBoxRelationDetectors), std::end(kBoxRelationDetectors), detector) ==
+        std::end(kBoxRelationDetectors))
+      throw Error(source, "a box relation for the unknown face detector '" + detector + "'");
+    if (box.size() != 3 || !box.allFinite() || !(box[2] > 0))
+      throw Error(source, "the " + detector +
+                              " detector's box relation must be 3 finite numbers with a "
+                              "positive width");
+  }
   if (model.prior_weight && !(std::isfinite(*model.prior_weight) && *model.prior_weight >= 0))
     throw Error(source, "the prior weight must be finite and not negative");
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
@@ -394,8 +411,8 @@ void saveModel(const Model& model, const std::string& path) {
   }
   if (model.prior_weight)
     add("fit.prior_weight", doubleRecord(Eigen::VectorXd::Constant(1, *model.prior_weight), true));
-  if (model.detector_box_relation.size() != 0)
-    add("detector.box_relation", doubleRecord(model.detector_box_relation, true));
+  for (const auto& [detector, box] : model.box_relations)
+    add(boxRelationRecord(detector), doubleRecord(box, true));
   for (const auto& [name, record] : model.extra_records)
     if (!isKnownRecord(name)) add(name, record);
 
@@ -475,8 +492,9 @@ Model loadModel(const std::string& path) {
                           &l.appearance);
     model.coarse_levels.push_back(std::move(l));
   }
-  if (file.records.count("detector.box_relation"))
-    model.detector_box_relation = in.vector("detector.box_relation", 3);
+  for (const char* detector : kBoxRelationDetectors)
+    if (file.records.count(boxRelationRecord(detector)))
+      model.box_relations[detector] = in.vector(boxRelationRecord(detector), 3);
   if (file.records.count("fit.prior_weight"))
     model.prior_weight = in.vector("fit.prior_weight", 1)[0];
   for (const auto& [name, record] : file.records)

@@ -9,8 +9,9 @@ namespace aam25d {
 inline constexpr char kModelMagic[] = "AAM25DMF";
 inline constexpr uint16_t kModelFormatMajor = 1;
 // 1.1: base mesh + appearance; 1.2: robust scale, detector box; 1.3: 2D AAM models (pdm2d.*);
-// 1.4: the MAP fit's default prior weight; 1.5: coarse-to-fine levels (coarse<i>.*)
-inline constexpr uint16_t kModelFormatMinor = 5;
+// 1.4: the MAP fit's default prior weight; 1.5: coarse-to-fine levels (coarse<i>.*); 1.6: dlib
+// detector box relation
+inline constexpr uint16_t kModelFormatMinor = 6;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

@@ -11,7 +11,7 @@ target_link_libraries(aam25d_datasets PUBLIC aam25d_common ${OpenCV_LIBS})
 target_include_directories(aam25d_datasets PUBLIC ${OpenCV_INCLUDE_DIRS})
 # dlib's 68-point landmarks: the builder's bootstrap and aam25d-fit --init dlib.
 if(AAM25D_WITH_DLIB)
-  target_sources(aam25d_datasets PRIVATE dlib_landmark_source.cpp)
+  target_sources(aam25d_datasets PRIVATE dlib_face_detector.cpp dlib_landmark_source.cpp)
   target_link_libraries(aam25d_datasets PRIVATE dlib::dlib)
   target_compile_definitions(aam25d_datasets PUBLIC AAM25D_WITH_DLIB=1)
 endif()

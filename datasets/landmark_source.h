@@ -23,11 +23,9 @@ class LandmarkSource {
 inline constexpr char kDefaultDlibPredictorPath[] =
     "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
 
-// dlib's HOG frontal face detector (its five components cover roughly +-40 deg of yaw) and the
-// 68-point iBUG shape predictor. The largest face wins. The face is searched on a copy scaled to
-// at most detect_max_side pixels (speed on large frames; images at or below that size are
-// upsampled once to find small faces) and, when none is found there, once more at twice that
-// scale; the points are placed on the full-resolution image. Scheme "ibug68".
+// dlib's HOG frontal face detector (datasets/dlib_face_detector.h, searching at most
+// detect_max_side pixels) and the 68-point iBUG shape predictor. The largest face wins; the
+// points are placed on the full-resolution image. Scheme "ibug68".
 class DlibLandmarkSource : public LandmarkSource {
  public:
   // Loads the predictor; a missing or unreadable file is an Error naming it.

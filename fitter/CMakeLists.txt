@@ -10,6 +10,7 @@ add_library(aam25d_fitter
   gradient_policy.cpp
   initial_estimate.cpp
   fitter.cpp
+  haar_face_detector.cpp
   inverse_compositional.cpp
   iteration_25d.cpp
   robust_weighting.cpp

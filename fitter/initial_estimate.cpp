@@ -2,57 +2,66 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
 #include "common/pdm.h"
+#include "common/statistics.h"
 #include "fitter/pose.h"
 #include "fitter/shape2d.h"
 
 namespace aam25d {
 
-BoxRelation boxRelationOf(const Model& model) {
-  BoxRelation r;
-  const Eigen::VectorXd& v = model.detector_box_relation;
-  if (v.size() == 3) {
-    r.dx = v[0];
-    r.dy = v[1];
-    r.width = v[2];
+BoxRelation defaultBoxRelation(const std::string& detector) {
+  // dlib's 68-point predictor's landmarks against each detector's box, medians on IMM's 180
+  // images and on every 5th frame of the talking-face video (haar: dy 0.161 / 0.187, width
+  // 0.786 / 0.769; dlib: dy 0.103 / 0.128, width 0.898 / 0.846): the two sets' means, dx 0 by
+  // the face's symmetry (the video's -0.05 is its speaker's head turn).
+  if (detector == "haar") return {0.0, 0.174, 0.778};
+  if (detector == "dlib") return {0.0, 0.116, 0.872};
+  throw Error("no box relation for the face detector '" + detector + "' (haar or dlib)");
+}
+
+BoxRelation boxRelationOf(const Model& model, const std::string& detector) {
+  BoxRelation r = defaultBoxRelation(detector);
+  const auto it = model.box_relations.find(detector);
+  if (it != model.box_relations.end() && it->second.size() == 3) {
+    r.dx = it->second[0];
+    r.dy = it->second[1];
+    r.width = it->second[2];
   }
   return r;
 }
 
-std::string defaultFaceCascadePath() {
-  if (const char* env = std::getenv("AAM25D_FACE_CASCADE")) return env;
-  return "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+std::optional<BoxRelation> boxRelationInImage(const FaceDetector& detector, const cv::Mat& image,
+                                              const std::vector<Eigen::Vector2d>& landmarks) {
+  if (landmarks.empty()) return std::nullopt;
+  Eigen::Vector2d lo = landmarks[0], hi = landmarks[0];
+  for (const auto& p : landmarks) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  for (const cv::Rect& box : detector.detect(image)) {
+    if (!box.contains(cv::Point(int(centre.x()), int(centre.y())))) continue;
+    return BoxRelation{(centre.x() - (box.x + 0.5 * box.width)) / box.width,
+                       (centre.y() - (box.y + 0.5 * box.height)) / box.width,
+                       (hi.x() - lo.x()) / box.width};
+  }
+  return std::nullopt;
 }
 
-FaceDetector::FaceDetector(const std::string& cascade_path) {
-  if (!cascade_.load(cascade_path))
-    throw Error(cascade_path, "cannot load the face detector cascade (Debian package opencv-data)");
-}
-
-std::vector<cv::Rect> FaceDetector::detect(const cv::Mat& image, int min_width) const {
-  if (image.empty()) return {};
-  cv::Mat grey;
-  if (image.channels() == 3)
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4)
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  else
-    grey = image;
-  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
-  // Into its own buffer: an 8-bit grey `grey` still shares the caller's pixels.
-  cv::Mat equalised;
-  cv::equalizeHist(grey, equalised);
-  std::vector<cv::Rect> faces;
-  cascade_.detectMultiScale(equalised, faces, 1.1, 4, 0, cv::Size(min_width, min_width));
-  std::sort(faces.begin(), faces.end(),
-            [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
-  return faces;
+std::optional<BoxRelation> medianBoxRelation(const std::vector<BoxRelation>& relations) {
+  if (relations.size() < 3) return std::nullopt;
+  std::vector<double> dx, dy, width;
+  for (const BoxRelation& r : relations) {
+    dx.push_back(r.dx);
+    dy.push_back(r.dy);
+    width.push_back(r.width);
+  }
+  return BoxRelation{median(dx), median(dy), median(width)};
 }
 
 InitialEstimate initialEstimateFromLandmarks(const Model& model,
@@ -154,8 +163,8 @@ InitialEstimate initialEstimateFromPoints(const Model& model, const std::vector<
   return est;
 }
 
-InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box) {
-  const BoxRelation rel = boxRelationOf(model);
+InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box,
+                                       const BoxRelation& rel) {
   std::vector<Eigen::Vector2d> s0p =
       model.is2d() ? shapeInstance2d(model.pdm2d, {}, Eigen::Vector4d::Zero())
                    : projectPoints(model.camera, model.base_pose,
@@ -179,7 +188,7 @@ std::optional<InitialEstimate> detectInitialEstimate(const Model& model,
   const std::vector<cv::Rect> faces = detector.detect(image);
   if (faces.empty()) return std::nullopt;
   if (box) *box = faces[0];
-  return initialEstimateFromBox(model, cv::Rect2d(faces[0]));
+  return initialEstimateFromBox(model, cv::Rect2d(faces[0]), boxRelationOf(model, detector.name()));
 }
 
 }  // namespace aam25d

@@ -28,7 +28,7 @@ function(aam25d_test_folder folder)
 endfunction()
 
 aam25d_test_folder(common aam25d_common aam25d_datasets)
-aam25d_test_folder(datasets aam25d_datasets)
+aam25d_test_folder(datasets aam25d_datasets aam25d_fitter)
 aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)

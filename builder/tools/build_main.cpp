@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -340,6 +341,21 @@ nlohmann::json fitsJson(const std::vector<MonocularFit>& fits) {
   return out;
 }
 
+// One line per detector the build ran: the relation it measured, or that the default stays.
+void printBoxRelations(const Model& model, const std::map<std::string, int>& detections) {
+  for (const auto& [detector, count] : detections) {
+    const auto it = model.box_relations.find(detector);
+    if (it != model.box_relations.end())
+      std::printf(
+          "%s detector box: landmarks at (%+.3f, %+.3f) box widths from its centre, %.3f box "
+          "widths wide (%d detections)\n",
+          detector.c_str(), it->second[0], it->second[1], it->second[2], count);
+    else
+      std::printf("%s detector box: %d detections on the training images, default relation kept\n",
+                  detector.c_str(), count);
+  }
+}
+
 int run2d(const Options& o) {
   Aam2dOptions options{o.pca, o.appearance};
   Aam2dReport rep;
@@ -357,8 +373,7 @@ int run2d(const Options& o) {
       "frame\n",
       rep.texture.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
       model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
-  std::printf("detector box: %d detections on the training images%s\n", rep.detections,
-              model.detector_box_relation.size() == 3 ? "" : ", default relation kept");
+  printBoxRelations(model, rep.detections);
   saveModel(model, o.out_path);
   std::printf("wrote %s\n", o.out_path.c_str());
   if (!o.report_path.empty()) {
@@ -454,15 +469,7 @@ int run(int argc, char** argv) {
           "robust scale: %d training fits (ESFA), error RMS median %.1f, Talwar threshold "
           "median %.1f grey levels\n",
           fit_report.fits, fit_report.median_rms, fit_report.median_sigma);
-    if (model.detector_box_relation.size() == 3)
-      std::printf(
-          "detector box: landmarks at (%+.3f, %+.3f) box widths from its centre, %.3f box "
-          "widths wide (%d detections)\n",
-          model.detector_box_relation[0], model.detector_box_relation[1],
-          model.detector_box_relation[2], fit_report.detections);
-    else
-      std::printf("detector box: %d detections on the training images, default relation kept\n",
-                  fit_report.detections);
+    printBoxRelations(model, fit_report.detections);
     if (texture_report.outside_samples > 0)
       std::printf("  %d textures reach beyond their image (border pixels repeated)\n",
                   texture_report.outside_samples);

@@ -53,6 +53,14 @@ Json levelsJson(const Model& m) {
   return levels;
 }
 
+// Per detector the model measured: {"dx", "dy", "width"} in box widths.
+Json boxRelationsJson(const Model& m) {
+  Json out = Json::object();
+  for (const auto& [detector, r] : m.box_relations)
+    out[detector] = {{"dx", r[0]}, {"dy", r[1]}, {"width", r[2]}};
+  return out;
+}
+
 Json summaryJson2d(const Model& m) {
   const int v = m.landmark_count;
   Json mean = Json::array();
@@ -75,6 +83,7 @@ Json summaryJson2d(const Model& m) {
           {"appearance_variance_kept", m.appearance.variance_kept},
           {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
           {"levels", levelsJson(m)},
+          {"box_relations", boxRelationsJson(m)},
           {"ibug68_shared", sharedWithIbug68Json(m)}};
 }
 
@@ -111,6 +120,7 @@ Json summaryJson(const Model& m) {
            m.appearance.empty() ? Json() : Json(m.appearance.variance_kept)},
           {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
           {"levels", levelsJson(m)},
+          {"box_relations", boxRelationsJson(m)},
           {"ibug68_shared", sharedWithIbug68Json(m)}};
 }
 
@@ -150,6 +160,11 @@ void printSummary(const std::string& path, const Model& m) {
         m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
   for (size_t i = 0; i < m.coarse_levels.size(); ++i)
     std::printf("  coarse-to-fine %s\n", coarseLevelSummary(m, i).c_str());
+  for (const auto& [detector, r] : m.box_relations)
+    std::printf(
+        "  %s detector box: landmarks at (%+.3f, %+.3f) box widths from its centre, "
+        "%.3f box widths wide\n",
+        detector.c_str(), r[0], r[1], r[2]);
   if (!m.extra_records.empty())
     std::printf("  %zu record(s) from a newer minor version kept as is\n", m.extra_records.size());
 }

@@ -28,11 +28,15 @@
 #include "common/progress.h"
 #include "common/text_case.h"
 #include "datasets/image_folder.h"
+#if AAM25D_WITH_DLIB
+#include "datasets/dlib_face_detector.h"
+#endif
 #include "datasets/landmark_io.h"
 #include "datasets/landmark_source.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/landmark_anchors.h"
 #include "fitter/parameter_prior.h"
@@ -76,10 +80,15 @@ options:
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
   --threads N           threads per fit (default 1; 0 = all cores)
-  --init auto           (default) dlib where it can start the model, the Viola-Jones detector
-                        where it cannot or finds no face
-  --init detector       start from a Viola-Jones detection and PnP; videos are tracked: each
-                        frame starts from the previous one, re-detected when a fit fails
+  --init auto           (default) dlib where it can start the model, the face detector
+                        (--detector) where it cannot or finds no face (then the Viola-Jones
+                        cascade when --detector is dlib, whose search has just failed)
+  --init detector       start from a face detection (--detector) and PnP; videos are tracked:
+                        each frame starts from the previous one, re-detected when a fit fails
+  --detector haar|dlib  the detector of the detector start and of the videos' re-detections:
+                        haar (OpenCV's Viola-Jones cascade, the paper's) or dlib (dlib's HOG
+                        detector), each placing the mean shape with the box relation the model
+                        measured for it at build time (default {DEFAULT_DETECTOR})
   --init dlib           start from dlib's 68 points (HOG detector + shape predictor, Debian
                         libdlib-data) on the points the model's landmark scheme shares with
                         iBUG-68 (all of a 68-point model, 10 of IMM's 58; at least 6), by PnP;
@@ -111,6 +120,13 @@ after the current image or frame: the outputs of finished images stay, an unfini
 are removed, and the exit status is that of the signal (130 for SIGINT).
 )";
 
+// The face detector of the detector start and the videos' re-detections (--detector).
+#if AAM25D_WITH_DLIB
+constexpr char kDefaultDetector[] = "haar";
+#else
+constexpr char kDefaultDetector[] = "haar";
+#endif
+
 // kUsage with the algorithm names of the table (fitter/algorithms.h).
 std::string usage() {
   std::string text = kUsage;
@@ -119,10 +135,22 @@ std::string usage() {
   };
   put("{ALGORITHMS_25D}", algorithmNames(AlgorithmFamily::kForwardsAdditive25d));
   put("{ALGORITHMS_2D}", algorithmNames(AlgorithmFamily::kInverseCompositional2d));
+  put("{DEFAULT_DETECTOR}", kDefaultDetector);
   return text;
 }
 
 enum class InitKind { kAuto, kDetector, kLandmarks, kDlib };
+
+std::unique_ptr<FaceDetector> makeFaceDetector(const std::string& name) {
+  if (name == "haar") return std::make_unique<HaarFaceDetector>();
+#if AAM25D_WITH_DLIB
+  if (name == "dlib") return std::make_unique<DlibFaceDetector>();
+#else
+  if (name == "dlib")
+    throw UsageError("--detector dlib: this build has no dlib (AAM25D_WITH_DLIB=OFF)");
+#endif
+  throw UsageError("--detector expects haar or dlib, got '" + name + "'");
+}
 
 struct Options {
   std::string model_path, out_dir;
@@ -131,6 +159,7 @@ struct Options {
   bool robust_scale_given = false;
   bool algorithm_given = false;
   InitKind init = InitKind::kAuto;
+  std::string detector = kDefaultDetector;  // --detector
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
   // distance; 0 (default): no anchors.
@@ -229,6 +258,10 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         o.init = InitKind::kDlib;
       else
         throw UsageError("--init expects auto, detector, dlib or landmarks, got '" + v + "'");
+    } else if (a == "--detector") {
+      o.detector = args.value(a);
+      if (o.detector != "haar" && o.detector != "dlib")
+        throw UsageError("--detector expects haar or dlib, got '" + o.detector + "'");
     } else if (a == "--overlay") {
       o.overlay = true;
     } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
@@ -553,8 +586,9 @@ struct Context {
   Options options;
   const Model* model = nullptr;
   std::unique_ptr<FitterCache> fitters;
-  std::unique_ptr<FaceDetector> detector;
-  std::unique_ptr<DlibStart> dlib;  // --init dlib
+  std::unique_ptr<FaceDetector> detector;           // --detector
+  std::unique_ptr<FaceDetector> fallback_detector;  // auto with --detector dlib: the cascade
+  std::unique_ptr<DlibStart> dlib;                  // --init dlib
 };
 
 cv::Mat readImage(const std::string& path) {
@@ -588,9 +622,15 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     }
     cv::Rect box;
     if (!s && ctx.detector && ctx.options.init != InitKind::kDlib) {
-      s = detectInitialEstimate(fitter.model(), *ctx.detector, image, &box);
+      // dlib's HOG search has just found no face: the cascade may.
+      const FaceDetector& detector =
+          ctx.dlib && ctx.detector->name() == "dlib" ? *ctx.fallback_detector : *ctx.detector;
+      s = detectInitialEstimate(fitter.model(), detector, image, &box);
       r.init = "detector";
-      if (s) r.detection = box;
+      if (s) {
+        r.detection = box;
+        r.detector = detector.name();
+      }
     }
     if (!s) {
       if (single) throw Error("no face detected in '" + in.path + "'");
@@ -740,6 +780,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
       r.fit.algorithm = ctx.options.params.algorithm;
       r.redetected = tf.redetected;
       r.detection = tf.detection;
+      if (tf.detection) r.detector = ctx.detector->name();
       r.init = tf.redetected ? "detector" : (index == 0 && seeded ? seed_init : "tracked");
       summary.add(r);
       if (tf.redetected) ++summary.redetections;
@@ -826,7 +867,9 @@ int run(int argc, char** argv) {
   if (o.init == InitKind::kDlib || (o.init == InitKind::kAuto && DlibStart::usable(model)))
     ctx.dlib = std::make_unique<DlibStart>(model, o.anchor_sd);
   if (o.init == InitKind::kDetector || o.init == InitKind::kAuto || !videos.empty())
-    ctx.detector = std::make_unique<FaceDetector>();
+    ctx.detector = makeFaceDetector(o.detector);
+  if (ctx.dlib && ctx.detector && ctx.detector->name() == "dlib")
+    ctx.fallback_detector = makeFaceDetector("haar");
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
 

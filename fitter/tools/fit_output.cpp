@@ -161,7 +161,8 @@ Json fitRecordJson(const FitRecord& r) {
     j["detection_box"] = {{"x", r.detection->x},
                           {"y", r.detection->y},
                           {"width", r.detection->width},
-                          {"height", r.detection->height}};
+                          {"height", r.detection->height},
+                          {"detector", r.detector}};
   else
     j["detection_box"] = nullptr;
   j["iterations"] = f.iterations;

@@ -19,7 +19,8 @@ struct FitRecord {
   int frame = -1;     // video frame index; -1 for an image
   double frame_time_s = -1;
   std::string init;                   // "detector", "landmarks" or "tracked"
-  std::optional<cv::Rect> detection;  // the Viola-Jones box the fit started from
+  std::optional<cv::Rect> detection;  // the detector box the fit started from
+  std::string detector;               // the detector that gave it ("haar", "dlib")
   bool redetected = false;            // video: the tracker restarted from a new detection
   cv::Size image_size;
   bool camera_rescaled = false;  // the model camera was rescaled to the image size

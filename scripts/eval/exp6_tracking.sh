@@ -126,7 +126,7 @@ run ref_frames.log "$VT" frames "$VIDEO" "$T/ref_frames" "$REF_STEP"
 run ref_landmark.log "$BIN/aam25d-landmark" "$T/ref_frames"
 {
   echo "video: $(basename "$VIDEO"), ${VW}x$VH, $VFPS fps, $VN frames in franck.mp4$( ((MAX_FRAMES > 0)) && echo ", the first $MAX_FRAMES tracked")"
-  grep -E '^multiview|^monocular fits|^shape model|^appearance|^detector box|^mean shape' \
+  grep -E '^multiview|^monocular fits|^shape model|^appearance|detector box:|^mean shape' \
     "$OUT/logs/build.log" || true
 } >"$OUT/model.txt"
 rc=0

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/ usr / bin / env python3
 """Experiment 7 (issue 14) for scripts/eval/exp7_unseen.sh: unseen and seen IMM persons, MAP
 priors on and off.
 
@@ -30,6 +30,7 @@ LABEL = {"esfa": "ESFA", "sfa": "SFA", "sic2d": "SIC 2D", "po2d": "PO 2D", "dlib
          "opencv-aam": "FacemarkAAM"}
 VARIANT = {"default": "default start, levels", "finest": "default start, finest level",
            "haar": "Viola-Jones start, levels", "haar-finest": "Viola-Jones start, finest level",
+           "hog": "dlib HOG detector start, levels",
            "anchors": "default start, levels, dlib anchors 0.03",
            "-": "its own"}
 

@@ -204,7 +204,7 @@ TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
   const Model loaded = loadModel(path_);
   ASSERT_TRUE(loaded.prior_weight.has_value());
   EXPECT_EQ(*loaded.prior_weight, 316.25);
-  EXPECT_EQ(loaded.format_version, "1.5");
+  EXPECT_EQ(loaded.format_version, "1.6");
   m.prior_weight = -1;
   EXPECT_THROW(saveModel(m, path_), Error);
 }
@@ -218,6 +218,40 @@ TEST_F(ModelFileTest, ReadsAFormat13FileWithoutAPriorWeight) {
   const Model loaded = loadModel(path_);
   EXPECT_EQ(loaded.format_version, "1.3");
   EXPECT_FALSE(loaded.prior_weight.has_value());
+}
+
+// Format 1.6: one relation per detector; the cascade's keeps its format 1.2 record name, so a
+// 1.2-1.5 file's relation reads as the cascade's.
+TEST_F(ModelFileTest, BoxRelationsRoundTripPerDetector) {
+  Model m = makeModel();
+  m.box_relations["haar"] = Eigen::Vector3d(0.01, 0.17, 0.78);
+  m.box_relations["dlib"] = Eigen::Vector3d(-0.02, 0.11, 0.87);
+  saveModel(m, path_);
+  const RecordFile file = decodeRecordFile(readAll(path_), path_, kModelMagic);
+  EXPECT_EQ(file.records.count("detector.box_relation"), 1u);
+  EXPECT_EQ(file.records.count("detector.dlib.box_relation"), 1u);
+  const Model loaded = loadModel(path_);
+  ASSERT_EQ(loaded.box_relations.size(), 2u);
+  EXPECT_EQ(loaded.box_relations.at("haar"), m.box_relations.at("haar"));
+  EXPECT_EQ(loaded.box_relations.at("dlib"), m.box_relations.at("dlib"));
+  EXPECT_TRUE(loaded.extra_records.empty());
+}
+
+TEST_F(ModelFileTest, RefusesBoxRelationsOfUnknownDetectorsOrWithoutWidth) {
+  Model m = makeModel();
+  m.box_relations["mtcnn"] = Eigen::Vector3d(0, 0, 1);
+  EXPECT_THROW(saveModel(m, path_), Error);
+  m.box_relations.clear();
+  m.box_relations["dlib"] = Eigen::Vector3d(0, 0.1, 0);
+  try {
+    saveModel(m, path_);
+    FAIL() << "a zero box width was written";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dlib"), std::string::npos) << e.what();
+  }
+  m.box_relations["dlib"] = Eigen::Vector2d(0, 0.1);
+  EXPECT_THROW(saveModel(m, path_), Error);
+  EXPECT_NO_THROW(loadModel(path_)) << "a refused save replaced the file";
 }
 
 Model withAppearance() {

@@ -32,6 +32,7 @@
 #include "common/statistics.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 
 namespace fs = std::filesystem;
@@ -199,21 +200,14 @@ int train(ArgList& args) {
   if (max_m < 0) max_m = std::min(550, n_train - 2);
 
   // Where the landmarks sit in the face detection (as aam25d-build measures it for our models).
-  const FaceDetector detector;
-  std::vector<double> rdx, rdy, rwidth;
+  const HaarFaceDetector detector;
+  std::vector<BoxRelation> relations;
   for (size_t i = 0; i < samples.size(); ++i) {
-    const Bounds b = boundsOf(toCv(samples[i].landmarks, subset));
-    const cv::Point2d c = b.centre();
-    for (const cv::Rect& box : detector.detect(greys[i])) {
-      if (!box.contains(cv::Point(int(c.x), int(c.y)))) continue;
-      rdx.push_back((c.x - (box.x + 0.5 * box.width)) / box.width);
-      rdy.push_back((c.y - (box.y + 0.5 * box.height)) / box.width);
-      rwidth.push_back(b.width() / box.width);
-      break;
-    }
+    std::vector<Eigen::Vector2d> points;
+    for (const cv::Point2f& p : toCv(samples[i].landmarks, subset)) points.emplace_back(p.x, p.y);
+    if (const auto r = boxRelationInImage(detector, greys[i], points)) relations.push_back(*r);
   }
-  BoxRelation rel;  // defaults when fewer than 3 detections
-  if (rdx.size() >= 3) rel = {median(rdx), median(rdy), median(rwidth)};
+  const BoxRelation rel = medianBoxRelation(relations).value_or(defaultBoxRelation("haar"));
 
   cv::face::FacemarkAAM::Params params;
   params.scales = scales;
@@ -249,7 +243,7 @@ int train(ArgList& args) {
     fsw << "aam25d_training_images" << n_train;
     fsw << "aam25d_points" << subset;
     fsw << "aam25d_box_relation" << std::vector<double>{rel.dx, rel.dy, rel.width};
-    fsw << "aam25d_box_relation_detections" << static_cast<int>(rdx.size());
+    fsw << "aam25d_box_relation_detections" << static_cast<int>(relations.size());
     fsw << "aam25d_max_m" << max_m << "aam25d_max_n" << max_n;
     fsw << "aam25d_training_seconds" << train_seconds;
     fsw.release();
@@ -286,7 +280,7 @@ int train(ArgList& args) {
         scales[k], res.width, res.height, A.rows, A.cols, bad, worst, AA.cols);
   }
   std::printf("  detector box relation dx %.3f dy %.3f width %.3f from %zu detections\n", rel.dx,
-              rel.dy, rel.width, rdx.size());
+              rel.dy, rel.width, relations.size());
   std::printf("  training time %.1f s\n", train_seconds);
   return 0;
 }
@@ -345,7 +339,7 @@ int fit(ArgList& args) {
   fsr["aam25d_points"] >> subset;
   std::vector<double> relv;
   fsr["aam25d_box_relation"] >> relv;
-  BoxRelation rel;
+  BoxRelation rel = defaultBoxRelation("haar");
   if (relv.size() == 3) rel = {relv[0], relv[1], relv[2]};
   fsr.release();
 
@@ -367,7 +361,7 @@ int fit(ArgList& args) {
                                 " points, the model has " + std::to_string(s0.size()));
   const Bounds b0 = boundsOf(s0);
 
-  const FaceDetector detector;
+  const HaarFaceDetector detector;
   std::ostringstream rows;
   rows << "algorithm,fraction,test_set,image,rms_px,status,iterations,seconds\n";
   ProgressLine progress("opencv-aam fit");

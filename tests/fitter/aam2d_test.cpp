@@ -18,6 +18,7 @@
 #include "fit_fixture.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/inverse_compositional.h"
 #include "fitter/shape2d.h"
 #include "fitter/tracker.h"
@@ -247,7 +248,7 @@ TEST(Aam2dTracker, TheNextFrameStartsFromThePreviousSimilarity) {
   Params params;
   params.algorithm = Algorithm::kSic2d;
   const Fitter fitter(model2d(), params);
-  const FaceDetector detector;
+  const HaarFaceDetector detector;
   for (const std::string& path : fitFixtureCamera1Images()) {
     const cv::Mat image = cv::imread(path);
     Tracker tracker(fitter, detector);

@@ -8,6 +8,7 @@
 
 #include "common/pdm.h"
 #include "fit_fixture.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/parameter_prior.h"
 
 namespace aam25d {
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
   const Model& model = test::fitFixtureModel();
   const Fitter fitter(model);
-  const FaceDetector detector;
+  const HaarFaceDetector detector;
   for (const std::string& path : test::fitFixtureCamera1Images()) {
     const cv::Mat image = cv::imread(path);
     const std::vector<cv::Rect> faces = detector.detect(image);
@@ -56,7 +57,7 @@ TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   Params finest = fitter.params();
   finest.coarse_to_fine = false;
   const Fitter finest_fitter(model, finest);
-  const FaceDetector detector;
+  const HaarFaceDetector detector;
   const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
   const InitialEstimate seed = initialEstimateFromLandmarks(
       model, projectPoints(model.camera, model.base_pose, shapeInstance(model.pdm, {})));

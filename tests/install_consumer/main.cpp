@@ -19,6 +19,7 @@
 #include "common/version.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
+#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/tracker.h"
 
@@ -66,7 +67,7 @@ int run(int argc, char** argv) {
 
   aam25d::InitialEstimate start;
   if (args[2] == "detect") {
-    const aam25d::FaceDetector detector;
+    const aam25d::HaarFaceDetector detector;
     const auto found = aam25d::detectInitialEstimate(model, detector, image);
     if (!found) {
       std::printf("RESULT status=no_face\n");

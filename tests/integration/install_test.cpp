@@ -62,6 +62,7 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
   const std::string cmake_dir = prefix + "/" + AAM25D_INSTALL_CMAKEDIR;
   for (const std::string& file :
        {include_dir + "/fitter/fitter.h", include_dir + "/fitter/initial_estimate.h",
+        include_dir + "/fitter/haar_face_detector.h", include_dir + "/common/face_detector.h",
         include_dir + "/fitter/tracker.h", include_dir + "/common/version.h",
         cmake_dir + "/aam25dConfig.cmake", cmake_dir + "/aam25dConfigVersion.cmake",
         cmake_dir + "/aam25dTargets.cmake"})
