@@ -1,4 +1,4 @@
-#!/ usr / bin / env python3
+#!/usr/bin/env python3
 """Experiment 7 (issue 14) for scripts/eval/exp7_unseen.sh: unseen and seen IMM persons, MAP
 priors on and off.
 

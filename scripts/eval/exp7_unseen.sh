@@ -1,57 +1,46 @@
-#!/ usr / bin / env bash
-#Experiment 7(issue 14) : fitting faces the model has never seen, with the MAP priors
-#(fitter / parameter_prior.h) and the coarse - to - fine levels.Leave - persons - out on IMM persons
-# 01 - 30 : 5 folds of 6 persons, a 2.5D model(aam25d - build -- multiview, \
-                                               default options : the prior
-#weight chosen inside the 24 training persons, two coarse levels) and a 2D AAM(aam25d - build
-#-- 2d) of the other 24, fitting the fold 's 36 images with aam25d-fit' s defaults(the default
-#start, all levels, 40 iterations per level) with ESFA, SFA, SIC 2D and PO 2D at the model's
-#default prior, no prior(--prior 0) and two other weights; ESFA and SIC 2D also with the finest
-#level alone(--levels finest), ESFA from the Viola - Jones start(--init detector-- detector
-#haar) with and without the levels, from dlib's HOG detector box (--detector dlib: variant
-#hog), and ESFA with dlib's points kept as soft constraints (--anchors 0.03). Baselines on the
-#same images : dlib's 68-point predictor (aam25d-landmark;
-#trained on other data, it never saw IMM) and OpenCV 's FacemarkAAM trained on the fold' s 24
-#persons(aam25d - eval - opencv - aam).Every row is also scored on the 10 points IMM shares with
-#iBUG - 68(aam25d - inspect-- json : ibug68_shared).Seen persons : a model of 01 - 30 fitting its
-#own 180 images, ESFA at the default and at-- prior 0.
+#!/usr/bin/env bash
+# Experiment 7 (issue 14): fitting faces the model has never seen, with the MAP priors
+# (fitter/parameter_prior.h) and the coarse-to-fine levels. Leave-persons-out on IMM persons
+# 01-30: 5 folds of 6 persons, a 2.5D model (aam25d-build --multiview, default options: the prior
+# weight chosen inside the 24 training persons, two coarse levels) and a 2D AAM (aam25d-build
+# --2d) of the other 24, fitting the fold's 36 images with aam25d-fit's defaults (the default
+# start, all levels, 40 iterations per level) with ESFA, SFA, SIC 2D and PO 2D at the model's
+# default prior, no prior (--prior 0) and two other weights; ESFA and SIC 2D also with the finest
+# level alone (--levels finest), ESFA from the Viola-Jones start (--init detector --detector
+# haar) with and without the levels, from dlib's HOG detector box (--detector dlib: variant
+# hog), and ESFA with dlib's points kept as soft constraints (--anchors 0.03). Baselines on the
+# same images: dlib's 68-point predictor (aam25d-landmark;
+# trained on other data, it never saw IMM) and OpenCV's FacemarkAAM trained on the fold's 24
+# persons (aam25d-eval-opencv-aam). Every row is also scored on the 10 points IMM shares with
+# iBUG-68 (aam25d-inspect --json: ibug68_shared). Seen persons: a model of 01-30 fitting its
+# own 180 images, ESFA at the default and at --prior 0.
 #
-#scripts / eval / exp7_unseen.sh[--quick][OUT_DIR]
+#   scripts/eval/exp7_unseen.sh [--quick] [OUT_DIR]
 #
-#-- quick : persons 01 - 12 in 2 folds, ESFA and SIC 2D at the default and 0, no variants,
-#baselines or seen set; asserts the bounds measured for it(see the assert line below).
-#Environment : BIN, AAM25D_DATA, JOBS(fit processes at a time, default 1), PYTHON.
-#Outputs in OUT_DIR(default ${TMPDIR : - / tmp} / aam25d - exp7 - unseen[-quick]) : exp7_unseen.csv
-#(set, fold, algorithm, prior, variant, image, rms_px, rms10_px, status, seconds), \
-  exp7 - ced - unseen.png,
-#exp7 - ced - seen.png,
-#summary.md, models /, fits /, logs /, commands.txt, timings.tsv, machine.txt.
-source "$(dirname " $ { BASH_SOURCE[0] }
-")/common.sh" eval_init exp7 -
-    unseen "$@"
+# --quick: persons 01-12 in 2 folds, ESFA and SIC 2D at the default and 0, no variants,
+# baselines or seen set; asserts the bounds measured for it (see the assert line below).
+# Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON.
+# Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
+# (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
+# exp7-ced-seen.png,
+# summary.md, models/, fits/, logs/, commands.txt, timings.tsv, machine.txt.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+eval_init exp7-unseen "$@"
 
-    require_tools aam25d -
-    build aam25d - fit aam25d - inspect require_data imm JOBS = $ {
-JOBS:
-  -1
-}
-if
-  [[$QUICK == 1]];
-then LAST = 12 FOLDS = 2 ALGOS = (esfa sic2d)PRIORS = (default 0)SEEN = 0 VARIANTS = () BASELINES =
-    0 else LAST = 30 FOLDS = 5 ALGOS = (esfa sfa sic2d po2d)PRIORS = (default 0 300 3000)SEEN =
-        1 BASELINES = 1
-#ALGORITHM : VARIANT at the default prior; variants name aam25d - fit options(variant_args).
-    VARIANTS = (esfa
-                : finest esfa
-                : haar esfa
-                : haar - finest esfa
-                : hog esfa
-                : anchors sic2d
-                : finest) require_tools aam25d -
-               landmark aam25d - eval - opencv - aam fi PER_FOLD = $((LAST / FOLDS)) is2d() {
-  [[$1 == po2d || $1 == sic2d]];
-}
-prior_args() { [[$1 == default]] || echo "--prior $1"; }
+require_tools aam25d-build aam25d-fit aam25d-inspect
+require_data imm
+JOBS=${JOBS:-1}
+if [[ $QUICK == 1 ]]; then
+  LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0 VARIANTS=() BASELINES=0
+else
+  LAST=30 FOLDS=5 ALGOS=(esfa sfa sic2d po2d) PRIORS=(default 0 300 3000) SEEN=1 BASELINES=1
+  # ALGORITHM:VARIANT at the default prior; variants name aam25d-fit options (variant_args).
+  VARIANTS=(esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors sic2d:finest)
+  require_tools aam25d-landmark aam25d-eval-opencv-aam
+fi
+PER_FOLD=$((LAST / FOLDS))
+is2d() { [[ $1 == po2d || $1 == sic2d ]]; }
+prior_args() { [[ $1 == default ]] || echo "--prior $1"; }
 variant_args() {
   case $1 in
     default) ;;
@@ -66,16 +55,16 @@ echo "folds $FOLDS of $PER_FOLD persons (01-$LAST), algorithms ${ALGOS[*]}, prio
   >>"$OUT/machine.txt"
 mkdir -p "$OUT/models" "$OUT/fits"
 
-#fit_one DIR MODEL ALG PRIOR TEST_DIR[VARIANT]; DIR.ok marks a finished folder.
+# fit_one DIR MODEL ALG PRIOR TEST_DIR [VARIANT]; DIR.ok marks a finished folder.
 fit_one() {
   local dir=$1
   rm -rf "$dir" "$dir.ok"
-#shellcheck disable = SC2046
+  # shellcheck disable=SC2046
   run "$(basename "$(dirname "$dir")")_$(basename "$dir").log" "$BIN/aam25d-fit" --model "$2" \
     --algorithm "$3" $(prior_args "$4") $(variant_args "${6:-default}") "$5" -o "$dir"
   touch "$dir.ok"
 }
-#baselines_one K : dlib 's points and FacemarkAAM' s fits of fold K's unseen persons (.pts).
+# baselines_one K: dlib's points and FacemarkAAM's fits of fold K's unseen persons (.pts).
 baselines_one() {
   local k=$1 d=$OUT/fits/fold$1
   rm -rf "$d/dlib" "$d/dlib.ok" "$d/opencv-aam" "$d/opencv-aam.ok"
@@ -113,28 +102,29 @@ for ((k = 0; k < FOLDS; k++)); do
     done
   done
   for v in "${VARIANTS[@]}"; do
-    a=${v%%:
-    *
-}
-variant=${v#*:} model=$m25
+    a=${v%%:*} variant=${v#*:} model=$m25
     is2d "$a" && model=$m2d
     wait_slot
     fit_one "$OUT/fits/fold$k/$a-default-$variant" "$model" "$a" default "$OUT/test_$k" \
       "$variant" &
     specs+=("unseen:$k:$a:default:$variant=$OUT/fits/fold$k/$a-default-$variant")
   done
-  if [[ $BASELINES == 1 ]];
-then wait_slot baselines_one "$k" & specs +=
-    ("unseen:$k:dlib:-=$OUT/fits/fold$k/dlib"
-     "unseen:$k:opencv-aam:-=$OUT/fits/fold$k/opencv-aam")fi wait part_end "fold_$k" done if
-    [[$SEEN == 1]]; then
+  if [[ $BASELINES == 1 ]]; then
+    wait_slot
+    baselines_one "$k" &
+    specs+=("unseen:$k:dlib:-=$OUT/fits/fold$k/dlib"
+      "unseen:$k:opencv-aam:-=$OUT/fits/fold$k/opencv-aam")
+  fi
+  wait
+  part_end "fold_$k"
+done
+if [[ $SEEN == 1 ]]; then
   part_start seen
   rm -rf "$OUT/train_all"
   mapfile -t all < <(persons 1 30)
   link_persons "$OUT/train_all" "${all[@]}"
   run build25_all.log "$BIN/aam25d-build" --multiview "$OUT/train_all" -o "$OUT/models/model25_all.aam25d"
-  for w in default 0;
-do
+  for w in default 0; do
     wait_slot
     fit_one "$OUT/fits/seen/esfa-$w" "$OUT/models/model25_all.aam25d" esfa "$w" "$OUT/train_all" &
     specs+=("seen:all:esfa:$w=$OUT/fits/seen/esfa-$w")
@@ -142,29 +132,23 @@ do
   wait
   part_end seen
 fi
-for s in "${specs[@]}";
-do [[-f ${s # *= }.ok]] || {
-    echo "FAILED: ${s#*=} (see $OUT/logs)" > &2;
-    exit 1;
-  }
+for s in "${specs[@]}"; do
+  [[ -f ${s#*=}.ok ]] || { echo "FAILED: ${s#*=} (see $OUT/logs)" >&2; exit 1; }
 done
 
-    part_start report asserts = () if [[$QUICK == 1]];
-then
-#With 6 training persons per model(measured on 2d4d6bd +, 72 unseen images) : SIC 2D 34.7 %
-#at the fallback weight against 20.8 % without the prior; ESFA 45.8 % either way(median
-# 7.73 px against 8.13).With the coarse - to - fine levels(ff30254 +) : SIC 2D 43.1 against
-# 30.6 %, ESFA 48.6 against 45.8 %.Asserted : SIC 2D gains at least 7 points, ESFA loses at
-#most 3.
-    asserts =
-        (--assert - better sic2d
-         : default, sic2d : 0, unseen, 0.07 --assert - better esfa
-         : default, esfa : 0, unseen, -0.03) fi "$BIN/aam25d-inspect" --json
-        "$OUT/models/model25_0.aam25d" >
-        "$OUT/model25_0.json"
-        "$PYTHON"
-        "$ROOT/scripts/eval/exp7_unseen.py" --gt "$DATA/imm" --out "$OUT" --models
-        "$OUT/models" --shared
-        "$OUT/model25_0.json"
-        "${asserts[@]}"
-        "${specs[@]}" part_end report echo "results in $OUT (summary.md, exp7_unseen.csv)" > &2
+part_start report
+asserts=()
+if [[ $QUICK == 1 ]]; then
+  # With 6 training persons per model (measured on 2d4d6bd+, 72 unseen images): SIC 2D 34.7 %
+  # at the fallback weight against 20.8 % without the prior; ESFA 45.8 % either way (median
+  # 7.73 px against 8.13). With the coarse-to-fine levels (ff30254+): SIC 2D 43.1 against
+  # 30.6 %, ESFA 48.6 against 45.8 %. Asserted: SIC 2D gains at least 7 points, ESFA loses at
+  # most 3.
+  asserts=(--assert-better sic2d:default,sic2d:0,unseen,0.07
+    --assert-better esfa:default,esfa:0,unseen,-0.03)
+fi
+"$BIN/aam25d-inspect" --json "$OUT/models/model25_0.aam25d" >"$OUT/model25_0.json"
+"$PYTHON" "$ROOT/scripts/eval/exp7_unseen.py" --gt "$DATA/imm" --out "$OUT" \
+  --models "$OUT/models" --shared "$OUT/model25_0.json" "${asserts[@]}" "${specs[@]}"
+part_end report
+echo "results in $OUT (summary.md, exp7_unseen.csv)" >&2
