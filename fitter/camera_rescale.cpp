@@ -1,5 +1,6 @@
 #include "fitter/camera_rescale.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -43,12 +44,21 @@ Model withCameraSize(const Model& model, int width, int height) {
   K(1, 2) = (K(1, 2) + 0.5) * sy - 0.5;
   out.camera.width = width;
   out.camera.height = height;
-  // frame = scale * old_pixel + offset with old_pixel = (new_pixel + 0.5) / s - 0.5.
-  BaseMeshGeometry& g = out.base_mesh;
-  if (g.scale > 0) {
-    const double s = std::sqrt(sx * sy);
+  // frame = scale * old_pixel + offset with old_pixel = (new_pixel + 0.5) / s - 0.5, for the
+  // finest level and every coarse one.
+  const double s = std::sqrt(sx * sy);
+  auto rescale = [&](BaseMeshGeometry& g) {
+    if (!(g.scale > 0)) return;
     g.offset += g.scale * Eigen::Vector2d(0.5 / sx - 0.5, 0.5 / sy - 0.5);
     g.scale /= s;
+  };
+  rescale(out.base_mesh);
+  for (CoarseLevel& level : out.coarse_levels) {
+    rescale(level.base_mesh);
+    // The same smoothing of the face: blur^2 plus a pixel's own (0.5 px)^2 is what the level
+    // was trained on, in old pixels (common/model_levels.h).
+    const double b = level.image_blur;
+    level.image_blur = std::sqrt(std::max(0.0, s * s * (b * b + 0.25) - 0.25));
   }
   return out;
 }

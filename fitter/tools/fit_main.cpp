@@ -120,9 +120,12 @@ after the current image or frame: the outputs of finished images stay, an unfini
 are removed, and the exit status is that of the signal (130 for SIGINT).
 )";
 
-// The face detector of the detector start and the videos' re-detections (--detector).
+// The face detector of the detector start and the videos' re-detections (--detector): dlib's
+// HOG detector where built in. On IMM's unseen persons (exp7, ESFA with levels) its start ends
+// as close as the cascade's (73.9 against 75.0 % within 7.5 px, 2 of 180 images; the same
+// median RMS) in 87 instead of 149 ms per image: the cascade's multi-scale search is slower.
 #if AAM25D_WITH_DLIB
-constexpr char kDefaultDetector[] = "haar";
+constexpr char kDefaultDetector[] = "dlib";
 #else
 constexpr char kDefaultDetector[] = "haar";
 #endif

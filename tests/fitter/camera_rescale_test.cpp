@@ -8,6 +8,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "fit_fixture.h"
 #include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
@@ -47,6 +48,23 @@ TEST(CameraRescale, ProjectionsFollowTheImage) {
   const Eigen::Vector2d a = model.base_mesh.scale * pixel + model.base_mesh.offset;
   const Eigen::Vector2d b = half.base_mesh.scale * rescaled(pixel, sx, sy) + half.base_mesh.offset;
   EXPECT_LT((a - b).norm(), 1e-9);
+  // So do the coarse-to-fine levels' frames, and their smoothing shrinks with the image.
+  ASSERT_FALSE(model.coarse_levels.empty()) << "the fixture model has no coarse levels";
+  ASSERT_EQ(half.coarse_levels.size(), model.coarse_levels.size());
+  for (size_t i = 0; i < model.coarse_levels.size(); ++i) {
+    const BaseMeshGeometry& g = model.coarse_levels[i].base_mesh;
+    const BaseMeshGeometry& gh = half.coarse_levels[i].base_mesh;
+    EXPECT_DOUBLE_EQ(gh.scale, g.scale / std::sqrt(sx * sy)) << "level " << i + 1;
+    EXPECT_LT((g.scale * pixel + g.offset - gh.scale * rescaled(pixel, sx, sy) - gh.offset).norm(),
+              1e-9)
+        << "level " << i + 1;
+    // A level's stored smoothing is levelImageBlur of its frame scale; the rescaled one is
+    // that of the rescaled frame scale.
+    EXPECT_NEAR(model.coarse_levels[i].image_blur, levelImageBlur(g.scale), 1e-9);
+    EXPECT_NEAR(half.coarse_levels[i].image_blur, levelImageBlur(gh.scale), 1e-9)
+        << "level " << i + 1;
+    EXPECT_LT(half.coarse_levels[i].image_blur, model.coarse_levels[i].image_blur);
+  }
   // Everything metric is untouched.
   EXPECT_EQ(half.camera.D, model.camera.D);
   EXPECT_EQ(half.base_pose.t, model.base_pose.t);
