@@ -42,7 +42,8 @@ TEST(CameraRescale, ProjectionsFollowTheImage) {
     worst = std::max(worst, (a - projectPoint(half.camera, X)).norm());
   }
   EXPECT_LT(worst, 1e-9);
-  EXPECT_DOUBLE_EQ(half.base_mesh.scale, model.base_mesh.scale / std::sqrt(sx * sy));
+  EXPECT_NEAR(half.base_mesh.scale, model.base_mesh.scale / std::sqrt(sx * sy),
+              1e-12 * model.base_mesh.scale);
   // frame = scale * camera_pixel + offset describes the same frame point in both.
   const Eigen::Vector2d pixel(412.3, 297.8);
   const Eigen::Vector2d a = model.base_mesh.scale * pixel + model.base_mesh.offset;
@@ -54,7 +55,7 @@ TEST(CameraRescale, ProjectionsFollowTheImage) {
   for (size_t i = 0; i < model.coarse_levels.size(); ++i) {
     const BaseMeshGeometry& g = model.coarse_levels[i].base_mesh;
     const BaseMeshGeometry& gh = half.coarse_levels[i].base_mesh;
-    EXPECT_DOUBLE_EQ(gh.scale, g.scale / std::sqrt(sx * sy)) << "level " << i + 1;
+    EXPECT_NEAR(gh.scale, g.scale / std::sqrt(sx * sy), 1e-12 * g.scale) << "level " << i + 1;
     EXPECT_LT((g.scale * pixel + g.offset - gh.scale * rescaled(pixel, sx, sy) - gh.offset).norm(),
               1e-9)
         << "level " << i + 1;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <mutex>
 
 #include "common/error.h"
@@ -78,12 +79,14 @@ cv::Mat renderForTest(const Model& model, const ModelInstance& instance, unsigne
   params.blur_sigma = 0.5;
   params.noise_sigma = 1.0;
   params.noise_seed = seed;
-  // A few backgrounds, made once: they cost more than the render itself.
+  // A few backgrounds per image size, made once: they cost more than the render itself.
   static std::mutex mutex;
-  static std::vector<cv::Mat> backgrounds;
+  static std::map<std::pair<int, int>, std::vector<cv::Mat>> backgrounds_by_size;
   cv::Mat background;
   {
     std::lock_guard<std::mutex> lock(mutex);
+    std::vector<cv::Mat>& backgrounds =
+        backgrounds_by_size[{model.camera.width, model.camera.height}];
     if (backgrounds.empty())
       for (unsigned i = 0; i < 4; ++i)
         backgrounds.push_back(
