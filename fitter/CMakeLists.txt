@@ -34,4 +34,5 @@ target_compile_definitions(aam25d_fitter PRIVATE EIGEN_DONT_PARALLELIZE)
 # aam25d-fit: images, folders and videos -> landmarks, 3D shape, pose (JSON, .pts, overlays).
 # The output writers live with the tool, so the library stays lean and free of datasets/.
 add_executable(aam25d-fit tools/fit_main.cpp tools/fit_output.cpp)
-target_link_libraries(aam25d-fit PRIVATE aam25d_fitter aam25d_datasets)
+# calib/: reading the user's camera (--camera).
+target_link_libraries(aam25d-fit PRIVATE aam25d_fitter aam25d_datasets aam25d_calib)

@@ -84,6 +84,10 @@ Camera rescaledCamera(const Camera& camera, int width, int height) {
 Model withCamera(const Model& model, const Camera& camera) {
   if (model.is2d()) throw Error("a 2D AAM has no camera to replace");
   checkCamera(camera);
+  const Camera& own = model.camera;
+  if (camera.K == own.K && camera.D.size() == own.D.size() && camera.D == own.D &&
+      camera.width == own.width && camera.height == own.height)
+    return model;  // bit for bit the model's own fits
   Model out = model;
   out.camera = camera;
   if (model.base_mesh.empty()) return out;  // a shape-only model

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/calibration_io.h"
 #include "common/atomic_file.h"
 #include "common/cli.h"
 #include "common/created_folders.h"
@@ -54,11 +55,17 @@ const char* const kUsage = R"(usage:
   aam25d-fit --model MODEL [options] INPUT... -o OUT
 inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pgm; not their
   subfolders), video files (.mp4 .avi .mov .mkv .webm .m4v, or any other file OpenCV opens as a
-  video). Images of another size than the model camera are fitted with the camera rescaled when
-  the aspect ratio agrees within 1 % (with a warning), refused otherwise.
+  video). Images of another size than the camera (the model's, or --camera's) are fitted with
+  the camera rescaled when the aspect ratio agrees within 1 % (with a warning), refused otherwise.
 options:
   --model FILE          the model file (aam25d-build)
   -o DIR                output folder (created; outputs are written atomically)
+  --camera FILE         fit through camera 1 of a calibration file (aam25d-calib, or any
+                        OpenCV YAML with K1 or M1, D1 and image_size1 or image_size) instead of
+                        the model's camera: the user's own calibrated camera
+  --focal PX            fit through an uncalibrated pinhole of this focal length in pixels
+                        (principal point at each image's centre, no distortion); the metric
+                        depth and size then carry the focal length's error
   --algorithm NAME      {ALGORITHMS_25D} (default esfa); for a 2D AAM
                         (aam25d-build --2d): {ALGORITHMS_2D} (default sic2d)
   --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,
@@ -103,7 +110,9 @@ outputs in OUT, per image IMAGE.ext:
                         message, init, detection_box, iterations, level_iterations (per level,
                         coarsest first), error, cost (per iteration, the levels in turn),
                         landmarks, shape_camera_mm (v x 3, camera frame), pose {R, t_mm, yaw_deg,
-                        pitch_deg, roll_deg}, p, lambda, time_ms
+                        pitch_deg, roll_deg}, p, lambda, time_ms, camera {K, distortion,
+                        size, source: model, the --camera file or focal, ", rescaled" added
+                        when rescaled to the image size}
   IMAGE.pts             the fitted landmarks (iBUG .pts, 1-based), whatever the status (see
                         the JSON); not written when no face was found
   IMAGE_overlay.png     with --overlay
@@ -163,6 +172,8 @@ struct Options {
   bool algorithm_given = false;
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;  // --detector
+  std::string camera_path;                  // --camera
+  std::optional<double> focal_px;           // --focal
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
   // distance; 0 (default): no anchors.
@@ -261,6 +272,13 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         o.init = InitKind::kDlib;
       else
         throw UsageError("--init expects auto, detector, dlib or landmarks, got '" + v + "'");
+    } else if (a == "--camera") {
+      o.camera_path = args.value(a);
+    } else if (a == "--focal") {
+      const double f = args.number(a);
+      if (!(f > 0) || !std::isfinite(f))
+        throw UsageError("--focal must be a positive focal length in pixels");
+      o.focal_px = f;
     } else if (a == "--detector") {
       o.detector = args.value(a);
       if (o.detector != "haar" && o.detector != "dlib")
@@ -274,6 +292,8 @@ std::optional<Options> parseOptions(int argc, char** argv) {
     }
   }
   if (o.model_path.empty()) throw UsageError("give the model file with --model");
+  if (!o.camera_path.empty() && o.focal_px)
+    throw UsageError("--camera and --focal both give the camera: give one");
   if (o.inputs.empty()) throw UsageError("give at least one image, folder or video");
   if (o.out_dir.empty()) throw UsageError("give the output folder with -o");
   return o;
@@ -402,53 +422,106 @@ void prepareOutputFolder(const std::string& dir) {
 // ---------------------------------------------------------------------------------------------
 // Models per image size
 
+// The camera the fits go through: the model's own (default), camera 1 of a calibration file
+// (--camera) or a pinhole of a given focal length (--focal).
+struct CameraChoice {
+  enum class Kind { kModel, kFile, kFocal } kind = Kind::kModel;
+  Camera file_camera;   // kFile
+  std::string file;     // kFile
+  double focal_px = 0;  // kFocal
+};
+
+// --focal F for width x height images: principal point at the image centre, no distortion.
+Camera focalCamera(double focal_px, int width, int height) {
+  Camera c;
+  c.K << focal_px, 0, 0.5 * (width - 1), 0, focal_px, 0.5 * (height - 1), 0, 0, 1;
+  c.D = Eigen::VectorXd::Zero(5);
+  c.width = width;
+  c.height = height;
+  return c;
+}
+
 class FitterCache {
  public:
-  FitterCache(const Model& model, const Params& params, const std::string& model_path)
-      : model_(model), params_(params), model_path_(model_path) {
-    // The model size's fitter now, so a model that cannot be fitted fails before any output.
-    entry(model.camera.width, model.camera.height, model_path);
+  FitterCache(const Model& model, const Params& params, const std::string& model_path,
+              CameraChoice camera = {})
+      : model_(model), params_(params), model_path_(model_path), camera_(std::move(camera)) {
+    // The first size's fitter now, so that a model or camera that cannot be fitted fails before
+    // any output.
+    const Camera& base =
+        camera_.kind == CameraChoice::Kind::kFile ? camera_.file_camera : model.camera;
+    entry(base.width, base.height,
+          camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path);
   }
 
   // The fitter for images of this size; the first image of a new size warns (rescaled camera)
   // or is refused (another aspect ratio). Its one-time precomputation is done here, so that the
   // first fit's time is the fit's.
-  const Fitter& get(int width, int height, const std::string& input, bool* rescaled = nullptr) {
+  const Fitter& get(int width, int height, const std::string& input) {
     if (model_.is2d()) {  // a 2D AAM has no camera: one fitter for every image size
       width = model_.camera.width;
       height = model_.camera.height;
     }
-    if (rescaled) *rescaled = width != model_.camera.width || height != model_.camera.height;
     Entry& e = entry(width, height, input);
     if (!e.warm) e.fitter->precompute();
     e.warm = true;
     return *e.fitter;
   }
+  // How the fitter of this size came by its camera: "model", "FILE", "focal", ", rescaled" added
+  // when it is the model's or the file's camera rescaled to the image size.
+  const std::string& cameraSource(int width, int height) const {
+    if (model_.is2d()) return kNoCamera;
+    return fitters_.at({width, height}).camera_source;
+  }
 
  private:
   struct Entry {
     std::unique_ptr<Fitter> fitter;
+    std::string camera_source;
     bool warm = false;
   };
+  inline static const std::string kNoCamera = "none (2D model)";
+
+  // The camera for images of this size, and where it comes from.
+  Camera cameraFor(int width, int height, const std::string& input, std::string* source) const {
+    if (camera_.kind == CameraChoice::Kind::kFocal) {
+      *source = "focal";
+      return focalCamera(camera_.focal_px, width, height);
+    }
+    const bool file = camera_.kind == CameraChoice::Kind::kFile;
+    const Camera& base = file ? camera_.file_camera : model_.camera;
+    const std::string& origin = file ? camera_.file : model_path_;
+    *source = file ? camera_.file : "model";
+    if (width == base.width && height == base.height) return base;
+    if (!sameAspectRatio(base, width, height))
+      throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" + origin +
+                             ") is " + sizeText(base.width, base.height) +
+                             ", another aspect ratio: give this camera's calibration (--camera)");
+    std::fprintf(stderr,
+                 "aam25d-fit: warning: '%s' is %s but the camera (%s) is %s: fitting with the "
+                 "camera rescaled by %.4g (same aspect ratio)\n",
+                 input.c_str(), sizeText(width, height).c_str(), origin.c_str(),
+                 sizeText(base.width, base.height).c_str(),
+                 static_cast<double>(width) / base.width);
+    *source += ", rescaled";
+    return rescaledCamera(base, width, height);
+  }
 
   Entry& entry(int width, int height, const std::string& input) {
-    const bool same = width == model_.camera.width && height == model_.camera.height;
     auto it = fitters_.find({width, height});
     if (it != fitters_.end()) return it->second;
+    std::string source;
     Model model = model_;
-    if (!same) {
-      if (!sameAspectRatio(model_.camera, width, height))
-        throw Error(input, "the image is " + sizeText(width, height) + " but the model's camera (" +
-                               model_path_ + ") is " +
-                               sizeText(model_.camera.width, model_.camera.height) +
-                               ", another aspect ratio: fit it with a model of this camera");
-      model = withCameraSize(model_, width, height);
-      std::fprintf(stderr,
-                   "aam25d-fit: warning: '%s' is %s but the model's camera is %s: fitting with "
-                   "the camera rescaled by %.4g (same aspect ratio)\n",
-                   input.c_str(), sizeText(width, height).c_str(),
-                   sizeText(model_.camera.width, model_.camera.height).c_str(),
-                   static_cast<double>(width) / model_.camera.width);
+    if (!model_.is2d()) {
+      const Camera camera = cameraFor(width, height, input, &source);
+      if (source != "model") {
+        try {
+          model = withCamera(model_, camera);
+        } catch (const Error& e) {
+          throw Error(camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_,
+                      e.what());
+        }
+      }
     }
     std::unique_ptr<Fitter> fitter;
     try {
@@ -456,7 +529,7 @@ class FitterCache {
     } catch (const Error& e) {
       throw Error(model_path_, e.what());
     }
-    return fitters_.emplace(std::make_pair(width, height), Entry{std::move(fitter), false})
+    return fitters_.emplace(std::make_pair(width, height), Entry{std::move(fitter), source, false})
         .first->second;
   }
 
@@ -464,6 +537,7 @@ class FitterCache {
   const Model& model_;
   Params params_;
   std::string model_path_;
+  CameraChoice camera_;
   std::map<std::pair<int, int>, Entry> fitters_;
 };
 
@@ -605,11 +679,19 @@ cv::Mat readImage(const std::string& path) {
   return image;
 }
 
+// The camera a record's fit went through.
+void setCamera(const FitterCache& fitters, const Fitter& fitter, cv::Size size, FitRecord* r) {
+  r->camera_source = fitters.cameraSource(size.width, size.height);
+  r->camera_rescaled = r->camera_source.find("rescaled") != std::string::npos;
+  r->camera = fitter.model().camera;
+}
+
 FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool single) {
   FitRecord r;
   r.image = in.path;
   r.image_size = image.size();
-  const Fitter& fitter = ctx.fitters->get(image.cols, image.rows, in.path, &r.camera_rescaled);
+  const Fitter& fitter = ctx.fitters->get(image.cols, image.rows, in.path);
+  setCamera(*ctx.fitters, fitter, image.size(), &r);
   const Clock::time_point t0 = Clock::now();
   InitialEstimate start;
   if (ctx.options.init == InitKind::kLandmarks) {
@@ -742,8 +824,9 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   const cv::Size size = frame.size();
   const double fps = cap.get(cv::CAP_PROP_FPS);
   const int frame_count = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT));
-  bool rescaled = false;
-  const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path, &rescaled);
+  const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path);
+  FitRecord camera_of_video;
+  setCamera(*ctx.fitters, fitter, size, &camera_of_video);
   const Model& model = fitter.model();
   TrackerParams tracker_params;
   tracker_params.tracked_prior_weight = ctx.options.tracked_prior_weight;
@@ -775,7 +858,9 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
       r.frame = index;
       r.frame_time_s = fps > 0 ? index / fps : -1;
       r.image_size = size;
-      r.camera_rescaled = rescaled;
+      r.camera_rescaled = camera_of_video.camera_rescaled;
+      r.camera_source = camera_of_video.camera_source;
+      r.camera = camera_of_video.camera;
       const Clock::time_point t0 = Clock::now();
       const TrackedFrame tf = tracker.track(frame);
       r.time_ms = millisecondsSince(t0);
@@ -817,7 +902,8 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
             {"init", seeded ? seed_init : "detector"},
             {"fps", fps > 0 ? Json(fps) : Json()},
             {"image_size", {size.width, size.height}},
-            {"camera_rescaled", rescaled},
+            {"camera_rescaled", camera_of_video.camera_rescaled},
+            {"camera", cameraJson(camera_of_video)},
             {"summary", summary.json()},
             {"frames", frames}};
   writeJsonFile((out / (in.stem + ".json")).string(), j);
@@ -860,7 +946,28 @@ int run(int argc, char** argv) {
                  algorithmName(o.params.algorithm).c_str());
 
   ctx.model = &model;
-  ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path);
+  CameraChoice camera;
+  if (!o.camera_path.empty() || o.focal_px) {
+    if (model.is2d())
+      throw UsageError(std::string(o.focal_px ? "--focal" : "--camera") +
+                       ": a 2D AAM has no camera (it fits images of any size as they are)");
+    if (o.focal_px) {
+      camera.kind = CameraChoice::Kind::kFocal;
+      camera.focal_px = *o.focal_px;
+      std::fprintf(stderr,
+                   "aam25d-fit: warning: --focal %g: an uncalibrated camera (principal point at "
+                   "the image centre, no distortion); the metric depth and size carry the focal "
+                   "length's error\n",
+                   *o.focal_px);
+    } else {
+      camera.kind = CameraChoice::Kind::kFile;
+      camera.file = o.camera_path;
+      camera.file_camera = readCameraIntrinsics(o.camera_path, 1);
+      if (camera.file_camera.width <= 0 || camera.file_camera.height <= 0)
+        throw Error(o.camera_path, "has no image size for camera 1 (image_size1 or image_size)");
+    }
+  }
+  ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path, camera);
 
   std::vector<Input> inputs = expandInputs(o.inputs);
   checkOutputNames(inputs, o.out_dir);

@@ -140,6 +140,17 @@ void drawInfo(cv::Mat& panel, const FitRecord& r) {
 
 }  // namespace
 
+Json cameraJson(const FitRecord& r) {
+  if (r.camera_source.empty() || r.camera_source.rfind("none", 0) == 0) return nullptr;
+  Json K = Json::array();
+  for (int i = 0; i < 3; ++i) K.push_back({r.camera.K(i, 0), r.camera.K(i, 1), r.camera.K(i, 2)});
+  return {
+      {"K", K},
+      {"distortion", std::vector<double>(r.camera.D.data(), r.camera.D.data() + r.camera.D.size())},
+      {"size", {r.camera.width, r.camera.height}},
+      {"source", r.camera_source}};
+}
+
 Json fitRecordJson(const FitRecord& r) {
   const FitResult& f = r.fit;
   const bool is2d = f.shape_camera.cols() == 0 && !f.landmarks.empty();
@@ -153,6 +164,7 @@ Json fitRecordJson(const FitRecord& r) {
   }
   j["image_size"] = {r.image_size.width, r.image_size.height};
   j["camera_rescaled"] = r.camera_rescaled;
+  j["camera"] = cameraJson(r);
   j["algorithm"] = algorithmName(f.algorithm);
   j["status"] = fitStatusName(f.status);
   j["message"] = f.message;

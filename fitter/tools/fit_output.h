@@ -23,7 +23,9 @@ struct FitRecord {
   std::string detector;               // the detector that gave it ("haar", "dlib")
   bool redetected = false;            // video: the tracker restarted from a new detection
   cv::Size image_size;
-  bool camera_rescaled = false;  // the model camera was rescaled to the image size
+  bool camera_rescaled = false;  // the camera was rescaled to the image size
+  Camera camera;                 // the camera the fit went through
+  std::string camera_source;     // "model", a calibration file, "focal" (+ ", rescaled")
   double time_ms = 0;            // initial estimate + fit
   FitResult fit;
 };
@@ -32,6 +34,9 @@ struct FitRecord {
 // shape_camera_mm (v x 3), pose {R, t_mm, yaw_deg, pitch_deg, roll_deg}, p, lambda, init,
 // detection_box, time_ms, ... A no-face record has empty landmarks/shape and a null pose.
 nlohmann::json fitRecordJson(const FitRecord& record);
+// The record's camera: {"K" (3x3 rows), "distortion", "size" [w, h], "source"}; null for a 2D
+// model's fit (no camera).
+nlohmann::json cameraJson(const FitRecord& record);
 
 // The fitted landmarks as a landmark set of the model's scheme.
 Landmarks2D fitLandmarks(const Model& model, const FitResult& fit);

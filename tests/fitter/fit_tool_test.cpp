@@ -21,6 +21,7 @@
 #include "datasets/landmark_io.h"
 #include "datasets/landmark_source.h"
 #include "fit_fixture.h"
+#include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/pose.h"
@@ -252,6 +253,117 @@ TEST(FitTool, HalfSizeImageFitsWithTheCameraRescaled) {
   const double rms = pointRms(checkRecord(j, "landmarks"), truth);
   std::printf("half-size image: %.3f px (half-size pixels) from the truth\n", rms);
   EXPECT_LT(rms, 1.0);
+}
+
+// A calibration file holding one camera, as OpenCV writes one (K1, D1, image_size).
+void writeCameraFile(const std::string& path, const Camera& camera, bool with_k = true) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  cv::Mat K(3, 3, CV_64F), D(1, static_cast<int>(camera.D.size()), CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) K.at<double>(r, c) = camera.K(r, c);
+  for (int i = 0; i < camera.D.size(); ++i) D.at<double>(0, i) = camera.D[i];
+  fs << "num_cameras" << 1;
+  if (with_k) fs << "K1" << K;
+  fs << "D1" << D << "image_size" << cv::Size(camera.width, camera.height);
+}
+
+// The model's own camera given back in a calibration file changes nothing, bit for bit; the JSON
+// names the file as the camera's source.
+TEST(FitTool, CameraFileOfTheModelsOwnCameraGivesIdenticalLandmarks) {
+  const std::string dir = test::makeScratchDir("fit-tool-camera-own");
+  renderFolder(dir + "/in", 1, 61);
+  writeCameraFile(dir + "/own.yml", test::fitFixtureModel().camera);
+  const std::string in = shellQuoted(dir + "/in/face_0.png");
+  ASSERT_EQ(runFit("--init landmarks " + in + " -o " + shellQuoted(dir + "/a")).code, 0);
+  const ToolRun run = runFit("--init landmarks --camera " + shellQuoted(dir + "/own.yml") + " " +
+                             in + " -o " + shellQuoted(dir + "/b"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  const Json a = readJson(dir + "/a/face_0.json"), b = readJson(dir + "/b/face_0.json");
+  EXPECT_EQ(a["landmarks"], b["landmarks"]);
+  EXPECT_EQ(a["camera"]["source"], "model");
+  EXPECT_EQ(b["camera"]["source"], dir + "/own.yml");
+  EXPECT_EQ(a["camera"]["K"], b["camera"]["K"]);
+}
+
+// Images resized to 0.75 x 0.6 (another aspect ratio, so the model's camera cannot be rescaled to
+// them) fitted through the matching camera file: the landmarks, scaled back, land where the
+// original images' fits do (the issue: within 1 px median).
+TEST(FitTool, CameraFileFitsImagesOfAnotherAspectRatio) {
+  const std::string dir = test::makeScratchDir("fit-tool-camera-aspect");
+  const int n = 3;
+  renderFolder(dir + "/full", n, 71);
+  const Model& model = test::fitFixtureModel();
+  const int w = static_cast<int>(std::lround(0.75 * model.camera.width));
+  const int h = static_cast<int>(std::lround(0.6 * model.camera.height));
+  const double sx = double(w) / model.camera.width, sy = double(h) / model.camera.height;
+  fs::create_directories(dir + "/small");
+  for (int k = 0; k < n; ++k) {
+    const std::string name = "/face_" + std::to_string(k);
+    cv::Mat small;
+    cv::resize(cv::imread(dir + "/full" + name + ".png"), small, cv::Size(w, h), 0, 0,
+               cv::INTER_AREA);
+    ASSERT_TRUE(cv::imwrite(dir + "/small" + name + ".png", small));
+    Points start = readLandmarks(dir + "/full" + name + ".pts", 68).points;
+    for (Eigen::Vector2d& p : start) p = {(p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5};
+    writeLandmarks(dir + "/small" + name + ".pts", start);
+  }
+  Camera small_camera = model.camera;
+  small_camera.K(0, 0) *= sx;
+  small_camera.K(0, 2) = (small_camera.K(0, 2) + 0.5) * sx - 0.5;
+  small_camera.K(1, 1) *= sy;
+  small_camera.K(1, 2) = (small_camera.K(1, 2) + 0.5) * sy - 0.5;
+  small_camera.width = w;
+  small_camera.height = h;
+  writeCameraFile(dir + "/small.yml", small_camera);
+  // Without the camera file: another aspect ratio, refused.
+  EXPECT_EQ(runFit("--init landmarks " + shellQuoted(dir + "/small/face_0.png") + " -o " +
+                   shellQuoted(dir + "/refused"))
+                .code,
+            1);
+  EXPECT_FALSE(fs::exists(dir + "/refused"));
+  ASSERT_EQ(runFit("--init landmarks " + shellQuoted(dir + "/full") + " -o " +
+                   shellQuoted(dir + "/fit-full"))
+                .code,
+            0);
+  const ToolRun run =
+      runFit("--init landmarks --camera " + shellQuoted(dir + "/small.yml") + " " +
+             shellQuoted(dir + "/small") + " -o " + shellQuoted(dir + "/fit-small"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  std::vector<double> apart;
+  for (int k = 0; k < n; ++k) {
+    const std::string name = "/face_" + std::to_string(k) + ".json";
+    const Json small = readJson(dir + "/fit-small" + name);
+    EXPECT_EQ(small["camera"]["source"], dir + "/small.yml");
+    EXPECT_FALSE(small.value("camera_rescaled", true));
+    Points back = jsonPoints(small["landmarks"]);
+    for (Eigen::Vector2d& p : back) p = {(p.x() + 0.5) / sx - 0.5, (p.y() + 0.5) / sy - 0.5};
+    apart.push_back(pointRms(back, jsonPoints(readJson(dir + "/fit-full" + name)["landmarks"])));
+  }
+  std::sort(apart.begin(), apart.end());
+  std::printf(
+      "0.75 x 0.6 images through their camera file: %.3f / %.3f / %.3f px (full-size "
+      "pixels) from the full-size fits\n",
+      apart[0], apart[1], apart[2]);
+  EXPECT_LT(apart[n / 2], 1.0);
+}
+
+// --focal: an uncalibrated pinhole per image size, recorded in the JSON, with a warning.
+TEST(FitTool, FocalLengthGivesAPinholeAtTheImageCentre) {
+  const std::string dir = test::makeScratchDir("fit-tool-focal");
+  renderFolder(dir + "/in", 1, 81);
+  const double f = test::fitFixtureModel().camera.K(0, 0);
+  const ToolRun run =
+      runFit("--init landmarks --focal " + std::to_string(f) + " " +
+             shellQuoted(dir + "/in/face_0.png") + " -o " + shellQuoted(dir + "/out"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("focal length's error"), std::string::npos) << run.output;
+  const Json j = readJson(dir + "/out/face_0.json");
+  EXPECT_EQ(j["camera"]["source"], "focal");
+  const Model& model = test::fitFixtureModel();
+  EXPECT_NEAR(j["camera"]["K"][0][0].get<double>(), f, 1e-3);
+  EXPECT_NEAR(j["camera"]["K"][0][2].get<double>(), 0.5 * (model.camera.width - 1), 1e-9);
+  EXPECT_NEAR(j["camera"]["K"][1][2].get<double>(), 0.5 * (model.camera.height - 1), 1e-9);
+  EXPECT_NE(j.value("status", ""), "diverged");
 }
 
 // `frames` frames of one instance turning from -4 to +4 degrees of yaw and drifting sideways.
@@ -591,6 +703,29 @@ TEST(FitTool, InitDlibRefusesASchemeWithoutEnoughIbugPoints) {
   EXPECT_EQ(run.code, 2) << run.output;
   EXPECT_NE(run.output.find("iBUG-68"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("custom68"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+// A calibration file without K1, --camera with --focal, a non-positive focal: clear errors, exit
+// 1 (a file's problem) or 2 (usage), nothing written.
+TEST(FitTool, RefusesBadCameras) {
+  const std::string dir = test::makeScratchDir("fit-tool-bad-camera");
+  const std::string image = blankImage(dir + "/a.png");
+  const std::string out = " -o " + shellQuoted(dir + "/out");
+  writeCameraFile(dir + "/nok.yml", test::fitFixtureModel().camera, false);
+  expectRefused(
+      runFit("--camera " + shellQuoted(dir + "/nok.yml") + " " + shellQuoted(image) + out),
+      "nok.yml", dir + "/out", "K1");
+  expectRefused(
+      runFit("--camera " + shellQuoted(dir + "/none.yml") + " " + shellQuoted(image) + out),
+      "none.yml", dir + "/out");
+  for (const std::string& args :
+       {"--camera " + shellQuoted(dir + "/nok.yml") + " --focal 800 " + shellQuoted(image) + out,
+        "--focal 0 " + shellQuoted(image) + out, "--focal -5 " + shellQuoted(image) + out,
+        "--focal inf " + shellQuoted(image) + out}) {
+    const ToolRun run = runFit(args);
+    EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
+  }
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
