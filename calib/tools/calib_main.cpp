@@ -1,5 +1,6 @@
-// aam25d-calib: chessboard calibration of a stereo (or multi-camera) rig from image folders whose
-// frames pair by the trailing number of the file name. Writes an OpenCV FileStorage YAML file.
+// aam25d-calib: chessboard calibration of one camera, or of a stereo (or multi-camera) rig from
+// image folders whose frames pair by the trailing number of the file name. Writes an OpenCV
+// FileStorage YAML file.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -19,11 +20,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: aam25d-calib --left DIR --right DIR [--cam DIR]... -o rig.yml\n"
+    "       aam25d-calib --cam DIR [--cam DIR]... -o rig.yml\n"
     "                    [--board 9x6] [--square 25] [--partial] [--fix-k3] [--fix-aspect]\n"
     "                    [--zero-tangent] [--no-refine]\n"
     "  --left DIR, --right DIR  camera 1 and camera 2 image folders\n"
-    "  --cam DIR                a further camera (repeatable; the first is camera 1 without"
-    " --left)\n"
+    "  --cam DIR                a further camera (repeatable; the first is camera 1 without\n"
+    "                           --left). One --cam alone: a single camera's intrinsics, the same\n"
+    "                           file with one camera (K1 D1 R1 T1 image_size rms camera_rms), for\n"
+    "                           aam25d-fit --camera\n"
     "  --board CxR              inner corners of the chessboard (default 9x6)\n"
     "  --square MM              square side in mm (default 25); translations use this unit\n"
     "  -o, --output FILE        calibration file to write (YAML)\n"
@@ -97,7 +101,10 @@ Options parse(int argc, char** argv) {
 void printReport(const std::vector<aam25d::FrameGroup>& groups,
                  const std::vector<std::string>& dirs, const aam25d::CalibrationReport& rep,
                  const aam25d::Rig& rig) {
-  std::printf("frames paired: %zu, cameras: %zu\n", groups.size(), dirs.size());
+  if (dirs.size() == 1)
+    std::printf("images: %zu, one camera\n", groups.size());
+  else
+    std::printf("frames paired: %zu, cameras: %zu\n", groups.size(), dirs.size());
   for (size_t c = 0; c < dirs.size(); ++c) {
     std::printf("camera %zu (%s): %d views, mono RMS %.3f px", c + 1, dirs[c].c_str(),
                 rep.mono_views[c], rep.mono_rms[c]);
@@ -160,8 +167,13 @@ int main(int argc, char** argv) {
   if (!opt.left.empty()) dirs.push_back(opt.left);
   if (!opt.right.empty()) dirs.push_back(opt.right);
   dirs.insert(dirs.end(), opt.cams.begin(), opt.cams.end());
-  if (dirs.size() < 2) {
-    std::cerr << "aam25d-calib: at least two camera folders are needed (--left/--right or --cam)\n"
+  if (dirs.empty()) {
+    std::cerr << "aam25d-calib: no camera folder given (--cam DIR, or --left DIR --right DIR)\n"
+              << kUsage;
+    return 2;
+  }
+  if (!opt.left.empty() != !opt.right.empty()) {
+    std::cerr << "aam25d-calib: --left and --right come together (one camera: --cam DIR)\n"
               << kUsage;
     return 2;
   }

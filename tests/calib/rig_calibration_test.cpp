@@ -193,6 +193,52 @@ TEST(CalibToolTest, CalibratesTheOpenCvSample) {
   EXPECT_LT(rig.rms, 0.5);
 }
 
+// One camera: the OpenCV sample's left camera alone. The same file keys as a rig of one camera,
+// readable as aam25d-fit --camera reads it; fx within 2 % of the sample's intrinsics.yml.
+TEST(CalibToolTest, CalibratesOneCamera) {
+  if (!test::haveSharedData()) GTEST_SKIP() << "no shared data";
+  ASSERT_TRUE(fs::exists(test::toolPath("aam25d-calib"))) << "build aam25d-calib first";
+  const std::string root = test::makeScratchDir("calib-tool-one");
+  const std::string left = copySample(root, "left", "left");
+  const std::string out = root + "/camera.yml";
+  std::string output;
+  const int rc = test::runCommand(shellQuoted(test::toolPath("aam25d-calib")) + " --cam " +
+                                      shellQuoted(left) + " -o " + shellQuoted(out),
+                                  &output);
+  ASSERT_EQ(rc, 0) << output;
+  EXPECT_EQ(output.find("baseline"), std::string::npos) << output;
+  const Rig rig = readRig(out);
+  ASSERT_EQ(rig.size(), 1u);
+  EXPECT_LT(rig.rms, 0.5);
+  const double fx_ref =
+      readCameraIntrinsics(test::sharedData("stereo-chessboard/intrinsics.yml"), 1).K(0, 0);
+  const Camera camera = readCameraIntrinsics(out, 1);
+  std::printf("left camera alone: fx %.2f fy %.2f (intrinsics.yml fx %.2f), RMS %.3f px\n",
+              camera.K(0, 0), camera.K(1, 1), fx_ref, rig.rms);
+  EXPECT_NEAR(camera.K(0, 0), fx_ref, 0.02 * fx_ref);
+  EXPECT_EQ(camera.width, 640);
+  EXPECT_EQ(camera.height, 480);
+  cv::FileStorage fs(out, cv::FileStorage::READ);
+  for (const char* key : {"K1", "D1", "R1", "T1", "image_size", "rms", "camera_rms"})
+    EXPECT_FALSE(fs[key].empty()) << key << " missing in " << out;
+}
+
+// No folder, or --left without --right: usage errors (exit 2), nothing written.
+TEST(CalibToolTest, NoCameraOrAHalfPairIsAUsageError) {
+  ASSERT_TRUE(fs::exists(test::toolPath("aam25d-calib"))) << "build aam25d-calib first";
+  const std::string root = test::makeScratchDir("calib-tool-usage");
+  const std::string out = root + "/rig.yml";
+  const std::string tool = shellQuoted(test::toolPath("aam25d-calib"));
+  std::string output;
+  EXPECT_EQ(test::runCommand(tool + " -o " + shellQuoted(out), &output), 2) << output;
+  EXPECT_EQ(
+      test::runCommand(tool + " --left " + shellQuoted(root) + " -o " + shellQuoted(out), &output),
+      2)
+      << output;
+  EXPECT_NE(output.find("--right"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(CalibToolTest, UnmatchedFramesFailWithoutOutput) {
   if (!test::haveSharedData()) GTEST_SKIP() << "no shared data";
   ASSERT_TRUE(fs::exists(test::toolPath("aam25d-calib"))) << "build aam25d-calib first";

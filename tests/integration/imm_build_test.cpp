@@ -1,16 +1,22 @@
 // The IMM database through aam25d-build --multiview: a 58-point metric 3D PDM from the neutral
-// views (1, 3, 4, 5) by bundle adjustment, every image fitted, and the appearance model.
+// views (1, 3, 4, 5) by bundle adjustment, every image fitted, and the appearance model; fits
+// from dlib's start, also through calibration files of the model's camera.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "calib/calibration_io.h"
 #include "common/model_file.h"
 #include "common/pdm.h"
 #include "datasets/landmark_io.h"
+#include "fitter/camera_rescale.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -99,6 +105,55 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
     within += rms_px < 7.5;
   }
   EXPECT_GE(within, 3);
+
+  // The user's camera (issue 19): the model's own camera in a calibration file gives the same
+  // landmarks; the images resized to 0.75 x 0.6 (another aspect ratio) and fitted through the
+  // matching camera file land, scaled back, within 1 px (median) of the originals' fits.
+  const auto landmarksOf = [](const std::string& json) {
+    std::ifstream fit_in(json);
+    const nlohmann::json j = nlohmann::json::parse(fit_in);
+    std::vector<Eigen::Vector2d> points;
+    for (const auto& xy : j["landmarks"]) points.emplace_back(xy[0], xy[1]);
+    return points;
+  };
+  writeRig(dir + "/own.yml", Rig{{m.camera}, {RigidTransform()}});
+  const int w = static_cast<int>(std::lround(0.75 * m.camera.width));
+  const int h = static_cast<int>(std::lround(0.6 * m.camera.height));
+  writeRig(dir + "/small.yml", Rig{{rescaledCamera(m.camera, w, h)}, {RigidTransform()}});
+  const std::string small = dir + "/small";
+  fs::create_directories(small);
+  for (const std::string& stem : stems) {
+    cv::Mat image = cv::imread(data + "/" + stem + ".jpg"), resized;
+    cv::resize(image, resized, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    ASSERT_TRUE(cv::imwrite(small + "/" + stem + ".png", resized));
+  }
+  const std::string fit = shellQuoted(test::toolPath("aam25d-fit")) + " --model " +
+                          shellQuoted(dir + "/imm.aam25d") + " --init dlib ";
+  ASSERT_EQ(test::runCommand(fit + "--camera " + shellQuoted(dir + "/own.yml") + " " +
+                                 shellQuoted(in) + " -o " + shellQuoted(dir + "/own"),
+                             &out),
+            0)
+      << out;
+  ASSERT_EQ(test::runCommand(fit + "--camera " + shellQuoted(dir + "/small.yml") + " " +
+                                 shellQuoted(small) + " -o " + shellQuoted(dir + "/small-fit"),
+                             &out),
+            0)
+      << out;
+  std::vector<double> apart;
+  const double sx = double(w) / m.camera.width, sy = double(h) / m.camera.height;
+  for (const std::string& stem : stems) {
+    const std::vector<Eigen::Vector2d> original = landmarksOf(dir + "/dlib/" + stem + ".json");
+    EXPECT_EQ(landmarksOf(dir + "/own/" + stem + ".json"), original) << stem;
+    std::vector<Eigen::Vector2d> back = landmarksOf(dir + "/small-fit/" + stem + ".json");
+    for (Eigen::Vector2d& p : back) p = {(p.x() + 0.5) / sx - 0.5, (p.y() + 0.5) / sy - 0.5};
+    double sum = 0;
+    for (size_t k = 0; k < back.size(); ++k) sum += (back[k] - original[k]).squaredNorm();
+    apart.push_back(std::sqrt(sum / back.size()));
+    std::printf("%s at 0.75 x 0.6 through its camera file: %.2f px from the original's fit\n",
+                stem.c_str(), apart.back());
+  }
+  std::sort(apart.begin(), apart.end());
+  EXPECT_LT(0.5 * (apart[1] + apart[2]), 1.0);
   fs::remove_all(dir);
 }
 
