@@ -321,6 +321,14 @@ TEST(FitTool, CameraFileFitsImagesOfAnotherAspectRatio) {
                 .code,
             1);
   EXPECT_FALSE(fs::exists(dir + "/refused"));
+  // The camera file with images of another aspect ratio than its own: refused, naming both.
+  const ToolRun mismatch =
+      runFit("--init landmarks --camera " + shellQuoted(dir + "/small.yml") + " " +
+             shellQuoted(dir + "/full/face_0.png") + " -o " + shellQuoted(dir + "/refused"));
+  EXPECT_EQ(mismatch.code, 1) << mismatch.output;
+  EXPECT_NE(mismatch.output.find("small.yml"), std::string::npos) << mismatch.output;
+  EXPECT_NE(mismatch.output.find("face_0.png"), std::string::npos) << mismatch.output;
+  EXPECT_FALSE(fs::exists(dir + "/refused"));
   ASSERT_EQ(runFit("--init landmarks " + shellQuoted(dir + "/full") + " -o " +
                    shellQuoted(dir + "/fit-full"))
                 .code,
