@@ -10,6 +10,7 @@ add_library(aam25d_common
   crc32.cpp
   model_file.cpp
   model_levels.cpp
+  model_summary.cpp
   pdm.cpp
   progress.cpp
   statistics.cpp
