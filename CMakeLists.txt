@@ -50,6 +50,26 @@ if(AAM25D_WITH_DLIB)
   find_package(dlib REQUIRED)  # Debian libdlib-dev ships dlibConfig.cmake (dlib::dlib)
 endif()
 
+# The Python module (python/, pybind11) when Python and pybind11 are found (Debian python3-dev,
+# pybind11-dev; scripts/setup.sh installs them). Its static libraries then need position-
+# independent code, to be linked into the module's shared object.
+option(AAM25D_BUILD_PYTHON "Build the Python module aam25d (python/)" ON)
+if(AAM25D_BUILD_PYTHON)
+  # The Debian packages (pybind11, numpy, pytest) serve the system's python3, not one that a
+  # version manager put first in PATH.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development)
+  find_package(pybind11 CONFIG)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  else()
+    message(STATUS "aam25d: Python 3 development files or pybind11 not found: no Python module")
+    set(AAM25D_BUILD_PYTHON OFF)
+  endif()
+endif()
+
 # Where the embedded default data (canonical mesh, texture) lives in the source tree.
 set(AAM25D_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
@@ -58,6 +78,9 @@ add_subdirectory(datasets)
 add_subdirectory(calib)
 add_subdirectory(builder)
 add_subdirectory(fitter)
+if(AAM25D_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # libFuzzer targets of the readers and the fitter (clang only; scripts/fuzz.sh, docs/fuzzing.md).
 option(AAM25D_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)

@@ -12,7 +12,8 @@ PACKAGES=(cmake ninja-build g++ pkg-config
   libceres-dev libcgal-dev nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libdlib-dev libdlib-data
-  python3-numpy python3-matplotlib)
+  python3-numpy python3-matplotlib
+  python3-dev pybind11-dev python3-pytest)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

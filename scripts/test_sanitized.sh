@@ -5,7 +5,9 @@
 # way). AAM25D_TEST_QUICK=1 makes the slowest tests use their quick settings (fewer trials,
 # frames or angles), so that this run fits in CI time on two cores. Every unit and integration
 # test runs; the experiment reruns (label eval, scripts/eval/) and the benchmarks are left to
-# scripts/test.sh: instrumented, they would add about 15 minutes of CPU (docs/testing.md).
+# scripts/test.sh: instrumented, they would add about 15 minutes of CPU (docs/testing.md). The
+# Python module is left out too: an instrumented extension needs the sanitizer runtime preloaded
+# into python3.
 #
 #   scripts/test_sanitized.sh [CTEST_ARGS...]      e.g. -R Fitter
 set -euo pipefail
@@ -14,7 +16,7 @@ cd "$(dirname "$0")/.."
 # fifth faster. AAM25D_SANITIZE_OPT="-O2 -g1" gives file:line in the stacks.
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="${AAM25D_SANITIZE_OPT:--O2}" -DAAM25D_SANITIZE=ON \
-  -DAAM25D_BUILD_BENCHMARKS=OFF -DAAM25D_BUILD_EVAL=OFF
+  -DAAM25D_BUILD_BENCHMARKS=OFF -DAAM25D_BUILD_EVAL=OFF -DAAM25D_BUILD_PYTHON=OFF
 
 # exitcode=99: a tool that a test expects to fail with 1 must not pass because ASan exited 1.
 # allocator_may_return_null=1: an allocation too large throws std::bad_alloc, as without ASan.

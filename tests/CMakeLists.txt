@@ -61,6 +61,17 @@ set_tests_properties(fitter_fixture_model PROPERTIES FIXTURES_SETUP fit_model_cl
 set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_model
   FIXTURES_REQUIRED fit_model_clean)
 
+# The Python module's pytest suite (tests/python), on the fitter tests' fixture model.
+if(AAM25D_BUILD_PYTHON)
+  add_test(NAME python_module
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -s -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;AAM25D_FIT_MODEL=${AAM25D_FIT_FIXTURE_DIR}/face.aam25d;AAM25D_TOOLS_DIR=${PROJECT_BINARY_DIR}/bin;MPLBACKEND=Agg"
+    FIXTURES_REQUIRED fit_model LABELS python)
+  add_dependencies(fitter_tests aam25d_python)
+endif()
+
 # Tests that drive the command-line tools need them built first.
 foreach(pair "calib_tests;aam25d-calib" "builder_tests;aam25d-landmark"
              "integration_tests;aam25d-build;aam25d-calib;aam25d-inspect;aam25d-synth;aam25d-check-synthetic;aam25d-fit;aam25d-landmark"

@@ -1,0 +1,353 @@
+// The Python module `aam25d` over the fitting library: load a model, fit images (numpy arrays)
+// from a face detection, landmarks or a pose, track a video's frames. Fits release the GIL, so
+// a thread pool fits images in parallel on one Fitter; errors are aam25d.Error with the C++
+// message. Documented by the docstrings here and the project README.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "common/error.h"
+#include "common/model_file.h"
+#include "common/model_summary.h"
+#include "common/version.h"
+#include "fitter/algorithms.h"
+#include "fitter/fitter.h"
+#include "fitter/haar_face_detector.h"
+#include "fitter/initial_estimate.h"
+#include "fitter/parameter_prior.h"
+#include "fitter/tracker.h"
+#include "numpy_convert.h"
+#ifdef AAM25D_WITH_DLIB
+#include "datasets/dlib_face_detector.h"
+#endif
+
+namespace py = pybind11;
+
+namespace aam25d::python {
+namespace {
+
+struct PyModel {
+  std::shared_ptr<const Model> model;
+  std::string path;
+};
+
+// The detector of start=None: dlib's HOG detector where built in (aam25d-fit's default), else
+// the Viola-Jones cascade.
+std::unique_ptr<FaceDetector> defaultDetector() {
+#ifdef AAM25D_WITH_DLIB
+  return std::make_unique<DlibFaceDetector>();
+#else
+  return std::make_unique<HaarFaceDetector>();
+#endif
+}
+
+struct PyFitResult {
+  FitResult fit;
+  bool redetected = false;  // Tracker: the fit restarted from a new detection
+  bool lost = false;        // Tracker: no usable fit in this frame
+  std::optional<cv::Rect> detection;
+};
+
+struct PyFitter {
+  std::shared_ptr<const Model> model;
+  std::unique_ptr<Fitter> fitter;
+  std::unique_ptr<FaceDetector> detector;
+  std::mutex detector_mutex;  // a detector is not thread-safe; fits are
+};
+
+Params makeParams(const Model& model, const std::optional<std::string>& algorithm,
+                  int max_iterations, std::optional<double> prior, int threads,
+                  const std::string& levels) {
+  Params params;
+  if (algorithm) {
+    try {
+      params.algorithm = algorithmFromName(*algorithm);
+    } catch (const Error& e) {
+      throw py::value_error(e.what());
+    }
+  } else {
+    params.algorithm = model.is2d() ? Algorithm::kSic2d : Algorithm::kEsfa;
+  }
+  if (max_iterations < 1) throw py::value_error("max_iterations must be at least 1");
+  params.max_iterations = max_iterations;
+  if (prior && !isValidPriorWeight(*prior))
+    throw py::value_error("prior must be a finite number >= 0 (0 = no priors)");
+  params.prior_weight = prior;
+  if (threads < 0) throw py::value_error("threads must be >= 0 (0 = all cores)");
+  params.threads = threads;
+  if (levels != "all" && levels != "finest")
+    throw py::value_error("levels must be 'all' or 'finest', got '" + levels + "'");
+  params.coarse_to_fine = levels == "all";
+  return params;
+}
+
+// start: None (face detection), landmarks (v, 2), or a pose (R 3x3, t 3) of the mean shape.
+std::optional<InitialEstimate> startFrom(PyFitter& f, const cv::Mat& image, const py::object& start,
+                                         std::optional<cv::Rect>* detection) {
+  const Model& model = f.fitter->model();
+  if (start.is_none()) {
+    cv::Rect box;
+    std::optional<InitialEstimate> e;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(f.detector_mutex);
+      e = detectInitialEstimate(model, *f.detector, image, &box);
+    }
+    if (e) *detection = box;
+    return e;
+  }
+  if (py::isinstance<py::tuple>(start) || py::isinstance<py::list>(start)) {
+    const py::sequence pose = start.cast<py::sequence>();
+    if (pose.size() != 2)
+      throw py::value_error("a pose start is (R, t): a 3x3 rotation and a 3-vector in mm");
+    RigidTransform T;
+    T.R = matrixFromArray(pose[0], 3, 3, "the start's R");
+    T.t = matrixFromArray(pose[1], 3, 1, "the start's t");
+    if (model.is2d()) throw py::value_error("a 2D AAM starts from landmarks or a detection");
+    return InitialEstimate::fromPose(T);
+  }
+  const std::vector<Eigen::Vector2d> points = pointsFromArray(start, "the start landmarks");
+  if (static_cast<int>(points.size()) != model.vertexCount())
+    throw py::value_error("the start landmarks are " + std::to_string(points.size()) +
+                          " points; the model has " + std::to_string(model.vertexCount()));
+  return initialEstimateFromLandmarks(model, points);
+}
+
+PyFitResult fitImage(PyFitter& f, const py::object& image_object, const py::object& start) {
+  const cv::Mat image = imageFromArray(image_object);
+  PyFitResult r;
+  const std::optional<InitialEstimate> s = startFrom(f, image, start, &r.detection);
+  if (!s) {
+    r.fit.status = FitStatus::kNoFace;
+    r.fit.algorithm = f.fitter->params().algorithm;
+    r.fit.message = "no face detected";
+    return r;
+  }
+  py::gil_scoped_release release;
+  r.fit = f.fitter->fit(image, *s);
+  return r;
+}
+
+struct PyTracker {
+  py::object fitter_object;  // keeps the Fitter alive
+  std::unique_ptr<FaceDetector> detector;
+  std::unique_ptr<Tracker> tracker;
+};
+
+py::array_t<double> shapeView(const Eigen::VectorXd& s, int dims, py::handle base) {
+  const py::ssize_t v = s.size() / dims;
+  return readOnlyView(s.data(), {v, dims}, {1, v}, base);
+}
+
+py::array_t<double> matrixView(const Eigen::MatrixXd& m, py::handle base) {
+  return readOnlyView(m.data(), {m.rows(), m.cols()}, {1, m.rows()}, base);
+}
+
+py::array_t<double> vectorView(const Eigen::VectorXd& v, py::handle base) {
+  return readOnlyView(v.data(), {v.size()}, {1}, base);
+}
+
+}  // namespace
+}  // namespace aam25d::python
+
+PYBIND11_MODULE(aam25d, m) {
+  using namespace aam25d;
+  using namespace aam25d::python;
+  m.doc() =
+      "2.5D Active Appearance Models: fit a metric 3D face model to images from one calibrated "
+      "camera (landmarks, 3D shape in mm, head pose).";
+  m.attr("__version__") = kToolVersion;
+  py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
+
+  py::class_<PyModel>(m, "Model", "A model file (aam25d-build); read-only.")
+      .def_property_readonly("path", [](const PyModel& p) { return p.path; })
+      .def_property_readonly("format_version",
+                             [](const PyModel& p) { return p.model->format_version; })
+      .def_property_readonly("is_2d", [](const PyModel& p) { return p.model->is2d(); })
+      .def_property_readonly("landmark_scheme",
+                             [](const PyModel& p) { return p.model->landmark_scheme; })
+      .def_property_readonly("landmark_count",
+                             [](const PyModel& p) { return p.model->landmark_count; })
+      .def_property_readonly(
+          "mean_shape",
+          [](py::object self) {
+            const Model& m = *self.cast<const PyModel&>().model;
+            return m.is2d() ? shapeView(m.pdm2d.s0, 2, self) : shapeView(m.pdm.s0, 3, self);
+          },
+          "(v, 3) mm, or (v, 2) px for a 2D AAM")
+      .def_property_readonly(
+          "shape_modes",
+          [](py::object self) {
+            const Model& m = *self.cast<const PyModel&>().model;
+            return matrixView(m.is2d() ? m.pdm2d.phi : m.pdm.phi, self);
+          },
+          "(3v, n): the PDM's modes over (X1..Xv, Y1..Yv, Z1..Zv)")
+      .def_property_readonly("shape_variances",
+                             [](py::object self) {
+                               const Model& m = *self.cast<const PyModel&>().model;
+                               return vectorView(m.is2d() ? m.pdm2d.variances : m.pdm.variances,
+                                                 self);
+                             })
+      .def_property_readonly(
+          "camera_matrix",
+          [](const PyModel& p) { return toArray(Eigen::MatrixXd(p.model->camera.K)); })
+      .def_property_readonly("distortion",
+                             [](const PyModel& p) { return toArray(p.model->camera.D); })
+      .def_property_readonly("image_size",
+                             [](const PyModel& p) {
+                               return py::make_tuple(p.model->camera.width, p.model->camera.height);
+                             })
+      .def_property_readonly("base_pose",
+                             [](const PyModel& p) {
+                               return py::make_tuple(
+                                   toArray(Eigen::MatrixXd(p.model->base_pose.R)),
+                                   toArray(Eigen::VectorXd(p.model->base_pose.t)));
+                             })
+      .def_property_readonly("appearance_mean",
+                             [](py::object self) {
+                               return vectorView(self.cast<const PyModel&>().model->appearance.mean,
+                                                 self);
+                             })
+      .def_property_readonly("appearance_modes",
+                             [](py::object self) {
+                               return matrixView(
+                                   self.cast<const PyModel&>().model->appearance.modes, self);
+                             })
+      .def_property_readonly(
+          "levels",
+          [](const PyModel& p) { return 1 + static_cast<int>(p.model->coarse_levels.size()); })
+      .def_property_readonly("prior_weight", [](const PyModel& p) { return p.model->prior_weight; })
+      .def(
+          "inspect",
+          [](const PyModel& p) {
+            return py::module_::import("json").attr("loads")(modelSummaryJson(*p.model).dump());
+          },
+          "The model's summary as a dict: the fields of aam25d-inspect --json.")
+      .def("__repr__", [](const PyModel& p) {
+        return "<aam25d.Model '" + p.path + "': " + std::to_string(p.model->landmark_count) +
+               " landmarks (" + p.model->landmark_scheme + "), format " + p.model->format_version +
+               ">";
+      });
+
+  m.def(
+      "load_model",
+      [](const std::string& path) {
+        PyModel p;
+        p.model = std::make_shared<const Model>(loadModel(path));
+        p.path = path;
+        return p;
+      },
+      py::arg("path"), "Reads a model file; aam25d.Error naming the file when it cannot.");
+
+  py::class_<PyFitResult>(m, "FitResult", "One fit: numpy arrays and numbers.")
+      .def_property_readonly("status",
+                             [](const PyFitResult& r) { return fitStatusName(r.fit.status); })
+      .def_property_readonly("message", [](const PyFitResult& r) { return r.fit.message; })
+      .def_property_readonly("algorithm",
+                             [](const PyFitResult& r) { return algorithmName(r.fit.algorithm); })
+      .def_property_readonly("landmarks",
+                             [](const PyFitResult& r) { return toArray(r.fit.landmarks); })
+      .def_property_readonly("shape_camera_mm",
+                             [](const PyFitResult& r) {
+                               return toArray(Eigen::MatrixXd(r.fit.shape_camera.transpose()));
+                             })
+      .def_property_readonly("R",
+                             [](const PyFitResult& r) {
+                               return toArray(Eigen::MatrixXd(r.fit.head_pose.pdm_to_camera.R));
+                             })
+      .def_property_readonly("t",
+                             [](const PyFitResult& r) {
+                               return toArray(Eigen::VectorXd(r.fit.head_pose.pdm_to_camera.t));
+                             })
+      .def_property_readonly(
+          "pose",
+          [](const PyFitResult& r) {
+            return py::make_tuple(toArray(Eigen::MatrixXd(r.fit.head_pose.pdm_to_camera.R)),
+                                  toArray(Eigen::VectorXd(r.fit.head_pose.pdm_to_camera.t)));
+          },
+          "(R, t): the PDM frame in the camera frame, t in mm; a pose start for the next fit")
+      .def_property_readonly("yaw", [](const PyFitResult& r) { return r.fit.head_pose.yaw; })
+      .def_property_readonly("pitch", [](const PyFitResult& r) { return r.fit.head_pose.pitch; })
+      .def_property_readonly("roll", [](const PyFitResult& r) { return r.fit.head_pose.roll; })
+      .def_property_readonly("p", [](const PyFitResult& r) { return toArray(r.fit.p); })
+      .def_property_readonly("lam", [](const PyFitResult& r) { return toArray(r.fit.lambda); })
+      .def_property_readonly("error", [](const PyFitResult& r) { return r.fit.error; })
+      .def_property_readonly("iterations", [](const PyFitResult& r) { return r.fit.iterations; })
+      .def_property_readonly("level_iterations",
+                             [](const PyFitResult& r) { return r.fit.level_iterations; })
+      .def_property_readonly("cost", [](const PyFitResult& r) { return r.fit.cost; })
+      .def_property_readonly("redetected", [](const PyFitResult& r) { return r.redetected; })
+      .def_property_readonly("lost", [](const PyFitResult& r) { return r.lost; })
+      .def_property_readonly("detection_box",
+                             [](const PyFitResult& r) -> py::object {
+                               if (!r.detection) return py::none();
+                               return py::make_tuple(r.detection->x, r.detection->y,
+                                                     r.detection->width, r.detection->height);
+                             })
+      .def("__repr__", [](const PyFitResult& r) {
+        return "<aam25d.FitResult " + fitStatusName(r.fit.status) + ", " +
+               std::to_string(r.fit.iterations) + " iterations, error " +
+               std::to_string(r.fit.error) + ">";
+      });
+
+  py::class_<PyFitter>(m, "Fitter",
+                       "A fitter of one model; read-only after construction, so one Fitter can "
+                       "serve fits on several threads (the GIL is released while fitting).")
+      .def(py::init([](const PyModel& model, std::optional<std::string> algorithm,
+                       int max_iterations, std::optional<double> prior, int threads,
+                       const std::string& levels) {
+             auto f = std::make_unique<PyFitter>();
+             f->model = model.model;
+             const Params params =
+                 makeParams(*model.model, algorithm, max_iterations, prior, threads, levels);
+             f->fitter = std::make_unique<Fitter>(*model.model, params);
+             f->fitter->precompute();
+             f->detector = defaultDetector();
+             return f;
+           }),
+           py::arg("model"), py::arg("algorithm") = py::none(), py::arg("max_iterations") = 40,
+           py::arg("prior") = py::none(), py::arg("threads") = 1, py::arg("levels") = "all",
+           "algorithm: esfa (default; sic2d for a 2D AAM), sfa, nfa, enfa, the robust ones, ...; "
+           "prior: the MAP weight (default: the model's, 0 = maximum likelihood); levels: 'all' "
+           "(coarse to fine) or 'finest'.")
+      .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
+           "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
+           "camera's size. start: None (a face detection: dlib's HOG detector where built in, "
+           "else the Viola-Jones cascade), landmarks (v, 2), or a pose (R, t) of the mean "
+           "shape. A failed fit is a status ('diverged', 'no_face'), not an exception.")
+      .def_property_readonly("algorithm", [](const PyFitter& f) {
+        return algorithmName(f.fitter->params().algorithm);
+      });
+
+  py::class_<PyTracker>(m, "Tracker",
+                        "A video's fits: each frame starts from the previous one, re-detected "
+                        "when a fit fails (the rule of aam25d-fit's videos).")
+      .def(py::init([](py::object fitter) {
+             auto t = std::make_unique<PyTracker>();
+             t->fitter_object = fitter;
+             t->detector = defaultDetector();
+             t->tracker = std::make_unique<Tracker>(*fitter.cast<PyFitter&>().fitter, *t->detector);
+             return t;
+           }),
+           py::arg("fitter"))
+      .def(
+          "track",
+          [](PyTracker& t, const py::object& frame_object) {
+            const cv::Mat frame = imageFromArray(frame_object, "frame");
+            PyFitResult r;
+            py::gil_scoped_release release;
+            const TrackedFrame tf = t.tracker->track(frame);
+            r.fit = tf.fit;
+            r.redetected = tf.redetected;
+            r.lost = tf.lost;
+            r.detection = tf.detection;
+            return r;
+          },
+          py::arg("frame"))
+      .def("reset", [](PyTracker& t) { t.tracker->reset(); });
+}

@@ -1,0 +1,142 @@
+"""The Python module aam25d (python/), run by ctest (python_module) against the fitter tests'
+fixture model: the same fit as aam25d-fit, fits on a thread pool, and the refusals."""
+import concurrent.futures
+import json
+import os
+import shutil
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import aam25d
+
+MODEL = os.environ["AAM25D_FIT_MODEL"]
+TOOLS = os.environ["AAM25D_TOOLS_DIR"]
+CAPTURES = os.path.join(os.path.dirname(MODEL), "cap", "faces", "cam1")
+
+
+def read_pts(path):
+    text = open(path).read()
+    body = text[text.index("{") + 1:text.index("}")].split()
+    return np.array(body, dtype=float).reshape(-1, 2) - 1.0  # .pts is 1-based
+
+
+def read_image(path):
+    """An 8-bit PNG as OpenCV reads it: uint8, BGR."""
+    import matplotlib.image  # noqa: PLC0415
+    rgb = matplotlib.image.imread(path)[:, :, :3]  # float32, value / 255
+    return np.ascontiguousarray(np.round(rgb[:, :, ::-1] * 255).astype(np.uint8))
+
+
+def capture(k):
+    return os.path.join(CAPTURES, "face_%03d.png" % k)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return aam25d.load_model(MODEL)
+
+
+def test_model_views_are_read_only_and_inspect_matches_the_tool(model):
+    v = model.landmark_count
+    assert model.mean_shape.shape == (v, 3)
+    assert model.shape_modes.shape[0] == 3 * v
+    assert not model.mean_shape.flags.writeable
+    with pytest.raises(ValueError):
+        model.mean_shape[0, 0] = 1.0
+    assert model.camera_matrix.shape == (3, 3)
+    R, t = model.base_pose
+    assert np.allclose(R @ R.T, np.eye(3), atol=1e-9)
+    tool = subprocess.run([os.path.join(TOOLS, "aam25d-inspect"), "--json", MODEL],
+                          capture_output=True, text=True, check=True)
+    assert model.inspect() == json.loads(tool.stdout)
+    assert model.levels == len(model.inspect()["levels"])
+
+
+def test_fit_from_landmarks_is_the_tools_fit(model, tmp_path):
+    """The same image, start and options through Python and through aam25d-fit: the same
+    landmarks to 1e-9 px."""
+    image_path = str(tmp_path / "face.png")
+    shutil.copy(capture(2), image_path)
+    shutil.copy(capture(2).replace(".png", ".pts"), str(tmp_path / "face.pts"))
+    start = read_pts(capture(2).replace(".png", ".pts"))
+    image = read_image(capture(2))
+    r = aam25d.Fitter(model).fit(image, start=start)
+    assert r.status in ("converged", "iteration_limit")
+    out = tmp_path / "out"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "landmarks",
+                    image_path, "-o", str(out)], check=True, capture_output=True)
+    tool = json.load(open(str(out / "face.json")))
+    assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-9
+    assert r.iterations == tool["iterations"]
+    assert r.shape_camera_mm.shape == (model.landmark_count, 3)
+    assert abs(r.yaw - tool["pose"]["yaw_deg"]) < 1e-9
+    # A pose start: the fit's own pose, one more fit from there.
+    again = aam25d.Fitter(model).fit(image, start=r.pose)
+    assert np.abs(again.landmarks - r.landmarks).max() < 2.0
+
+
+def test_thread_pool_gives_the_loops_results(model):
+    """One Fitter, fits on two threads (the GIL released): the results of a loop, bit for bit.
+    The time ratio is printed (a benchmark's business, not asserted)."""
+    fitter = aam25d.Fitter(model)
+    jobs = [(read_image(capture(k)), read_pts(capture(k).replace(".png", ".pts")) + 3.0)
+            for k in range(12)]
+    t0 = time.perf_counter()
+    loop = [fitter.fit(image, start=start) for image, start in jobs]
+    t_loop = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        pooled = list(pool.map(lambda job: fitter.fit(job[0], start=job[1]), jobs))
+    t_pool = time.perf_counter() - t0
+    for a, b in zip(loop, pooled):
+        assert a.status == b.status
+        assert np.array_equal(a.landmarks, b.landmarks)
+    print("12 fits: loop %.3f s, two threads %.3f s, ratio %.2f"
+          % (t_loop, t_pool, t_loop / t_pool))
+
+
+def test_detector_start_and_tracker(model):
+    fitter = aam25d.Fitter(model)
+    image = read_image(capture(2))
+    r = fitter.fit(image)  # a face detection
+    assert r.status != "no_face"
+    assert r.detection_box is not None
+    blank = np.full_like(image, 128)
+    assert fitter.fit(blank).status == "no_face"
+    tracker = aam25d.Tracker(fitter)
+    first = tracker.track(image)
+    assert first.redetected and first.status != "no_face"
+    second = tracker.track(image)
+    assert not second.redetected
+    assert np.abs(second.landmarks - first.landmarks).max() < 2.0
+
+
+def test_bad_arrays_and_files_are_refused(model, tmp_path):
+    fitter = aam25d.Fitter(model)
+    image = read_image(capture(2))
+    start = read_pts(capture(2).replace(".png", ".pts"))
+    with pytest.raises(TypeError):
+        fitter.fit(image.astype(np.int64), start=start)
+    with pytest.raises(TypeError):
+        fitter.fit("face.png", start=start)
+    with pytest.raises(ValueError):
+        fitter.fit(image[:, :, :2].copy(), start=start)
+    with pytest.raises(ValueError):
+        fitter.fit(image[:, ::2], start=start)  # not C-contiguous
+    with pytest.raises(ValueError):
+        fitter.fit(image, start=start[:10])
+    with pytest.raises(ValueError):
+        fitter.fit(image, start=(np.eye(3), np.zeros(2)))
+    with pytest.raises(aam25d.Error, match="100x100"):
+        fitter.fit(image[:100, :100].copy(), start=start)
+    with pytest.raises(ValueError):
+        aam25d.Fitter(model, algorithm="magic")
+    with pytest.raises(ValueError):
+        aam25d.Fitter(model, prior=-1)
+    corrupt = tmp_path / "corrupt.aam25d"
+    corrupt.write_bytes(open(MODEL, "rb").read()[:1000])
+    with pytest.raises(aam25d.Error, match="corrupt.aam25d"):
+        aam25d.load_model(str(corrupt))
