@@ -2,10 +2,14 @@
 
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/model_file.h"
+#include "common/version.h"
 
 namespace aam25d {
 
@@ -50,6 +54,19 @@ std::vector<std::string> ArgList::values(const std::string& flag, size_t min_cou
 void prepareToolProcess() {
   std::signal(SIGXFSZ, SIG_IGN);
   removeTemporariesOnInterrupt();
+}
+
+void exitOnVersionFlag(const char* tool, int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) != "--version") continue;
+    std::printf(
+        "%s (aam25d) %s\n"
+        "model files: format %u.%u written, %u.0 to %u.%u read\n"
+        "calibration files: OpenCV FileStorage YAML (K1 D1 R1 T1 ... image_size)\n",
+        tool, kToolVersion, unsigned(kModelFormatMajor), unsigned(kModelFormatMinor),
+        unsigned(kModelFormatMajor), unsigned(kModelFormatMajor), unsigned(kModelFormatMinor));
+    std::exit(0);
+  }
 }
 
 int runTool(const std::string& tool, const std::string& usage, const std::function<int()>& body) {

@@ -35,6 +35,10 @@ class ArgList {
 // files of the atomic writes in progress before the process ends by that signal.
 void prepareToolProcess();
 
+// `--version` anywhere among the arguments: prints the tool's and aam25d's version and the file
+// formats it reads and writes to stdout, and exits 0. Every tool's main calls it first.
+void exitOnVersionFlag(const char* tool, int argc, char** argv);
+
 // Runs body(); prints errors as "<tool>: error: ..." and maps them to exit codes.
 int runTool(const std::string& tool, const std::string& usage, const std::function<int()>& body);
 

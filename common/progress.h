@@ -1,6 +1,7 @@
 #pragma once
 // A one-line progress display for long steps (texture warping, PCA passes, batch fits). It
-// redraws in place on a terminal and stays quiet otherwise (logs, CI), apart from the last line.
+// redraws in place on a terminal; otherwise (logs, CI) it writes a line per tenth done (at most
+// one every 2 s) and the last line.
 #include <chrono>
 #include <string>
 
@@ -8,16 +9,19 @@ namespace aam25d {
 
 class ProgressLine {
  public:
-  explicit ProgressLine(std::string label);
+  // quiet: nothing at all (aam25d-fit --quiet).
+  explicit ProgressLine(std::string label, bool quiet = false);
   ~ProgressLine();
   void update(int done, int total);
   void finish();
 
  private:
   std::string label_;
+  bool quiet_;
   bool terminal_;
   bool finished_ = false;
   int last_done_ = -1, last_total_ = 0;
+  int last_tenth_ = 0;  // not a terminal: the last tenth written
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 

@@ -16,6 +16,7 @@
 #include "common/model_summary.h"
 #include "common/version.h"
 #include "fitter/algorithms.h"
+#include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
@@ -222,6 +223,26 @@ PYBIND11_MODULE(aam25d, m) {
           "levels",
           [](const PyModel& p) { return 1 + static_cast<int>(p.model->coarse_levels.size()); })
       .def_property_readonly("prior_weight", [](const PyModel& p) { return p.model->prior_weight; })
+      .def(
+          "with_camera",
+          [](const PyModel& p, const py::object& K, const py::object& distortion,
+             std::pair<int, int> image_size) {
+            Camera c;
+            c.K = matrixFromArray(K, 3, 3, "K");
+            const py::array d = py::array::ensure(distortion);
+            if (!d || d.ndim() != 1)
+              throw py::value_error("distortion must be a 1-D array (0, 4, 5 or 8 coefficients)");
+            c.D = matrixFromArray(d, static_cast<int>(d.shape(0)), 1, "distortion");
+            c.width = image_size.first;
+            c.height = image_size.second;
+            PyModel out;
+            out.model = std::make_shared<const Model>(withCamera(*p.model, c));
+            out.path = p.path;
+            return out;
+          },
+          py::arg("K"), py::arg("distortion"), py::arg("image_size"),
+          "The model through another calibrated camera (K 3x3, OpenCV distortion, (width, "
+          "height)): aam25d-fit --camera.")
       .def(
           "inspect",
           [](const PyModel& p) {

@@ -507,5 +507,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-build", argc, argv);
   return aam25d::runTool("aam25d-build", kUsage, [&] { return run(argc, argv); });
 }

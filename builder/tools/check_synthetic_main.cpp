@@ -134,5 +134,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-check-synthetic", argc, argv);
   return aam25d::runTool("aam25d-check-synthetic", kUsage, [&] { return run(argc, argv); });
 }

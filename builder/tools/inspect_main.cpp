@@ -108,5 +108,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-inspect", argc, argv);
   return aam25d::runTool("aam25d-inspect", kUsage, [&] { return run(argc, argv); });
 }

@@ -251,6 +251,7 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-landmark", argc, argv);
   aam25d::prepareToolProcess();  // write errors reported, temporaries removed on SIGINT
   Options opt;
   bool help = false;

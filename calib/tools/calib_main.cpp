@@ -155,6 +155,7 @@ void printReport(const std::vector<aam25d::FrameGroup>& groups,
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-calib", argc, argv);
   aam25d::prepareToolProcess();  // write errors reported, temporaries removed on SIGINT
   Options opt;
   try {

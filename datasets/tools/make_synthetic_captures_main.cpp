@@ -6,6 +6,7 @@
 #include <string>
 
 #include "calib/calibration_io.h"
+#include "common/cli.h"
 #include "common/error.h"
 #include "datasets/synthetic_captures.h"
 #include "datasets/synthetic_face.h"
@@ -45,6 +46,7 @@ double parseDouble(const std::string& flag, const std::string& value) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-synth", argc, argv);
   try {
     aam25d::SyntheticCaptureParams params;
     std::string out_dir;

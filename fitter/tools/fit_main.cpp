@@ -103,6 +103,12 @@ options:
   --init landmarks      start from the landmark file beside each image (same stem, .pts .json
                         .dat or .asf) by PnP; for a video the file beside the video
                         (VIDEO_STEM.pts ...) starts frame 0, then the video is tracked
+  --quiet               no progress lines and no per-video lines (warnings and the final
+                        summary line stay)
+  --verbose             also a line per image or video frame (status, iterations per level,
+                        error, start, time)
+  --version             the version and the file formats read and written
+  -h, --help            this text
   --overlay             also draw each fit: the input with the projected mesh and landmarks, the
                         3D mesh from the front, the side and above, and the fit's numbers
 outputs in OUT, per image IMAGE.ext:
@@ -172,6 +178,7 @@ struct Options {
   bool algorithm_given = false;
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;  // --detector
+  int verbosity = 1;                        // 0 --quiet, 1 default, 2 --verbose
   std::string camera_path;                  // --camera
   std::optional<double> focal_px;           // --focal
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
@@ -272,6 +279,10 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         o.init = InitKind::kDlib;
       else
         throw UsageError("--init expects auto, detector, dlib or landmarks, got '" + v + "'");
+    } else if (a == "--quiet") {
+      o.verbosity = 0;
+    } else if (a == "--verbose") {
+      o.verbosity = 2;
     } else if (a == "--camera") {
       o.camera_path = args.value(a);
     } else if (a == "--focal") {
@@ -748,17 +759,29 @@ void writeImageOutputs(Context& ctx, const Input& in, const cv::Mat& image, cons
   writeJsonFile((out / (in.stem + ".json")).string(), fitRecordJson(r));
 }
 
+// --verbose: one line per image or frame.
+void printRecordLine(const FitRecord& r) {
+  std::string levels;
+  for (size_t i = 0; i < r.fit.level_iterations.size(); ++i)
+    levels += (i ? "/" : "") + std::to_string(r.fit.level_iterations[i]);
+  const std::string where = r.frame >= 0 ? r.image + " frame " + std::to_string(r.frame) : r.image;
+  std::printf("%s: %s, %d iterations (%s), error %.2f, start %s, %.1f ms\n", where.c_str(),
+              fitStatusName(r.fit.status).c_str(), r.fit.iterations, levels.c_str(), r.fit.error,
+              r.init.c_str(), r.time_ms);
+}
+
 void fitImages(Context& ctx, const std::vector<const Input*>& images, bool single,
                Summary* summary) {
   if (images.empty()) return;
   std::optional<ProgressLine> progress;
-  if (images.size() > 1) progress.emplace("fitting");
+  if (images.size() > 1) progress.emplace("fitting", ctx.options.verbosity == 0);
   for (size_t i = 0; i < images.size(); ++i) {
     throwIfInterrupted();
     const Input& in = *images[i];
     const cv::Mat image = readImage(in.path);
     const FitRecord r = fitImage(ctx, in, image, single);
     writeImageOutputs(ctx, in, image, r);
+    if (ctx.options.verbosity >= 2) printRecordLine(r);
     summary->add(r);
     ++summary->inputs;
     if (progress) progress->update(static_cast<int>(i + 1), static_cast<int>(images.size()));
@@ -849,7 +872,8 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   Summary summary;
   Json frames = Json::array();
   auto track = [&](cv::VideoWriter* writer) {
-    ProgressLine progress("tracking " + fs::path(in.path).filename().string());
+    ProgressLine progress("tracking " + fs::path(in.path).filename().string(),
+                          ctx.options.verbosity == 0);
     int index = 0;
     do {
       throwIfInterrupted();
@@ -871,6 +895,7 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
       if (tf.detection) r.detector = ctx.detector->name();
       r.init = tf.redetected ? "detector" : (index == 0 && seeded ? seed_init : "tracked");
       summary.add(r);
+      if (ctx.options.verbosity >= 2) printRecordLine(r);
       if (tf.redetected) ++summary.redetections;
       if (r.fit.status != FitStatus::kNoFace)
         writePts((pts_dir.path() / (frameName(in.stem, index) + ".pts")).string(),
@@ -907,11 +932,12 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
             {"summary", summary.json()},
             {"frames", frames}};
   writeJsonFile((out / (in.stem + ".json")).string(), j);
-  std::printf(
-      "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
-      "re-detections\n",
-      in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
-      summary.diverged, summary.no_face, summary.redetections);
+  if (ctx.options.verbosity >= 1)
+    std::printf(
+        "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
+        "re-detections\n",
+        in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
+        summary.diverged, summary.no_face, summary.redetections);
   total->fits += summary.fits;
   total->converged += summary.converged;
   total->iteration_limit += summary.iteration_limit;
@@ -1011,5 +1037,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-fit", argc, argv);
   return aam25d::runTool("aam25d-fit", usage().c_str(), [&] { return run(argc, argv); });
 }

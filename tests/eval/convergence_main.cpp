@@ -581,6 +581,7 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-eval-convergence", argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // report lines in order with the progress lines
   return runTool("aam25d-eval-convergence", kUsage, [&] {
     const std::optional<Options> o = parseOptions(argc, argv);

@@ -457,6 +457,7 @@ int fit(ArgList& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-eval-opencv-aam", argc, argv);
   return runTool("aam25d-eval-opencv-aam", kUsage, [&] {
     ArgList args(argc, argv);
     if (args.empty()) throw UsageError("missing command (train or fit)");

@@ -374,5 +374,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  aam25d::exitOnVersionFlag("aam25d-eval-robustness", argc, argv);
   return aam25d::runTool("aam25d-eval-robustness", kUsage, [&] { return run(argc, argv); });
 }

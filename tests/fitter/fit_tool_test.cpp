@@ -10,11 +10,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "common/model_file.h"
@@ -735,6 +738,67 @@ TEST(FitTool, RefusesBadCameras) {
     EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
   }
   EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+// The options `aam25d-fit --help` lists, and those README.md lists ("All of aam25d-fit's
+// options ..."): the same set.
+TEST(FitTool, HelpAndReadmeListTheSameOptions) {
+  std::string help;
+  ASSERT_EQ(test::runCommand(shellQuoted(test::toolPath("aam25d-fit")) + " --help", &help), 0);
+  std::set<std::string> from_help;
+  std::istringstream lines(help);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("  -", 0) != 0) continue;
+    // The option column: up to the first run of two spaces after the flags.
+    std::string column = line.substr(2, line.find("  ", 2) - 2);
+    std::istringstream flags(column);
+    for (std::string word; flags >> word;)
+      if (word[0] == '-') from_help.insert(word.substr(0, word.find(',')));
+  }
+  std::ifstream readme(std::string(AAM25D_SOURCE_DIR) + "/README.md");
+  const std::string text((std::istreambuf_iterator<char>(readme)), {});
+  const size_t start = text.find("All of `aam25d-fit`'s options");
+  ASSERT_NE(start, std::string::npos) << "README.md lists no aam25d-fit options";
+  const std::string list = text.substr(start, text.find(';', start) - start);
+  std::set<std::string> from_readme;
+  for (size_t i = list.find('`'); i != std::string::npos; i = list.find('`', i + 1)) {
+    const size_t end = list.find('`', i + 1);
+    if (end == std::string::npos) break;
+    const std::string word = list.substr(i + 1, end - i - 1);
+    if (!word.empty() && word[0] == '-') from_readme.insert(word);
+    i = end;
+  }
+  EXPECT_EQ(from_help, from_readme);
+  EXPECT_GE(from_help.size(), 15u);
+}
+
+// --version: the version and the model format, exit 0, for every tool.
+TEST(FitTool, EveryToolPrintsItsVersion) {
+  for (const char* tool : {"aam25d-fit", "aam25d-build", "aam25d-inspect", "aam25d-calib",
+                           "aam25d-synth", "aam25d-check-synthetic", "aam25d-landmark"}) {
+    if (!fs::exists(test::toolPath(tool))) continue;  // aam25d-landmark: built with dlib only
+    std::string out;
+    EXPECT_EQ(test::runCommand(shellQuoted(test::toolPath(tool)) + " --version", &out), 0) << tool;
+    EXPECT_NE(out.find(std::string(tool) + " (aam25d) "), std::string::npos) << out;
+    EXPECT_NE(out.find("model files: format 1."), std::string::npos) << out;
+  }
+}
+
+// --quiet: no progress and per-video lines, the summary stays; --verbose: a line per image.
+TEST(FitTool, QuietAndVerbose) {
+  const std::string dir = test::makeScratchDir("fit-tool-verbosity");
+  renderFolder(dir + "/in", 2, 91);
+  const ToolRun quiet = runFit("--init landmarks --quiet " + shellQuoted(dir + "/in") + " -o " +
+                               shellQuoted(dir + "/q"));
+  ASSERT_EQ(quiet.code, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find("fitting:"), std::string::npos) << quiet.output;
+  EXPECT_NE(quiet.output.find("aam25d-fit: 2 inputs"), std::string::npos) << quiet.output;
+  const ToolRun verbose = runFit("--init landmarks --verbose " + shellQuoted(dir + "/in") + " -o " +
+                                 shellQuoted(dir + "/v"));
+  ASSERT_EQ(verbose.code, 0) << verbose.output;
+  EXPECT_NE(verbose.output.find("face_0.png: "), std::string::npos) << verbose.output;
+  EXPECT_NE(verbose.output.find("face_1.png: "), std::string::npos) << verbose.output;
+  EXPECT_NE(verbose.output.find("start landmarks"), std::string::npos) << verbose.output;
 }
 
 TEST(FitTool, UsageErrorsExitWithTwo) {

@@ -78,6 +78,27 @@ def test_fit_from_landmarks_is_the_tools_fit(model, tmp_path):
     assert np.abs(again.landmarks - r.landmarks).max() < 2.0
 
 
+def test_with_camera_of_its_own_camera_fits_the_same(model):
+    """Model.with_camera (aam25d-fit --camera): the model's own camera fits the same; a camera
+    of another image size fits images of that size; a bad camera is aam25d.Error."""
+    image = read_image(capture(2))
+    start = read_pts(capture(2).replace(".png", ".pts"))
+    width, height = model.image_size
+    own = model.with_camera(model.camera_matrix, model.distortion, (width, height))
+    a = aam25d.Fitter(model).fit(image, start=start)
+    b = aam25d.Fitter(own).fit(image, start=start)
+    assert np.array_equal(a.landmarks, b.landmarks)
+    half = model.camera_matrix.copy()
+    half[:2] *= 0.5
+    half[:2, 2] = (model.camera_matrix[:2, 2] + 0.5) * 0.5 - 0.5
+    small = model.with_camera(half, model.distortion, (width // 2, height // 2))
+    c = aam25d.Fitter(small).fit(np.ascontiguousarray(image[::2, ::2]), start=(start + 0.5) / 2 - 0.5)
+    assert c.status != "diverged"
+    assert np.abs((c.landmarks + 0.5) * 2 - 0.5 - a.landmarks).mean() < 2.0
+    with pytest.raises(aam25d.Error):
+        model.with_camera(np.zeros((3, 3)), model.distortion, (width, height))
+
+
 def test_thread_pool_gives_the_loops_results(model):
     """One Fitter, fits on two threads (the GIL released): the results of a loop, bit for bit.
     The time ratio is printed (a benchmark's business, not asserted)."""
