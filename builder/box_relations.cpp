@@ -23,12 +23,9 @@ std::vector<std::unique_ptr<FaceDetector>> buildTimeFaceDetectors() {
 std::map<std::string, int> addDetectorBoxRelations(Model& model,
                                                    const std::vector<TextureSample>& samples,
                                                    int max_detections) {
-  std::vector<int> own_camera;
-  for (size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].view == 0) own_camera.push_back(static_cast<int>(i));
   const std::vector<std::unique_ptr<FaceDetector>> detectors = buildTimeFaceDetectors();
   std::vector<std::vector<BoxRelation>> relations(detectors.size());
-  for (int i : evenlySpread(own_camera, max_detections)) {
+  for (int i : evenlySpread(ownCameraSamples(samples), max_detections)) {
     const TextureSample& s = samples[i];
     // In colour, as aam25d-fit hands its images to the detector.
     const cv::Mat image = cv::imread(s.image, cv::IMREAD_COLOR);

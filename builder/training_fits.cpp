@@ -21,6 +21,13 @@ std::vector<int> evenlySpread(const std::vector<int>& indices, int count) {
   return out;
 }
 
+std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples) {
+  std::vector<int> own;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0) own.push_back(static_cast<int>(i));
+  return own;
+}
+
 Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residuals,
                                  const TrainingFitOptions& options) {
   Eigen::VectorXd sigma(static_cast<Eigen::Index>(residuals.size()));
@@ -35,9 +42,7 @@ Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residual
 TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<TextureSample>& samples,
                                            const TrainingFitOptions& options) {
   TrainingFitReport report;
-  std::vector<int> own_camera;
-  for (size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].view == 0) own_camera.push_back(static_cast<int>(i));
+  const std::vector<int> own_camera = ownCameraSamples(samples);
   if (own_camera.empty()) return report;
 
   // Robust scale from training fits.

@@ -32,6 +32,9 @@ struct TrainingFitReport {
 // Evenly spread picks of at most `count` of the indices (all of them when there are fewer).
 std::vector<int> evenlySpread(const std::vector<int>& indices, int count);
 
+// The indices of the samples taken by the model's own camera (view 0).
+std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples);
+
 // Per pixel, the Talwar threshold from the training fits' residuals |E(x)| (residuals[x]: one per
 // fit): talwar_constant * 1.4826 * median, the median of an even count being the mean of the two
 // middle values (common/statistics.h), and at least min_sigma.

@@ -52,4 +52,19 @@ Eigen::Vector2d undistortPixel(const Camera& camera, const Eigen::Vector2d& pixe
   return (camera.K * Eigen::Vector3d(xn.x(), xn.y(), 1.0)).head<2>();
 }
 
+std::string cameraProblem(const Camera& c) {
+  if (!c.K.allFinite() || c.K(0, 0) <= 0 || c.K(1, 1) <= 0 || c.K(2, 2) != 1.0 || c.K(1, 0) != 0 ||
+      c.K(2, 0) != 0 || c.K(2, 1) != 0)
+    return "camera matrix K is not a valid upper-triangular intrinsic matrix";
+  if (c.width <= 0 || c.height <= 0 || c.width > 100000 || c.height > 100000)
+    return "camera image size is invalid";
+  // The camera model (common/projection.h) reads k1 k2 p1 p2 k3 k4 k5 k6. OpenCV's 12 and 14
+  // coefficient forms add thin-prism and tilted-sensor terms it would silently drop.
+  if (!(c.D.size() == 0 || c.D.size() == 4 || c.D.size() == 5 || c.D.size() == 8))
+    return "camera distortion has " + std::to_string(c.D.size()) +
+           " coefficients; aam25d reads 0, 4, 5 or 8 (k1 k2 p1 p2 [k3 [k4 k5 k6]]), not "
+           "OpenCV's thin-prism (12) or tilted-sensor (14) models";
+  return "";
+}
+
 }  // namespace aam25d

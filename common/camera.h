@@ -2,6 +2,7 @@
 // A calibrated pinhole camera with OpenCV's distortion model (k1 k2 p1 p2 [k3 [k4 k5 k6]]).
 // Points are in the camera frame, OpenCV axes (x right, y down, z forward), millimetres.
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace aam25d {
@@ -42,5 +43,11 @@ Eigen::Vector2d pixelToNormalized(const Camera& camera, const Eigen::Vector2d& p
 
 // Pixel -> undistorted pixel (the pinhole pixel the same ray would hit without distortion).
 Eigen::Vector2d undistortPixel(const Camera& camera, const Eigen::Vector2d& pixel);
+
+// What makes `camera` unusable, or "" when nothing does: K not a finite upper-triangular
+// intrinsic matrix with fx, fy > 0; an image size outside 1..100000; a distortion model the
+// projection does not read (it reads 0, 4, 5 or 8 coefficients). The model file's reader and
+// writer and withCamera (fitter/camera_rescale.h) check cameras with it.
+std::string cameraProblem(const Camera& camera);
 
 }  // namespace aam25d

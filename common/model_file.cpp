@@ -331,18 +331,8 @@ void validateModel(const Model& model, const std::string& source) {
     throw Error(source, "the prior weight must be finite and not negative");
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
     throw Error(source, "the shape model holds non-finite numbers");
-  const Camera& c = model.camera;
-  if (!c.K.allFinite() || c.K(0, 0) <= 0 || c.K(1, 1) <= 0 || c.K(2, 2) != 1.0 || c.K(1, 0) != 0 ||
-      c.K(2, 0) != 0 || c.K(2, 1) != 0)
-    throw Error(source, "camera matrix K is not a valid upper-triangular intrinsic matrix");
-  if (c.width <= 0 || c.height <= 0 || c.width > 100000 || c.height > 100000)
-    throw Error(source, "camera image size is invalid");
-  // The camera model (common/projection.h) reads k1 k2 p1 p2 k3 k4 k5 k6. OpenCV's 12 and 14
-  // coefficient forms add thin-prism and tilted-sensor terms it would silently drop.
-  if (!(c.D.size() == 0 || c.D.size() == 4 || c.D.size() == 5 || c.D.size() == 8))
-    throw Error(source, "camera distortion has " + std::to_string(c.D.size()) +
-                            " coefficients; aam25d reads 0, 4, 5 or 8 (k1 k2 p1 p2 [k3 [k4 k5 "
-                            "k6]]), not OpenCV's thin-prism (12) or tilted-sensor (14) models");
+  if (const std::string problem = cameraProblem(model.camera); !problem.empty())
+    throw Error(source, problem);
   const Eigen::Matrix3d RtR = model.base_pose.R.transpose() * model.base_pose.R;
   if (!model.base_pose.R.allFinite() || (RtR - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       model.base_pose.R.determinant() < 0)

@@ -15,19 +15,6 @@ std::string sizeText(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
 }
 
-void checkCamera(const Camera& c) {
-  const Eigen::Matrix3d& K = c.K;
-  if (!K.allFinite() || !(K(0, 0) > 0) || !(K(1, 1) > 0) || K(1, 0) != 0 || K(2, 0) != 0 ||
-      K(2, 1) != 0 || K(2, 2) != 1)
-    throw Error("the camera matrix is not an intrinsic matrix (fx, fy > 0, last row 0 0 1)");
-  if (c.width <= 0 || c.height <= 0)
-    throw Error("the camera has no image size (" + sizeText(c.width, c.height) + ")");
-  if (!(c.D.size() == 0 || c.D.size() == 4 || c.D.size() == 5 || c.D.size() == 8) ||
-      !c.D.allFinite())
-    throw Error("the camera's distortion has " + std::to_string(c.D.size()) +
-                " coefficients; 0, 4, 5 or 8 finite ones are read");
-}
-
 // The frame's similarity for the new camera: frame = scale * old_pixel + offset composed with
 // the least-squares similarity old_pixel = a * new_pixel + b between the mean shape's
 // projections through the old and the new camera (exact when one is a scaled copy of the other).
@@ -83,7 +70,8 @@ Camera rescaledCamera(const Camera& camera, int width, int height) {
 
 Model withCamera(const Model& model, const Camera& camera) {
   if (model.is2d()) throw Error("a 2D AAM has no camera to replace");
-  checkCamera(camera);
+  if (const std::string problem = cameraProblem(camera); !problem.empty()) throw Error(problem);
+  if (!camera.D.allFinite()) throw Error("the camera's distortion holds non-finite numbers");
   const Camera& own = model.camera;
   if (camera.K == own.K && camera.D.size() == own.D.size() && camera.D == own.D &&
       camera.width == own.width && camera.height == own.height)

@@ -14,6 +14,21 @@
 
 namespace aam25d {
 
+namespace {
+
+// The corners (min, max) of the points' bounding box; the points must not be empty.
+std::pair<Eigen::Vector2d, Eigen::Vector2d> boundingBox(
+    const std::vector<Eigen::Vector2d>& points) {
+  Eigen::Vector2d lo = points[0], hi = points[0];
+  for (const Eigen::Vector2d& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return {lo, hi};
+}
+
+}  // namespace
+
 BoxRelation defaultBoxRelation(const std::string& detector) {
   // dlib's 68-point predictor's landmarks against each detector's box, medians on IMM's 180
   // images and on every 5th frame of the talking-face video (haar: dy 0.161 / 0.187, width
@@ -38,11 +53,7 @@ BoxRelation boxRelationOf(const Model& model, const std::string& detector) {
 std::optional<BoxRelation> boxRelationInImage(const FaceDetector& detector, const cv::Mat& image,
                                               const std::vector<Eigen::Vector2d>& landmarks) {
   if (landmarks.empty()) return std::nullopt;
-  Eigen::Vector2d lo = landmarks[0], hi = landmarks[0];
-  for (const auto& p : landmarks) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  const auto [lo, hi] = boundingBox(landmarks);
   const Eigen::Vector2d centre = 0.5 * (lo + hi);
   for (const cv::Rect& box : detector.detect(image)) {
     if (!box.contains(cv::Point(int(centre.x()), int(centre.y())))) continue;
@@ -169,11 +180,7 @@ InitialEstimate initialEstimateFromBox(const Model& model, const cv::Rect2d& box
       model.is2d() ? shapeInstance2d(model.pdm2d, {}, Eigen::Vector4d::Zero())
                    : projectPoints(model.camera, model.base_pose,
                                    shapeInstance(model.pdm, Eigen::VectorXd()));
-  Eigen::Vector2d lo = s0p[0], hi = s0p[0];
-  for (const auto& p : s0p) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  const auto [lo, hi] = boundingBox(s0p);
   const Eigen::Vector2d centre = 0.5 * (lo + hi);
   const double scale = rel.width * box.width / std::max(1e-6, hi.x() - lo.x());
   const Eigen::Vector2d target(box.x + 0.5 * box.width + rel.dx * box.width,

@@ -55,8 +55,7 @@ struct PyFitResult {
 };
 
 struct PyFitter {
-  std::shared_ptr<const Model> model;
-  std::unique_ptr<Fitter> fitter;
+  std::unique_ptr<Fitter> fitter;  // holds its own copy of the model
   std::unique_ptr<FaceDetector> detector;
   std::mutex detector_mutex;  // a detector is not thread-safe; fits are
 };
@@ -323,7 +322,6 @@ PYBIND11_MODULE(aam25d, m) {
                        int max_iterations, std::optional<double> prior, int threads,
                        const std::string& levels) {
              auto f = std::make_unique<PyFitter>();
-             f->model = model.model;
              const Params params =
                  makeParams(*model.model, algorithm, max_iterations, prior, threads, levels);
              f->fitter = std::make_unique<Fitter>(*model.model, params);

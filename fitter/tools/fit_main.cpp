@@ -459,10 +459,9 @@ class FitterCache {
       : model_(model), params_(params), model_path_(model_path), camera_(std::move(camera)) {
     // The first size's fitter now, so that a model or camera that cannot be fitted fails before
     // any output.
-    const Camera& base =
-        camera_.kind == CameraChoice::Kind::kFile ? camera_.file_camera : model.camera;
-    entry(base.width, base.height,
-          camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path);
+    const bool file = camera_.kind == CameraChoice::Kind::kFile;
+    const Camera& base = file ? camera_.file_camera : model.camera;
+    entry(base.width, base.height, file ? camera_.file : model_path);
   }
 
   // The fitter for images of this size; the first image of a new size warns (rescaled camera)
@@ -478,60 +477,62 @@ class FitterCache {
     e.warm = true;
     return *e.fitter;
   }
-  // How the fitter of this size came by its camera: "model", "FILE", "focal", ", rescaled" added
-  // when it is the model's or the file's camera rescaled to the image size.
-  const std::string& cameraSource(int width, int height) const {
+  // Where the camera of the fitter for this size (get() made it) comes from.
+  struct CameraOrigin {
+    std::string source;     // "model", the --camera file, "focal"; + ", rescaled"; "" for 2D
+    bool rescaled = false;  // the model's or the file's camera rescaled to the image size
+  };
+  const CameraOrigin& cameraOrigin(int width, int height) const {
+    static const CameraOrigin kNoCamera{"", false};  // a 2D AAM has none
     if (model_.is2d()) return kNoCamera;
-    return fitters_.at({width, height}).camera_source;
+    return fitters_.at({width, height}).camera_origin;
   }
 
  private:
   struct Entry {
     std::unique_ptr<Fitter> fitter;
-    std::string camera_source;
+    CameraOrigin camera_origin;
     bool warm = false;
   };
-  inline static const std::string kNoCamera = "none (2D model)";
 
   // The camera for images of this size, and where it comes from.
-  Camera cameraFor(int width, int height, const std::string& input, std::string* source) const {
+  Camera cameraFor(int width, int height, const std::string& input, CameraOrigin* origin) const {
     if (camera_.kind == CameraChoice::Kind::kFocal) {
-      *source = "focal";
+      origin->source = "focal";
       return focalCamera(camera_.focal_px, width, height);
     }
     const bool file = camera_.kind == CameraChoice::Kind::kFile;
     const Camera& base = file ? camera_.file_camera : model_.camera;
-    const std::string& origin = file ? camera_.file : model_path_;
-    *source = file ? camera_.file : "model";
+    const std::string& from = file ? camera_.file : model_path_;
+    origin->source = file ? camera_.file : "model";
     if (width == base.width && height == base.height) return base;
     if (!sameAspectRatio(base, width, height))
-      throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" + origin +
+      throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" + from +
                              ") is " + sizeText(base.width, base.height) +
                              ", another aspect ratio: give this camera's calibration (--camera)");
     std::fprintf(stderr,
                  "aam25d-fit: warning: '%s' is %s but the camera (%s) is %s: fitting with the "
                  "camera rescaled by %.4g (same aspect ratio)\n",
-                 input.c_str(), sizeText(width, height).c_str(), origin.c_str(),
+                 input.c_str(), sizeText(width, height).c_str(), from.c_str(),
                  sizeText(base.width, base.height).c_str(),
                  static_cast<double>(width) / base.width);
-    *source += ", rescaled";
+    origin->source += ", rescaled";
+    origin->rescaled = true;
     return rescaledCamera(base, width, height);
   }
 
   Entry& entry(int width, int height, const std::string& input) {
     auto it = fitters_.find({width, height});
     if (it != fitters_.end()) return it->second;
-    std::string source;
+    CameraOrigin origin;
     Model model = model_;
     if (!model_.is2d()) {
-      const Camera camera = cameraFor(width, height, input, &source);
-      if (source != "model") {
-        try {
-          model = withCamera(model_, camera);
-        } catch (const Error& e) {
-          throw Error(camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_,
-                      e.what());
-        }
+      const Camera camera = cameraFor(width, height, input, &origin);
+      try {
+        model = withCamera(model_, camera);  // the model itself for its own camera
+      } catch (const Error& e) {
+        throw Error(camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_,
+                    e.what());
       }
     }
     std::unique_ptr<Fitter> fitter;
@@ -540,7 +541,7 @@ class FitterCache {
     } catch (const Error& e) {
       throw Error(model_path_, e.what());
     }
-    return fitters_.emplace(std::make_pair(width, height), Entry{std::move(fitter), source, false})
+    return fitters_.emplace(std::make_pair(width, height), Entry{std::move(fitter), origin, false})
         .first->second;
   }
 
@@ -692,8 +693,9 @@ cv::Mat readImage(const std::string& path) {
 
 // The camera a record's fit went through.
 void setCamera(const FitterCache& fitters, const Fitter& fitter, cv::Size size, FitRecord* r) {
-  r->camera_source = fitters.cameraSource(size.width, size.height);
-  r->camera_rescaled = r->camera_source.find("rescaled") != std::string::npos;
+  const FitterCache::CameraOrigin& origin = fitters.cameraOrigin(size.width, size.height);
+  r->camera_source = origin.source;
+  r->camera_rescaled = origin.rescaled;
   r->camera = fitter.model().camera;
 }
 

@@ -141,7 +141,7 @@ void drawInfo(cv::Mat& panel, const FitRecord& r) {
 }  // namespace
 
 Json cameraJson(const FitRecord& r) {
-  if (r.camera_source.empty() || r.camera_source.rfind("none", 0) == 0) return nullptr;
+  if (r.camera_source.empty()) return nullptr;  // a 2D model's fit
   Json K = Json::array();
   for (int i = 0; i < 3; ++i) K.push_back({r.camera.K(i, 0), r.camera.K(i, 1), r.camera.K(i, 2)});
   return {

@@ -25,7 +25,7 @@ struct FitRecord {
   cv::Size image_size;
   bool camera_rescaled = false;  // the camera was rescaled to the image size
   Camera camera;                 // the camera the fit went through
-  std::string camera_source;     // "model", a calibration file, "focal" (+ ", rescaled")
+  std::string camera_source;     // "model", a calibration file, "focal" (+ ", rescaled"); "": 2D
   double time_ms = 0;            // initial estimate + fit
   FitResult fit;
 };

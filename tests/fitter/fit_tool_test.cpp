@@ -310,14 +310,7 @@ TEST(FitTool, CameraFileFitsImagesOfAnotherAspectRatio) {
     for (Eigen::Vector2d& p : start) p = {(p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5};
     writeLandmarks(dir + "/small" + name + ".pts", start);
   }
-  Camera small_camera = model.camera;
-  small_camera.K(0, 0) *= sx;
-  small_camera.K(0, 2) = (small_camera.K(0, 2) + 0.5) * sx - 0.5;
-  small_camera.K(1, 1) *= sy;
-  small_camera.K(1, 2) = (small_camera.K(1, 2) + 0.5) * sy - 0.5;
-  small_camera.width = w;
-  small_camera.height = h;
-  writeCameraFile(dir + "/small.yml", small_camera);
+  writeCameraFile(dir + "/small.yml", rescaledCamera(model.camera, w, h));
   // Without the camera file: another aspect ratio, refused.
   EXPECT_EQ(runFit("--init landmarks " + shellQuoted(dir + "/small/face_0.png") + " -o " +
                    shellQuoted(dir + "/refused"))
