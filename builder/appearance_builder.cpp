@@ -16,9 +16,10 @@ namespace {
 
 // The texture PCA of `samples` in `frame`, with the progress shown under `label`.
 AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<TextureSample> samples,
-                                   double image_blur, const TexturePcaOptions& options,
-                                   const std::string& label, AppearanceReport* report) {
-  WarpedTextureSource source(frame, std::move(samples), image_blur);
+                                   double image_blur, FeatureType features,
+                                   const TexturePcaOptions& options, const std::string& label,
+                                   AppearanceReport* report) {
+  WarpedTextureSource source(frame, std::move(samples), image_blur, features);
   TexturePcaOptions pca = options;
   std::unique_ptr<ProgressLine> line;
   std::string stage;
@@ -74,8 +75,9 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
   }
   model.base_mesh = layoutBaseMesh(s0p, model.triangles, options.mesh_width, options.target_pixels);
   AppearanceReport report;
-  model.appearance =
-      warpedTextureModel(textureFrameOf(model), samples, 0, options.pca, "", &report);
+  model.features = options.features;
+  model.appearance = warpedTextureModel(textureFrameOf(model), samples, 0, options.features,
+                                        options.pca, "", &report);
 
   // Coarse levels, finest first so that each can be compared with the one above it.
   model.coarse_levels.clear();
@@ -97,7 +99,7 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
     const BaseMeshGeometry& g = level.base_mesh;
     level.appearance =
         warpedTextureModel(makeTextureFrame(g.vertices, model.triangles, g.width, g.height),
-                           samples, level.image_blur, pca,
+                           samples, level.image_blur, options.features, pca,
                            "level " + std::to_string(i + 1) + " of " +
                                std::to_string(options.coarse_levels.size() + 1) + ": ",
                            nullptr);

@@ -23,6 +23,8 @@ std::vector<CoarseLevelOptions> coarseLevelsOf(const std::vector<int>& pixels);
 struct AppearanceOptions {
   int mesh_width = 0;  // texture frame width in pixels; 0: about target_pixels pixels
   int target_pixels = 25000;
+  // What the appearance describes (common/features.h): Model::features, for every level.
+  FeatureType features = FeatureType::kGrey;
   TexturePcaOptions pca;
   // The levels below the finest, coarsest first: about a tenth and a third of the finest
   // level's pixels (each level about 1.8 times finer per side than the one below), with the

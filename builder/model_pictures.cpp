@@ -72,16 +72,23 @@ cv::Mat shapeModesFigure(const Model& m) {
   return fig;
 }
 
-// A texture vector as an 8-bit frame image; `centred` maps [-max|v|, max|v|] to [0, 255].
+// A texture vector as an 8-bit frame image, its channels side by side, left to right;
+// `centred` maps [-max|v|, max|v|] to [0, 255] (over all channels, so that they compare).
 cv::Mat textureImage(const TextureFrame& frame, const Eigen::VectorXd& v, bool centred) {
   Eigen::VectorXf values = v.cast<float>();
   if (centred) {
     const float extent = std::max(1e-12f, values.cwiseAbs().maxCoeff());
     values = (values.array() / extent * 127.5f + 127.5f).matrix();
   }
-  const cv::Mat f = textureToImage(frame, values, centred ? 127.5f : 0.f);
+  const int channels = static_cast<int>(values.size() / std::max(1, frame.pixelCount()));
+  std::vector<cv::Mat> tiles;
+  for (int c = 0; c < channels; ++c) {
+    cv::Mat tile;
+    textureToImage(frame, values, centred ? 127.5f : 0.f, c).convertTo(tile, CV_8U);
+    tiles.push_back(tile);
+  }
   cv::Mat out;
-  f.convertTo(out, CV_8U);
+  cv::hconcat(tiles, out);
   cv::resize(out, out, cv::Size(), 2, 2, cv::INTER_NEAREST);
   return out;
 }
@@ -133,7 +140,9 @@ std::vector<std::string> writeModelPictures(const Model& model, const std::strin
   written.push_back(path("shape_modes.png"));
   if (!model.appearance.empty()) {
     const TextureFrame frame = textureFrameOf(model);
-    writePng(path("mean_appearance.png"), textureImage(frame, model.appearance.mean, false));
+    // Grey levels as they are; a feature image's values (signed, or below 1) centred.
+    writePng(path("mean_appearance.png"),
+             textureImage(frame, model.appearance.mean, model.features != FeatureType::kGrey));
     written.push_back(path("mean_appearance.png"));
     for (int k = 0; k < std::min(appearance_modes, model.appearance.modeCount()); ++k) {
       const std::string name = "appearance_mode_" + std::to_string(k + 1) + ".png";

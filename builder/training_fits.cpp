@@ -53,13 +53,13 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   const auto fit_model = std::make_shared<const FitModel>(model);
   const Fitter fitter(fit_model, params);
   const std::vector<int> picked = evenlySpread(own_camera, options.max_fits);
-  const int N = fit_model->pixelCount();
+  const int N = fit_model->sampleCount();
   std::vector<std::vector<float>> residuals(N);
   // The coarse levels' residuals at the same fitted landmarks, each in its own frame of the
   // image smoothed for it, with lambda projected (the normalisation algorithms' estimate).
   const std::vector<std::shared_ptr<const FitModel>>& coarse = fit_model->coarseLevels();
   std::vector<std::vector<std::vector<float>>> coarse_residuals(coarse.size());
-  for (size_t l = 0; l < coarse.size(); ++l) coarse_residuals[l].resize(coarse[l]->pixelCount());
+  for (size_t l = 0; l < coarse.size(); ++l) coarse_residuals[l].resize(coarse[l]->sampleCount());
   std::vector<double> rms;
   ProgressLine progress("training fits");
   for (size_t j = 0; j < picked.size(); ++j) {
@@ -73,18 +73,19 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     if (r.status == FitStatus::kDiverged) continue;
     // The error image at the fitted parameters.
     const cv::Mat grey = toGreyFloat(image);
-    const Eigen::VectorXf warped = warpToFrame(grey, fit_model->frame(), r.landmarks);
+    const Eigen::VectorXf warped =
+        warpToFrame(fit_model->featuresOf(grey), fit_model->frame(), r.landmarks);
     Eigen::VectorXf appearance = fit_model->mean();
     appearance.noalias() += fit_model->basis() * r.lambda.cast<float>();
     const Eigen::VectorXf E = appearance - warped;
     for (int x = 0; x < N; ++x) residuals[x].push_back(std::abs(E[x]));
     for (size_t l = 0; l < coarse.size(); ++l) {
       const FitModel& level = *coarse[l];
-      const Eigen::VectorXf w =
-          warpToFrame(levelImage(grey, level.imageBlur()), level.frame(), r.landmarks);
+      const Eigen::VectorXf w = warpToFrame(level.featuresOf(levelImage(grey, level.imageBlur())),
+                                            level.frame(), r.landmarks);
       const Eigen::VectorXf centred = w - level.mean();
       const Eigen::VectorXf El = level.basis() * (level.basis().transpose() * centred) - centred;
-      for (int x = 0; x < level.pixelCount(); ++x)
+      for (int x = 0; x < level.sampleCount(); ++x)
         coarse_residuals[l][x].push_back(std::abs(El[x]));
     }
     rms.push_back(r.error);

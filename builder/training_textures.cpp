@@ -24,10 +24,12 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
 }
 
 WarpedTextureSource::WarpedTextureSource(const TextureFrame& frame,
-                                         std::vector<TextureSample> samples, double image_blur)
+                                         std::vector<TextureSample> samples, double image_blur,
+                                         FeatureType features)
     : frame_(frame),
       samples_(std::move(samples)),
       image_blur_(image_blur),
+      features_(features),
       cached_(samples_.size(), false) {
   cache_ = std::tmpfile();
   if (!cache_) throw Error("cannot create a temporary file for the warped textures");
@@ -50,7 +52,8 @@ void WarpedTextureSource::texture(int i, Eigen::VectorXf* out) {
   const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
   if (image.empty()) throw Error(s.image, "cannot read the image (missing or corrupt)");
   int outside = 0;
-  *out = warpToFrame(levelImage(toGreyFloat(image), image_blur_), frame_, s.vertices, &outside);
+  *out = warpToFrame(featureImage(levelImage(toGreyFloat(image), image_blur_), features_), frame_,
+                     s.vertices, &outside);
   if (outside > 0) ++outside_samples_;
   if (std::fseek(cache_, i * bytes, SEEK_SET) != 0 ||
       std::fwrite(out->data(), 1, bytes, cache_) != static_cast<size_t>(bytes))

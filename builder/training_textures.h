@@ -7,6 +7,7 @@
 
 #include "builder/stereo_shapes.h"
 #include "builder/texture_pca.h"
+#include "common/features.h"
 #include "common/rig.h"
 #include "common/texture_frame.h"
 
@@ -31,14 +32,15 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
 // the PCA's later passes read floats back instead of decoding images again, and memory stays
 // at one texture. A sample whose mesh leaves the image is still used (border pixels repeat),
 // and counted in `outsideSamples()`. `image_blur` > 0: the images are smoothed first, as a
-// coarse level's fit smooths them (common/model_levels.h).
+// coarse level's fit smooths them (common/model_levels.h); then their feature images are
+// computed (common/features.h) and warped, every channel.
 class WarpedTextureSource : public TextureSource {
  public:
   WarpedTextureSource(const TextureFrame& frame, std::vector<TextureSample> samples,
-                      double image_blur = 0);
+                      double image_blur = 0, FeatureType features = FeatureType::kGrey);
   ~WarpedTextureSource() override;
   int count() const override { return static_cast<int>(samples_.size()); }
-  int pixels() const override { return frame_.pixelCount(); }
+  int pixels() const override { return frame_.pixelCount() * featureChannels(features_); }
   void texture(int i, Eigen::VectorXf* out) override;
   int outsideSamples() const { return outside_samples_; }
 
@@ -46,6 +48,7 @@ class WarpedTextureSource : public TextureSource {
   const TextureFrame& frame_;
   std::vector<TextureSample> samples_;
   double image_blur_ = 0;
+  FeatureType features_ = FeatureType::kGrey;
   std::vector<bool> cached_;
   std::FILE* cache_ = nullptr;
   int outside_samples_ = 0;

@@ -25,6 +25,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/common/camera.h
   ${PROJECT_SOURCE_DIR}/common/error.h
   ${PROJECT_SOURCE_DIR}/common/face_detector.h
+  ${PROJECT_SOURCE_DIR}/common/features.h
   ${PROJECT_SOURCE_DIR}/common/model.h
   ${PROJECT_SOURCE_DIR}/common/model_file.h
   ${PROJECT_SOURCE_DIR}/common/record_file.h

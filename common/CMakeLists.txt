@@ -8,6 +8,7 @@ add_library(aam25d_common
   landmarks.cpp
   landmark_schemes.cpp
   crc32.cpp
+  features.cpp
   model_file.cpp
   model_levels.cpp
   model_summary.cpp

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "common/features.h"
 #include "common/record_file.h"
 
 namespace aam25d {
@@ -47,15 +48,19 @@ struct BaseMeshGeometry {
   bool empty() const { return pixels.empty(); }
 };
 
-// The appearance model A(x) = A0 + sum lambda_i A_i (eq. 10), grey levels in [0, 255], over the
-// base mesh pixels; plus the gain and offset images A_{m+1} = A0 and A_{m+2} = 1 orthonormalised
-// against the modes (section 2.3).
+// The appearance model A(x) = A0 + sum lambda_i A_i (eq. 10) over the base mesh pixels, in the
+// units of the model's feature type (Model::features: grey levels in [0, 255] for grey), C
+// channels laid out channel-major (common/features.h): every vector below has C x pixels
+// entries ("samples"); plus the gain and offset images A_{m+1} = A0 and A_{m+2} = 1
+// orthonormalised against the modes (section 2.3), one pair for the whole vector: the feature
+// types other than grey are normalised already, and a pair per channel would add 2 (C - 1)
+// parameters that the illumination does not call for.
 struct AppearanceModel {
-  Eigen::VectorXd mean;         // A0, one value per base mesh pixel
-  Eigen::MatrixXd modes;        // pixels x m, orthonormal eigen-images A_i
-  Eigen::VectorXd variances;    // m eigenvalues (grey levels^2)
-  Eigen::MatrixXd gain_offset;  // pixels x 2: orthonormalised A0 and 1, orthogonal to `modes`
-  // Per pixel, the robust fitters' Talwar threshold (eq. 32), grey levels, estimated from the
+  Eigen::VectorXd mean;         // A0, one value per sample
+  Eigen::MatrixXd modes;        // samples x m, orthonormal eigen-images A_i
+  Eigen::VectorXd variances;    // m eigenvalues (feature units^2)
+  Eigen::MatrixXd gain_offset;  // samples x 2: orthonormalised A0 and 1, orthogonal to `modes`
+  // Per sample, the robust fitters' Talwar threshold (eq. 32), feature units, estimated from the
   // residuals of fits to the training images (MAD); empty when not estimated.
   Eigen::VectorXd robust_scale;
   double variance_kept = 0;  // fraction of the training texture variance the modes keep
@@ -90,7 +95,9 @@ struct Model {
                        // are then unused but for the image size the model was trained on
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
   BaseMeshGeometry base_mesh;              // empty in a shape-only model
-  AppearanceModel appearance;              // empty in a shape-only model
+  // What the appearance models of every level describe (format 1.7; grey before).
+  FeatureType features = FeatureType::kGrey;
+  AppearanceModel appearance;  // empty in a shape-only model
   // The coarse-to-fine fit's levels below the finest (base_mesh, appearance), coarsest first;
   // empty in a one-level model (all models of format 1.4 and older).
   std::vector<CoarseLevel> coarse_levels;
@@ -108,6 +115,7 @@ struct Model {
   bool is2d() const { return !pdm2d.empty(); }
   int vertexCount() const { return is2d() ? pdm2d.vertexCount() : pdm.vertexCount(); }
   int shapeModeCount() const { return is2d() ? pdm2d.modeCount() : pdm.modeCount(); }
+  int channelCount() const { return featureChannels(features); }
 };
 
 }  // namespace aam25d

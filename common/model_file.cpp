@@ -190,10 +190,12 @@ void validateAppearance(const Model& model, const BaseMeshGeometry& g, const App
   for (const Eigen::Vector2i& p : g.pixels)
     if (p.x() < 0 || p.y() < 0 || p.x() >= g.width || p.y() >= g.height)
       fail("a base mesh pixel lies outside the texture frame");
-  const Eigen::Index n = static_cast<Eigen::Index>(g.pixels.size());
+  const Eigen::Index n = static_cast<Eigen::Index>(g.pixels.size()) * model.channelCount();
   if (a.mean.size() != n || a.modes.rows() != n || a.gain_offset.rows() != n ||
       a.gain_offset.cols() != 2 || a.variances.size() != a.modes.cols())
-    fail("appearance sizes disagree with the " + std::to_string(n) + " base mesh pixels");
+    fail("appearance sizes disagree with the " + std::to_string(g.pixels.size()) +
+         " base mesh pixels of " + std::to_string(model.channelCount()) + " channel(s) (" +
+         featureName(model.features) + ")");
   if (!a.mean.allFinite() || !a.modes.allFinite() || !a.variances.allFinite() ||
       !a.gain_offset.allFinite())
     fail("the appearance model holds non-finite numbers");
@@ -277,8 +279,8 @@ void addAppearanceRecords(const std::function<void(const std::string&, Record)>&
 // Reads what addAppearanceRecords wrote (the scalars variance_kept and training_textures are
 // the caller's).
 void readAppearanceRecords(const RecordReader& in, const RecordFile& file, const std::string& path,
-                           const std::string& prefix, int vertices_count, BaseMeshGeometry* g,
-                           AppearanceModel* a) {
+                           const std::string& prefix, int vertices_count, int channels,
+                           BaseMeshGeometry* g, AppearanceModel* a) {
   uint64_t rows = 0;
   const std::vector<int32_t> mesh_size = in.ints(prefix + "base_mesh.size", 2, &rows);
   if (rows != 1) throw Error(path, "record '" + prefix + "base_mesh.size' must be 1x2");
@@ -292,7 +294,7 @@ void readAppearanceRecords(const RecordReader& in, const RecordFile& file, const
     g->vertices.push_back(vertices.row(i).transpose());
   const std::vector<int32_t> pixels = in.ints(prefix + "base_mesh.pixels", 2, &rows);
   for (uint64_t i = 0; i < rows; ++i) g->pixels.emplace_back(pixels[2 * i], pixels[2 * i + 1]);
-  const int64_t n = static_cast<int64_t>(rows);
+  const int64_t n = static_cast<int64_t>(rows) * channels;
   a->mean = in.vector(prefix + "appearance.mean", n);
   a->modes = in.matrix(prefix + "appearance.modes", n);
   a->variances = in.vector(prefix + "appearance.variances", a->modes.cols());
@@ -370,6 +372,7 @@ void saveModel(const Model& model, const std::string& path) {
   if (!model.appearance.empty()) {
     meta["appearance_variance_kept"] = model.appearance.variance_kept;
     meta["training_textures"] = model.appearance.training_textures;
+    meta["features"] = featureName(model.features);
   }
   add("meta", textRecord(meta.dump()));
   add("camera.k", doubleRecord(model.camera.K, false));
@@ -460,13 +463,22 @@ Model loadModel(const std::string& path) {
     model.triangles.emplace_back(tri[3 * i], tri[3 * i + 1], tri[3 * i + 2]);
   if (file.records.count("appearance.mean") || file.records.count("base_mesh.size")) {
     AppearanceModel& a = model.appearance;
-    readAppearanceRecords(in, file, path, "", model.vertexCount(), &model.base_mesh, &a);
     try {
       a.variance_kept = meta.at("appearance_variance_kept").get<double>();
       a.training_textures = meta.at("training_textures").get<int>();
+      // Format 1.6 and older: grey.
+      const std::string features = meta.value("features", featureName(FeatureType::kGrey));
+      const std::optional<FeatureType> type = featureTypeNamed(features);
+      if (!type)
+        throw Error(path, "the appearance uses the feature type '" + features +
+                              "', which this version does not know (it reads " + featureNames() +
+                              "; a model of a newer version?)");
+      model.features = *type;
     } catch (const Json::exception& e) {
       throw Error(path, std::string("the meta record lacks the appearance fields: ") + e.what());
     }
+    readAppearanceRecords(in, file, path, "", model.vertexCount(), model.channelCount(),
+                          &model.base_mesh, &a);
   }
   for (int i = 0; i < kMaxCoarseLevels && file.records.count(levelPrefix(i) + "level"); ++i) {
     CoarseLevel l;
@@ -478,8 +490,8 @@ Model loadModel(const std::string& path) {
     l.image_blur = scalars[1];
     l.appearance.variance_kept = scalars[2];
     l.appearance.training_textures = static_cast<int>(scalars[3]);
-    readAppearanceRecords(in, file, path, levelPrefix(i), model.vertexCount(), &l.base_mesh,
-                          &l.appearance);
+    readAppearanceRecords(in, file, path, levelPrefix(i), model.vertexCount(), model.channelCount(),
+                          &l.base_mesh, &l.appearance);
     model.coarse_levels.push_back(std::move(l));
   }
   for (const char* detector : kBoxRelationDetectors)

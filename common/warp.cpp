@@ -44,13 +44,14 @@ cv::Mat toGreyFloat(const cv::Mat& image) {
   return out;
 }
 
-Eigen::VectorXf sampleBilinear(const cv::Mat& grey, const Eigen::Matrix2Xd& positions,
+Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& positions,
                                int* outside) {
-  if (grey.type() != CV_32FC1) throw Error("sampleBilinear needs a CV_32F grey image");
-  const int w = grey.cols, h = grey.rows;
-  Eigen::VectorXf values(positions.cols());
+  if (image.depth() != CV_32F) throw Error("sampleBilinear needs a CV_32F image");
+  const int w = image.cols, h = image.rows, C = image.channels();
+  const Eigen::Index n = positions.cols();
+  Eigen::VectorXf values(n * C);
   int out = 0;
-  for (Eigen::Index i = 0; i < positions.cols(); ++i) {
+  for (Eigen::Index i = 0; i < n; ++i) {
     double x = positions(0, i), y = positions(1, i);
     if (!(x >= 0 && y >= 0 && x <= w - 1 && y <= h - 1)) {
       ++out;
@@ -61,10 +62,11 @@ Eigen::VectorXf sampleBilinear(const cv::Mat& grey, const Eigen::Matrix2Xd& posi
     const int y0 = std::min(static_cast<int>(y), h - 2 < 0 ? 0 : h - 2);
     const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-    const float* r0 = grey.ptr<float>(y0);
-    const float* r1 = grey.ptr<float>(y1);
-    values[i] =
-        (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+    const float* r0 = image.ptr<float>(y0);
+    const float* r1 = image.ptr<float>(y1);
+    for (int c = 0; c < C; ++c)
+      values[c * n + i] = (1 - fy) * ((1 - fx) * r0[x0 * C + c] + fx * r0[x1 * C + c]) +
+                          fy * ((1 - fx) * r1[x0 * C + c] + fx * r1[x1 * C + c]);
   }
   if (outside) *outside = out;
   return values;
@@ -75,12 +77,14 @@ Eigen::VectorXf warpToFrame(const cv::Mat& grey, const TextureFrame& frame,
   return sampleBilinear(grey, warpPositions(frame, image_vertices), outside);
 }
 
-cv::Mat textureToImage(const TextureFrame& frame, const Eigen::VectorXf& texture,
-                       float background) {
-  if (texture.size() != frame.pixelCount()) throw Error("texture size does not match the frame");
+cv::Mat textureToImage(const TextureFrame& frame, const Eigen::VectorXf& texture, float background,
+                       int channel) {
+  const int n = frame.pixelCount();
+  if (n == 0 || texture.size() % n != 0 || channel < 0 || (channel + 1) * n > texture.size())
+    throw Error("texture size does not match the frame");
   cv::Mat img(frame.height, frame.width, CV_32F, cv::Scalar(background));
-  for (int i = 0; i < frame.pixelCount(); ++i)
-    img.at<float>(frame.pixels[i].y(), frame.pixels[i].x()) = texture[i];
+  for (int i = 0; i < n; ++i)
+    img.at<float>(frame.pixels[i].y(), frame.pixels[i].x()) = texture[channel * n + i];
   return img;
 }
 

@@ -23,19 +23,21 @@ Eigen::Matrix2Xd warpPositions(const TextureFrame& frame,
 // Converts an 8-bit or float image with 1, 3 or 4 channels to one float grey channel.
 cv::Mat toGreyFloat(const cv::Mat& image);
 
-// I(W(x_p)): bilinear samples of a CV_32F grey image at the positions (pixel centres at integer
-// coordinates). Positions outside the image sample the nearest border pixel and are counted in
-// `outside` (if given).
-Eigen::VectorXf sampleBilinear(const cv::Mat& grey, const Eigen::Matrix2Xd& positions,
+// I(W(x_p)): bilinear samples of a CV_32F image of C channels at the N positions (pixel centres
+// at integer coordinates), channel-major: entry c N + i is channel c at position i
+// (common/features.h). Positions outside the image sample the nearest border pixel and are
+// counted once each in `outside` (if given).
+Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& positions,
                                int* outside = nullptr);
 
-// The whole backward warp: image -> texture vector over the frame's pixels.
+// The whole backward warp: image (1 or C channels) -> texture vector over the frame's pixels.
 Eigen::VectorXf warpToFrame(const cv::Mat& grey, const TextureFrame& frame,
                             const std::vector<Eigen::Vector2d>& image_vertices,
                             int* outside = nullptr);
 
-// A texture vector back as a frame-sized image (CV_32F; `background` outside the mesh).
+// One channel of a texture vector back as a frame-sized image (CV_32F; `background` outside
+// the mesh).
 cv::Mat textureToImage(const TextureFrame& frame, const Eigen::VectorXf& texture,
-                       float background = 0.f);
+                       float background = 0.f, int channel = 0);
 
 }  // namespace aam25d

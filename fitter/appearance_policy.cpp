@@ -11,7 +11,7 @@ std::string weigh(const FitModel& fm, const RobustWeighting& weighting, const Wa
                   ErrorImage* out) {
   out->weighted = true;
   out->robust = weighting(ev, out->error);
-  if (static_cast<int>(out->robust.outliers.size()) >= fm.pixelCount())
+  if (static_cast<int>(out->robust.outliers.size()) >= fm.sampleCount())
     return "no pixel is visible and within the robust threshold";
   return "";
 }

@@ -37,11 +37,17 @@ FrameGradient::FrameGradient(const TextureFrame& frame) {
 
 Eigen::Matrix2Xf FrameGradient::operator()(const Eigen::VectorXf& t) const {
   const int n = static_cast<int>(factor_.size());
-  if (t.size() != n) throw Error("frame gradient: texture size does not match the frame");
-  Eigen::Matrix2Xf g(2, n);
-  for (int i = 0; i < n; ++i) {
-    g(0, i) = factor_[i].x() * (t[x_pair_[i].y()] - t[x_pair_[i].x()]);
-    g(1, i) = factor_[i].y() * (t[y_pair_[i].y()] - t[y_pair_[i].x()]);
+  if (n == 0 || t.size() % n != 0)
+    throw Error("frame gradient: texture size does not match the frame");
+  const int channels = static_cast<int>(t.size() / n);
+  Eigen::Matrix2Xf g(2, t.size());
+  for (int c = 0; c < channels; ++c) {
+    const float* tc = t.data() + static_cast<Eigen::Index>(c) * n;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Index s = static_cast<Eigen::Index>(c) * n + i;
+      g(0, s) = factor_[i].x() * (tc[x_pair_[i].y()] - tc[x_pair_[i].x()]);
+      g(1, s) = factor_[i].y() * (tc[y_pair_[i].y()] - tc[y_pair_[i].x()]);
+    }
   }
   return g;
 }
@@ -52,7 +58,7 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
         "this model has no appearance model (built with --shape-only?): it cannot be fitted");
   frame_ = textureFrameOf(model_);
   const AppearanceModel& a = model_.appearance;
-  const int n = frame_.pixelCount();
+  const int n = frame_.pixelCount() * model_.channelCount();
   if (a.mean.size() != n) throw Error("model appearance does not match its base mesh");
   mean_ = a.mean.cast<float>();
   basis_.resize(n, a.modes.cols() + 2);
@@ -87,8 +93,8 @@ const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {
     Eigen::MatrixXd S(2 * v, P);
     S << pdm.similarity, pdm.phi;
     const Eigen::MatrixXf Sf = (frameScale() * S).cast<float>();
-    warp_jacobian_.dx.setZero(N, P);
-    warp_jacobian_.dy.setZero(N, P);
+    warp_jacobian_.dx.setZero(sampleCount(), P);
+    warp_jacobian_.dy.setZero(sampleCount(), P);
     for (int i = 0; i < N; ++i) {
       const Eigen::Vector3i& t = frame_.triangles[frame_.pixel_triangle[i]];
       for (int j = 0; j < 3; ++j) {
@@ -96,6 +102,12 @@ const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {
         warp_jacobian_.dx.row(i) += w * Sf.row(t[j]);
         warp_jacobian_.dy.row(i) += w * Sf.row(v + t[j]);
       }
+    }
+    for (int c = 1; c < channelCount(); ++c) {  // every channel of a pixel moves alike
+      warp_jacobian_.dx.middleRows(static_cast<Eigen::Index>(c) * N, N) =
+          warp_jacobian_.dx.topRows(N);
+      warp_jacobian_.dy.middleRows(static_cast<Eigen::Index>(c) * N, N) =
+          warp_jacobian_.dy.topRows(N);
     }
   });
   return warp_jacobian_;
@@ -120,8 +132,10 @@ const Eigen::MatrixXf& FitModel::triangleCoupling() const {
     std::vector<Eigen::Matrix2Xf> grads;
     grads.push_back(mean_gradient_);
     for (int i = 0; i < M; ++i) grads.push_back(gradient_(basis_.col(i)));
+    // Per triangle, its samples in every channel (the sums run over channels too).
     std::vector<std::vector<int>> pixels_of(T);
-    for (int i = 0; i < n; ++i) pixels_of[frame_.pixel_triangle[i]].push_back(i);
+    for (int c = 0; c < channelCount(); ++c)
+      for (int i = 0; i < n; ++i) pixels_of[frame_.pixel_triangle[i]].push_back(c * n + i);
     coupling_.setZero(static_cast<Eigen::Index>(T) * 6 * M, M + 1);
     // Per triangle, slot and axis, one small GEMM: (pixels x images)^T (pixels x basis).
     for (int t = 0; t < T; ++t) {
@@ -134,7 +148,7 @@ const Eigen::MatrixXf& FitModel::triangleCoupling() const {
         for (int e = 0; e < 2; ++e) {
           Eigen::MatrixXf g(c, M + 1);
           for (int k = 0; k < c; ++k) {
-            const float w = static_cast<float>(frame_.weights(j, px[k]));
+            const float w = static_cast<float>(frame_.weights(j, px[k] % n));
             for (int i = 0; i <= M; ++i) g(k, i) = w * grads[i](e, px[k]);
           }
           // Block rows of (t, j, e): entry (c, i) = sum_x w g_i(x) A_c(x).

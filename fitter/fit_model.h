@@ -6,8 +6,10 @@
 #include <Eigen/Core>
 #include <memory>
 #include <mutex>
+#include <opencv2/core.hpp>
 #include <vector>
 
+#include "common/features.h"
 #include "common/model.h"
 #include "common/texture_frame.h"
 
@@ -15,9 +17,10 @@ namespace aam25d {
 
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// The gradient of a texture (one value per frame pixel) in frame pixels: central differences
-// between mesh pixels, one-sided at the mesh border. Linear, so the gradient of
-// A0 + sum lambda_i A_i is the same combination of the gradients of the A_i (eq. 28).
+// The gradient of a texture (one value per frame pixel, or C channels of them, channel-major)
+// in frame pixels, per channel: central differences between mesh pixels, one-sided at the mesh
+// border. Linear, so the gradient of A0 + sum lambda_i A_i is the same combination of the
+// gradients of the A_i (eq. 28).
 class FrameGradient {
  public:
   FrameGradient() = default;
@@ -36,8 +39,16 @@ class FitModel {
   explicit FitModel(Model model);
 
   const Model& model() const { return model_; }
+  // The feature image the fit samples (common/features.h) of a level's float grey image: the
+  // image itself for a grey model.
+  cv::Mat featuresOf(const cv::Mat& level_grey) const {
+    return featureImage(level_grey, model_.features);
+  }
   const TextureFrame& frame() const { return frame_; }
-  int pixelCount() const { return frame_.pixelCount(); }
+  int pixelCount() const { return frame_.pixelCount(); }      // N, the frame's pixels
+  int channelCount() const { return model_.channelCount(); }  // C (common/features.h)
+  // C x N: the length of a texture, one value per pixel and channel, channel-major.
+  int sampleCount() const { return static_cast<int>(mean_.size()); }
   int vertexCount() const { return model_.vertexCount(); }
   int shapeCount() const { return model_.shapeModeCount(); }
   int appearanceCount() const { return static_cast<int>(basis_.cols()); }  // m + 2
@@ -51,11 +62,12 @@ class FitModel {
   double frameScale() const { return model_.base_mesh.scale; }             // frame px per camera px
   // Triangle signed areas of s0p in the frame: back-face culling compares against their sign.
   const std::vector<double>& baseOrientation() const { return base_orientation_; }
-  // Per-pixel Talwar threshold from training fits; empty when the model holds none.
+  // Per-sample Talwar threshold from training fits; empty when the model holds none.
   const Eigen::VectorXf& madScale() const { return mad_scale_; }
 
   // For ESFA, per triangle t, vertex slot j and frame axis e, the sums over the triangle's
-  // pixels x of w_j(x) d_e A_i(x) [A_1(x) .. A_{m+2}(x)] for every image A_i (i = 0 is A0):
+  // samples x (pixels of every channel) of w_j(x) d_e A_i(x) [A_1(x) .. A_{m+2}(x)] for every
+  // image A_i (i = 0 is A0):
   // column i of this (T * 6 * (m+2)) x (m+3) matrix, rows ((t * 3 + j) * 2 + e) * (m+2) + c.
   // Contracted with (1, lambda) it gives the same sums for grad A(lambda), which the fitter maps
   // into image pixels triangle by triangle. Computed on first call (thread-safe).
@@ -72,8 +84,9 @@ class FitModel {
     Eigen::MatrixXd hessian;
   };
   const ProjectOut2d& projectOut2d() const;
-  // 2D models: dW/dr at r = 0 per pixel, the x and the y components (N x (4 + n) each, frame
-  // pixels per unit of r); constant, computed on first call (thread-safe).
+  // 2D models: dW/dr at r = 0 per sample, the x and the y components (C N x (4 + n) each, frame
+  // pixels per unit of r, the same for every channel of a pixel); constant, computed on first
+  // call (thread-safe).
   struct WarpJacobian2d {
     RowMatrixXf dx, dy;
   };

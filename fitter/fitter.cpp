@@ -50,15 +50,17 @@ Eigen::VectorXd resizedShape(const Eigen::VectorXd& p, int n) {
   return out;
 }
 
-// One level's fit of the (already smoothed) float grey image.
-FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& grey,
+// One level's fit of the (already smoothed) float grey image: its feature image is computed
+// once, here.
+FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& level_grey,
                    const InitialEstimate& start) {
   const FitState st = initialState(fm, start);
+  const cv::Mat features = fm.featuresOf(level_grey);
   // The constructor checked that the algorithm's family matches the model.
   const std::unique_ptr<FitIteration> iteration =
       algorithmInfo(params.algorithm).family == AlgorithmFamily::kInverseCompositional2d
-          ? makeIteration2d(fm, params, grey)
-          : makeIteration25d(fm, params, grey, start.anchors);
+          ? makeIteration2d(fm, params, features)
+          : makeIteration25d(fm, params, features, start.anchors);
   return runFit(*iteration, st, params);
 }
 
@@ -134,7 +136,7 @@ FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) cons
   requireCameraSize(fm.model(), image);
   const Eigen::VectorXd p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
   if (p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
-  return describe25d(fm, toGreyFloat(image), p, at.pose);
+  return describe25d(fm, fm.featuresOf(toGreyFloat(image)), p, at.pose);
 }
 
 void Fitter::precompute() const {

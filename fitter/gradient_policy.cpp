@@ -11,13 +11,15 @@ namespace {
 
 class ImageGradient : public GradientPolicy {
  public:
-  ImageGradient(const FitModel& fm, const cv::Mat& grey, int threads) : fm_(fm), threads_(threads) {
-    cv::Sobel(grey, grad_x_, CV_32F, 1, 0, 1, 0.5);
-    cv::Sobel(grey, grad_y_, CV_32F, 0, 1, 1, 0.5);
+  // `image`: the feature image the fit samples (every channel differentiated).
+  ImageGradient(const FitModel& fm, const cv::Mat& image, int threads)
+      : fm_(fm), threads_(threads) {
+    cv::Sobel(image, grad_x_, CV_32F, 1, 0, 1, 0.5);
+    cv::Sobel(image, grad_y_, CV_32F, 0, 1, 1, 0.5);
   }
   Gradient compute(const WarpEvaluation& ev, const Eigen::VectorXf*) const override {
     Gradient g;
-    g.image.resize(2, fm_.pixelCount());
+    g.image.resize(2, fm_.sampleCount());
     g.image.row(0) = sampleBilinear(grad_x_, ev.positions).transpose();
     g.image.row(1) = sampleBilinear(grad_y_, ev.positions).transpose();
     return g;
@@ -86,9 +88,9 @@ class AppearanceGradient : public GradientPolicy {
 }  // namespace
 
 std::unique_ptr<GradientPolicy> makeGradientPolicy(const FitModel& fm, const Params& params,
-                                                   const cv::Mat& grey) {
+                                                   const cv::Mat& features) {
   if (algorithmInfo(params.algorithm).gradient == GradientSource::kImage)
-    return std::make_unique<ImageGradient>(fm, grey, params.threads);
+    return std::make_unique<ImageGradient>(fm, features, params.threads);
   return std::make_unique<AppearanceGradient>(fm, params.efficient_gradient);
 }
 

@@ -36,9 +36,10 @@ class GradientPolicy {
                                         const Eigen::VectorXd& lambda) const = 0;
 };
 
-// The policy `source` names; `grey` is the input image (ImageGradient differentiates it once).
+// The policy `source` names; `features` is the feature image the fit samples (FitModel::
+// featuresOf; ImageGradient differentiates each channel once).
 std::unique_ptr<GradientPolicy> makeGradientPolicy(const FitModel& fm, const Params& params,
-                                                   const cv::Mat& grey);
+                                                   const cv::Mat& features);
 
 // What the policy of `params.algorithm` precomputes in the FitModel on first use (so that a
 // fitter's first fit is timed as any other).

@@ -27,7 +27,8 @@ struct Warped2d {
   std::string failure;
 };
 
-Warped2d warp2d(const FitModel& fm, const cv::Mat& grey, const FitState& st, double max_outside) {
+Warped2d warp2d(const FitModel& fm, const cv::Mat& features, const FitState& st,
+                double max_outside) {
   Warped2d w;
   if (!st.similarity.allFinite() || !st.p.allFinite()) {
     w.failure = "the parameters became non-finite";
@@ -40,7 +41,7 @@ Warped2d warp2d(const FitModel& fm, const cv::Mat& grey, const FitState& st, dou
   }
   w.vertices = shapeInstance2d(fm.model().pdm2d, st.p, st.similarity);
   int outside = 0;
-  w.warped = sampleBilinear(grey, warpPositions(fm.frame(), w.vertices), &outside);
+  w.warped = sampleBilinear(features, warpPositions(fm.frame(), w.vertices), &outside);
   if (outside > max_outside * fm.pixelCount())
     w.failure = "the face mesh left the image (" +
                 std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";
@@ -125,14 +126,14 @@ namespace {
 // the description of a state. Each variant forms its own error image and solves its own system.
 class InverseCompositional2d : public FitIteration {
  public:
-  InverseCompositional2d(const FitModel& fm, const Params& params, const cv::Mat& grey)
+  InverseCompositional2d(const FitModel& fm, const Params& params, const cv::Mat& features)
       : fm_(fm),
         params_(params),
-        grey_(grey),
+        features_(features),
         prior_(fm.model(), priorWeight(fm.model(), params)) {}
 
   std::string evaluateWarp(const FitState& st) override {
-    w_ = warp2d(fm_, grey_, st, params_.max_outside_fraction);
+    w_ = warp2d(fm_, features_, st, params_.max_outside_fraction);
     return w_.failure;
   }
   std::vector<Eigen::Vector2d> warpLandmarks() const override { return w_.vertices; }
@@ -148,7 +149,7 @@ class InverseCompositional2d : public FitIteration {
 
   StateError stateError(FitState* st) override {
     StateError out;
-    const Warped2d w = warp2d(fm_, grey_, *st, params_.max_outside_fraction);
+    const Warped2d w = warp2d(fm_, features_, *st, params_.max_outside_fraction);
     if (!w.failure.empty())
       out.failure = w.failure;
     else
@@ -174,7 +175,7 @@ class InverseCompositional2d : public FitIteration {
 
   const FitModel& fm_;
   Params params_;
-  cv::Mat grey_;
+  cv::Mat features_;
   ParameterPrior prior_;
   Warped2d w_;
 };
@@ -256,11 +257,11 @@ void precompute2d(const FitModel& fm, const Params& params) {
 }
 
 std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
-                                              const cv::Mat& grey) {
+                                              const cv::Mat& features) {
   if (!fm.model().is2d()) throw Error("PO 2D and SIC 2D fit 2D models (aam25d-build --2d)");
   if (isSimultaneous(params.algorithm))
-    return std::make_unique<SimultaneousInverseCompositional2d>(fm, params, grey);
-  return std::make_unique<ProjectOut2d>(fm, params, grey);
+    return std::make_unique<SimultaneousInverseCompositional2d>(fm, params, features);
+  return std::make_unique<ProjectOut2d>(fm, params, features);
 }
 
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at) {
@@ -269,8 +270,8 @@ FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEsti
   st.p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
   st.lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
   if (st.p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
-  const cv::Mat grey = toGreyFloat(image);
-  const Warped2d w = warp2d(fm, grey, st, 1.0);
+  const cv::Mat features = fm.featuresOf(toGreyFloat(image));
+  const Warped2d w = warp2d(fm, features, st, 1.0);
   FitResult r;
   r.status = FitStatus::kConverged;
   if (!w.failure.empty()) {

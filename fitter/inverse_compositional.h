@@ -35,7 +35,7 @@ std::vector<Eigen::Vector2d> composeInverseIncrement(
 
 // The iteration of PO 2D or SIC 2D (params.algorithm), on the fit driver (fitter/fit_driver.h).
 std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
-                                              const cv::Mat& grey);
+                                              const cv::Mat& features);
 
 // What PO 2D or SIC 2D (params.algorithm) computes in the FitModel on first use, now.
 void precompute2d(const FitModel& fm, const Params& params);

@@ -17,20 +17,20 @@ namespace {
 
 class Iteration25d : public FitIteration {
  public:
-  Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& grey,
+  Iteration25d(const FitModel& fm, const Params& params, const cv::Mat& features,
                const LandmarkAnchors& anchors)
       : fm_(fm),
         params_(params),
-        grey_(grey),
+        features_(features),
         prior_(fm.model(), priorWeight(fm.model(), params)),
         anchors_(anchors, prior_.scale(), fm.vertexCount()) {
     if (isRobust(params.algorithm)) weighting_ = std::make_unique<RobustWeighting>(fm, params);
     appearance_ = makeAppearancePolicy(fm, params, weighting_.get(), prior_);
-    gradient_ = makeGradientPolicy(fm, params, grey);
+    gradient_ = makeGradientPolicy(fm, params, features);
   }
 
   std::string evaluateWarp(const FitState& st) override {
-    ev_ = evaluateWarp25d(fm_, grey_, st, params_.max_outside_fraction);
+    ev_ = evaluateWarp25d(fm_, features_, st, params_.max_outside_fraction);
     return ev_.failure;
   }
   std::vector<Eigen::Vector2d> warpLandmarks() const override { return ev_.vertices; }
@@ -68,7 +68,7 @@ class Iteration25d : public FitIteration {
   // robust algorithms).
   StateError stateError(FitState* st) override {
     StateError out;
-    const WarpEvaluation ev = evaluateWarp25d(fm_, grey_, *st, params_.max_outside_fraction);
+    const WarpEvaluation ev = evaluateWarp25d(fm_, features_, *st, params_.max_outside_fraction);
     if (!ev.failure.empty()) {
       out.failure = ev.failure;
       return out;
@@ -78,7 +78,7 @@ class Iteration25d : public FitIteration {
     if (weighting_) {
       const RobustWeights rw = (*weighting_)(ev, E);
       out.error = weightedRms(E, &rw.weights);
-      out.visible_fraction = 1.0 - double(rw.outliers.size()) / fm_.pixelCount();
+      out.visible_fraction = 1.0 - double(rw.outliers.size()) / fm_.sampleCount();
     } else {
       out.error = weightedRms(E, nullptr);
     }
@@ -105,7 +105,7 @@ class Iteration25d : public FitIteration {
  private:
   const FitModel& fm_;
   Params params_;
-  cv::Mat grey_;
+  cv::Mat features_;
   ParameterPrior prior_;
   AnchorTerm anchors_;
   std::unique_ptr<RobustWeighting> weighting_;
@@ -118,19 +118,19 @@ class Iteration25d : public FitIteration {
 }  // namespace
 
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
-                                               const cv::Mat& grey,
+                                               const cv::Mat& features,
                                                const LandmarkAnchors& anchors) {
-  return std::make_unique<Iteration25d>(fm, params, grey, anchors);
+  return std::make_unique<Iteration25d>(fm, params, features, anchors);
 }
 
-FitResult describe25d(const FitModel& fm, const cv::Mat& grey, const Eigen::VectorXd& p,
+FitResult describe25d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
                       const RigidTransform& pose) {
   const Model& model = fm.model();
   FitState at;
   at.p = p;
   at.offset = model.base_pose.inverse() * pose;
   FitResult r = describeFit(model, at.p, pose);
-  const WarpEvaluation ev = evaluateWarp25d(fm, grey, at, 1.0);
+  const WarpEvaluation ev = evaluateWarp25d(fm, features, at, 1.0);
   r.status = FitStatus::kConverged;
   if (!ev.failure.empty()) {
     r.status = FitStatus::kDiverged;

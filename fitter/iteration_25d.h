@@ -15,15 +15,16 @@
 
 namespace aam25d {
 
-// `grey` is the input as toGreyFloat gives it, of the model camera's size; `anchors`, where not
+// `features` is the feature image of the level's image (FitModel::featuresOf of levelImage of
+// the input as toGreyFloat gives it), of the model camera's size; `anchors`, where not
 // empty, are kept as soft constraints (fitter/landmark_anchors.h).
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
-                                               const cv::Mat& grey,
+                                               const cv::Mat& features,
                                                const LandmarkAnchors& anchors = {});
 
 // Fitter::describe for a 2.5D model: shape parameters `p` (n of them) at `pose` (PDM frame ->
 // camera frame).
-FitResult describe25d(const FitModel& fm, const cv::Mat& grey, const Eigen::VectorXd& p,
+FitResult describe25d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
                       const RigidTransform& pose);
 
 }  // namespace aam25d

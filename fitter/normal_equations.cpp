@@ -1,11 +1,12 @@
 #include "fitter/normal_equations.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
+#include "common/error.h"
 #include "fitter/parallel.h"
 
 namespace aam25d {
@@ -13,10 +14,15 @@ namespace aam25d {
 VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
                         const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads) {
   const int n = frame.pixelCount();
+  const int channels = n ? static_cast<int>(error.size() / n) : 0;
+  if (n == 0 || error.size() != static_cast<Eigen::Index>(channels) * n ||
+      gradient.cols() != error.size() || (weights && weights->size() != error.size()))
+    throw Error("vertexTerms: the error, gradient and weights do not match the frame");
   const int T = static_cast<int>(frame.triangles.size());
   using Mat6 = Eigen::Matrix<float, 6, 6>;
   using Vec6 = Eigen::Matrix<float, 6, 1>;
-  // Per triangle (its 6 vertex coordinates are fixed), then scattered once.
+  // Per triangle (its 6 vertex coordinates are fixed), then scattered once; every channel of a
+  // pixel shares its triangle and weights.
   const int chunks = chunkCount(threads, n);
   std::vector<std::vector<Mat6>> hess(chunks, std::vector<Mat6>(T, Mat6::Zero()));
   std::vector<std::vector<Vec6>> rhs(chunks, std::vector<Vec6>(T, Vec6::Zero()));
@@ -24,17 +30,20 @@ VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradi
     std::vector<Mat6>& h = hess[chunk];
     std::vector<Vec6>& r = rhs[chunk];
     for (int i = begin; i < end; ++i) {
-      const float rho = weights ? (*weights)[i] : 1.f;
-      if (rho == 0.f) continue;
       const int t = frame.pixel_triangle[i];
-      Vec6 b;
-      for (int j = 0; j < 3; ++j) {
-        const float w = static_cast<float>(frame.weights(j, i));
-        b[2 * j] = w * gradient(0, i);
-        b[2 * j + 1] = w * gradient(1, i);
+      for (int c = 0; c < channels; ++c) {
+        const Eigen::Index s = static_cast<Eigen::Index>(c) * n + i;
+        const float rho = weights ? (*weights)[s] : 1.f;
+        if (rho == 0.f) continue;
+        Vec6 b;
+        for (int j = 0; j < 3; ++j) {
+          const float w = static_cast<float>(frame.weights(j, i));
+          b[2 * j] = w * gradient(0, s);
+          b[2 * j + 1] = w * gradient(1, s);
+        }
+        h[t].noalias() += (rho * b) * b.transpose();
+        r[t] += (rho * error[s]) * b;
       }
-      h[t].noalias() += (rho * b) * b.transpose();
-      r[t] += (rho * error[i]) * b;
     }
   });
   const int v = static_cast<int>(frame.vertices.size());
@@ -56,17 +65,21 @@ Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Ma
                                       int threads) {
   const int v = static_cast<int>(frame.vertices.size());
   const int M = static_cast<int>(basis.cols());
-  const int count = pixels ? static_cast<int>(pixels->size()) : frame.pixelCount();
+  const int n = frame.pixelCount();
+  if (gradient.cols() != basis.rows() || n == 0 || basis.rows() % n != 0)
+    throw Error("gradientBasisCoupling: the gradient and basis do not match the frame");
+  const int count = pixels ? static_cast<int>(pixels->size()) : static_cast<int>(basis.rows());
   const int chunks = chunkCount(threads, count);
   std::vector<RowMatrixXf> acc(chunks, RowMatrixXf::Zero(2 * v, M));
   parallelChunks(threads, count, [&](int chunk, int begin, int end) {
     RowMatrixXf& out = acc[chunk];
     for (int j = begin; j < end; ++j) {
-      const int i = pixels ? (*pixels)[j] : j;
-      const Eigen::Vector3i& tri = frame.triangles[frame.pixel_triangle[i]];
+      const int i = pixels ? (*pixels)[j] : j;  // a sample; its pixel is i mod n
+      const int pixel = i % n;
+      const Eigen::Vector3i& tri = frame.triangles[frame.pixel_triangle[pixel]];
       const auto row = basis.row(i);
       for (int k = 0; k < 3; ++k) {
-        const float w = static_cast<float>(frame.weights(k, i));
+        const float w = static_cast<float>(frame.weights(k, pixel));
         out.row(2 * tri[k]).noalias() += (w * gradient(0, i)) * row;
         out.row(2 * tri[k] + 1).noalias() += (w * gradient(1, i)) * row;
       }
@@ -133,9 +146,12 @@ std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
 
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
                                const std::vector<Eigen::Matrix2f>& J) {
+  const int n = frame.pixelCount();
+  if (n == 0 || frame_gradient.cols() % n != 0)
+    throw Error("imageGradient: the gradient does not match the frame");
   Eigen::Matrix2Xf g(2, frame_gradient.cols());
-  for (Eigen::Index i = 0; i < g.cols(); ++i)
-    g.col(i) = J[frame.pixel_triangle[i]].transpose() * frame_gradient.col(i);
+  for (Eigen::Index s = 0; s < g.cols(); ++s)
+    g.col(s) = J[frame.pixel_triangle[s % n]].transpose() * frame_gradient.col(s);
   return g;
 }
 
@@ -196,7 +212,7 @@ Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
 }
 
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {
-  const int n = fm.pixelCount();
+  const int n = fm.sampleCount();
   Eigen::VectorXf a(n);
   const Eigen::VectorXf l = lambda.cast<float>();
   parallelChunks(threads, n, [&](int, int begin, int end) {
@@ -210,7 +226,7 @@ Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& la
 Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
                                         const Eigen::VectorXf& warped, int threads,
                                         Eigen::VectorXf* appearance) {
-  const int n = fm.pixelCount();
+  const int n = fm.sampleCount();
   const RowMatrixXf& A = fm.basis();
   const Eigen::VectorXf l = lambda.cast<float>();
   appearance->resize(n);

@@ -19,13 +19,14 @@ struct VertexTerms {
   Eigen::VectorXd BtWE;  // 2v
 };
 
-// `gradient` is the per-pixel image (or appearance) gradient in camera pixels, `error` E(x),
-// `weights` the robust weights (nullptr: all one).
+// `gradient` is the per-sample image (or appearance) gradient in camera pixels, `error` E(x),
+// `weights` the robust weights (nullptr: all one), each over the C x N samples of a texture of
+// C channels (common/features.h): the sums run over the channels too.
 VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
                         const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads);
 
-// B^T A over the pixels listed (all pixels when `pixels` is null), 2v x M, unweighted. The
-// robust fitters' B^T W A with 0/1 weights is B^T A minus this over the outliers.
+// B^T A over the samples listed (all when `pixels` is null), 2v x M, unweighted. The robust
+// fitters' B^T W A with 0/1 weights is B^T A minus this over the outliers.
 Eigen::MatrixXd gradientBasisCoupling(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
                                       const RowMatrixXf& basis, const std::vector<int>* pixels,
                                       int threads);
@@ -42,7 +43,7 @@ std::vector<Eigen::Matrix2f> frameFromImageJacobians(
 std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
     const TextureFrame& frame, const std::vector<Eigen::Vector2d>& image_vertices);
 
-// g_image(x) = g_frame(x) J_t(x), per pixel (row vector times J).
+// g_image(x) = g_frame(x) J_t(x), per sample (row vector times J).
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
                                const std::vector<Eigen::Matrix2f>& J);
 

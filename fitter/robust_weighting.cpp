@@ -20,7 +20,12 @@ std::vector<char> RobustWeighting::pixelVisibility(const WarpEvaluation& ev) con
 
 RobustWeights RobustWeighting::operator()(const WarpEvaluation& ev,
                                           const Eigen::VectorXf& error) const {
-  const std::vector<char> visible = pixelVisibility(ev);
+  // Every channel of a pixel is as visible as the pixel.
+  const std::vector<char> pixels = pixelVisibility(ev);
+  std::vector<char> visible;
+  visible.reserve(error.size());
+  for (int c = 0; c < fm_.channelCount(); ++c)
+    visible.insert(visible.end(), pixels.begin(), pixels.end());
   const bool mad = params_.robust_scale == RobustScale::kModelMad;
   const float sigma = mad ? 0.f : fractionThreshold(error, visible, params_.outlier_fraction);
   return talwarWeights(error, visible, sigma, mad ? fm_.madScale() : Eigen::VectorXf());

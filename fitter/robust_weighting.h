@@ -2,7 +2,7 @@
 // The weighting step of the robust algorithms (section 3.4): per pixel, the visibility of the
 // current mesh (back-face culling, figure 5, and optionally a depth test) times the Talwar
 // weight of its error (eq. 32), the threshold sigma from a fixed outlier fraction or from the
-// model's per-pixel MAD scales.
+// model's per-sample MAD scales. A feature image's channels share their pixel's visibility.
 #include <Eigen/Core>
 
 #include "fitter/fit_model.h"
@@ -15,7 +15,7 @@ namespace aam25d {
 class RobustWeighting {
  public:
   RobustWeighting(const FitModel& fm, const Params& params) : fm_(fm), params_(params) {}
-  // rho(E) over the pixels of the mesh `ev` describes.
+  // rho(E) over the samples (pixels x channels) of the mesh `ev` describes.
   RobustWeights operator()(const WarpEvaluation& ev, const Eigen::VectorXf& error) const;
 
  private:

@@ -7,12 +7,12 @@
 
 namespace aam25d {
 
-WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& grey, const FitState& st,
+WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, const FitState& st,
                                double max_outside) {
   const Model& model = fm.model();
   WarpEvaluation ev;
-  ev.image_width = grey.cols;
-  ev.image_height = grey.rows;
+  ev.image_width = features.cols;
+  ev.image_height = features.rows;
   ev.s_psi = poseOffsetShape(model.pdm.s0, st.offset);
   if (!st.p.allFinite() || !ev.s_psi.allFinite()) {
     ev.failure = "the parameters became non-finite";
@@ -31,7 +31,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& grey, const Fi
   ev.vertices = projectedInstance(model, st.p, {}, ev.s_psi);
   ev.positions = warpPositions(fm.frame(), ev.vertices);
   int outside = 0;
-  ev.warped = sampleBilinear(grey, ev.positions, &outside);
+  ev.warped = sampleBilinear(features, ev.positions, &outside);
   if (outside > max_outside * fm.pixelCount())
     ev.failure = "the face mesh left the image (" +
                  std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";

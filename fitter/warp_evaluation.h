@@ -15,16 +15,17 @@ namespace aam25d {
 struct WarpEvaluation {
   std::vector<Eigen::Vector2d> vertices;  // projected mesh
   Eigen::Matrix2Xd positions;             // W(x_p) per pixel
-  Eigen::VectorXf warped;                 // I(W(x_p))
+  Eigen::VectorXf warped;                 // I(W(x_p)), per sample (pixels x channels)
   Eigen::VectorXd s_psi;                  // the pose offset of eq. 7
   std::vector<double> depths;             // camera-frame z of the mesh vertices, mm
   int image_width = 0, image_height = 0;
   std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)
 };
 
-// Samples the grey image `grey` under the mesh of `state`; a state whose mesh has more than
+// Samples the feature image `features` (every channel) under the mesh of `state`; a state whose
+// mesh has more than
 // `max_outside` of its pixels outside the image fails.
-WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& grey, const FitState& state,
+WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, const FitState& state,
                                double max_outside);
 
 }  // namespace aam25d

@@ -65,6 +65,9 @@ options:
   --levels LIST|none the coarse-to-fine fit's coarser levels, their texture frame pixel counts
                      coarsest first (default 2500,8000; the finest holds about 25,000); each
                      learned from images smoothed for its resolution; none: one level
+  --features TYPE    what the appearance model describes: grey (grey levels, the paper's),
+                     igo (image gradient orientations, 2 channels) or dsift (dense SIFT of one
+                     spatial bin, 8 orientation channels) (default grey)
   --texture-variance F  appearance variance fraction to keep (default 0.95)
   --max-texture-modes N at most N appearance modes
   --shape-only       skip the appearance model
@@ -172,7 +175,13 @@ Options parse(int argc, char** argv) {
       o.appearance.mesh_width = args.integer(a);
     else if (a == "--levels")
       o.appearance.coarse_levels = coarseLevelsOf(parseLevels(args.value(a)));
-    else if (a == "--texture-variance")
+    else if (a == "--features") {
+      const std::string v = args.value(a);
+      const std::optional<FeatureType> type = featureTypeNamed(v);
+      if (!type)
+        throw UsageError("--features expects one of " + featureNames() + ", got '" + v + "'");
+      o.appearance.features = *type;
+    } else if (a == "--texture-variance")
       o.appearance.pca.variance_fraction = args.number(a);
     else if (a == "--max-texture-modes")
       o.appearance.pca.max_modes = args.integer(a);
@@ -356,6 +365,16 @@ void printBoxRelations(const Model& model, const std::map<std::string, int>& det
   }
 }
 
+void printAppearanceSummary(const Model& model, int textures) {
+  std::printf(
+      "appearance (%s, %d channel%s): %d textures, %d modes keep %.1f %% of the variance; %zu "
+      "pixels in a %dx%d frame\n",
+      featureName(model.features).c_str(), model.channelCount(),
+      model.channelCount() == 1 ? "" : "s", textures, model.appearance.modeCount(),
+      100 * model.appearance.variance_kept, model.base_mesh.pixels.size(), model.base_mesh.width,
+      model.base_mesh.height);
+}
+
 int run2d(const Options& o) {
   Aam2dOptions options{o.pca, o.appearance};
   Aam2dReport rep;
@@ -368,11 +387,7 @@ int run2d(const Options& o) {
       100 * model.shape_variance_kept,
       model.pdm2d.s0.head(model.landmark_count).maxCoeff() -
           model.pdm2d.s0.head(model.landmark_count).minCoeff());
-  std::printf(
-      "appearance: %d textures, %d modes keep %.1f %% of the variance; %zu pixels in a %dx%d "
-      "frame\n",
-      rep.texture.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
-      model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+  printAppearanceSummary(model, rep.texture.textures);
   printBoxRelations(model, rep.detections);
   saveModel(model, o.out_path);
   std::printf("wrote %s\n", o.out_path.c_str());
@@ -442,11 +457,7 @@ int run(int argc, char** argv) {
   std::printf("base pose t0 = (%.1f, %.1f, %.1f) mm; %zu triangles\n", model.base_pose.t.x(),
               model.base_pose.t.y(), model.base_pose.t.z(), model.triangles.size());
   if (!o.shape_only) {
-    std::printf(
-        "appearance: %d textures, %d modes keep %.1f %% of the variance; %zu pixels in a %dx%d "
-        "frame\n",
-        texture_report.textures, model.appearance.modeCount(), 100 * model.appearance.variance_kept,
-        model.base_mesh.pixels.size(), model.base_mesh.width, model.base_mesh.height);
+    printAppearanceSummary(model, texture_report.textures);
     for (size_t i = 0; i < model.coarse_levels.size(); ++i)
       std::printf("  %s\n", coarseLevelSummary(model, i).c_str());
     if (prior_report.selected) {

@@ -55,8 +55,9 @@ void printSummary(const std::string& path, const Model& m) {
     std::printf("  appearance: none (shape-only model)\n");
   else
     std::printf(
-        "  appearance: %d modes keep %.1f %% of the variance of %d textures; %zu pixels in a "
-        "%dx%d frame\n",
+        "  appearance (%s, %d channel%s): %d modes keep %.1f %% of the variance of %d textures; "
+        "%zu pixels in a %dx%d frame\n",
+        featureName(m.features).c_str(), m.channelCount(), m.channelCount() == 1 ? "" : "s",
         m.appearance.modeCount(), 100 * m.appearance.variance_kept, m.appearance.training_textures,
         m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
   for (size_t i = 0; i < m.coarse_levels.size(); ++i)

@@ -204,7 +204,7 @@ TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
   const Model loaded = loadModel(path_);
   ASSERT_TRUE(loaded.prior_weight.has_value());
   EXPECT_EQ(*loaded.prior_weight, 316.25);
-  EXPECT_EQ(loaded.format_version, "1.6");
+  EXPECT_EQ(loaded.format_version, "1.7");
   m.prior_weight = -1;
   EXPECT_THROW(saveModel(m, path_), Error);
 }
@@ -418,6 +418,106 @@ TEST_F(ModelFileTest, RefusesATriangleThatRepeatsAVertex) {
 TEST(Crc32, MatchesTheStandardCheckValue) {
   const char* text = "123456789";
   EXPECT_EQ(crc32(text, 9), 0xCBF43926u);
+}
+
+// Format 1.7: a feature model's appearance vectors hold every channel (channel-major).
+Model withChannels(FeatureType type) {
+  Model m = withCoarseLevel();
+  m.features = type;
+  const int C = featureChannels(type);
+  auto stack = [C](AppearanceModel& a) {
+    const Eigen::Index n = a.mean.size();
+    const Eigen::VectorXd mean = a.mean, scale = a.robust_scale;
+    const Eigen::MatrixXd modes = a.modes, go = a.gain_offset;
+    a.mean.resize(C * n);
+    a.modes.resize(C * n, modes.cols());
+    a.gain_offset.resize(C * n, 2);
+    a.robust_scale.resize(scale.size() ? C * n : 0);
+    for (int c = 0; c < C; ++c) {
+      a.mean.segment(c * n, n) = mean / 255.0 - Eigen::VectorXd::Constant(n, 0.1 * c);
+      a.modes.middleRows(c * n, n) = modes / std::sqrt(double(C));
+      a.gain_offset.middleRows(c * n, n) = go / std::sqrt(double(C));
+      if (scale.size()) a.robust_scale.segment(c * n, n) = scale / 100.0;
+    }
+  };
+  stack(m.appearance);
+  stack(m.coarse_levels[0].appearance);
+  return m;
+}
+
+TEST_F(ModelFileTest, FeatureModelsRoundTripBitForBitPerType) {
+  for (FeatureType type : {FeatureType::kGrey, FeatureType::kIgo, FeatureType::kDsift}) {
+    SCOPED_TRACE(featureName(type));
+    const Model m = withChannels(type);
+    saveModel(m, path_);
+    const Model loaded = loadModel(path_);
+    EXPECT_EQ(loaded.features, type);
+    EXPECT_EQ(loaded.channelCount(), featureChannels(type));
+    EXPECT_EQ(loaded.appearance.mean.size(),
+              featureChannels(type) * static_cast<Eigen::Index>(loaded.base_mesh.pixels.size()));
+    EXPECT_EQ(loaded.appearance.modes, m.appearance.modes);
+    EXPECT_EQ(loaded.coarse_levels[0].appearance.mean, m.coarse_levels[0].appearance.mean);
+    EXPECT_EQ(loaded.coarse_levels[0].appearance.robust_scale,
+              m.coarse_levels[0].appearance.robust_scale);
+    const std::string again = dir_ + "/again.aam25d";
+    saveModel(loaded, again);
+    EXPECT_EQ(readAll(path_), readAll(again));
+  }
+}
+
+// A model whose vectors do not hold channels x pixels values is refused on save and on load.
+TEST_F(ModelFileTest, RefusesAppearanceOfTheWrongChannelCount) {
+  Model m = withChannels(FeatureType::kIgo);
+  m.features = FeatureType::kDsift;  // 8 channels declared, 2 stored
+  EXPECT_THROW(saveModel(m, path_), Error);
+  saveModel(withChannels(FeatureType::kIgo), path_);
+  rewriteRecord(path_, "meta", [](Record& r) {
+    std::string text(r.bytes.begin(), r.bytes.end());
+    text.replace(text.find("\"igo\""), 5, "\"dsift\"");
+    r.bytes.assign(text.begin(), text.end());
+    r.dims = {r.bytes.size()};
+  });
+  try {
+    loadModel(path_);
+    FAIL() << "a 2-channel appearance read as 8 channels";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path_), std::string::npos) << e.what();
+  }
+}
+
+// What a 1.6 tool wrote (no "features" in the meta record) reads as grey; a feature type this
+// version does not know (a newer minor's) is refused with a message naming it and the file.
+TEST_F(ModelFileTest, ReadsAFormat16FileAsGreyAndRefusesUnknownFeatures) {
+  saveModel(withAppearance(), path_);
+  RecordFile file = decodeRecordFile(readAll(path_), path_, kModelMagic);
+  file.minor = 6;
+  Record& meta = file.records.at("meta");
+  std::string text(meta.bytes.begin(), meta.bytes.end());
+  const size_t at = text.find(",\"features\":\"grey\"");
+  ASSERT_NE(at, std::string::npos) << text;
+  const std::string without = std::string(text).erase(at, std::strlen(",\"features\":\"grey\""));
+  meta.bytes.assign(without.begin(), without.end());
+  meta.dims = {meta.bytes.size()};
+  writeAll(path_, encodeRecordFile(file));
+  const Model loaded = loadModel(path_);
+  EXPECT_EQ(loaded.format_version, "1.6");
+  EXPECT_EQ(loaded.features, FeatureType::kGrey);
+  EXPECT_EQ(loaded.appearance.mean, withAppearance().appearance.mean);
+
+  std::string future = text;
+  future.replace(future.find("\"grey\""), 6, "\"lbp16\"");
+  meta.bytes.assign(future.begin(), future.end());
+  meta.dims = {meta.bytes.size()};
+  file.minor = 9;
+  writeAll(path_, encodeRecordFile(file));
+  try {
+    loadModel(path_);
+    FAIL() << "an unknown feature type was read";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lbp16"), std::string::npos) << what;
+    EXPECT_NE(what.find(path_), std::string::npos) << what;
+  }
 }
 
 }  // namespace

@@ -1,12 +1,15 @@
 #include "fit_fixture.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
 
+#include "builder/appearance_builder.h"
 #include "common/error.h"
 #include "common/model_file.h"
+#include "datasets/landmark_io.h"
 #include "datasets/synthetic_render.h"
 #include "fitter/experiment_measures.h"
 #include "fitter/pose.h"
@@ -46,6 +49,50 @@ std::vector<std::string> fitFixtureCamera1Images() {
     if (e.path().extension() == ".png") images.push_back(e.path().string());
   std::sort(images.begin(), images.end());
   return images;
+}
+
+Model withFeatureLayout(const Model& grey, FeatureType type) {
+  Model m = grey;
+  m.features = type;
+  m.coarse_levels.clear();
+  const Eigen::Index N = static_cast<Eigen::Index>(m.base_mesh.pixels.size());
+  const Eigen::Index S = N * featureChannels(type);
+  const int modes = grey.appearance.modeCount();
+  std::mt19937 rng(17);
+  std::normal_distribution<double> g(0, 1);
+  Eigen::MatrixXd X(S, modes + 2);
+  for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = g(rng);
+  X.col(modes).setConstant(1);  // the offset image's direction
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(X).householderQ() *
+                            Eigen::MatrixXd::Identity(S, modes + 2);
+  AppearanceModel& a = m.appearance;
+  a.modes = Q.leftCols(modes);
+  a.gain_offset = Q.rightCols(2);
+  a.mean = Eigen::VectorXd::Zero(S);
+  for (Eigen::Index i = 0; i < S; ++i) a.mean[i] = 0.5 + 0.1 * g(rng);
+  a.robust_scale = Eigen::VectorXd::Constant(S, 0.3);
+  return m;
+}
+
+const Model& featureFixtureModel(FeatureType type) {
+  static std::mutex mutex;
+  static std::map<FeatureType, Model> models;
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto it = models.find(type);
+  if (it != models.end()) return it->second;
+  Model m = fitFixtureModel();
+  std::vector<TextureSample> samples;
+  for (const std::string& image : fitFixtureCamera1Images()) {
+    const fs::path pts = fs::path(image).replace_extension(".pts");
+    samples.push_back({image, readLandmarks(pts.string(), m.landmark_count).points, 0, -1});
+  }
+  AppearanceOptions options;
+  options.features = type;
+  options.coarse_levels.clear();
+  m.coarse_levels.clear();
+  m.prior_weight.reset();  // the fallback weight: this model's was chosen for grey
+  addAppearance(m, samples, options);
+  return models.emplace(type, std::move(m)).first->second;
 }
 
 ModelInstance randomInstance(const Model& model, std::mt19937& rng, double shape_sd, double app_sd,

@@ -18,6 +18,16 @@ const Model& fitFixtureModel();
 // The fixture's training captures seen by camera 1 (cap/faces/cam1/*.png), in name order.
 std::vector<std::string> fitFixtureCamera1Images();
 
+// The fixture's geometry with an appearance of `type`'s channel count: orthonormal modes drawn
+// at random, the orthonormalised gain and offset, no coarse levels. For tests of the
+// per-sample arithmetic (the normal equations, the steepest-descent images), not for fitting.
+Model withFeatureLayout(const Model& grey, FeatureType type);
+
+// The fixture's shape model with an appearance of `type` learned from its training images as
+// camera 1 saw them (their landmark files), one level, built in-process. Renders of the grey
+// fixture's instances have their true shape and pose in this model too.
+const Model& featureFixtureModel(FeatureType type);
+
 // A ground-truth instance: p ~ N(0, (shape_sd * sigma_p)^2), lambda ~ N(0, (app_sd *
 // sigma_lambda)^2) on the modes (gain and offset zero), the base pose turned by `yaw_deg`.
 ModelInstance randomInstance(const Model& model, std::mt19937& rng, double shape_sd = 0.5,

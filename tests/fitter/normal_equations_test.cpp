@@ -1,5 +1,7 @@
 // The block products of the shared Gauss-Newton core equal the paper's per-pixel sums over the
-// steepest-descent images (eqs. 14, 17, 21, 24, 34), built here the slow, literal way.
+// steepest-descent images (eqs. 14, 17, 21, 24, 34), built here the slow, literal way: for grey
+// models and for feature models of 2 and 8 channels (one steepest-descent row per pixel and
+// channel, common/features.h).
 #include "fitter/normal_equations.h"
 
 #include <gtest/gtest.h>
@@ -13,13 +15,16 @@
 namespace aam25d {
 namespace {
 
-class NormalEquations : public ::testing::Test {
+class NormalEquations : public ::testing::TestWithParam<FeatureType> {
  protected:
   void SetUp() override {
-    fm_ = std::make_unique<FitModel>(test::fitFixtureModel());
+    const Model& grey = test::fitFixtureModel();
+    fm_ = std::make_unique<FitModel>(
+        GetParam() == FeatureType::kGrey ? grey : test::withFeatureLayout(grey, GetParam()));
     std::mt19937 rng(3);
     std::normal_distribution<float> g(0, 1);
-    const int N = fm_->pixelCount();
+    const int N = fm_->sampleCount();
+    ASSERT_EQ(N, fm_->pixelCount() * featureChannels(GetParam()));
     gradient_.resize(2, N);
     error_.resize(N);
     weights_.resize(N);
@@ -36,14 +41,13 @@ class NormalEquations : public ::testing::Test {
     V_.resize(vj.dp.rows(), vj.dp.cols() + 6);
     V_ << vj.dp, vj.dq;
     // The literal SD images: grad(x) . dW/d(p, q)(x), one row per pixel.
-    WarpJacobians wj;
-    wj.dp = Eigen::MatrixXd::Zero(2 * N, vj.dp.cols());
     const WarpJacobians J = warpJacobians(fm_->frame(), vj);
     SD_.resize(N, V_.cols());
-    for (int i = 0; i < N; ++i) {
+    for (int s = 0; s < N; ++s) {
+      const int i = s % fm_->pixelCount();  // the sample's pixel moves its every channel
       Eigen::MatrixXd Ji(2, V_.cols());
       Ji << J.dp.middleRows(2 * i, 2), J.dq.middleRows(2 * i, 2);
-      SD_.row(i) = gradient_.col(i).cast<double>().transpose() * Ji;
+      SD_.row(s) = gradient_.col(s).cast<double>().transpose() * Ji;
     }
   }
   std::unique_ptr<FitModel> fm_;
@@ -53,7 +57,7 @@ class NormalEquations : public ::testing::Test {
   Eigen::MatrixXd V_, SD_;
 };
 
-TEST_F(NormalEquations, WeightedHessianAndGradientMatchPerPixelSums) {
+TEST_P(NormalEquations, WeightedHessianAndGradientMatchPerPixelSums) {
   const VertexTerms t = vertexTerms(fm_->frame(), gradient_, error_, &weights_, 2);
   const Eigen::MatrixXd H = V_.transpose() * t.BtWB * V_;
   const Eigen::VectorXd b = V_.transpose() * t.BtWE;
@@ -64,7 +68,7 @@ TEST_F(NormalEquations, WeightedHessianAndGradientMatchPerPixelSums) {
   EXPECT_LT((b - b_ref).norm() / b_ref.norm(), 1e-5);
 }
 
-TEST_F(NormalEquations, CouplingAndGramMatchPerPixelSums) {
+TEST_P(NormalEquations, CouplingAndGramMatchPerPixelSums) {
   const Eigen::MatrixXd A = fm_->basis().cast<double>();
   const Eigen::MatrixXd BtA =
       gradientBasisCoupling(fm_->frame(), gradient_, fm_->basis(), nullptr, 2) -
@@ -83,7 +87,7 @@ TEST_F(NormalEquations, CouplingAndGramMatchPerPixelSums) {
 // ESFA's precomputed triangle coupling, contracted with lambda and mapped by per-triangle
 // Jacobians, equals the coupling computed from the mapped gradient of the appearance instance
 // (eq. 28 is linear in lambda).
-TEST_F(NormalEquations, EfficientCouplingIsLinearInLambda) {
+TEST_P(NormalEquations, EfficientCouplingIsLinearInLambda) {
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0, 1);
   const int M = fm_->appearanceCount();
@@ -102,7 +106,7 @@ TEST_F(NormalEquations, EfficientCouplingIsLinearInLambda) {
   EXPECT_LT((contracted - direct).norm() / direct.norm(), 1e-4);
 }
 
-TEST_F(NormalEquations, VertexCouplingEqualsTriangleCouplingForOneJacobian) {
+TEST_P(NormalEquations, VertexCouplingEqualsTriangleCouplingForOneJacobian) {
   const int M = fm_->appearanceCount();
   Eigen::VectorXf ext = Eigen::VectorXf::LinSpaced(M + 1, -2.f, 3.f);
   ext[0] = 1.f;
@@ -117,7 +121,7 @@ TEST_F(NormalEquations, VertexCouplingEqualsTriangleCouplingForOneJacobian) {
 }
 
 // At the base pose the warp is the frame scale: the per-triangle Jacobians are scale * I.
-TEST_F(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
+TEST_P(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
   const Model& m = fm_->model();
   const std::vector<Eigen::Vector2d> image =
       projectedInstance(m, Eigen::VectorXd(), Eigen::VectorXd(), Eigen::VectorXd());
@@ -127,7 +131,7 @@ TEST_F(NormalEquations, FrameFromImageJacobiansAtTheBasePose) {
               0.05 * m.base_mesh.scale);
 }
 
-TEST_F(NormalEquations, FusedAppearanceAndProjectionMatchTheSeparateProducts) {
+TEST_P(NormalEquations, FusedAppearanceAndProjectionMatchTheSeparateProducts) {
   Eigen::VectorXd lambda = Eigen::VectorXd::LinSpaced(fm_->appearanceCount(), -400, 300);
   Eigen::VectorXf fused_appearance;
   const Eigen::VectorXd fused = appearanceAndProjection(*fm_, lambda, error_, 2, &fused_appearance);
@@ -137,24 +141,37 @@ TEST_F(NormalEquations, FusedAppearanceAndProjectionMatchTheSeparateProducts) {
   EXPECT_LT((fused - projection).norm() / projection.norm(), 1e-5);
 }
 
-// The frame gradient of a linear ramp is the ramp's slope in camera pixels.
-TEST_F(NormalEquations, FrameGradientOfARamp) {
+// The frame gradient of a linear ramp is the ramp's slope in frame pixels, channel by channel
+// (channel c a ramp of slope (2 + c, c - 3)).
+TEST_P(NormalEquations, FrameGradientOfARamp) {
   const TextureFrame& f = fm_->frame();
-  Eigen::VectorXf ramp(f.pixelCount());
-  for (int i = 0; i < f.pixelCount(); ++i) ramp[i] = 2.f * f.pixels[i].x() - 3.f * f.pixels[i].y();
+  const int n = f.pixelCount(), C = fm_->channelCount();
+  Eigen::VectorXf ramp(C * n);
+  for (int c = 0; c < C; ++c)
+    for (int i = 0; i < n; ++i)
+      ramp[c * n + i] = (2.f + c) * f.pixels[i].x() + (c - 3.f) * f.pixels[i].y();
   const Eigen::Matrix2Xf g = fm_->gradient()(ramp);
-  const double s = 1.0;  // frame pixels
+  ASSERT_EQ(g.cols(), C * n);
   int checked = 0;
-  for (int i = 0; i < f.pixelCount(); ++i) {
+  for (int i = 0; i < n; ++i) {
     if (f.indexAt(f.pixels[i].x() - 1, f.pixels[i].y()) < 0 ||
         f.indexAt(f.pixels[i].x(), f.pixels[i].y() + 1) < 0)
       continue;
-    EXPECT_NEAR(g(0, i), 2 * s, 1e-4);
-    EXPECT_NEAR(g(1, i), -3 * s, 1e-4);
+    for (int c = 0; c < C; ++c) {
+      EXPECT_NEAR(g(0, c * n + i), 2 + c, 1e-4);
+      EXPECT_NEAR(g(1, c * n + i), c - 3, 1e-4);
+    }
     ++checked;
   }
-  EXPECT_GT(checked, f.pixelCount() / 2);
+  EXPECT_GT(checked, n / 2);
 }
+
+INSTANTIATE_TEST_SUITE_P(FeatureTypes, NormalEquations,
+                         ::testing::Values(FeatureType::kGrey, FeatureType::kIgo,
+                                           FeatureType::kDsift),
+                         [](const ::testing::TestParamInfo<FeatureType>& info) {
+                           return featureName(info.param);
+                         });
 
 }  // namespace
 }  // namespace aam25d

@@ -1,0 +1,172 @@
+// The fit on feature appearance (common/features.h): the steepest-descent images of every
+// channel against finite differences of the warped feature image, and the algorithms on renders
+// of the fixture's instances with known parameters, fitted by IGO and dense-SIFT models of the
+// same shape model.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "common/warp.h"
+#include "common/warp_jacobian.h"
+#include "fit_fixture.h"
+#include "fitter/fit_driver.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/gradient_policy.h"
+#include "fitter/pose.h"
+#include "fitter/warp_evaluation.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+class FeatureJacobian : public ::testing::TestWithParam<FeatureType> {};
+
+// SD(x) = grad F_c(W(x)) . dW/d(p, q) (eqs. 14, 41-46) for every channel c of the feature image F
+// against d/d(p, q) F_c(W(x; p, q)) by central differences, the pose increment folded as the
+// fitter folds it. The image and its feature image are smoothed so that the differences
+// measure the derivative, not the bilinear interpolation's kinks (an orientation turns fast
+// where the gradient is weak: unsmoothed IGO differs from its differences by 45 %, grey by 10).
+TEST_P(FeatureJacobian, SteepestDescentImagesMatchFiniteDifferencesPerChannel) {
+  const Model& grey = test::fitFixtureModel();
+  const FitModel fm(test::withFeatureLayout(grey, GetParam()));
+  std::mt19937 rng(4);
+  const ModelInstance truth = test::randomInstance(grey, rng, 0.5, 0.5, 12);
+  cv::Mat smooth;
+  cv::GaussianBlur(toGreyFloat(test::renderForTest(grey, truth, 9)), smooth, cv::Size(), 2.0);
+  cv::Mat features;
+  cv::GaussianBlur(fm.featuresOf(smooth), features, cv::Size(), 3.0);
+  ASSERT_EQ(features.channels(), fm.channelCount());
+
+  FitState st;
+  st.p = truth.p;
+  st.lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
+  st.offset = grey.base_pose.inverse() * truth.pose;
+  Params params;
+  params.algorithm = Algorithm::kSfa;  // the image's gradient
+  const WarpEvaluation ev = evaluateWarp25d(fm, features, st, 1.0);
+  ASSERT_TRUE(ev.failure.empty()) << ev.failure;
+  const Eigen::Matrix2Xf g = makeGradientPolicy(fm, params, features)->compute(ev, nullptr).image;
+  const VertexJacobians vj = vertexJacobians(grey, st.p, {}, ev.s_psi);
+  const WarpJacobians J = warpJacobians(fm.frame(), vj);
+  const int n = fm.pixelCount(), P = fm.shapeCount() + 6;
+
+  // Parameter k moved by h: shape modes by a hundredth of their sd, the rotation by 1e-4 rad,
+  // the translation by 0.01 mm.
+  auto warped = [&](int k, double h) {
+    FitState s = st;
+    if (k < fm.shapeCount()) {
+      s.p[k] += h;
+    } else {
+      Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+      q[k - fm.shapeCount()] = h;
+      s.offset = foldIncrement(st.offset, q);
+    }
+    return evaluateWarp25d(fm, features, s, 1.0).warped;
+  };
+  for (int k = 0; k < P; ++k) {
+    if (k >= 3 && k < fm.shapeCount()) continue;  // the first three modes and the pose
+    const bool shape = k < fm.shapeCount(), rotation = !shape && k < fm.shapeCount() + 3;
+    const double h = shape ? 0.01 * std::sqrt(grey.pdm.variances[k]) : rotation ? 1e-4 : 1e-2;
+    const Eigen::VectorXf fd = (warped(k, h) - warped(k, -h)) / static_cast<float>(2 * h);
+    for (int c = 0; c < fm.channelCount(); ++c) {
+      double num = 0, den = 0;
+      for (int i = 0; i < n; ++i) {
+        const int s = c * n + i;
+        const Eigen::Vector2d dW = k < fm.shapeCount()
+                                       ? Eigen::Vector2d(J.dp(2 * i, k), J.dp(2 * i + 1, k))
+                                       : Eigen::Vector2d(J.dq(2 * i, k - fm.shapeCount()),
+                                                         J.dq(2 * i + 1, k - fm.shapeCount()));
+        const double sd = g.col(s).cast<double>().dot(dW);
+        num += std::pow(fd[s] - sd, 2);
+        den += std::pow(double(fd[s]), 2);
+      }
+      ASSERT_GT(den, 0) << "channel " << c << " does not move with parameter " << k;
+      EXPECT_LT(std::sqrt(num / den), 0.1) << "channel " << c << ", parameter " << k;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(FeatureTypes, FeatureJacobian,
+                         ::testing::Values(FeatureType::kGrey, FeatureType::kIgo,
+                                           FeatureType::kDsift),
+                         [](const ::testing::TestParamInfo<FeatureType>& info) {
+                           return featureName(info.param);
+                         });
+
+struct FeatureCase {
+  FeatureType features;
+  Algorithm algorithm;
+  int max_iterations;
+  int min_converged_percent;
+};
+
+void PrintTo(const FeatureCase& c, std::ostream* os) {
+  *os << featureName(c.features) << "_" << algorithmName(c.algorithm);
+}
+
+class FeatureFit : public ::testing::TestWithParam<FeatureCase> {};
+
+// Renders of the grey fixture's instances (true shape and pose known), fitted by the feature
+// model of the same shape model. The feature model explains a render of a grey instance only
+// approximately (its appearance was learned from the fixture's captures), so its optimum lies
+// near the truth, not on it: the fit from the true parameters must end within 2 px of the
+// truth, and a fit from the paper's perturbed starts (eqs. 48-49, k = 1; the appearance at its
+// mean) converges when it ends within 0.5 px of that fit.
+TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
+  const FeatureCase& c = GetParam();
+  const Model& grey = test::fitFixtureModel();
+  const Model& model = test::featureFixtureModel(c.features);
+  ASSERT_EQ(model.appearance.mean.size(),
+            static_cast<Eigen::Index>(model.base_mesh.pixels.size()) * model.channelCount());
+  Params params;
+  params.algorithm = c.algorithm;
+  params.max_iterations = c.max_iterations;
+  params.prior_weight = 0;
+  params.coarse_to_fine = false;
+  const Fitter fitter(model, params);
+  std::mt19937 rng(21);
+  const int images = test::quickMode() ? 4 : 10, per_image = 3;
+  int trials = 0, converged = 0;
+  std::vector<double> bias;
+  for (int i = 0; i < images; ++i) {
+    const ModelInstance truth = test::randomInstance(grey, rng);
+    const cv::Mat image = test::renderForTest(grey, truth, 300 + i);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(grey, truth);
+    const FitResult at_truth = fitter.fit(image, {truth.pose, truth.p, {}});
+    bias.push_back(pointRms(at_truth.landmarks, truth_2d));
+    for (int j = 0; j < per_image; ++j) {
+      const ModelInstance start = test::perturbed(grey, truth, 1.0, rng);
+      const FitResult r = fitter.fit(image, {start.pose, start.p, {}});
+      ++trials;
+      if (pointRms(r.landmarks, at_truth.landmarks) <= 0.5) ++converged;
+    }
+  }
+  std::sort(bias.begin(), bias.end());
+  std::printf("%s %s: %d/%d converged; the optimum %.2f px (median) from the truth\n",
+              featureName(c.features).c_str(), algorithmName(c.algorithm).c_str(), converged,
+              trials, bias[bias.size() / 2]);
+  EXPECT_LT(bias[bias.size() / 2], 2.0);
+  EXPECT_GE(converged, trials * c.min_converged_percent / 100);
+}
+
+// Measured (10 renders x 3 starts): IGO ESFA 27, SFA 16 (the feature image's own gradient is
+// rougher than the appearance's), ENFA 28, ERSFA 30 of 30; dense SIFT ESFA 22, SFA 28.
+const FeatureCase kFeatureCases[] = {
+    {FeatureType::kIgo, Algorithm::kEsfa, 30, 75},   {FeatureType::kIgo, Algorithm::kSfa, 30, 35},
+    {FeatureType::kIgo, Algorithm::kEnfa, 30, 75},   {FeatureType::kIgo, Algorithm::kErsfa, 60, 80},
+    {FeatureType::kDsift, Algorithm::kEsfa, 30, 60}, {FeatureType::kDsift, Algorithm::kSfa, 30, 75},
+};
+
+INSTANTIATE_TEST_SUITE_P(FeatureTypes, FeatureFit, ::testing::ValuesIn(kFeatureCases),
+                         [](const ::testing::TestParamInfo<FeatureCase>& info) {
+                           return featureName(info.param.features) + "_" +
+                                  algorithmName(info.param.algorithm);
+                         });
+
+}  // namespace
+}  // namespace aam25d
