@@ -1,5 +1,9 @@
 #include "fitter/tracker.h"
 
+#include <cmath>
+
+#include "fitter/parameter_prior.h"
+
 namespace aam25d {
 namespace {
 
@@ -14,6 +18,11 @@ InitialEstimate startFrom(const FitResult& r) {
 
 Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params)
     : fitter_(fitter), detector_(detector), params_(params) {
+  const double sigma = std::sqrt(residualVariance(fitter.model()));
+  if (fitter.model().features == FeatureType::kGrey)
+    max_error_ = params_.max_error;
+  else  // a model without a residual (every texture inside its modes) has no scale: no test
+    max_error_ = sigma > 0 ? params_.feature_max_error_sigmas * sigma : INFINITY;
   Params p = fitter.params();
   if (params_.tracked_prior_weight) p.prior_weight = *params_.tracked_prior_weight;
   p.coarse_to_fine = params_.tracked_coarse_to_fine;
@@ -22,7 +31,7 @@ Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerPara
 
 bool Tracker::acceptable(const FitResult& r) const {
   return r.status != FitStatus::kDiverged && r.status != FitStatus::kNoFace &&
-         r.error <= params_.max_error;
+         r.error <= max_error_;
 }
 
 TrackedFrame Tracker::track(const cv::Mat& frame) {

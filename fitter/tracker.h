@@ -11,9 +11,14 @@
 namespace aam25d {
 
 struct TrackerParams {
-  // A frame whose fit ends with an RMS error (grey levels) above this is re-detected and
-  // fitted again; infinity disables the test.
+  // A frame whose fit of a grey model ends with an RMS error (grey levels) above this is
+  // re-detected and fitted again; infinity disables the test.
   double max_error = 30.0;
+  // The same test for a feature model (common/features.h), whose errors are not in grey levels:
+  // the threshold is this many times the model's residual sigma (fitter/parameter_prior.h
+  // residualVariance, in the feature's units). 30 grey levels are 5.6 sigmas of a grey model
+  // of IMM (sigma 5.3), so a feature model gets as many of its own.
+  double feature_max_error_sigmas = 30.0 / 5.3;
   // The MAP prior weight of the frames started from the previous frame's fit (unset: the
   // fitter's, as for detections and seeds). The previous fit, itself started by a MAP fit,
   // already holds the shape near the model. Default 0: on franck.mp4 (4800 frames, ESFA) the
@@ -56,6 +61,7 @@ class Tracker {
   std::optional<Fitter> tracked_fitter_;  // TrackerParams::tracked_prior_weight and levels
   const FaceDetector& detector_;
   TrackerParams params_;
+  double max_error_ = 0;  // in the model's units
   std::optional<InitialEstimate> previous_;
   bool seeded_ = false;  // previous_ is a seed, not a fit
 };

@@ -118,10 +118,11 @@ struct FitResult {
   // The iterations of each level of a coarse-to-fine fit, coarsest first (one entry for a
   // one-level fit).
   std::vector<int> level_iterations;
-  double error = 0;             // final RMS of the error image, grey levels
+  double error = 0;  // final RMS of the error image, in the model's feature units (grey levels
+                     // for a grey model; common/features.h)
   std::vector<double> cost;     // RMS of the error image at each iteration (before update),
                                 // the levels one after the other
-  double visible_fraction = 1;  // robust methods: share of pixels with non-zero weight
+  double visible_fraction = 1;  // robust methods: share of samples with non-zero weight
   std::string message;          // why the fit diverged, when it did
   // Params::record_iterates: the landmarks of the start and of every iterate after it (the
   // last entry is the state the fit ended in before the best-iterate rule).

@@ -8,7 +8,10 @@
 # default prior, no prior (--prior 0) and two other weights; ESFA and SIC 2D also with the finest
 # level alone (--levels finest), ESFA from the Viola-Jones start (--init detector --detector
 # haar) with and without the levels, from dlib's HOG detector box (--detector dlib: variant
-# hog), and ESFA with dlib's points kept as soft constraints (--anchors 0.03). Baselines on the
+# hog), and ESFA with dlib's points kept as soft constraints (--anchors 0.03). Feature
+# appearance (issue 15): per fold and feature type (igo, dsift) a 2.5D and a 2D model built with
+# --features, fitted by ESFA, SFA, SIC 2D and PO 2D at the default prior, ESFA also at --prior 0
+# and with the finest level alone (variant features-TYPE[-finest]). Baselines on the
 # same images: dlib's 68-point predictor (aam25d-landmark;
 # trained on other data, it never saw IMM) and OpenCV's FacemarkAAM trained on the fold's 24
 # persons (aam25d-eval-opencv-aam). Every row is also scored on the 10 points IMM shares with
@@ -32,10 +35,15 @@ require_data imm
 JOBS=${JOBS:-1}
 if [[ $QUICK == 1 ]]; then
   LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0 VARIANTS=() BASELINES=0
+  FEATURES=()
 else
   LAST=30 FOLDS=5 ALGOS=(esfa sfa sic2d po2d) PRIORS=(default 0 300 3000) SEEN=1 BASELINES=1
   # ALGORITHM:VARIANT at the default prior; variants name aam25d-fit options (variant_args).
   VARIANTS=(esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors sic2d:finest)
+  # FEATURE_FITS: ALGORITHM:PRIOR:LEVELS per feature type.
+  FEATURES=(igo dsift)
+  FEATURE_FITS=(esfa:default:all esfa:0:all esfa:default:finest sfa:default:all
+    sic2d:default:all po2d:default:all)
   require_tools aam25d-landmark aam25d-eval-opencv-aam
 fi
 PER_FOLD=$((LAST / FOLDS))
@@ -46,6 +54,8 @@ variant_args() {
     default) ;;
     finest) echo "--levels finest" ;;
     haar) echo "--init detector --detector haar" ;;
+    features-*-finest) echo "--levels finest" ;;
+    features-*) ;;
     haar-finest) echo "--init detector --detector haar --levels finest" ;;
     hog) echo "--init detector --detector dlib" ;;
     anchors) echo "--anchors 0.03" ;;
@@ -108,6 +118,22 @@ for ((k = 0; k < FOLDS; k++)); do
     fit_one "$OUT/fits/fold$k/$a-default-$variant" "$model" "$a" default "$OUT/test_$k" \
       "$variant" &
     specs+=("unseen:$k:$a:default:$variant=$OUT/fits/fold$k/$a-default-$variant")
+  done
+  for f in "${FEATURES[@]}"; do
+    m25f=$OUT/models/model25_${k}_$f.aam25d m2df=$OUT/models/model2d_${k}_$f.aam25d
+    run "build25_${k}_$f.log" "$BIN/aam25d-build" --multiview "$OUT/train_$k" --features "$f" \
+      -o "$m25f"
+    run "build2d_${k}_$f.log" "$BIN/aam25d-build" --2d "$OUT/train_$k" --features "$f" -o "$m2df"
+    for ff in "${FEATURE_FITS[@]}"; do
+      IFS=: read -r a w levels <<<"$ff"
+      variant=features-$f
+      [[ $levels == finest ]] && variant+=-finest
+      model=$m25f
+      is2d "$a" && model=$m2df
+      wait_slot
+      fit_one "$OUT/fits/fold$k/$a-$w-$variant" "$model" "$a" "$w" "$OUT/test_$k" "$variant" &
+      specs+=("unseen:$k:$a:$w:$variant=$OUT/fits/fold$k/$a-$w-$variant")
+    done
   done
   if [[ $BASELINES == 1 ]]; then
     wait_slot

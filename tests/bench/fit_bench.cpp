@@ -8,7 +8,10 @@
 //   aam25d-bench-fit              69K and 20K pixels, 7 repetitions of 10 iterations
 //   aam25d-bench-fit --quick      20K only, 3 repetitions (CI smoke)
 //   aam25d-bench-fit [--sizes 69000,20000] [--reps R] [--iterations I] [--threads 1,0]
-//                    [--bound-ms B] [--csv FILE]
+//                    [--bound-ms B] [--csv FILE] [--features igo,dsift|none]
+// --features (default igo,dsift; --quick: igo): the same per feature type (common/features.h)
+// for the algorithms a tracker uses (ESFA, ENFA, SFA), each ratio to grey ESFA in the same run,
+// and the feature image's own time per 640x480 frame on one and two OpenCV threads.
 // Every fit runs with epsilon = 0 and a fixed iteration count, so ms/iteration = time / iterations
 // (per-fit setup and the final evaluation included). Exits non-zero when ESFA at the paper's size
 // (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default 5; 0: no bound)
@@ -35,6 +38,7 @@
 #include "builder/shape_model_2d.h"
 #include "builder/texture_pca.h"
 #include "common/error.h"
+#include "common/features.h"
 #include "common/model_file.h"
 #include "common/statistics.h"
 #include "common/texture_frame.h"
@@ -433,8 +437,109 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
   return run;
 }
 
+// The bench model with the appearance of `type`: A0 the feature image of the bench render warped
+// at the true landmarks (so that the fit converges as the grey one does), C x N smooth random
+// orthonormal modes, the orthonormalised gain and offset.
+Model featureBenchModel(const Model& grey, const BenchImage& bi, FeatureType type) {
+  Model m = grey;
+  m.features = type;
+  const TextureFrame frame = textureFrameOf(m);
+  const int N = frame.pixelCount(), C = featureChannels(type);
+  AppearanceModel& a = m.appearance;
+  a.mean = warpToFrame(featureImage(toGreyFloat(bi.image), type), frame, bi.truth_landmarks)
+               .cast<double>();
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> uni(0, 1);
+  Eigen::MatrixXd modes(static_cast<Eigen::Index>(C) * N, kAppearanceModes);
+  for (int k = 0; k < kAppearanceModes; ++k)
+    for (int c = 0; c < C; ++c) {
+      const double fx = 2 * M_PI * (1 + uni(rng)) / frame.width,
+                   fy = 2 * M_PI * (1 + uni(rng)) / frame.height, ph = 2 * M_PI * uni(rng);
+      for (int i = 0; i < N; ++i)
+        modes(static_cast<Eigen::Index>(c) * N + i, k) =
+            std::cos(fx * frame.pixels[i].x() + fy * frame.pixels[i].y() + ph);
+    }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(modes);
+  a.modes = qr.householderQ() * Eigen::MatrixXd::Identity(modes.rows(), kAppearanceModes);
+  a.gain_offset = orthonormalGainOffset(a.modes, a.mean);
+  for (int k = 0; k < kAppearanceModes; ++k) a.variances[k] = 0.01 * N / (1.0 + 0.1 * k);
+  a.robust_scale.resize(0);
+  validateModel(m, "benchmark model (" + featureName(type) + ")");
+  return m;
+}
+
+// ms per iteration of ESFA, ENFA and SFA on each feature type beside grey, and the feature
+// image's time per frame.
+void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
+                       const std::vector<int>& thread_counts,
+                       const std::vector<FeatureType>& features, int reps, int iterations) {
+  if (features.empty()) return;
+  const Algorithm algorithms[] = {Algorithm::kEsfa, Algorithm::kEnfa, Algorithm::kSfa};
+  std::printf("\n== feature types: ms per iteration (median), ratio to grey ESFA ==\n");
+  std::vector<FeatureType> types = {FeatureType::kGrey};
+  types.insert(types.end(), features.begin(), features.end());
+  for (int target : sizes) {
+    const Model grey = makeBenchModel(mesh, target, 5);
+    const BenchImage bi = makeBenchImage(grey, 17);
+    for (int threads : thread_counts) {
+      double grey_esfa = 0;
+      for (FeatureType type : types) {
+        const Model model = type == FeatureType::kGrey ? grey : featureBenchModel(grey, bi, type);
+        const auto fm = std::make_shared<const FitModel>(model);
+        std::printf("%6zu px x %d ch %-6s t=%-7s:", model.base_mesh.pixels.size(),
+                    featureChannels(type), featureName(type).c_str(), threadLabel(threads).c_str());
+        for (Algorithm a : algorithms) {
+          Params params;
+          params.algorithm = a;
+          params.max_iterations = iterations;
+          params.epsilon = 0;
+          params.threads = threads;
+          params.coarse_to_fine = false;
+          const Fitter fitter(fm, params);
+          InitialEstimate start = bi.start;
+          if (type != FeatureType::kGrey) start.lambda.resize(0);
+          fitter.precompute();
+          fitter.fit(bi.image, start);  // warm-up
+          std::vector<double> ms;
+          FitResult r;
+          for (int k = 0; k < reps; ++k) {
+            const Clock::time_point t0 = Clock::now();
+            r = fitter.fit(bi.image, start);
+            ms.push_back(msSince(t0) / std::max(1, r.iterations));
+          }
+          const double med = median(ms);
+          if (type == FeatureType::kGrey && a == Algorithm::kEsfa) grey_esfa = med;
+          std::printf(" %s %6.2f ms x%-5.2f (%.2f px)", algorithmName(a).c_str(), med,
+                      med / grey_esfa, pointRms(r.landmarks, bi.truth_landmarks));
+        }
+        std::printf("\n");
+        std::fflush(stdout);
+      }
+    }
+  }
+  // The feature image of one 640x480 frame, computed once per frame (and per coarse level).
+  const Model grey = makeBenchModel(mesh, sizes.back(), 5);
+  const cv::Mat frame = toGreyFloat(makeBenchImage(grey, 17).image);
+  std::printf("\n== feature image per %dx%d frame (median of %d) ==\n", frame.cols, frame.rows,
+              std::max(reps, 5));
+  const int cv_threads = cv::getNumThreads();
+  for (FeatureType type : features)
+    for (int t : {1, 2}) {
+      cv::setNumThreads(t);
+      std::vector<double> ms;
+      for (int k = 0; k < std::max(reps, 5); ++k) {
+        const Clock::time_point t0 = Clock::now();
+        const cv::Mat f = featureImage(frame, type);
+        ms.push_back(msSince(t0));
+      }
+      std::printf("  %-6s OpenCV threads %d: %.2f ms\n", featureName(type).c_str(), t, median(ms));
+    }
+  cv::setNumThreads(cv_threads);
+}
+
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
-           int iterations, double bound_ms, const std::string& csv_path) {
+           int iterations, double bound_ms, const std::string& csv_path,
+           const std::vector<FeatureType>& features) {
   std::printf(
       "fitting benchmark: n = %d shape modes, m = %d eigenfaces (+ gain, offset), 68 vertices, "
       "640x480 camera; %d reps x %d iterations per cell, epsilon 0; %u hardware threads\n",
@@ -502,6 +607,8 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
     std::fclose(f);
   }
 
+  runFeatureSection(mesh, sizes, thread_counts, features, reps, iterations);
+
   // The target: ESFA at the largest size, single-threaded.
   int status = 0;
   const SizeRun& big =
@@ -535,6 +642,7 @@ int benchMain(int argc, char** argv) {
   int reps = 7, iterations = 10;
   double bound_ms = 5.0;
   std::string csv_path;
+  std::vector<FeatureType> features = {FeatureType::kIgo, FeatureType::kDsift};
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto value = [&]() -> std::string {
@@ -544,6 +652,7 @@ int benchMain(int argc, char** argv) {
     if (arg == "--quick") {
       sizes = {20000};
       reps = 3;
+      features = {FeatureType::kIgo};
     } else if (arg == "--sizes") {
       sizes = parseInts(value());
     } else if (arg == "--threads") {
@@ -556,17 +665,27 @@ int benchMain(int argc, char** argv) {
       bound_ms = std::stod(value());
     } else if (arg == "--csv") {
       csv_path = value();
+    } else if (arg == "--features") {
+      features.clear();
+      std::stringstream in(value());
+      for (std::string name; std::getline(in, name, ',');) {
+        if (name == "none") continue;
+        const std::optional<FeatureType> t = featureTypeNamed(name);
+        if (!t || *t == FeatureType::kGrey)
+          throw Error("--features: expected igo, dsift or none, got '" + name + "'");
+        features.push_back(*t);
+      }
     } else {
       throw Error("unknown argument '" + arg +
                   "' (use --quick, --sizes P1,P2, --threads 1,0, --reps R, --iterations I, "
-                  "--bound-ms B, --csv FILE)");
+                  "--bound-ms B, --csv FILE, --features igo,dsift|none)");
     }
   }
   if (sizes.empty() || thread_counts.empty() || reps < 1 || iterations < 1)
     throw Error("bad --sizes, --threads, --reps or --iterations");
   for (int s : sizes)
     if (s < 1000) throw Error("--sizes: each base mesh needs at least 1000 pixels");
-  return runAll(sizes, thread_counts, reps, iterations, bound_ms, csv_path);
+  return runAll(sizes, thread_counts, reps, iterations, bound_ms, csv_path, features);
 }
 
 }  // namespace

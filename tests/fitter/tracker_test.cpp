@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/pdm.h"
+#include "datasets/landmark_io.h"
 #include "fit_fixture.h"
 #include "fitter/haar_face_detector.h"
 #include "fitter/parameter_prior.h"
@@ -85,6 +86,40 @@ TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   levels.seed(seed);
   levels.track(image);
   EXPECT_EQ(levels.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
+}
+
+// A feature model's fits are not in grey levels: its error test is in sigmas of its own
+// residual. Seeded at the true landmarks of a training capture, the IGO tracker keeps the face
+// from frame to frame at the default threshold, and re-detects every frame at a threshold no
+// fit can meet; the grey threshold (30 grey levels) does not apply to it.
+TEST(Tracker, FeatureModelsTestTheirErrorInTheirOwnUnits) {
+  const Model& model = test::featureFixtureModel(FeatureType::kIgo);
+  const double sigma = std::sqrt(residualVariance(model));
+  ASSERT_GT(sigma, 0);
+  ASSERT_LT(sigma, 1);  // orientations: far below a grey level
+  const Fitter fitter(model);
+  const HaarFaceDetector detector;
+  const std::string path = test::fitFixtureCamera1Images().at(0);
+  const cv::Mat image = cv::imread(path);
+  const InitialEstimate seed = initialEstimateFromLandmarks(
+      model, readLandmarks(fs::path(path).replace_extension(".pts").string()).points);
+  Tracker tracker(fitter, detector);
+  tracker.seed(seed);
+  const TrackedFrame first = tracker.track(image);
+  ASSERT_FALSE(first.lost);
+  EXPECT_LT(first.fit.error, TrackerParams{}.feature_max_error_sigmas * sigma);
+  EXPECT_FALSE(tracker.track(image).redetected);
+  TrackerParams strict;
+  strict.max_error = 0;  // a grey model's threshold: ignored here
+  Tracker same(fitter, detector, strict);
+  same.seed(seed);
+  same.track(image);
+  EXPECT_FALSE(same.track(image).redetected);
+  strict.feature_max_error_sigmas = 1e-6;
+  Tracker never(fitter, detector, strict);
+  never.seed(seed);
+  never.track(image);
+  EXPECT_TRUE(never.track(image).redetected);
 }
 
 }  // namespace
