@@ -52,6 +52,10 @@ int modesKeeping(const Eigen::VectorXd& variances, double fraction) {
 
 }  // namespace
 
+int defaultTargetPixels(FeatureType features) {
+  return features == FeatureType::kDsift ? 6000 : 25000;
+}
+
 std::vector<CoarseLevelOptions> coarseLevelsOf(const std::vector<int>& pixels) {
   std::vector<CoarseLevelOptions> levels;
   const double L = static_cast<double>(pixels.size());
@@ -73,7 +77,9 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
   } else {
     s0p = projectPoints(model.camera, model.base_pose, shapeToPoints(model.pdm.s0));
   }
-  model.base_mesh = layoutBaseMesh(s0p, model.triangles, options.mesh_width, options.target_pixels);
+  model.base_mesh = layoutBaseMesh(
+      s0p, model.triangles, options.mesh_width,
+      options.target_pixels > 0 ? options.target_pixels : defaultTargetPixels(options.features));
   AppearanceReport report;
   model.features = options.features;
   model.appearance = warpedTextureModel(textureFrameOf(model), samples, 0, options.features,

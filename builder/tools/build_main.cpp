@@ -61,13 +61,15 @@ options:
                      of the fitting experiments
   --variance F       shape variance fraction to keep (default 0.95)
   --max-modes N      at most N shape modes
-  --mesh-width PX    texture frame width (default: the mesh holds about 25,000 pixels)
+  --mesh-width PX    texture frame width (default: the mesh holds about 25,000 pixels; 6,000
+                     for --features dsift, whose channels are pooled over 2 image pixels)
   --levels LIST|none the coarse-to-fine fit's coarser levels, their texture frame pixel counts
                      coarsest first (default 2500,8000; the finest holds about 25,000); each
                      learned from images smoothed for its resolution; none: one level
   --features TYPE    what the appearance model describes: grey (grey levels, the paper's),
                      igo (image gradient orientations, 2 channels) or dsift (dense SIFT of one
-                     spatial bin, 8 orientation channels) (default grey)
+                     spatial bin, 8 orientation channels; the finest level 6,000 pixels)
+                     (default grey)
   --texture-variance F  appearance variance fraction to keep (default 0.95)
   --max-texture-modes N at most N appearance modes
   --shape-only       skip the appearance model

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "builder/appearance_builder.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fit_fixture.h"
@@ -114,8 +115,9 @@ class FeatureFit : public ::testing::TestWithParam<FeatureCase> {};
 // Renders of the grey fixture's instances (true shape and pose known), fitted by the feature
 // model of the same shape model. The feature model explains a render of a grey instance only
 // approximately (its appearance was learned from the fixture's captures), so its optimum lies
-// near the truth, not on it: the fit from the true parameters must end within 2 px of the
-// truth, and a fit from the paper's perturbed starts (eqs. 48-49, k = 1; the appearance at its
+// near the truth, not on it: the fit from the true parameters must end within 2.5 px of the
+// truth (median; measured 0.8-1.3 px for IGO, 1.4-2.05 for dense SIFT's half-resolution
+// frame), and a fit from the paper's perturbed starts (eqs. 48-49, k = 1; the appearance at its
 // mean) converges when it ends within 0.5 px of that fit.
 TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   const FeatureCase& c = GetParam();
@@ -123,6 +125,9 @@ TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   const Model& model = test::featureFixtureModel(c.features);
   ASSERT_EQ(model.appearance.mean.size(),
             static_cast<Eigen::Index>(model.base_mesh.pixels.size()) * model.channelCount());
+  // The builder's default frame for the type (builder/appearance_builder.h).
+  EXPECT_NEAR(double(model.base_mesh.pixels.size()), defaultTargetPixels(c.features),
+              0.1 * defaultTargetPixels(c.features));
   Params params;
   params.algorithm = c.algorithm;
   params.max_iterations = c.max_iterations;
@@ -150,16 +155,18 @@ TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   std::printf("%s %s: %d/%d converged; the optimum %.2f px (median) from the truth\n",
               featureName(c.features).c_str(), algorithmName(c.algorithm).c_str(), converged,
               trials, bias[bias.size() / 2]);
-  EXPECT_LT(bias[bias.size() / 2], 2.0);
+  EXPECT_LT(bias[bias.size() / 2], 2.5);
   EXPECT_GE(converged, trials * c.min_converged_percent / 100);
 }
 
 // Measured (10 renders x 3 starts): IGO ESFA 27, SFA 16 (the feature image's own gradient is
-// rougher than the appearance's), ENFA 28, ERSFA 30 of 30; dense SIFT ESFA 22, SFA 28.
+// rougher than the appearance's), ENFA 28, ERSFA 30 of 30; dense SIFT (its default 6,000-pixel
+// frame, half the fixture's resolution per side, so 0.5 px is a quarter of a frame pixel)
+// ESFA 18, SFA 28.
 const FeatureCase kFeatureCases[] = {
     {FeatureType::kIgo, Algorithm::kEsfa, 30, 75},   {FeatureType::kIgo, Algorithm::kSfa, 30, 35},
     {FeatureType::kIgo, Algorithm::kEnfa, 30, 75},   {FeatureType::kIgo, Algorithm::kErsfa, 60, 80},
-    {FeatureType::kDsift, Algorithm::kEsfa, 30, 60}, {FeatureType::kDsift, Algorithm::kSfa, 30, 75},
+    {FeatureType::kDsift, Algorithm::kEsfa, 30, 45}, {FeatureType::kDsift, Algorithm::kSfa, 30, 75},
 };
 
 INSTANTIATE_TEST_SUITE_P(FeatureTypes, FeatureFit, ::testing::ValuesIn(kFeatureCases),
