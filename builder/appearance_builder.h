@@ -23,8 +23,8 @@ std::vector<CoarseLevelOptions> coarseLevelsOf(const std::vector<int>& pixels);
 // The finest texture frame's default size for a feature type: 25,000 pixels, and 6,000 for
 // dense SIFT, whose channels are pooled over a Gaussian of 2 image pixels and so hold no detail
 // a frame of a quarter of the pixels (half the resolution per side) misses. Measured on IMM
-// (5 folds of 6 unseen persons, ESFA, folds 0-2): 78.7 % within 7.5 px at 5,900 pixels
-// against 77.8 % at 25,000, with a quarter of the fitting time.
+// (5 folds of 6 unseen persons, ESFA; docs/results.md, experiment 7): 75.0 % within 7.5 px at
+// 5,900 pixels against 73.3 % at 25,000, at 3.5 times less per iteration.
 int defaultTargetPixels(FeatureType features);
 
 struct AppearanceOptions {
