@@ -30,15 +30,17 @@ cv::Mat igo(const cv::Mat& grey) {
   cv::Mat gx, gy;
   gradients(smooth, &gx, &gy);
   cv::Mat out(grey.size(), CV_32FC2);
-  for (int y = 0; y < grey.rows; ++y) {
-    const float* px = gx.ptr<float>(y);
-    const float* py = gy.ptr<float>(y);
-    cv::Vec2f* o = out.ptr<cv::Vec2f>(y);
-    for (int x = 0; x < grey.cols; ++x) {
-      const float m = std::hypot(px[x], py[x]);
-      o[x] = m > kFlatGradient ? cv::Vec2f(px[x] / m, py[x] / m) : cv::Vec2f(0.f, 0.f);
+  cv::parallel_for_(cv::Range(0, grey.rows), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      const float* px = gx.ptr<float>(y);
+      const float* py = gy.ptr<float>(y);
+      cv::Vec2f* o = out.ptr<cv::Vec2f>(y);
+      for (int x = 0; x < grey.cols; ++x) {
+        const float m = std::hypot(px[x], py[x]);
+        o[x] = m > kFlatGradient ? cv::Vec2f(px[x] / m, py[x] / m) : cv::Vec2f(0.f, 0.f);
+      }
     }
-  }
+  });
   return out;
 }
 
@@ -48,38 +50,46 @@ cv::Mat dsift(const cv::Mat& grey) {
   std::vector<cv::Mat> bins(kDsiftBins);
   for (cv::Mat& b : bins) b = cv::Mat::zeros(grey.size(), CV_32F);
   const float bin_width = static_cast<float>(2 * M_PI / kDsiftBins);
-  for (int y = 0; y < grey.rows; ++y) {
-    const float* px = gx.ptr<float>(y);
-    const float* py = gy.ptr<float>(y);
-    for (int x = 0; x < grey.cols; ++x) {
-      const float m = std::hypot(px[x], py[x]);
-      if (!(m > kFlatGradient)) continue;
-      // Bin centres at k * bin_width; linear soft assignment between the two nearest.
-      float a = std::atan2(py[x], px[x]) / bin_width;
-      if (a < 0) a += kDsiftBins;
-      const int k0 = static_cast<int>(a) % kDsiftBins;
-      const float f = a - std::floor(a);
-      bins[k0].ptr<float>(y)[x] += (1 - f) * m;
-      bins[(k0 + 1) % kDsiftBins].ptr<float>(y)[x] += f * m;
+  // Rows (and then the bins) are independent: both cores where OpenCV has them.
+  cv::parallel_for_(cv::Range(0, grey.rows), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      const float* px = gx.ptr<float>(y);
+      const float* py = gy.ptr<float>(y);
+      for (int x = 0; x < grey.cols; ++x) {
+        const float m = std::hypot(px[x], py[x]);
+        if (!(m > kFlatGradient)) continue;
+        // Bin centres at k * bin_width; linear soft assignment between the two nearest.
+        float a = std::atan2(py[x], px[x]) / bin_width;
+        if (a < 0) a += kDsiftBins;
+        const int k0 = static_cast<int>(a) % kDsiftBins;
+        const float f = a - std::floor(a);
+        bins[k0].ptr<float>(y)[x] += (1 - f) * m;
+        bins[(k0 + 1) % kDsiftBins].ptr<float>(y)[x] += f * m;
+      }
     }
-  }
-  for (cv::Mat& b : bins)
-    cv::GaussianBlur(b, b, cv::Size(), kDsiftCellSigma, kDsiftCellSigma, cv::BORDER_REPLICATE);
+  });
+  cv::parallel_for_(cv::Range(0, kDsiftBins), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k)
+      cv::GaussianBlur(bins[k], bins[k], cv::Size(), kDsiftCellSigma, kDsiftCellSigma,
+                       cv::BORDER_REPLICATE);
+  });
   cv::Mat out;
   cv::merge(bins, out);
   // L2 normalisation across the bins; the floor keeps flat regions near zero instead of
   // amplifying their noise to unit length.
   constexpr float kNormFloor = 1.0f;  // grey levels per pixel of pooled gradient
-  for (int y = 0; y < out.rows; ++y) {
-    float* o = out.ptr<float>(y);
-    for (int x = 0; x < out.cols; ++x) {
-      float* v = o + x * kDsiftBins;
-      float s = 0;
-      for (int k = 0; k < kDsiftBins; ++k) s += v[k] * v[k];
-      const float inv = 1.f / std::sqrt(s + kNormFloor * kNormFloor);
-      for (int k = 0; k < kDsiftBins; ++k) v[k] *= inv;
+  cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      float* o = out.ptr<float>(y);
+      for (int x = 0; x < out.cols; ++x) {
+        float* v = o + x * kDsiftBins;
+        float s = 0;
+        for (int k = 0; k < kDsiftBins; ++k) s += v[k] * v[k];
+        const float inv = 1.f / std::sqrt(s + kNormFloor * kNormFloor);
+        for (int k = 0; k < kDsiftBins; ++k) v[k] *= inv;
+      }
     }
-  }
+  });
   return out;
 }
 
