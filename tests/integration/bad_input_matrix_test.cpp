@@ -24,6 +24,7 @@
 #include "common/crc32.h"
 #include "common/error.h"
 #include "common/model_file.h"
+#include "common/record_file.h"
 #include "datasets/landmark_io.h"
 #include "gtest/gtest.h"
 #include "small_model_fixture.h"
@@ -81,6 +82,20 @@ void makeSizesDisagree(const std::string& path, const std::string& record) {
   std::memcpy(b.data() + 16, &payload, 8);
   resealChecksum(b);
   writeBytes(path, b);
+}
+
+// Rewrites the meta record's feature type (the checksum recomputed): what a newer minor version
+// with a feature type this one does not know would write.
+void setFeatureType(const std::string& path, const std::string& name) {
+  RecordFile file = decodeRecordFile(fileBytes(path), path, kModelMagic);
+  Record& meta = file.records.at("meta");
+  std::string text(meta.bytes.begin(), meta.bytes.end());
+  const std::string grey = "\"features\":\"grey\"";
+  text.replace(text.find(grey), grey.size(), "\"features\":\"" + name + "\"");
+  meta.bytes.assign(text.begin(), text.end());
+  meta.dims = {meta.bytes.size()};
+  file.minor = 9;
+  writeBytes(path, encodeRecordFile(file));
 }
 
 void setVersion(const std::string& path, uint16_t major, uint16_t minor) {
@@ -496,6 +511,13 @@ std::vector<Case> buildCases() {
          fs::create_directories(d + "/imm");
          return Run{"--2d " + shellQuoted(d + "/imm") + o(d), d + "/imm", {"no images"}};
        }},
+      {"UnknownFeatureType",
+       [o](const std::string& d) {
+         copyImm(d + "/imm");
+         return Run{"--2d " + shellQuoted(d + "/imm") + " --features hog" + o(d),
+                    "--features",
+                    {"grey, igo, dsift", "'hog'"}};
+       }},
       {"TwoDWrongLandmarkCount",
        [o](const std::string& d) {
          copyImm(d + "/imm");
@@ -682,6 +704,12 @@ std::vector<Case> fitCases() {
          const std::string m = copyModel(d);
          setVersion(m, 3, 1);
          return Run{fitArgs(m, fitImage(d), d + "/out"), m, {"not supported"}};
+       }},
+      {"ModelOfAnUnknownFeatureType",
+       [](const std::string& d) {
+         const std::string m = copyModel(d);
+         setFeatureType(m, "lbp16");
+         return Run{fitArgs(m, fitImage(d), d + "/out"), m, {"'lbp16'", "does not know"}};
        }},
       {"SizesDisagree",
        [](const std::string& d) {
