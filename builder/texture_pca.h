@@ -32,7 +32,7 @@ class TextureSource {
  public:
   virtual ~TextureSource();
   virtual int count() const = 0;   // N, the number of textures
-  virtual int pixels() const = 0;  // P, values per texture (the base mesh pixels)
+  virtual int pixels() const = 0;  // P, values per texture (base mesh pixels x channels)
   // Writes texture i (0 <= i < count()) into *out, resized to pixels(). It may be called more than
   // once for the same i and must give the same values every time.
   virtual void texture(int i, Eigen::VectorXf* out) = 0;

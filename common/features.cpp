@@ -93,39 +93,41 @@ cv::Mat dsift(const cv::Mat& grey) {
   return out;
 }
 
+// Every feature type's name and channel count, in one place: the lookups, the parser and the
+// list in messages all read it.
+struct FeatureInfo {
+  FeatureType type;
+  const char* name;
+  int channels;
+};
+constexpr FeatureInfo kFeatureTable[] = {{FeatureType::kGrey, "grey", 1},
+                                         {FeatureType::kIgo, "igo", 2},
+                                         {FeatureType::kDsift, "dsift", kDsiftBins}};
+
+const FeatureInfo& infoOf(FeatureType type) {
+  for (const FeatureInfo& f : kFeatureTable)
+    if (f.type == type) return f;
+  throw Error("unknown feature type");
+}
+
 }  // namespace
 
-int featureChannels(FeatureType type) {
-  switch (type) {
-    case FeatureType::kGrey:
-      return 1;
-    case FeatureType::kIgo:
-      return 2;
-    case FeatureType::kDsift:
-      return kDsiftBins;
-  }
-  return 1;
-}
+int featureChannels(FeatureType type) { return infoOf(type).channels; }
 
-std::string featureName(FeatureType type) {
-  switch (type) {
-    case FeatureType::kGrey:
-      return "grey";
-    case FeatureType::kIgo:
-      return "igo";
-    case FeatureType::kDsift:
-      return "dsift";
-  }
-  return "unknown";
-}
+std::string featureName(FeatureType type) { return infoOf(type).name; }
 
 std::optional<FeatureType> featureTypeNamed(const std::string& name) {
-  for (FeatureType t : {FeatureType::kGrey, FeatureType::kIgo, FeatureType::kDsift})
-    if (featureName(t) == name) return t;
+  for (const FeatureInfo& f : kFeatureTable)
+    if (name == f.name) return f.type;
   return std::nullopt;
 }
 
-std::string featureNames() { return "grey, igo, dsift"; }
+std::string featureNames() {
+  std::string names;
+  for (const FeatureInfo& f : kFeatureTable)
+    names += (names.empty() ? "" : ", ") + std::string(f.name);
+  return names;
+}
 
 cv::Mat featureImage(const cv::Mat& grey, FeatureType type) {
   if (grey.type() != CV_32FC1) throw Error("featureImage needs a CV_32F grey image");

@@ -180,6 +180,34 @@ Model makeBenchModel(const TexturedMesh& mesh, int target_pixels, unsigned seed)
   return model;
 }
 
+// m smooth random eigen-images over `channels` channels of the frame (channel-major, each a sum
+// of plane waves, finer for later modes), orthonormalised.
+Eigen::MatrixXd smoothRandomModes(const TextureFrame& frame, int channels, unsigned seed) {
+  std::mt19937 rng(seed * 7919u + 13u);
+  std::uniform_real_distribution<double> uni(0, 1);
+  const int N = frame.pixelCount();
+  Eigen::MatrixXd modes(static_cast<Eigen::Index>(channels) * N, kAppearanceModes);
+  const double fw = frame.width, fh = frame.height;
+  for (int k = 0; k < kAppearanceModes; ++k)
+    for (int c = 0; c < channels; ++c) {
+      double fx[4], fy[4], ph[4];
+      for (int w = 0; w < 4; ++w) {
+        const double f = (1.0 + 0.05 * k) * (0.5 + uni(rng)), dir = 2 * M_PI * uni(rng);
+        fx[w] = 2 * M_PI * f * std::cos(dir) / fw;
+        fy[w] = 2 * M_PI * f * std::sin(dir) / fh;
+        ph[w] = 2 * M_PI * uni(rng);
+      }
+      for (int i = 0; i < N; ++i) {
+        const double x = frame.pixels[i].x(), y = frame.pixels[i].y();
+        double s = 0;
+        for (int w = 0; w < 4; ++w) s += std::cos(fx[w] * x + fy[w] * y + ph[w]);
+        modes(static_cast<Eigen::Index>(c) * N + i, k) = s;
+      }
+    }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(modes);
+  return qr.householderQ() * Eigen::MatrixXd::Identity(modes.rows(), kAppearanceModes);
+}
+
 // The appearance over the model's base mesh (2.5D or 2D): A0 from the procedural face texture
 // at the UVs of the landmark vertices, interpolated over each triangle, then the modes.
 void addBenchAppearance(Model& model, const TexturedMesh& mesh, unsigned seed) {
@@ -204,28 +232,7 @@ void addBenchAppearance(Model& model, const TexturedMesh& mesh, unsigned seed) {
   AppearanceModel& a = model.appearance;
   a.mean = sampleBilinear(texture, uv_pixels).cast<double>();
 
-  // m smooth random eigen-images (sums of plane waves, finer for later modes), orthonormalised.
-  std::mt19937 rng(seed * 7919u + 13u);
-  std::uniform_real_distribution<double> uni(0, 1);
-  Eigen::MatrixXd modes(N, kAppearanceModes);
-  const double fw = frame.width, fh = frame.height;
-  for (int k = 0; k < kAppearanceModes; ++k) {
-    double fx[4], fy[4], ph[4];
-    for (int w = 0; w < 4; ++w) {
-      const double f = (1.0 + 0.05 * k) * (0.5 + uni(rng)), dir = 2 * M_PI * uni(rng);
-      fx[w] = 2 * M_PI * f * std::cos(dir) / fw;
-      fy[w] = 2 * M_PI * f * std::sin(dir) / fh;
-      ph[w] = 2 * M_PI * uni(rng);
-    }
-    for (int i = 0; i < N; ++i) {
-      const double x = frame.pixels[i].x(), y = frame.pixels[i].y();
-      double s = 0;
-      for (int w = 0; w < 4; ++w) s += std::cos(fx[w] * x + fy[w] * y + ph[w]);
-      modes(i, k) = s;
-    }
-  }
-  const Eigen::HouseholderQR<Eigen::MatrixXd> aqr(modes);
-  a.modes = aqr.householderQ() * Eigen::MatrixXd::Identity(N, kAppearanceModes);
+  a.modes = smoothRandomModes(frame, 1, seed);
   a.gain_offset = orthonormalGainOffset(a.modes, a.mean);
   // Unit-norm modes: lambda_k = sigma_k moves a pixel by sigma_k / sqrt(N) grey levels RMS.
   a.variances.resize(kAppearanceModes);
@@ -444,23 +451,11 @@ Model featureBenchModel(const Model& grey, const BenchImage& bi, FeatureType typ
   Model m = grey;
   m.features = type;
   const TextureFrame frame = textureFrameOf(m);
-  const int N = frame.pixelCount(), C = featureChannels(type);
+  const int N = frame.pixelCount();
   AppearanceModel& a = m.appearance;
   a.mean = warpToFrame(featureImage(toGreyFloat(bi.image), type), frame, bi.truth_landmarks)
                .cast<double>();
-  std::mt19937 rng(31);
-  std::uniform_real_distribution<double> uni(0, 1);
-  Eigen::MatrixXd modes(static_cast<Eigen::Index>(C) * N, kAppearanceModes);
-  for (int k = 0; k < kAppearanceModes; ++k)
-    for (int c = 0; c < C; ++c) {
-      const double fx = 2 * M_PI * (1 + uni(rng)) / frame.width,
-                   fy = 2 * M_PI * (1 + uni(rng)) / frame.height, ph = 2 * M_PI * uni(rng);
-      for (int i = 0; i < N; ++i)
-        modes(static_cast<Eigen::Index>(c) * N + i, k) =
-            std::cos(fx * frame.pixels[i].x() + fy * frame.pixels[i].y() + ph);
-    }
-  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(modes);
-  a.modes = qr.householderQ() * Eigen::MatrixXd::Identity(modes.rows(), kAppearanceModes);
+  a.modes = smoothRandomModes(frame, featureChannels(type), 31);
   a.gain_offset = orthonormalGainOffset(a.modes, a.mean);
   for (int k = 0; k < kAppearanceModes; ++k) a.variances[k] = 0.01 * N / (1.0 + 0.1 * k);
   a.robust_scale.resize(0);
@@ -478,9 +473,11 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
   std::printf("\n== feature types: ms per iteration (median), ratio to grey ESFA ==\n");
   std::vector<FeatureType> types = {FeatureType::kGrey};
   types.insert(types.end(), features.begin(), features.end());
+  cv::Mat frame;  // a 640x480 render, for the feature image's own time below
   for (int target : sizes) {
     const Model grey = makeBenchModel(mesh, target, 5);
     const BenchImage bi = makeBenchImage(grey, 17);
+    frame = toGreyFloat(bi.image);
     for (int threads : thread_counts) {
       double grey_esfa = 0;
       for (FeatureType type : types) {
@@ -518,8 +515,6 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
     }
   }
   // The feature image of one 640x480 frame, computed once per frame (and per coarse level).
-  const Model grey = makeBenchModel(mesh, sizes.back(), 5);
-  const cv::Mat frame = toGreyFloat(makeBenchImage(grey, 17).image);
   std::printf("\n== feature image per %dx%d frame (median of %d) ==\n", frame.cols, frame.rows,
               std::max(reps, 5));
   const int cv_threads = cv::getNumThreads();

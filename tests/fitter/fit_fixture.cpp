@@ -88,9 +88,8 @@ const Model& featureFixtureModel(FeatureType type) {
   }
   AppearanceOptions options;
   options.features = type;
-  options.coarse_levels.clear();
-  m.coarse_levels.clear();
-  m.prior_weight.reset();  // the fallback weight: this model's was chosen for grey
+  options.coarse_levels.clear();  // addAppearance replaces the model's levels with none
+  m.prior_weight.reset();         // the fallback weight: this model's was chosen for grey
   addAppearance(m, samples, options);
   return models.emplace(type, std::move(m)).first->second;
 }
