@@ -185,6 +185,14 @@ RecordFile decodeRecordFile(const std::vector<uint8_t>& data, const std::string&
   return file;
 }
 
+uint32_t recordFileChecksum(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<uint8_t> header(kHeaderBytes);
+  if (!in.read(reinterpret_cast<char*>(header.data()), kHeaderBytes))
+    throw Error(path, "cannot read the 32-byte header");
+  return Cursor(header, 24, 28, path).get<uint32_t>("checksum");
+}
+
 std::vector<uint8_t> readFileBytes(const std::string& path, uint64_t max_bytes) {
   std::error_code ec;  // a folder opens as a stream of "implausible" size: say what it is
   if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a folder, not a file");

@@ -37,6 +37,11 @@ std::vector<uint8_t> encodeRecordFile(const RecordFile& file);
 RecordFile decodeRecordFile(const std::vector<uint8_t>& data, const std::string& source,
                             const std::string& expected_magic);
 
+// The payload checksum that a file's header records, read from its first 32 bytes (the payload
+// itself is not checked): a cheap identity of a file already loaded, e.g. the model a video's
+// partial run was tracked with. Throws Error naming the path when the header is missing.
+uint32_t recordFileChecksum(const std::string& path);
+
 // Reads a whole file with a size bound (default 4 GiB), naming the path on failure.
 std::vector<uint8_t> readFileBytes(const std::string& path, uint64_t max_bytes = 4ull << 30);
 

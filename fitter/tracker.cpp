@@ -34,6 +34,14 @@ bool Tracker::acceptable(const FitResult& r) const {
          r.error <= max_error_;
 }
 
+void Tracker::restore(const FitResult& fit, bool lost) {
+  seeded_ = false;
+  if (lost)
+    previous_.reset();
+  else
+    previous_ = startFrom(fit);
+}
+
 TrackedFrame Tracker::track(const cv::Mat& frame) {
   TrackedFrame out;
   if (previous_) {

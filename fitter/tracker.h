@@ -54,6 +54,12 @@ class Tracker {
     previous_ = start;
     seeded_ = true;
   }
+  // The state the tracker was in after a frame that ended with `fit` (`lost`: its
+  // TrackedFrame::lost), e.g. a video resumed from its last finished frame: the next frame
+  // starts from that fit as a tracked frame, or is re-detected when the frame was lost. The
+  // tracker holds nothing else between frames, so the next frame's fit is the one it would have
+  // been without the stop.
+  void restore(const FitResult& fit, bool lost);
 
  private:
   bool acceptable(const FitResult& r) const;

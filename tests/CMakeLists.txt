@@ -33,7 +33,7 @@ aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)
 # The fitter tests build feature appearance models in-process (fit_fixture.h), hence the builder.
-aam25d_test_folder(fitter aam25d_fitter aam25d_datasets aam25d_builder)
+aam25d_test_folder(fitter aam25d_fitter aam25d_datasets aam25d_builder aam25d_fit_tool)
 
 # integration/install_test.cpp installs this build tree into a scratch prefix and builds
 # tests/install_consumer against it: the installed libraries must be built, and the test needs

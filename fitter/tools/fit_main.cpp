@@ -3,10 +3,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -27,6 +30,7 @@
 #include "common/landmark_schemes.h"
 #include "common/model_file.h"
 #include "common/progress.h"
+#include "common/record_file.h"
 #include "common/text_case.h"
 #include "datasets/image_folder.h"
 #if AAM25D_WITH_DLIB
@@ -42,6 +46,7 @@
 #include "fitter/landmark_anchors.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
+#include "fitter/tools/video_run.h"
 #include "fitter/tracker.h"
 
 namespace {
@@ -55,7 +60,8 @@ const char* const kUsage = R"(usage:
   aam25d-fit --model MODEL [options] INPUT... -o OUT
 inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pgm; not their
   subfolders), video files (.mp4 .avi .mov .mkv .webm .m4v, or any other file OpenCV opens as a
-  video). Images of another size than the camera (the model's, or --camera's) are fitted with
+  video), live streams (a URL OpenCV opens: rtsp://, http://, file://...; a v4l2 device file
+  such as /dev/video0) and cameras (--input-device N). Images of another size than the camera (the model's, or --camera's) are fitted with
   the camera rescaled when the aspect ratio agrees within 1 % (with a warning), refused otherwise.
 options:
   --model FILE          the model file (aam25d-build)
@@ -109,6 +115,13 @@ options:
                         error, start, time)
   --version             the version and the file formats read and written
   -h, --help            this text
+  --frames N            videos and streams: stop after N frames (a live stream runs until it ends
+                        or is stopped otherwise)
+  --input-device N      also track camera N (OpenCV's device index; outputs named deviceN)
+  --resume              continue the partial runs of the videos in OUT (stopped by a signal, a
+                        kill or a power cut) from their last finished frame, with the options,
+                        model and video they were started with (refused when any differs); a
+                        video already complete in OUT is left as it is. Images are fitted again
   --overlay             also draw each fit: the input with the projected mesh and landmarks, the
                         3D mesh from the front, the side and above, and the fit's numbers
 outputs in OUT, per image IMAGE.ext:
@@ -122,17 +135,23 @@ outputs in OUT, per image IMAGE.ext:
   IMAGE.pts             the fitted landmarks (iBUG .pts, 1-based), whatever the status (see
                         the JSON); not written when no face was found
   IMAGE_overlay.png     with --overlay
-per video VIDEO.ext:
-  VIDEO.json            {"video", "algorithm", "fps", "summary", "frames": [one object per frame
-                        as IMAGE.json, plus frame, frame_time_s, redetected; init is "tracked"
-                        for frames started from the previous frame]}
+per video or stream VIDEO.ext, written as the frames go (memory does not grow with them):
+  VIDEO.frames.jsonl    while the video is tracked: one line per finished frame, the frame's
+                        object as below (handed to the system per frame, on disk within a second)
+  VIDEO.json            {"video", "algorithm", "fps", "run" (what --resume checks), "summary",
+                        "frames": [one object per frame as IMAGE.json, plus frame,
+                        frame_time_s, redetected, lost; init is "tracked" for frames started
+                        from the previous frame]}, assembled from VIDEO.frames.jsonl when the
+                        video ends (the log is then removed). Until then it holds "partial"
+                        {"reason": running, SIGINT, SIGTERM or SIGHUP, "frames": finished
+                        frames, "frames_file"} and the summary so far instead of "frames"
   VIDEO_pts/VIDEO_000123.pts  the fitted landmarks of frame 123
-  VIDEO_overlay.mp4     with --overlay (mp4v)
+  VIDEO_overlay.mp4     with --overlay (mp4v); a stopped run's holds its finished frames
 A single image without a face is an error; in a folder or a video such images or frames are
 recorded with status no_face. Exit status: 0 when at least one input was fitted, 1 on bad input
 or when no face was found at all, 2 on a usage error. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops
-after the current image or frame: the outputs of finished images stay, an unfinished video's
-are removed, and the exit status is that of the signal (130 for SIGINT).
+after the current image or frame: finished images and frames stay, a video's run is marked
+partial (continue it with --resume), and the exit status is that of the signal (130 for SIGINT).
 )";
 
 // The face detector of the detector start and the videos' re-detections (--detector): dlib's
@@ -186,6 +205,9 @@ struct Options {
   // distance; 0 (default): no anchors.
   double anchor_sd = 0;
   bool overlay = false;
+  std::optional<int> max_frames;  // --frames
+  std::vector<int> devices;       // --input-device
+  bool resume = false;
 };
 
 // --prior W, --tracking-prior W: a finite number >= 0.
@@ -296,6 +318,15 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         throw UsageError("--detector expects haar or dlib, got '" + o.detector + "'");
     } else if (a == "--overlay") {
       o.overlay = true;
+    } else if (a == "--frames") {
+      o.max_frames = args.integer(a);
+      if (*o.max_frames < 1) throw UsageError("--frames must be at least 1");
+    } else if (a == "--input-device") {
+      const int device = args.integer(a);
+      if (device < 0) throw UsageError("--input-device expects a device index >= 0");
+      o.devices.push_back(device);
+    } else if (a == "--resume") {
+      o.resume = true;
     } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
       throw UsageError("unknown option '" + a + "'");
     } else {
@@ -305,7 +336,8 @@ std::optional<Options> parseOptions(int argc, char** argv) {
   if (o.model_path.empty()) throw UsageError("give the model file with --model");
   if (!o.camera_path.empty() && o.focal_px)
     throw UsageError("--camera and --focal both give the camera: give one");
-  if (o.inputs.empty()) throw UsageError("give at least one image, folder or video");
+  if (o.inputs.empty() && o.devices.empty())
+    throw UsageError("give at least one image, folder, video, stream or --input-device");
   if (o.out_dir.empty()) throw UsageError("give the output folder with -o");
   return o;
 }
@@ -314,11 +346,31 @@ std::optional<Options> parseOptions(int argc, char** argv) {
 // Inputs
 
 struct Input {
-  std::string path;
+  std::string path;  // a file, a stream URL, a device file, or "device:N" (--input-device)
   bool video = false;
+  // A live source (a stream URL, a device): frames as they come, no frame count, no resume.
+  bool stream = false;
+  int device = -1;        // --input-device N
   std::string stem;       // output name stem
   Landmarks2D landmarks;  // --init landmarks: the start (read before anything is written)
 };
+
+// A URL OpenCV's video back ends open (rtsp://, http://, file://...).
+bool isStreamUrl(const std::string& arg) { return arg.find("://") != std::string::npos; }
+
+// A stream's output name: the URL's last path part without its extension ("stream" if none),
+// in characters safe for a file name.
+std::string streamStem(const std::string& url) {
+  std::string last = url.substr(url.find("://") + 3);
+  while (!last.empty() && last.back() == '/') last.pop_back();
+  if (const size_t slash = last.rfind('/'); slash != std::string::npos)
+    last = last.substr(slash + 1);
+  last = last.substr(0, last.find_first_of("?#"));
+  std::string stem = fs::path(last).stem().string();
+  for (char& c : stem)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+  return stem.empty() ? "stream" : stem;
+}
 
 std::string lowerExtension(const std::string& path) {
   return lowerCase(fs::path(path).extension().string());
@@ -348,6 +400,16 @@ class QuietVideoBackends {
   cv::utils::logging::LogLevel previous_;
 };
 
+// Opens a video input: a file, a stream URL, a device file or a device index.
+bool openCapture(const Input& in, cv::VideoCapture* cap) {
+  const QuietVideoBackends quiet;
+  try {
+    return in.device >= 0 ? cap->open(in.device) : cap->open(in.path);
+  } catch (const cv::Exception&) {
+    return false;
+  }
+}
+
 bool opensAsVideo(const std::string& path) {
   const QuietVideoBackends quiet;
   cv::VideoCapture cap;
@@ -361,13 +423,24 @@ bool opensAsVideo(const std::string& path) {
 }
 
 // Folders expand to their images; every file is classified (image or video) or refused.
-std::vector<Input> expandInputs(const std::vector<std::string>& args) {
+std::vector<Input> expandInputs(const std::vector<std::string>& args,
+                                const std::vector<int>& devices) {
   std::vector<Input> inputs;
   for (const std::string& a : args) {
     std::error_code ec;
+    if (isStreamUrl(a)) {  // opened (and refused if it cannot be) when its turn comes
+      Input in{a, true, true, -1, streamStem(a), {}};
+      inputs.push_back(in);
+      continue;
+    }
     if (!fs::exists(a, ec)) throw Error(a, "no such file or folder");
+    if (fs::is_character_file(a, ec)) {  // a v4l2 device such as /dev/video0
+      inputs.push_back(Input{a, true, true, -1, fs::path(a).filename().string(), {}});
+      continue;
+    }
     if (fs::is_directory(a, ec)) {
-      for (const std::string& image : listImages(a)) inputs.push_back(Input{image, false, {}, {}});
+      for (const std::string& image : listImages(a))
+        inputs.push_back(Input{image, false, false, -1, fs::path(image).stem().string(), {}});
       continue;
     }
     const std::string ext = lowerExtension(a);
@@ -389,9 +462,11 @@ std::vector<Input> expandInputs(const std::vector<std::string>& args) {
       else
         throw Error(a, "neither an image nor a video OpenCV can open");
     }
-    inputs.push_back(Input{a, video, {}, {}});
+    inputs.push_back(Input{a, video, false, -1, fs::path(a).stem().string(), {}});
   }
-  for (Input& in : inputs) in.stem = fs::path(in.path).stem().string();
+  for (const int d : devices)
+    inputs.push_back(
+        Input{"device:" + std::to_string(d), true, true, d, "device" + std::to_string(d), {}});
   return inputs;
 }
 
@@ -605,6 +680,21 @@ struct Summary {
     iterations += r.fit.iterations;
     time_ms += r.time_ms;
   }
+  // A finished video's summary as json() wrote it (a video --resume leaves as it is).
+  void addJson(const Json& j) {
+    const int frames = j.at("frames").get<int>();
+    no_face += j.at("no_face").get<int>();
+    converged += j.at("converged").get<int>();
+    iteration_limit += j.at("iteration_limit").get<int>();
+    diverged += j.at("diverged").get<int>();
+    redetections += j.at("redetections").get<int>();
+    const int fitted = frames - j.at("no_face").get<int>();
+    fits += fitted;
+    if (fitted > 0) {
+      iterations += fitted * j.at("mean_iterations").get<double>();
+      time_ms += fitted * j.at("mean_time_ms").get<double>();
+    }
+  }
   int records() const { return fits + no_face; }
   Json json() const {
     return {{"frames", records()},
@@ -794,152 +884,147 @@ void fitImages(Context& ctx, const std::vector<const Input*>& images, bool singl
 // ---------------------------------------------------------------------------------------------
 // Videos
 
-// A folder filled under a temporary name and renamed into place when complete; removed if it
-// never is.
-class PendingFolder {
- public:
-  explicit PendingFolder(const fs::path& target) : target_(target) {
-    std::random_device rd;
-    tmp_ =
-        target.parent_path() / ("." + target.filename().string() + ".tmp-" +
-                                std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000));
-    std::error_code ec;
-    fs::create_directories(tmp_, ec);
-    if (ec) throw Error(target.string(), "cannot create the folder: " + ec.message());
-  }
-  ~PendingFolder() {
-    if (!committed_) {
-      std::error_code ec;
-      fs::remove_all(tmp_, ec);
-    }
-  }
-  PendingFolder(const PendingFolder&) = delete;
-  PendingFolder& operator=(const PendingFolder&) = delete;
-  fs::path path() const { return tmp_; }
-  void commit() {
-    std::error_code ec;
-    fs::remove_all(target_, ec);
-    fs::rename(tmp_, target_, ec);
-    if (ec)
-      throw Error(target_.string(), "cannot move the finished folder into place: " + ec.message());
-    committed_ = true;
-  }
-
- private:
-  fs::path target_, tmp_;
-  bool committed_ = false;
-};
-
 std::string frameName(const std::string& stem, int frame) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "_%06d", frame);
   return stem + buf;
 }
 
-void fitVideo(Context& ctx, const Input& in, Summary* total) {
-  cv::VideoCapture cap;
-  try {
-    const QuietVideoBackends quiet;
-    cap.open(in.path);
-  } catch (const cv::Exception&) {
+const char* initKindName(InitKind kind) {
+  switch (kind) {
+    case InitKind::kAuto:
+      return "auto";
+    case InitKind::kDetector:
+      return "detector";
+    case InitKind::kLandmarks:
+      return "landmarks";
+    case InitKind::kDlib:
+      return "dlib";
   }
-  if (!cap.isOpened()) throw Error(in.path, "cannot open the video");
-  cv::Mat frame;
-  if (!cap.read(frame) || frame.empty()) throw Error(in.path, "the video holds no readable frame");
-  const cv::Size size = frame.size();
-  const double fps = cap.get(cv::CAP_PROP_FPS);
-  const int frame_count = static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT));
-  const Fitter& fitter = ctx.fitters->get(frame.cols, frame.rows, in.path);
-  FitRecord camera_of_video;
-  setCamera(*ctx.fitters, fitter, size, &camera_of_video);
-  const Model& model = fitter.model();
-  TrackerParams tracker_params;
-  tracker_params.tracked_prior_weight = ctx.options.tracked_prior_weight;
-  Tracker tracker(fitter, *ctx.detector, tracker_params);
-  // Frame 0 from the landmarks or dlib, when given; re-detections by the detector.
-  std::string seed_init;
-  if (ctx.options.init == InitKind::kLandmarks) {
-    tracker.seed(landmarkStart(model, in));
-    seed_init = "landmarks";
-  } else if (ctx.dlib) {
-    if (const std::optional<InitialEstimate> s = ctx.dlib->start(model, frame)) {
-      tracker.seed(*s);
-      seed_init = "dlib";
-    }
-  }
-  const bool seeded = !seed_init.empty();
+  return "auto";
+}
 
-  const fs::path out(ctx.options.out_dir);
-  PendingFolder pts_dir(out / (in.stem + "_pts"));
-  Summary summary;
-  Json frames = Json::array();
-  auto track = [&](cv::VideoWriter* writer) {
-    ProgressLine progress("tracking " + fs::path(in.path).filename().string(),
-                          ctx.options.verbosity == 0);
-    int index = 0;
-    do {
-      throwIfInterrupted();
-      FitRecord r;
-      r.image = in.path;
-      r.frame = index;
-      r.frame_time_s = fps > 0 ? index / fps : -1;
-      r.image_size = size;
-      r.camera_rescaled = camera_of_video.camera_rescaled;
-      r.camera_source = camera_of_video.camera_source;
-      r.camera = camera_of_video.camera;
-      const Clock::time_point t0 = Clock::now();
-      const TrackedFrame tf = tracker.track(frame);
-      r.time_ms = millisecondsSince(t0);
-      r.fit = tf.fit;
-      r.fit.algorithm = ctx.options.params.algorithm;
-      r.redetected = tf.redetected;
-      r.detection = tf.detection;
-      if (tf.detection) r.detector = ctx.detector->name();
-      r.init = tf.redetected ? "detector" : (index == 0 && seeded ? seed_init : "tracked");
-      summary.add(r);
-      if (ctx.options.verbosity >= 2) printRecordLine(r);
-      if (tf.redetected) ++summary.redetections;
-      if (r.fit.status != FitStatus::kNoFace)
-        writePts((pts_dir.path() / (frameName(in.stem, index) + ".pts")).string(),
-                 fitLandmarks(model, r.fit));
-      frames.push_back(fitRecordJson(r));
-      if (writer) writer->write(drawFitOverlay(frame, model, r));
-      ++index;
-      progress.update(index, std::max(index, frame_count));
-    } while (cap.read(frame) && !frame.empty());
-    progress.finish();
-  };
-  if (ctx.options.overlay) {
-    const std::string path = (out / (in.stem + "_overlay.mp4")).string();
-    const int P = (size.height + 1) / 2;
-    const cv::Size overlay_size(size.width + size.width % 2 + 2 * P, 2 * P);
-    writePathAtomically(path, [&](const std::string& tmp) {
-      cv::VideoWriter writer(tmp, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 25,
-                             overlay_size);
-      if (!writer.isOpened()) throw Error(path, "cannot open an mp4v video writer");
-      track(&writer);
-      writer.release();
-    });
-  } else {
-    track(nullptr);
+std::string signalName(int signal) {
+  switch (signal) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
   }
-  pts_dir.commit();
-  Json j = {{"video", in.path},
-            {"algorithm", algorithmName(ctx.options.params.algorithm)},
-            {"init", seeded ? seed_init : "detector"},
-            {"fps", fps > 0 ? Json(fps) : Json()},
-            {"image_size", {size.width, size.height}},
-            {"camera_rescaled", camera_of_video.camera_rescaled},
-            {"camera", cameraJson(camera_of_video)},
-            {"summary", summary.json()},
-            {"frames", frames}};
-  writeJsonFile((out / (in.stem + ".json")).string(), j);
-  if (ctx.options.verbosity >= 1)
-    std::printf(
-        "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
-        "re-detections\n",
-        in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
-        summary.diverged, summary.no_face, summary.redetections);
+  return "signal " + std::to_string(signal);
+}
+
+// An opened video input and its first frame.
+struct VideoSource {
+  cv::VideoCapture cap;
+  cv::Mat first;
+  double fps = 0;
+  int frame_count = -1;  // -1: unknown (a live stream)
+};
+
+void openVideo(const Input& in, VideoSource* v) {
+  if (!openCapture(in, &v->cap) || !v->cap.isOpened())
+    throw Error(in.path, in.stream ? "cannot open the stream or device" : "cannot open the video");
+  if (!v->cap.read(v->first) || v->first.empty())
+    throw Error(in.path, "the video holds no readable frame");
+  v->fps = v->cap.get(cv::CAP_PROP_FPS);
+  const double count = v->cap.get(cv::CAP_PROP_FRAME_COUNT);
+  v->frame_count = in.stream || !(count > 0) ? -1 : static_cast<int>(count);
+}
+
+// What a video's results depend on: --resume continues a partial run only when all of it is
+// the same (the model by its file's checksum, wherever it lies now).
+Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
+  char checksum[16];
+  std::snprintf(checksum, sizeof checksum, "%08x", recordFileChecksum(o.model_path));
+  std::error_code ec;
+  const Params& p = o.params;
+  std::string robust = "mad";
+  if (p.robust_scale == RobustScale::kFraction) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "fraction:%.17g", p.outlier_fraction);
+    robust = buf;
+  }
+  std::string camera = "model";
+  if (o.focal_px)
+    camera = "focal " + Json(*o.focal_px).dump();
+  else if (!o.camera_path.empty())
+    camera = fs::weakly_canonical(o.camera_path, ec).string();
+  return {
+      {"model_checksum", checksum},
+      {"model_bytes", fs::file_size(o.model_path, ec)},
+      {"video", in.stream ? in.path : fs::weakly_canonical(in.path, ec).string()},
+      {"video_frames", v.frame_count},
+      {"image_size", {v.first.cols, v.first.rows}},
+      {"algorithm", algorithmName(p.algorithm)},
+      {"max_iterations", p.max_iterations},
+      {"levels", p.coarse_to_fine ? "all" : "finest"},
+      {"prior", p.prior_weight ? Json(*p.prior_weight) : Json("model")},
+      {"tracking_prior", o.tracked_prior_weight ? Json(*o.tracked_prior_weight) : Json("prior")},
+      {"robust_scale", robust},
+      {"init", initKindName(o.init)},
+      {"detector", o.detector},
+      {"camera", camera},
+      {"anchors", o.anchor_sd},
+      {"threads", p.threads},
+      {"frames_limit", o.max_frames ? Json(*o.max_frames) : Json()}};
+}
+
+Json readJsonOf(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path, "cannot open the file");
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception& e) {
+    throw Error(path, std::string("is not valid JSON (") + e.what() + ")");
+  }
+}
+
+// --resume: where a video's run stands in OUT.
+enum class RunState { kFresh, kPartial, kComplete };
+
+// Checked for every video before anything is written: a video without a run in OUT, a run of
+// another model, video or options, or a live stream is refused.
+RunState resumableState(const Options& o, const Input& in) {
+  if (in.stream)
+    throw Error(in.path,
+                "--resume: a live stream or device cannot be resumed (its frames do not "
+                "come again)");
+  const VideoRunFiles files(o.out_dir, in.stem);
+  std::error_code ec;
+  if (!fs::exists(files.json, ec))
+    throw Error(in.path, "--resume: '" + o.out_dir + "' holds no run of this video (no " +
+                             fs::path(files.json).filename().string() +
+                             "); run without --resume to start one");
+  const Json stored = readJsonOf(files.json);
+  if (!stored.is_object() || !stored.contains("run"))
+    throw Error(files.json, "--resume: not a video run of this version of aam25d-fit (no \"run\")");
+  VideoSource v;
+  openVideo(in, &v);
+  if (const std::optional<std::string> m = runMismatch(stored["run"], runIdentity(o, in, v)))
+    throw Error(files.json, "--resume: a run of another model, video or options; " + *m);
+  if (!stored.contains("partial")) return RunState::kComplete;
+  const int frames = stored["partial"].value("frames", 0);
+  if (frames > 0 && !fs::exists(files.log, ec))
+    throw Error(files.log, "--resume: missing, but " + files.json + " says " +
+                               std::to_string(frames) + " frames were finished");
+  return RunState::kPartial;
+}
+
+// Temporaries that a killed run left (an unfinished overlay, a landmark file being written).
+void removeLeftTemporaries(const VideoRunFiles& files, const std::string& stem) {
+  std::error_code ec;
+  const fs::path out = fs::path(files.json).parent_path();
+  for (const std::string& prefix : {"." + stem + "_overlay.tmp-", "." + stem + ".tmp-"})
+    for (const auto& e : fs::directory_iterator(out.empty() ? "." : out, ec))
+      if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
+  for (const auto& e : fs::directory_iterator(files.pts_dir, ec))
+    if (e.path().filename().string().rfind(".", 0) == 0) fs::remove(e.path(), ec);
+}
+
+void addVideoSummary(const Summary& summary, Summary* total) {
   total->fits += summary.fits;
   total->converged += summary.converged;
   total->iteration_limit += summary.iteration_limit;
@@ -952,10 +1037,195 @@ void fitVideo(Context& ctx, const Input& in, Summary* total) {
   ++total->inputs;
 }
 
+void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
+  const Options& o = ctx.options;
+  const VideoRunFiles files(o.out_dir, in.stem);
+  if (state == RunState::kComplete) {
+    Summary done;
+    done.addJson(readJsonOf(files.json).at("summary"));
+    std::fprintf(stderr,
+                 "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
+                 "leaves it as it is\n",
+                 in.path.c_str(), o.out_dir.c_str(), done.records());
+    addVideoSummary(done, total);
+    return;
+  }
+  VideoSource v;
+  openVideo(in, &v);
+  const cv::Size size = v.first.size();
+  const Fitter& fitter = ctx.fitters->get(size.width, size.height, in.path);
+  FitRecord camera_of_video;
+  setCamera(*ctx.fitters, fitter, size, &camera_of_video);
+  const Model& model = fitter.model();
+  TrackerParams tracker_params;
+  tracker_params.tracked_prior_weight = o.tracked_prior_weight;
+  Tracker tracker(fitter, *ctx.detector, tracker_params);
+  Json header = {{"video", in.path},
+                 {"algorithm", algorithmName(o.params.algorithm)},
+                 {"fps", v.fps > 0 ? Json(v.fps) : Json()},
+                 {"image_size", {size.width, size.height}},
+                 {"camera_rescaled", camera_of_video.camera_rescaled},
+                 {"camera", cameraJson(camera_of_video)},
+                 {"run", runIdentity(o, in, v)}};
+
+  removeLeftTemporaries(files, in.stem);
+  std::error_code ec;
+  if (state == RunState::kFresh) {
+    std::optional<Json> earlier;
+    if (fs::exists(files.json, ec)) try {
+        earlier = readJsonOf(files.json);
+      } catch (const Error&) {
+      }
+    if (earlier && earlier->contains("partial"))
+      std::fprintf(stderr,
+                   "aam25d-fit: warning: %s held a partial run of %s (%d frames); starting "
+                   "over (--resume continues one)\n",
+                   o.out_dir.c_str(), in.path.c_str(), (*earlier)["partial"].value("frames", 0));
+    fs::remove(files.log, ec);
+    fs::remove_all(files.pts_dir, ec);
+  }
+  fs::create_directories(files.pts_dir, ec);
+  if (!fs::is_directory(files.pts_dir, ec)) throw Error(files.pts_dir, "cannot create the folder");
+
+  Summary summary;
+  int index = 0;  // the next frame
+  std::optional<Interrupted> stopped;
+  std::optional<FrameLog> log;
+  auto writeRunState = [&](const std::string& reason) {
+    Json j = header;
+    j["partial"] = {{"reason", reason}, {"frames", index}, {"frames_file", files.log_name}};
+    j["summary"] = summary.json();
+    writeJsonFile(files.json, j);
+  };
+  auto track = [&](cv::VideoWriter* writer) {
+    ProgressLine progress("tracking " + fs::path(in.path).filename().string(), o.verbosity == 0);
+    cv::Mat frame = v.first;
+    bool more = true;  // `frame` is frame `index`
+    if (state == RunState::kPartial && fs::exists(files.log, ec)) {
+      // The finished frames: counted, their overlays drawn again, the video read past them.
+      std::optional<FitRecord> last;
+      const FrameLogContents replayed = readFrameLog(files.log, [&](const Json& j) {
+        if (!more)
+          throw Error(in.path, "ends before frame " + std::to_string(index) +
+                                   ", which its partial run's log holds");
+        FitRecord r;
+        try {
+          r = fitRecordFromJson(j);
+        } catch (const Error& e) {
+          throw Error(files.log, "frame " + std::to_string(index) + ": " + e.what());
+        }
+        r.camera = camera_of_video.camera;
+        r.camera_source = camera_of_video.camera_source;
+        summary.add(r);
+        if (r.redetected) ++summary.redetections;
+        if (writer) writer->write(drawFitOverlay(frame, model, r));
+        ++index;
+        more = writer ? v.cap.read(frame) && !frame.empty() : v.cap.grab();
+        last = std::move(r);
+      });
+      if (more && !writer && index > 0) more = v.cap.retrieve(frame) && !frame.empty();
+      if (last) tracker.restore(last->fit, last->lost);
+      log.emplace(files.log, replayed.good_bytes);
+      if (o.verbosity >= 1)
+        std::printf("%s: resuming at frame %d%s\n", in.path.c_str(), index,
+                    replayed.torn ? " (a torn last line of the log was dropped)" : "");
+    } else {
+      log.emplace(files.log, 0);
+    }
+    // Frame 0 from the landmarks or dlib, when given; re-detections by the detector.
+    std::string seed_init;
+    if (index == 0 && o.init == InitKind::kLandmarks) {
+      tracker.seed(landmarkStart(model, in));
+      seed_init = "landmarks";
+    } else if (index == 0 && ctx.dlib) {
+      if (const std::optional<InitialEstimate> s = ctx.dlib->start(model, frame)) {
+        tracker.seed(*s);
+        seed_init = "dlib";
+      }
+    }
+    if (index == 0)
+      header["init"] = seed_init.empty() ? "detector" : seed_init;
+    else if (state == RunState::kPartial)
+      header["init"] = readJsonOf(files.json).value("init", "");
+    writeRunState("running");
+    while (more && (!o.max_frames || index < *o.max_frames)) {
+      try {
+        throwIfInterrupted();
+      } catch (const Interrupted& signal) {
+        stopped = signal;
+        break;
+      }
+      FitRecord r;
+      r.image = in.path;
+      r.frame = index;
+      r.frame_time_s = v.fps > 0 ? index / v.fps : -1;
+      r.image_size = size;
+      r.camera_rescaled = camera_of_video.camera_rescaled;
+      r.camera_source = camera_of_video.camera_source;
+      r.camera = camera_of_video.camera;
+      const Clock::time_point t0 = Clock::now();
+      const TrackedFrame tf = tracker.track(frame);
+      r.time_ms = millisecondsSince(t0);
+      r.fit = tf.fit;
+      r.fit.algorithm = o.params.algorithm;
+      r.redetected = tf.redetected;
+      r.lost = tf.lost;
+      r.detection = tf.detection;
+      if (tf.detection) r.detector = ctx.detector->name();
+      r.init =
+          tf.redetected ? "detector" : (index == 0 && !seed_init.empty() ? seed_init : "tracked");
+      summary.add(r);
+      if (o.verbosity >= 2) printRecordLine(r);
+      if (tf.redetected) ++summary.redetections;
+      if (r.fit.status != FitStatus::kNoFace)
+        writePts((fs::path(files.pts_dir) / (frameName(in.stem, index) + ".pts")).string(),
+                 fitLandmarks(model, r.fit));
+      log->append(fitRecordJson(r));
+      if (writer) writer->write(drawFitOverlay(frame, model, r));
+      ++index;
+      progress.update(index, std::max(index, v.frame_count));
+      more = v.cap.read(frame) && !frame.empty();
+    }
+    progress.finish();
+    log->sync();
+  };
+  if (o.overlay) {
+    const int P = (size.height + 1) / 2;
+    const cv::Size overlay_size(size.width + size.width % 2 + 2 * P, 2 * P);
+    writePathAtomically(files.overlay, [&](const std::string& tmp) {
+      cv::VideoWriter writer(tmp, cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                             v.fps > 0 ? v.fps : 25, overlay_size);
+      if (!writer.isOpened()) throw Error(files.overlay, "cannot open an mp4v video writer");
+      track(&writer);
+      writer.release();  // a stopped run's overlay too: its finished frames
+    });
+  } else {
+    track(nullptr);
+  }
+  log.reset();
+  if (stopped) {
+    writeRunState(signalName(stopped->signal));
+    std::fprintf(stderr,
+                 "aam25d-fit: %s stopped by %s after %d frames; its outputs in %s are a partial "
+                 "run: continue it with --resume\n",
+                 in.path.c_str(), signalName(stopped->signal).c_str(), index, o.out_dir.c_str());
+    throw *stopped;
+  }
+  writeFinishedVideoJson(files.json, header, summary.json(), files.log, index);
+  fs::remove(files.log, ec);
+  if (o.verbosity >= 1)
+    std::printf(
+        "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
+        "re-detections\n",
+        in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
+        summary.diverged, summary.no_face, summary.redetections);
+  addVideoSummary(summary, total);
+}
+
 // ---------------------------------------------------------------------------------------------
 
 int run(int argc, char** argv) {
-  deferInterrupts();  // stop between images and frames, so that nothing unfinished stays
+  deferInterrupts();  // stop between images and frames: finished ones stay, nothing half-written
   std::optional<Options> parsed = parseOptions(argc, argv);
   if (!parsed) return 0;
   Context ctx;
@@ -997,11 +1267,16 @@ int run(int argc, char** argv) {
   }
   ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path, camera);
 
-  std::vector<Input> inputs = expandInputs(o.inputs);
+  std::vector<Input> inputs = expandInputs(o.inputs, o.devices);
   checkOutputNames(inputs, o.out_dir);
   if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
+  std::vector<RunState> video_states(videos.size(), RunState::kFresh);
+  if (o.resume) {
+    if (videos.empty()) throw UsageError("--resume continues videos, and no video was given");
+    for (size_t i = 0; i < videos.size(); ++i) video_states[i] = resumableState(o, *videos[i]);
+  }
   if (o.init == InitKind::kDlib || (o.init == InitKind::kAuto && DlibStart::usable(model)))
     ctx.dlib = std::make_unique<DlibStart>(model, o.anchor_sd);
   if (o.init == InitKind::kDetector || o.init == InitKind::kAuto || !videos.empty())
@@ -1016,7 +1291,7 @@ int run(int argc, char** argv) {
       inputs.size() == 1 && images.size() == 1 && !fs::is_directory(o.inputs.front());
   Summary summary;
   fitImages(ctx, images, single, &summary);
-  for (const Input* v : videos) fitVideo(ctx, *v, &summary);
+  for (size_t i = 0; i < videos.size(); ++i) fitVideo(ctx, *videos[i], video_states[i], &summary);
 
   std::printf(
       "aam25d-fit: %d input%s, %d %s: %d converged, %d iteration limit, %d diverged, %d no face",

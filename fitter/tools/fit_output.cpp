@@ -161,6 +161,7 @@ Json fitRecordJson(const FitRecord& r) {
     j["frame"] = r.frame;
     j["frame_time_s"] = r.frame_time_s;
     j["redetected"] = r.redetected;
+    j["lost"] = r.lost;
   }
   j["image_size"] = {r.image_size.width, r.image_size.height};
   j["camera_rescaled"] = r.camera_rescaled;
@@ -205,6 +206,83 @@ Json fitRecordJson(const FitRecord& r) {
   j["lambda"] = vectorToJson(f.lambda);
   j["time_ms"] = r.time_ms;
   return j;
+}
+
+namespace {
+
+FitStatus fitStatusNamed(const std::string& name) {
+  for (FitStatus s : {FitStatus::kConverged, FitStatus::kIterationLimit, FitStatus::kDiverged,
+                      FitStatus::kNoFace})
+    if (fitStatusName(s) == name) return s;
+  throw Error("unknown status '" + name + "'");
+}
+
+// A number that fitRecordJson may have written as null (a non-finite value, or none).
+double numberOr(const Json& j, double fallback) {
+  return j.is_number() ? j.get<double>() : fallback;
+}
+
+}  // namespace
+
+FitRecord fitRecordFromJson(const Json& j) {
+  FitRecord r;
+  try {
+    r.image = j.at("image").get<std::string>();
+    if (j.contains("frame")) {
+      r.frame = j.at("frame").get<int>();
+      r.frame_time_s = numberOr(j.at("frame_time_s"), -1);
+      r.redetected = j.at("redetected").get<bool>();
+      r.lost = j.value("lost", false);
+    }
+    r.image_size =
+        cv::Size(j.at("image_size").at(0).get<int>(), j.at("image_size").at(1).get<int>());
+    r.camera_rescaled = j.at("camera_rescaled").get<bool>();
+    r.init = j.at("init").get<std::string>();
+    if (const Json& box = j.at("detection_box"); !box.is_null()) {
+      r.detection = cv::Rect(box.at("x").get<int>(), box.at("y").get<int>(),
+                             box.at("width").get<int>(), box.at("height").get<int>());
+      r.detector = box.at("detector").get<std::string>();
+    }
+    r.time_ms = j.at("time_ms").get<double>();
+    FitResult& f = r.fit;
+    f.algorithm = algorithmFromName(j.at("algorithm").get<std::string>());
+    f.status = fitStatusNamed(j.at("status").get<std::string>());
+    f.message = j.at("message").get<std::string>();
+    f.iterations = j.at("iterations").get<int>();
+    f.level_iterations = j.at("level_iterations").get<std::vector<int>>();
+    f.error = numberOr(j.at("error"), 0);
+    for (const Json& c : j.at("cost")) f.cost.push_back(numberOr(c, NAN));
+    f.visible_fraction = numberOr(j.at("visible_fraction"), 1);
+    for (const Json& xy : j.at("landmarks"))
+      f.landmarks.emplace_back(xy.at(0).get<double>(), xy.at(1).get<double>());
+    const Json& shape = j.at("shape_camera_mm");
+    const Eigen::MatrixXd points = shape.empty() ? Eigen::MatrixXd(0, 3) : matrixFromJson(shape);
+    if (points.cols() != 3)
+      throw Error("a 3D shape of " + std::to_string(points.cols()) + " columns");
+    f.shape_camera = points.transpose();
+    if (const Json& pose = j.at("pose"); !pose.is_null()) {
+      const Eigen::MatrixXd R = matrixFromJson(pose.at("R"));
+      const Eigen::VectorXd t = vectorFromJson(pose.at("t_mm"));
+      if (R.rows() != 3 || R.cols() != 3 || t.size() != 3) throw Error("a pose that is not 3D");
+      f.head_pose.pdm_to_camera = {R, t};
+      f.head_pose.yaw = pose.at("yaw_deg").get<double>();
+      f.head_pose.pitch = pose.at("pitch_deg").get<double>();
+      f.head_pose.roll = pose.at("roll_deg").get<double>();
+    }
+    if (j.contains("similarity")) {
+      const Eigen::VectorXd q = vectorFromJson(j.at("similarity").at("q"));
+      if (q.size() != 4) throw Error("a similarity of " + std::to_string(q.size()) + " values");
+      f.similarity = q;
+      f.head_pose.roll = j.at("similarity").at("roll_deg").get<double>();
+    }
+    f.p = vectorFromJson(j.at("p"));
+    f.lambda = vectorFromJson(j.at("lambda"));
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(std::string("not a fit record of aam25d-fit: ") + e.what());
+  }
+  return r;
 }
 
 Landmarks2D fitLandmarks(const Model& model, const FitResult& fit) {

@@ -22,6 +22,7 @@ struct FitRecord {
   std::optional<cv::Rect> detection;  // the detector box the fit started from
   std::string detector;               // the detector that gave it ("haar", "dlib")
   bool redetected = false;            // video: the tracker restarted from a new detection
+  bool lost = false;  // video: no usable fit in this frame, so the next one is re-detected
   cv::Size image_size;
   bool camera_rescaled = false;  // the camera was rescaled to the image size
   Camera camera;                 // the camera the fit went through
@@ -34,6 +35,12 @@ struct FitRecord {
 // shape_camera_mm (v x 3), pose {R, t_mm, yaw_deg, pitch_deg, roll_deg}, p, lambda, init,
 // detection_box, time_ms, ... A no-face record has empty landmarks/shape and a null pose.
 nlohmann::json fitRecordJson(const FitRecord& record);
+// The inverse of fitRecordJson for a record the tool wrote (a video's frames, read back to
+// resume it): everything but the camera, which the caller knows. Numbers round-trip exactly
+// (nlohmann writes the shortest decimal that reads back as the same double), so a tracker
+// restarted from a record starts where the record's fit ended. Throws Error (no file name: the
+// caller's) on a missing field or a wrong type.
+FitRecord fitRecordFromJson(const nlohmann::json& json);
 // The record's camera: {"K" (3x3 rows), "distortion", "size" [w, h], "source"}; null for a 2D
 // model's fit (no camera).
 nlohmann::json cameraJson(const FitRecord& record);

@@ -24,6 +24,7 @@
 #include "datasets/landmark_io.h"
 #include "datasets/landmark_source.h"
 #include "fit_fixture.h"
+#include "fit_tool_fixture.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
@@ -38,36 +39,15 @@ using test::shellQuoted;
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 using Points = std::vector<Eigen::Vector2d>;
-
-struct ToolRun {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
-
-ToolRun runFit(const std::string& args, const std::string& model = test::fitFixtureModelPath()) {
-  ToolRun r;
-  r.code = test::runCommand(
-      shellQuoted(test::toolPath("aam25d-fit")) + " --model " + shellQuoted(model) + " " + args,
-      &r.output);
-  return r;
-}
-
-// The truth moved by a common shift of (1.5, -1.5) px and N(0, 1 px) per coordinate: an RMS
-// start error of about 2.5 px.
-Points perturbedLandmarks(const Points& truth, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0, 1.0);
-  Points out = truth;
-  for (Eigen::Vector2d& p : out) p += Eigen::Vector2d(1.5 + g(rng), -1.5 + g(rng));
-  return out;
-}
-
-void writeLandmarks(const std::string& path, const Points& points) {
-  Landmarks2D l;
-  l.points = points;
-  l.scheme = "ibug68";
-  writePts(path, l);
-}
+using test::Clip;
+using test::filesUnder;
+using test::jsonPoints;
+using test::perturbedLandmarks;
+using test::readJson;
+using test::runFit;
+using test::ToolRun;
+using test::writeClip;
+using test::writeLandmarks;
 
 struct Render {
   std::string image;
@@ -93,20 +73,6 @@ std::vector<Render> renderFolder(const std::string& dir, int count, unsigned see
   return renders;
 }
 
-Json readJson(const std::string& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in.good()) << path;
-  Json j;
-  if (in) in >> j;
-  return j;
-}
-
-Points jsonPoints(const Json& j) {
-  Points p;
-  for (const Json& xy : j) p.emplace_back(xy.at(0).get<double>(), xy.at(1).get<double>());
-  return p;
-}
-
 bool allFinite(const Json& j) {
   if (j.is_number()) return std::isfinite(j.get<double>());
   if (j.is_array() || j.is_object()) {
@@ -115,15 +81,6 @@ bool allFinite(const Json& j) {
     return true;
   }
   return !j.is_null();
-}
-
-// Files (at any depth) under `dir`; none when it does not exist.
-std::vector<std::string> filesUnder(const std::string& dir) {
-  std::vector<std::string> files;
-  if (!fs::exists(dir)) return files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) files.push_back(e.path().string());
-  return files;
 }
 
 // One fitted image's JSON record, checked field by field; returns the landmarks. `tracked`: a
@@ -370,34 +327,6 @@ TEST(FitTool, FocalLengthGivesAPinholeAtTheImageCentre) {
   EXPECT_NE(j.value("status", ""), "diverged");
 }
 
-// `frames` frames of one instance turning from -4 to +4 degrees of yaw and drifting sideways.
-struct Clip {
-  std::string path;
-  std::vector<Points> truth;
-};
-
-Clip writeClip(const std::string& dir, int frames, unsigned seed) {
-  const Model& model = test::fitFixtureModel();
-  std::mt19937 rng(seed);
-  const ModelInstance base = test::randomInstance(model, rng, 0.4, 0.4, 0.0);
-  Clip clip;
-  clip.path = dir + "/clip.avi";
-  cv::VideoWriter writer(clip.path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
-                         cv::Size(model.camera.width, model.camera.height));
-  EXPECT_TRUE(writer.isOpened());
-  writer.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
-  for (int f = 0; f < frames; ++f) {
-    ModelInstance inst = base;
-    const double yaw = (-4.0 + 8.0 * f / (frames - 1)) * M_PI / 180;
-    inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
-                                                 Eigen::Vector3d(1.5 * f, 0.5 * f, 0)};
-    clip.truth.push_back(instanceLandmarks(model, inst));
-    writer.write(test::renderForTest(model, inst, seed + f));
-  }
-  writer.release();
-  return clip;
-}
-
 TEST(FitTool, TracksAVideoFromTheLandmarksOfItsFirstFrame) {
   const std::string dir = test::makeScratchDir("fit-tool-video");
   const int frames = 6;
@@ -443,56 +372,6 @@ TEST(FitTool, TracksAVideoFromTheLandmarksOfItsFirstFrame) {
   EXPECT_EQ(overlay_frames, frames);
   for (const std::string& f : filesUnder(out))
     EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
-}
-
-// SIGINT while a video is tracked: the tool stops after the current frame, removes the video's
-// pending landmark folder and the output folder it created (nothing else was in it yet), and
-// ends by the signal. Sent once the pending folder holds a frame's landmarks.
-TEST(FitTool, SigintStopsAVideoBetweenFramesAndRemovesItsUnfinishedOutputs) {
-  const std::string dir = test::makeScratchDir("fit-tool-sigint");
-  const Clip clip = writeClip(dir, 40, 61);
-  writeLandmarks(dir + "/clip.pts", perturbedLandmarks(clip.truth[0], 62));
-  const std::string out = dir + "/out", log = dir + "/log.txt";
-  const int pid =
-      test::startProcess({test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(),
-                          "--init", "landmarks", clip.path, "-o", out},
-                         log);
-  auto pendingFrames = [&] {
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(out, ec))
-      if (e.path().filename().string().rfind(".clip_pts.tmp-", 0) == 0)
-        return std::distance(fs::directory_iterator(e.path(), ec), fs::directory_iterator());
-    return std::ptrdiff_t{0};
-  };
-  int status = 0;
-  bool signalled = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-       std::chrono::steady_clock::now() < deadline;) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) break;  // ended before any frame
-    if (pendingFrames() > 0) {
-      ::kill(pid, SIGINT);
-      signalled = true;
-      ::waitpid(pid, &status, 0);
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  std::ifstream log_in(log);
-  const std::string output((std::istreambuf_iterator<char>(log_in)), {});
-  ASSERT_TRUE(signalled) << "the pending folder never held a frame\n" << output;
-  if (WIFEXITED(status)) {
-    // The signal came after the last frame's check: then everything must be complete.
-    std::printf("the fit finished before SIGINT stopped it\n");
-    ASSERT_EQ(WEXITSTATUS(status), 0) << output;
-    EXPECT_EQ(readJson(out + "/clip.json")["frames"].size(), 40u);
-  } else {
-    ASSERT_TRUE(WIFSIGNALED(status)) << output;
-    EXPECT_EQ(WTERMSIG(status), SIGINT) << output;
-    EXPECT_NE(output.find("interrupted"), std::string::npos) << output;
-    EXPECT_FALSE(fs::exists(out)) << (fs::exists(out) ? filesUnder(out).size() : 0)
-                                  << " files left in " << out;
-  }
-  fs::remove_all(dir);
 }
 
 // The Viola-Jones start. OpenCV's Haar cascade finds few of the fixture's renders (and the fixture

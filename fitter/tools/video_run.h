@@ -1,0 +1,70 @@
+#pragma once
+// The files of one tracked video in aam25d-fit's output folder, written so that a run of any
+// length holds bounded memory and a stopped run keeps what it finished:
+//   VIDEO.frames.jsonl  each frame's record appended as the frame finishes (one JSON object per
+//                       line, handed to the OS per frame, synced to disk at least every second);
+//   VIDEO.json          while the run is unfinished: the run's identity and "partial" (how far
+//                       it got and why it stopped); once the video is done: the identity, the
+//                       summary and every frame, streamed from the log line by line, and the log
+//                       removed;
+//   VIDEO_pts/          one .pts per frame, each written atomically as the frame finishes.
+// A partial run is continued from its log (aam25d-fit --resume).
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+namespace aam25d {
+
+struct VideoRunFiles {
+  VideoRunFiles(const std::string& out_dir, const std::string& stem);
+  std::string json, log, pts_dir, overlay;
+  std::string log_name;  // the log's file name, as VIDEO.json refers to it
+};
+
+// Appends records to a video's frame log.
+class FrameLog {
+ public:
+  // Opens `path`, keeping its first `keep_bytes` bytes (0: a new log; a resumed run: its
+  // complete lines). Throws Error naming the path.
+  FrameLog(const std::string& path, std::uintmax_t keep_bytes);
+  ~FrameLog();
+  FrameLog(const FrameLog&) = delete;
+  FrameLog& operator=(const FrameLog&) = delete;
+  // One line in one write(2), so that a killed process leaves whole lines; synced to the disk
+  // when the last sync is a second old.
+  void append(const nlohmann::json& record);
+  void sync();  // to the disk now (a signal stopped the run, or the video ended)
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::chrono::steady_clock::time_point last_sync_;
+};
+
+struct FrameLogContents {
+  int frames = 0;                 // the records of frames 0 .. frames - 1, in order
+  std::uintmax_t good_bytes = 0;  // their lines' length
+  bool torn = false;              // a torn last line followed them (left out)
+};
+
+// Reads a frame log line by line, calling each(record) on each complete record. A last line
+// without its newline, or one that does not parse, is what a kill or a power cut in the middle
+// of a write leaves: it is left out (FrameLogContents::torn) and the run redoes that frame. A
+// line before the last that does not parse, or a record of the wrong frame, is corruption:
+// Error naming the file and the line.
+FrameLogContents readFrameLog(const std::string& path,
+                              const std::function<void(const nlohmann::json&)>& each);
+
+// VIDEO.json of a finished video: `header`'s fields, "summary", then "frames": the first `frames`
+// records of the log, copied line by line (nothing held in memory); written atomically.
+void writeFinishedVideoJson(const std::string& path, const nlohmann::json& header,
+                            const nlohmann::json& summary, const std::string& log, int frames);
+
+// The first field in which two runs' identities ("run" objects of VIDEO.json) differ, said for
+// a user ("model: ... (this run: ...)"); nullopt when they agree.
+std::optional<std::string> runMismatch(const nlohmann::json& stored, const nlohmann::json& current);
+
+}  // namespace aam25d
