@@ -58,9 +58,12 @@ add_test(NAME fitter_fixture_model
   COMMAND_EXPAND_LISTS)
 add_test(NAME fitter_fixture_model_build
   COMMAND fitter_tests --gtest_filter=FitFixture.Builds)
-set_tests_properties(fitter_fixture_model PROPERTIES FIXTURES_SETUP fit_model_clean)
+# COST: a fresh build tree has no timings of earlier runs, and ctest then starts tests in the
+# order they were defined; the fixture (minutes under the sanitizers) gates every fitter test,
+# so it goes first.
+set_tests_properties(fitter_fixture_model PROPERTIES FIXTURES_SETUP fit_model_clean COST 10000)
 set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_model
-  FIXTURES_REQUIRED fit_model_clean)
+  FIXTURES_REQUIRED fit_model_clean COST 9999)
 
 # The Python module's pytest suite (tests/python), on the fitter tests' fixture model.
 if(AAM25D_BUILD_PYTHON)

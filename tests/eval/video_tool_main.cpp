@@ -30,6 +30,7 @@ const char* const kUsage =
     "usage: aam25d-eval-video-tool info VIDEO\n"
     "       aam25d-eval-video-tool frames VIDEO DIR STEP [MAX]\n"
     "       aam25d-eval-video-tool clip VIDEO OUT.avi N\n"
+    "       aam25d-eval-video-tool repeat VIDEO OUT.avi|OUT.mp4 K\n"
     "       aam25d-eval-video-tool letterbox IN OUT W H\n";
 
 struct UsageError : std::runtime_error {
@@ -90,27 +91,35 @@ int frames(const std::string& video, const std::string& dir, int step, int max) 
   return 0;
 }
 
-int clip(const std::string& video, const std::string& out, int n) {
-  cv::VideoCapture cap = openVideo(video);
-  const double fps = cap.get(cv::CAP_PROP_FPS);
+// The first n frames of `video`, `times` times one after the other (a long video made of a short
+// one): MJPG at full quality, or mp4v for an .mp4 (smaller, for long ones).
+int clip(const std::string& video, const std::string& out, int n, int times = 1) {
   const fs::path p(out);
   const fs::path tmp = p.parent_path() / (".tmp_" + p.filename().string());
+  const bool mp4 = p.extension() == ".mp4";
   cv::VideoWriter w;
   cv::Mat f;
-  int i = 0;
-  for (; i < n && cap.read(f) && !f.empty(); ++i) {
-    if (!w.isOpened()) {
-      w.open(tmp.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps > 0 ? fps : 25,
-             f.size());
-      if (!w.isOpened()) throw std::runtime_error(out + ": cannot open an MJPG writer");
-      w.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
+  int written = 0;
+  for (int t = 0; t < times; ++t) {
+    cv::VideoCapture cap = openVideo(video);
+    const double fps = cap.get(cv::CAP_PROP_FPS);
+    int i = 0;
+    for (; i < n && cap.read(f) && !f.empty(); ++i, ++written) {
+      if (!w.isOpened()) {
+        w.open(tmp.string(),
+               mp4 ? cv::VideoWriter::fourcc('m', 'p', '4', 'v')
+                   : cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+               fps > 0 ? fps : 25, f.size());
+        if (!w.isOpened()) throw std::runtime_error(out + ": cannot open a video writer");
+        if (!mp4) w.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
+      }
+      w.write(f);
     }
-    w.write(f);
+    if (i == 0) throw std::runtime_error(video + ": no frame could be decoded");
   }
-  if (i == 0) throw std::runtime_error(video + ": no frame could be decoded");
   w.release();
   fs::rename(tmp, p);
-  std::printf("%d frames written to %s\n", i, out.c_str());
+  std::printf("%d frames written to %s\n", written, out.c_str());
   return 0;
 }
 
@@ -142,6 +151,8 @@ int main(int argc, char** argv) {
       return frames(a[1], a[2], parsePositive("STEP", a[3]),
                     a.size() == 5 ? parsePositive("MAX", a[4]) : 1 << 30);
     if (mode == "clip" && a.size() == 4) return clip(a[1], a[2], parsePositive("N", a[3]));
+    if (mode == "repeat" && a.size() == 4)
+      return clip(a[1], a[2], 1 << 30, parsePositive("K", a[3]));
     if (mode == "letterbox" && a.size() == 5)
       return letterbox(a[1], a[2], parsePositive("W", a[3]), parsePositive("H", a[4]));
     throw UsageError("unknown mode or wrong number of arguments");

@@ -33,7 +33,9 @@ using test::readJson;
 using test::runFit;
 using test::shellQuoted;
 
-constexpr int kFrames = 30;
+// The clip's length; quick mode (the sanitizer run, where a frame takes a third of a second):
+// half of it.
+int clipFrames() { return test::quickMode() ? 15 : 30; }
 
 int lineCount(const std::string& path) {
   std::ifstream in(path);
@@ -48,7 +50,7 @@ class Resume : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(test::makeScratchDir("fit-tool-resume"));
-    clip_ = new test::Clip(test::writeClip(*dir_, kFrames, 71));
+    clip_ = new test::Clip(test::writeClip(*dir_, clipFrames(), 71));
     test::writeLandmarks(*dir_ + "/clip.pts", test::perturbedLandmarks(clip_->truth[0], 72));
     const test::ToolRun run = runFit(args() + " -o " + shellQuoted(*dir_ + "/ref"));
     ASSERT_EQ(run.code, 0) << run.output;
@@ -101,10 +103,10 @@ class Resume : public ::testing::Test {
   static void expectLikeTheReference(const std::string& out) {
     const Json j = readJson(out + "/clip.json");
     EXPECT_FALSE(j.contains("partial"));
-    ASSERT_EQ(j["frames"].size(), static_cast<size_t>(kFrames));
+    ASSERT_EQ(j["frames"].size(), static_cast<size_t>(clipFrames()));
     const Json& ref = *reference_;
     double worst = 0;
-    for (int f = 0; f < kFrames; ++f) {
+    for (int f = 0; f < clipFrames(); ++f) {
       const Json& a = j["frames"][f];
       const Json& b = ref["frames"][f];
       EXPECT_EQ(a["frame"], f);
@@ -122,11 +124,11 @@ class Resume : public ::testing::Test {
     int pts = 0;
     for (const auto& e : fs::directory_iterator(out + "/clip_pts"))
       pts += e.path().extension() == ".pts";
-    EXPECT_EQ(pts, kFrames);
+    EXPECT_EQ(pts, clipFrames());
     cv::VideoCapture overlay(out + "/clip_overlay.mp4");
     int overlay_frames = 0;
     for (cv::Mat frame; overlay.read(frame);) ++overlay_frames;
-    EXPECT_EQ(overlay_frames, kFrames);
+    EXPECT_EQ(overlay_frames, clipFrames());
     for (const std::string& f : test::filesUnder(out))
       EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
   }
@@ -161,7 +163,7 @@ TEST_F(Resume, SignalKeepsAPartialRunThatResumesToTheUninterruptedOutputs) {
     EXPECT_EQ(partial["summary"]["frames"], done);
     EXPECT_FALSE(partial.contains("frames"));
     EXPECT_GE(done, 3);
-    EXPECT_LT(done, kFrames);
+    EXPECT_LT(done, clipFrames());
     EXPECT_EQ(lineCount(out + "/clip.frames.jsonl"), done);
     int overlay_frames = 0;
     cv::VideoCapture overlay(out + "/clip_overlay.mp4");
@@ -181,7 +183,7 @@ TEST_F(Resume, KillAtARandomFrameThenResumeGivesTheUninterruptedFrames) {
   std::mt19937 rng(5);
   const int trials = test::quickMode() ? 2 : 5;
   for (int t = 0; t < trials; ++t) {
-    const int at = std::uniform_int_distribution<int>(1, kFrames - 5)(rng);
+    const int at = std::uniform_int_distribution<int>(1, clipFrames() - 5)(rng);
     SCOPED_TRACE("trial " + std::to_string(t) + ", killed after frame " + std::to_string(at));
     const std::string out = *dir_ + "/kill-" + std::to_string(t);
     if (stopAfter(out, at, SIGKILL) == 0) {

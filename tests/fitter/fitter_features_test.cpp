@@ -135,7 +135,7 @@ TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   params.coarse_to_fine = false;
   const Fitter fitter(model, params);
   std::mt19937 rng(21);
-  const int images = test::quickMode() ? 4 : 10, per_image = 3;
+  const int images = test::quickMode() ? 2 : 10, per_image = 3;  // quick: the sanitizer run
   int trials = 0, converged = 0;
   std::vector<double> bias;
   for (int i = 0; i < images; ++i) {

@@ -35,7 +35,11 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
       test::runCommand(
           shellQuoted(test::toolPath("aam25d-build")) + " --multiview " + shellQuoted(data) +
               " --views 1,3,4,5 -o " + shellQuoted(dir + "/imm.aam25d") + " --fits " +
-              shellQuoted(dir + "/fits.json") + " --report " + shellQuoted(dir + "/report.json"),
+              shellQuoted(dir + "/fits.json") + " --report " + shellQuoted(dir + "/report.json") +
+              // Quick mode (the sanitizer run): the prior weight given, not chosen by its 240
+              // held-out fits (half of this build's instrumented time); the Release run chooses
+              // it here, and the fitter fixture's build chooses its own in both runs.
+              (test::quickMode() ? " --prior 1000" : ""),
           &out),
       0)
       << out;
@@ -75,7 +79,9 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   ASSERT_TRUE(m.prior_weight.has_value());
   EXPECT_GE(*m.prior_weight, 0.0);
   EXPECT_LE(*m.prior_weight, 3200.0);
-  EXPECT_NE(out.find("prior weight: "), std::string::npos) << out;
+  EXPECT_NE(out.find(test::quickMode() ? "prior weight: 1000 (given)" : "prior weight: "),
+            std::string::npos)
+      << out;
 
   // --init dlib: PnP on the 10 points IMM shares with iBUG-68 (eye and mouth corners, lip
   // centres, subnasale, chin), then the default fit; one frontal and one turned view of four

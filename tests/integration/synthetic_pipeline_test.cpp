@@ -60,7 +60,10 @@ class SyntheticPipeline : public ::testing::Test {
                        shellQuoted(dir_ + "/report.json") +
                        // Camera 1's images again as monocular ones: their fits have known truth.
                        " --monocular " + shellQuoted(dir_ + "/cap/faces/cam1") + " --fits " +
-                       shellQuoted(dir_ + "/fits.json"),
+                       shellQuoted(dir_ + "/fits.json") +
+                       // Quick mode: the prior weight given rather than chosen by held-out
+                       // fits (the fitter fixture's build chooses its own in both runs).
+                       (test::quickMode() ? " --prior 1000" : ""),
                    &out),
         0)
         << out;
