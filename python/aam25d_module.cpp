@@ -368,5 +368,36 @@ PYBIND11_MODULE(aam25d, m) {
             return r;
           },
           py::arg("frame"))
-      .def("reset", [](PyTracker& t) { t.tracker->reset(); });
+      .def("reset", [](PyTracker& t) { t.tracker->reset(); })
+      .def(
+          "restore",
+          [](PyTracker& t, const py::object& previous) {
+            if (previous.is_none()) return t.tracker->restore(FitResult{}, true);
+            // A FitResult, or what a caller stored of one: attributes or keys R, t, p, lam.
+            // (Lists too, as JSON gives them back.)
+            auto field = [&](const char* name) -> py::object {
+              const py::object value = py::isinstance<py::dict>(previous)
+                                           ? py::object(previous.cast<py::dict>()[name])
+                                           : py::object(previous.attr(name));
+              return py::module_::import("numpy").attr("asarray")(value, "float64");
+            };
+            const Fitter& fitter = *t.fitter_object.cast<PyFitter&>().fitter;
+            if (fitter.model().is2d())
+              throw py::value_error(
+                  "restore: a 2D AAM's tracker restarts from a detection (reset)");
+            FitResult fit;
+            fit.head_pose.pdm_to_camera.R = matrixFromArray(field("R"), 3, 3, "restore's R");
+            fit.head_pose.pdm_to_camera.t = matrixFromArray(field("t"), 3, 1, "restore's t");
+            const int n = fitter.model().pdm.modeCount();
+            const int m = static_cast<int>(fitter.model().appearance.modeCount()) + 2;
+            fit.p = matrixFromArray(field("p"), n, 1, "restore's p");
+            fit.lambda = matrixFromArray(field("lam"), m, 1, "restore's lam");
+            t.tracker->restore(fit, false);
+          },
+          py::arg("previous"),
+          "Continues a video from a frame of an earlier run (a stopped run resumed): the next "
+          "frame starts from `previous` (a FitResult, or an object or dict with its R, t, p and "
+          "lam) as if it had just been tracked; None: the next frame is re-detected. The "
+          "tracker holds nothing else, so the next fit is the one the earlier run would have "
+          "made.");
 }

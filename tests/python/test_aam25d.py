@@ -135,6 +135,28 @@ def test_detector_start_and_tracker(model):
     assert np.abs(second.landmarks - first.landmarks).max() < 2.0
 
 
+def test_tracker_restored_from_a_stored_frame_goes_on_as_the_original(model):
+    """A stopped run resumed: a new Tracker restored from what was kept of frame 1 (its arrays,
+    as a caller would store them) fits frame 2 exactly as the tracker that ran on."""
+    fitter = aam25d.Fitter(model)
+    frames = [read_image(capture(k)) for k in (2, 2, 3)]
+    tracker = aam25d.Tracker(fitter)
+    results = [tracker.track(f) for f in frames]
+    assert all(r.status != "no_face" for r in results)
+    stored = {k: np.array(getattr(results[1], k)).tolist() for k in ("R", "t", "p", "lam")}
+    resumed = aam25d.Tracker(fitter)
+    resumed.restore(json.loads(json.dumps(stored)))
+    again = resumed.track(frames[2])
+    assert not again.redetected
+    assert np.abs(again.landmarks - results[2].landmarks).max() <= 1e-9
+    resumed.restore(results[1])  # the FitResult itself
+    assert np.abs(resumed.track(frames[2]).landmarks - results[2].landmarks).max() <= 1e-9
+    resumed.restore(None)  # lost: the next frame is re-detected
+    assert resumed.track(frames[2]).redetected
+    with pytest.raises(ValueError, match="restore's p"):
+        resumed.restore(dict(stored, p=[0.0]))
+
+
 def test_bad_arrays_and_files_are_refused(model, tmp_path):
     fitter = aam25d.Fitter(model)
     image = read_image(capture(2))
