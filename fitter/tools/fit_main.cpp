@@ -400,11 +400,18 @@ class QuietVideoBackends {
   cv::utils::logging::LogLevel previous_;
 };
 
-// Opens a video input: a file, a stream URL, a device file or a device index.
+// Opens a video input: a file, a stream URL, a device file or a device index. Streams and
+// devices go to the back ends made for them (FFmpeg, then GStreamer, for URLs; V4L2 for
+// cameras) rather than through every back end OpenCV has: probing the others (FireWire's
+// enumerates the USB bus, and leaks doing so) finds nothing they would not.
 bool openCapture(const Input& in, cv::VideoCapture* cap) {
   const QuietVideoBackends quiet;
   try {
-    return in.device >= 0 ? cap->open(in.device) : cap->open(in.path);
+    if (in.device >= 0) return cap->open(in.device, cv::CAP_V4L2);
+    if (!in.stream) return cap->open(in.path);
+    if (isStreamUrl(in.path))
+      return cap->open(in.path, cv::CAP_FFMPEG) || cap->open(in.path, cv::CAP_GSTREAMER);
+    return cap->open(in.path, cv::CAP_V4L2);  // a device file such as /dev/video0
   } catch (const cv::Exception&) {
     return false;
   }
@@ -972,16 +979,6 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       {"frames_limit", o.max_frames ? Json(*o.max_frames) : Json()}};
 }
 
-Json readJsonOf(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(path, "cannot open the file");
-  try {
-    return Json::parse(in);
-  } catch (const Json::exception& e) {
-    throw Error(path, std::string("is not valid JSON (") + e.what() + ")");
-  }
-}
-
 // --resume: where a video's run stands in OUT.
 enum class RunState { kFresh, kPartial, kComplete };
 
@@ -998,7 +995,7 @@ RunState resumableState(const Options& o, const Input& in) {
     throw Error(in.path, "--resume: '" + o.out_dir + "' holds no run of this video (no " +
                              fs::path(files.json).filename().string() +
                              "); run without --resume to start one");
-  const Json stored = readJsonOf(files.json);
+  const Json stored = readVideoJsonHeader(files.json);
   if (!stored.is_object() || !stored.contains("run"))
     throw Error(files.json, "--resume: not a video run of this version of aam25d-fit (no \"run\")");
   VideoSource v;
@@ -1042,7 +1039,7 @@ void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
   const VideoRunFiles files(o.out_dir, in.stem);
   if (state == RunState::kComplete) {
     Summary done;
-    done.addJson(readJsonOf(files.json).at("summary"));
+    done.addJson(readVideoJsonHeader(files.json).at("summary"));
     std::fprintf(stderr,
                  "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
                  "leaves it as it is\n",
@@ -1073,7 +1070,7 @@ void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
   if (state == RunState::kFresh) {
     std::optional<Json> earlier;
     if (fs::exists(files.json, ec)) try {
-        earlier = readJsonOf(files.json);
+        earlier = readVideoJsonHeader(files.json);
       } catch (const Error&) {
       }
     if (earlier && earlier->contains("partial"))
@@ -1146,7 +1143,7 @@ void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
     if (index == 0)
       header["init"] = seed_init.empty() ? "detector" : seed_init;
     else if (state == RunState::kPartial)
-      header["init"] = readJsonOf(files.json).value("init", "");
+      header["init"] = readVideoJsonHeader(files.json).value("init", "");
     writeRunState("running");
     while (more && (!o.max_frames || index < *o.max_frames)) {
       try {

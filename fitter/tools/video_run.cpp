@@ -123,6 +123,21 @@ void writeFinishedVideoJson(const std::string& path, const Json& header, const J
   });
 }
 
+Json readVideoJsonHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path, "cannot open the file");
+  // Discarding the top-level key "frames" discards its value as it is parsed.
+  const Json::parser_callback_t skip_frames = [](int depth, Json::parse_event_t event,
+                                                 Json& parsed) {
+    return !(depth == 1 && event == Json::parse_event_t::key && parsed == "frames");
+  };
+  try {
+    return Json::parse(in, skip_frames);
+  } catch (const Json::exception& e) {
+    throw Error(path, std::string("is not valid JSON (") + e.what() + ")");
+  }
+}
+
 std::optional<std::string> runMismatch(const Json& stored, const Json& current) {
   for (const auto& [key, value] : current.items()) {
     const Json was = stored.contains(key) ? stored.at(key) : Json();

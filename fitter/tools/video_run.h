@@ -63,6 +63,11 @@ FrameLogContents readFrameLog(const std::string& path,
 void writeFinishedVideoJson(const std::string& path, const nlohmann::json& header,
                             const nlohmann::json& summary, const std::string& log, int frames);
 
+// VIDEO.json without its "frames" (a finished video's can be hundreds of megabytes; they are
+// parsed past, not kept): the identity, "partial", the summary. Throws Error naming the file
+// when it cannot be read or is not JSON.
+nlohmann::json readVideoJsonHeader(const std::string& path);
+
 // The first field in which two runs' identities ("run" objects of VIDEO.json) differ, said for
 // a user ("model: ... (this run: ...)"); nullopt when they agree.
 std::optional<std::string> runMismatch(const nlohmann::json& stored, const nlohmann::json& current);

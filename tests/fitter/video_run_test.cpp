@@ -122,6 +122,13 @@ TEST(FrameLog, FinishedVideoJsonHoldsTheHeaderSummaryAndEveryFrame) {
   EXPECT_EQ(j["summary"], summary);
   ASSERT_EQ(j["frames"].size(), 3u);
   for (int f = 0; f < 3; ++f) EXPECT_EQ(j["frames"][f], frameRecord(f));
+  // The header alone, the frames parsed past (what --resume reads of a finished video).
+  const Json head = readVideoJsonHeader(files.json);
+  EXPECT_FALSE(head.contains("frames"));
+  EXPECT_EQ(head["run"], header["run"]);
+  EXPECT_EQ(head["summary"], summary);
+  std::ofstream(dir + "/broken.json") << "{\"run\": {";
+  EXPECT_THROW(readVideoJsonHeader(dir + "/broken.json"), Error);
   writeFinishedVideoJson(files.json, header, summary, files.log, 0);
   std::ifstream in0(files.json);
   EXPECT_EQ(Json::parse(in0)["frames"], Json::array());

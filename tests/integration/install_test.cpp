@@ -39,7 +39,10 @@ std::string buildModel(const std::string& dir) {
   EXPECT_EQ(runCommand(shellQuoted(toolPath("aam25d-build")) + " --stereo " +
                            shellQuoted(dir + "/cap/faces/cam1") + " " +
                            shellQuoted(dir + "/cap/faces/cam2") + " --calib " +
-                           shellQuoted(dir + "/cap/rig_truth.yml") + " -o " + shellQuoted(model),
+                           shellQuoted(dir + "/cap/rig_truth.yml") + " -o " + shellQuoted(model) +
+                           // One level and a given prior weight: the model is fitted once, and
+                           // choosing the weight by held-out fits would be most of this build.
+                           " --levels none --prior 1000",
                        &out),
             0)
       << out;
