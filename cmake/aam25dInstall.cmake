@@ -18,7 +18,8 @@ install(TARGETS aam25d_common aam25d_fitter
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${AAM25D_INSTALL_INCLUDEDIR})
 
-# The public API only: the value types, the fitter, the initial estimate, the tracker, and the
+# The public API only: the value types, the fitter, the multi-view fitter, the initial estimate,
+# the tracker, and the
 # model and camera types of common/ they use. Everything else (FitModel, the normal equations,
 # the policies, the command-line and file helpers) is internal and may change between versions.
 install(FILES
@@ -37,6 +38,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/haar_face_detector.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
+  ${PROJECT_SOURCE_DIR}/fitter/multiview_fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
   ${PROJECT_SOURCE_DIR}/fitter/types.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)

@@ -18,6 +18,7 @@ add_library(aam25d_fitter
   shape2d.cpp
   normal_equations.cpp
   landmark_anchors.cpp
+  multiview_fitter.cpp
   parameter_prior.cpp
   pose.cpp
   robust_weights.cpp

@@ -1,5 +1,7 @@
 #include "fitter/appearance_policy.h"
 
+#include <Eigen/Cholesky>
+
 #include "fitter/algorithms.h"
 #include "fitter/normal_equations.h"
 
@@ -42,6 +44,36 @@ class Simultaneous : public AppearancePolicy {
                   const GradientPolicy& gradient_policy, const ErrorImage& e,
                   const FitState& st) const override {
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
+    Eigen::MatrixXd H;
+    Eigen::VectorXd b;
+    normalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
+    const Eigen::VectorXd dr = solveSymmetric(H, b);
+    return {dr.head(P), dr.tail(M)};
+  }
+
+  // With H = [H_ww, H_wl; H_lw, H_ll] and b = [b_w; b_l]: (H_ww - H_wl H_ll^-1 H_lw) d = b_w -
+  // H_wl H_ll^-1 b_l, and the appearance increment H_ll^-1 (b_l - H_lw d).
+  ReducedSystem reduce(const ShapePoseSystem& sys, const Gradient& gradient,
+                       const GradientPolicy& gradient_policy, const ErrorImage& e,
+                       const FitState& st) const override {
+    const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
+    Eigen::MatrixXd H;
+    Eigen::VectorXd b;
+    normalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
+    const Eigen::LDLT<Eigen::MatrixXd> Hll(H.bottomRightCorner(M, M));
+    ReducedSystem r;
+    r.lambda_of_warp = Hll.solve(H.bottomLeftCorner(M, P));
+    r.lambda_base = Hll.solve(b.tail(M));
+    r.H = H.topLeftCorner(P, P) - H.topRightCorner(P, M) * r.lambda_of_warp;
+    r.b = b.head(P) - H.topRightCorner(P, M) * r.lambda_base;
+    return r;
+  }
+
+ private:
+  void normalEquations(const ShapePoseSystem& sys, const Gradient& gradient,
+                       const GradientPolicy& gradient_policy, const ErrorImage& e,
+                       const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
+    const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd BtWA = gradient_policy.basisCoupling(gradient, st.lambda);
     if (e.weighted && !e.robust.outliers.empty())
       BtWA -= gradientBasisCoupling(fm_.frame(), gradient.image, fm_.basis(), &e.robust.outliers,
@@ -50,15 +82,13 @@ class Simultaneous : public AppearancePolicy {
                                             : Eigen::MatrixXd::Identity(M, M);
     const Eigen::VectorXd AtWE =
         e.weighted ? basisProject(fm_.basis(), e.error, e.weights(), threads_) : e.AtE;
-    Eigen::MatrixXd H(P + M, P + M);
+    H->resize(P + M, P + M);
     const Eigen::MatrixXd Hpl = -sys.V.transpose() * BtWA;
-    H << sys.H, Hpl, Hpl.transpose(), AtWA;
-    Eigen::VectorXd b(P + M);
-    b << sys.b, -AtWE;
+    *H << sys.H, Hpl, Hpl.transpose(), AtWA;
+    b->resize(P + M);
+    *b << sys.b, -AtWE;
     if (prior_.active())
-      ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
-    const Eigen::VectorXd dr = solveSymmetric(H, b);
-    return {dr.head(P), dr.tail(M)};
+      ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, H, b);
   }
 
  private:
@@ -78,6 +108,10 @@ class Normalised : public AppearancePolicy {
   Increment solve(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
                   const ErrorImage&, const FitState&) const override {
     return {solveSymmetric(sys.H, sys.b), {}};
+  }
+  ReducedSystem reduce(const ShapePoseSystem& sys, const Gradient&, const GradientPolicy&,
+                       const ErrorImage&, const FitState&) const override {
+    return {sys.H, sys.b, {}, {}};
   }
 
  protected:

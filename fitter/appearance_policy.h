@@ -38,6 +38,17 @@ struct ShapePoseSystem {
   Eigen::VectorXd b;
 };
 
+// The increment's system with the appearance block eliminated (its Schur complement), for a fit
+// whose shape/pose parameters several such systems share (fitter/multiview_fitter.h): H d = b
+// for the shape/pose increment d, then the appearance increment lambda_base - lambda_of_warp d
+// (both empty when lambda is not solved for).
+struct ReducedSystem {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
+  Eigen::MatrixXd lambda_of_warp;
+  Eigen::VectorXd lambda_base;
+};
+
 class AppearancePolicy {
  public:
   virtual ~AppearancePolicy() = default;
@@ -50,6 +61,11 @@ class AppearancePolicy {
   virtual Increment solve(const ShapePoseSystem& system, const Gradient& gradient,
                           const GradientPolicy& gradient_policy, const ErrorImage& e,
                           const FitState& state) const = 0;
+  // The same increment as solve(), with lambda's block eliminated: solving ReducedSystem::H d =
+  // b and back-substituting gives solve()'s increment up to rounding.
+  virtual ReducedSystem reduce(const ShapePoseSystem& system, const Gradient& gradient,
+                               const GradientPolicy& gradient_policy, const ErrorImage& e,
+                               const FitState& state) const = 0;
   // Before a state's error is reported: the lambda the policy would use for its geometry.
   virtual void prepareReport(const WarpEvaluation&, FitState*) const {}
 };

@@ -69,19 +69,26 @@ Camera rescaledCamera(const Camera& camera, int width, int height) {
 }
 
 Model withCamera(const Model& model, const Camera& camera) {
+  return withView(model, camera, RigidTransform());
+}
+
+Model withView(const Model& model, const Camera& camera, const RigidTransform& camera1_to_view) {
   if (model.is2d()) throw Error("a 2D AAM has no camera to replace");
   if (const std::string problem = cameraProblem(camera); !problem.empty()) throw Error(problem);
   if (!camera.D.allFinite()) throw Error("the camera's distortion holds non-finite numbers");
   const Camera& own = model.camera;
-  if (camera.K == own.K && camera.D.size() == own.D.size() && camera.D == own.D &&
+  const bool same_pose = camera1_to_view.R == Eigen::Matrix3d::Identity() &&
+                         camera1_to_view.t == Eigen::Vector3d::Zero();
+  if (same_pose && camera.K == own.K && camera.D.size() == own.D.size() && camera.D == own.D &&
       camera.width == own.width && camera.height == own.height)
     return model;  // bit for bit the model's own fits
   Model out = model;
   out.camera = camera;
+  out.base_pose = camera1_to_view * model.base_pose;
   if (model.base_mesh.empty()) return out;  // a shape-only model
   const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());
   const std::vector<Eigen::Vector2d> old_s0p = projectPoints(model.camera, model.base_pose, s0);
-  const std::vector<Eigen::Vector2d> new_s0p = projectPoints(camera, model.base_pose, s0);
+  const std::vector<Eigen::Vector2d> new_s0p = projectPoints(camera, out.base_pose, s0);
   transferFrameSimilarity(old_s0p, new_s0p, &out.base_mesh);
   for (size_t i = 0; i < out.coarse_levels.size(); ++i) {
     CoarseLevel& level = out.coarse_levels[i];

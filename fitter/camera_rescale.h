@@ -30,6 +30,15 @@ Camera rescaledCamera(const Camera& camera, int width, int height);
 // a distortion model the projection does not read).
 Model withCamera(const Model& model, const Camera& camera);
 
+// A copy of a 2.5D `model` that fits the images of another camera of the rig the model's
+// camera belongs to: `camera` sees camera 1's points at camera1_to_view (x_view = R x_1 + t, as
+// common/rig.h), so the copy's base pose is camera1_to_view * base_pose (the same fit state's
+// pose offset is then the same head pose in every view: the multi-view fit's shared pose), and
+// the frame similarity is transferred as withCamera does, from the mean shape's projection by
+// the model's camera at its base pose to its projection by `camera` at the new one. The model
+// itself for its own camera at the identity.
+Model withView(const Model& model, const Camera& camera, const RigidTransform& camera1_to_view);
+
 // withCamera with the model's camera rescaled to width x height: images of another size taken
 // with the same camera (e.g. a video recorded at half the calibration resolution). Throws Error
 // when the aspect ratios differ by more than kMaxAspectMismatch (another camera: withCamera).

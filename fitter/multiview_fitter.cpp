@@ -1,0 +1,270 @@
+#include "fitter/multiview_fitter.h"
+
+#include <cmath>
+
+#include "common/error.h"
+#include "common/warp.h"
+#include "common/warp_jacobian.h"
+#include "fitter/algorithms.h"
+#include "fitter/appearance_policy.h"
+#include "fitter/camera_rescale.h"
+#include "fitter/fit_driver.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/gradient_policy.h"
+#include "fitter/normal_equations.h"
+#include "fitter/parameter_prior.h"
+#include "fitter/pose.h"
+#include "fitter/robust_weighting.h"
+#include "fitter/warp_evaluation.h"
+
+namespace aam25d {
+namespace {
+
+// One view's share of an iteration: its model, feature image and policies, and what the
+// iteration's steps leave for the next.
+struct View {
+  View(const FitModel& fm, const cv::Mat& features, const Params& params,
+       const ParameterPrior& prior)
+      : fm(fm), features(features) {
+    if (isRobust(params.algorithm)) weighting = std::make_unique<RobustWeighting>(fm, params);
+    appearance = makeAppearancePolicy(fm, params, weighting.get(), prior);
+    gradient = makeGradientPolicy(fm, params, features);
+  }
+  const FitModel& fm;
+  cv::Mat features;
+  std::unique_ptr<RobustWeighting> weighting;
+  std::unique_ptr<AppearancePolicy> appearance;
+  std::unique_ptr<GradientPolicy> gradient;
+  WarpEvaluation ev;
+  ErrorImage error;
+};
+
+// The fit state holds the shared p and pose offset and every view's lambda, one after the
+// other; a view sees p, the offset and its own lambda.
+class MultiViewIteration : public FitIteration {
+ public:
+  MultiViewIteration(const std::vector<const FitModel*>& fms, const std::vector<cv::Mat>& features,
+                     const Params& params)
+      : params_(params),
+        prior_(fms[0]->model(), priorWeight(fms[0]->model(), params)),
+        M_(fms[0]->appearanceCount()) {
+    for (size_t k = 0; k < fms.size(); ++k)
+      views_.push_back(std::make_unique<View>(*fms[k], features[k], params, prior_));
+  }
+
+  std::string evaluateWarp(const FitState& st) override {
+    for (size_t k = 0; k < views_.size(); ++k) {
+      View& v = *views_[k];
+      v.ev = evaluateWarp25d(v.fm, v.features, viewState(st, k), params_.max_outside_fraction);
+      if (!v.ev.failure.empty()) return viewName(k) + v.ev.failure;
+    }
+    return "";
+  }
+  std::vector<Eigen::Vector2d> warpLandmarks() const override { return views_[0]->ev.vertices; }
+
+  // The cost: the RMS over every view's samples (each view has as many).
+  double formErrorImage(FitState* st, std::string* failure) override {
+    double sum = 0;
+    for (size_t k = 0; k < views_.size(); ++k) {
+      View& v = *views_[k];
+      FitState s = viewState(*st, k);
+      *failure = v.appearance->formErrorImage(v.ev, &s, &v.error);
+      if (!failure->empty()) {
+        *failure = viewName(k) + *failure;
+        return 0;
+      }
+      st->lambda.segment(k * M_, M_) = s.lambda;
+      const double rms = weightedRms(v.error.error, v.error.weights());
+      sum += rms * rms;
+    }
+    return std::sqrt(sum / views_.size());
+  }
+
+  Increment solveIncrement(const FitState& st) override {
+    const int P = static_cast<int>(st.p.size()) + 6;
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(P);
+    std::vector<ReducedSystem> reduced;
+    for (size_t k = 0; k < views_.size(); ++k) {
+      View& v = *views_[k];
+      const FitState s = viewState(st, k);
+      const Gradient gradient = v.gradient->compute(v.ev, v.appearance->gradientTexture(v.error));
+      const VertexJacobians vj = vertexJacobians(v.fm.model(), st.p, {}, v.ev.s_psi);
+      ShapePoseSystem sys;
+      sys.V.resize(vj.dp.rows(), P);
+      sys.V << vj.dp, vj.dq;
+      const VertexTerms terms = vertexTerms(v.fm.frame(), gradient.image, v.error.error,
+                                            v.error.weights(), params_.threads);
+      sys.H = sys.V.transpose() * terms.BtWB * sys.V;
+      sys.b = sys.V.transpose() * terms.BtWE;
+      reduced.push_back(v.appearance->reduce(sys, gradient, *v.gradient, v.error, s));
+      H += reduced.back().H;
+      b += reduced.back().b;
+    }
+    // One shape, one prior on it.
+    if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &H, &b);
+    Increment d;
+    d.warp = solveSymmetric(H, b);
+    if (reduced[0].lambda_base.size() == 0) return d;  // lambda is not solved for
+    d.appearance.resize(views_.size() * M_);
+    for (size_t k = 0; k < views_.size(); ++k)
+      d.appearance.segment(k * M_, M_) =
+          reduced[k].lambda_base - reduced[k].lambda_of_warp * d.warp;
+    return d;
+  }
+
+  void update(const Increment& d, FitState* st) const override {
+    const int n = static_cast<int>(st->p.size());
+    st->p += d.warp.head(n);
+    st->offset = foldIncrement(st->offset, d.warp.tail<6>());
+    if (d.appearance.size()) st->lambda += d.appearance;
+  }
+
+  StateError stateError(FitState* st) override {
+    StateError out;
+    double sum = 0, visible = 0;
+    for (size_t k = 0; k < views_.size(); ++k) {
+      View& v = *views_[k];
+      FitState s = viewState(*st, k);
+      const WarpEvaluation ev = evaluateWarp25d(v.fm, v.features, s, params_.max_outside_fraction);
+      if (!ev.failure.empty()) {
+        out.failure = viewName(k) + ev.failure;
+        return out;
+      }
+      v.appearance->prepareReport(ev, &s);
+      st->lambda.segment(k * M_, M_) = s.lambda;
+      const Eigen::VectorXf E = appearanceInstance(v.fm, s.lambda, params_.threads) - ev.warped;
+      double rms = 0;
+      if (v.weighting) {
+        const RobustWeights rw = (*v.weighting)(ev, E);
+        rms = weightedRms(E, &rw.weights);
+        visible += 1.0 - double(rw.outliers.size()) / v.fm.sampleCount();
+      } else {
+        rms = weightedRms(E, nullptr);
+        visible += 1;
+      }
+      sum += rms * rms;
+    }
+    out.error = std::sqrt(sum / views_.size());
+    out.visible_fraction = visible / views_.size();
+    return out;
+  }
+
+  std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
+    const Model& model = views_[0]->fm.model();
+    return projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset));
+  }
+
+  // Camera 1's description; lambda holds every view's, one after the other.
+  void describe(const FitState& st, FitResult* result) const override {
+    const Model& model = views_[0]->fm.model();
+    const FitResult d = describeFit(model, st.p, model.base_pose * st.offset);
+    result->p = d.p;
+    result->q = d.q;
+    result->s_psi = d.s_psi;
+    result->landmarks = d.landmarks;
+    result->shape_camera = d.shape_camera;
+    result->head_pose = d.head_pose;
+    result->lambda = st.lambda;
+  }
+
+ private:
+  FitState viewState(const FitState& st, size_t k) const {
+    FitState s;
+    s.p = st.p;
+    s.offset = st.offset;
+    s.lambda = st.lambda.segment(k * M_, M_);
+    return s;
+  }
+  std::string viewName(size_t k) const {
+    return views_.size() > 1 ? "view " + std::to_string(k + 1) + ": " : "";
+  }
+
+  Params params_;
+  ParameterPrior prior_;
+  int M_;
+  std::vector<std::unique_ptr<View>> views_;
+};
+
+bool isIdentity(const RigidTransform& T) {
+  return T.R == Eigen::Matrix3d::Identity() && T.t == Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>& views,
+                                 Params params)
+    : params_(params) {
+  if (views.empty()) throw Error("a multi-view fit needs at least one view");
+  if (model.is2d() || is2dAlgorithm(params.algorithm))
+    throw Error("a multi-view fit is of a 2.5D model by a 2.5D algorithm");
+  const Camera& own = views[0].camera;
+  if (!isIdentity(views[0].camera1_to_view) || own.K != model.camera.K ||
+      own.width != model.camera.width || own.height != model.camera.height)
+    throw Error("the first view must be the model's camera (camera 1 of its rig)");
+  for (const RigView& v : views) {
+    Model seen = withView(model, v.camera, v.camera1_to_view);
+    views_.push_back(std::make_shared<const FitModel>(std::move(seen)));
+  }
+  // The Fitter's checks of the parameters and the model (appearance, robust scales).
+  for (const auto& fm : views_) Fitter(fm, params_);
+}
+
+const Model& MultiViewFitter::viewModel(int k) const { return views_.at(k)->model(); }
+
+MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
+                                        const InitialEstimate& start) const {
+  if (images.size() != views_.size())
+    throw Error(std::to_string(images.size()) + " images for a fit of " +
+                std::to_string(views_.size()) + " views");
+  std::vector<const FitModel*> fms;
+  std::vector<cv::Mat> features;
+  for (size_t k = 0; k < views_.size(); ++k) {
+    const Model& m = views_[k]->model();
+    if (images[k].cols != m.camera.width || images[k].rows != m.camera.height)
+      throw Error("view " + std::to_string(k + 1) + "'s image is " +
+                  std::to_string(images[k].cols) + "x" + std::to_string(images[k].rows) +
+                  " but its camera is " + std::to_string(m.camera.width) + "x" +
+                  std::to_string(m.camera.height));
+    fms.push_back(views_[k].get());
+    features.push_back(views_[k]->featuresOf(toGreyFloat(images[k])));
+  }
+  const FitModel& first = *views_[0];
+  const int n = first.shapeCount(), M = first.appearanceCount();
+  FitState st;
+  st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
+  if (st.p.size() != n) throw Error("the initial estimate's shape parameters do not fit the model");
+  st.offset = first.model().base_pose.inverse() * start.pose;
+  st.lambda = Eigen::VectorXd::Zero(M * views_.size());
+  if (start.lambda.size() == M)
+    for (size_t k = 0; k < views_.size(); ++k) st.lambda.segment(k * M, M) = start.lambda;
+
+  MultiViewIteration iteration(fms, features, params_);
+  MultiViewFitResult out;
+  out.fit = runFit(iteration, st, params_);
+  out.fit.level_iterations = {out.fit.iterations};
+  const Eigen::VectorXd all = out.fit.lambda;
+  const RigidTransform offset = first.model().base_pose.inverse() * out.fit.head_pose.pdm_to_camera;
+  for (size_t k = 0; k < views_.size(); ++k) {
+    const Model& m = views_[k]->model();
+    out.view_lambda.push_back(all.size() == M * static_cast<Eigen::Index>(views_.size())
+                                  ? Eigen::VectorXd(all.segment(k * M, M))
+                                  : Eigen::VectorXd());
+    out.view_landmarks.push_back(describeFit(m, out.fit.p, m.base_pose * offset).landmarks);
+    FitState s;
+    s.p = out.fit.p;
+    s.offset = offset;
+    s.lambda = out.view_lambda.back();
+    const WarpEvaluation ev = evaluateWarp25d(*views_[k], features[k], s, 1.0);
+    out.view_error.push_back(
+        ev.failure.empty() && s.lambda.size()
+            ? weightedRms(Eigen::VectorXf(appearanceInstance(*views_[k], s.lambda, 1) - ev.warped),
+                          nullptr)
+            : NAN);
+  }
+  if (!out.view_lambda.empty()) out.fit.lambda = out.view_lambda[0];
+  return out;
+}
+
+}  // namespace aam25d

@@ -1,0 +1,60 @@
+#pragma once
+// One 2.5D AAM fitted to the synchronised images of a calibrated rig's cameras at once (the
+// multi-view AAM of Koterba, Baker, Matthews et al., "Multi-View AAM Fitting and Camera
+// Calibration", ICCV 2005, here with the rig known): one shape p and one head pose, shared by
+// every view, each view warped through its own camera (intrinsics, distortion, its pose in camera
+// 1's frame), each with its own appearance parameters lambda (modes, gain and offset: the cameras
+// differ in exposure). Several views fix what one cannot: the face's size against its depth, so
+// the 3D shape and pose come out metric.
+//
+// The iteration is the one-view algorithm's on the same driver (fitter/fit_driver.h): per view,
+// the warp, the error image, the gradient and the shape/pose normal equations of
+// fitter/normal_equations.h; each view's lambda block is eliminated (its Schur complement,
+// AppearancePolicy::reduce), the views' reduced systems are summed with the shape prior once,
+// and each view's lambda increment is back-substituted. Finest level only.
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/model.h"
+#include "fitter/types.h"
+
+namespace aam25d {
+
+class FitModel;
+
+// A camera of the rig: camera1_to_view maps camera 1's points into this camera's frame
+// (common/rig.h's poses); the first view must be the model's camera at the identity.
+struct RigView {
+  Camera camera;
+  RigidTransform camera1_to_view;
+};
+
+struct MultiViewFitResult {
+  // Camera 1's frame: p, the head pose, the 3D shape in mm, view 1's landmarks; status,
+  // iterations, cost and error over all views (the RMS over every view's samples).
+  FitResult fit;
+  std::vector<std::vector<Eigen::Vector2d>> view_landmarks;  // per view, image pixels
+  std::vector<Eigen::VectorXd> view_lambda;                  // per view: modes, gain, offset
+  std::vector<double> view_error;                            // per view, the model's units
+};
+
+class MultiViewFitter {
+ public:
+  // Throws Error for fewer than one view, a first view that is not the model's camera at the
+  // identity, a 2D model or algorithm, or a model without appearance.
+  MultiViewFitter(const Model& model, const std::vector<RigView>& views, Params params = {});
+
+  // `images[k]` is view k's image, of its camera's size; `start.pose` is in camera 1's frame.
+  MultiViewFitResult fit(const std::vector<cv::Mat>& images, const InitialEstimate& start) const;
+
+  int viewCount() const { return static_cast<int>(views_.size()); }
+  const Model& viewModel(int k) const;  // the model as view k sees it (withView)
+
+ private:
+  std::vector<std::shared_ptr<const FitModel>> views_;
+  Params params_;
+};
+
+}  // namespace aam25d

@@ -1,0 +1,138 @@
+// The multi-view fit (fitter/multiview_fitter.h): one view is the one-view fit; two calibrated
+// views of a render of a known instance give its 3D shape in millimetres, absolutely, where one
+// view cannot tell its size from its depth.
+#include "fitter/multiview_fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "calib/calibration_io.h"
+#include "common/error.h"
+#include "datasets/model_render.h"
+#include "fit_fixture.h"
+#include "fitter/camera_rescale.h"
+#include "fitter/fitter.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+
+double shapeRmsMm(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+  return std::sqrt((a - b).colwise().squaredNorm().mean());
+}
+
+Params finestParams(Algorithm algorithm) {
+  Params params;
+  params.algorithm = algorithm;
+  params.coarse_to_fine = false;
+  return params;
+}
+
+class OneView : public ::testing::TestWithParam<Algorithm> {};
+
+// With the model's own camera as its only view, the multi-view iteration is the one-view
+// iteration with the appearance eliminated by its Schur complement instead of a joint solve:
+// the same fit up to rounding.
+TEST_P(OneView, IsTheOneViewFit) {
+  const Model& model = test::fitFixtureModel();
+  const Params params = finestParams(GetParam());
+  const Fitter one(model, params);
+  const MultiViewFitter multi(model, {RigView{model.camera, RigidTransform()}}, params);
+  std::mt19937 rng(11);
+  for (int i = 0; i < (test::quickMode() ? 1 : 2); ++i) {  // quick: the sanitizer run
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, 40 + i);
+    const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
+    const InitialEstimate from{start.pose, start.p, {}};
+    const FitResult a = one.fit(image, from);
+    const MultiViewFitResult b = multi.fit({image}, from);
+    EXPECT_EQ(a.status, b.fit.status);
+    EXPECT_EQ(a.iterations, b.fit.iterations);
+    EXPECT_LT(pointRms(a.landmarks, b.fit.landmarks), 1e-6);
+    EXPECT_LT(pointRms(a.landmarks, b.view_landmarks[0]), 1e-6);
+    EXPECT_NEAR(a.error, b.fit.error, 1e-6 * std::max(1.0, a.error));
+    EXPECT_LT((a.lambda - b.view_lambda[0]).norm(), 1e-6 * std::max(1.0, a.lambda.norm()));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Algorithms, OneView,
+                         ::testing::Values(Algorithm::kEsfa, Algorithm::kSfa, Algorithm::kErsfa,
+                                           Algorithm::kNfa),
+                         [](const ::testing::TestParamInfo<Algorithm>& info) {
+                           return algorithmName(info.param);
+                         });
+
+// The fixture's capture rig (its true calibration, two cameras): renders of one instance in both
+// cameras, fitted from the paper's perturbed starts (eqs. 48-49, k = 1) by ESFA with both views
+// and with camera 1's alone. The 3D shape in camera 1's frame against the truth, nothing aligned
+// (eq. 50 without its alignment): the absolute error, size and depth included.
+TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
+  const Model& model = test::fitFixtureModel();
+  const fs::path rig_file =
+      fs::path(test::fitFixtureModelPath()).parent_path() / "cap" / "rig_truth.yml";
+  const Rig rig = readRig(rig_file.string());
+  ASSERT_GE(rig.size(), 2u);
+  const Params params = finestParams(Algorithm::kEsfa);
+  const MultiViewFitter multi(
+      model, {RigView{model.camera, RigidTransform()}, RigView{rig.cameras[1], rig.poses[1]}},
+      params);
+  const Fitter one(model, params);
+  const Model& second = multi.viewModel(1);
+  std::mt19937 rng(17);
+  std::vector<double> multi_mm, single_mm, multi_px;
+  int trials = 0, converged = 0;
+  for (int i = 0; i < (test::quickMode() ? 3 : 8); ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    ModelInstance seen = truth;
+    seen.pose = rig.poses[1] * truth.pose;
+    const std::vector<cv::Mat> images = {test::renderForTest(model, truth, 70 + i),
+                                         test::renderForTest(second, seen, 90 + i)};
+    const Eigen::Matrix3Xd true_shape = describeFit(model, truth.p, truth.pose).shape_camera;
+    const std::vector<Eigen::Vector2d> true_2d = instanceLandmarks(second, seen);
+    for (int j = 0; j < 2; ++j) {
+      const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
+      const InitialEstimate from{start.pose, start.p, {}};
+      const MultiViewFitResult r = multi.fit(images, from);
+      const FitResult s = one.fit(images[0], from);
+      ++trials;
+      converged += r.fit.status != FitStatus::kDiverged;
+      multi_mm.push_back(shapeRmsMm(r.fit.shape_camera, true_shape));
+      single_mm.push_back(shapeRmsMm(s.shape_camera, true_shape));
+      multi_px.push_back(pointRms(r.view_landmarks[1], true_2d));
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf(
+      "%d trials, %d not diverged; absolute 3D shape RMS median: two views %.3f mm, camera 1 "
+      "alone %.3f mm; view 2's landmarks median %.3f px from the truth\n",
+      trials, converged, median(multi_mm), median(single_mm), median(multi_px));
+  EXPECT_LT(median(multi_mm), 1.0);
+  EXPECT_LT(median(multi_px), 1.0);
+  EXPECT_GT(median(single_mm), 2 * median(multi_mm));
+}
+
+TEST(MultiView, RefusesWhatItCannotFit) {
+  const Model& model = test::fitFixtureModel();
+  RigidTransform moved;
+  moved.t = Eigen::Vector3d(100, 0, 0);
+  EXPECT_THROW(MultiViewFitter(model, {}), Error);
+  EXPECT_THROW(MultiViewFitter(model, {RigView{model.camera, moved}}), Error);
+  const MultiViewFitter two(
+      model, {RigView{model.camera, RigidTransform()}, RigView{model.camera, moved}});
+  const cv::Mat image(model.camera.height, model.camera.width, CV_8UC1, cv::Scalar(100));
+  EXPECT_THROW(two.fit({image}, InitialEstimate::fromPose(model.base_pose)), Error);
+  EXPECT_THROW(
+      two.fit({image, cv::Mat(10, 10, CV_8UC1)}, InitialEstimate::fromPose(model.base_pose)),
+      Error);
+}
+
+}  // namespace
+}  // namespace aam25d
