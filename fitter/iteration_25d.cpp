@@ -44,14 +44,7 @@ class Iteration25d : public FitIteration {
   // normal_equations.h), so the shape/pose system is V^T (B^T W B) V and V^T (B^T W E).
   Increment solveIncrement(const FitState& st) override {
     const Gradient gradient = gradient_->compute(ev_, appearance_->gradientTexture(error_));
-    const VertexJacobians vj = vertexJacobians(fm_.model(), st.p, {}, ev_.s_psi);
-    ShapePoseSystem sys;
-    sys.V.resize(vj.dp.rows(), fm_.shapeCount() + 6);
-    sys.V << vj.dp, vj.dq;
-    const VertexTerms terms =
-        vertexTerms(fm_.frame(), gradient.image, error_.error, error_.weights(), params_.threads);
-    sys.H = sys.V.transpose() * terms.BtWB * sys.V;
-    sys.b = sys.V.transpose() * terms.BtWE;
+    ShapePoseSystem sys = shapePoseSystem(fm_, st.p, ev_, gradient, error_, params_.threads);
     if (prior_.active())
       ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &sys.H, &sys.b);
     anchors_.add(ev_.vertices, sys.V, &sys.H, &sys.b);
@@ -91,14 +84,7 @@ class Iteration25d : public FitIteration {
   }
 
   void describe(const FitState& st, FitResult* result) const override {
-    const Model& model = fm_.model();
-    const FitResult d = describeFit(model, st.p, model.base_pose * st.offset);
-    result->p = d.p;
-    result->q = d.q;
-    result->s_psi = d.s_psi;
-    result->landmarks = d.landmarks;
-    result->shape_camera = d.shape_camera;
-    result->head_pose = d.head_pose;
+    describeGeometry(fm_.model(), st, result);
     result->lambda = st.lambda;
   }
 
@@ -116,6 +102,30 @@ class Iteration25d : public FitIteration {
 };
 
 }  // namespace
+
+ShapePoseSystem shapePoseSystem(const FitModel& fm, const Eigen::VectorXd& p,
+                                const WarpEvaluation& ev, const Gradient& gradient,
+                                const ErrorImage& error, int threads) {
+  const VertexJacobians vj = vertexJacobians(fm.model(), p, {}, ev.s_psi);
+  ShapePoseSystem sys;
+  sys.V.resize(vj.dp.rows(), fm.shapeCount() + 6);
+  sys.V << vj.dp, vj.dq;
+  const VertexTerms terms =
+      vertexTerms(fm.frame(), gradient.image, error.error, error.weights(), threads);
+  sys.H = sys.V.transpose() * terms.BtWB * sys.V;
+  sys.b = sys.V.transpose() * terms.BtWE;
+  return sys;
+}
+
+void describeGeometry(const Model& model, const FitState& st, FitResult* result) {
+  const FitResult d = describeFit(model, st.p, model.base_pose * st.offset);
+  result->p = d.p;
+  result->q = d.q;
+  result->s_psi = d.s_psi;
+  result->landmarks = d.landmarks;
+  result->shape_camera = d.shape_camera;
+  result->head_pose = d.head_pose;
+}
 
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
                                                const cv::Mat& features,

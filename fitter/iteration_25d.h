@@ -9,6 +9,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 
+#include "fitter/appearance_policy.h"
 #include "fitter/fit_driver.h"
 #include "fitter/fit_model.h"
 #include "fitter/types.h"
@@ -21,6 +22,17 @@ namespace aam25d {
 std::unique_ptr<FitIteration> makeIteration25d(const FitModel& fm, const Params& params,
                                                const cv::Mat& features,
                                                const LandmarkAnchors& anchors = {});
+
+// The shape/pose normal equations at the evaluated warp `ev` (V^T B^T W B V, V^T B^T W E and
+// V, through fitter/normal_equations.h's vertex terms), no prior: what every 2.5D iteration
+// solves, alone (one view) or summed over views (fitter/multiview_fitter.h).
+ShapePoseSystem shapePoseSystem(const FitModel& fm, const Eigen::VectorXd& p,
+                                const WarpEvaluation& ev, const Gradient& gradient,
+                                const ErrorImage& error, int threads);
+
+// A result's geometry for the state's p and pose offset: p, q, s_psi, landmarks, the 3D shape in
+// the camera frame and the head pose.
+void describeGeometry(const Model& model, const FitState& state, FitResult* result);
 
 // Fitter::describe for a 2.5D model: shape parameters `p` (n of them) at `pose` (PDM frame ->
 // camera frame).

@@ -12,6 +12,7 @@
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/gradient_policy.h"
+#include "fitter/iteration_25d.h"
 #include "fitter/normal_equations.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/pose.h"
@@ -90,14 +91,8 @@ class MultiViewIteration : public FitIteration {
       View& v = *views_[k];
       const FitState s = viewState(st, k);
       const Gradient gradient = v.gradient->compute(v.ev, v.appearance->gradientTexture(v.error));
-      const VertexJacobians vj = vertexJacobians(v.fm.model(), st.p, {}, v.ev.s_psi);
-      ShapePoseSystem sys;
-      sys.V.resize(vj.dp.rows(), P);
-      sys.V << vj.dp, vj.dq;
-      const VertexTerms terms = vertexTerms(v.fm.frame(), gradient.image, v.error.error,
-                                            v.error.weights(), params_.threads);
-      sys.H = sys.V.transpose() * terms.BtWB * sys.V;
-      sys.b = sys.V.transpose() * terms.BtWE;
+      const ShapePoseSystem sys =
+          shapePoseSystem(v.fm, st.p, v.ev, gradient, v.error, params_.threads);
       reduced.push_back(v.appearance->reduce(sys, gradient, *v.gradient, v.error, s));
       H += reduced.back().H;
       b += reduced.back().b;
@@ -158,14 +153,7 @@ class MultiViewIteration : public FitIteration {
 
   // Camera 1's description; lambda holds every view's, one after the other.
   void describe(const FitState& st, FitResult* result) const override {
-    const Model& model = views_[0]->fm.model();
-    const FitResult d = describeFit(model, st.p, model.base_pose * st.offset);
-    result->p = d.p;
-    result->q = d.q;
-    result->s_psi = d.s_psi;
-    result->landmarks = d.landmarks;
-    result->shape_camera = d.shape_camera;
-    result->head_pose = d.head_pose;
+    describeGeometry(views_[0]->fm.model(), st, result);
     result->lambda = st.lambda;
   }
 
