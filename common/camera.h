@@ -23,6 +23,9 @@ struct RigidTransform {
 
   Eigen::Vector3d apply(const Eigen::Vector3d& X) const { return R * X + t; }
   RigidTransform inverse() const { return {R.transpose(), -R.transpose() * t}; }
+  bool isIdentity() const {
+    return R == Eigen::Matrix3d::Identity() && t == Eigen::Vector3d::Zero();
+  }
   // (this * other)(X) = this(other(X))
   RigidTransform operator*(const RigidTransform& other) const {
     return {R * other.R, R * other.t + t};

@@ -77,10 +77,8 @@ Model withView(const Model& model, const Camera& camera, const RigidTransform& c
   if (const std::string problem = cameraProblem(camera); !problem.empty()) throw Error(problem);
   if (!camera.D.allFinite()) throw Error("the camera's distortion holds non-finite numbers");
   const Camera& own = model.camera;
-  const bool same_pose = camera1_to_view.R == Eigen::Matrix3d::Identity() &&
-                         camera1_to_view.t == Eigen::Vector3d::Zero();
-  if (same_pose && camera.K == own.K && camera.D.size() == own.D.size() && camera.D == own.D &&
-      camera.width == own.width && camera.height == own.height)
+  if (camera1_to_view.isIdentity() && camera.K == own.K && camera.D.size() == own.D.size() &&
+      camera.D == own.D && camera.width == own.width && camera.height == own.height)
     return model;  // bit for bit the model's own fits
   Model out = model;
   out.camera = camera;

@@ -175,10 +175,6 @@ class MultiViewIteration : public FitIteration {
   std::vector<std::unique_ptr<View>> views_;
 };
 
-bool isIdentity(const RigidTransform& T) {
-  return T.R == Eigen::Matrix3d::Identity() && T.t == Eigen::Vector3d::Zero();
-}
-
 }  // namespace
 
 MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>& views,
@@ -188,7 +184,7 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
   if (model.is2d() || is2dAlgorithm(params.algorithm))
     throw Error("a multi-view fit is of a 2.5D model by a 2.5D algorithm");
   const Camera& own = views[0].camera;
-  if (!isIdentity(views[0].camera1_to_view) || own.K != model.camera.K ||
+  if (!views[0].camera1_to_view.isIdentity() || own.K != model.camera.K ||
       own.width != model.camera.width || own.height != model.camera.height)
     throw Error("the first view must be the model's camera (camera 1 of its rig)");
   for (const RigView& v : views) {

@@ -979,8 +979,11 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       {"frames_limit", o.max_frames ? Json(*o.max_frames) : Json()}};
 }
 
-// --resume: where a video's run stands in OUT.
-enum class RunState { kFresh, kPartial, kComplete };
+// --resume: where a video's run stands in OUT, and its VIDEO.json as read (without frames).
+struct RunState {
+  enum Kind { kFresh, kPartial, kComplete } kind = kFresh;
+  Json stored;  // kPartial, kComplete
+};
 
 // Checked for every video before anything is written: a video without a run in OUT, a run of
 // another model, video or options, or a live stream is refused.
@@ -995,19 +998,19 @@ RunState resumableState(const Options& o, const Input& in) {
     throw Error(in.path, "--resume: '" + o.out_dir + "' holds no run of this video (no " +
                              fs::path(files.json).filename().string() +
                              "); run without --resume to start one");
-  const Json stored = readVideoJsonHeader(files.json);
+  Json stored = readVideoJsonHeader(files.json);
   if (!stored.is_object() || !stored.contains("run"))
     throw Error(files.json, "--resume: not a video run of this version of aam25d-fit (no \"run\")");
   VideoSource v;
   openVideo(in, &v);
   if (const std::optional<std::string> m = runMismatch(stored["run"], runIdentity(o, in, v)))
     throw Error(files.json, "--resume: a run of another model, video or options; " + *m);
-  if (!stored.contains("partial")) return RunState::kComplete;
+  if (!stored.contains("partial")) return {RunState::kComplete, std::move(stored)};
   const int frames = stored["partial"].value("frames", 0);
   if (frames > 0 && !fs::exists(files.log, ec))
     throw Error(files.log, "--resume: missing, but " + files.json + " says " +
                                std::to_string(frames) + " frames were finished");
-  return RunState::kPartial;
+  return {RunState::kPartial, std::move(stored)};
 }
 
 // Temporaries that a killed run left (an unfinished overlay, a landmark file being written).
@@ -1034,12 +1037,13 @@ void addVideoSummary(const Summary& summary, Summary* total) {
   ++total->inputs;
 }
 
-void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
+void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total) {
+  const RunState::Kind state = run.kind;
   const Options& o = ctx.options;
   const VideoRunFiles files(o.out_dir, in.stem);
   if (state == RunState::kComplete) {
     Summary done;
-    done.addJson(readVideoJsonHeader(files.json).at("summary"));
+    done.addJson(run.stored.at("summary"));
     std::fprintf(stderr,
                  "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
                  "leaves it as it is\n",
@@ -1143,7 +1147,7 @@ void fitVideo(Context& ctx, const Input& in, RunState state, Summary* total) {
     if (index == 0)
       header["init"] = seed_init.empty() ? "detector" : seed_init;
     else if (state == RunState::kPartial)
-      header["init"] = readVideoJsonHeader(files.json).value("init", "");
+      header["init"] = run.stored.value("init", "");
     writeRunState("running");
     while (more && (!o.max_frames || index < *o.max_frames)) {
       try {
@@ -1269,7 +1273,7 @@ int run(int argc, char** argv) {
   if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
-  std::vector<RunState> video_states(videos.size(), RunState::kFresh);
+  std::vector<RunState> video_states(videos.size());
   if (o.resume) {
     if (videos.empty()) throw UsageError("--resume continues videos, and no video was given");
     for (size_t i = 0; i < videos.size(); ++i) video_states[i] = resumableState(o, *videos[i]);
