@@ -8,14 +8,22 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "calib/calibration_io.h"
 #include "common/error.h"
+#include "common/warp.h"
 #include "datasets/model_render.h"
 #include "fit_fixture.h"
+#include "fitter/appearance_policy.h"
 #include "fitter/camera_rescale.h"
+#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/gradient_policy.h"
+#include "fitter/iteration_25d.h"
+#include "fitter/pose.h"
+#include "fitter/warp_evaluation.h"
 
 namespace aam25d {
 namespace {
@@ -117,6 +125,93 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
   EXPECT_LT(median(multi_mm), 1.0);
   EXPECT_LT(median(multi_px), 1.0);
   EXPECT_GT(median(single_mm), 2 * median(multi_mm));
+}
+
+// The normal equations the multi-view iteration sums, H = sum_k J_k^T J_k and b = sum_k J_k^T
+// E_k over the views k (SFA's: the image gradient, lambda at zero), from each view's analytic
+// steepest-descent images (shapePoseSystem through the view's camera, distortion and pose in
+// camera 1's frame) against the same sums from central differences of each view's warped image
+// with respect to the shared parameters: p and the pose offset in camera 1's frame, folded as
+// the fitter folds it. The images are smoothed so that the differences measure the
+// derivative, not the bilinear interpolation's kinks. Each entry is compared after scaling by
+// the differences' diagonal (H_ij / sqrt(H_ii H_jj)), so that millimetres, radians and mode
+// units weigh alike.
+TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
+  const Model& model = test::fitFixtureModel();
+  const Rig rig = readRig(
+      (fs::path(test::fitFixtureModelPath()).parent_path() / "cap" / "rig_truth.yml").string());
+  ASSERT_GE(rig.size(), 2u);
+  ASSERT_GT(rig.cameras[1].D.norm(), 0) << "the test wants a distorted second camera";
+  const MultiViewFitter multi(
+      model, {RigView{model.camera, RigidTransform()}, RigView{rig.cameras[1], rig.poses[1]}},
+      finestParams(Algorithm::kSfa));
+  std::mt19937 rng(5);
+  const ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 12);
+  Params params = finestParams(Algorithm::kSfa);
+  params.prior_weight = 0;
+  FitState st;
+  st.p = test::perturbed(model, truth, 0.3, rng).p;
+  st.offset = model.base_pose.inverse() * truth.pose;
+  const int n = model.shapeModeCount(), P = n + 6;
+
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P), H_fd = H;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(P), b_fd = b;
+  for (int k = 0; k < 2; ++k) {
+    const FitModel fm(multi.viewModel(k));
+    ModelInstance seen = truth;
+    seen.pose = rig.poses[k] * truth.pose;
+    cv::Mat features;
+    cv::GaussianBlur(toGreyFloat(test::renderForTest(fm.model(), seen, 30 + k)), features,
+                     cv::Size(), 3.0);
+    st.lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
+    const WarpEvaluation ev = evaluateWarp25d(fm, features, st, 1.0);
+    ASSERT_TRUE(ev.failure.empty()) << "view " << k + 1 << ": " << ev.failure;
+    const ParameterPrior none;
+    const auto appearance = makeAppearancePolicy(fm, params, nullptr, none);
+    const auto gradient_policy = makeGradientPolicy(fm, params, features);
+    ErrorImage error;
+    FitState s = st;
+    ASSERT_EQ(appearance->formErrorImage(ev, &s, &error), "");
+    const ShapePoseSystem sys = shapePoseSystem(
+        fm, st.p, ev, gradient_policy->compute(ev, appearance->gradientTexture(error)), error, 1);
+    H += sys.H;
+    b += sys.b;
+
+    // J's column j: d I(W(x; p, q)) / d theta_j, shape modes moved by a hundredth of their sd,
+    // the rotation by 1e-4 rad, the translation by 0.01 mm.
+    Eigen::MatrixXd J(fm.pixelCount(), P);
+    for (int j = 0; j < P; ++j) {
+      const double h = j < n ? 0.01 * std::sqrt(model.pdm.variances[j]) : j < n + 3 ? 1e-4 : 1e-2;
+      auto warped = [&](double step) {
+        FitState moved = st;
+        if (j < n) {
+          moved.p[j] += step;
+        } else {
+          Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+          q[j - n] = step;
+          moved.offset = foldIncrement(st.offset, q);
+        }
+        const WarpEvaluation e = evaluateWarp25d(fm, features, moved, 1.0);
+        EXPECT_TRUE(e.failure.empty()) << e.failure;
+        return Eigen::VectorXd(e.warped.cast<double>());
+      };
+      J.col(j) = (warped(h) - warped(-h)) / (2 * h);
+    }
+    H_fd += J.transpose() * J;
+    b_fd += J.transpose() * error.error.cast<double>();
+  }
+  const Eigen::VectorXd scale = H_fd.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd Hn = scale.asDiagonal() * H * scale.asDiagonal();
+  const Eigen::MatrixXd Hn_fd = scale.asDiagonal() * H_fd * scale.asDiagonal();
+  const Eigen::VectorXd bn = scale.asDiagonal() * b, bn_fd = scale.asDiagonal() * b_fd;
+  const double max_h = (Hn - Hn_fd).cwiseAbs().maxCoeff();
+  const double rel_b = (bn - bn_fd).norm() / bn_fd.norm();
+  std::printf(
+      "%d parameters: max |H_ij - H_fd_ij| / sqrt(H_fd_ii H_fd_jj) = %.4f, "
+      "|b - b_fd| / |b_fd| = %.4f (diagonally scaled)\n",
+      P, max_h, rel_b);
+  EXPECT_LT(max_h, 0.05);
+  EXPECT_LT(rel_b, 0.05);
 }
 
 TEST(MultiView, RefusesWhatItCannotFit) {
