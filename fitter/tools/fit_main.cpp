@@ -27,25 +27,21 @@
 #include "common/cli.h"
 #include "common/created_folders.h"
 #include "common/error.h"
-#include "common/landmark_schemes.h"
 #include "common/model_file.h"
 #include "common/progress.h"
 #include "common/record_file.h"
 #include "common/text_case.h"
 #include "datasets/image_folder.h"
-#if AAM25D_WITH_DLIB
-#include "datasets/dlib_face_detector.h"
-#endif
 #include "datasets/landmark_io.h"
 #include "datasets/landmark_source.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
-#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/landmark_anchors.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
+#include "fitter/tools/fit_start.h"
 #include "fitter/tools/video_run.h"
 #include "fitter/tracker.h"
 
@@ -154,16 +150,6 @@ after the current image or frame: finished images and frames stay, a video's run
 partial (continue it with --resume), and the exit status is that of the signal (130 for SIGINT).
 )";
 
-// The face detector of the detector start and the videos' re-detections (--detector): dlib's
-// HOG detector where built in. On IMM's unseen persons (exp7, ESFA with levels) its start ends
-// as close as the cascade's (73.9 against 75.0 % within 7.5 px, 2 of 180 images; the same
-// median RMS) in 87 instead of 149 ms per image: the cascade's multi-scale search is slower.
-#if AAM25D_WITH_DLIB
-constexpr char kDefaultDetector[] = "dlib";
-#else
-constexpr char kDefaultDetector[] = "haar";
-#endif
-
 // kUsage with the algorithm names of the table (fitter/algorithms.h).
 std::string usage() {
   std::string text = kUsage;
@@ -174,19 +160,6 @@ std::string usage() {
   put("{ALGORITHMS_2D}", algorithmNames(AlgorithmFamily::kInverseCompositional2d));
   put("{DEFAULT_DETECTOR}", kDefaultDetector);
   return text;
-}
-
-enum class InitKind { kAuto, kDetector, kLandmarks, kDlib };
-
-std::unique_ptr<FaceDetector> makeFaceDetector(const std::string& name) {
-  if (name == "haar") return std::make_unique<HaarFaceDetector>();
-#if AAM25D_WITH_DLIB
-  if (name == "dlib") return std::make_unique<DlibFaceDetector>();
-#else
-  if (name == "dlib")
-    throw UsageError("--detector dlib: this build has no dlib (AAM25D_WITH_DLIB=OFF)");
-#endif
-  throw UsageError("--detector expects haar or dlib, got '" + name + "'");
 }
 
 struct Options {
@@ -718,63 +691,11 @@ struct Summary {
 // ---------------------------------------------------------------------------------------------
 // Images
 
-// --init dlib (and auto): dlib's 68 points, of which the model's scheme shares `shared` (model
-// vertex, iBUG-68 index).
-struct DlibStart {
-  // Whether dlib can start `model`: enough shared points, dlib built in, its predictor installed.
-  static bool usable(const Model& model) {
-#if AAM25D_WITH_DLIB
-    std::error_code ec;
-    return sharedWithIbug68(model.landmark_scheme, model.landmark_count).size() >= kMinShared &&
-           fs::is_regular_file(kDefaultDlibPredictorPath, ec);
-#else
-    (void)model;
-    return false;
-#endif
-  }
-  DlibStart(const Model& model, double anchor_sd)
-      : shared(sharedWithIbug68(model.landmark_scheme, model.landmark_count)),
-        anchor_sd(anchor_sd) {
-    if (shared.size() < kMinShared)
-      throw UsageError("--init dlib: the model's landmark scheme '" + model.landmark_scheme +
-                       "' (" + std::to_string(model.landmark_count) + " points) shares " +
-                       std::to_string(shared.size()) + " points with iBUG-68; at least " +
-                       std::to_string(kMinShared) + " are needed");
-#if AAM25D_WITH_DLIB
-    source = std::make_unique<DlibLandmarkSource>();
-#else
-    throw UsageError("--init dlib: this build has no dlib (AAM25D_WITH_DLIB=OFF)");
-#endif
-  }
-  // The start, or nullopt when dlib finds no face.
-  std::optional<InitialEstimate> start(const Model& model, const cv::Mat& image) {
-    const std::optional<Landmarks2D> found = source->detect(image);
-    if (!found || found->points.size() != 68) return std::nullopt;
-    std::vector<int> vertices;
-    std::vector<Eigen::Vector2d> points;
-    for (const auto& [vertex, ibug] : shared) {
-      vertices.push_back(vertex);
-      points.push_back(found->points[ibug]);
-    }
-    InitialEstimate start = initialEstimateFromPoints(model, vertices, points);
-    // iBUG-68's outer eye corners (36, 45): the face's scale in the image.
-    const double eyes = (found->points[36] - found->points[45]).norm();
-    if (anchor_sd > 0 && eyes > 0) start.anchors = {vertices, points, anchor_sd * eyes};
-    return start;
-  }
-  static constexpr size_t kMinShared = 6;
-  std::vector<std::pair<int, int>> shared;
-  double anchor_sd = 0;
-  std::unique_ptr<LandmarkSource> source;
-};
-
 struct Context {
   Options options;
   const Model* model = nullptr;
   std::unique_ptr<FitterCache> fitters;
-  std::unique_ptr<FaceDetector> detector;           // --detector
-  std::unique_ptr<FaceDetector> fallback_detector;  // auto with --detector dlib: the cascade
-  std::unique_ptr<DlibStart> dlib;                  // --init dlib
+  std::unique_ptr<AutomaticStarts> starts;  // not for --init landmarks on images alone
 };
 
 cv::Mat readImage(const std::string& path) {
@@ -808,25 +729,11 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     start = landmarkStart(fitter.model(), in);
     r.init = "landmarks";
   } else {
-    // dlib first where it is set up (--init dlib, auto), then the detector (detector, auto;
-    // with --init dlib it exists only to re-detect in videos).
-    std::optional<InitialEstimate> s;
-    if (ctx.dlib) {
-      s = ctx.dlib->start(fitter.model(), image);
-      r.init = "dlib";
-    }
-    cv::Rect box;
-    if (!s && ctx.detector && ctx.options.init != InitKind::kDlib) {
-      // dlib's HOG search has just found no face: the cascade may.
-      const FaceDetector& detector =
-          ctx.dlib && ctx.detector->name() == "dlib" ? *ctx.fallback_detector : *ctx.detector;
-      s = detectInitialEstimate(fitter.model(), detector, image, &box);
-      r.init = "detector";
-      if (s) {
-        r.detection = box;
-        r.detector = detector.name();
-      }
-    }
+    StartOrigin origin;
+    const std::optional<InitialEstimate> s = ctx.starts->find(fitter.model(), image, &origin);
+    r.init = origin.init;
+    r.detection = origin.detection;
+    r.detector = origin.detector;
     if (!s) {
       if (single) throw Error("no face detected in '" + in.path + "'");
       r.fit.status = FitStatus::kNoFace;
@@ -895,20 +802,6 @@ std::string frameName(const std::string& stem, int frame) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "_%06d", frame);
   return stem + buf;
-}
-
-const char* initKindName(InitKind kind) {
-  switch (kind) {
-    case InitKind::kAuto:
-      return "auto";
-    case InitKind::kDetector:
-      return "detector";
-    case InitKind::kLandmarks:
-      return "landmarks";
-    case InitKind::kDlib:
-      return "dlib";
-  }
-  return "auto";
 }
 
 std::string signalName(int signal) {
@@ -1060,7 +953,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
   const Model& model = fitter.model();
   TrackerParams tracker_params;
   tracker_params.tracked_prior_weight = o.tracked_prior_weight;
-  Tracker tracker(fitter, *ctx.detector, tracker_params);
+  Tracker tracker(fitter, *ctx.starts->detector(), tracker_params);
   Json header = {{"video", in.path},
                  {"algorithm", algorithmName(o.params.algorithm)},
                  {"fps", v.fps > 0 ? Json(v.fps) : Json()},
@@ -1138,8 +1031,8 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
     if (index == 0 && o.init == InitKind::kLandmarks) {
       tracker.seed(landmarkStart(model, in));
       seed_init = "landmarks";
-    } else if (index == 0 && ctx.dlib) {
-      if (const std::optional<InitialEstimate> s = ctx.dlib->start(model, frame)) {
+    } else if (index == 0 && ctx.starts->dlib()) {
+      if (const std::optional<InitialEstimate> s = ctx.starts->dlib()->start(model, frame)) {
         tracker.seed(*s);
         seed_init = "dlib";
       }
@@ -1172,7 +1065,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
       r.redetected = tf.redetected;
       r.lost = tf.lost;
       r.detection = tf.detection;
-      if (tf.detection) r.detector = ctx.detector->name();
+      if (tf.detection) r.detector = ctx.starts->detector()->name();
       r.init =
           tf.redetected ? "detector" : (index == 0 && !seed_init.empty() ? seed_init : "tracked");
       summary.add(r);
@@ -1278,12 +1171,9 @@ int run(int argc, char** argv) {
     if (videos.empty()) throw UsageError("--resume continues videos, and no video was given");
     for (size_t i = 0; i < videos.size(); ++i) video_states[i] = resumableState(o, *videos[i]);
   }
-  if (o.init == InitKind::kDlib || (o.init == InitKind::kAuto && DlibStart::usable(model)))
-    ctx.dlib = std::make_unique<DlibStart>(model, o.anchor_sd);
-  if (o.init == InitKind::kDetector || o.init == InitKind::kAuto || !videos.empty())
-    ctx.detector = makeFaceDetector(o.detector);
-  if (ctx.dlib && ctx.detector && ctx.detector->name() == "dlib")
-    ctx.fallback_detector = makeFaceDetector("haar");
+  if (o.init != InitKind::kLandmarks || !videos.empty())
+    ctx.starts =
+        std::make_unique<AutomaticStarts>(model, o.init, o.detector, o.anchor_sd, !videos.empty());
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
 
