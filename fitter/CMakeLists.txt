@@ -19,6 +19,7 @@ add_library(aam25d_fitter
   normal_equations.cpp
   landmark_anchors.cpp
   multiview_fitter.cpp
+  rig_start.cpp
   parameter_prior.cpp
   pose.cpp
   robust_weights.cpp

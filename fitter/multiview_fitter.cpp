@@ -45,9 +45,12 @@ struct View {
 // other; a view sees p, the offset and its own lambda.
 class MultiViewIteration : public FitIteration {
  public:
-  MultiViewIteration(const std::vector<const FitModel*>& fms, const std::vector<cv::Mat>& features,
-                     const Params& params)
-      : params_(params),
+  // `reference`: camera 1's model, whose frame the result is described in (its view may have no
+  // image and so not be among `fms`).
+  MultiViewIteration(const Model& reference, const std::vector<const FitModel*>& fms,
+                     const std::vector<cv::Mat>& features, const Params& params)
+      : reference_(reference),
+        params_(params),
         prior_(fms[0]->model(), priorWeight(fms[0]->model(), params)),
         M_(fms[0]->appearanceCount()) {
     for (size_t k = 0; k < fms.size(); ++k)
@@ -55,6 +58,7 @@ class MultiViewIteration : public FitIteration {
   }
 
   std::string evaluateWarp(const FitState& st) override {
+    evaluated_ = st;
     for (size_t k = 0; k < views_.size(); ++k) {
       View& v = *views_[k];
       v.ev = evaluateWarp25d(v.fm, v.features, viewState(st, k), params_.max_outside_fraction);
@@ -62,7 +66,8 @@ class MultiViewIteration : public FitIteration {
     }
     return "";
   }
-  std::vector<Eigen::Vector2d> warpLandmarks() const override { return views_[0]->ev.vertices; }
+  // Camera 1's, whether or not its view has an image.
+  std::vector<Eigen::Vector2d> warpLandmarks() const override { return landmarksOf(evaluated_); }
 
   // The cost: the RMS over every view's samples (each view has as many).
   double formErrorImage(FitState* st, std::string* failure) override {
@@ -147,13 +152,13 @@ class MultiViewIteration : public FitIteration {
   }
 
   std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
-    const Model& model = views_[0]->fm.model();
+    const Model& model = reference_;
     return projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset));
   }
 
   // Camera 1's description; lambda holds every view's, one after the other.
   void describe(const FitState& st, FitResult* result) const override {
-    describeGeometry(views_[0]->fm.model(), st, result);
+    describeGeometry(reference_, st, result);
     result->lambda = st.lambda;
   }
 
@@ -169,10 +174,12 @@ class MultiViewIteration : public FitIteration {
     return views_.size() > 1 ? "view " + std::to_string(k + 1) + ": " : "";
   }
 
+  const Model& reference_;
   Params params_;
   ParameterPrior prior_;
   int M_;
   std::vector<std::unique_ptr<View>> views_;
+  FitState evaluated_;  // the state of the last evaluateWarp
 };
 
 }  // namespace
@@ -183,10 +190,8 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
   if (views.empty()) throw Error("a multi-view fit needs at least one view");
   if (model.is2d() || is2dAlgorithm(params.algorithm))
     throw Error("a multi-view fit is of a 2.5D model by a 2.5D algorithm");
-  const Camera& own = views[0].camera;
-  if (!views[0].camera1_to_view.isIdentity() || own.K != model.camera.K ||
-      own.width != model.camera.width || own.height != model.camera.height)
-    throw Error("the first view must be the model's camera (camera 1 of its rig)");
+  if (!views[0].camera1_to_view.isIdentity())
+    throw Error("the first view must be camera 1 of the rig (at the identity pose)");
   for (const RigView& v : views) {
     Model seen = withView(model, v.camera, v.camera1_to_view);
     views_.push_back(std::make_shared<const FitModel>(std::move(seen)));
@@ -204,50 +209,58 @@ MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
                 std::to_string(views_.size()) + " views");
   std::vector<const FitModel*> fms;
   std::vector<cv::Mat> features;
+  std::vector<int> present;  // the views with an image, in order
   for (size_t k = 0; k < views_.size(); ++k) {
+    if (images[k].empty()) continue;
     const Model& m = views_[k]->model();
     if (images[k].cols != m.camera.width || images[k].rows != m.camera.height)
       throw Error("view " + std::to_string(k + 1) + "'s image is " +
                   std::to_string(images[k].cols) + "x" + std::to_string(images[k].rows) +
                   " but its camera is " + std::to_string(m.camera.width) + "x" +
                   std::to_string(m.camera.height));
+    present.push_back(static_cast<int>(k));
     fms.push_back(views_[k].get());
     features.push_back(views_[k]->featuresOf(toGreyFloat(images[k])));
   }
+  if (present.empty()) throw Error("a multi-view fit needs an image in at least one view");
   const FitModel& first = *views_[0];
   const int n = first.shapeCount(), M = first.appearanceCount();
+  const int used = static_cast<int>(present.size());
   FitState st;
   st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
   if (st.p.size() != n) throw Error("the initial estimate's shape parameters do not fit the model");
+  // Every view's base pose is camera1_to_view composed with camera 1's, so one offset serves all.
   st.offset = first.model().base_pose.inverse() * start.pose;
-  st.lambda = Eigen::VectorXd::Zero(M * views_.size());
+  st.lambda = Eigen::VectorXd::Zero(M * used);
   if (start.lambda.size() == M)
-    for (size_t k = 0; k < views_.size(); ++k) st.lambda.segment(k * M, M) = start.lambda;
+    for (int j = 0; j < used; ++j) st.lambda.segment(j * M, M) = start.lambda;
 
-  MultiViewIteration iteration(fms, features, params_);
+  MultiViewIteration iteration(first.model(), fms, features, params_);
   MultiViewFitResult out;
   out.fit = runFit(iteration, st, params_);
   out.fit.level_iterations = {out.fit.iterations};
   const Eigen::VectorXd all = out.fit.lambda;
   const RigidTransform offset = first.model().base_pose.inverse() * out.fit.head_pose.pdm_to_camera;
+  out.view_lambda.assign(views_.size(), Eigen::VectorXd());
+  out.view_error.assign(views_.size(), NAN);
   for (size_t k = 0; k < views_.size(); ++k) {
     const Model& m = views_[k]->model();
-    out.view_lambda.push_back(all.size() == M * static_cast<Eigen::Index>(views_.size())
-                                  ? Eigen::VectorXd(all.segment(k * M, M))
-                                  : Eigen::VectorXd());
     out.view_landmarks.push_back(describeFit(m, out.fit.p, m.base_pose * offset).landmarks);
+  }
+  if (all.size() != M * used) return out;  // no appearance was solved for
+  for (int j = 0; j < used; ++j) {
+    const int k = present[j];
     FitState s;
     s.p = out.fit.p;
     s.offset = offset;
-    s.lambda = out.view_lambda.back();
-    const WarpEvaluation ev = evaluateWarp25d(*views_[k], features[k], s, 1.0);
-    out.view_error.push_back(
-        ev.failure.empty() && s.lambda.size()
-            ? weightedRms(Eigen::VectorXf(appearanceInstance(*views_[k], s.lambda, 1) - ev.warped),
-                          nullptr)
-            : NAN);
+    s.lambda = all.segment(j * M, M);
+    out.view_lambda[k] = s.lambda;
+    const WarpEvaluation ev = evaluateWarp25d(*views_[k], features[j], s, 1.0);
+    if (ev.failure.empty())
+      out.view_error[k] = weightedRms(
+          Eigen::VectorXf(appearanceInstance(*views_[k], s.lambda, 1) - ev.warped), nullptr);
   }
-  if (!out.view_lambda.empty()) out.fit.lambda = out.view_lambda[0];
+  out.fit.lambda = out.view_lambda[present[0]];
   return out;
 }
 

@@ -25,7 +25,8 @@ namespace aam25d {
 class FitModel;
 
 // A camera of the rig: camera1_to_view maps camera 1's points into this camera's frame
-// (common/rig.h's poses); the first view must be the model's camera at the identity.
+// (common/rig.h's poses); the first view is camera 1, at the identity. Its camera may be the
+// rig file's calibration of the model's camera rather than the model's own (withView).
 struct RigView {
   Camera camera;
   RigidTransform camera1_to_view;
@@ -36,17 +37,19 @@ struct MultiViewFitResult {
   // iterations, cost and error over all views (the RMS over every view's samples).
   FitResult fit;
   std::vector<std::vector<Eigen::Vector2d>> view_landmarks;  // per view, image pixels
-  std::vector<Eigen::VectorXd> view_lambda;                  // per view: modes, gain, offset
-  std::vector<double> view_error;                            // per view, the model's units
+  std::vector<Eigen::VectorXd> view_lambda;  // per view: modes, gain, offset (empty: no image)
+  std::vector<double> view_error;            // per view, the model's units (NaN: no image)
 };
 
 class MultiViewFitter {
  public:
-  // Throws Error for fewer than one view, a first view that is not the model's camera at the
-  // identity, a 2D model or algorithm, or a model without appearance.
+  // Throws Error for fewer than one view, a first view not at the identity, a 2D model or
+  // algorithm, or a model without appearance.
   MultiViewFitter(const Model& model, const std::vector<RigView>& views, Params params = {});
 
-  // `images[k]` is view k's image, of its camera's size; `start.pose` is in camera 1's frame.
+  // `images[k]` is view k's image, of its camera's size, or empty where the view has no frame
+  // (it is left out; at least one view must have one); `start.pose` is in camera 1's frame.
+  // Every view's landmarks are given, also where it had no image (where the face projects).
   MultiViewFitResult fit(const std::vector<cv::Mat>& images, const InitialEstimate& start) const;
 
   int viewCount() const { return static_cast<int>(views_.size()); }

@@ -23,6 +23,7 @@
 #include "fitter/gradient_policy.h"
 #include "fitter/iteration_25d.h"
 #include "fitter/pose.h"
+#include "fitter/rig_start.h"
 #include "fitter/warp_evaluation.h"
 
 namespace aam25d {
@@ -212,6 +213,86 @@ TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
       P, max_h, rel_b);
   EXPECT_LT(max_h, 0.05);
   EXPECT_LT(rel_b, 0.05);
+}
+
+Rig fixtureRig() {
+  return readRig(
+      (fs::path(test::fitFixtureModelPath()).parent_path() / "cap" / "rig_truth.yml").string());
+}
+
+std::vector<RigView> rigViews(const Model& model, const Rig& rig) {
+  std::vector<RigView> views = {RigView{model.camera, RigidTransform()}};
+  for (size_t k = 1; k < rig.size(); ++k) views.push_back(RigView{rig.cameras[k], rig.poses[k]});
+  return views;
+}
+
+// A view without an image is left out: the fit of camera 2's image alone, in a two-view
+// fitter, is the one-view fit through camera 2 (its model as withView makes it), the start and
+// the result carried between the frames by the rig.
+TEST(MultiView, AViewWithoutAnImageIsLeftOut) {
+  const Model& model = test::fitFixtureModel();
+  const Rig rig = fixtureRig();
+  const std::vector<RigView> views = rigViews(model, rig);
+  const Params params = finestParams(Algorithm::kEsfa);
+  const MultiViewFitter multi(model, {views[0], views[1]}, params);
+  const Fitter second(multi.viewModel(1), params);
+  std::mt19937 rng(23);
+  const ModelInstance truth = test::randomInstance(model, rng);
+  ModelInstance seen = truth;
+  seen.pose = rig.poses[1] * truth.pose;
+  const cv::Mat image = test::renderForTest(multi.viewModel(1), seen, 12);
+  const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
+  const InitialEstimate from{start.pose, start.p, {}};
+  const MultiViewFitResult r = multi.fit({cv::Mat(), image}, from);
+  const FitResult one = second.fit(image, InitialEstimate{rig.poses[1] * start.pose, start.p, {}});
+  EXPECT_EQ(r.fit.iterations, one.iterations);
+  EXPECT_LT(pointRms(r.view_landmarks[1], one.landmarks), 1e-6);
+  EXPECT_TRUE(std::isnan(r.view_error[0]));
+  EXPECT_EQ(r.view_lambda[0].size(), 0);
+  EXPECT_NEAR(r.view_error[1], one.error, 1e-6 * std::max(1.0, one.error));
+  // Camera 1's landmarks: where the fitted face projects in camera 1.
+  EXPECT_LT(pointRms(r.fit.landmarks, r.view_landmarks[0]), 1e-9);
+  const RigidTransform back = rig.poses[1].inverse() * one.head_pose.pdm_to_camera;
+  EXPECT_LT((back.t - r.fit.head_pose.pdm_to_camera.t).norm(), 1e-6);
+  EXPECT_THROW(multi.fit({cv::Mat(), cv::Mat()}, from), Error);
+}
+
+// The start from the views' landmarks: the true landmarks of a known instance in two views
+// triangulate to its 3D landmarks, and the PDM placed on them is the instance up to the shape
+// modes' shrinkage; a start carried from camera 2 into camera 1 projects where it did.
+TEST(RigStart, TriangulatedLandmarksPlaceTheModel) {
+  const Model& model = test::fitFixtureModel();
+  const Rig rig = fixtureRig();
+  const std::vector<RigView> views = rigViews(model, rig);
+  const MultiViewFitter multi(model, views);
+  std::mt19937 rng(31);
+  std::vector<double> mm;
+  for (int i = 0; i < 5; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng, 0.5, 0.5, 10.0 * (i - 2));
+    std::vector<std::vector<Eigen::Vector2d>> landmarks;
+    for (size_t k = 0; k < views.size(); ++k) {
+      ModelInstance seen = truth;
+      seen.pose = views[k].camera1_to_view * truth.pose;
+      landmarks.push_back(instanceLandmarks(multi.viewModel(k), seen));
+    }
+    const InitialEstimate start = startFromViewLandmarks(model, views, landmarks);
+    mm.push_back(shapeRmsMm(describeFit(model, start.p, start.pose).shape_camera,
+                            describeFit(model, truth.p, truth.pose).shape_camera));
+    // One view's landmarks are not enough.
+    std::vector<std::vector<Eigen::Vector2d>> one = landmarks;
+    for (size_t k = 1; k < one.size(); ++k) one[k].clear();
+    EXPECT_THROW(startFromViewLandmarks(model, views, one), Error);
+  }
+  std::sort(mm.begin(), mm.end());
+  std::printf("start from two views' true landmarks: 3D shape RMS median %.3f mm, worst %.3f mm\n",
+              mm[mm.size() / 2], mm.back());
+  EXPECT_LT(mm.back(), 1.0);
+
+  const ModelInstance truth = test::randomInstance(model, rng);
+  const InitialEstimate in_view2{rig.poses[1] * truth.pose, truth.p, {}};
+  const InitialEstimate in_camera1 = startInCamera1(in_view2, views[1]);
+  EXPECT_LT((in_camera1.pose.t - truth.pose.t).norm(), 1e-9);
+  EXPECT_LT((in_camera1.pose.R - truth.pose.R).norm(), 1e-12);
 }
 
 TEST(MultiView, RefusesWhatItCannotFit) {
