@@ -185,15 +185,17 @@ class MultiViewIteration : public FitIteration {
 }  // namespace
 
 MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>& views,
-                                 Params params)
+                                 Params params, double size_sd)
     : params_(params) {
   if (views.empty()) throw Error("a multi-view fit needs at least one view");
   if (model.is2d() || is2dAlgorithm(params.algorithm))
     throw Error("a multi-view fit is of a 2.5D model by a 2.5D algorithm");
   if (!views[0].camera1_to_view.isIdentity())
     throw Error("the first view must be camera 1 of the rig (at the identity pose)");
+  fits_size_ = views.size() >= 2 && size_sd > 0;
+  const Model shape = fits_size_ ? withSizeMode(model, size_sd) : model;
   for (const RigView& v : views) {
-    Model seen = withView(model, v.camera, v.camera1_to_view);
+    Model seen = withView(shape, v.camera, v.camera1_to_view);
     views_.push_back(std::make_shared<const FitModel>(std::move(seen)));
   }
   // The Fitter's checks of the parameters and the model (appearance, robust scales).
@@ -227,8 +229,12 @@ MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
   const int n = first.shapeCount(), M = first.appearanceCount();
   const int used = static_cast<int>(present.size());
   FitState st;
-  st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
-  if (st.p.size() != n) throw Error("the initial estimate's shape parameters do not fit the model");
+  st.p = Eigen::VectorXd::Zero(n);
+  // A start of the model's own modes (a one-view fit's) begins at the mean size.
+  if (start.p.size() == n || (fits_size_ && start.p.size() == n - 1))
+    st.p.head(start.p.size()) = start.p;
+  else if (start.p.size() != 0)
+    throw Error("the initial estimate's shape parameters do not fit the model");
   // Every view's base pose is camera1_to_view composed with camera 1's, so one offset serves all.
   st.offset = first.model().base_pose.inverse() * start.pose;
   st.lambda = Eigen::VectorXd::Zero(M * used);
@@ -239,6 +245,7 @@ MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
   MultiViewFitResult out;
   out.fit = runFit(iteration, st, params_);
   out.fit.level_iterations = {out.fit.iterations};
+  if (fits_size_) out.size_ratio = sizeRatio(first.model().pdm, out.fit.p);
   const Eigen::VectorXd all = out.fit.lambda;
   const RigidTransform offset = first.model().base_pose.inverse() * out.fit.head_pose.pdm_to_camera;
   out.view_lambda.assign(views_.size(), Eigen::VectorXd());

@@ -18,6 +18,7 @@
 
 #include "common/camera.h"
 #include "common/model.h"
+#include "fitter/size_mode.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -39,13 +40,19 @@ struct MultiViewFitResult {
   std::vector<std::vector<Eigen::Vector2d>> view_landmarks;  // per view, image pixels
   std::vector<Eigen::VectorXd> view_lambda;  // per view: modes, gain, offset (empty: no image)
   std::vector<double> view_error;            // per view, the model's units (NaN: no image)
+  // The fitted face's size against the model's mean (fitter/size_mode.h); 1 when the fit does
+  // not measure it (one view, or size_sd 0). fit.p then ends with the size mode's coefficient.
+  double size_ratio = 1;
 };
 
 class MultiViewFitter {
  public:
   // Throws Error for fewer than one view, a first view not at the identity, a 2D model or
   // algorithm, or a model without appearance.
-  MultiViewFitter(const Model& model, const std::vector<RigView>& views, Params params = {});
+  // With two or more views the face's size is fitted too, as one more shape mode with a prior
+  // of standard deviation `size_sd` (a share of the mean's size; 0: the model's sizes only).
+  MultiViewFitter(const Model& model, const std::vector<RigView>& views, Params params = {},
+                  double size_sd = kFaceSizeSd);
 
   // `images[k]` is view k's image, of its camera's size, or empty where the view has no frame
   // (it is left out; at least one view must have one); `start.pose` is in camera 1's frame.
@@ -53,11 +60,14 @@ class MultiViewFitter {
   MultiViewFitResult fit(const std::vector<cv::Mat>& images, const InitialEstimate& start) const;
 
   int viewCount() const { return static_cast<int>(views_.size()); }
-  const Model& viewModel(int k) const;  // the model as view k sees it (withView)
+  // The model as view k sees it (withView), with the size mode where the fit has one.
+  const Model& viewModel(int k) const;
+  bool fitsSize() const { return fits_size_; }
 
  private:
   std::vector<std::shared_ptr<const FitModel>> views_;
   Params params_;
+  bool fits_size_ = false;
 };
 
 }  // namespace aam25d

@@ -42,6 +42,7 @@
 #include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_start.h"
+#include "fitter/tools/rig_fit.h"
 #include "fitter/tools/video_run.h"
 #include "fitter/tracker.h"
 
@@ -181,6 +182,8 @@ struct Options {
   std::optional<int> max_frames;  // --frames
   std::vector<int> devices;       // --input-device
   bool resume = false;
+  std::string rig_path;            // --calib: fit the rig's views at once
+  std::vector<std::string> views;  // --views
 };
 
 // --prior W, --tracking-prior W: a finite number >= 0.
@@ -300,6 +303,15 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       o.devices.push_back(device);
     } else if (a == "--resume") {
       o.resume = true;
+    } else if (a == "--calib") {
+      o.rig_path = args.value(a);
+    } else if (a == "--views") {
+      o.views = args.values(a, 0);
+      if (o.views.size() < 2)
+        throw UsageError(
+            "--views needs a folder for each of at least two cameras of the rig, "
+            "camera 1 first (got " +
+            std::to_string(o.views.size()) + ")");
     } else if (a.rfind("--", 0) == 0 || (a.size() > 1 && a[0] == '-')) {
       throw UsageError("unknown option '" + a + "'");
     } else {
@@ -309,8 +321,21 @@ std::optional<Options> parseOptions(int argc, char** argv) {
   if (o.model_path.empty()) throw UsageError("give the model file with --model");
   if (!o.camera_path.empty() && o.focal_px)
     throw UsageError("--camera and --focal both give the camera: give one");
-  if (o.inputs.empty() && o.devices.empty())
+  if (!o.rig_path.empty() || !o.views.empty()) {
+    if (o.rig_path.empty()) throw UsageError("--views needs the rig's calibration (--calib)");
+    if (o.views.empty())
+      throw UsageError("--calib needs the views' folders (--views DIR1 DIR2 ...)");
+    if (!o.inputs.empty() || !o.devices.empty())
+      throw UsageError("with --calib the inputs are the --views folders; '" +
+                       (o.inputs.empty() ? "--input-device" : o.inputs.front()) +
+                       "' is not one of them");
+    if (!o.camera_path.empty() || o.focal_px)
+      throw UsageError("--calib gives every camera: --camera and --focal do not apply");
+    if (o.resume || o.max_frames)
+      throw UsageError("--resume and --frames are for videos; --views takes image folders");
+  } else if (o.inputs.empty() && o.devices.empty()) {
     throw UsageError("give at least one image, folder, video, stream or --input-device");
+  }
   if (o.out_dir.empty()) throw UsageError("give the output folder with -o");
   return o;
 }
@@ -471,18 +496,6 @@ void checkOutputNames(const std::vector<Input>& inputs, const std::string& out_d
                                  "'; choose another -o folder");
     }
   }
-}
-
-void prepareOutputFolder(const std::string& dir) {
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw Error(dir, "the output path exists and is not a folder");
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir))
-    throw Error(dir,
-                "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
-  if (::access(dir.c_str(), W_OK | X_OK) != 0)
-    throw Error(dir, "the output folder is not writable");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -697,17 +710,6 @@ struct Context {
   std::unique_ptr<FitterCache> fitters;
   std::unique_ptr<AutomaticStarts> starts;  // not for --init landmarks on images alone
 };
-
-cv::Mat readImage(const std::string& path) {
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-  }
-  if (image.empty())
-    throw Error(path, "cannot read the image (corrupt, truncated or an unsupported format)");
-  return image;
-}
 
 // The camera a record's fit went through.
 void setCamera(const FitterCache& fitters, const Fitter& fitter, cv::Size size, FitRecord* r) {
@@ -1118,6 +1120,40 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
 
 // ---------------------------------------------------------------------------------------------
 
+// --calib RIG --views ...: the rig's frames, each fitted in all its views at once.
+int fitRigViews(const Options& o, const Model& model) {
+  RigFitOptions rig;
+  rig.model_path = o.model_path;
+  rig.rig_path = o.rig_path;
+  rig.out_dir = o.out_dir;
+  rig.views = o.views;
+  rig.params = o.params;
+  rig.init = o.init;
+  rig.detector = o.detector;
+  rig.anchor_sd = o.anchor_sd;
+  rig.overlay = o.overlay;
+  rig.verbosity = o.verbosity;
+  RigFit fit(rig, model);  // every check before anything is written
+  CreatedFolders created(o.out_dir);
+  prepareOutputFolder(o.out_dir);
+  const RigFitCounts c = fit.run();
+  std::printf(
+      "aam25d-fit: %zu views, %d frame%s: %d converged, %d iteration limit, %d diverged, "
+      "%d no face",
+      o.views.size(), c.frames, c.frames == 1 ? "" : "s", c.converged, c.iteration_limit,
+      c.diverged, c.no_face);
+  if (c.fits())
+    std::printf("; mean %.1f iterations, %.1f ms per frame", c.iterations / c.fits(),
+                c.time_ms / c.fits());
+  std::printf("\n");
+  std::fflush(stdout);
+  created.keep();
+  if (c.fits() == 0)
+    throw Error("no face found in any frame of the views (" + std::to_string(c.frames) +
+                " frames); outputs are in '" + o.out_dir + "'");
+  return 0;
+}
+
 int run(int argc, char** argv) {
   deferInterrupts();  // stop between images and frames: finished ones stay, nothing half-written
   std::optional<Options> parsed = parseOptions(argc, argv);
@@ -1138,6 +1174,7 @@ int run(int argc, char** argv) {
                  algorithmName(o.params.algorithm).c_str());
 
   ctx.model = &model;
+  if (!o.rig_path.empty()) return fitRigViews(o, model);
   CameraChoice camera;
   if (!o.camera_path.empty() || o.focal_px) {
     if (model.is2d())

@@ -1,9 +1,12 @@
 #include "fitter/tools/fit_output.h"
 
+#include <unistd.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -360,6 +363,30 @@ void writeImageFile(const std::string& path, const cv::Mat& image) {
     }
     if (!ok) throw Error(path, "cannot write the image");
   });
+}
+
+cv::Mat readImage(const std::string& path) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception&) {
+  }
+  if (image.empty())
+    throw Error(path, "cannot read the image (corrupt, truncated or an unsupported format)");
+  return image;
+}
+
+void prepareOutputFolder(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw Error(dir, "the output path exists and is not a folder");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw Error(dir,
+                "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw Error(dir, "the output folder is not writable");
 }
 
 }  // namespace aam25d

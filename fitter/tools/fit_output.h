@@ -1,8 +1,9 @@
 #pragma once
-// What aam25d-fit writes for one fitted image or video frame: the JSON record, the landmarks as
-// an iBUG .pts set, and the overlay picture (the input with the projected mesh, plus the fitted
-// 3D mesh from the front, the side and above, as in the paper's figure 4). Kept out of the
-// fitting library: it is the tool's presentation, and it may use datasets/.
+// What aam25d-fit reads and writes for one fitted image or video frame: the input image, the
+// JSON record, the landmarks as an iBUG .pts set, and the overlay picture (the input with the
+// projected mesh, plus the fitted 3D mesh from the front, the side and above, as in the paper's
+// figure 4). Kept out of the fitting library: it is the tool's presentation, and it may use
+// datasets/.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -53,6 +54,13 @@ Landmarks2D fitLandmarks(const Model& model, const FitResult& fit);
 // the front, the side and above (orthographic, one scale), and the fit's numbers. CV_8UC3 of
 // (image.cols + image.rows rounded up to even) x (image.rows rounded up to even).
 cv::Mat drawFitOverlay(const cv::Mat& image, const Model& model, const FitRecord& record);
+
+// An input image as 8-bit BGR; throws Error naming `path` when it cannot be read.
+cv::Mat readImage(const std::string& path);
+
+// Creates the output folder `dir` (and its parents) or checks the one there: a folder, writable.
+// Throws Error naming it.
+void prepareOutputFolder(const std::string& dir);
 
 // Atomic writers (temporary file + rename); throw Error naming `path`.
 void writeJsonFile(const std::string& path, const nlohmann::json& json);

@@ -8,12 +8,16 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "calib/calibration_io.h"
 #include "common/error.h"
+#include "common/pdm.h"
 #include "common/warp.h"
+#include "datasets/landmark_io.h"
 #include "datasets/model_render.h"
 #include "fit_fixture.h"
 #include "fitter/appearance_policy.h"
@@ -24,6 +28,7 @@
 #include "fitter/iteration_25d.h"
 #include "fitter/pose.h"
 #include "fitter/rig_start.h"
+#include "fitter/size_mode.h"
 #include "fitter/warp_evaluation.h"
 
 namespace aam25d {
@@ -40,6 +45,17 @@ Params finestParams(Algorithm algorithm) {
   params.algorithm = algorithm;
   params.coarse_to_fine = false;
   return params;
+}
+
+Rig fixtureRig() {
+  return readRig(
+      (fs::path(test::fitFixtureModelPath()).parent_path() / "cap" / "rig_truth.yml").string());
+}
+
+std::vector<RigView> rigViews(const Model& model, const Rig& rig) {
+  std::vector<RigView> views = {RigView{model.camera, RigidTransform()}};
+  for (size_t k = 1; k < rig.size(); ++k) views.push_back(RigView{rig.cameras[k], rig.poses[k]});
+  return views;
 }
 
 class OneView : public ::testing::TestWithParam<Algorithm> {};
@@ -91,7 +107,7 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
       model, {RigView{model.camera, RigidTransform()}, RigView{rig.cameras[1], rig.poses[1]}},
       params);
   const Fitter one(model, params);
-  const Model& second = multi.viewModel(1);
+  const Model second = withView(model, rig.cameras[1], rig.poses[1]);
   std::mt19937 rng(17);
   std::vector<double> multi_mm, single_mm, multi_px;
   int trials = 0, converged = 0;
@@ -128,6 +144,54 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
   EXPECT_GT(median(single_mm), 2 * median(multi_mm));
 }
 
+// A face 8 % larger than the model's mean (the size mode, fitter/size_mode.h, at 1.6 of its
+// standard deviations; the other modes random) in two views: the fit measures its size, where
+// camera 1 alone, whose model has no size to fit, puts it as much farther away.
+TEST(MultiView, MeasuresTheFaceSize) {
+  const Model& model = test::fitFixtureModel();
+  const Rig rig = fixtureRig();
+  const Params params = finestParams(Algorithm::kEsfa);
+  const MultiViewFitter multi(model, rigViews(model, rig), params);
+  ASSERT_TRUE(multi.fitsSize());
+  const Model& sized = multi.viewModel(0);
+  const int n = sized.shapeModeCount();
+  ASSERT_EQ(n, model.shapeModeCount() + 1);
+  const Fitter one(model, params);
+  std::mt19937 rng(41);
+  std::vector<double> ratio_error, multi_mm, single_mm;
+  for (int i = 0; i < (test::quickMode() ? 2 : 5); ++i) {
+    ModelInstance truth = test::randomInstance(model, rng);
+    truth.p.conservativeResize(n);
+    truth.p[n - 1] = 1.6 * std::sqrt(sized.pdm.variances[n - 1]);
+    const double true_ratio = sizeRatio(sized.pdm, truth.p);
+    std::vector<cv::Mat> images;
+    for (int k = 0; k < multi.viewCount(); ++k) {
+      ModelInstance seen = truth;
+      seen.pose = rig.poses[k] * truth.pose;
+      images.push_back(test::renderForTest(multi.viewModel(k), seen, 50 + 2 * i + k));
+    }
+    const Eigen::Matrix3Xd true_shape = describeFit(sized, truth.p, truth.pose).shape_camera;
+    // The truth's pose and proportions at the mean size, as a one-view fit would start it.
+    const InitialEstimate from{truth.pose, truth.p.head(n - 1), {}};
+    const MultiViewFitResult r = multi.fit(images, from);
+    const FitResult s = one.fit(images[0], from);
+    ratio_error.push_back(std::abs(r.size_ratio - true_ratio));
+    multi_mm.push_back(shapeRmsMm(r.fit.shape_camera, true_shape));
+    single_mm.push_back(shapeRmsMm(s.shape_camera, true_shape));
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf(
+      "a face 8 %% larger: size ratio off by %.4f (median), absolute 3D RMS two views "
+      "%.2f mm, camera 1 alone %.2f mm\n",
+      median(ratio_error), median(multi_mm), median(single_mm));
+  EXPECT_LT(median(ratio_error), 0.01);
+  EXPECT_LT(median(multi_mm), 1.0);
+  EXPECT_GT(median(single_mm), 5 * median(multi_mm));
+}
+
 // The normal equations the multi-view iteration sums, H = sum_k J_k^T J_k and b = sum_k J_k^T
 // E_k over the views k (SFA's: the image gradient, lambda at zero), from each view's analytic
 // steepest-descent images (shapePoseSystem through the view's camera, distortion and pose in
@@ -151,9 +215,11 @@ TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
   Params params = finestParams(Algorithm::kSfa);
   params.prior_weight = 0;
   FitState st;
-  st.p = test::perturbed(model, truth, 0.3, rng).p;
+  const int n = multi.viewModel(0).shapeModeCount(), P = n + 6;  // the size mode last
+  st.p = Eigen::VectorXd::Zero(n);
+  st.p.head(model.shapeModeCount()) = test::perturbed(model, truth, 0.3, rng).p;
+  st.p[n - 1] = 0.5 * std::sqrt(multi.viewModel(0).pdm.variances[n - 1]);
   st.offset = model.base_pose.inverse() * truth.pose;
-  const int n = model.shapeModeCount(), P = n + 6;
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P), H_fd = H;
   Eigen::VectorXd b = Eigen::VectorXd::Zero(P), b_fd = b;
@@ -162,8 +228,9 @@ TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
     ModelInstance seen = truth;
     seen.pose = rig.poses[k] * truth.pose;
     cv::Mat features;
-    cv::GaussianBlur(toGreyFloat(test::renderForTest(fm.model(), seen, 30 + k)), features,
-                     cv::Size(), 3.0);
+    const Model plain = withView(model, rig.cameras[k], rig.poses[k]);  // the truth's 4 modes
+    cv::GaussianBlur(toGreyFloat(test::renderForTest(plain, seen, 30 + k)), features, cv::Size(),
+                     3.0);
     st.lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
     const WarpEvaluation ev = evaluateWarp25d(fm, features, st, 1.0);
     ASSERT_TRUE(ev.failure.empty()) << "view " << k + 1 << ": " << ev.failure;
@@ -182,7 +249,9 @@ TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
     // the rotation by 1e-4 rad, the translation by 0.01 mm.
     Eigen::MatrixXd J(fm.pixelCount(), P);
     for (int j = 0; j < P; ++j) {
-      const double h = j < n ? 0.01 * std::sqrt(model.pdm.variances[j]) : j < n + 3 ? 1e-4 : 1e-2;
+      const double h = j < n       ? 0.01 * std::sqrt(fm.model().pdm.variances[j])
+                       : j < n + 3 ? 1e-4
+                                   : 1e-2;
       auto warped = [&](double step) {
         FitState moved = st;
         if (j < n) {
@@ -215,17 +284,6 @@ TEST(MultiView, NormalEquationsMatchFiniteDifferences) {
   EXPECT_LT(rel_b, 0.05);
 }
 
-Rig fixtureRig() {
-  return readRig(
-      (fs::path(test::fitFixtureModelPath()).parent_path() / "cap" / "rig_truth.yml").string());
-}
-
-std::vector<RigView> rigViews(const Model& model, const Rig& rig) {
-  std::vector<RigView> views = {RigView{model.camera, RigidTransform()}};
-  for (size_t k = 1; k < rig.size(); ++k) views.push_back(RigView{rig.cameras[k], rig.poses[k]});
-  return views;
-}
-
 // A view without an image is left out: the fit of camera 2's image alone, in a two-view
 // fitter, is the one-view fit through camera 2 (its model as withView makes it), the start and
 // the result carried between the frames by the rig.
@@ -234,7 +292,8 @@ TEST(MultiView, AViewWithoutAnImageIsLeftOut) {
   const Rig rig = fixtureRig();
   const std::vector<RigView> views = rigViews(model, rig);
   const Params params = finestParams(Algorithm::kEsfa);
-  const MultiViewFitter multi(model, {views[0], views[1]}, params);
+  // Without the size mode, which one view cannot measure (its prior would hold it).
+  const MultiViewFitter multi(model, {views[0], views[1]}, params, 0.0);
   const Fitter second(multi.viewModel(1), params);
   std::mt19937 rng(23);
   const ModelInstance truth = test::randomInstance(model, rng);
@@ -273,15 +332,16 @@ TEST(RigStart, TriangulatedLandmarksPlaceTheModel) {
     for (size_t k = 0; k < views.size(); ++k) {
       ModelInstance seen = truth;
       seen.pose = views[k].camera1_to_view * truth.pose;
-      landmarks.push_back(instanceLandmarks(multi.viewModel(k), seen));
+      landmarks.push_back(
+          instanceLandmarks(withView(model, views[k].camera, views[k].camera1_to_view), seen));
     }
-    const InitialEstimate start = startFromViewLandmarks(model, views, landmarks);
-    mm.push_back(shapeRmsMm(describeFit(model, start.p, start.pose).shape_camera,
+    const InitialEstimate start = startFromViewLandmarks(multi.viewModel(0), views, landmarks);
+    mm.push_back(shapeRmsMm(describeFit(multi.viewModel(0), start.p, start.pose).shape_camera,
                             describeFit(model, truth.p, truth.pose).shape_camera));
     // One view's landmarks are not enough.
     std::vector<std::vector<Eigen::Vector2d>> one = landmarks;
     for (size_t k = 1; k < one.size(); ++k) one[k].clear();
-    EXPECT_THROW(startFromViewLandmarks(model, views, one), Error);
+    EXPECT_THROW(startFromViewLandmarks(multi.viewModel(0), views, one), Error);
   }
   std::sort(mm.begin(), mm.end());
   std::printf("start from two views' true landmarks: 3D shape RMS median %.3f mm, worst %.3f mm\n",
@@ -293,6 +353,50 @@ TEST(RigStart, TriangulatedLandmarksPlaceTheModel) {
   const InitialEstimate in_camera1 = startInCamera1(in_view2, views[1]);
   EXPECT_LT((in_camera1.pose.t - truth.pose.t).norm(), 1e-9);
   EXPECT_LT((in_camera1.pose.R - truth.pose.R).norm(), 1e-12);
+}
+
+// The rig's conventions against aam25d-synth's independent truth: its true 3D landmarks in
+// camera 1's frame, seen through camera 2 at its rig pose, land on its true camera-2 landmarks;
+// the true landmark files of both views triangulate onto its 3D landmarks.
+TEST(RigStart, AgreesWithTheCaptureGenerator) {
+  const Model& model = test::fitFixtureModel();
+  const fs::path cap = fs::path(test::fitFixtureModelPath()).parent_path() / "cap";
+  const Rig rig = fixtureRig();
+  const std::vector<RigView> views = rigViews(model, rig);
+  std::ifstream in(cap / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(in);
+  std::vector<double> reprojection_px, start_mm;
+  for (const nlohmann::json& face : truth.at("faces")) {
+    Points3 X(3, 68);
+    for (int i = 0; i < 68; ++i)
+      for (int a = 0; a < 3; ++a) X(a, i) = face.at("landmarks3d_cam1").at(i).at(a).get<double>();
+    const std::vector<Eigen::Vector2d> seen = projectPoints(rig.cameras[1], rig.poses[1], X);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d t(face.at("landmarks2d").at(1).at(i).at(0).get<double>(),
+                              face.at("landmarks2d").at(1).at(i).at(1).get<double>());
+      reprojection_px.push_back((seen[i] - t).norm());
+    }
+    std::vector<std::vector<Eigen::Vector2d>> landmarks;
+    for (const char* cam : {"cam1", "cam2"})
+      landmarks.push_back(
+          readLandmarks(
+              (cap / "faces" / cam / (face.at("name").get<std::string>() + ".pts")).string(), 68)
+              .points);
+    std::vector<bool> both = {true, true};
+    double sum = 0;
+    for (int i = 0; i < 68; ++i)
+      sum += (triangulateInRig(views, {landmarks[0][i], landmarks[1][i]}, both) - X.col(i))
+                 .squaredNorm();
+    start_mm.push_back(std::sqrt(sum / 68));
+  }
+  std::sort(reprojection_px.begin(), reprojection_px.end());
+  std::sort(start_mm.begin(), start_mm.end());
+  std::printf(
+      "camera 2: true 3D landmarks reproject %.2g px (worst) from the true 2D ones; the "
+      "landmark files triangulate %.2f mm RMS (median) from the true 3D landmarks\n",
+      reprojection_px.back(), start_mm[start_mm.size() / 2]);
+  EXPECT_LT(reprojection_px.back(), 1e-3);
+  EXPECT_LT(start_mm[start_mm.size() / 2], 2.0);
 }
 
 TEST(MultiView, RefusesWhatItCannotFit) {
