@@ -55,6 +55,7 @@ using Clock = std::chrono::steady_clock;
 
 const char* const kUsage = R"(usage:
   aam25d-fit --model MODEL [options] INPUT... -o OUT
+  aam25d-fit --model MODEL --calib RIG --views DIR1 DIR2 [DIR3...] [options] -o OUT
 inputs: image files, folders of images (.jpg .jpeg .png .bmp .tif .tiff .ppm .pgm; not their
   subfolders), video files (.mp4 .avi .mov .mkv .webm .m4v, or any other file OpenCV opens as a
   video), live streams (a URL OpenCV opens: rtsp://, http://, file://...; a v4l2 device file
@@ -119,6 +120,18 @@ options:
                         kill or a power cut) from their last finished frame, with the options,
                         model and video they were started with (refused when any differs); a
                         video already complete in OUT is left as it is. Images are fitted again
+  --calib FILE          with --views: the calibrated rig whose synchronised views are fitted at
+                        once (aam25d-calib's file; camera 1 the model's camera, checked)
+  --views DIR...        one image folder per rig camera, camera 1 first (2 or more; the rig's
+                        first cameras): frames pair by the trailing number of their file names,
+                        as aam25d-calib and aam25d-build pair them (frames in one view only are
+                        named in a warning and skipped); '-' for a camera of the rig left out
+                        (--views L - R: cameras 1 and 3). Every frame is one fit of the model to
+                        all its views: one 3D shape and head pose in camera 1's frame, metric
+                        (the rig fixes the size and depth one view cannot), the face's size
+                        fitted too; each view's automatic start and own fit, their landmarks
+                        triangulated, start it (--init landmarks: the views' landmark files).
+                        The finest level is fitted; images are not rescaled
   --overlay             also draw each fit: the input with the projected mesh and landmarks, the
                         3D mesh from the front, the side and above, and the fit's numbers
 outputs in OUT, per image IMAGE.ext:
@@ -144,6 +157,14 @@ per video or stream VIDEO.ext, written as the frames go (memory does not grow wi
                         frames, "frames_file"} and the summary so far instead of "frames"
   VIDEO_pts/VIDEO_000123.pts  the fitted landmarks of frame 123
   VIDEO_overlay.mp4     with --overlay (mp4v); a stopped run's holds its finished frames
+per rig frame (--calib, --views), named after its first view's image IMAGE:
+  IMAGE.json            as an image's, in camera 1's frame (landmarks: where the face projects
+                        in camera 1), plus frame, rig, start (triangulated, or "view K's fit"),
+                        starts_tried, size_ratio (the face's size against the model's mean), and
+                        views [per camera: camera, image, status (fitted, no_image, no_face),
+                        start, view_fit {status, iterations, error} (its own one-view fit),
+                        landmarks, error, lambda]
+  viewK/VIEWIMAGE.pts   view K's fitted landmarks; viewK/VIEWIMAGE_overlay.png with --overlay
 A single image without a face is an error; in a folder or a video such images or frames are
 recorded with status no_face. Exit status: 0 when at least one input was fitted, 1 on bad input
 or when no face was found at all, 2 on a usage error. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops

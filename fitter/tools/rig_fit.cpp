@@ -98,17 +98,32 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
     throw Error(o.model_path, e.what());
   }
 
-  for (const std::string& view : o.views) {
+  // "-": a camera of the rig without a view (fitting cameras 1 and 3 of three, say); its
+  // frames have no image.
+  std::vector<std::string> folders;
+  std::vector<size_t> camera_of;
+  for (size_t k = 0; k < o.views.size(); ++k) {
+    if (o.views[k] == "-") continue;
     std::error_code ec;
-    if (fs::exists(view, ec) && !fs::is_directory(view, ec))
-      throw Error(view, "is not a folder: --views takes one image folder per camera");
+    if (fs::exists(o.views[k], ec) && !fs::is_directory(o.views[k], ec))
+      throw Error(o.views[k], "is not a folder: --views takes one image folder per camera");
+    folders.push_back(o.views[k]);
+    camera_of.push_back(k);
   }
+  if (folders.size() < 2)
+    throw UsageError(
+        "--views needs image folders of at least two cameras ('-' marks a camera "
+        "of the rig without one)");
   std::vector<std::string> warnings;
-  frames_ = pairFrames(o.views, true, &warnings);
+  for (FrameGroup& g : pairFrames(folders, true, &warnings)) {
+    FrameGroup all{g.key, std::vector<std::string>(o.views.size())};
+    for (size_t j = 0; j < folders.size(); ++j) all.images[camera_of[j]] = g.images[j];
+    frames_.push_back(std::move(all));
+  }
   printPairingWarnings(warnings);
   if (frames_.empty()) {
     std::string all;
-    for (const std::string& v : o.views) all += (all.empty() ? "'" : ", '") + v + "'";
+    for (const std::string& v : folders) all += (all.empty() ? "'" : ", '") + v + "'";
     throw Error("the views " + all +
                 " share no frame number (frames pair by the trailing number of their file "
                 "names): nothing to fit");
@@ -246,7 +261,8 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
                               "view " + std::to_string(k + 1) + "'s start");
 
   FitRecord record;
-  record.image = frame_stems_[index];
+  record.image = *std::find_if(group.images.begin(), group.images.end(),
+                               [](const std::string& s) { return !s.empty(); });
   record.image_size = cv::Size(views_[0].camera.width, views_[0].camera.height);
   record.camera = views_[0].camera;
   record.camera_source = o.rig_path;

@@ -22,6 +22,7 @@
 # Environment: BIN (default build/bin: aam25d-synth, -build, -fit, -landmark, -calib),
 # AAM25D_DATA (default ../shared/data), MAX_ITERATIONS (aam25d-fit --max-iterations).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/utwente.sh"
 eval_init exp4-shape3d "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp4_shape3d.py")
 FIT_OPTS=()
@@ -79,48 +80,11 @@ part_end synthetic
 part_start utwente
 U=$OUT/utwente
 rm -rf "$U" && mkdir -p "$U"
-SUBJECTS=(subject1 subject2 subject4)
-CAMS=(left middle right)
-lm_dirs=()
-for s in "${SUBJECTS[@]}"; do
-  for c in "${CAMS[@]}"; do
-    mkdir -p "$U/lm/$s/$c"
-    cp "$DATA/utwente-3cam/$s/$c/"* "$U/lm/$s/$c/"
-    chmod u+w "$U/lm/$s/$c/"*
-    lm_dirs+=("$U/lm/$s/$c")
-  done
-done
-run ut_landmark.log "$BIN/aam25d-landmark" "${lm_dirs[@]}"
-CAL=$DATA/utwente-3cam/calibration2
-run ut_calib.log "$BIN/aam25d-calib" --cam "$CAL/left" --cam "$CAL/middle" --cam "$CAL/right" \
-  --board 9x6 --square 10 -o "$U/rig.yml"
-frame_of() { local n=${1##*_}; echo "${n%.*}"; }
+ut_prepare "$U"
 folds=()
 for k in "${UT_FOLDS[@]}"; do
   F=$U/fold$k
-  stereo=()
-  mkdir -p "$F/test"
-  for s in "${SUBJECTS[@]}"; do
-    mapfile -t frames < <(for f in "$U/lm/$s/left/"*.jpg; do frame_of "$f"; done | sort -n)
-    held=${frames[$k]}
-    for c in "${CAMS[@]}"; do
-      mkdir -p "$F/train/$s/$c"
-      for img in "$U/lm/$s/$c/"*.jpg; do
-        n=$(frame_of "$img")
-        # subject1's middle camera numbers its frames 1-4 lower than left/right: a frame within
-        # 5 of the held-out one is the same moment and stays out too.
-        if ((n >= held - 5 && n <= held + 5)); then
-          if [[ $c == left ]]; then ln -sf "$img" "${img%.jpg}.pts" "$F/test/"; fi
-          continue
-        fi
-        ln -sf "$img" "$F/train/$s/$c/"
-        [[ ! -e ${img%.jpg}.pts ]] || ln -sf "${img%.jpg}.pts" "$F/train/$s/$c/"
-      done
-    done
-    stereo+=(--stereo "$F/train/$s/left" "$F/train/$s/middle" "$F/train/$s/right")
-  done
-  run "ut_fold${k}_build.log" "$BIN/aam25d-build" "${stereo[@]}" --partial-frames \
-    --calib "$U/rig.yml" -o "$F/model.aam25d" --report "$F/report.json"
+  ut_fold "$U" "$k"
   for a in "${ALGOS[@]}"; do
     for init in "${INITS[@]}"; do
       run "ut_fold${k}_fit_${a}_$init.log" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" \

@@ -1,0 +1,215 @@
+// aam25d-fit --calib RIG --views ...: the fixture's synthetic 2-camera captures (exact rig, the
+// generator's true 3D landmarks) fitted in both views at once, from their landmark files and
+// from the automatic start; frames in one view only; and the bad inputs of a rig fit refused
+// with a message naming the file, nothing written.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/calibration_io.h"
+#include "fit_fixture.h"
+#include "fit_tool_fixture.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using test::readJson;
+using test::runFit;
+using test::shellQuoted;
+using test::ToolRun;
+
+fs::path capture() { return fs::path(test::fitFixtureModelPath()).parent_path() / "cap"; }
+std::string rigFile() { return (capture() / "rig_truth.yml").string(); }
+
+// DIR/cam1, DIR/cam2: links to the fixture's captures of faces `first`..`first + count - 1`
+// (image and landmark file) in each camera.
+std::vector<std::string> viewFolders(const std::string& dir, int first, int count) {
+  std::vector<std::string> out;
+  for (const char* cam : {"cam1", "cam2"}) {
+    const fs::path to = fs::path(dir) / cam;
+    fs::create_directories(to);
+    for (int i = first; i < first + count; ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "face_%03d", i);
+      for (const char* ext : {".png", ".pts"})
+        fs::create_symlink(capture() / "faces" / cam / (std::string(name) + ext),
+                           to / (std::string(name) + ext));
+    }
+    out.push_back(to.string());
+  }
+  return out;
+}
+
+std::string viewsArgs(const std::vector<std::string>& views) {
+  std::string s = "--views";
+  for (const std::string& v : views) s += " " + shellQuoted(v);
+  return s;
+}
+
+// The generator's true 3D landmarks of a face (camera 1's frame, mm) and its 2D ones per camera.
+struct Truth {
+  Eigen::Matrix3Xd shape;
+  std::vector<test::Points> landmarks;
+};
+Truth truthOf(const std::string& name) {
+  std::ifstream in(capture() / "truth.json");
+  const Json all = Json::parse(in);
+  for (const Json& face : all.at("faces")) {
+    if (face.at("name") != name) continue;
+    Truth t;
+    const Json& X = face.at("landmarks3d_cam1");
+    t.shape.resize(3, X.size());
+    for (size_t i = 0; i < X.size(); ++i)
+      for (int a = 0; a < 3; ++a) t.shape(a, i) = X.at(i).at(a).get<double>();
+    for (const Json& cam : face.at("landmarks2d")) t.landmarks.push_back(test::jsonPoints(cam));
+    return t;
+  }
+  ADD_FAILURE() << "no face " << name << " in truth.json";
+  return {};
+}
+
+double shapeRms(const Json& fitted, const Eigen::Matrix3Xd& truth) {
+  double sum = 0;
+  for (int i = 0; i < truth.cols(); ++i)
+    for (int a = 0; a < 3; ++a) sum += std::pow(fitted.at(i).at(a).get<double>() - truth(a, i), 2);
+  return std::sqrt(sum / truth.cols());
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Both views at once against camera 1 alone, from the landmark files: the rig's fit is metric
+// (measured: 1.1 mm median absolute over the fixture's 20 faces, one view 23 mm), its camera-2
+// landmarks on the truth, every output where the help says.
+TEST(FitToolRig, FitsBothViewsAtOnceFromTheLandmarkFiles) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig");
+  const int faces = test::quickMode() ? 3 : 6;
+  const std::vector<std::string> views = viewFolders(dir, 0, faces);
+  const ToolRun rig = runFit("--init landmarks --overlay --calib " + shellQuoted(rigFile()) + " " +
+                             viewsArgs(views) + " -o " + shellQuoted(dir + "/rig"));
+  ASSERT_EQ(rig.code, 0) << rig.output;
+  EXPECT_NE(rig.output.find("2 views, " + std::to_string(faces) + " frames"), std::string::npos)
+      << rig.output;
+  const ToolRun one =
+      runFit("--init landmarks " + shellQuoted(views[0]) + " -o " + shellQuoted(dir + "/one"));
+  ASSERT_EQ(one.code, 0) << one.output;
+  std::vector<double> rig_mm, one_mm, view2_px;
+  for (int i = 0; i < faces; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "face_%03d", i);
+    const Truth truth = truthOf(name);
+    const Json j = readJson(dir + "/rig/" + name + ".json");
+    EXPECT_EQ(j.at("start"), "triangulated");
+    EXPECT_EQ(j.at("camera").at("source"), rigFile());
+    ASSERT_EQ(j.at("views").size(), 2u);
+    for (const Json& v : j.at("views")) {
+      EXPECT_EQ(v.at("status"), "fitted");
+      EXPECT_EQ(v.at("start"), "landmarks");
+      EXPECT_EQ(v.at("landmarks").size(), 68u);
+      EXPECT_TRUE(v.at("error").is_number());
+    }
+    EXPECT_NEAR(j.at("size_ratio").get<double>(), 1.0, 0.15);
+    rig_mm.push_back(shapeRms(j.at("shape_camera_mm"), truth.shape));
+    one_mm.push_back(
+        shapeRms(readJson(dir + "/one/" + name + ".json").at("shape_camera_mm"), truth.shape));
+    const test::Points view2 = test::jsonPoints(j.at("views").at(1).at("landmarks"));
+    view2_px.push_back(pointRms(view2, truth.landmarks[1]));
+    for (const char* view : {"view1", "view2"}) {
+      EXPECT_TRUE(fs::exists(dir + "/rig/" + view + "/" + name + ".pts")) << view << " " << name;
+      const cv::Mat overlay = cv::imread(dir + "/rig/" + view + "/" + name + "_overlay.png");
+      EXPECT_EQ(overlay.rows, 768) << view << " " << name;
+    }
+  }
+  std::printf(
+      "%d frames: absolute 3D RMS median %.2f mm with both views, %.2f mm camera 1 "
+      "alone; camera 2's landmarks %.2f px from the truth\n",
+      faces, median(rig_mm), median(one_mm), median(view2_px));
+  EXPECT_LT(median(rig_mm), 2.5);
+  EXPECT_GT(median(one_mm), 3 * median(rig_mm));
+  EXPECT_LT(median(view2_px), 2.5);
+}
+
+// The default (automatic) start; a frame in one view only is named in a warning and skipped.
+TEST(FitToolRig, AutomaticStartAndAFrameInOneViewOnly) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig-auto");
+  const std::vector<std::string> views = viewFolders(dir, 4, test::quickMode() ? 2 : 4);
+  fs::remove(fs::path(views[1]) / "face_004.png");
+  const ToolRun run = runFit("--calib " + shellQuoted(rigFile()) + " " + viewsArgs(views) + " -o " +
+                             shellQuoted(dir + "/out"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("face_004.png': no frame 4 in any other folder; skipped"),
+            std::string::npos)
+      << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out/face_004.json"));
+  const Json j = readJson(dir + "/out/face_005.json");
+  ASSERT_EQ(j.at("views").size(), 2u);
+  for (const Json& v : j.at("views")) {
+    EXPECT_TRUE(v.at("start") == "dlib" || v.at("start") == "detector") << v.dump();
+    EXPECT_TRUE(v.contains("view_fit")) << v.dump();
+  }
+  EXPECT_LT(shapeRms(j.at("shape_camera_mm"), truthOf("face_005").shape), 5.0);
+}
+
+// A copy of the fixture's rig with `edit` applied.
+std::string editedRig(const std::string& path, const std::function<void(Rig&)>& edit) {
+  Rig rig = readRig(rigFile());
+  edit(rig);
+  writeRig(path, rig);
+  return path;
+}
+
+TEST(FitToolRig, RefusesBadRigInput) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig-bad");
+  const std::vector<std::string> views = viewFolders(dir, 0, 2);
+  const std::string out = " -o " + shellQuoted(dir + "/out");
+  const std::string calib = "--calib " + shellQuoted(rigFile()) + " ";
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::string other = dir + "/other";
+  fs::create_directories(other);
+  fs::create_symlink(capture() / "faces/cam2/face_010.png", fs::path(other) / "face_010.png");
+  const std::string wider = editedRig(dir + "/wider.yml", [](Rig& r) {
+    r.cameras[0].K(0, 0) *= 1.1;
+    r.cameras[0].K(1, 1) *= 1.1;
+  });
+  const std::string smaller = editedRig(dir + "/smaller.yml", [](Rig& r) {
+    r.cameras[0].width = 640;
+    r.cameras[0].height = 480;
+  });
+  for (const Case& c : std::vector<Case>{
+           {calib + "--views " + shellQuoted(views[0]) + out, 2, "at least two cameras"},
+           {"--views " + shellQuoted(views[0]) + " " + shellQuoted(views[1]) + out, 2, "--calib"},
+           {calib + out, 2, "--views"},
+           {calib + viewsArgs(views) + " --camera " + shellQuoted(rigFile()) + out, 2, "--camera"},
+           {calib + viewsArgs({views[0], views[1], views[1]}) + out, 1,
+            "holds 2 cameras but 3 views"},
+           {calib + viewsArgs({views[0], other}) + out, 1, "share no frame number"},
+           {calib + viewsArgs({views[0], dir + "/missing"}) + out, 1, dir + "/missing"},
+           {"--calib " + shellQuoted(dir + "/none.yml") + " " + viewsArgs(views) + out, 1,
+            dir + "/none.yml"},
+           {"--calib " + shellQuoted(wider) + " " + viewsArgs(views) + out, 1,
+            "not the rig the model was built with"},
+           {"--calib " + shellQuoted(smaller) + " " + viewsArgs(views) + out, 1,
+            "camera 1 is 640x480"}}) {
+    const ToolRun run = runFit(c.args);
+    EXPECT_EQ(run.code, c.code) << c.args << "\n" << run.output;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.args << "\n" << run.output;
+    EXPECT_FALSE(fs::exists(dir + "/out")) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace aam25d
