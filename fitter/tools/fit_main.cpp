@@ -122,11 +122,12 @@ options:
                         video already complete in OUT is left as it is. Images are fitted again
   --calib FILE          with --views: the calibrated rig whose synchronised views are fitted at
                         once (aam25d-calib's file; camera 1 the model's camera, checked)
-  --views DIR...        one image folder per rig camera, camera 1 first (2 or more; the rig's
-                        first cameras): frames pair by the trailing number of their file names,
-                        as aam25d-calib and aam25d-build pair them (frames in one view only are
-                        named in a warning and skipped); '-' for a camera of the rig left out
-                        (--views L - R: cameras 1 and 3). Every frame is one fit of the model to
+  --views DIR|VIDEO...  one image folder (or one video) per rig camera, camera 1 first (2 or
+                        more; the rig's first cameras); '-' for a camera of the rig left out
+                        (--views L - R: cameras 1 and 3). Frames pair by the trailing number of
+                        their file names, as aam25d-calib and aam25d-build pair them (frames in
+                        one view only are named in a warning and skipped); videos by frame
+                        index, tracked as one-view videos are (--frames applies). Every frame is one fit of the model to
                         all its views: one 3D shape and head pose in camera 1's frame, metric
                         (the rig fixes the size and depth one view cannot), the face's size
                         fitted too; each view's automatic start and own fit, their landmarks
@@ -165,6 +166,9 @@ per rig frame (--calib, --views), named after its first view's image IMAGE:
                         start, view_fit {status, iterations, error} (its own one-view fit),
                         landmarks, error, lambda]
   viewK/VIEWIMAGE.pts   view K's fitted landmarks; viewK/VIEWIMAGE_overlay.png with --overlay
+per rig of videos, named after the first view's video VIDEO: VIDEO.json as a one-view video's
+  (frames: the rig frame records above, plus redetected and lost; "views" the videos),
+  streamed through VIDEO.frames.jsonl; viewK/VIDEO_000123.pts; viewK/VIDEO_overlay.mp4
 A single image without a face is an error; in a folder or a video such images or frames are
 recorded with status no_face. Exit status: 0 when at least one input was fitted, 1 on bad input
 or when no face was found at all, 2 on a usage error. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops
@@ -352,8 +356,8 @@ std::optional<Options> parseOptions(int argc, char** argv) {
                        "' is not one of them");
     if (!o.camera_path.empty() || o.focal_px)
       throw UsageError("--calib gives every camera: --camera and --focal do not apply");
-    if (o.resume || o.max_frames)
-      throw UsageError("--resume and --frames are for videos; --views takes image folders");
+    if (o.resume)
+      throw UsageError("--resume continues one-view videos; a rig's videos are fitted afresh");
   } else if (o.inputs.empty() && o.devices.empty()) {
     throw UsageError("give at least one image, folder, video, stream or --input-device");
   }
@@ -1154,6 +1158,7 @@ int fitRigViews(const Options& o, const Model& model) {
   rig.anchor_sd = o.anchor_sd;
   rig.overlay = o.overlay;
   rig.verbosity = o.verbosity;
+  rig.max_frames = o.max_frames;
   RigFit fit(rig, model);  // every check before anything is written
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
@@ -1166,6 +1171,7 @@ int fitRigViews(const Options& o, const Model& model) {
   if (c.fits())
     std::printf("; mean %.1f iterations, %.1f ms per frame", c.iterations / c.fits(),
                 c.time_ms / c.fits());
+  if (c.redetections) std::printf("; %d re-detections", c.redetections);
   std::printf("\n");
   std::fflush(stdout);
   created.keep();

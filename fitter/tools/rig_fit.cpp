@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
 #include <set>
 
 #include "calib/calibration_io.h"
@@ -17,8 +19,11 @@
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/parameter_prior.h"
 #include "fitter/rig_start.h"
 #include "fitter/tools/fit_output.h"
+#include "fitter/tools/video_run.h"
+#include "fitter/tracker.h"
 
 namespace aam25d {
 namespace {
@@ -99,21 +104,63 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
   }
 
   // "-": a camera of the rig without a view (fitting cameras 1 and 3 of three, say); its
-  // frames have no image.
-  std::vector<std::string> folders;
+  // frames have no image. The others are all image folders or all videos.
+  std::vector<std::string> given;
   std::vector<size_t> camera_of;
+  int folders = 0;
   for (size_t k = 0; k < o.views.size(); ++k) {
     if (o.views[k] == "-") continue;
     std::error_code ec;
-    if (fs::exists(o.views[k], ec) && !fs::is_directory(o.views[k], ec))
-      throw Error(o.views[k], "is not a folder: --views takes one image folder per camera");
-    folders.push_back(o.views[k]);
+    if (!fs::exists(o.views[k], ec)) throw Error(o.views[k], "no such folder or video");
+    folders += fs::is_directory(o.views[k], ec);
+    given.push_back(o.views[k]);
     camera_of.push_back(k);
   }
-  if (folders.size() < 2)
+  if (given.size() < 2)
     throw UsageError(
-        "--views needs image folders of at least two cameras ('-' marks a camera "
+        "--views needs the image folders or videos of at least two cameras ('-' marks a camera "
         "of the rig without one)");
+  if (folders != 0 && folders != static_cast<int>(given.size()))
+    throw UsageError("--views: give every camera's image folder or every camera's video, not both");
+  videos_ = folders == 0;
+  if (videos_) {
+    prepareVideos(given);
+  } else {
+    prepareFolders(given, camera_of);
+  }
+  const double sigma = std::sqrt(residualVariance(model));
+  max_tracked_error_ =
+      model.features == FeatureType::kGrey
+          ? TrackerParams{}.max_error
+          : (sigma > 0 ? TrackerParams{}.feature_max_error_sigmas * sigma : INFINITY);
+  if (o.init != InitKind::kLandmarks || videos_) {
+    starts_ = std::make_unique<AutomaticStarts>(model, o.init, o.detector, o.anchor_sd, true);
+    // The model's own modes: one view cannot measure the size the multi-view fit adds.
+    for (const RigView& view : views_)
+      single_.push_back(
+          std::make_unique<Fitter>(withView(model, view.camera, view.camera1_to_view), o.params));
+  }
+}
+
+// --init landmarks: the landmark file beside each view's image or video, read up front.
+std::vector<Landmarks2D> RigFit::landmarkFiles(const std::vector<std::string>& sources) const {
+  std::vector<Landmarks2D> per_view(sources.size());
+  for (size_t k = 0; k < sources.size(); ++k) {
+    if (sources[k].empty()) continue;
+    const std::optional<std::string> file = findLandmarkFile(sources[k]);
+    if (!file)
+      throw Error(sources[k], "--init landmarks: no landmark file beside it (" +
+                                  stemOf(sources[k]) + ".pts, .json, .dat or .asf)");
+    per_view[k] = readLandmarks(*file, model_.vertexCount());
+    per_view[k].source = *file;
+  }
+  return per_view;
+}
+
+void RigFit::prepareFolders(const std::vector<std::string>& folders,
+                            const std::vector<size_t>& camera_of) {
+  const RigFitOptions& o = options_;
+  if (o.max_frames) throw UsageError("--frames is for videos; the --views are image folders");
   std::vector<std::string> warnings;
   for (FrameGroup& g : pairFrames(folders, true, &warnings)) {
     FrameGroup all{g.key, std::vector<std::string>(o.views.size())};
@@ -137,27 +184,41 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
       throw Error(*first, "two frames would both be written as '" + frame_stems_.back() +
                               ".json' in the output folder");
   }
+  if (o.init == InitKind::kLandmarks)
+    for (const FrameGroup& g : frames_) start_landmarks_.push_back(landmarkFiles(g.images));
+}
 
-  if (o.init == InitKind::kLandmarks) {
-    for (const FrameGroup& g : frames_) {
-      std::vector<Landmarks2D> per_view(g.images.size());
-      for (size_t k = 0; k < g.images.size(); ++k) {
-        if (g.images[k].empty()) continue;
-        const std::optional<std::string> file = findLandmarkFile(g.images[k]);
-        if (!file)
-          throw Error(g.images[k], "--init landmarks: no landmark file beside it (" +
-                                       stemOf(g.images[k]) + ".pts, .json, .dat or .asf)");
-        per_view[k] = readLandmarks(*file, model.vertexCount());
-        per_view[k].source = *file;
-      }
-      start_landmarks_.push_back(std::move(per_view));
+// Videos pair by frame index; views of different lengths are fitted as far as the shortest.
+void RigFit::prepareVideos(const std::vector<std::string>& videos) {
+  const RigFitOptions& o = options_;
+  std::vector<std::pair<std::string, int>> counts;
+  for (size_t k = 0; k < o.views.size(); ++k) {
+    if (o.views[k] == "-") continue;
+    cv::VideoCapture cap;
+    cv::Mat first;
+    try {
+      if (!cap.open(o.views[k]) || !cap.read(first) || first.empty())
+        throw Error(o.views[k], "is neither an image folder nor a video OpenCV can read");
+    } catch (const cv::Exception&) {
+      throw Error(o.views[k], "is neither an image folder nor a video OpenCV can read");
     }
-  } else {
-    starts_ = std::make_unique<AutomaticStarts>(model, o.init, o.detector, o.anchor_sd, false);
-    // The model's own modes: one view cannot measure the size the multi-view fit adds.
-    for (const RigView& view : views_)
-      single_.push_back(
-          std::make_unique<Fitter>(withView(model, view.camera, view.camera1_to_view), o.params));
+    checkSize(first, k, o.views[k]);
+    counts.emplace_back(o.views[k], static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)));
+  }
+  video_path_ = videos.front();
+  video_stem_ = stemOf(video_path_);
+  for (size_t i = 1; i < counts.size(); ++i)
+    if (counts[i].second != counts[0].second)
+      std::fprintf(stderr,
+                   "aam25d-fit: warning: '%s' has %d frames and '%s' %d: the views pair by frame "
+                   "index, as far as the shortest\n",
+                   counts[0].first.c_str(), counts[0].second, counts[i].first.c_str(),
+                   counts[i].second);
+  if (o.init == InitKind::kLandmarks) {
+    std::vector<std::string> sources(o.views.size());
+    for (size_t k = 0; k < o.views.size(); ++k)
+      if (o.views[k] != "-") sources[k] = o.views[k];
+    start_landmarks_.push_back(landmarkFiles(sources));
   }
 }
 
@@ -170,6 +231,10 @@ RigFitCounts RigFit::run() {
     if (!fs::is_directory(dir, ec)) throw Error(dir.string(), "cannot create the folder");
   }
   RigFitCounts counts;
+  if (videos_) {
+    runVideos(&counts);
+    return counts;
+  }
   ProgressLine progress("fitting the rig's frames", options_.verbosity == 0);
   for (size_t i = 0; i < frames_.size(); ++i) {
     throwIfInterrupted();
@@ -180,34 +245,51 @@ RigFitCounts RigFit::run() {
   return counts;
 }
 
-void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* counts) {
-  const RigFitOptions& o = options_;
-  const size_t K = views_.size();
-  std::vector<cv::Mat> images(K);
-  for (size_t k = 0; k < K; ++k) {
+std::vector<cv::Mat> RigFit::readFrame(const FrameGroup& group) const {
+  std::vector<cv::Mat> images(views_.size());
+  for (size_t k = 0; k < views_.size(); ++k) {
     if (group.images[k].empty()) continue;
     images[k] = readImage(group.images[k]);
-    const Camera& c = views_[k].camera;
-    if (images[k].cols != c.width || images[k].rows != c.height)
-      throw Error(group.images[k], "is " + sizeText(images[k].cols, images[k].rows) +
-                                       " but camera " + std::to_string(k + 1) + " of " +
-                                       o.rig_path + " is " + sizeText(c.width, c.height));
+    checkSize(images[k], k, group.images[k]);
   }
-  const Clock::time_point t0 = Clock::now();
+  return images;
+}
+
+void RigFit::checkSize(const cv::Mat& image, size_t k, const std::string& source) const {
+  const Camera& c = views_[k].camera;
+  if (image.cols != c.width || image.rows != c.height)
+    throw Error(source, "is " + sizeText(image.cols, image.rows) + " but camera " +
+                            std::to_string(k + 1) + " of " + options_.rig_path + " is " +
+                            sizeText(c.width, c.height));
+}
+
+RigFit::FrameFit RigFit::fitViews(const std::vector<cv::Mat>& images,
+                                  const std::vector<Landmarks2D>* landmark_files,
+                                  const std::optional<InitialEstimate>& previous) const {
+  const RigFitOptions& o = options_;
+  const size_t K = views_.size();
+  FrameFit out;
+  out.views = Json::array();
+  for (size_t k = 0; k < K; ++k) out.views.push_back({{"camera", k + 1}});
+  if (previous) {  // a tracked video frame: from the previous frame's fit
+    out.result = fitter_->fit(images, *previous);
+    out.init = "tracked";
+    out.tried = 1;
+    out.fitted = true;
+    return out;
+  }
 
   // Each view's landmarks for the start: the landmark files, or the view's own one-view fit
   // from its automatic start.
-  Json view_json = Json::array();
   std::vector<std::vector<Eigen::Vector2d>> landmarks(K);
   std::vector<double> view_fit_error(K, NAN);
   std::vector<std::optional<InitialEstimate>> view_fit(K), view_start(K);  // in view k's frame
   for (size_t k = 0; k < K; ++k) {
-    Json v = {{"camera", k + 1},
-              {"image", group.images[k].empty() ? Json() : Json(group.images[k])}};
+    Json& v = out.views[k];
     if (images[k].empty()) {
       v["start"] = nullptr;
-    } else if (o.init == InitKind::kLandmarks) {
-      landmarks[k] = start_landmarks_[index][k].points;
+    } else if (landmark_files) {
+      landmarks[k] = (*landmark_files)[k].points;
       v["start"] = "landmarks";
     } else {
       StartOrigin origin;
@@ -225,7 +307,6 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
         }
       }
     }
-    view_json.push_back(std::move(v));
   }
 
   // The starts to try, best first: the landmarks of the views whose own fits look right (an
@@ -237,21 +318,14 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
   for (size_t k = 0; k < K; ++k)
     if (view_fit[k] && (best == K || view_fit_error[k] < view_fit_error[best])) best = k;
   std::vector<std::pair<InitialEstimate, std::string>> candidates;
-  if (o.init != InitKind::kLandmarks && best < K)
+  if (!landmark_files && best < K)
     for (size_t k = 0; k < K; ++k)
       if (!view_fit[k] || view_fit_error[k] > 2 * view_fit_error[best]) landmarks[k].clear();
   const int with = static_cast<int>(
       std::count_if(landmarks.begin(), landmarks.end(), [](const auto& l) { return !l.empty(); }));
-  if (with >= 2) {
-    try {
-      candidates.emplace_back(startFromViewLandmarks(fitter_->viewModel(0), views_, landmarks),
-                              "triangulated");
-    } catch (const Error& e) {
-      const std::string where =
-          o.init == InitKind::kLandmarks ? start_landmarks_[index][0].source : group.images[0];
-      throw Error(where.empty() ? group.key : where, e.what());
-    }
-  }
+  if (with >= 2)
+    candidates.emplace_back(startFromViewLandmarks(fitter_->viewModel(0), views_, landmarks),
+                            "triangulated");
   if (best < K)
     candidates.emplace_back(startInCamera1(*view_fit[best], views_[best]),
                             "view " + std::to_string(best + 1) + "'s fit");
@@ -260,85 +334,98 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
       candidates.emplace_back(startInCamera1(*view_start[k], views_[k]),
                               "view " + std::to_string(k + 1) + "'s start");
 
-  FitRecord record;
-  record.image = *std::find_if(group.images.begin(), group.images.end(),
-                               [](const std::string& s) { return !s.empty(); });
-  record.image_size = cv::Size(views_[0].camera.width, views_[0].camera.height);
-  record.camera = views_[0].camera;
-  record.camera_source = o.rig_path;
-  record.init = "none";
-  const bool start = !candidates.empty();
-  MultiViewFitResult r;
   auto worse = [](const MultiViewFitResult& a, const MultiViewFitResult& b) {
     const bool a_lost = a.fit.status == FitStatus::kDiverged;
     const bool b_lost = b.fit.status == FitStatus::kDiverged;
     return a_lost != b_lost ? a_lost : a.fit.error > b.fit.error;
   };
-  int tried = 0;
   for (const auto& [candidate, kind] : candidates) {
     MultiViewFitResult attempt = fitter_->fit(images, candidate);
-    ++tried;
-    if (tried == 1 || worse(r, attempt)) {
-      r = std::move(attempt);
-      record.init = kind;
+    if (++out.tried == 1 || worse(out.result, attempt)) {
+      out.result = std::move(attempt);
+      out.init = kind;
     }
-    const bool lost = r.fit.status == FitStatus::kDiverged ||
-                      (best < K && r.fit.error > 1.5 * view_fit_error[best]);
+    const bool lost = out.result.fit.status == FitStatus::kDiverged ||
+                      (best < K && out.result.fit.error > 1.5 * view_fit_error[best]);
     if (!lost) break;
   }
-  if (start) {
-    record.fit = r.fit;
+  out.fitted = !candidates.empty();
+  return out;
+}
+
+FitRecord RigFit::recordOf(const FrameFit& f, const std::string& image) const {
+  FitRecord record;
+  record.image = image;
+  record.image_size = cv::Size(views_[0].camera.width, views_[0].camera.height);
+  record.camera = views_[0].camera;
+  record.camera_source = options_.rig_path;
+  record.init = f.fitted ? f.init : "none";
+  if (f.fitted) {
+    record.fit = f.result.fit;
   } else {
     record.fit.status = FitStatus::kNoFace;
-    record.fit.algorithm = o.params.algorithm;
+    record.fit.algorithm = options_.params.algorithm;
     record.fit.message = "no face detected in any view";
   }
-  record.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  return record;
+}
 
-  const fs::path out(o.out_dir);
-  for (size_t k = 0; k < K; ++k) {
-    Json& v = view_json[k];
-    v["status"] = images[k].empty() ? "no_image" : start ? "fitted" : "no_face";
-    v["landmarks"] = start ? pointsJson(r.view_landmarks[k]) : Json::array();
-    v["error"] = start ? numberOrNull(r.view_error[k]) : Json();
-    if (start && r.view_lambda[k].size())
+Json RigFit::frameJson(const FrameFit& f, const FitRecord& record, const std::string& key,
+                       const std::vector<std::string>& sources,
+                       const std::vector<cv::Mat>& images) const {
+  Json views = f.views;
+  const MultiViewFitResult& r = f.result;
+  for (size_t k = 0; k < views_.size(); ++k) {
+    Json& v = views[k];
+    v["image"] = sources[k].empty() ? Json() : Json(sources[k]);
+    v["status"] = images[k].empty() ? "no_image" : f.fitted ? "fitted" : "no_face";
+    v["landmarks"] = f.fitted ? pointsJson(r.view_landmarks[k]) : Json::array();
+    v["error"] = f.fitted ? numberOrNull(r.view_error[k]) : Json();
+    if (f.fitted && r.view_lambda[k].size())
       v["lambda"] = std::vector<double>(r.view_lambda[k].data(),
                                         r.view_lambda[k].data() + r.view_lambda[k].size());
-    if (images[k].empty()) continue;
-    const fs::path dir = out / ("view" + std::to_string(k + 1));
-    const std::string pts = (dir / (stemOf(group.images[k]) + ".pts")).string();
-    if (!start) {
-      std::error_code ec;
-      fs::remove(pts, ec);  // a stale fit of an earlier run would contradict the JSON
-      continue;
-    }
-    Landmarks2D points = fitLandmarks(model_, record.fit);
-    points.points = r.view_landmarks[k];
-    writePts(pts, points);
-    if (o.overlay) {
-      // The fit as this view sees it: its landmarks, the shape in its camera's frame.
-      const Model& seen = fitter_->viewModel(static_cast<int>(k));
-      FitRecord in_view = record;
-      const RigidTransform offset = model_.base_pose.inverse() * record.fit.head_pose.pdm_to_camera;
-      const FitResult d = describeFit(seen, record.fit.p, seen.base_pose * offset);
-      in_view.fit.landmarks = d.landmarks;
-      in_view.fit.shape_camera = d.shape_camera;
-      in_view.fit.head_pose = d.head_pose;
-      in_view.fit.error = r.view_error[k];
-      in_view.camera = views_[k].camera;
-      writeImageFile((dir / (stemOf(group.images[k]) + "_overlay.png")).string(),
-                     drawFitOverlay(images[k], seen, in_view));
-    }
   }
   Json j = fitRecordJson(record);
-  j["frame"] = group.key;
-  j["rig"] = o.rig_path;
-  j["start"] = start ? Json(record.init) : Json();
-  j["starts_tried"] = tried;
-  j["size_ratio"] = start && fitter_->fitsSize() ? Json(r.size_ratio) : Json();
-  j["views"] = std::move(view_json);
-  writeJsonFile((out / (frame_stems_[index] + ".json")).string(), j);
+  if (record.frame < 0) j["frame"] = key;  // a video's frame index is the record's own
+  j["rig"] = options_.rig_path;
+  j["start"] = f.fitted ? Json(f.init) : Json();
+  j["starts_tried"] = f.tried;
+  j["size_ratio"] = f.fitted && fitter_->fitsSize() ? Json(r.size_ratio) : Json();
+  j["views"] = std::move(views);
+  return j;
+}
 
+std::string RigFit::viewFolder(size_t k) const {
+  return (fs::path(options_.out_dir) / ("view" + std::to_string(k + 1))).string();
+}
+
+FitRecord RigFit::viewRecord(const FitRecord& record, const FrameFit& f, size_t k) const {
+  // The fit as view k sees it: its landmarks, the shape in its camera's frame.
+  const Model& seen = fitter_->viewModel(static_cast<int>(k));
+  FitRecord in_view = record;
+  const RigidTransform offset = model_.base_pose.inverse() * record.fit.head_pose.pdm_to_camera;
+  const FitResult d = describeFit(seen, record.fit.p, seen.base_pose * offset);
+  in_view.fit.landmarks = d.landmarks;
+  in_view.fit.shape_camera = d.shape_camera;
+  in_view.fit.head_pose = d.head_pose;
+  in_view.fit.error = f.result.view_error[k];
+  in_view.camera = views_[k].camera;
+  return in_view;
+}
+
+void RigFit::writeViewLandmarks(const FrameFit& f, const FitRecord& record, size_t k,
+                                const std::string& pts) const {
+  if (!f.fitted) {
+    std::error_code ec;
+    fs::remove(pts, ec);  // a stale fit of an earlier run would contradict the JSON
+    return;
+  }
+  Landmarks2D points = fitLandmarks(model_, record.fit);
+  points.points = f.result.view_landmarks[k];
+  writePts(pts, points);
+}
+
+void RigFit::count(const FitRecord& record, RigFitCounts* counts) const {
   ++counts->frames;
   switch (record.fit.status) {
     case FitStatus::kNoFace:
@@ -358,10 +445,193 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
     counts->iterations += record.fit.iterations;
     counts->time_ms += record.time_ms;
   }
-  if (o.verbosity >= 2)
-    std::printf("frame %s: %s, %d iterations, error %.2f, start %s, %.1f ms\n", group.key.c_str(),
+  if (options_.verbosity >= 2) {
+    const std::string where =
+        record.frame >= 0 ? "frame " + std::to_string(record.frame) : record.image;
+    std::printf("%s: %s, %d iterations, error %.2f, start %s, %.1f ms\n", where.c_str(),
                 fitStatusName(record.fit.status).c_str(), record.fit.iterations, record.fit.error,
                 record.init.c_str(), record.time_ms);
+  }
+}
+
+void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* counts) {
+  const std::vector<cv::Mat> images = readFrame(group);
+  const Clock::time_point t0 = Clock::now();
+  FrameFit f;
+  try {
+    f = fitViews(images, start_landmarks_.empty() ? nullptr : &start_landmarks_[index], {});
+  } catch (const Error& e) {  // the landmark files do not triangulate
+    throw Error(frame_stems_[index], e.what());
+  }
+  const std::string first = *std::find_if(group.images.begin(), group.images.end(),
+                                          [](const std::string& s) { return !s.empty(); });
+  FitRecord record = recordOf(f, first);
+  record.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  for (size_t k = 0; k < views_.size(); ++k) {
+    if (images[k].empty()) continue;
+    const std::string stem = stemOf(group.images[k]);
+    writeViewLandmarks(f, record, k, (fs::path(viewFolder(k)) / (stem + ".pts")).string());
+    if (options_.overlay && f.fitted)
+      writeImageFile((fs::path(viewFolder(k)) / (stem + "_overlay.png")).string(),
+                     drawFitOverlay(images[k], fitter_->viewModel(static_cast<int>(k)),
+                                    viewRecord(record, f, k)));
+  }
+  writeJsonFile((fs::path(options_.out_dir) / (frame_stems_[index] + ".json")).string(),
+                frameJson(f, record, group.key, group.images, images));
+  count(record, counts);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Synchronised videos
+
+namespace {
+
+Json countsJson(const RigFitCounts& c) {
+  const int fits = c.fits();
+  return {{"frames", c.frames},
+          {"converged", c.converged},
+          {"iteration_limit", c.iteration_limit},
+          {"diverged", c.diverged},
+          {"no_face", c.no_face},
+          {"redetections", c.redetections},
+          {"mean_iterations", fits ? Json(c.iterations / fits) : Json()},
+          {"mean_time_ms", fits ? Json(c.time_ms / fits) : Json()}};
+}
+
+std::string frameStem(const std::string& stem, int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_%06d", frame);
+  return stem + buf;
+}
+
+}  // namespace
+
+bool RigFit::acceptable(const FrameFit& f) const {
+  return f.fitted && f.result.fit.status != FitStatus::kDiverged &&
+         f.result.fit.error <= max_tracked_error_;
+}
+
+void RigFit::runVideos(RigFitCounts* counts) {
+  const RigFitOptions& o = options_;
+  const size_t K = views_.size();
+  std::vector<cv::VideoCapture> caps(K);
+  double fps = 0;
+  for (size_t k = 0; k < K; ++k) {
+    if (o.views[k] == "-") continue;
+    if (!caps[k].open(o.views[k])) throw Error(o.views[k], "cannot open the video");
+    if (fps <= 0) fps = caps[k].get(cv::CAP_PROP_FPS);
+  }
+  const VideoRunFiles files(o.out_dir, video_stem_);
+  Json views = Json::array();
+  for (const std::string& v : o.views) views.push_back(v == "-" ? Json() : Json(v));
+  FitRecord camera_of_rig;
+  camera_of_rig.camera = views_[0].camera;
+  camera_of_rig.camera_source = o.rig_path;
+  const Json header = {{"video", video_path_},
+                       {"views", views},
+                       {"rig", o.rig_path},
+                       {"algorithm", algorithmName(o.params.algorithm)},
+                       {"fps", fps > 0 ? Json(fps) : Json()},
+                       {"camera", cameraJson(camera_of_rig)}};
+  FrameLog log(files.log, 0);
+  int index = 0;
+  auto writeRunState = [&](const std::string& reason) {
+    Json j = header;
+    j["partial"] = {{"reason", reason}, {"frames", index}, {"frames_file", files.log_name}};
+    j["summary"] = countsJson(*counts);
+    writeJsonFile(files.json, j);
+  };
+  writeRunState("running");
+  std::vector<cv::VideoWriter> overlays(K);
+  std::vector<std::string> overlay_tmp(K);
+  ProgressLine progress("tracking the rig's videos", o.verbosity == 0);
+  std::optional<InitialEstimate> previous;
+  try {
+    while (!o.max_frames || index < *o.max_frames) {
+      throwIfInterrupted();
+      std::vector<cv::Mat> images(K);
+      bool ended = false;
+      for (size_t k = 0; k < K && !ended; ++k) {
+        if (!caps[k].isOpened()) continue;
+        ended = !caps[k].read(images[k]) || images[k].empty();
+        if (!ended) checkSize(images[k], k, o.views[k] + " frame " + std::to_string(index));
+      }
+      if (ended) break;
+      const Clock::time_point t0 = Clock::now();
+      // Frame 0 from the landmark files beside the videos, when given; a frame whose fit from
+      // the previous one is lost is started afresh in every view.
+      FrameFit f =
+          fitViews(images, index == 0 && !start_landmarks_.empty() ? &start_landmarks_[0] : nullptr,
+                   previous);
+      bool redetected = false;
+      if (previous && !acceptable(f)) {
+        f = fitViews(images, nullptr, {});
+        redetected = true;
+      }
+      FitRecord record = recordOf(f, video_path_);
+      record.frame = index;
+      record.frame_time_s = fps > 0 ? index / fps : -1;
+      record.redetected = redetected;
+      record.lost = !acceptable(f);
+      record.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      previous.reset();
+      if (!record.lost) {
+        previous = InitialEstimate{record.fit.head_pose.pdm_to_camera, record.fit.p,
+                                   f.result.view_lambda[0]};
+      }
+      std::vector<std::string> sources(K);
+      for (size_t k = 0; k < K; ++k) {
+        if (images[k].empty()) continue;
+        sources[k] = o.views[k];
+        writeViewLandmarks(
+            f, record, k,
+            (fs::path(viewFolder(k)) / (frameStem(video_stem_, index) + ".pts")).string());
+        if (!o.overlay) continue;
+        const cv::Mat picture =
+            f.fitted ? drawFitOverlay(images[k], fitter_->viewModel(static_cast<int>(k)),
+                                      viewRecord(record, f, k))
+                     : drawFitOverlay(images[k], model_, record);
+        if (!overlays[k].isOpened()) {
+          overlay_tmp[k] =
+              (fs::path(viewFolder(k)) / ("." + video_stem_ + "_overlay.tmp.mp4")).string();
+          overlays[k].open(overlay_tmp[k], cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                           fps > 0 ? fps : 25, picture.size());
+          if (!overlays[k].isOpened())
+            throw Error(overlay_tmp[k], "cannot open an mp4v video writer");
+        }
+        overlays[k].write(picture);
+      }
+      Json j = frameJson(f, record, std::to_string(index), sources, images);
+      log.append(j);
+      count(record, counts);
+      if (redetected) ++counts->redetections;
+      ++index;
+      progress.update(index, o.max_frames ? *o.max_frames : index);
+    }
+  } catch (const Interrupted& signal) {
+    log.sync();
+    writeRunState(signal.signal == SIGINT    ? "SIGINT"
+                  : signal.signal == SIGTERM ? "SIGTERM"
+                                             : "SIGHUP");
+    for (size_t k = 0; k < K; ++k)
+      if (overlays[k].isOpened()) {
+        overlays[k].release();
+        std::error_code ec;
+        fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"), ec);
+      }
+    throw;
+  }
+  progress.finish();
+  log.sync();
+  for (size_t k = 0; k < K; ++k)
+    if (overlays[k].isOpened()) {
+      overlays[k].release();
+      fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"));
+    }
+  if (index == 0) throw Error(video_path_, "holds no readable frame");
+  writeFinishedVideoJson(files.json, header, countsJson(*counts), files.log, index);
+  std::error_code ec;
+  fs::remove(files.log, ec);
 }
 
 }  // namespace aam25d

@@ -3,13 +3,19 @@
 // synchronised views at once (fitter/multiview_fitter.h), frame by frame: one 3D shape and head
 // pose in camera 1's frame, in millimetres, per frame; the landmarks and the appearance's error
 // per view.
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/landmarks.h"
 #include "common/model.h"
 #include "common/rig.h"
 #include "datasets/image_folder.h"
+#include "fitter/fitter.h"
 #include "fitter/multiview_fitter.h"
+#include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_start.h"
 #include "fitter/types.h"
 
@@ -17,7 +23,9 @@ namespace aam25d {
 
 struct RigFitOptions {
   std::string model_path, rig_path, out_dir;
-  std::vector<std::string> views;  // one image folder per camera, camera 1 first
+  // One image folder or video per camera, camera 1 first; "-" for a camera without a view.
+  std::vector<std::string> views;
+  std::optional<int> max_frames;  // videos: stop after this many frames
   Params params;
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;
@@ -28,6 +36,7 @@ struct RigFitOptions {
 
 struct RigFitCounts {
   int frames = 0, converged = 0, iteration_limit = 0, diverged = 0, no_face = 0;
+  int redetections = 0;  // videos: frames started afresh after a lost one
   double iterations = 0, time_ms = 0;
   int fits() const { return converged + iteration_limit + diverged; }
 };
@@ -41,19 +50,52 @@ std::string checkRigCamera(const Camera& rig_camera1, const Camera& model_camera
 class RigFit {
  public:
   // Everything is checked before anything is written: the rig (readable, a camera per view,
-  // camera 1 the model's), the views (image folders that share frames; frames in one view only
-  // are named in warnings and skipped) and, for --init landmarks, every image's landmark file.
-  // Throws Error naming the file, or UsageError.
+  // camera 1 the model's), the views (image folders that share frames, frames in one view only
+  // named in warnings and skipped; or videos, readable, of the cameras' sizes) and, for --init
+  // landmarks, every landmark file. Throws Error naming the file, or UsageError.
   RigFit(const RigFitOptions& options, const Model& model);
 
-  // Fits every frame into the output folder (which must exist): per frame FRAME.json (named
-  // after the frame's first image), per view viewK/IMAGE.pts and, with overlays,
-  // viewK/IMAGE_overlay.png. Stops between frames on a signal (throws Interrupted).
+  // Fits every frame into the output folder (which must exist). Folders: per frame FRAME.json
+  // (named after the frame's first image), per view viewK/IMAGE.pts and, with overlays,
+  // viewK/IMAGE_overlay.png. Videos (tracked: each frame from the previous one, started afresh
+  // in every view when that fit is lost): VIDEO.json (VIDEO: the first view's video) with every
+  // frame's record, streamed through VIDEO.frames.jsonl as a one-view video's
+  // (fitter/tools/video_run.h), viewK/VIDEO_000123.pts, viewK/VIDEO_overlay.mp4. Stops between
+  // frames on a signal (throws Interrupted; a video's VIDEO.json then says "partial").
   RigFitCounts run();
 
  private:
-  struct ViewStart;
+  // One frame's fit: the multi-view result, where its start came from, and the per-view part
+  // of its record so far (start, view_fit).
+  struct FrameFit {
+    MultiViewFitResult result;
+    std::string init;
+    nlohmann::json views;
+    int tried = 0;
+    bool fitted = false;  // false: no face in any view
+  };
+  void prepareFolders(const std::vector<std::string>& folders,
+                      const std::vector<size_t>& camera_of);
+  void prepareVideos(const std::vector<std::string>& videos);
+  std::vector<Landmarks2D> landmarkFiles(const std::vector<std::string>& sources) const;
+  std::vector<cv::Mat> readFrame(const FrameGroup& group) const;
+  void checkSize(const cv::Mat& image, size_t k, const std::string& source) const;
+  // From `previous` (a tracked frame), else from the landmark files, else automatically.
+  FrameFit fitViews(const std::vector<cv::Mat>& images,
+                    const std::vector<Landmarks2D>* landmark_files,
+                    const std::optional<InitialEstimate>& previous) const;
+  bool acceptable(const FrameFit& f) const;  // a video's next frame may start from it
+  FitRecord recordOf(const FrameFit& f, const std::string& image) const;
+  FitRecord viewRecord(const FitRecord& record, const FrameFit& f, size_t k) const;
+  nlohmann::json frameJson(const FrameFit& f, const FitRecord& record, const std::string& key,
+                           const std::vector<std::string>& sources,
+                           const std::vector<cv::Mat>& images) const;
+  std::string viewFolder(size_t k) const;
+  void writeViewLandmarks(const FrameFit& f, const FitRecord& record, size_t k,
+                          const std::string& pts) const;
+  void count(const FitRecord& record, RigFitCounts* counts) const;
   void fitFrame(const FrameGroup& group, size_t index, RigFitCounts* counts);
+  void runVideos(RigFitCounts* counts);
 
   RigFitOptions options_;
   const Model& model_;
@@ -62,9 +104,12 @@ class RigFit {
   std::unique_ptr<MultiViewFitter> fitter_;
   std::vector<std::unique_ptr<Fitter>> single_;  // per view, for the automatic starts
   std::unique_ptr<AutomaticStarts> starts_;
-  std::vector<FrameGroup> frames_;
-  std::vector<std::string> frame_stems_;                   // per frame: its JSON's name
+  bool videos_ = false;
+  std::vector<FrameGroup> frames_;                         // folders
+  std::vector<std::string> frame_stems_;                   // folders: per frame, its JSON's name
+  std::string video_path_, video_stem_;                    // videos: the first view's
   std::vector<std::vector<Landmarks2D>> start_landmarks_;  // --init landmarks: per frame, view
+  double max_tracked_error_ = 0;                           // videos: the tracker's threshold
 };
 
 }  // namespace aam25d

@@ -47,14 +47,19 @@ for k in "${UT_FOLDS[@]}"; do
   part_start "fold$k"
   F=$U/fold$k
   ut_fold "$U" "$k"
-  V=$F/views
   for a in "${ALGOS[@]}"; do
-    run "fold${k}_${a}_3views.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" --algorithm "$a" \
-      --calib "$U/rig.yml" --views "$V/left" "$V/middle" "$V/right" -o "$F/fit_${a}_3views"
-    run "fold${k}_${a}_2views.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" --algorithm "$a" \
-      --calib "$U/rig.yml" --views "$V/left" - "$V/right" -o "$F/fit_${a}_2views"
-    run "fold${k}_${a}_1view.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" --algorithm "$a" \
-      "$V/left" -o "$F/fit_${a}_1view"
+    for s in "${UT_SUBJECTS[@]}"; do
+      # One rig run per subject: the subjects' held-out frames share frame numbers.
+      V=$F/views/$s
+      run "fold${k}_${a}_${s}_3views.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" \
+        --algorithm "$a" --calib "$U/rig.yml" --views "$V/left" "$V/middle" "$V/right" \
+        -o "$F/fit_${a}_3views"
+      run "fold${k}_${a}_${s}_2views.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" \
+        --algorithm "$a" --calib "$U/rig.yml" --views "$V/left" - "$V/right" \
+        -o "$F/fit_${a}_2views"
+      run "fold${k}_${a}_${s}_1view.log" "$BIN/aam25d-fit" --model "$F/model.aam25d" \
+        --algorithm "$a" "$V/left" -o "$F/fit_${a}_1view"
+    done
   done
   folds+=("$F")
   part_end "fold$k"

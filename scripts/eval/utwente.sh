@@ -6,8 +6,8 @@
 #   ut_fold DIR K     leave-one-frame-out fold K (0-4): the K-th frame of every subject out of a
 #                     --stereo model DIR/foldK/model.aam25d built from the others; the held-out
 #                     frames' left images (+ .pts) in DIR/foldK/test, and all three cameras' in
-#                     DIR/foldK/views/{left,middle,right}, each named SUBJECT_FRAME.jpg after the
-#                     left camera's frame number, so that the views pair by it
+#                     DIR/foldK/views/SUBJECT/{left,middle,right}, each named SUBJECT_FRAME.jpg
+#                     after the left camera's frame number, so that the views pair by it
 # Both log through `run` (commands.txt, logs/ut_*.log).
 UT_SUBJECTS=(subject1 subject2 subject4)
 UT_CAMS=(left middle right)
@@ -43,15 +43,15 @@ ut_fold() {
     mapfile -t frames < <(for f in "$U/lm/$s/left/"*.jpg; do ut_frame_of "$f"; done | sort -n)
     held=${frames[$k]}
     for c in "${UT_CAMS[@]}"; do
-      mkdir -p "$F/train/$s/$c" "$F/views/$c"
+      mkdir -p "$F/train/$s/$c" "$F/views/$s/$c"
       for img in "$U/lm/$s/$c/"*.jpg; do
         n=$(ut_frame_of "$img")
         # subject1's middle camera numbers its frames 1-4 lower than left/right: a frame within
         # 5 of the held-out one is the same moment and stays out too.
         if ((n >= held - 5 && n <= held + 5)); then
           if [[ $c == left ]]; then ln -sf "$img" "${img%.jpg}.pts" "$F/test/"; fi
-          ln -sf "$img" "$F/views/$c/${s}_$held.jpg"
-          [[ ! -e ${img%.jpg}.pts ]] || ln -sf "${img%.jpg}.pts" "$F/views/$c/${s}_$held.pts"
+          ln -sf "$img" "$F/views/$s/$c/${s}_$held.jpg"
+          [[ ! -e ${img%.jpg}.pts ]] || ln -sf "${img%.jpg}.pts" "$F/views/$s/$c/${s}_$held.pts"
           continue
         fi
         ln -sf "$img" "$F/train/$s/$c/"

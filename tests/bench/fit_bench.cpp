@@ -9,9 +9,12 @@
 //   aam25d-bench-fit --quick      20K only, 3 repetitions (CI smoke)
 //   aam25d-bench-fit [--sizes 69000,20000] [--reps R] [--iterations I] [--threads 1,0]
 //                    [--bound-ms B] [--csv FILE] [--features igo,dsift|none]
+//                    [--multiview P1,...|none]
 // --features (default igo,dsift; --quick: igo): the same per feature type (common/features.h)
 // for the algorithms a tracker uses (ESFA, ENFA, SFA), each ratio to grey ESFA in the same run,
 // and the feature image's own time per 640x480 frame on one and two OpenCV threads.
+// --multiview (default 25000, the default model's finest level; --quick: 20000): ESFA fitted to
+// 1, 2 and 3 views of a rig at once (fitter/multiview_fitter.h), each ratio to the one-view fit.
 // Every fit runs with epsilon = 0 and a fixed iteration count, so ms/iteration = time / iterations
 // (per-fit setup and the final evaluation included). Exits non-zero when ESFA at the paper's size
 // (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default 5; 0: no bound)
@@ -26,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -47,9 +51,11 @@
 #include "datasets/model_render.h"
 #include "datasets/synthetic_face.h"
 #include "datasets/synthetic_render.h"
+#include "fitter/camera_rescale.h"
 #include "fitter/experiment_measures.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/multiview_fitter.h"
 #include "fitter/pose.h"
 #include "fitter/shape2d.h"
 
@@ -290,8 +296,8 @@ struct BenchImage {
   double start_rms = 0;
 };
 
-BenchImage makeBenchImage(const Model& model, unsigned seed) {
-  std::mt19937 rng(seed);
+// The bench render's instance: p and lambda at half their standard deviations, the head turned.
+ModelInstance benchTruth(const Model& model, std::mt19937& rng) {
   std::normal_distribution<double> g(0, 1);
   const int n = model.pdm.modeCount(), m = model.appearance.modeCount();
   ModelInstance truth;
@@ -302,14 +308,26 @@ BenchImage makeBenchImage(const Model& model, unsigned seed) {
     truth.lambda[i] = 0.5 * std::sqrt(model.appearance.variances[i]) * g(rng);
   const Eigen::Matrix3d turn = rotationFromVector(Eigen::Vector3d(0.05, 0.14, 0.02));
   truth.pose = model.base_pose * RigidTransform{turn, Eigen::Vector3d::Zero()};
+  return truth;
+}
+
+cv::Mat renderBench(const Model& model, const ModelInstance& truth, unsigned seed) {
   MeshRenderParams params;
   params.blur_sigma = 0.5;
   params.noise_sigma = 1.0;
   params.noise_seed = seed;
-  BenchImage b;
-  b.image = renderModelInstance(
+  return renderModelInstance(
       model, truth,
       makeProceduralBackground(cv::Size(model.camera.width, model.camera.height), seed), params);
+}
+
+BenchImage makeBenchImage(const Model& model, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  const int n = model.pdm.modeCount(), m = model.appearance.modeCount();
+  const ModelInstance truth = benchTruth(model, rng);
+  BenchImage b;
+  b.image = renderBench(model, truth, seed);
   b.truth_landmarks = instanceLandmarks(model, truth);
   b.start.p = truth.p;
   b.start.lambda = truth.lambda;
@@ -532,9 +550,75 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
   cv::setNumThreads(cv_threads);
 }
 
+// The multi-view fit (fitter/multiview_fitter.h) of 1, 2 and 3 views against the one-view ESFA
+// fit of the same model in the same run: ms per frame (the views' feature images and a fixed
+// number of iterations) and per iteration. The rig: the model's camera turned about the face's
+// centre by 0, -20 and +20 degrees of yaw; each view renders the same instance.
+void runMultiViewSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
+                         const std::vector<int>& thread_counts, int reps, int iterations) {
+  if (sizes.empty()) return;
+  std::printf(
+      "\n== multi-view ESFA: ms per frame and per iteration (median), ratio to the one-view "
+      "fit ==\n");
+  for (int target : sizes) {
+    const Model model = makeBenchModel(mesh, target, 5);
+    std::vector<RigView> rig = {RigView{model.camera, RigidTransform()}};
+    const Eigen::Vector3d centre = model.base_pose.t;
+    for (double yaw : {-20.0, 20.0}) {
+      const Eigen::Matrix3d R = rotationFromVector(Eigen::Vector3d(0, yaw * M_PI / 180, 0));
+      rig.push_back(RigView{model.camera, RigidTransform{R, centre - R * centre}});
+    }
+    std::mt19937 rng(29);
+    const ModelInstance truth = benchTruth(model, rng);
+    std::vector<cv::Mat> images;
+    for (size_t k = 0; k < rig.size(); ++k) {
+      ModelInstance seen = truth;
+      seen.pose = rig[k].camera1_to_view * truth.pose;
+      images.push_back(
+          renderBench(withView(model, rig[k].camera, rig[k].camera1_to_view), seen, 40 + k));
+    }
+    const BenchImage bi = makeBenchImage(model, 17);  // its start, perturbed from its truth
+    InitialEstimate start = bi.start;
+    start.pose = truth.pose * (model.base_pose.inverse() * bi.start.pose);
+    start.lambda.resize(0);
+    for (int threads : thread_counts) {
+      Params params;
+      params.algorithm = Algorithm::kEsfa;
+      params.max_iterations = iterations;
+      params.epsilon = 0;
+      params.threads = threads;
+      params.coarse_to_fine = false;
+      auto time = [&](const std::function<int()>& fit) {
+        fit();  // warm-up: the first fit computes the coupling
+        std::vector<double> ms, per_it;
+        for (int r = 0; r < reps; ++r) {
+          const Clock::time_point t0 = Clock::now();
+          const int its = fit();
+          ms.push_back(msSince(t0));
+          per_it.push_back(ms.back() / std::max(1, its));
+        }
+        return std::make_pair(median(ms), median(per_it));
+      };
+      const Fitter one(model, params);
+      const auto base = time([&] { return one.fit(images[0], start).iterations; });
+      std::printf("%6zu px t=%-7s: one view %7.2f ms (%5.2f ms/it)", model.base_mesh.pixels.size(),
+                  threadLabel(threads).c_str(), base.first, base.second);
+      for (size_t views = 1; views <= rig.size(); ++views) {
+        const MultiViewFitter multi(model, {rig.begin(), rig.begin() + views}, params);
+        const std::vector<cv::Mat> these(images.begin(), images.begin() + views);
+        const auto t = time([&] { return multi.fit(these, start).fit.iterations; });
+        std::printf(" | %zu view%s %7.2f ms x%-5.2f (%5.2f ms/it)", views, views > 1 ? "s" : "",
+                    t.first, t.first / base.first, t.second);
+      }
+      std::printf("\n");
+      std::fflush(stdout);
+    }
+  }
+}
+
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
            int iterations, double bound_ms, const std::string& csv_path,
-           const std::vector<FeatureType>& features) {
+           const std::vector<FeatureType>& features, const std::vector<int>& multiview_sizes) {
   std::printf(
       "fitting benchmark: n = %d shape modes, m = %d eigenfaces (+ gain, offset), 68 vertices, "
       "640x480 camera; %d reps x %d iterations per cell, epsilon 0; %u hardware threads\n",
@@ -603,6 +687,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
   }
 
   runFeatureSection(mesh, sizes, thread_counts, features, reps, iterations);
+  runMultiViewSection(mesh, multiview_sizes, thread_counts, reps, iterations);
 
   // The target: ESFA at the largest size, single-threaded.
   int status = 0;
@@ -638,6 +723,7 @@ int benchMain(int argc, char** argv) {
   double bound_ms = 5.0;
   std::string csv_path;
   std::vector<FeatureType> features = {FeatureType::kIgo, FeatureType::kDsift};
+  std::vector<int> multiview_sizes = {25000};  // the builder's default finest level
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto value = [&]() -> std::string {
@@ -648,6 +734,10 @@ int benchMain(int argc, char** argv) {
       sizes = {20000};
       reps = 3;
       features = {FeatureType::kIgo};
+      multiview_sizes = {20000};
+    } else if (arg == "--multiview") {
+      const std::string v = value();
+      multiview_sizes = v == "none" ? std::vector<int>() : parseInts(v);
     } else if (arg == "--sizes") {
       sizes = parseInts(value());
     } else if (arg == "--threads") {
@@ -673,14 +763,15 @@ int benchMain(int argc, char** argv) {
     } else {
       throw Error("unknown argument '" + arg +
                   "' (use --quick, --sizes P1,P2, --threads 1,0, --reps R, --iterations I, "
-                  "--bound-ms B, --csv FILE, --features igo,dsift|none)");
+                  "--bound-ms B, --csv FILE, --features igo,dsift|none, --multiview P|none)");
     }
   }
   if (sizes.empty() || thread_counts.empty() || reps < 1 || iterations < 1)
     throw Error("bad --sizes, --threads, --reps or --iterations");
   for (int s : sizes)
     if (s < 1000) throw Error("--sizes: each base mesh needs at least 1000 pixels");
-  return runAll(sizes, thread_counts, reps, iterations, bound_ms, csv_path, features);
+  return runAll(sizes, thread_counts, reps, iterations, bound_ms, csv_path, features,
+                multiview_sizes);
 }
 
 }  // namespace

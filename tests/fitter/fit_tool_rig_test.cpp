@@ -10,10 +10,16 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
 
 #include "calib/calibration_io.h"
+#include "datasets/model_render.h"
 #include "fit_fixture.h"
 #include "fit_tool_fixture.h"
+#include "fitter/camera_rescale.h"
+#include "fitter/fitter.h"
+#include "fitter/pose.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -160,6 +166,81 @@ TEST(FitToolRig, AutomaticStartAndAFrameInOneViewOnly) {
   EXPECT_LT(shapeRms(j.at("shape_camera_mm"), truthOf("face_005").shape), 5.0);
 }
 
+// A rig's synchronised videos: DIR/cam1.avi and DIR/cam2.avi (MJPG), `frames` frames of one
+// fixture instance turning and drifting, each seen through its camera; cam1.pts and cam2.pts
+// beside them start frame 0 (2.5 px from the truth). Returns the true 3D shape per frame.
+std::vector<Eigen::Matrix3Xd> writeRigClips(const std::string& dir, int frames, unsigned seed) {
+  const Model& model = test::fitFixtureModel();
+  const Rig rig = readRig(rigFile());
+  std::mt19937 rng(seed);
+  const ModelInstance base = test::randomInstance(model, rng, 0.4, 0.4, 0.0);
+  std::vector<Eigen::Matrix3Xd> shapes;
+  for (int k = 0; k < 2; ++k) {
+    const Model seen = withView(model, rig.cameras[k], rig.poses[k]);
+    const std::string name = dir + "/cam" + std::to_string(k + 1);
+    cv::VideoWriter writer(name + ".avi", cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                           cv::Size(seen.camera.width, seen.camera.height));
+    EXPECT_TRUE(writer.isOpened());
+    writer.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
+    for (int f = 0; f < frames; ++f) {
+      ModelInstance inst = base;
+      const double yaw = (-4.0 + 8.0 * f / (frames - 1)) * M_PI / 180;
+      inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
+                                                   Eigen::Vector3d(1.5 * f, 0.5 * f, 0)};
+      if (k == 0) shapes.push_back(describeFit(model, inst.p, inst.pose).shape_camera);
+      ModelInstance in_view = inst;
+      in_view.pose = rig.poses[k] * inst.pose;
+      if (f == 0)
+        test::writeLandmarks(name + ".pts",
+                             test::perturbedLandmarks(instanceLandmarks(seen, in_view), seed + k));
+      writer.write(test::renderForTest(seen, in_view, seed + 10 * f + k));
+    }
+  }
+  return shapes;
+}
+
+// Two synchronised videos tracked at once: frame 0 from the landmark files, every later frame
+// from the previous one; one VIDEO.json of every frame, no log left, the views' landmarks per
+// frame; the metric shape on the truth.
+TEST(FitToolRig, TracksSynchronisedVideos) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig-video");
+  const int frames = test::quickMode() ? 4 : 8;
+  const std::vector<Eigen::Matrix3Xd> truth = writeRigClips(dir, frames, 61);
+  const ToolRun run = runFit("--init landmarks --overlay --calib " + shellQuoted(rigFile()) +
+                             " --views " + shellQuoted(dir + "/cam1.avi") + " " +
+                             shellQuoted(dir + "/cam2.avi") + " -o " + shellQuoted(dir + "/out"));
+  ASSERT_EQ(run.code, 0) << run.output;
+  const Json j = readJson(dir + "/out/cam1.json");
+  ASSERT_EQ(j.at("frames").size(), static_cast<size_t>(frames)) << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out/cam1.frames.jsonl"));
+  EXPECT_EQ(j.at("summary").at("frames"), frames);
+  std::vector<double> mm;
+  for (int f = 0; f < frames; ++f) {
+    const Json& r = j.at("frames").at(f);
+    EXPECT_EQ(r.at("frame"), f);
+    EXPECT_EQ(r.at("start"), f == 0 ? "triangulated" : "tracked") << f;
+    EXPECT_FALSE(r.at("lost").get<bool>()) << f;
+    ASSERT_EQ(r.at("views").size(), 2u);
+    mm.push_back(shapeRms(r.at("shape_camera_mm"), truth[f]));
+    char name[32];
+    std::snprintf(name, sizeof name, "cam1_%06d.pts", f);
+    for (const char* view : {"view1", "view2"})
+      EXPECT_TRUE(fs::exists(dir + "/out/" + view + "/" + name)) << view << " " << name;
+  }
+  for (const char* view : {"view1", "view2"})
+    EXPECT_TRUE(fs::exists(dir + "/out/" + view + "/cam1_overlay.mp4")) << view;
+  std::printf("%d tracked rig frames: absolute 3D RMS median %.2f mm, worst %.2f mm\n", frames,
+              median(mm), *std::max_element(mm.begin(), mm.end()));
+  EXPECT_LT(median(mm), 1.0);
+  EXPECT_LT(*std::max_element(mm.begin(), mm.end()), 2.0);
+  // --frames stops a rig's videos too.
+  const ToolRun two = runFit("--init landmarks --frames 2 --calib " + shellQuoted(rigFile()) +
+                             " --views " + shellQuoted(dir + "/cam1.avi") + " " +
+                             shellQuoted(dir + "/cam2.avi") + " -o " + shellQuoted(dir + "/two"));
+  ASSERT_EQ(two.code, 0) << two.output;
+  EXPECT_EQ(readJson(dir + "/two/cam1.json").at("frames").size(), 2u);
+}
+
 // A copy of the fixture's rig with `edit` applied.
 std::string editedRig(const std::string& path, const std::function<void(Rig&)>& edit) {
   Rig rig = readRig(rigFile());
@@ -198,6 +279,9 @@ TEST(FitToolRig, RefusesBadRigInput) {
             "holds 2 cameras but 3 views"},
            {calib + viewsArgs({views[0], other}) + out, 1, "share no frame number"},
            {calib + viewsArgs({views[0], dir + "/missing"}) + out, 1, dir + "/missing"},
+           {calib + viewsArgs({views[0], (capture() / "faces/cam2/face_000.png").string()}) + out,
+            2, "not both"},
+           {calib + viewsArgs({views[0], "-"}) + out, 2, "at least two cameras"},
            {"--calib " + shellQuoted(dir + "/none.yml") + " " + viewsArgs(views) + out, 1,
             dir + "/none.yml"},
            {"--calib " + shellQuoted(wider) + " " + viewsArgs(views) + out, 1,
