@@ -67,14 +67,15 @@ std::string checkRigCamera(const Camera& rig_camera1, const Camera& model_camera
   const double differs = std::max(
       {std::abs(r.K(0, 0) - m.K(0, 0)) / m.K(0, 0), std::abs(r.K(1, 1) - m.K(1, 1)) / m.K(1, 1),
        std::abs(r.K(0, 2) - m.K(0, 2)) / m.width, std::abs(r.K(1, 2) - m.K(1, 2)) / m.height});
-  char text[320];
-  std::snprintf(text, sizeof text,
-                "camera 1's intrinsics differ from the model's camera (%s) by %.1f %% (focal "
-                "length %.1f against %.1f px, principal point (%.1f, %.1f) against (%.1f, %.1f))",
-                model_path.c_str(), 100 * differs, r.K(0, 0), m.K(0, 0), r.K(0, 2), r.K(1, 2),
-                m.K(0, 2), m.K(1, 2));
+  char numbers[200];
+  std::snprintf(numbers, sizeof numbers,
+                " by %.1f %% (focal length %.1f against %.1f px, principal point (%.1f, %.1f) "
+                "against (%.1f, %.1f))",
+                100 * differs, r.K(0, 0), m.K(0, 0), r.K(0, 2), r.K(1, 2), m.K(0, 2), m.K(1, 2));
+  const std::string text =
+      "camera 1's intrinsics differ from the model's camera (" + model_path + ")" + numbers;
   if (differs > 0.05)
-    throw Error(rig_path, std::string(text) +
+    throw Error(rig_path, text +
                               ": not the rig the model was built with (fit with that rig's "
                               "calibration, or build a model with this one)");
   if (differs > 0.01) return rig_path + ": " + text + "; fitting through the rig's calibration";
@@ -266,7 +267,6 @@ void RigFit::checkSize(const cv::Mat& image, size_t k, const std::string& source
 RigFit::FrameFit RigFit::fitViews(const std::vector<cv::Mat>& images,
                                   const std::vector<Landmarks2D>* landmark_files,
                                   const std::optional<InitialEstimate>& previous) const {
-  const RigFitOptions& o = options_;
   const size_t K = views_.size();
   FrameFit out;
   out.views = Json::array();
@@ -544,6 +544,15 @@ void RigFit::runVideos(RigFitCounts* counts) {
   writeRunState("running");
   std::vector<cv::VideoWriter> overlays(K);
   std::vector<std::string> overlay_tmp(K);
+  auto finishOverlays = [&] {
+    for (size_t k = 0; k < K; ++k)
+      if (overlays[k].isOpened()) {
+        overlays[k].release();
+        std::error_code ec;
+        fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"), ec);
+        if (ec) throw Error(overlay_tmp[k], "cannot rename the overlay: " + ec.message());
+      }
+  };
   ProgressLine progress("tracking the rig's videos", o.verbosity == 0);
   std::optional<InitialEstimate> previous;
   try {
@@ -613,21 +622,12 @@ void RigFit::runVideos(RigFitCounts* counts) {
     writeRunState(signal.signal == SIGINT    ? "SIGINT"
                   : signal.signal == SIGTERM ? "SIGTERM"
                                              : "SIGHUP");
-    for (size_t k = 0; k < K; ++k)
-      if (overlays[k].isOpened()) {
-        overlays[k].release();
-        std::error_code ec;
-        fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"), ec);
-      }
+    finishOverlays();  // a stopped run's overlays hold its finished frames
     throw;
   }
   progress.finish();
   log.sync();
-  for (size_t k = 0; k < K; ++k)
-    if (overlays[k].isOpened()) {
-      overlays[k].release();
-      fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"));
-    }
+  finishOverlays();
   if (index == 0) throw Error(video_path_, "holds no readable frame");
   writeFinishedVideoJson(files.json, header, countsJson(*counts), files.log, index);
   std::error_code ec;
