@@ -93,4 +93,26 @@ InitialEstimate startFromViewLandmarks(const Model& model, const std::vector<Rig
   return start;
 }
 
+InitialEstimate startAtDepth(const Model& sized, const InitialEstimate& start, double ratio) {
+  const ShapeModel& pdm = sized.pdm;
+  const int n = pdm.modeCount();
+  InitialEstimate out = start;
+  out.p = Eigen::VectorXd::Zero(n);
+  if (start.p.size() == n || start.p.size() == n - 1)
+    out.p.head(start.p.size()) = start.p;
+  else if (start.p.size() != 0)
+    throw Error("the start's shape parameters do not fit the model");
+  // The shape about its centroid c grows by `ratio` along the size mode; the centroid itself,
+  // at R c + t in camera 1's frame, moves to `ratio` times that, as the whole face does.
+  const Points3 shape = shapeInstance(pdm, out.p);
+  const Eigen::Vector3d c = shape.rowwise().mean();
+  const int v = pdm.vertexCount();
+  Eigen::VectorXd centred(3 * v);
+  for (int a = 0; a < 3; ++a) centred.segment(a * v, v) = (shape.row(a).array() - c[a]).matrix();
+  out.p[n - 1] += (ratio - 1) * pdm.phi.col(n - 1).dot(centred);
+  const Eigen::Vector3d centre = start.pose.R * c + start.pose.t;
+  out.pose.t += (ratio - 1) * centre;
+  return out;
+}
+
 }  // namespace aam25d

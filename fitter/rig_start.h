@@ -30,4 +30,11 @@ Eigen::Vector3d triangulateInRig(const std::vector<RigView>& views,
 InitialEstimate startFromViewLandmarks(const Model& model, const std::vector<RigView>& views,
                                        const std::vector<std::vector<Eigen::Vector2d>>& landmarks);
 
+// `start` (camera 1's frame) moved along camera 1's rays to `ratio` times its distance and
+// grown to `ratio` times its size through the size mode of `sized` (a MultiViewFitter's
+// viewModel: the size mode last, fitter/size_mode.h), so that camera 1 sees it nearly as before
+// while the other views see it elsewhere: the one-view fit's depth, which its size trades
+// against, searched through the other views. Throws Error for a start of another shape count.
+InitialEstimate startAtDepth(const Model& sized, const InitialEstimate& start, double ratio);
+
 }  // namespace aam25d

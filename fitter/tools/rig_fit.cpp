@@ -339,6 +339,16 @@ RigFit::FrameFit RigFit::fitViews(const std::vector<cv::Mat>& images,
     const bool b_lost = b.fit.status == FitStatus::kDiverged;
     return a_lost != b_lost ? a_lost : a.fit.error > b.fit.error;
   };
+  // Where no two views' landmarks triangulate (the other views found no face), the best view's
+  // fit is tried nearer and farther along camera 1's rays, grown or shrunk alike: its depth is
+  // what one view gets wrong (by about the spread of face sizes, 5 %).
+  if (with < 2 && best < K && fitter_->fitsSize()) {
+    const auto view_fit_start = candidates.front();  // copied: the list grows
+    for (const double ratio : {0.95, 1.05, 0.9, 1.1})
+      candidates.emplace_back(startAtDepth(fitter_->viewModel(0), view_fit_start.first, ratio),
+                              view_fit_start.second + " at " +
+                                  std::to_string(std::lround(100 * ratio)) + " % of its distance");
+  }
   for (const auto& [candidate, kind] : candidates) {
     MultiViewFitResult attempt = fitter_->fit(images, candidate);
     if (++out.tried == 1 || worse(out.result, attempt)) {

@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """Experiment 8 (multi-view fitting on a calibrated rig): rows, tables, plot.
 
+  collect-synthetic --truth TRUTH.json --out ROWS.csv DIR
+      the fits DIR/fit_ALG_VIEWS/*.json of synthetic held-out faces against the generator's
+      exact 3D landmarks (camera 1's frame, all 68 points).
   collect --rig RIG.yml --lm DIR --out ROWS.csv FOLD_DIR...
       the fits FOLD/fit_ALG_VIEWS/*.json (VIEWS: 3views, 2views, 1view) of the held-out UTwente
       frames against the stereo triangulation of the same frame's dlib landmarks (experiment
@@ -22,7 +25,14 @@ import exp4_shape3d as exp4  # noqa: E402
 from evalutil import option, mean, std  # noqa: E402
 
 VIEW_ORDER = ["3views", "2views", "1view"]
-VIEW_LABEL = {"3views": "left + middle + right", "2views": "left + right", "1view": "left alone"}
+VIEW_LABEL = {
+    "utwente": {"3views": "left + middle + right", "2views": "left + right", "1view": "left alone"},
+    "synthetic": {"3views": "cameras 1 + 2 + 3", "2views": "cameras 1 + 3", "1view": "camera 1 alone"},
+}
+SET_TITLE = {
+    "synthetic": "synthetic faces not in the model against the generator's 3D landmarks (all 68)",
+    "utwente": "UTwente held-out frames against their stereo triangulation (inner 51 points)",
+}
 FIELDS = exp4.FIELDS + ["views", "size_fitted"]
 TARGET_MM = 3.0  # issue 16: absolute RMS at most 3 mm (median)
 
@@ -63,6 +73,23 @@ def cmd_collect(args):
     print("collect: %d fits, %d reference frames -> %s" % (len(rows), len(cache), out))
 
 
+def cmd_collect_synthetic(args):
+    """Experiment 4's synthetic rows (all 68 points against the generator's 3D landmarks), the
+    fit folders' last part as the views."""
+    out = option(args, "--out")
+    tmp = out + ".exp4.csv"
+    exp4.cmd_collect_synthetic(args + ["--out", tmp])
+    rows = read_rows(tmp)
+    os.remove(tmp)
+    for r in rows:
+        r["views"] = r["init"]
+    with open(out + ".tmp", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(out + ".tmp", out)
+
+
 def read_rows(path):
     with open(path) as f:
         return list(csv.DictReader(f))
@@ -86,7 +113,7 @@ def table(rows):
         within = sum(x <= TARGET_MM for x in a)
         t = exp4.values(ok, "time_ms")
         out.append("| %s | %s | %d | %d | %s | %s | %d of %d | %s | %s | %s | %s | %s | %s |" % (
-            key[0].upper(), VIEW_LABEL[key[1]], len(g), len(g) - len(ok), exp4.ms(a),
+            key[0].upper(), VIEW_LABEL[g[0]["set"]][key[1]], len(g), len(g) - len(ok), exp4.ms(a),
             exp4.med(a, 2), within, len(g), exp4.ms(exp4.values(ok, "err3d_centred_mm")),
             exp4.med(exp4.values(ok, "err3d_centred_mm"), 2),
             exp4.ms(exp4.values(ok, "size_ratio"), 3),
@@ -96,11 +123,24 @@ def table(rows):
 
 
 def plot(rows, path):
-    """Absolute and centred errors per algorithm and rig, one box each (log scale: a lost fit is
-    hundreds of mm off), with the issue's 3 mm target."""
+    """Absolute and centred errors per set, algorithm and rig, one box each (log scale: a lost
+    fit is hundreds of mm off), with the issue's 3 mm target."""
     import plotlib
     algs = sorted({r["algorithm"] for r in rows}, key=exp4.alg_key)
-    fig, axes = plotlib.plt.subplots(1, 2, figsize=(9.0, 3.9), dpi=100)
+    sets = [s for s in ("synthetic", "utwente") if any(r["set"] == s for r in rows)]
+    fig, grid = plotlib.plt.subplots(len(sets), 2, figsize=(9.0, 3.6 * len(sets)), dpi=100,
+                                     squeeze=False)
+    for row_axes, set_name in zip(grid, sets):
+        plot_set([r for r in rows if r["set"] == set_name], algs, row_axes, plotlib)
+        row_axes[0].set_title(SET_TITLE[set_name] + "\n" + row_axes[0].get_title(), fontsize=8)
+    fig.suptitle("each triple: 3 views, 2 views, camera 1 alone (palest); whiskers 5-95 %",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plotlib.plt.close(fig)
+
+
+def plot_set(rows, algs, axes, plotlib):
     shades = {"3views": 1.0, "2views": 0.65, "1view": 0.3}
     for ax, metric, label in zip(axes, ("err3d_mm", "err3d_centred_mm"),
                                  ("eq. 50, absolute", "eq. 50, centroids removed")):
@@ -128,12 +168,6 @@ def plot(rows, path):
         ax.set_title(label, fontsize=10)
         ax.grid(True, axis="y", alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    fig.suptitle("UTwente held-out frames against their stereo triangulation (inner 51 points)\n"
-                 "each triple: 3 views, 2 views (left + right), left alone (palest); whiskers "
-                 "5-95 %", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plotlib.plt.close(fig)
 
 
 def first_line(path, prefix):
@@ -151,7 +185,8 @@ def cmd_report(args):
     machine = option(args, "--machine")
     timings = option(args, "--timings")
     calib = first_line(option(args, "--calib-log"), "overall RMS")
-    bounds = {k: option(args, "--max-" + k) for k in ("rig-abs", "rig-rms2d")}
+    bounds = {k: option(args, "--max-" + k)
+              for k in ("rig-abs", "rig-rms2d", "synthetic-rig-abs")}
     rows = []
     for p in args:
         rows += read_rows(p)
@@ -163,23 +198,30 @@ def cmd_report(args):
     os.replace(tmp, os.path.join(out, "multiview.csv"))
     plot(rows, os.path.join(out, "exp8-multiview.png"))
     L = ["# Experiment 8: fitting a calibrated rig's views at once%s" % (" (quick)" if quick else ""),
-         "", "UTwente held-out frames (leave-one-frame-out models), default options (automatic "
-         "start), 3D in camera 1's (left) frame against the stereo triangulation of the same "
+         "", "Default options (automatic start), 3D in camera 1's frame. Synthetic: faces not in "
+         "the model against the generator's 3D landmarks, all 68 points. UTwente: held-out "
+         "frames (leave-one-frame-out models) against the stereo triangulation of the same "
          "frame's dlib landmarks, inner 51 points.", ""]
     if machine and os.path.exists(machine):
         L += ["Machine: " + open(machine).read().strip(), ""]
     if calib:
         L += ["3-camera rig (left + right: its cameras 1 and 3): " + calib, ""]
-    L += [table(rows), "", "![multi-view](exp8-multiview.png)", ""]
+    for set_name in ("synthetic", "utwente"):
+        chosen = [r for r in rows if r["set"] == set_name]
+        if chosen:
+            L += ["**%s**" % SET_TITLE[set_name], "", table(chosen), ""]
+    L += ["![multi-view](exp8-multiview.png)", ""]
     if timings and os.path.exists(timings):
         L += ["Timings (s): " + ", ".join(
             "%s %s" % tuple(line.split()) for line in open(timings).read().split("\n")[1:]
             if line.strip()), ""]
     failures = []
-    rig = [r for r in rows if r["views"] in ("3views", "2views")]
-    for key, metric in (("rig-abs", "err3d_mm"), ("rig-rms2d", "rms2d_px")):
+    for key, set_name, metric in (("rig-abs", "utwente", "err3d_mm"),
+                                  ("rig-rms2d", "utwente", "rms2d_px"),
+                                  ("synthetic-rig-abs", "synthetic", "err3d_mm")):
         if bounds[key] is None:
             continue
+        rig = [r for r in rows if r["set"] == set_name and r["views"] in ("3views", "2views")]
         lost = [r for r in rig if r["status"] == "no_face"]
         m = mean(exp4.values(rig, metric))
         ok = not lost and m is not None and m <= float(bounds[key])
@@ -201,7 +243,8 @@ def main():
         print(__doc__)
         return 0
     cmd, args = sys.argv[1], sys.argv[2:]
-    cmds = {"collect": cmd_collect, "report": cmd_report}
+    cmds = {"collect": cmd_collect, "collect-synthetic": cmd_collect_synthetic,
+            "report": cmd_report}
     if cmd not in cmds:
         print(__doc__, file=sys.stderr)
         return 2

@@ -4,7 +4,10 @@
 #
 #   scripts/eval/exp8_multiview.sh [--quick] [OUT_DIR]
 #
-# UTwente 3-camera captures (calibration2, 10 mm squares, dlib landmarks), leave-one-frame-out
+# 1. Synthetic 3-camera captures (aam25d-synth, exact rig and 3D truth): a --stereo model of the
+#    first faces; the others fitted with cameras 1+2+3, 1+3 and 1 alone; eq. 50 over all 68
+#    points against the generator's 3D landmarks.
+# 2. UTwente 3-camera captures (calibration2, 10 mm squares, dlib landmarks), leave-one-frame-out
 # folds as in experiment 4 (fold k: the k-th frame of every subject out of the model). Each
 # held-out frame is fitted with the tools' defaults (automatic start) three ways: left + middle
 # + right (the 3-camera rig), left + right (cameras 1 and 3 of the same rig: --views L - R) and
@@ -14,28 +17,63 @@
 # left image. Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp8-multiview[-quick]):
 # multiview.csv (one row per fit), summary.md, exp8-multiview.png, commands.txt, timings.tsv,
 # machine.txt, logs/.
-# --quick: one fold, ESFA; asserts bounds (QUICK_BOUNDS below) and exits 1 when one is violated.
-# Environment: BIN (default build/bin: aam25d-build, -fit, -landmark, -calib), AAM25D_DATA
+# --quick: 12 synthetic faces (8 in the model), one UTwente fold, ESFA; asserts bounds (QUICK_BOUNDS below) and exits 1 when one is violated.
+# Environment: BIN (default build/bin: aam25d-synth, -build, -fit, -landmark, -calib), AAM25D_DATA
 # (default ../shared/data).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/utwente.sh"
 eval_init exp8-multiview "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp8_multiview.py")
-require_tools aam25d-build aam25d-fit aam25d-landmark aam25d-calib
+require_tools aam25d-synth aam25d-build aam25d-fit aam25d-landmark aam25d-calib
 require_data utwente-3cam
 
 if [[ $QUICK == 1 ]]; then
   ALGOS=(esfa)
   UT_FOLDS=(4)
+  SYN_FACES=12 SYN_TRAIN=8
   # Means over the quick run's rig fits, about twice what was measured (docs/results.md,
   # experiment 8).
-  QUICK_BOUNDS=(--max-rig-abs 8 --max-rig-rms2d 20)
+  QUICK_BOUNDS=(--max-rig-abs 8 --max-rig-rms2d 20 --max-synthetic-rig-abs 6)
 else
   ALGOS=(esfa sfa ersfa)
   UT_FOLDS=(0 1 2 3 4)
+  SYN_FACES=60 SYN_TRAIN=40
   QUICK_BOUNDS=()
 fi
 
+# ------------------------------------------------------------------------------------------
+# 1. Synthetic 3-camera captures with exact 3D truth (aam25d-synth): a --stereo model of the
+#    first faces (the exact rig), the remaining faces fitted with cameras 1+2+3, 1+3 and 1 alone.
+part_start synthetic
+S=$OUT/synthetic
+rm -rf "$S" && mkdir -p "$S"
+run syn_render.log "$BIN/aam25d-synth" -o "$S/captures" --faces "$SYN_FACES" --boards 0 \
+  --cameras 3 --noise 0.5 --seed 7
+for c in cam1 cam2 cam3; do mkdir -p "$S/train/$c" "$S/test/$c"; done
+for ((i = 0; i < SYN_FACES; i++)); do
+  name=$(printf 'face_%03d' "$i")
+  part=test
+  ((i >= SYN_TRAIN)) || part=train
+  for c in cam1 cam2 cam3; do ln -sf "$S/captures/faces/$c/$name".{png,pts} "$S/$part/$c/"; done
+done
+run syn_build.log "$BIN/aam25d-build" --stereo "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" \
+  --calib "$S/captures/rig_truth.yml" -o "$S/model.aam25d"
+for a in "${ALGOS[@]}"; do
+  run "syn_${a}_3views.log" "$BIN/aam25d-fit" --model "$S/model.aam25d" --algorithm "$a" \
+    --calib "$S/captures/rig_truth.yml" --views "$S/test/cam1" "$S/test/cam2" "$S/test/cam3" \
+    -o "$S/fit_${a}_3views"
+  run "syn_${a}_2views.log" "$BIN/aam25d-fit" --model "$S/model.aam25d" --algorithm "$a" \
+    --calib "$S/captures/rig_truth.yml" --views "$S/test/cam1" - "$S/test/cam3" \
+    -o "$S/fit_${a}_2views"
+  run "syn_${a}_1view.log" "$BIN/aam25d-fit" --model "$S/model.aam25d" --algorithm "$a" \
+    "$S/test/cam1" -o "$S/fit_${a}_1view"
+done
+run syn_collect.log "${PY[@]}" collect-synthetic --truth "$S/captures/truth.json" \
+  --out "$S/rows.csv" "$S"
+part_end synthetic
+
+# ------------------------------------------------------------------------------------------
+# 2. UTwente 3-camera captures, held-out frames
 part_start prepare
 U=$OUT/utwente
 rm -rf "$U" && mkdir -p "$U"
@@ -71,7 +109,7 @@ run collect.log "${PY[@]}" collect --rig "$U/rig.yml" --lm "$U/lm" --out "$U/row
 rc=0
 "${PY[@]}" report --out "$OUT" --quick "$QUICK" --machine "$OUT/machine.txt" \
   --timings "$OUT/timings.tsv" --calib-log "$OUT/logs/ut_calib.log" "${QUICK_BOUNDS[@]}" \
-  "$U/rows.csv" \
+  "$S/rows.csv" "$U/rows.csv" \
   >"$OUT/logs/report.log" || rc=$?
 part_end report
 echo "done: $OUT/summary.md ($SECONDS s)" >&2

@@ -348,6 +348,22 @@ TEST(RigStart, TriangulatedLandmarksPlaceTheModel) {
               mm[mm.size() / 2], mm.back());
   EXPECT_LT(mm.back(), 1.0);
 
+  // A start moved to 110 % of its distance and grown as much: camera 1 sees nearly the same.
+  {
+    const ModelInstance t = test::randomInstance(model, rng);
+    const Model& sized = multi.viewModel(0);
+    const InitialEstimate near{t.pose, t.p, {}};
+    const InitialEstimate far = startAtDepth(sized, near, 1.1);
+    const FitResult a = describeFit(sized, startAtDepth(sized, near, 1.0).p, near.pose);
+    const FitResult b = describeFit(sized, far.p, far.pose);
+    EXPECT_NEAR(sizeRatio(sized.pdm, far.p) / sizeRatio(sized.pdm, a.p), 1.1, 0.002);
+    EXPECT_NEAR(b.shape_camera.rowwise().mean().norm() / a.shape_camera.rowwise().mean().norm(),
+                1.1, 1e-6);
+    EXPECT_LT(pointRms(a.landmarks, b.landmarks), 0.5);
+    std::printf("at 110 %% of the distance: camera 1's landmarks move %.3f px\n",
+                pointRms(a.landmarks, b.landmarks));
+  }
+
   const ModelInstance truth = test::randomInstance(model, rng);
   const InitialEstimate in_view2{rig.poses[1] * truth.pose, truth.p, {}};
   const InitialEstimate in_camera1 = startInCamera1(in_view2, views[1]);

@@ -21,6 +21,8 @@
 #include "fitter/fitter.h"
 #include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/multiview_fitter.h"
+#include "fitter/rig_start.h"
 #include "fitter/tracker.h"
 
 namespace {
@@ -86,6 +88,15 @@ int run(int argc, char** argv) {
     std::printf(" rms_px=%.4f", aam25d::pointRms(r.landmarks, readPts(args[3])));
   std::printf(" yaw=%.2f pitch=%.2f roll=%.2f\n", r.head_pose.yaw, r.head_pose.pitch,
               r.head_pose.roll);
+  // The multi-view API is installed too: the image as the one view of a rig is the same fit.
+  const aam25d::MultiViewFitter rig(model, {aam25d::RigView{model.camera, {}}}, params);
+  const aam25d::MultiViewFitResult as_rig = rig.fit({image}, start);
+  const double rig_px = aam25d::pointRms(as_rig.fit.landmarks, r.landmarks);
+  std::printf("RIG one_view_px=%.3g\n", rig_px);
+  if (!(rig_px < 1e-3)) {
+    std::printf("message: the one-view rig's fit differs from the fit\n");
+    return 1;
+  }
   if (!r.message.empty()) std::printf("message: %s\n", r.message.c_str());
   return r.status == aam25d::FitStatus::kConverged ? 0 : 1;
 }
