@@ -110,7 +110,8 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
   const Model second = withView(model, rig.cameras[1], rig.poses[1]);
   std::mt19937 rng(17);
   std::vector<double> multi_mm, single_mm, multi_px;
-  int trials = 0, converged = 0;
+  // Converged as experiment 1 counts it: camera 1's landmarks within 1 px of the truth.
+  int trials = 0, converged = 0, multi_within = 0, single_within = 0;
   for (int i = 0; i < (test::quickMode() ? 3 : 8); ++i) {
     const ModelInstance truth = test::randomInstance(model, rng);
     ModelInstance seen = truth;
@@ -119,6 +120,7 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
                                          test::renderForTest(second, seen, 90 + i)};
     const Eigen::Matrix3Xd true_shape = describeFit(model, truth.p, truth.pose).shape_camera;
     const std::vector<Eigen::Vector2d> true_2d = instanceLandmarks(second, seen);
+    const std::vector<Eigen::Vector2d> true_2d_camera1 = instanceLandmarks(model, truth);
     for (int j = 0; j < 2; ++j) {
       const ModelInstance start = test::perturbed(model, truth, 1.0, rng);
       const InitialEstimate from{start.pose, start.p, {}};
@@ -129,6 +131,8 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
       multi_mm.push_back(shapeRmsMm(r.fit.shape_camera, true_shape));
       single_mm.push_back(shapeRmsMm(s.shape_camera, true_shape));
       multi_px.push_back(pointRms(r.view_landmarks[1], true_2d));
+      multi_within += pointRms(r.fit.landmarks, true_2d_camera1) < 1.0;
+      single_within += pointRms(s.landmarks, true_2d_camera1) < 1.0;
     }
   }
   auto median = [](std::vector<double> v) {
@@ -136,9 +140,12 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
     return v[v.size() / 2];
   };
   std::printf(
-      "%d trials, %d not diverged; absolute 3D shape RMS median: two views %.3f mm, camera 1 "
-      "alone %.3f mm; view 2's landmarks median %.3f px from the truth\n",
-      trials, converged, median(multi_mm), median(single_mm), median(multi_px));
+      "%d trials, %d not diverged; within 1 px in camera 1: two views %d, camera 1 alone %d; "
+      "absolute 3D shape RMS median: two views %.3f mm, camera 1 alone %.3f mm; view 2's "
+      "landmarks median %.3f px from the truth\n",
+      trials, converged, multi_within, single_within, median(multi_mm), median(single_mm),
+      median(multi_px));
+  EXPECT_GE(multi_within, single_within);
   EXPECT_LT(median(multi_mm), 1.0);
   EXPECT_LT(median(multi_px), 1.0);
   EXPECT_GT(median(single_mm), 2 * median(multi_mm));
