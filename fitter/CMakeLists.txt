@@ -37,8 +37,8 @@ target_compile_definitions(aam25d_fitter PRIVATE EIGEN_DONT_PARALLELIZE)
 # aam25d-fit: images, folders and videos -> landmarks, 3D shape, pose (JSON, .pts, overlays).
 # The output writers live with the tool, so the library stays lean and free of datasets/; they
 # are a library of their own (not installed) for the tool and its unit tests.
-add_library(aam25d_fit_tool STATIC tools/fit_output.cpp tools/fit_start.cpp tools/rig_fit.cpp
-  tools/video_run.cpp)
+add_library(aam25d_fit_tool STATIC tools/fit_output.cpp tools/fit_start.cpp tools/fit_summary.cpp
+  tools/rig_fit.cpp tools/video_run.cpp)
 target_link_libraries(aam25d_fit_tool PUBLIC aam25d_fitter aam25d_datasets aam25d_calib)
 add_executable(aam25d-fit tools/fit_main.cpp)
 # calib/: reading the user's camera (--camera).

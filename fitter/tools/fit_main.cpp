@@ -6,7 +6,6 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -42,6 +41,7 @@
 #include "fitter/parameter_prior.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_start.h"
+#include "fitter/tools/fit_summary.h"
 #include "fitter/tools/rig_fit.h"
 #include "fitter/tools/video_run.h"
 #include "fitter/tracker.h"
@@ -672,61 +672,6 @@ double millisecondsSince(Clock::time_point t0) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Counting
-
-struct Summary {
-  int inputs = 0, fits = 0, converged = 0, iteration_limit = 0, diverged = 0, no_face = 0;
-  int redetections = 0, videos = 0;
-  double iterations = 0, time_ms = 0;
-
-  void add(const FitRecord& r) {
-    switch (r.fit.status) {
-      case FitStatus::kNoFace:
-        ++no_face;
-        return;
-      case FitStatus::kConverged:
-        ++converged;
-        break;
-      case FitStatus::kIterationLimit:
-        ++iteration_limit;
-        break;
-      case FitStatus::kDiverged:
-        ++diverged;
-        break;
-    }
-    ++fits;
-    iterations += r.fit.iterations;
-    time_ms += r.time_ms;
-  }
-  // A finished video's summary as json() wrote it (a video --resume leaves as it is).
-  void addJson(const Json& j) {
-    const int frames = j.at("frames").get<int>();
-    no_face += j.at("no_face").get<int>();
-    converged += j.at("converged").get<int>();
-    iteration_limit += j.at("iteration_limit").get<int>();
-    diverged += j.at("diverged").get<int>();
-    redetections += j.at("redetections").get<int>();
-    const int fitted = frames - j.at("no_face").get<int>();
-    fits += fitted;
-    if (fitted > 0) {
-      iterations += fitted * j.at("mean_iterations").get<double>();
-      time_ms += fitted * j.at("mean_time_ms").get<double>();
-    }
-  }
-  int records() const { return fits + no_face; }
-  Json json() const {
-    return {{"frames", records()},
-            {"converged", converged},
-            {"iteration_limit", iteration_limit},
-            {"diverged", diverged},
-            {"no_face", no_face},
-            {"redetections", redetections},
-            {"mean_iterations", fits ? Json(iterations / fits) : Json()},
-            {"mean_time_ms", fits ? Json(time_ms / fits) : Json()}};
-  }
-};
-
-// ---------------------------------------------------------------------------------------------
 // Images
 
 struct Context {
@@ -792,17 +737,6 @@ void writeImageOutputs(Context& ctx, const Input& in, const cv::Mat& image, cons
   writeJsonFile((out / (in.stem + ".json")).string(), fitRecordJson(r));
 }
 
-// --verbose: one line per image or frame.
-void printRecordLine(const FitRecord& r) {
-  std::string levels;
-  for (size_t i = 0; i < r.fit.level_iterations.size(); ++i)
-    levels += (i ? "/" : "") + std::to_string(r.fit.level_iterations[i]);
-  const std::string where = r.frame >= 0 ? r.image + " frame " + std::to_string(r.frame) : r.image;
-  std::printf("%s: %s, %d iterations (%s), error %.2f, start %s, %.1f ms\n", where.c_str(),
-              fitStatusName(r.fit.status).c_str(), r.fit.iterations, levels.c_str(), r.fit.error,
-              r.init.c_str(), r.time_ms);
-}
-
 void fitImages(Context& ctx, const std::vector<const Input*>& images, bool single,
                Summary* summary) {
   if (images.empty()) return;
@@ -824,24 +758,6 @@ void fitImages(Context& ctx, const std::vector<const Input*>& images, bool singl
 
 // ---------------------------------------------------------------------------------------------
 // Videos
-
-std::string frameName(const std::string& stem, int frame) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "_%06d", frame);
-  return stem + buf;
-}
-
-std::string signalName(int signal) {
-  switch (signal) {
-    case SIGINT:
-      return "SIGINT";
-    case SIGTERM:
-      return "SIGTERM";
-    case SIGHUP:
-      return "SIGHUP";
-  }
-  return "signal " + std::to_string(signal);
-}
 
 // An opened video input and its first frame.
 struct VideoSource {
@@ -1162,21 +1078,21 @@ int fitRigViews(const Options& o, const Model& model) {
   RigFit fit(rig, model);  // every check before anything is written
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
-  const RigFitCounts c = fit.run();
+  const Summary c = fit.run();
   std::printf(
       "aam25d-fit: %zu views, %d frame%s: %d converged, %d iteration limit, %d diverged, "
       "%d no face",
-      o.views.size(), c.frames, c.frames == 1 ? "" : "s", c.converged, c.iteration_limit,
+      o.views.size(), c.records(), c.records() == 1 ? "" : "s", c.converged, c.iteration_limit,
       c.diverged, c.no_face);
-  if (c.fits())
-    std::printf("; mean %.1f iterations, %.1f ms per frame", c.iterations / c.fits(),
-                c.time_ms / c.fits());
+  if (c.fits)
+    std::printf("; mean %.1f iterations, %.1f ms per frame", c.iterations / c.fits,
+                c.time_ms / c.fits);
   if (c.redetections) std::printf("; %d re-detections", c.redetections);
   std::printf("\n");
   std::fflush(stdout);
   created.keep();
-  if (c.fits() == 0)
-    throw Error("no face found in any frame of the views (" + std::to_string(c.frames) +
+  if (c.fits == 0)
+    throw Error("no face found in any frame of the views (" + std::to_string(c.records()) +
                 " frames); outputs are in '" + o.out_dir + "'");
   return 0;
 }

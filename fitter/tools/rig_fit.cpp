@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -22,6 +21,7 @@
 #include "fitter/parameter_prior.h"
 #include "fitter/rig_start.h"
 #include "fitter/tools/fit_output.h"
+#include "fitter/tools/fit_summary.h"
 #include "fitter/tools/video_run.h"
 #include "fitter/tracker.h"
 
@@ -223,7 +223,7 @@ void RigFit::prepareVideos(const std::vector<std::string>& videos) {
   }
 }
 
-RigFitCounts RigFit::run() {
+Summary RigFit::run() {
   const fs::path out(options_.out_dir);
   for (size_t k = 0; k < views_.size(); ++k) {
     const fs::path dir = out / ("view" + std::to_string(k + 1));
@@ -231,7 +231,7 @@ RigFitCounts RigFit::run() {
     fs::create_directories(dir, ec);
     if (!fs::is_directory(dir, ec)) throw Error(dir.string(), "cannot create the folder");
   }
-  RigFitCounts counts;
+  Summary counts;
   if (videos_) {
     runVideos(&counts);
     return counts;
@@ -435,36 +435,12 @@ void RigFit::writeViewLandmarks(const FrameFit& f, const FitRecord& record, size
   writePts(pts, points);
 }
 
-void RigFit::count(const FitRecord& record, RigFitCounts* counts) const {
-  ++counts->frames;
-  switch (record.fit.status) {
-    case FitStatus::kNoFace:
-      ++counts->no_face;
-      break;
-    case FitStatus::kConverged:
-      ++counts->converged;
-      break;
-    case FitStatus::kIterationLimit:
-      ++counts->iteration_limit;
-      break;
-    case FitStatus::kDiverged:
-      ++counts->diverged;
-      break;
-  }
-  if (record.fit.status != FitStatus::kNoFace) {
-    counts->iterations += record.fit.iterations;
-    counts->time_ms += record.time_ms;
-  }
-  if (options_.verbosity >= 2) {
-    const std::string where =
-        record.frame >= 0 ? "frame " + std::to_string(record.frame) : record.image;
-    std::printf("%s: %s, %d iterations, error %.2f, start %s, %.1f ms\n", where.c_str(),
-                fitStatusName(record.fit.status).c_str(), record.fit.iterations, record.fit.error,
-                record.init.c_str(), record.time_ms);
-  }
+void RigFit::count(const FitRecord& record, Summary* summary) const {
+  summary->add(record);
+  if (options_.verbosity >= 2) printRecordLine(record);
 }
 
-void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* counts) {
+void RigFit::fitFrame(const FrameGroup& group, size_t index, Summary* counts) {
   const std::vector<cv::Mat> images = readFrame(group);
   const Clock::time_point t0 = Clock::now();
   FrameFit f;
@@ -494,34 +470,12 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, RigFitCounts* count
 // ---------------------------------------------------------------------------------------------
 // Synchronised videos
 
-namespace {
-
-Json countsJson(const RigFitCounts& c) {
-  const int fits = c.fits();
-  return {{"frames", c.frames},
-          {"converged", c.converged},
-          {"iteration_limit", c.iteration_limit},
-          {"diverged", c.diverged},
-          {"no_face", c.no_face},
-          {"redetections", c.redetections},
-          {"mean_iterations", fits ? Json(c.iterations / fits) : Json()},
-          {"mean_time_ms", fits ? Json(c.time_ms / fits) : Json()}};
-}
-
-std::string frameStem(const std::string& stem, int frame) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "_%06d", frame);
-  return stem + buf;
-}
-
-}  // namespace
-
 bool RigFit::acceptable(const FrameFit& f) const {
   return f.fitted && f.result.fit.status != FitStatus::kDiverged &&
          f.result.fit.error <= max_tracked_error_;
 }
 
-void RigFit::runVideos(RigFitCounts* counts) {
+void RigFit::runVideos(Summary* counts) {
   const RigFitOptions& o = options_;
   const size_t K = views_.size();
   std::vector<cv::VideoCapture> caps(K);
@@ -548,7 +502,7 @@ void RigFit::runVideos(RigFitCounts* counts) {
   auto writeRunState = [&](const std::string& reason) {
     Json j = header;
     j["partial"] = {{"reason", reason}, {"frames", index}, {"frames_file", files.log_name}};
-    j["summary"] = countsJson(*counts);
+    j["summary"] = counts->json();
     writeJsonFile(files.json, j);
   };
   writeRunState("running");
@@ -604,7 +558,7 @@ void RigFit::runVideos(RigFitCounts* counts) {
         sources[k] = o.views[k];
         writeViewLandmarks(
             f, record, k,
-            (fs::path(viewFolder(k)) / (frameStem(video_stem_, index) + ".pts")).string());
+            (fs::path(viewFolder(k)) / (frameName(video_stem_, index) + ".pts")).string());
         if (!o.overlay) continue;
         const cv::Mat picture =
             f.fitted ? drawFitOverlay(images[k], fitter_->viewModel(static_cast<int>(k)),
@@ -629,9 +583,7 @@ void RigFit::runVideos(RigFitCounts* counts) {
     }
   } catch (const Interrupted& signal) {
     log.sync();
-    writeRunState(signal.signal == SIGINT    ? "SIGINT"
-                  : signal.signal == SIGTERM ? "SIGTERM"
-                                             : "SIGHUP");
+    writeRunState(signalName(signal.signal));
     finishOverlays();  // a stopped run's overlays hold its finished frames
     throw;
   }
@@ -639,7 +591,7 @@ void RigFit::runVideos(RigFitCounts* counts) {
   log.sync();
   finishOverlays();
   if (index == 0) throw Error(video_path_, "holds no readable frame");
-  writeFinishedVideoJson(files.json, header, countsJson(*counts), files.log, index);
+  writeFinishedVideoJson(files.json, header, counts->json(), files.log, index);
   std::error_code ec;
   fs::remove(files.log, ec);
 }

@@ -17,6 +17,7 @@
 #include "fitter/multiview_fitter.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_start.h"
+#include "fitter/tools/fit_summary.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -32,13 +33,6 @@ struct RigFitOptions {
   double anchor_sd = 0;
   bool overlay = false;
   int verbosity = 1;  // 0 quiet, 2 a line per frame
-};
-
-struct RigFitCounts {
-  int frames = 0, converged = 0, iteration_limit = 0, diverged = 0, no_face = 0;
-  int redetections = 0;  // videos: frames started afresh after a lost one
-  double iterations = 0, time_ms = 0;
-  int fits() const { return converged + iteration_limit + diverged; }
 };
 
 // The rig's camera 1 against the model's camera: "" when they agree within calibration noise
@@ -62,7 +56,7 @@ class RigFit {
   // frame's record, streamed through VIDEO.frames.jsonl as a one-view video's
   // (fitter/tools/video_run.h), viewK/VIDEO_000123.pts, viewK/VIDEO_overlay.mp4. Stops between
   // frames on a signal (throws Interrupted; a video's VIDEO.json then says "partial").
-  RigFitCounts run();
+  Summary run();
 
  private:
   // One frame's fit: the multi-view result, where its start came from, and the per-view part
@@ -93,9 +87,9 @@ class RigFit {
   std::string viewFolder(size_t k) const;
   void writeViewLandmarks(const FrameFit& f, const FitRecord& record, size_t k,
                           const std::string& pts) const;
-  void count(const FitRecord& record, RigFitCounts* counts) const;
-  void fitFrame(const FrameGroup& group, size_t index, RigFitCounts* counts);
-  void runVideos(RigFitCounts* counts);
+  void count(const FitRecord& record, Summary* counts) const;
+  void fitFrame(const FrameGroup& group, size_t index, Summary* counts);
+  void runVideos(Summary* counts);
 
   RigFitOptions options_;
   const Model& model_;

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -148,6 +150,24 @@ std::optional<std::string> runMismatch(const Json& stored, const Json& current) 
   for (const auto& [key, value] : stored.items())
     if (!current.contains(key)) return key + ": " + value.dump() + " (this run: none)";
   return std::nullopt;
+}
+
+std::string frameName(const std::string& stem, int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_%06d", frame);
+  return stem + buf;
+}
+
+std::string signalName(int signal) {
+  switch (signal) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+  }
+  return "signal " + std::to_string(signal);
 }
 
 }  // namespace aam25d

@@ -72,4 +72,10 @@ nlohmann::json readVideoJsonHeader(const std::string& path);
 // a user ("model: ... (this run: ...)"); nullopt when they agree.
 std::optional<std::string> runMismatch(const nlohmann::json& stored, const nlohmann::json& current);
 
+// A frame's output name: STEM_000123.
+std::string frameName(const std::string& stem, int frame);
+
+// "SIGINT", "SIGTERM", "SIGHUP" (a stopped run's "partial" reason), else "signal N".
+std::string signalName(int signal);
+
 }  // namespace aam25d
