@@ -62,6 +62,14 @@ std::vector<std::string> filesUnder(const std::string& dir) {
   return files;
 }
 
+ModelInstance clipInstance(const Model& model, const ModelInstance& base, int frame, int frames) {
+  ModelInstance inst = base;
+  const double yaw = (-4.0 + 8.0 * frame / (frames - 1)) * M_PI / 180;
+  inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
+                                               Eigen::Vector3d(1.5 * frame, 0.5 * frame, 0)};
+  return inst;
+}
+
 Clip writeClip(const std::string& dir, int frames, unsigned seed) {
   const Model& model = fitFixtureModel();
   std::mt19937 rng(seed);
@@ -73,10 +81,7 @@ Clip writeClip(const std::string& dir, int frames, unsigned seed) {
   EXPECT_TRUE(writer.isOpened());
   writer.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
   for (int f = 0; f < frames; ++f) {
-    ModelInstance inst = base;
-    const double yaw = (-4.0 + 8.0 * f / (frames - 1)) * M_PI / 180;
-    inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
-                                                 Eigen::Vector3d(1.5 * f, 0.5 * f, 0)};
+    const ModelInstance inst = clipInstance(model, base, f, frames);
     clip.truth.push_back(instanceLandmarks(model, inst));
     writer.write(renderForTest(model, inst, seed + f));
   }

@@ -31,6 +31,10 @@ Points jsonPoints(const nlohmann::json& j);        // [[x, y], ...]
 // Files (at any depth) under `dir`; none when it does not exist.
 std::vector<std::string> filesUnder(const std::string& dir);
 
+// Frame `frame` of a clip of `frames`: `base` turning from -4 to +4 degrees of yaw and drifting
+// sideways (1.5 and 0.5 mm per frame) from the model's base pose.
+ModelInstance clipInstance(const Model& model, const ModelInstance& base, int frame, int frames);
+
 // DIR/clip.avi (MJPG, 10 fps): `frames` frames of one fixture instance turning from -4 to +4
 // degrees of yaw and drifting sideways, with each frame's true landmarks.
 struct Clip {

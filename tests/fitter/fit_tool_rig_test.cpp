@@ -167,8 +167,8 @@ TEST(FitToolRig, AutomaticStartAndAFrameInOneViewOnly) {
 }
 
 // A rig's synchronised videos: DIR/cam1.avi and DIR/cam2.avi (MJPG), `frames` frames of one
-// fixture instance turning and drifting, each seen through its camera; cam1.pts and cam2.pts
-// beside them start frame 0 (2.5 px from the truth). Returns the true 3D shape per frame.
+// fixture instance turning and drifting as writeClip's, each seen through its camera; cam1.pts and
+// cam2.pts beside them start frame 0 (2.5 px from the truth). Returns the true 3D shape per frame.
 std::vector<Eigen::Matrix3Xd> writeRigClips(const std::string& dir, int frames, unsigned seed) {
   const Model& model = test::fitFixtureModel();
   const Rig rig = readRig(rigFile());
@@ -183,10 +183,7 @@ std::vector<Eigen::Matrix3Xd> writeRigClips(const std::string& dir, int frames, 
     EXPECT_TRUE(writer.isOpened());
     writer.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
     for (int f = 0; f < frames; ++f) {
-      ModelInstance inst = base;
-      const double yaw = (-4.0 + 8.0 * f / (frames - 1)) * M_PI / 180;
-      inst.pose = model.base_pose * RigidTransform{rotationFromVector(Eigen::Vector3d(0, yaw, 0)),
-                                                   Eigen::Vector3d(1.5 * f, 0.5 * f, 0)};
+      const ModelInstance inst = test::clipInstance(model, base, f, frames);
       if (k == 0) shapes.push_back(describeFit(model, inst.p, inst.pose).shape_camera);
       ModelInstance in_view = inst;
       in_view.pose = rig.poses[k] * inst.pose;
