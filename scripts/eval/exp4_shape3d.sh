@@ -22,6 +22,7 @@
 # Environment: BIN (default build/bin: aam25d-synth, -build, -fit, -landmark, -calib),
 # AAM25D_DATA (default ../shared/data), MAX_ITERATIONS (aam25d-fit --max-iterations).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/synthetic.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/utwente.sh"
 eval_init exp4-shape3d "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp4_shape3d.py")
@@ -51,24 +52,11 @@ INITS=(detector landmarks)
 # 1. Synthetic faces with exact 3D truth
 part_start synthetic
 S=$OUT/synthetic
-rm -rf "$S" && mkdir -p "$S"
-run syn_render.log "$BIN/aam25d-synth" -o "$S/captures" --faces "$SYN_FACES" --boards 0 \
-  --cameras 3 --noise 0.5 --seed 7
-mkdir -p "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" "$S/test"
-for ((i = 0; i < SYN_FACES; i++)); do
-  name=$(printf 'face_%03d' "$i")
-  if ((i < SYN_TRAIN)); then
-    for c in cam1 cam2 cam3; do ln -sf "$S/captures/faces/$c/$name".{png,pts} "$S/train/$c/"; done
-  else
-    ln -sf "$S/captures/faces/cam1/$name".{png,pts} "$S/test/"
-  fi
-done
-run syn_build.log "$BIN/aam25d-build" --stereo "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" \
-  --calib "$S/captures/rig_truth.yml" -o "$S/model.aam25d" --report "$S/report.json"
+syn_prepare "$S" "$SYN_FACES" "$SYN_TRAIN"
 for a in "${ALGOS[@]}"; do
   for init in "${INITS[@]}"; do
     run "syn_fit_${a}_$init.log" "$BIN/aam25d-fit" "${FIT_OPTS[@]}" --model "$S/model.aam25d" \
-      --algorithm "$a" --init "$init" "$S/test" -o "$S/fit_${a}_$init"
+      --algorithm "$a" --init "$init" "$S/test/cam1" -o "$S/fit_${a}_$init"
   done
 done
 run syn_collect.log "${PY[@]}" collect-synthetic --truth "$S/captures/truth.json" \

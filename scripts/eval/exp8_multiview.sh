@@ -21,6 +21,7 @@
 # Environment: BIN (default build/bin: aam25d-synth, -build, -fit, -landmark, -calib), AAM25D_DATA
 # (default ../shared/data).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/synthetic.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/utwente.sh"
 eval_init exp8-multiview "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp8_multiview.py")
@@ -46,18 +47,7 @@ fi
 #    first faces (the exact rig), the remaining faces fitted with cameras 1+2+3, 1+3 and 1 alone.
 part_start synthetic
 S=$OUT/synthetic
-rm -rf "$S" && mkdir -p "$S"
-run syn_render.log "$BIN/aam25d-synth" -o "$S/captures" --faces "$SYN_FACES" --boards 0 \
-  --cameras 3 --noise 0.5 --seed 7
-for c in cam1 cam2 cam3; do mkdir -p "$S/train/$c" "$S/test/$c"; done
-for ((i = 0; i < SYN_FACES; i++)); do
-  name=$(printf 'face_%03d' "$i")
-  part=test
-  ((i >= SYN_TRAIN)) || part=train
-  for c in cam1 cam2 cam3; do ln -sf "$S/captures/faces/$c/$name".{png,pts} "$S/$part/$c/"; done
-done
-run syn_build.log "$BIN/aam25d-build" --stereo "$S/train/cam1" "$S/train/cam2" "$S/train/cam3" \
-  --calib "$S/captures/rig_truth.yml" -o "$S/model.aam25d"
+syn_prepare "$S" "$SYN_FACES" "$SYN_TRAIN"
 for a in "${ALGOS[@]}"; do
   run "syn_${a}_3views.log" "$BIN/aam25d-fit" --model "$S/model.aam25d" --algorithm "$a" \
     --calib "$S/captures/rig_truth.yml" --views "$S/test/cam1" "$S/test/cam2" "$S/test/cam3" \
