@@ -1,6 +1,7 @@
 """Small helpers the experiment summaries share (standard library only)."""
 import math
 import statistics
+import sys
 
 
 def option(args, name, default=None):
@@ -38,3 +39,17 @@ def rms2d(a, b, idx=None):
     idx = range(len(b)) if idx is None else idx
     return math.sqrt(sum((a[i][0] - b[i][0]) ** 2 + (a[i][1] - b[i][1]) ** 2 for i in idx) /
                      len(idx))
+
+
+def run_subcommand(doc, commands, argv=None):
+    """`SCRIPT COMMAND ARGS...`: commands[COMMAND](ARGS) as the exit status (None -> 0); the
+    docstring `doc` for -h/--help or no command (0), and on stderr for an unknown one (2)."""
+    argv = sys.argv if argv is None else argv
+    if len(argv) < 2 or argv[1] in ("-h", "--help"):
+        print(doc)
+        return 0
+    if argv[1] not in commands:
+        print(doc, file=sys.stderr)
+        return 2
+    return commands[argv[1]](argv[2:]) or 0
+

@@ -29,7 +29,7 @@ import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from evalutil import option, mean, std, read_pts, rms2d  # noqa: E402
+from evalutil import option, mean, std, read_pts, rms2d, run_subcommand  # noqa: E402
 
 IBUG_INNER = list(range(17, 68))  # iBUG points 18-68: everything but the jaw line (1-17)
 ALL68 = list(range(68))
@@ -539,16 +539,8 @@ def cmd_report(args):
 
 
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__)
-        return 0
-    cmd, args = sys.argv[1], sys.argv[2:]
-    cmds = {"collect-synthetic": cmd_collect_synthetic, "collect-utwente": cmd_collect_utwente,
-            "report": cmd_report}
-    if cmd not in cmds:
-        print(__doc__, file=sys.stderr)
-        return 2
-    return cmds[cmd](args) or 0
+    return run_subcommand(__doc__, {"collect-synthetic": cmd_collect_synthetic,
+                                    "collect-utwente": cmd_collect_utwente, "report": cmd_report})
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from evalutil import option, mean, median, std, read_pts, rms2d  # noqa: E402
+from evalutil import option, mean, median, std, read_pts, rms2d, run_subcommand  # noqa: E402
 
 IBUG_INNER = list(range(17, 68))
 ALG_ORDER = ["po2d", "sic2d", "nfa", "enfa", "sfa", "esfa", "rnfa", "ernfa", "rsfa", "ersfa"]
@@ -271,15 +271,7 @@ def frame_step(ref):
 
 
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__)
-        return 0
-    cmd, args = sys.argv[1], sys.argv[2:]
-    cmds = {"letterbox-pts": cmd_letterbox_pts, "report": cmd_report}
-    if cmd not in cmds:
-        print(__doc__, file=sys.stderr)
-        return 2
-    return cmds[cmd](args) or 0
+    return run_subcommand(__doc__, {"letterbox-pts": cmd_letterbox_pts, "report": cmd_report})
 
 
 if __name__ == "__main__":

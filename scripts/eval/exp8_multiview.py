@@ -22,12 +22,13 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import exp4_shape3d as exp4  # noqa: E402
-from evalutil import option, mean, std  # noqa: E402
+from evalutil import option, mean, std, run_subcommand  # noqa: E402
 
 VIEW_ORDER = ["3views", "2views", "1view"]
 VIEW_LABEL = {
     "utwente": {"3views": "left + middle + right", "2views": "left + right", "1view": "left alone"},
-    "synthetic": {"3views": "cameras 1 + 2 + 3", "2views": "cameras 1 + 3", "1view": "camera 1 alone"},
+    "synthetic": {"3views": "cameras 1 + 2 + 3", "2views": "cameras 1 + 3",
+                  "1view": "camera 1 alone"},
 }
 SET_TITLE = {
     "synthetic": "synthetic faces not in the model against the generator's 3D landmarks (all 68)",
@@ -197,7 +198,8 @@ def cmd_report(args):
         w.writerows(rows)
     os.replace(tmp, os.path.join(out, "multiview.csv"))
     plot(rows, os.path.join(out, "exp8-multiview.png"))
-    L = ["# Experiment 8: fitting a calibrated rig's views at once%s" % (" (quick)" if quick else ""),
+    L = ["# Experiment 8: fitting a calibrated rig's views at once%s" %
+         (" (quick)" if quick else ""),
          "", "Default options (automatic start), 3D in camera 1's frame. Synthetic: faces not in "
          "the model against the generator's 3D landmarks, all 68 points. UTwente: held-out "
          "frames (leave-one-frame-out models) against the stereo triangulation of the same "
@@ -239,16 +241,9 @@ def cmd_report(args):
 
 
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__)
-        return 0
-    cmd, args = sys.argv[1], sys.argv[2:]
-    cmds = {"collect": cmd_collect, "collect-synthetic": cmd_collect_synthetic,
-            "report": cmd_report}
-    if cmd not in cmds:
-        print(__doc__, file=sys.stderr)
-        return 2
-    return cmds[cmd](args) or 0
+    return run_subcommand(__doc__, {"collect": cmd_collect,
+                                    "collect-synthetic": cmd_collect_synthetic,
+                                    "report": cmd_report})
 
 
 if __name__ == "__main__":
