@@ -100,10 +100,11 @@ def base_row(r, set_name, subject, alg, init, fold=""):
             "iterations": r.get("iterations", ""), "time_ms": "%.1f" % r["time_ms"]}
 
 
-def write_rows(path, rows):
+def write_rows(path, rows, fields=None):
+    """Rows as CSV (floats to 4 decimals), written atomically; columns FIELDS by default."""
     tmp = path + ".tmp"
     with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w = csv.DictWriter(f, fieldnames=fields or FIELDS)
         w.writeheader()
         for r in rows:
             w.writerow({k: ("%.4f" % v if isinstance(v, float) else v) for k, v in r.items()})

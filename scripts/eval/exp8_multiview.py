@@ -64,13 +64,7 @@ def cmd_collect(args):
                 rows.append(row)
     if not rows:
         raise SystemExit("collect: no fits found")
-    tmp = out + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("%.4f" % v if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(tmp, out)
+    exp4.write_rows(out, rows, FIELDS)
     print("collect: %d fits, %d reference frames -> %s" % (len(rows), len(cache), out))
 
 
@@ -84,11 +78,7 @@ def cmd_collect_synthetic(args):
     os.remove(tmp)
     for r in rows:
         r["views"] = r["init"]
-    with open(out + ".tmp", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(out + ".tmp", out)
+    exp4.write_rows(out, rows, FIELDS)
 
 
 def read_rows(path):
@@ -191,12 +181,7 @@ def cmd_report(args):
     rows = []
     for p in args:
         rows += read_rows(p)
-    tmp = os.path.join(out, "multiview.csv.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, os.path.join(out, "multiview.csv"))
+    exp4.write_rows(os.path.join(out, "multiview.csv"), rows, FIELDS)
     plot(rows, os.path.join(out, "exp8-multiview.png"))
     L = ["# Experiment 8: fitting a calibrated rig's views at once%s" %
          (" (quick)" if quick else ""),
