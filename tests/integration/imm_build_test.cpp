@@ -30,10 +30,21 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   const std::string data = test::sharedData("imm");
   if (!fs::is_directory(data)) GTEST_SKIP() << "no real data at " << data;
   const std::string dir = test::makeScratchDir("imm");
+  // Quick mode (the sanitizer run): persons 01-12 only, a copy of their files; the same code
+  // paths at 40 % of the instrumented time. The Release run builds all 30.
+  const size_t persons = test::quickMode() ? 12 : 30;
+  std::string images = data;
+  if (test::quickMode()) {
+    images = dir + "/persons";
+    fs::create_directories(images);
+    for (const auto& e : fs::directory_iterator(data))
+      if (std::stoi(e.path().filename().string().substr(0, 2)) <= int(persons))
+        fs::copy_file(e.path(), images + "/" + e.path().filename().string());
+  }
   std::string out;
   ASSERT_EQ(
       test::runCommand(
-          shellQuoted(test::toolPath("aam25d-build")) + " --multiview " + shellQuoted(data) +
+          shellQuoted(test::toolPath("aam25d-build")) + " --multiview " + shellQuoted(images) +
               " --views 1,3,4,5 -o " + shellQuoted(dir + "/imm.aam25d") + " --fits " +
               shellQuoted(dir + "/fits.json") + " --report " + shellQuoted(dir + "/report.json") +
               // Quick mode (the sanitizer run): the prior weight given, not chosen by its 240
@@ -45,7 +56,7 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
       << out;
   std::ifstream report_in(dir + "/report.json");
   const nlohmann::json r = nlohmann::json::parse(report_in);
-  EXPECT_EQ(r["persons"].size(), 30u);
+  EXPECT_EQ(r["persons"].size(), persons);
   // The focal length is weakly determined by four views 30 degrees apart; a camcorder zoomed
   // to frame a face at 640x480 lies in this range.
   EXPECT_GT(r["focal_px"].get<double>(), 700.0);
@@ -56,14 +67,14 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   const Model m = loadModel(dir + "/imm.aam25d");
   EXPECT_EQ(m.landmark_scheme, "imm58");
   EXPECT_EQ(m.landmark_count, 58);
-  EXPECT_EQ(m.training_shapes, 30);
-  EXPECT_NEAR(interPupillaryDistance(m), 63.0, 1.0);  // the metric scale prior
-  EXPECT_EQ(m.appearance.training_textures, 180);     // all six images of every person
+  EXPECT_EQ(m.training_shapes, int(persons));
+  EXPECT_NEAR(interPupillaryDistance(m), 63.0, 1.0);            // the metric scale prior
+  EXPECT_EQ(m.appearance.training_textures, int(6 * persons));  // all six images of everyone
   EXPECT_GT(m.appearance.modeCount(), 5);
 
   std::ifstream fits_in(dir + "/fits.json");
   const nlohmann::json fits = nlohmann::json::parse(fits_in);
-  ASSERT_EQ(fits.size(), 180u);
+  ASSERT_EQ(fits.size(), 6 * persons);
   std::vector<double> rms;
   for (const auto& f : fits) {
     EXPECT_TRUE(f["converged"].get<bool>()) << f["image"];
@@ -88,7 +99,9 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   // persons.
   const std::string in = dir + "/in";
   fs::create_directories(in);
-  const std::vector<std::string> stems = {"01-1m", "07-3m", "14-1f", "22-4f"};
+  const std::vector<std::string> stems =
+      test::quickMode() ? std::vector<std::string>{"01-1m", "07-3m", "11-1m", "12-4f"}
+                        : std::vector<std::string>{"01-1m", "07-3m", "14-1f", "22-4f"};
   for (const std::string& stem : stems) fs::copy(data + "/" + stem + ".jpg", in);
   ASSERT_EQ(test::runCommand(shellQuoted(test::toolPath("aam25d-fit")) + " --model " +
                                  shellQuoted(dir + "/imm.aam25d") + " --init dlib " +

@@ -58,7 +58,10 @@ TEST(UtwenteBuild, MetricModelFromRealCaptures) {
   ASSERT_EQ(
       runCommand(shellQuoted(toolPath("aam25d-build")) + stereo + " --partial-frames --calib " +
                      shellQuoted(dir + "/rig.yml") + " -o " + shellQuoted(dir + "/face.aam25d") +
-                     " --report " + shellQuoted(dir + "/report.json"),
+                     " --report " + shellQuoted(dir + "/report.json") +
+                     // Quick mode (the sanitizer run): the prior weight given rather than chosen
+                     // by held-out fits, as the IMM and synthetic builds there.
+                     (test::quickMode() ? " --prior 1000" : ""),
                  &out),
       0)
       << out;
