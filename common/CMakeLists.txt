@@ -16,6 +16,7 @@ add_library(aam25d_common
   progress.cpp
   statistics.cpp
   record_file.cpp
+  scaled_orthographic.cpp
   texture_frame.cpp
   triangle_raster.cpp
   thin_svd.cpp
