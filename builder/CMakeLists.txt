@@ -12,6 +12,7 @@ add_library(aam25d_builder
   model_pictures.cpp
   monocular_textures.cpp
   multiview_reconstruction.cpp
+  nrsfm.cpp
   pdm_landmark_fit.cpp
   prior_selection.cpp
   shape_model_builder.cpp

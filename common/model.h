@@ -93,6 +93,13 @@ struct Model {
   ShapeModel pdm;                  // the 2.5D model's metric 3D PDM (empty in a 2D model)
   ShapeModel2D pdm2d;  // a 2D AAM's shape model (empty in a 2.5D model); camera and base_pose
                        // are then unused but for the image size the model was trained on
+  // A 2D model's 3D shape model for the combined 2D+3D fit (format 1.8; Matthews, Xiao and
+  // Baker 2007): 3D shapes up to scale, which a scaled-orthographic camera projects onto the 2D
+  // shape (fitter/constraint_2d3d.h). Empty otherwise.
+  ShapeModel shape3d;
+  // Where shape3d came from: "em-ppca" (non-rigid structure from motion of the training shapes,
+  // builder/nrsfm.h) or "metric" (a 2.5D model's metric PDM); empty without shape3d.
+  std::string shape3d_source;
   std::vector<Eigen::Vector3i> triangles;  // Delaunay of the projected mean shape s0p
   BaseMeshGeometry base_mesh;              // empty in a shape-only model
   // What the appearance models of every level describe (format 1.7; grey before).
@@ -113,6 +120,7 @@ struct Model {
   std::map<std::string, Record> extra_records;
 
   bool is2d() const { return !pdm2d.empty(); }
+  bool has3dShapeFor2d() const { return shape3d.s0.size() != 0; }
   int vertexCount() const { return is2d() ? pdm2d.vertexCount() : pdm.vertexCount(); }
   int shapeModeCount() const { return is2d() ? pdm2d.modeCount() : pdm.modeCount(); }
   int channelCount() const { return featureChannels(features); }

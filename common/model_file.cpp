@@ -122,7 +122,9 @@ const char* const kKnownRecords[] = {
     // format 1.4: the MAP fit's default prior weight (optional)
     "fit.prior_weight",
     // format 1.6: dlib's HOG detector's box relation beside the cascade's (optional)
-    "detector.dlib.box_relation"};
+    "detector.dlib.box_relation",
+    // format 1.8: a 2D model's 3D shape model for the 2D+3D fit (optional)
+    "shape3d.s0", "shape3d.phi", "shape3d.variances"};
 
 // The detectors whose box relations a model stores, and their records: the Viola-Jones
 // cascade's keeps its format 1.2 name.
@@ -227,6 +229,35 @@ void validateShape2d(const Model& model, const std::string& source) {
   if (off > 1e-6)
     throw Error(source,
                 "the 2D shape basis is not orthonormal (deviation " + std::to_string(off) + ")");
+}
+
+// The 2D+3D fit's 3D shapes: a 2D model's only, one per 2D vertex, orthonormal modes.
+void validateShape3dFor2d(const Model& model, const std::string& source) {
+  const ShapeModel& s = model.shape3d;
+  if (s.s0.size() == 0) {
+    if (s.phi.size() != 0 || s.variances.size() != 0)
+      throw Error(source, "the 2D+3D shape model has modes but no mean shape");
+    return;
+  }
+  if (!model.is2d())
+    throw Error(source, "only a 2D model holds a 2D+3D shape model (shape3d.*)");
+  const int v = model.vertexCount();
+  if (s.s0.size() != 3 * v || s.phi.rows() != 3 * v || s.variances.size() != s.phi.cols())
+    throw Error(source, "the 2D+3D shape model's sizes disagree with the " + std::to_string(v) +
+                            " vertices of the 2D shape");
+  if (!s.s0.allFinite() || !s.phi.allFinite() || !s.variances.allFinite() ||
+      (s.variances.array() < 0).any())
+    throw Error(source, "the 2D+3D shape model holds non-finite numbers or negative variances");
+  const double off =
+      (s.phi.transpose() * s.phi - Eigen::MatrixXd::Identity(s.phi.cols(), s.phi.cols()))
+          .cwiseAbs()
+          .maxCoeff();
+  if (s.phi.cols() && off > 1e-6)
+    throw Error(source, "the 2D+3D shape modes are not orthonormal (deviation " +
+                            std::to_string(off) + ")");
+  if (model.shape3d_source != "em-ppca" && model.shape3d_source != "metric")
+    throw Error(source, "the 2D+3D shape model's source '" + model.shape3d_source +
+                            "' is neither em-ppca nor metric");
 }
 
 void validateCoarseLevels(const Model& model, const std::string& source) {
@@ -349,6 +380,7 @@ void validateModel(const Model& model, const std::string& source) {
   }
   validateAppearance(model, model.base_mesh, model.appearance, source, "");
   validateCoarseLevels(model, source);
+  validateShape3dFor2d(model, source);
 }
 
 void saveModel(const Model& model, const std::string& path) {
@@ -374,6 +406,7 @@ void saveModel(const Model& model, const std::string& path) {
     meta["training_textures"] = model.appearance.training_textures;
     meta["features"] = featureName(model.features);
   }
+  if (model.has3dShapeFor2d()) meta["shape3d_source"] = model.shape3d_source;
   add("meta", textRecord(meta.dump()));
   add("camera.k", doubleRecord(model.camera.K, false));
   add("camera.d", doubleRecord(model.camera.D, true));
@@ -385,6 +418,11 @@ void saveModel(const Model& model, const std::string& path) {
     add("pdm2d.similarity", doubleRecord(model.pdm2d.similarity, false));
     add("pdm2d.phi", doubleRecord(model.pdm2d.phi, false));
     add("pdm2d.variances", doubleRecord(model.pdm2d.variances, true));
+    if (model.has3dShapeFor2d()) {
+      add("shape3d.s0", doubleRecord(model.shape3d.s0, true));
+      add("shape3d.phi", doubleRecord(model.shape3d.phi, false));
+      add("shape3d.variances", doubleRecord(model.shape3d.variances, true));
+    }
   } else {
     add("pdm.s0", doubleRecord(model.pdm.s0, true));
     add("pdm.phi", doubleRecord(model.pdm.phi, false));
@@ -453,6 +491,12 @@ Model loadModel(const std::string& path) {
     s2.similarity = in.matrix("pdm2d.similarity", s2.s0.size(), 4);
     s2.phi = in.matrix("pdm2d.phi", s2.s0.size());
     s2.variances = in.vector("pdm2d.variances", s2.phi.cols());
+    if (file.records.count("shape3d.s0")) {  // format 1.8
+      model.shape3d.s0 = in.vector("shape3d.s0", 3 * (s2.s0.size() / 2));
+      model.shape3d.phi = in.matrix("shape3d.phi", model.shape3d.s0.size());
+      model.shape3d.variances = in.vector("shape3d.variances", model.shape3d.phi.cols());
+      model.shape3d_source = meta.value("shape3d_source", std::string());
+    }
   } else {
     model.pdm.s0 = in.vector("pdm.s0");
     model.pdm.phi = in.matrix("pdm.phi", model.pdm.s0.size());

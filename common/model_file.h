@@ -12,7 +12,7 @@ inline constexpr uint16_t kModelFormatMajor = 1;
 // 1.4: the MAP fit's default prior weight; 1.5: coarse-to-fine levels (coarse<i>.*); 1.6: dlib
 // detector box relation; 1.7: the appearance's feature type (meta "features"), channel-major
 // appearance vectors of channels x pixels
-inline constexpr uint16_t kModelFormatMinor = 7;
+inline constexpr uint16_t kModelFormatMinor = 8;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

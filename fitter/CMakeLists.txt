@@ -17,6 +17,7 @@ add_library(aam25d_fitter
   warp_evaluation.cpp
   shape2d.cpp
   normal_equations.cpp
+  constraint_2d3d.cpp
   landmark_anchors.cpp
   multiview_fitter.cpp
   rig_start.cpp

@@ -40,6 +40,12 @@ constexpr AlgorithmInfo kTable[] = {
     {Algorithm::kSic2d, "sic2d", AlgorithmFamily::kInverseCompositional2d,
      AppearanceHandling::kSimultaneous, GradientSource::kAppearance, Weighting::kUniform,
      "Simultaneous Inverse Compositional 2D AAM"},
+    {Algorithm::kPo2d3d, "po2d3d", AlgorithmFamily::kInverseCompositional2d,
+     AppearanceHandling::kNormalised, GradientSource::kAppearance, Weighting::kUniform,
+     "Project-Out combined 2D+3D AAM", true},
+    {Algorithm::kSic2d3d, "sic2d3d", AlgorithmFamily::kInverseCompositional2d,
+     AppearanceHandling::kSimultaneous, GradientSource::kAppearance, Weighting::kUniform,
+     "Simultaneous Inverse Compositional combined 2D+3D AAM", true},
 };
 
 }  // namespace
@@ -88,5 +94,6 @@ bool isRobust(Algorithm a) { return algorithmInfo(a).weighting == Weighting::kRo
 bool is2dAlgorithm(Algorithm a) {
   return algorithmInfo(a).family == AlgorithmFamily::kInverseCompositional2d;
 }
+bool uses3dConstraint(Algorithm a) { return algorithmInfo(a).shape3d_constraint; }
 
 }  // namespace aam25d

@@ -39,6 +39,9 @@ struct AlgorithmInfo {
   GradientSource gradient;
   Weighting weighting;
   const char* title;  // what the paper (or the baseline's authors) call it
+  // The combined 2D+3D AAM: the 2D shape constrained to project a 3D instance (2D models with
+  // Model::shape3d).
+  bool shape3d_constraint = false;
 };
 
 // Every algorithm, in the order of the Algorithm enum.
@@ -53,9 +56,10 @@ std::string algorithmName(Algorithm a);
 std::string algorithmNames(const std::function<bool(const AlgorithmInfo&)>& which);
 std::string algorithmNames(AlgorithmFamily family);
 
-bool isSimultaneous(Algorithm a);  // solves lambda with p, q (SFA family, SIC 2D)
-bool isEfficient(Algorithm a);     // 2.5D: gradients of the appearance, not of the image
-bool isRobust(Algorithm a);        // Talwar weights + back-face culling
-bool is2dAlgorithm(Algorithm a);   // PO 2D, SIC 2D: fit 2D models only
+bool isSimultaneous(Algorithm a);    // solves lambda with p, q (SFA family, SIC 2D)
+bool isEfficient(Algorithm a);       // 2.5D: gradients of the appearance, not of the image
+bool isRobust(Algorithm a);          // Talwar weights + back-face culling
+bool is2dAlgorithm(Algorithm a);     // PO 2D, SIC 2D and their 2D+3D forms: fit 2D models only
+bool uses3dConstraint(Algorithm a);  // PO 2D+3D, SIC 2D+3D: need Model::shape3d
 
 }  // namespace aam25d

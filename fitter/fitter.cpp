@@ -7,6 +7,7 @@
 #include "common/model_levels.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
+#include "fitter/constraint_2d3d.h"
 #include "fitter/fit_driver.h"
 #include "fitter/fit_model.h"
 #include "fitter/gradient_policy.h"
@@ -14,6 +15,7 @@
 #include "fitter/iteration_25d.h"
 #include "fitter/parameter_prior.h"
 #include "fitter/pose.h"
+#include "fitter/shape2d.h"
 
 namespace aam25d {
 namespace {
@@ -27,7 +29,7 @@ void requireCameraSize(const Model& model, const cv::Mat& image) {
 
 // The state a fit starts from: the mean shape and appearance where `start` gives none, the pose
 // offset T_AAM = T0^-1 T_init (eq. 47) or the 2D similarity.
-FitState initialState(const FitModel& fm, const InitialEstimate& start) {
+FitState initialState(const FitModel& fm, const InitialEstimate& start, Algorithm algorithm) {
   const int n = fm.shapeCount(), M = fm.appearanceCount();
   FitState st;
   st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
@@ -38,6 +40,12 @@ FitState initialState(const FitModel& fm, const InitialEstimate& start) {
                 std::to_string(n) + " and " + std::to_string(M));
   st.offset = fm.model().base_pose.inverse() * start.pose;
   st.similarity = start.similarity;
+  if (uses3dConstraint(algorithm)) {  // the 3D instance nearest to the start's 2D shape
+    const Shape3dState s3 = fitShape3dToPoints(
+        fm.model().shape3d, shapeInstance2d(fm.model().pdm2d, st.p, st.similarity));
+    st.p3d = s3.p3;
+    st.camera3d = s3.camera;
+  }
   return st;
 }
 
@@ -54,7 +62,7 @@ Eigen::VectorXd resizedShape(const Eigen::VectorXd& p, int n) {
 // once, here.
 FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& level_grey,
                    const InitialEstimate& start) {
-  const FitState st = initialState(fm, start);
+  const FitState st = initialState(fm, start, params.algorithm);
   const cv::Mat features = fm.featuresOf(level_grey);
   // The constructor checked that the algorithm's family matches the model.
   const std::unique_ptr<FitIteration> iteration =
@@ -128,6 +136,13 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
                                algorithmName(params_.algorithm)
                          : "this is a 2.5D model: " + algorithmName(params_.algorithm) +
                                " fits 2D AAMs (aam25d-build --2d) only");
+  if (uses3dConstraint(params_.algorithm) && !fit_model_->model().has3dShapeFor2d())
+    throw Error("this 2D AAM holds no 3D shape model, which " + algorithmName(params_.algorithm) +
+                " constrains its shape with: build it with aam25d-build --2d DIR --nrsfm (or "
+                "--pdm3d MODEL)");
+  if (uses3dConstraint(params_.algorithm) &&
+      !(params_.constraint_weight > 0 && std::isfinite(params_.constraint_weight)))
+    throw Error("Fitter: the 2D+3D constraint weight must be positive and finite");
 }
 
 FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) const {
@@ -176,6 +191,13 @@ FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const 
     // pixels, so the weight scales with their number.
     level_params.prior_weight = priorWeight(model, params_) * level->pixelCount() / fm.pixelCount();
     if (level->madScale().size() == 0) level_params.robust_scale = RobustScale::kFraction;
+    // 2D+3D: a coarse level keeps only the first 2D shape modes, which cannot follow the
+    // projections of the 3D shapes (the constraint then pulls the fit off the face: PO 2D+3D 6
+    // and SIC 2D+3D 9 of the 16 renders of tests/fitter/aam2d3d_test.cpp converged with it at
+    // every level, 16 and 16 without it at the coarse ones); such a level fits the 2D AAM alone.
+    if (uses3dConstraint(params_.algorithm) && level->shapeCount() < fm.shapeCount())
+      level_params.algorithm =
+          params_.algorithm == Algorithm::kPo2d3d ? Algorithm::kPo2d : Algorithm::kSic2d;
     InitialEstimate level_start = next;
     level_start.p = resizedShape(next.p, level->shapeCount());
     const FitResult r =

@@ -7,8 +7,10 @@
 #include "common/error.h"
 #include "common/warp.h"
 #include "fitter/algorithms.h"
+#include "fitter/constraint_2d3d.h"
 #include "fitter/normal_equations.h"
 #include "fitter/parameter_prior.h"
+#include "fitter/pose.h"
 #include "fitter/shape2d.h"
 
 namespace aam25d {
@@ -78,6 +80,17 @@ void describeState(const FitModel& fm, const FitState& st, FitResult* r) {
   r->landmarks = shapeInstance2d(fm.model().pdm2d, st.p, st.similarity);
   r->shape_camera.resize(3, 0);
   r->head_pose = rollOnly(fm.model().pdm2d, st.similarity);
+  r->p3d.resize(0);
+  r->weak_perspective_scale = 0;
+  if (st.p3d.size() == 0) return;
+  // 2D+3D: the 3D instance in the camera's axes at the weak-perspective scale (pixels; its
+  // depth is unknown, so z is relative to the face's origin), and its rotation as the pose.
+  const ScaledOrthographic& c = st.camera3d;
+  const Points3 X = shape3dInstance(fm.model().shape3d, st.p3d);
+  r->p3d = st.p3d;
+  r->weak_perspective_scale = c.scale;
+  r->shape_camera = (c.scale * c.R * X).colwise() + Eigen::Vector3d(c.t.x(), c.t.y(), 0);
+  r->head_pose = headPoseOf(RigidTransform{c.R, Eigen::Vector3d::Zero()});
 }
 
 }  // namespace
@@ -130,7 +143,8 @@ class InverseCompositional2d : public FitIteration {
       : fm_(fm),
         params_(params),
         features_(features),
-        prior_(fm.model(), priorWeight(fm.model(), params)) {}
+        prior_(fm.model(), priorWeight(fm.model(), params)),
+        constrained_(uses3dConstraint(params.algorithm)) {}
 
   std::string evaluateWarp(const FitState& st) override {
     w_ = warp2d(fm_, features_, st, params_.max_outside_fraction);
@@ -138,13 +152,19 @@ class InverseCompositional2d : public FitIteration {
   }
   std::vector<Eigen::Vector2d> warpLandmarks() const override { return w_.vertices; }
 
-  // W(x; r) <- W(x; r) o W(x; dr)^-1, read back as (similarity, p).
+  // W(x; r) <- W(x; r) o W(x; dr)^-1, read back as (similarity, p); 2D+3D: theta += dtheta.
   void update(const Increment& d, FitState* st) const override {
     if (d.appearance.size()) st->lambda += d.appearance;
-    const Shape2dParameters next =
-        shapeParameters2d(fm_.model().pdm2d, composeInverseIncrement(fm_, w_.vertices, d.warp));
+    const int P = 4 + fm_.shapeCount();
+    const Shape2dParameters next = shapeParameters2d(
+        fm_.model().pdm2d, composeInverseIncrement(fm_, w_.vertices, d.warp.head(P)));
     st->similarity = next.q;
     st->p = next.p;
+    if (!constrained_) return;
+    Shape3dState s3{st->p3d, st->camera3d};
+    apply3dIncrement(d.warp.tail(d.warp.size() - P), &s3);
+    st->p3d = s3.p3;
+    st->camera3d = s3.camera;
   }
 
   StateError stateError(FitState* st) override {
@@ -173,10 +193,47 @@ class InverseCompositional2d : public FitIteration {
     if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 4, false, H, b);
   }
 
+  // 2D+3D: K ||F + G dr + J3 dtheta||^2 (fitter/constraint_2d3d.h) and the MAP prior on p3 added
+  // to H d = b, whose first 4 + n rows are dr; dtheta's rows are appended after the others.
+  void addConstraint(const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
+    if (!constrained_) return;
+    const ShapeModel& shape3d = fm_.model().shape3d;
+    const Shape3dState s3{st.p3d, st.camera3d};
+    const Eigen::MatrixXd G = updateJacobian2d(fm_, w_.vertices);
+    const Eigen::MatrixXd J3 = constraintJacobian3d(shape3d, s3);
+    const Eigen::VectorXd F = constraintResidual(shape3d, w_.vertices, s3);
+    const double K = params_.constraint_weight;
+    const Eigen::Index P = G.cols(), S = H->rows(), Q = J3.cols();
+    H->conservativeResize(S + Q, S + Q);
+    b->conservativeResize(S + Q);
+    H->rightCols(Q).setZero();
+    H->bottomRows(Q).setZero();
+    H->topLeftCorner(P, P) += K * G.transpose() * G;
+    H->block(0, S, P, Q) = K * G.transpose() * J3;
+    H->block(S, 0, Q, P) = H->block(0, S, P, Q).transpose();
+    H->bottomRightCorner(Q, Q) = K * J3.transpose() * J3;
+    b->head(P) -= K * G.transpose() * F;
+    b->tail(Q) = -K * J3.transpose() * F;
+    if (prior_.active() && shape3d.modeCount() > 0)
+      ParameterPrior::add(prior_.scale() * shape3d.variances.cwiseMax(1e-12).cwiseInverse(), st.p3d,
+                          static_cast<int>(S), true, H, b);
+  }
+
+  // The increment of a solve whose rows are [dr, appearance (m), dtheta].
+  Increment split(const Eigen::VectorXd& d, int appearance) const {
+    const int P = 4 + fm_.shapeCount();
+    Increment out;
+    out.appearance = d.segment(P, appearance);
+    out.warp.resize(d.size() - appearance);
+    out.warp << d.head(P), d.tail(d.size() - P - appearance);
+    return out;
+  }
+
   const FitModel& fm_;
   Params params_;
   cv::Mat features_;
   ParameterPrior prior_;
+  bool constrained_;  // PO 2D+3D, SIC 2D+3D
   Warped2d w_;
 };
 
@@ -195,9 +252,10 @@ class ProjectOut2d : public InverseCompositional2d {
   Increment solveIncrement(const FitState& st) override {
     const FitModel::ProjectOut2d& po = fm_.projectOut2d();
     Eigen::VectorXd b = (po.sd.transpose() * e_).cast<double>();
-    if (!prior_.active()) return {solveSymmetric(po.hessian, b), {}};
+    if (!prior_.active() && !constrained_) return {solveSymmetric(po.hessian, b), {}};
     Eigen::MatrixXd H = po.hessian;
     addShapePrior(st, &H, &b);
+    addConstraint(st, &H, &b);
     return {solveSymmetric(H, b), {}};
   }
 
@@ -234,8 +292,8 @@ class SimultaneousInverseCompositional2d : public InverseCompositional2d {
     addShapePrior(st, &H, &b);
     if (prior_.active())
       ParameterPrior::add(prior_.appearancePrecision(), st.lambda, P, true, &H, &b);
-    const Eigen::VectorXd d = solveSymmetric(H, b);
-    return {d.head(P), d.tail(M)};
+    addConstraint(st, &H, &b);
+    return split(solveSymmetric(H, b), M);
   }
 
  protected:

@@ -14,8 +14,22 @@ namespace aam25d {
 // The eight algorithms: {simultaneous, normalisation} x {exact, efficient} x {plain, robust};
 // then the 2D AAM baselines of the paper's evaluation, for 2D models (Model::is2d): Project-Out
 // inverse compositional (Matthews and Baker 2004) and Simultaneous Inverse Compositional (Gross,
-// Matthews and Baker 2005).
-enum class Algorithm { kSfa, kNfa, kEsfa, kEnfa, kRsfa, kRnfa, kErsfa, kErnfa, kPo2d, kSic2d };
+// Matthews and Baker 2005); and the same two with the combined 2D+3D AAM's constraint (Xiao,
+// Baker, Matthews and Kanade 2004), for 2D models that carry 3D shapes (Model::shape3d).
+enum class Algorithm {
+  kSfa,
+  kNfa,
+  kEsfa,
+  kEnfa,
+  kRsfa,
+  kRnfa,
+  kErsfa,
+  kErnfa,
+  kPo2d,
+  kSic2d,
+  kPo2d3d,
+  kSic2d3d
+};
 
 // How the robust methods set the Talwar threshold sigma (eq. 32).
 enum class RobustScale {
@@ -56,6 +70,9 @@ struct Params {
   // from the previous frame). max_iterations applies to each level. A one-level model fits its
   // one level either way.
   bool coarse_to_fine = true;
+  // PO 2D+3D, SIC 2D+3D: K, the weight of the constraint K ||s(r) - P(3D instance)||^2 against
+  // the image error's sum of squares (fitter/constraint_2d3d.h); the paper's 10^4.
+  double constraint_weight = 1e4;
   int threads = 1;  // per fit; 0 = all cores
   // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
   // iteration curves of the paper's figure 9b); off by default, it costs memory.
@@ -111,6 +128,11 @@ struct FitResult {
   Eigen::VectorXd s_psi;  // 3v pose offset of eq. 7 (PDM frame, mm); empty for 2D models
   Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D models: q of N(x; q)
   Eigen::VectorXd lambda;  // m + 2 appearance parameters (modes, then gain and offset)
+  // PO 2D+3D, SIC 2D+3D: the 3D shape parameters and the weak-perspective scale (image pixels
+  // per unit of Model::shape3d); shape_camera then holds the 3D instance in the camera's axes
+  // at that scale (pixels, up to the unknown depth), head_pose its rotation. Empty / 0 otherwise.
+  Eigen::VectorXd p3d;
+  double weak_perspective_scale = 0;
   std::vector<Eigen::Vector2d> landmarks;  // v projected landmarks (image pixels)
   Eigen::Matrix3Xd shape_camera;  // 3 x v: the 3D shape in the camera frame, mm (2D: 3 x 0)
   HeadPose head_pose;             // 2D models: roll only (the similarity's rotation)

@@ -204,7 +204,7 @@ TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
   const Model loaded = loadModel(path_);
   ASSERT_TRUE(loaded.prior_weight.has_value());
   EXPECT_EQ(*loaded.prior_weight, 316.25);
-  EXPECT_EQ(loaded.format_version, "1.7");
+  EXPECT_EQ(loaded.format_version, "1." + std::to_string(kModelFormatMinor));
   m.prior_weight = -1;
   EXPECT_THROW(saveModel(m, path_), Error);
 }
