@@ -45,6 +45,7 @@ Model build2dModel(const std::vector<std::string>& dirs, const Aam2dOptions& opt
     throw Error("a 2D AAM needs at least two annotated images (found " +
                 std::to_string(shapes.size()) + ")");
   rep.images = static_cast<int>(shapes.size());
+  rep.shapes = shapes;
 
   const ShapeModel2dResult shape = buildShapeModel2d(shapes, options.pca);
   Model m;

@@ -20,7 +20,8 @@ struct Aam2dReport {
   int images = 0;
   std::vector<std::string> warnings;  // images skipped (no landmark file)
   AppearanceReport texture;
-  std::map<std::string, int> detections;  // per detector, images where it found the face
+  std::map<std::string, int> detections;             // per detector, images where it found the face
+  std::vector<std::vector<Eigen::Vector2d>> shapes;  // the training landmarks, one set per image
 };
 
 // Every image in `dirs` with a landmark file beside it (same stem); images may differ in size

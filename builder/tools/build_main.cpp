@@ -15,6 +15,7 @@
 #include "builder/model_plausibility.h"
 #include "builder/monocular_textures.h"
 #include "builder/multiview_reconstruction.h"
+#include "builder/nrsfm.h"
 #include "builder/prior_selection.h"
 #include "builder/shape_model_builder.h"
 #include "builder/stereo_shapes.h"
@@ -38,7 +39,7 @@ using namespace aam25d;
 const char* const kUsage = R"(usage:
   aam25d-build --stereo DIR DIR [DIR...] [--stereo ...] --calib RIG.yml -o MODEL [options]
   aam25d-build --multiview DIR [--views 1,3,4,5] [--focal PX] [--ipd MM] -o MODEL [options]
-  aam25d-build --2d DIR [--2d DIR...] -o MODEL [options]
+  aam25d-build --2d DIR [--2d DIR...] [--nrsfm [em-ppca] | --pdm3d MODEL] -o MODEL [options]
 sources of 3D shapes:
   --stereo DIRS      one folder per rig camera (calibration order), images with landmark files
                      (.pts/.json/.dat/.asf, same stem) beside them; repeat per capture session
@@ -52,6 +53,13 @@ sources of 3D shapes:
   --2d DIR           a standard 2D AAM (Matthews and Baker 2004, the paper's PO/SIC 2D baseline)
                      from the annotated images in DIR (repeatable); fit it with
                      aam25d-fit --algorithm po2d|sic2d
+  --nrsfm [METHOD]   with --2d: also recover the combined 2D+3D AAM's 3D shapes (Matthews, Xiao
+                     and Baker 2007) from the training shapes by non-rigid structure from motion,
+                     then Procrustes and PCA; METHOD em-ppca (Torresani et al. 2008, the default
+                     and only one); fit with aam25d-fit --algorithm po2d3d|sic2d3d
+  --nrsfm-modes K    the deformation modes NRSfM recovers besides the mean (default 4)
+  --pdm3d MODEL      with --2d: take a 2.5D model's metric PDM (same landmarks) as the 2D+3D
+                     AAM's 3D shapes instead of NRSfM
 options:
   -o FILE            model file to write (written to a temporary file, then renamed)
   --monocular DIR    more annotated images taken with the model's camera: the 3D PDM is fitted
@@ -90,6 +98,9 @@ struct Options {
   std::vector<int> views = {1, 3, 4, 5};
   std::vector<std::string> monocular_dirs;
   std::vector<std::string> dirs_2d;
+  std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")
+  int nrsfm_modes = 4;
+  std::string pdm3d_path;  // with --2d: shape3d from this 2.5D model's PDM
   MultiviewOptions multiview;
   ShapePcaOptions pca;
   StereoShapeOptions stereo;
@@ -159,6 +170,14 @@ Options parse(int argc, char** argv) {
       o.multiview.inter_pupillary_mm = args.number(a);
     else if (a == "--2d")
       o.dirs_2d.push_back(args.value(a));
+    else if (a == "--nrsfm") {
+      o.nrsfm_method = !args.empty() && args.peek().rfind("-", 0) != 0 ? args.next() : "em-ppca";
+      if (o.nrsfm_method != "em-ppca")
+        throw UsageError("--nrsfm: unknown method '" + o.nrsfm_method + "' (expected em-ppca)");
+    } else if (a == "--nrsfm-modes")
+      o.nrsfm_modes = args.integer(a);
+    else if (a == "--pdm3d")
+      o.pdm3d_path = args.value(a);
     else if (a == "--monocular")
       o.monocular_dirs.push_back(args.value(a));
     else if (a == "--fits")
@@ -213,6 +232,11 @@ Options parse(int argc, char** argv) {
     throw UsageError("give --stereo sessions, one --multiview folder or --2d folders");
   if (!o.dirs_2d.empty() && (o.shape_only || !o.monocular_dirs.empty() || !o.fits_path.empty()))
     throw UsageError("--2d takes no --shape-only, --monocular or --fits");
+  if ((!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) && o.dirs_2d.empty())
+    throw UsageError("--nrsfm and --pdm3d give a 2D model its 3D shapes: they need --2d");
+  if (!o.nrsfm_method.empty() && !o.pdm3d_path.empty())
+    throw UsageError("give --nrsfm or --pdm3d, not both");
+  if (o.nrsfm_modes < 1 || o.nrsfm_modes > 20) throw UsageError("--nrsfm-modes must be in 1..20");
   if (!o.sessions.empty() && o.calib_path.empty()) throw UsageError("--stereo needs --calib");
   if (o.out_path.empty()) throw UsageError("-o is required");
   if (!(o.pca.variance_fraction > 0 && o.pca.variance_fraction <= 1))
@@ -377,10 +401,41 @@ void printAppearanceSummary(const Model& model, int textures) {
       model.base_mesh.height);
 }
 
+// The combined 2D+3D AAM's 3D shapes of a 2D model: NRSfM of its training shapes, or a 2.5D
+// model's metric PDM.
+void add3dShapes(const Options& o, const Aam2dReport& rep, Model* model) {
+  if (!o.pdm3d_path.empty()) {
+    const Model metric = loadModel(o.pdm3d_path);
+    if (metric.is2d())
+      throw Error(o.pdm3d_path, "is a 2D model; --pdm3d takes a 2.5D model's metric PDM");
+    if (metric.landmark_count != model->landmark_count ||
+        metric.landmark_scheme != model->landmark_scheme)
+      throw Error(o.pdm3d_path, "has " + std::to_string(metric.landmark_count) + " landmarks (" +
+                                    metric.landmark_scheme + "), the 2D model " +
+                                    std::to_string(model->landmark_count) + " (" +
+                                    model->landmark_scheme + ")");
+    model->shape3d = metric.pdm;
+    model->shape3d_source = "metric";
+    std::printf("3D shapes (2D+3D): the metric PDM of %s, %d modes\n", o.pdm3d_path.c_str(),
+                model->shape3d.modeCount());
+    return;
+  }
+  NrsfmOptions nrsfm;
+  nrsfm.modes = o.nrsfm_modes;
+  const NrsfmResult r = nrsfmEmPpca(rep.shapes, nrsfm);
+  model->shape3d = affineShapeModel(r, o.pca.variance_fraction, std::max(0, o.pca.max_modes));
+  model->shape3d_source = "em-ppca";
+  std::printf(
+      "3D shapes (2D+3D) by NRSfM (EM-PPCA): %zu shapes, %d deformation modes, %d iterations, "
+      "reprojection RMS %.2f px; Procrustes + PCA: %d modes\n",
+      rep.shapes.size(), nrsfm.modes, r.iterations, r.rms, model->shape3d.modeCount());
+}
+
 int run2d(const Options& o) {
   Aam2dOptions options{o.pca, o.appearance};
   Aam2dReport rep;
-  const Model model = build2dModel(o.dirs_2d, options, &rep);
+  Model model = build2dModel(o.dirs_2d, options, &rep);
+  if (!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) add3dShapes(o, rep, &model);
   for (const std::string& w : rep.warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
   std::printf(
       "2D shape model: %d images, %d landmarks (%s), %d modes keep %.1f %% of the "
@@ -401,6 +456,8 @@ int run2d(const Options& o) {
                                    {"appearance_modes", model.appearance.modeCount()},
                                    {"appearance_variance_kept", model.appearance.variance_kept},
                                    {"pixels", model.base_mesh.pixels.size()},
+                                   {"shape3d_source", model.shape3d_source},
+                                   {"shape3d_modes", model.shape3d.modeCount()},
                                    {"warnings", rep.warnings}};
     writeFileAtomically(o.report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   }

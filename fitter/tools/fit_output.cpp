@@ -156,7 +156,8 @@ Json cameraJson(const FitRecord& r) {
 
 Json fitRecordJson(const FitRecord& r) {
   const FitResult& f = r.fit;
-  const bool is2d = f.shape_camera.cols() == 0 && !f.landmarks.empty();
+  // A 2D AAM's fit (PO / SIC 2D, and 2D+3D, whose 3D shape is up to scale: no mm, no depth).
+  const bool is2d = (f.shape_camera.cols() == 0 || f.p3d.size() > 0) && !f.landmarks.empty();
   const bool fitted = f.status != FitStatus::kNoFace && !f.landmarks.empty();
   Json j;
   j["image"] = r.image;
@@ -194,6 +195,18 @@ Json fitRecordJson(const FitRecord& r) {
     // A 2D AAM has no 3D pose: its similarity N(x; q) instead (roll = its rotation).
     j["pose"] = nullptr;
     j["similarity"] = {{"q", vectorToJson(f.similarity)}, {"roll_deg", f.head_pose.roll}};
+    if (f.p3d.size()) {
+      // The 2D+3D AAM's 3D instance under its weak-perspective camera: in the camera's axes
+      // at `scale` pixels per model unit, x and y the image position, z relative.
+      const HeadPose& h = f.head_pose;
+      j["shape3d"] = {{"p", vectorToJson(f.p3d)},
+                      {"scale", f.weak_perspective_scale},
+                      {"shape_px", matrixToJson(f.shape_camera.transpose())},
+                      {"R", matrixToJson(h.pdm_to_camera.R)},
+                      {"yaw_deg", h.yaw},
+                      {"pitch_deg", h.pitch},
+                      {"roll_deg", h.roll}};
+    }
   } else if (fitted) {
     const HeadPose& h = f.head_pose;
     const Eigen::Vector3d& t = h.pdm_to_camera.t;
@@ -277,6 +290,20 @@ FitRecord fitRecordFromJson(const Json& j) {
       if (q.size() != 4) throw Error("a similarity of " + std::to_string(q.size()) + " values");
       f.similarity = q;
       f.head_pose.roll = j.at("similarity").at("roll_deg").get<double>();
+    }
+    if (j.contains("shape3d")) {
+      const Json& s = j.at("shape3d");
+      f.p3d = vectorFromJson(s.at("p"));
+      f.weak_perspective_scale = s.at("scale").get<double>();
+      const Eigen::MatrixXd px = matrixFromJson(s.at("shape_px"));
+      const Eigen::MatrixXd R = matrixFromJson(s.at("R"));
+      if (px.cols() != 3 || R.rows() != 3 || R.cols() != 3)
+        throw Error("a 2D+3D shape that is not 3D");
+      f.shape_camera = px.transpose();
+      f.head_pose.pdm_to_camera = {R, Eigen::Vector3d::Zero()};
+      f.head_pose.yaw = s.at("yaw_deg").get<double>();
+      f.head_pose.pitch = s.at("pitch_deg").get<double>();
+      f.head_pose.roll = s.at("roll_deg").get<double>();
     }
     f.p = vectorFromJson(j.at("p"));
     f.lambda = vectorFromJson(j.at("lambda"));

@@ -1,0 +1,155 @@
+// The combined 2D+3D AAM through the tools: aam25d-build --2d --nrsfm / --pdm3d writes a 2D model
+// carrying 3D shapes, aam25d-fit --algorithm po2d3d|sic2d3d fits it, and bad input is refused.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/model_file.h"
+#include "fit_fixture.h"
+#include "test_data.h"
+
+namespace aam25d::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string tool(const char* name) { return shellQuoted(toolPath(name)); }
+
+// A copy of the first `count` annotated camera-1 training images of the fixture.
+std::string trainingCopy(const std::string& dir, size_t count) {
+  const std::string out = dir + "/train";
+  fs::create_directories(out);
+  const std::vector<std::string> images = fitFixtureCamera1Images();
+  for (size_t i = 0; i < std::min(count, images.size()); ++i) {
+    const fs::path image(images[i]);
+    fs::copy_file(image, out + "/" + image.filename().string());
+    fs::path pts = image;
+    pts.replace_extension(".pts");
+    fs::copy_file(pts, out + "/" + pts.filename().string());
+  }
+  return out;
+}
+
+TEST(FitTool2d3d, BuildsBothKindsOf3dShapesAndFitsThem) {
+  const std::string dir = makeScratchDir("fit-2d3d");
+  const std::string train = trainingCopy(dir, 100);
+  std::string out;
+  ASSERT_EQ(runCommand(tool("aam25d-build") + " --2d " + shellQuoted(train) + " --nrsfm -o " +
+                           shellQuoted(dir + "/nrsfm.aam25d") + " --levels none",
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("by NRSfM (EM-PPCA)"), std::string::npos) << out;
+  const Model nrsfm = loadModel(dir + "/nrsfm.aam25d");
+  EXPECT_EQ(nrsfm.shape3d_source, "em-ppca");
+  EXPECT_EQ(nrsfm.shape3d.vertexCount(), nrsfm.vertexCount());
+  EXPECT_GE(nrsfm.shape3d.modeCount(), 1);
+  ASSERT_EQ(runCommand(tool("aam25d-build") + " --2d " + shellQuoted(train) + " --pdm3d " +
+                           shellQuoted(fitFixtureModelPath()) + " -o " +
+                           shellQuoted(dir + "/metric.aam25d") + " --levels none",
+                       &out),
+            0)
+      << out;
+  const Model metric = loadModel(dir + "/metric.aam25d");
+  EXPECT_EQ(metric.shape3d_source, "metric");
+  EXPECT_EQ((metric.shape3d.s0 - fitFixtureModel().pdm.s0).norm(), 0.0);
+
+  // Fits of two training images from their landmark files; the 2D shape must project the 3D.
+  const std::string in = dir + "/in";
+  fs::create_directories(in);
+  const std::vector<std::string> images = fitFixtureCamera1Images();
+  for (int i = 0; i < 2; ++i)
+    for (const char* ext : {".png", ".pts"}) {
+      fs::path from(images[i]);
+      from.replace_extension(ext);
+      fs::copy_file(from, in + "/" + from.filename().string());
+    }
+  for (const char* model : {"nrsfm", "metric"}) {
+    for (const char* algorithm : {"po2d3d", "sic2d3d"}) {
+      const std::string fits = dir + "/" + model + "-" + algorithm;
+      ASSERT_EQ(
+          runCommand(tool("aam25d-fit") + " --model " + shellQuoted(dir + "/" + model + ".aam25d") +
+                         " --algorithm " + algorithm + " --init landmarks " + shellQuoted(in) +
+                         " -o " + shellQuoted(fits),
+                     &out),
+          0)
+          << out;
+      for (int i = 0; i < 2; ++i) {
+        std::ifstream f(fits + "/" + fs::path(images[i]).stem().string() + ".json");
+        const nlohmann::json j = nlohmann::json::parse(f);
+        EXPECT_EQ(j["algorithm"], algorithm);
+        ASSERT_TRUE(j.contains("shape3d")) << j.dump();
+        EXPECT_EQ(j["shape3d"]["p"].size(),
+                  static_cast<size_t>(model == std::string("nrsfm") ? nrsfm.shape3d.modeCount()
+                                                                    : metric.shape3d.modeCount()));
+        EXPECT_GT(j["shape3d"]["scale"].get<double>(), 0.0);
+        double sum = 0;
+        const auto& px = j["shape3d"]["shape_px"];
+        ASSERT_EQ(px.size(), j["landmarks"].size());
+        for (size_t k = 0; k < px.size(); ++k)
+          sum += std::pow(px[k][0].get<double>() - j["landmarks"][k][0].get<double>(), 2) +
+                 std::pow(px[k][1].get<double>() - j["landmarks"][k][1].get<double>(), 2);
+        const double rms = std::sqrt(sum / px.size());
+        std::printf("%s %s %s: 2D shape %.3f px from its 3D projection, status %s\n", model,
+                    algorithm, fs::path(images[i]).stem().c_str(), rms,
+                    j["status"].get<std::string>().c_str());
+        // NRSfM's shapes come from these 2D training shapes, so the 2D model can follow their
+        // projections (measured 0.35-0.42 px); the metric PDM's projections lie partly outside
+        // the 4 modes of this 20-image 2D model (3.7-4.1 px), where K = 10^4 settles between.
+        EXPECT_LT(rms, model == std::string("nrsfm") ? 0.5 : 6.0);
+      }
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FitTool2d3d, RefusesBadInput) {
+  const std::string dir = makeScratchDir("fit-2d3d-bad");
+  const std::string few = trainingCopy(dir, 6);
+  const std::string model = shellQuoted(dir + "/m.aam25d");
+  struct Case {
+    std::string args;
+    int rc;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"--2d " + shellQuoted(few) + " --nrsfm -o " + model, 1, "too few frames"},
+      {"--2d " + shellQuoted(few) + " --nrsfm torresani -o " + model, 2, "unknown method"},
+      {"--2d " + shellQuoted(few) + " --nrsfm --pdm3d " + shellQuoted(fitFixtureModelPath()) +
+           " -o " + model,
+       2, "not both"},
+      {"--multiview " + shellQuoted(few) + " --nrsfm -o " + model, 2, "need --2d"},
+  };
+  std::string out;
+  for (const Case& c : cases) {
+    EXPECT_EQ(runCommand(tool("aam25d-build") + " " + c.args, &out), c.rc) << c.args << "\n" << out;
+    EXPECT_NE(out.find(c.message), std::string::npos) << c.args << "\n" << out;
+    EXPECT_FALSE(fs::exists(dir + "/m.aam25d")) << c.args;
+  }
+  // A 2D model as --pdm3d; then a 2D+3D algorithm on a 2D model without 3D shapes.
+  ASSERT_EQ(runCommand(tool("aam25d-build") + " --2d " + shellQuoted(few) + " --levels none -o " +
+                           shellQuoted(dir + "/plain.aam25d"),
+                       &out),
+            0)
+      << out;
+  EXPECT_EQ(runCommand(tool("aam25d-build") + " --2d " + shellQuoted(few) + " --pdm3d " +
+                           shellQuoted(dir + "/plain.aam25d") + " -o " + model,
+                       &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("is a 2D model"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/m.aam25d"));
+  const int rc = runCommand(tool("aam25d-fit") + " --model " + shellQuoted(dir + "/plain.aam25d") +
+                                " --algorithm po2d3d " + shellQuoted(few) + " -o " +
+                                shellQuoted(dir + "/fits"),
+                            &out);
+  EXPECT_TRUE(rc == 1 || rc == 2) << rc << "\n" << out;
+  EXPECT_NE(out.find("--nrsfm"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/fits"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace aam25d::test
