@@ -82,6 +82,9 @@ options:
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
+  --constraint-weight K  po2d3d, sic2d3d: K, the weight of the 2D+3D constraint that the 2D
+                        shape project a 3D instance, against the image error's sum of squares
+                        (default 10000, the paper's)
   --anchors SD|off      dlib starts: keep dlib's points as soft constraints through the fit,
                         each with this standard deviation as a share of dlib's outer-eye-corner
                         distance (dlib's own error on IMM: 0.03), weighed like the priors
@@ -270,6 +273,10 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         throw UsageError("--max-iterations must be in 1..10000");
     } else if (a == "--prior") {
       o.params.prior_weight = priorWeightOption(args, a);
+    } else if (a == "--constraint-weight") {
+      o.params.constraint_weight = args.number(a);
+      if (!(o.params.constraint_weight > 0 && std::isfinite(o.params.constraint_weight)))
+        throw UsageError("--constraint-weight must be a positive number");
     } else if (a == "--levels") {
       const std::string v = args.value(a);
       if (v != "all" && v != "finest")

@@ -27,15 +27,19 @@ from evalutil import option  # noqa: E402
 THRESHOLD_PX = 7.5
 COLUMNS = ["algorithm", "fraction", "test_set", "image", "rms_px", "status", "iterations",
            "seconds"]
-ORDER = ["po2d", "sic2d", "nfa", "enfa", "sfa", "esfa", "opencv-aam"]
-LABEL = {"po2d": "PO 2D", "sic2d": "SIC 2D", "nfa": "NFA", "enfa": "ENFA", "sfa": "SFA",
-         "esfa": "ESFA", "opencv-aam": "FacemarkAAM"}
+ORDER = ["po2d", "sic2d", "po2d3d", "sic2d3d", "nfa", "enfa", "sfa", "esfa", "opencv-aam"]
+LABEL = {"po2d": "PO 2D", "sic2d": "SIC 2D", "po2d3d": "PO 2D+3D", "sic2d3d": "SIC 2D+3D",
+         "nfa": "NFA", "enfa": "ENFA", "sfa": "SFA", "esfa": "ESFA", "opencv-aam": "FacemarkAAM"}
 # Figure 10's table (IMM, 240 images of 40 persons, test = the full set), share within 7.5 px.
 PAPER = {
-    "100": {"po2d": 28.7, "sic2d": 56.2, "nfa": 76.2, "enfa": 84.6, "sfa": 81.2, "esfa": 86.7},
-    "75": {"po2d": 27.1, "sic2d": 50.4, "nfa": 68.8, "enfa": 77.9, "sfa": 73.8, "esfa": 81.7},
-    "50": {"po2d": 23.8, "sic2d": 39.6, "nfa": 64.2, "enfa": 70.4, "sfa": 68.3, "esfa": 74.2},
-    "25": {"po2d": 13.6, "sic2d": 23.3, "nfa": 56.2, "enfa": 63.7, "sfa": 61.7, "esfa": 67.1},
+    "100": {"po2d": 28.7, "sic2d": 56.2, "po2d3d": 65.4, "sic2d3d": 78.3, "nfa": 76.2,
+            "enfa": 84.6, "sfa": 81.2, "esfa": 86.7},
+    "75": {"po2d": 27.1, "sic2d": 50.4, "po2d3d": 58.3, "sic2d3d": 71.2, "nfa": 68.8,
+           "enfa": 77.9, "sfa": 73.8, "esfa": 81.7},
+    "50": {"po2d": 23.8, "sic2d": 39.6, "po2d3d": 51.7, "sic2d3d": 67.1, "nfa": 64.2,
+           "enfa": 70.4, "sfa": 68.3, "esfa": 74.2},
+    "25": {"po2d": 13.6, "sic2d": 23.3, "po2d3d": 39.6, "sic2d3d": 59.2, "nfa": 56.2,
+           "enfa": 63.7, "sfa": 61.7, "esfa": 67.1},
 }
 LAST_PERSON = {"100": 30, "75": 23, "50": 15, "25": 8, "17": 5}
 PANEL = {("all", "100"): "a", ("all", "75"): "b", ("all", "50"): "c", ("all", "25"): "d",

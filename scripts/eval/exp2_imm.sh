@@ -1,19 +1,21 @@
 #!/usr/bin/env bash
 # Experiment 2 of the paper (section 6.2, figure 10): fitting performance on IMM with 100, 75,
 # 50 and 25 % of the persons in training, 2.5D algorithms (NFA, ENFA, SFA, ESFA) against the 2D
-# AAM baselines (PO 2D, SIC 2D) and, when its rows are at hand, OpenCV's FacemarkAAM.
+# AAM baselines (PO 2D, SIC 2D), the combined 2D+3D AAM (PO 2D+3D, SIC 2D+3D) and, when its rows
+# are at hand, OpenCV's FacemarkAAM.
 #
 #   scripts/eval/exp2_imm.sh [--quick] [OUT_DIR]
 #
 # Splits (fixed, the same as scripts/eval/opencv_aam_imm.sh): train on the first persons,
 # 100 % = 01-30, 75 % = 01-23, 50 % = 01-15, 25 % = 01-08, all six images of each. For each split
-# a 2.5D model (aam25d-build --multiview, views 1,3,4,5) and a 2D AAM (aam25d-build --2d) of the
-# same images; every one of the 180 images is fitted from the detector start (Viola-Jones) with
-# po2d, sic2d, nfa, enfa, sfa, esfa and --max-iterations ITERATIONS (default 100: the tool's 40
+# a 2.5D model (aam25d-build --multiview, views 1,3,4,5) and a 2D AAM (aam25d-build --2d --nrsfm:
+# its 3D shapes recovered from the same training shapes by NRSfM, for the 2D+3D rows) of the
+# same images; every one of the 180 images is fitted from the automatic start with po2d, sic2d,
+# po2d3d, sic2d3d, nfa, enfa, sfa, esfa and --max-iterations ITERATIONS (default 100: the tool's 40
 # stops SFA/NFA/SIC early on real data). Test sets: "all" (the 180 images, figure 10 a-d) and
 # "unseen" (the all-set rows of the persons outside the training set, e-g).
 # --quick: a 2.5D and a 2D model of persons 01-05 (fraction label 17, i.e. 5 of 30 persons),
-# tested on persons 01-03 (seen) and 26-27 (unseen) with esfa, sfa, po2d, sic2d; asserts the
+# tested on persons 01-03 (seen) and 26-27 (unseen) with esfa, sfa, po2d, sic2d, sic2d3d; asserts the
 # bounds measured for it (see the assert line below and docs/results/exp2-imm.md).
 #
 # OpenCV FacemarkAAM rows (algorithm opencv-aam, same CSV columns): OPENCV_CSV=FILE, else
@@ -21,6 +23,7 @@
 # into OUT_DIR/opencv-aam when OPENCV=1. Only rows of this run's fractions are merged.
 #
 # Environment: BIN (aam25d-build, aam25d-fit; default build/bin), AAM25D_DATA, ITERATIONS,
+# FRACTIONS and ALGOS (full runs: a subset, space separated, e.g. FRACTIONS="100 50"),
 # JOBS (fit processes at a time, default 1; each fit is single-threaded), RESUME=1 (keep models
 # and fit folders a previous run finished in OUT_DIR), PYTHON (a python3 with matplotlib).
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp2-imm[-quick]): exp2_imm.csv
@@ -39,16 +42,16 @@ PY=("$PYTHON" "$ROOT/scripts/eval/exp2_imm.py")
 
 if [[ $QUICK == 1 ]]; then
   FRACTIONS=(17)
-  ALGOS=(esfa sfa po2d sic2d)
+  ALGOS=(esfa sfa po2d sic2d sic2d3d)
   TEST_PERSONS=(01 02 03 26 27)
 else
-  FRACTIONS=(100 75 50 25)
-  ALGOS=(po2d sic2d nfa enfa sfa esfa)
+  read -r -a FRACTIONS <<<"${FRACTIONS:-100 75 50 25}"
+  read -r -a ALGOS <<<"${ALGOS:-po2d sic2d po2d3d sic2d3d nfa enfa sfa esfa}"
   mapfile -t TEST_PERSONS < <(persons 1 30)
 fi
 # last_person FRACTION: the training set is persons 01..that.
 last_person() { case $1 in 100) echo 30 ;; 75) echo 23 ;; 50) echo 15 ;; 25) echo 8 ;; 17) echo 5 ;; esac; }
-is2d() { [[ $1 == po2d || $1 == sic2d ]]; }
+is2d() { [[ $1 == po2d || $1 == sic2d || $1 == po2d3d || $1 == sic2d3d ]]; }
 
 rm -rf "$OUT/test"
 link_persons "$OUT/test" "${TEST_PERSONS[@]}"
@@ -75,7 +78,7 @@ for f in "${FRACTIONS[@]}"; do
     mapfile -t train_persons < <(persons 1 "$n")
     link_persons "$OUT/train_$f" "${train_persons[@]}"
     run "build25_$f.log" "$BIN/aam25d-build" --multiview "$OUT/train_$f" --views 1,3,4,5 -o "$m25"
-    run "build2d_$f.log" "$BIN/aam25d-build" --2d "$OUT/train_$f" -o "$m2d"
+    run "build2d_$f.log" "$BIN/aam25d-build" --2d "$OUT/train_$f" --nrsfm -o "$m2d"
   fi
   part_end "models_$f"
   part_start "fits_$f"
