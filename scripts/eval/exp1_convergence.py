@@ -25,8 +25,8 @@ from collections import defaultdict
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plotlib  # noqa: E402
 
-ORDER = ["po2d", "sic2d", "nfa", "enfa", "sfa", "esfa"]
-TWO_D = {"po2d", "sic2d"}
+ORDER = ["po2d", "sic2d", "po2d3d", "sic2d3d", "nfa", "enfa", "sfa", "esfa"]
+TWO_D = {"po2d", "sic2d", "po2d3d", "sic2d3d"}
 TABLE_K = [0.5, 1.0, 2.0, 3.0, 4.0]
 
 

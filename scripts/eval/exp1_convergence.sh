@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Experiment 1 of the paper (section 6.1, figure 9): frequency and rate of convergence of the
-# 2.5D algorithms (NFA, SFA, ENFA, ESFA) against the 2D AAM baselines (PO 2D, SIC 2D), from
+# 2.5D algorithms (NFA, SFA, ENFA, ESFA) against the 2D AAM baselines (PO 2D, SIC 2D) and the
+# combined 2D+3D AAM (PO 2D+3D, SIC 2D+3D: the 2D model built with --nrsfm), from
 # starts perturbed off a ground truth by k times the models' standard deviations (eqs. 48-49).
 #
 #   scripts/eval/exp1_convergence.sh [--quick] [OUT_DIR]
@@ -60,7 +61,7 @@ if [[ -z ${MODEL25:-} ]]; then
 fi
 if [[ -z ${MODEL2D:-} ]]; then
   MODEL2D=$OUT/model2d.aam25d
-  run build2d.log "$BIN/aam25d-build" --2d "$OUT/train" -o "$MODEL2D"
+  run build2d.log "$BIN/aam25d-build" --2d "$OUT/train" --nrsfm -o "$MODEL2D"
 fi
 part_end models
 
@@ -73,7 +74,7 @@ for p in "${PERSONS[@]}"; do
   done
 done
 run convergence.log "$BIN/aam25d-eval-convergence" --model "$MODEL25" --model "$MODEL2D" \
-  --algorithms po2d,sic2d,nfa,sfa,enfa,esfa --k "$K" --trials "$TRIALS" --max-iterations 30 \
+  --algorithms po2d,sic2d,po2d3d,sic2d3d,nfa,sfa,enfa,esfa --k "$K" --trials "$TRIALS" --max-iterations 30 \
   --seed 1 --threads "$THREADS" --gt-max-rms "$GT_MAX_RMS" "$OUT/test" -o "$OUT/fits.csv" \
   --iterations-csv "$OUT/iterations.csv" --gt-csv "$OUT/gt.csv"
 part_end fits

@@ -1,4 +1,5 @@
-// Benchmark of the eight fitting algorithms and the 2D AAM baselines PO 2D and SIC 2D (paper
+// Benchmark of the eight fitting algorithms, the 2D AAM baselines PO 2D and SIC 2D and the combined
+// 2D+3D AAM (PO 2D+3D, SIC 2D+3D; paper
 // section 6.6, Table 2): milliseconds per
 // iteration on synthetic models of the paper's size (n = 12 shape modes, m = 79 eigenfaces, a base
 // mesh of about 69K pixels) and of a 20K-pixel mesh, single-threaded and on all cores; the one-time
@@ -94,6 +95,10 @@ double paperMs(Algorithm a) {
       return 310;
     case Algorithm::kSic2d:
       return 460;
+    case Algorithm::kPo2d3d:
+      return 340;
+    case Algorithm::kSic2d3d:
+      return 550;
     default:
       return 0;
   }
@@ -283,6 +288,9 @@ Model makeBench2dModel(const Model& model3d, const TexturedMesh& mesh, int targe
   m.triangles = delaunayTriangles(s0);
   m.base_mesh = layoutBaseMesh(s0, m.triangles, 0, target_pixels);
   addBenchAppearance(m, mesh, seed);
+  // The 2D+3D AAM's 3D shapes: the 3D model's PDM (whose projections the 2D modes span).
+  m.shape3d = model3d.pdm;
+  m.shape3d_source = "metric";
   validateModel(m, "2D benchmark model");
   return m;
 }
@@ -641,7 +649,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
 
   // ms per iteration and ratios to SFA.
   std::printf("\n== ms per iteration (median), ratio to SFA in the same run ==\n");
-  std::printf("%-6s", "alg");
+  std::printf("%-7s", "alg");
   for (const SizeRun& r : runs)
     for (int t : thread_counts) {
       char h[64];
@@ -650,7 +658,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
     }
   std::printf(" | %-16s | %s\n", "paper MATLAB 69K", "rms px (1st col)");
   for (int ai = 0; ai < kAlgorithmCount; ++ai) {
-    std::printf("%-6s", algorithmName(kAlgorithms[ai]).c_str());
+    std::printf("%-7s", algorithmName(kAlgorithms[ai]).c_str());
     for (const SizeRun& r : runs)
       for (size_t ti = 0; ti < thread_counts.size(); ++ti) {
         const double ms = median(r.cells[ti][ai].ms_per_it);

@@ -42,6 +42,7 @@
 #include "common/progress.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
+#include "fitter/algorithms.h"
 #include "fitter/experiment_measures.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
@@ -179,7 +180,7 @@ std::optional<Options> parseOptions(int argc, char** argv) {
 
 // ---------------------------------------------------------------------------------------------
 
-bool is2d(Algorithm a) { return a == Algorithm::kPo2d || a == Algorithm::kSic2d; }
+bool is2d(Algorithm a) { return is2dAlgorithm(a); }
 
 // FNV-1a: a stable hash of the image name, so that a subset of the images gets the same draws.
 uint64_t fnv1a(const std::string& s) {
