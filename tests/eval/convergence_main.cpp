@@ -204,10 +204,15 @@ struct Truth {
 struct ModelKind {
   std::string path;
   bool two_d = false;
+  // The 2D+3D AAM on a 2D model with 3D shapes: its own ground truth (the constraint moves the
+  // 2D optimum), refined by SIC 2D+3D.
+  bool constrained = false;
   std::shared_ptr<const FitModel> fit_model;
   Eigen::VectorXd sigma_p, sigma_lambda;  // per shape mode; per appearance mode (m + 2, last 0)
   std::vector<Truth> truth;               // per image
   const Model& model() const { return fit_model->model(); }
+  const char* label() const { return constrained ? "2D+3D" : two_d ? "2D" : "2.5D"; }
+  const char* csvName() const { return constrained ? "2d3d" : two_d ? "2d" : "2.5d"; }
 };
 
 // The landmarks of a state without fitting.
@@ -266,7 +271,9 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
     start.p = pf.p;
   }
   Params reference;
-  reference.algorithm = mk.two_d ? Algorithm::kSic2d : Algorithm::kEsfa;
+  reference.algorithm = mk.constrained ? Algorithm::kSic2d3d
+                        : mk.two_d     ? Algorithm::kSic2d
+                                       : Algorithm::kEsfa;
   reference.max_iterations = o.gt_iterations;
   const Fitter fitter(mk.fit_model, reference);
   start.lambda = fitter.describe(im.pixels, start).lambda;
@@ -282,7 +289,10 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
   t.annotation_rms = pointRms(t.landmarks, im.annotation.points);
   if (r.status == FitStatus::kDiverged)
     t.note = "the reference fit diverged: " + r.message;
-  else if (!(t.annotation_rms <= o.gt_max_rms))
+  // The 2D+3D ground truth is that model's own optimum, which the constraint puts farther from
+  // the annotation (3.2-4.5 px on the quick set's images, NRSfM of 30 shapes): the images are
+  // selected by the 2.5D and 2D models' rule alone.
+  else if (!mk.constrained && !(t.annotation_rms <= o.gt_max_rms))
     t.note = "the refined ground truth is " + std::to_string(t.annotation_rms) +
              " px RMS from the annotation";
   else
@@ -354,7 +364,7 @@ int run(const Options& o) {
 
   // Models, one per kind.
   std::vector<ModelKind> kinds;
-  int kind_of[2] = {-1, -1};  // [0] 2.5D, [1] 2D
+  int kind_of[3] = {-1, -1, -1};  // [0] 2.5D, [1] 2D, [2] 2D+3D (a 2D model with 3D shapes)
   for (const std::string& path : o.model_paths) {
     ModelKind mk;
     mk.path = path;
@@ -368,12 +378,18 @@ int run(const Options& o) {
     const Eigen::VectorXd& av = model.appearance.variances;
     mk.sigma_lambda = Eigen::VectorXd::Zero(av.size() + 2);
     mk.sigma_lambda.head(av.size()) = av.cwiseMax(0.0).cwiseSqrt();
+    const bool with_3d = model.has3dShapeFor2d();
     mk.fit_model = std::make_shared<const FitModel>(std::move(model));
     kind_of[mk.two_d] = static_cast<int>(kinds.size());
     std::printf("model %s: %s, %d shape modes, %d appearance modes, %d pixels\n", path.c_str(),
-                mk.two_d ? "2D" : "2.5D", mk.model().shapeModeCount(),
-                mk.model().appearance.modeCount(), mk.fit_model->pixelCount());
-    kinds.push_back(std::move(mk));
+                mk.label(), mk.model().shapeModeCount(), mk.model().appearance.modeCount(),
+                mk.fit_model->pixelCount());
+    kinds.push_back(mk);
+    if (with_3d) {
+      mk.constrained = true;
+      kind_of[2] = static_cast<int>(kinds.size());
+      kinds.push_back(std::move(mk));
+    }
   }
 
   // Algorithms, each with the model of its kind.
@@ -386,12 +402,19 @@ int run(const Options& o) {
     } catch (const Error& e) {
       throw UsageError(std::string("--algorithms: ") + e.what());
     }
-    const int kind = kind_of[is2d(a)];
+    const int kind = kind_of[uses3dConstraint(a) ? 2 : is2d(a)];
     if (kind < 0) {
       if (o.algorithms_given)
-        throw UsageError("--algorithms " + name + " needs a " + (is2d(a) ? "2D" : "2.5D") +
-                         " model (--model)");
-      std::printf("note: no %s model given, %s skipped\n", is2d(a) ? "2D" : "2.5D", name.c_str());
+        throw UsageError("--algorithms " + name + " needs a " +
+                         (uses3dConstraint(a) ? "2D model with 3D shapes (--nrsfm)"
+                          : is2d(a)           ? "2D model"
+                                              : "2.5D model") +
+                         " (--model)");
+      std::printf("note: no %s model given, %s skipped\n",
+                  uses3dConstraint(a) ? "2D+3D"
+                  : is2d(a)           ? "2D"
+                                      : "2.5D",
+                  name.c_str());
       continue;
     }
     algorithms.push_back(a);
@@ -439,10 +462,10 @@ int run(const Options& o) {
     std::printf(
         "ground truth %s: %zu of %zu images kept (refined within %.1f px of the annotation), "
         "annotation RMS of the kept: mean %.2f px, max %.2f px\n",
-        mk.two_d ? "2D" : "2.5D", kept_rms.size(), images.size(), o.gt_max_rms, mean, worst);
+        mk.label(), kept_rms.size(), images.size(), o.gt_max_rms, mean, worst);
     for (size_t i = 0; i < images.size(); ++i)
       if (!mk.truth[i].kept)
-        std::printf("  %s dropped (%s): %s\n", images[i].name.c_str(), mk.two_d ? "2D" : "2.5D",
+        std::printf("  %s dropped (%s): %s\n", images[i].name.c_str(), mk.label(),
                     mk.truth[i].note.c_str());
   }
   std::printf("images used (kept for every model%s): %zu\n",
@@ -452,7 +475,7 @@ int run(const Options& o) {
       f << "image,model,kept,annotation_rms_px,note\n";
       for (size_t i = 0; i < images.size(); ++i)
         for (const ModelKind& mk : kinds)
-          f << images[i].name << ',' << (mk.two_d ? "2d" : "2.5d") << ',' << mk.truth[i].kept << ','
+          f << images[i].name << ',' << mk.csvName() << ',' << mk.truth[i].kept << ','
             << fmt(mk.truth[i].annotation_rms) << ",\"" << mk.truth[i].note << "\"\n";
     });
   if (used.empty()) throw Error("no image has a ground truth within --gt-max-rms for every model");
