@@ -40,14 +40,8 @@ Eigen::VectorXd constraintResidual(const ShapeModel& shape3d,
   if (static_cast<int>(shape2d.size()) != v)
     throw Error("2D+3D constraint: " + std::to_string(shape2d.size()) + " 2D vertices for a " +
                 std::to_string(v) + "-vertex 3D shape model");
-  const std::vector<Eigen::Vector2d> projected =
-      state.camera.project(shape3dInstance(shape3d, state.p3));
-  Eigen::VectorXd F(2 * v);
-  for (int k = 0; k < v; ++k) {
-    F[k] = shape2d[k].x() - projected[k].x();
-    F[v + k] = shape2d[k].y() - projected[k].y();
-  }
-  return F;
+  return stackedPoints2d(shape2d) -
+         stackedPoints2d(state.camera.project(shape3dInstance(shape3d, state.p3)));
 }
 
 Eigen::MatrixXd constraintJacobian3d(const ShapeModel& shape3d, const Shape3dState& state) {

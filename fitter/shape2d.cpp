@@ -6,9 +6,8 @@
 #include "common/error.h"
 
 namespace aam25d {
-namespace {
 
-Eigen::VectorXd stacked(const std::vector<Eigen::Vector2d>& points) {
+Eigen::VectorXd stackedPoints2d(const std::vector<Eigen::Vector2d>& points) {
   const int v = static_cast<int>(points.size());
   Eigen::VectorXd s(2 * v);
   for (int k = 0; k < v; ++k) {
@@ -17,8 +16,6 @@ Eigen::VectorXd stacked(const std::vector<Eigen::Vector2d>& points) {
   }
   return s;
 }
-
-}  // namespace
 
 // The basis columns are s0 / |s0|, s0 rotated by 90 degrees / |s0|, and the unit shifts
 // 1 / sqrt(v) in x and y (builder/shape_model_2d), so q maps to a = q1 / |s0|, b = q2 / |s0|,
@@ -62,7 +59,7 @@ Shape2dParameters shapeParameters2d(const ShapeModel2D& pdm,
     throw Error("2D shape parameters: " + std::to_string(points.size()) + " points for a " +
                 std::to_string(v) + "-vertex model");
   Shape2dParameters out;
-  const Eigen::VectorXd x = stacked(points);
+  const Eigen::VectorXd x = stackedPoints2d(points);
   out.q = pdm.similarity.transpose() * (x - pdm.s0);
   out.p = Eigen::VectorXd::Zero(pdm.modeCount());
   if (!with_shape) return out;

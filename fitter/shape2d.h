@@ -16,6 +16,9 @@ struct Similarity2d {
   Eigen::Vector2d apply(const Eigen::Vector2d& x) const { return A * x + t; }
 };
 
+// Points, one per vertex, as a 2D shape vector (x1..xv, y1..yv).
+Eigen::VectorXd stackedPoints2d(const std::vector<Eigen::Vector2d>& points);
+
 // N(x; q) from q (the similarity basis' coefficients) and back.
 Similarity2d similarityOf(const ShapeModel2D& pdm, const Eigen::Vector4d& q);
 Eigen::Vector4d similarityParameters(const ShapeModel2D& pdm, const Similarity2d& N);

@@ -24,7 +24,8 @@
 #    iterations_to_converge.csv (for experiment 5's cost table).
 #
 # Environment: BIN (tools: aam25d-build, aam25d-eval-convergence; default build/bin), AAM25D_DATA,
-# MODEL25, MODEL2D, THREADS (driver threads; default 1), TRIALS (full run: trials per image and
+# MODEL25, MODEL2D, ALGORITHMS (comma separated, default all eight and the 2D ones),
+# THREADS (driver threads; default 1), TRIALS (full run: trials per image and
 # k, default 3), PYTHON (a python3 with matplotlib).
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp1-convergence[-quick]): fits.csv,
 # iterations.csv, gt.csv, the PNGs, summary.md, iterations_to_converge.csv, commands.txt,
@@ -74,7 +75,7 @@ for p in "${PERSONS[@]}"; do
   done
 done
 run convergence.log "$BIN/aam25d-eval-convergence" --model "$MODEL25" --model "$MODEL2D" \
-  --algorithms po2d,sic2d,po2d3d,sic2d3d,nfa,sfa,enfa,esfa --k "$K" --trials "$TRIALS" --max-iterations 30 \
+  --algorithms "${ALGORITHMS:-po2d,sic2d,po2d3d,sic2d3d,nfa,sfa,enfa,esfa}" --k "$K" --trials "$TRIALS" --max-iterations 30 \
   --seed 1 --threads "$THREADS" --gt-max-rms "$GT_MAX_RMS" "$OUT/test" -o "$OUT/fits.csv" \
   --iterations-csv "$OUT/iterations.csv" --gt-csv "$OUT/gt.csv"
 part_end fits

@@ -11,6 +11,8 @@
 
 #include "builder/gpa.h"
 #include "common/error.h"
+#include "datasets/synthetic_face.h"
+#include "test_data.h"
 
 namespace aam25d {
 namespace {
@@ -130,6 +132,78 @@ TEST(Nrsfm, RecoversDeformingShapeBasis) {
     for (size_t i = 0; i < p.size(); ++i) e += (p[i] - scene.frames[f][i]).squaredNorm();
     EXPECT_LT(std::sqrt(e / p.size()), 1.0);
   }
+}
+
+// The case: the 68 landmarks of a deforming synthetic face (the canonical mesh with 3
+// smooth deformations, datasets/synthetic_face.h) in known head poses (yaw +-30, pitch +-20,
+// roll +-10 degrees), scaled-orthographic, 0.3 px noise: the basis must span the true
+// deformations up to the ambiguity of orthography: the similarity and depth flip alignToTruth
+// undoes, and within the modes, the parts that are a scaling or a small rotation of the mean,
+// which each frame's camera absorbs (the face's width and height modes scale it in part).
+TEST(Nrsfm, RecoversTheDeformationsOfASyntheticFace) {
+  const TexturedMesh mesh = loadCanonicalFaceMesh(test::repoData("canonical_face_model.obj"));
+  const SyntheticFaceModel face = makeSyntheticFaceModel(mesh, 4, 5);
+  const std::vector<int> lm = ibug68LandmarkVertices();
+  const int v = static_cast<int>(lm.size()), V = static_cast<int>(mesh.vertices.cols());
+  auto atLandmarks = [&](const Eigen::VectorXd& s) {
+    Points3 P(3, v);
+    for (int k = 0; k < v; ++k)
+      P.col(k) = Eigen::Vector3d(s[lm[k]], s[V + lm[k]], s[2 * V + lm[k]]);
+    return P;
+  };
+  Points3 mean = atLandmarks(face.mean);
+  const Eigen::Vector3d centre = mean.rowwise().mean();
+  mean = mean.colwise() - centre;
+  std::vector<Points3> modes;
+  for (int j = 2; j < face.numModes(); ++j) {
+    Points3 m = atLandmarks(face.stddev[j] * face.modes.col(j));
+    modes.push_back(m.colwise() - m.rowwise().mean());
+  }
+  std::mt19937 rng(12);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<std::vector<Eigen::Vector2d>> frames;
+  for (int f = 0; f < 150; ++f) {
+    Points3 shape = mean;
+    for (const Points3& m : modes) shape += g(rng) * m;
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(10 * kDeg * u(rng), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(30 * kDeg * u(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(20 * kDeg * u(rng), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    std::vector<Eigen::Vector2d> image(v);
+    for (int k = 0; k < v; ++k)
+      image[k] = 1.6 * R.topRows<2>() * shape.col(k) + Eigen::Vector2d(320, 240) +
+                 0.3 * Eigen::Vector2d(g(rng), g(rng));
+    frames.push_back(image);
+  }
+  NrsfmOptions options;
+  options.modes = 3;
+  const NrsfmResult r = nrsfmEmPpca(frames, options);
+  const Alignment al = alignToTruth(r.mean, mean);
+  // The directions a camera absorbs: the mean and its infinitesimal rotations.
+  Eigen::MatrixXd absorbed(3 * v, 4);
+  absorbed.col(0) = pointsToShape(mean);
+  for (int axis = 0; axis < 3; ++axis) {
+    Points3 turned(3, v);
+    for (int k = 0; k < v; ++k) turned.col(k) = Eigen::Vector3d::Unit(axis).cross(mean.col(k));
+    absorbed.col(1 + axis) = pointsToShape(turned);
+  }
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(absorbed).householderQ() *
+                            Eigen::MatrixXd::Identity(3 * v, 4);
+  auto observable = [&](const Points3& m) {
+    const Eigen::VectorXd s = pointsToShape(m);
+    return shapeToPoints(Eigen::VectorXd(s - Q * (Q.transpose() * s)));
+  };
+  std::vector<Points3> recovered, truth;
+  for (const Points3& m : r.modes) recovered.push_back(observable(al.A * m));
+  for (const Points3& m : modes) truth.push_back(observable(m));
+  const double angle = largestPrincipalAngle(recovered, truth);
+  std::printf(
+      "synthetic face: rms %.3f px, %d iterations, mean aligned within %.3f mm, largest "
+      "principal angle %.2f deg\n",
+      r.rms, r.iterations, al.rms, angle);
+  EXPECT_LT(r.rms, 0.5);
+  EXPECT_LT(angle, 8.0);  // measured 3.3
 }
 
 TEST(Nrsfm, RecoversRigidShape) {

@@ -25,16 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Eigen::VectorXd stacked(const std::vector<Eigen::Vector2d>& points) {
-  const int v = static_cast<int>(points.size());
-  Eigen::VectorXd s(2 * v);
-  for (int k = 0; k < v; ++k) {
-    s[k] = points[k].x();
-    s[v + k] = points[k].y();
-  }
-  return s;
-}
-
 // A 3D state of the fixture's metric PDM that projects the face near the image centre at the
 // fixture camera's scale, turned by `yaw_deg`.
 Shape3dState projectedState(const Model& m, std::mt19937& rng, double shape_sd, double yaw_deg) {
@@ -116,7 +106,7 @@ TEST(Aam2d3dConstraint, UpdateJacobianMatchesFiniteDifferences) {
       Eigen::VectorXd dr = Eigen::VectorXd::Zero(P);
       dr[j] = step;
       const Shape2dParameters r = shapeParameters2d(m.pdm2d, composeInverseIncrement(fm, now, dr));
-      return stacked(shapeInstance2d(m.pdm2d, r.p, r.q));
+      return stackedPoints2d(shapeInstance2d(m.pdm2d, r.p, r.q));
     };
     const Eigen::VectorXd fd = (after(h) - after(-h)) / (2 * h);
     worst = std::max(worst, (fd - G.col(j)).norm() / std::max(1e-9, fd.norm()));
@@ -258,16 +248,7 @@ TEST(Aam2d3dFit, PoAndSicConvergeToProjectionsOfTheir3dShapes) {
       lambda[i] = 0.5 * std::sqrt(m.appearance.variances[i]) * g(rng);
     const cv::Mat image = render2d(m, r.q, r.p, lambda, background);
 
-    InitialEstimate start;
-    start.p = r.p;
-    for (int i = 0; i < r.p.size(); ++i) start.p[i] += std::sqrt(m.pdm2d.variances[i]) * g(rng);
-    const Similarity2d Nt = similarityOf(m.pdm2d, r.q);
-    const double ds = 1 + 0.03 * g(rng), da = 3 * g(rng) * M_PI / 180;
-    Similarity2d Ns;
-    Ns.A << ds * std::cos(da), -ds * std::sin(da), ds * std::sin(da), ds * std::cos(da);
-    Ns.A = Ns.A * Nt.A;
-    Ns.t = Nt.t + Eigen::Vector2d(2 * g(rng), 2 * g(rng));
-    start.similarity = similarityParameters(m.pdm2d, Ns);
+    const InitialEstimate start = perturbedStart2d(m, r.q, r.p, rng, g);
     po2_ok += pointRms(po2.fit(image, start).landmarks, truth) <= 1.0;
     sic2_ok += pointRms(sic2.fit(image, start).landmarks, truth) <= 1.0;
     for (const Fitter* f : {&po, &sic}) {

@@ -65,6 +65,23 @@ cv::Mat render2d(const Model& model, const Eigen::Vector4d& q, const Eigen::Vect
   return out;
 }
 
+InitialEstimate perturbedStart2d(const Model& model, const Eigen::Vector4d& q,
+                                 const Eigen::VectorXd& p, std::mt19937& rng,
+                                 std::normal_distribution<double>& g) {
+  InitialEstimate start;
+  start.p = p;
+  for (int i = 0; i < p.size(); ++i) start.p[i] += std::sqrt(model.pdm2d.variances[i]) * g(rng);
+  const Similarity2d Nt = similarityOf(model.pdm2d, q);
+  const double ds = 1 + 0.03 * g(rng), da = 3 * g(rng) * M_PI / 180;
+  Eigen::Matrix2d E;
+  E << ds * std::cos(da), -ds * std::sin(da), ds * std::sin(da), ds * std::cos(da);
+  Similarity2d Ns;
+  Ns.A = E * Nt.A;
+  Ns.t = Nt.t + Eigen::Vector2d(2 * g(rng), 2 * g(rng));
+  start.similarity = similarityParameters(model.pdm2d, Ns);
+  return start;
+}
+
 Eigen::Vector4d centredSimilarity(const Model& model, double scale, double angle_deg,
                                   Eigen::Vector2d shift) {
   Similarity2d N;

@@ -3,8 +3,10 @@
 // their known instances.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <random>
 
 #include "common/model.h"
+#include "fitter/types.h"
 
 namespace aam25d::test {
 
@@ -19,6 +21,13 @@ const Model& model2d3d();
 // texture mapped by its own affine piece (the forward form of the piecewise affine warp).
 cv::Mat render2d(const Model& model, const Eigen::Vector4d& q, const Eigen::VectorXd& p,
                  const Eigen::VectorXd& lambda, const cv::Mat& background);
+
+// A start off the instance (q, p) as the 2D fit tests draw it: p + N(0, sigma_p) per mode (eq. 48
+// with k = 1), the similarity scaled by 1 + N(0, 0.03), turned by N(0, 3) degrees and shifted by
+// N(0, 2) px per axis (the draws from `g` and `rng` in that order).
+InitialEstimate perturbedStart2d(const Model& model, const Eigen::Vector4d& q,
+                                 const Eigen::VectorXd& p, std::mt19937& rng,
+                                 std::normal_distribution<double>& g);
 
 // A similarity that puts the mean shape at the image centre, `scale` times its size, turned.
 Eigen::Vector4d centredSimilarity(const Model& model, double scale, double angle_deg,

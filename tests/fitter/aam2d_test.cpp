@@ -167,17 +167,7 @@ TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
     const cv::Mat image = render2d(m, q, p, lambda, background);
     const std::vector<Eigen::Vector2d> truth = shapeInstance2d(m.pdm2d, p, q);
 
-    InitialEstimate start;
-    start.p = p;
-    for (int i = 0; i < p.size(); ++i) start.p[i] += std::sqrt(m.pdm2d.variances[i]) * g(rng);
-    const Similarity2d Nt = similarityOf(m.pdm2d, q);
-    const double ds = 1 + 0.03 * g(rng), da = 3 * g(rng) * M_PI / 180;
-    Eigen::Matrix2d E;
-    E << ds * std::cos(da), -ds * std::sin(da), ds * std::sin(da), ds * std::cos(da);
-    Similarity2d Ns;
-    Ns.A = E * Nt.A;
-    Ns.t = Nt.t + Eigen::Vector2d(2 * g(rng), 2 * g(rng));
-    start.similarity = similarityParameters(m.pdm2d, Ns);
+    const InitialEstimate start = perturbedStart2d(m, q, p, rng, g);
     sic_start += pointRms(shapeInstance2d(m.pdm2d, start.p, start.similarity), truth);
     const FitResult a = po.fit(image, start), b = sic.fit(image, start);
     po_ok += pointRms(a.landmarks, truth) <= 1.0;
