@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from evalutil import option, mean, median, std, read_pts, rms2d, run_subcommand  # noqa: E402
 
 IBUG_INNER = list(range(17, 68))
-ALG_ORDER = ["po2d", "sic2d", "nfa", "enfa", "sfa", "esfa", "rnfa", "ernfa", "rsfa", "ersfa"]
+ALG_ORDER = ["po2d", "sic2d", "po2d3d", "sic2d3d", "nfa", "enfa", "sfa", "esfa", "rnfa", "ernfa", "rsfa", "ersfa"]
 
 
 def fmt(x, digits=2):

@@ -91,10 +91,11 @@ part_end model
 MODEL_2D=""
 if "$BIN/aam25d-build" --help 2>&1 | grep -q -- '--2d'; then
   part_start model-2d
-  run build_2d.log "$BIN/aam25d-build" --2d "$T/imm_small" --2d "$T/train_frames" \
+  # --nrsfm: the 3D shapes of the combined 2D+3D AAM (po2d3d, sic2d3d) from the same shapes.
+  run build_2d.log "$BIN/aam25d-build" --2d "$T/imm_small" --2d "$T/train_frames" --nrsfm \
     -o "$T/face2d.aam25d"
   MODEL_2D=$T/face2d.aam25d
-  if [[ $QUICK == 0 && -z ${ALGOS_GIVEN:-} ]]; then ALGOS+=(po2d sic2d); fi
+  if [[ $QUICK == 0 && -z ${ALGOS_GIVEN:-} ]]; then ALGOS+=(po2d sic2d po2d3d sic2d3d); fi
   part_end model-2d
 else
   echo "   aam25d-build has no --2d: the 2D baselines po2d/sic2d are skipped" >&2
@@ -108,7 +109,7 @@ TIME_CMD=()
 for a in "${ALGOS[@]}"; do
   part_start "track-$a"
   model=$T/franck.aam25d
-  if [[ $a == po2d || $a == sic2d ]]; then
+  if [[ $a == po2d || $a == sic2d || $a == po2d3d || $a == sic2d3d ]]; then
     [[ -n $MODEL_2D ]] || { echo "$a needs a 2D model: aam25d-build has no --2d" >&2; exit 1; }
     model=$MODEL_2D
   fi

@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 STYLE = {
     "po2d": ("#7f7f7f", "v", "PO 2D"),
     "sic2d": ("#17becf", "^", "SIC 2D"),
+    "po2d3d": ("#4d4d4d", "<", "PO 2D+3D"),
+    "sic2d3d": ("#0e6f7a", ">", "SIC 2D+3D"),
     "nfa": ("#1f77b4", "s", "NFA"),
     "enfa": ("#2ca02c", "D", "ENFA"),
     "sfa": ("#ff7f0e", "o", "SFA"),
