@@ -41,8 +41,9 @@ Model build2dModel(const std::vector<std::string>& dirs, const Aam2dOptions& opt
       samples.push_back({image, lm.points, 0});
     }
   }
-  if (shapes.size() < 2)
-    throw Error("a 2D AAM needs at least two annotated images (found " +
+  if (shapes.size() < static_cast<size_t>(std::max(2, options.min_images)))
+    throw Error(options.min_images_why + " needs at least " +
+                std::to_string(std::max(2, options.min_images)) + " annotated images (found " +
                 std::to_string(shapes.size()) + ")");
   rep.images = static_cast<int>(shapes.size());
   rep.shapes = shapes;

@@ -14,6 +14,10 @@ namespace aam25d {
 struct Aam2dOptions {
   ShapePcaOptions pca;
   AppearanceOptions appearance;
+  // The fewest annotated images the build accepts (--nrsfm needs more than the 2D AAM's 2),
+  // checked before the appearance model is built; `why` says what needs them.
+  int min_images = 2;
+  std::string min_images_why = "a 2D AAM";
 };
 
 struct Aam2dReport {

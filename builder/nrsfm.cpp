@@ -42,14 +42,20 @@ struct ZPosterior {
   }
 };
 
+}  // namespace
+
+// Fewer frames than 2K + 2 leave the basis (3 (K + 1) unknowns per point, two equations per
+// point and frame) undetermined; six is the least for the rigid metric upgrade (6 unknowns).
+int nrsfmMinimumFrames(int modes) { return std::max(2 * modes + 2, 6); }
+
+namespace {
+
 void validateFrames(const std::vector<std::vector<Eigen::Vector2d>>& frames,
                     const NrsfmOptions& options) {
   if (options.modes < 0) throw Error("NRSfM: the number of modes must not be negative");
   if (options.max_iterations < 0) throw Error("NRSfM: max_iterations must not be negative");
   if (!(options.tolerance >= 0)) throw Error("NRSfM: the tolerance must not be negative");
-  // Fewer frames than 2K + 2 leave the basis (3 (K + 1) unknowns per point, two equations per
-  // point and frame) undetermined; six is the least for the rigid metric upgrade (6 unknowns).
-  const size_t needed = static_cast<size_t>(std::max(2 * options.modes + 2, 6));
+  const size_t needed = static_cast<size_t>(nrsfmMinimumFrames(options.modes));
   if (frames.size() < needed)
     throw Error("NRSfM: too few frames (" + std::to_string(frames.size()) + "; " +
                 std::to_string(options.modes) + " modes need at least " + std::to_string(needed) +

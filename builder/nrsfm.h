@@ -43,6 +43,9 @@ struct NrsfmResult {
 // scale shared by the cameras and the shapes undetermined; the result is one consistent choice.
 // Throws aam25d::Error when there are too few frames (fewer than max(2K + 2, 6)), frames of
 // different point counts, fewer than 6 points, or non-finite input.
+// The fewest frames that determine K modes: max(2K + 2, 6).
+int nrsfmMinimumFrames(int modes);
+
 NrsfmResult nrsfmEmPpca(const std::vector<std::vector<Eigen::Vector2d>>& frames,
                         const NrsfmOptions& options = {});
 

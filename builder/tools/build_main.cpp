@@ -433,6 +433,10 @@ void add3dShapes(const Options& o, const Aam2dReport& rep, Model* model) {
 
 int run2d(const Options& o) {
   Aam2dOptions options{o.pca, o.appearance};
+  if (!o.nrsfm_method.empty()) {  // refused before the appearance is built
+    options.min_images = nrsfmMinimumFrames(o.nrsfm_modes);
+    options.min_images_why = "NRSfM of " + std::to_string(o.nrsfm_modes) + " modes (--nrsfm)";
+  }
   Aam2dReport rep;
   Model model = build2dModel(o.dirs_2d, options, &rep);
   if (!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) add3dShapes(o, rep, &model);

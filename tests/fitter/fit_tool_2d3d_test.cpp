@@ -56,11 +56,13 @@ TEST(FitTool2d3d, BuildsBothKindsOf3dShapesAndFitsThem) {
   EXPECT_EQ(metric.shape3d_source, "metric");
   EXPECT_EQ((metric.shape3d.s0 - fitFixtureModel().pdm.s0).norm(), 0.0);
 
-  // Fits of two training images from their landmark files; the 2D shape must project the 3D.
+  // Fits of two training images (quick mode, the sanitizer run: one) from their landmark files;
+  // the 2D shape must project the 3D.
+  const int fitted = quickMode() ? 1 : 2;
   const std::string in = dir + "/in";
   fs::create_directories(in);
   const std::vector<std::string> images = fitFixtureCamera1Images();
-  for (int i = 0; i < 2; ++i)
+  for (int i = 0; i < fitted; ++i)
     for (const char* ext : {".png", ".pts"}) {
       fs::path from(images[i]);
       from.replace_extension(ext);
@@ -76,7 +78,7 @@ TEST(FitTool2d3d, BuildsBothKindsOf3dShapesAndFitsThem) {
                      &out),
           0)
           << out;
-      for (int i = 0; i < 2; ++i) {
+      for (int i = 0; i < fitted; ++i) {
         std::ifstream f(fits + "/" + fs::path(images[i]).stem().string() + ".json");
         const nlohmann::json j = nlohmann::json::parse(f);
         EXPECT_EQ(j["algorithm"], algorithm);
@@ -115,7 +117,9 @@ TEST(FitTool2d3d, RefusesBadInput) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {"--2d " + shellQuoted(few) + " --nrsfm -o " + model, 1, "too few frames"},
+      // Refused before the appearance model is built.
+      {"--2d " + shellQuoted(few) + " --nrsfm -o " + model, 1,
+       "NRSfM of 4 modes (--nrsfm) needs at least 10 annotated images (found 6)"},
       {"--2d " + shellQuoted(few) + " --nrsfm torresani -o " + model, 2, "unknown method"},
       {"--2d " + shellQuoted(few) + " --nrsfm --pdm3d " + shellQuoted(fitFixtureModelPath()) +
            " -o " + model,
