@@ -401,20 +401,27 @@ void printAppearanceSummary(const Model& model, int textures) {
       model.base_mesh.height);
 }
 
-// The combined 2D+3D AAM's 3D shapes of a 2D model: NRSfM of its training shapes, or a 2.5D
-// model's metric PDM.
-void add3dShapes(const Options& o, const Aam2dReport& rep, Model* model) {
-  if (!o.pdm3d_path.empty()) {
-    const Model metric = loadModel(o.pdm3d_path);
-    if (metric.is2d())
-      throw Error(o.pdm3d_path, "is a 2D model; --pdm3d takes a 2.5D model's metric PDM");
-    if (metric.landmark_count != model->landmark_count ||
-        metric.landmark_scheme != model->landmark_scheme)
-      throw Error(o.pdm3d_path, "has " + std::to_string(metric.landmark_count) + " landmarks (" +
-                                    metric.landmark_scheme + "), the 2D model " +
+// --pdm3d's model, read (and refused) before the 2D model is built.
+std::optional<Model> metricModelFor3dShapes(const Options& o) {
+  if (o.pdm3d_path.empty()) return std::nullopt;
+  Model metric = loadModel(o.pdm3d_path);
+  if (metric.is2d())
+    throw Error(o.pdm3d_path, "is a 2D model; --pdm3d takes a 2.5D model's metric PDM");
+  return metric;
+}
+
+// The combined 2D+3D AAM's 3D shapes of a 2D model: a 2.5D model's metric PDM, or NRSfM of its
+// training shapes.
+void add3dShapes(const Options& o, const std::optional<Model>& metric, const Aam2dReport& rep,
+                 Model* model) {
+  if (metric) {
+    if (metric->landmark_count != model->landmark_count ||
+        metric->landmark_scheme != model->landmark_scheme)
+      throw Error(o.pdm3d_path, "has " + std::to_string(metric->landmark_count) + " landmarks (" +
+                                    metric->landmark_scheme + "), the 2D model " +
                                     std::to_string(model->landmark_count) + " (" +
                                     model->landmark_scheme + ")");
-    model->shape3d = metric.pdm;
+    model->shape3d = metric->pdm;
     model->shape3d_source = "metric";
     std::printf("3D shapes (2D+3D): the metric PDM of %s, %d modes\n", o.pdm3d_path.c_str(),
                 model->shape3d.modeCount());
@@ -437,9 +444,10 @@ int run2d(const Options& o) {
     options.min_images = nrsfmMinimumFrames(o.nrsfm_modes);
     options.min_images_why = "NRSfM of " + std::to_string(o.nrsfm_modes) + " modes (--nrsfm)";
   }
+  const std::optional<Model> metric = metricModelFor3dShapes(o);
   Aam2dReport rep;
   Model model = build2dModel(o.dirs_2d, options, &rep);
-  if (!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) add3dShapes(o, rep, &model);
+  if (!o.nrsfm_method.empty() || metric) add3dShapes(o, metric, rep, &model);
   for (const std::string& w : rep.warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
   std::printf(
       "2D shape model: %d images, %d landmarks (%s), %d modes keep %.1f %% of the "

@@ -89,7 +89,10 @@ part_end model
 # with the same JSON output). Same training images as the 2.5D model: the letterboxed IMM
 # images and the every-100th video frames, with dlib's points.
 MODEL_2D=""
-if "$BIN/aam25d-build" --help 2>&1 | grep -q -- '--2d'; then
+# The help text is read whole first: grep -q would close the pipe early and, under pipefail, a
+# SIGPIPE of the tool would read as "no --2d".
+build_help=$("$BIN/aam25d-build" --help 2>&1 || true)
+if grep -q -- '--2d' <<<"$build_help"; then
   part_start model-2d
   # --nrsfm: the 3D shapes of the combined 2D+3D AAM (po2d3d, sic2d3d) from the same shapes.
   run build_2d.log "$BIN/aam25d-build" --2d "$T/imm_small" --2d "$T/train_frames" --nrsfm \
