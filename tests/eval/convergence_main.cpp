@@ -275,6 +275,11 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
                         : mk.two_d     ? Algorithm::kSic2d
                                        : Algorithm::kEsfa;
   reference.max_iterations = o.gt_iterations;
+  // The trials' own objective (below): the maximum-likelihood fit of one level. A reference of
+  // the tools' defaults (MAP priors, coarse to fine) sits at another minimum, about 1.5 px from
+  // the one the trials return to, and no trial would count as converged.
+  reference.prior_weight = 0;
+  reference.coarse_to_fine = false;
   const Fitter fitter(mk.fit_model, reference);
   start.lambda = fitter.describe(im.pixels, start).lambda;
   const FitResult r = fitter.fit(im.pixels, start);
@@ -287,8 +292,7 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
   t.state.lambda = fitter.describe(im.pixels, t.state).lambda;
   t.landmarks = stateLandmarks(mk, t.state);
   t.annotation_rms = pointRms(t.landmarks, im.annotation.points);
-  if (r.status == FitStatus::kDiverged)
-    t.note = "the reference fit diverged: " + r.message;
+  if (r.status == FitStatus::kDiverged) t.note = "the reference fit diverged: " + r.message;
   // The 2D+3D ground truth is that model's own optimum, which the constraint puts farther from
   // the annotation (3.2-4.5 px on the quick set's images, NRSfM of 30 shapes): the images are
   // selected by the 2.5D and 2D models' rule alone.
