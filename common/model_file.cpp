@@ -239,8 +239,7 @@ void validateShape3dFor2d(const Model& model, const std::string& source) {
       throw Error(source, "the 2D+3D shape model has modes but no mean shape");
     return;
   }
-  if (!model.is2d())
-    throw Error(source, "only a 2D model holds a 2D+3D shape model (shape3d.*)");
+  if (!model.is2d()) throw Error(source, "only a 2D model holds a 2D+3D shape model (shape3d.*)");
   const int v = model.vertexCount();
   if (s.s0.size() != 3 * v || s.phi.rows() != 3 * v || s.variances.size() != s.phi.cols())
     throw Error(source, "the 2D+3D shape model's sizes disagree with the " + std::to_string(v) +
