@@ -111,3 +111,7 @@ link_persons() {
     for f in "$DATA/imm/$p"-*; do ln -sf "$f" "$dir/"; done
   done
 }
+
+# is_2d_algorithm ALG: true for the algorithms that fit 2D models (aam25d-build --2d): the 2D
+# AAM baselines and the combined 2D+3D AAM.
+is_2d_algorithm() { [[ $1 == po2d || $1 == sic2d || $1 == po2d3d || $1 == sic2d3d ]]; }

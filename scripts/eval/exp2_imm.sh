@@ -51,7 +51,6 @@ else
 fi
 # last_person FRACTION: the training set is persons 01..that.
 last_person() { case $1 in 100) echo 30 ;; 75) echo 23 ;; 50) echo 15 ;; 25) echo 8 ;; 17) echo 5 ;; esac; }
-is2d() { [[ $1 == po2d || $1 == sic2d || $1 == po2d3d || $1 == sic2d3d ]]; }
 
 rm -rf "$OUT/test"
 link_persons "$OUT/test" "${TEST_PERSONS[@]}"
@@ -85,7 +84,7 @@ for f in "${FRACTIONS[@]}"; do
   for a in "${ALGOS[@]}"; do
     [[ $RESUME == 1 && -f $OUT/fits/$f/$a.ok ]] && continue
     model=$m25
-    is2d "$a" && model=$m2d
+    is_2d_algorithm "$a" && model=$m2d
     while [[ $(jobs -rp | wc -l) -ge $JOBS ]]; do wait -n || true; done
     fit_one "$f" "$a" "$model" &
   done

@@ -112,7 +112,7 @@ TIME_CMD=()
 for a in "${ALGOS[@]}"; do
   part_start "track-$a"
   model=$T/franck.aam25d
-  if [[ $a == po2d || $a == sic2d || $a == po2d3d || $a == sic2d3d ]]; then
+  if is_2d_algorithm "$a"; then
     [[ -n $MODEL_2D ]] || { echo "$a needs a 2D model: aam25d-build has no --2d" >&2; exit 1; }
     model=$MODEL_2D
   fi

@@ -47,7 +47,6 @@ else
   require_tools aam25d-landmark aam25d-eval-opencv-aam
 fi
 PER_FOLD=$((LAST / FOLDS))
-is2d() { [[ $1 == po2d || $1 == sic2d ]]; }
 prior_args() { [[ $1 == default ]] || echo "--prior $1"; }
 variant_args() {
   case $1 in
@@ -104,7 +103,7 @@ for ((k = 0; k < FOLDS; k++)); do
   run "build2d_$k.log" "$BIN/aam25d-build" --2d "$OUT/train_$k" -o "$m2d"
   for a in "${ALGOS[@]}"; do
     model=$m25
-    is2d "$a" && model=$m2d
+    is_2d_algorithm "$a" && model=$m2d
     for w in "${PRIORS[@]}"; do
       wait_slot
       fit_one "$OUT/fits/fold$k/$a-$w" "$model" "$a" "$w" "$OUT/test_$k" &
@@ -113,7 +112,7 @@ for ((k = 0; k < FOLDS; k++)); do
   done
   for v in "${VARIANTS[@]}"; do
     a=${v%%:*} variant=${v#*:} model=$m25
-    is2d "$a" && model=$m2d
+    is_2d_algorithm "$a" && model=$m2d
     wait_slot
     fit_one "$OUT/fits/fold$k/$a-default-$variant" "$model" "$a" default "$OUT/test_$k" \
       "$variant" &
@@ -129,7 +128,7 @@ for ((k = 0; k < FOLDS; k++)); do
       variant=features-$f
       [[ $levels == finest ]] && variant+=-finest
       model=$m25f
-      is2d "$a" && model=$m2df
+      is_2d_algorithm "$a" && model=$m2df
       wait_slot
       fit_one "$OUT/fits/fold$k/$a-$w-$variant" "$model" "$a" "$w" "$OUT/test_$k" "$variant" &
       specs+=("unseen:$k:$a:$w:$variant=$OUT/fits/fold$k/$a-$w-$variant")

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <filesystem>
+#include <functional>
 #include <random>
 
 #include "aam2d_fixture.h"
@@ -83,6 +84,19 @@ const Model& projectionSpanningModel() {
   return model;
 }
 
+// The largest relative error of J's columns against central differences: moved(j, step) is the
+// function after parameter j moved by `step`, h(j) the step for parameter j.
+double worstColumnError(const Eigen::MatrixXd& J,
+                        const std::function<Eigen::VectorXd(int, double)>& moved,
+                        const std::function<double(int)>& h) {
+  double worst = 0;
+  for (int j = 0; j < J.cols(); ++j) {
+    const Eigen::VectorXd fd = (moved(j, h(j)) - moved(j, -h(j))) / (2 * h(j));
+    worst = std::max(worst, (fd - J.col(j)).norm() / std::max(1e-9, fd.norm()));
+  }
+  return worst;
+}
+
 double rmsOf(const Eigen::VectorXd& F) { return std::sqrt(F.squaredNorm() / (F.size() / 2)); }
 
 // G = d s(r o dr^-1)/d dr against central differences of the whole update: composition, the
@@ -99,18 +113,16 @@ TEST(Aam2d3dConstraint, UpdateJacobianMatchesFiniteDifferences) {
   const Eigen::MatrixXd G = updateJacobian2d(fm, now);
   const int P = 4 + m.pdm2d.modeCount();
   ASSERT_EQ(G.cols(), P);
-  double worst = 0;
-  for (int j = 0; j < P; ++j) {
-    const double h = 1e-4;
-    auto after = [&](double step) {
-      Eigen::VectorXd dr = Eigen::VectorXd::Zero(P);
-      dr[j] = step;
-      const Shape2dParameters r = shapeParameters2d(m.pdm2d, composeInverseIncrement(fm, now, dr));
-      return stackedPoints2d(shapeInstance2d(m.pdm2d, r.p, r.q));
-    };
-    const Eigen::VectorXd fd = (after(h) - after(-h)) / (2 * h);
-    worst = std::max(worst, (fd - G.col(j)).norm() / std::max(1e-9, fd.norm()));
-  }
+  const double worst = worstColumnError(
+      G,
+      [&](int j, double step) {
+        Eigen::VectorXd dr = Eigen::VectorXd::Zero(P);
+        dr[j] = step;
+        const Shape2dParameters r =
+            shapeParameters2d(m.pdm2d, composeInverseIncrement(fm, now, dr));
+        return stackedPoints2d(shapeInstance2d(m.pdm2d, r.p, r.q));
+      },
+      [](int) { return 1e-4; });
   std::printf("update Jacobian: worst relative column error %.2e over %d parameters\n", worst, P);
   EXPECT_LT(worst, 1e-5);
 }
@@ -125,19 +137,16 @@ TEST(Aam2d3dConstraint, Jacobian3dMatchesFiniteDifferences) {
   const Eigen::MatrixXd J = constraintJacobian3d(m.shape3d, s);
   const int Q = constraintParameterCount(m.shape3d);
   ASSERT_EQ(J.cols(), Q);
-  double worst = 0;
-  for (int j = 0; j < Q; ++j) {
-    const double h = 1e-6 * (j == m.shape3d.modeCount() + 3 ? s.camera.scale : 1.0);
-    auto residual = [&](double step) {
-      Shape3dState moved = s;
-      Eigen::VectorXd d = Eigen::VectorXd::Zero(Q);
-      d[j] = step;
-      apply3dIncrement(d, &moved);
-      return constraintResidual(m.shape3d, shape2d, moved);
-    };
-    const Eigen::VectorXd fd = (residual(h) - residual(-h)) / (2 * h);
-    worst = std::max(worst, (fd - J.col(j)).norm() / std::max(1e-9, fd.norm()));
-  }
+  const double worst = worstColumnError(
+      J,
+      [&](int j, double step) {
+        Shape3dState moved = s;
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(Q);
+        d[j] = step;
+        apply3dIncrement(d, &moved);
+        return constraintResidual(m.shape3d, shape2d, moved);
+      },
+      [&](int j) { return 1e-6 * (j == m.shape3d.modeCount() + 3 ? s.camera.scale : 1.0); });
   std::printf("3D Jacobian: worst relative column error %.2e over %d parameters\n", worst, Q);
   EXPECT_LT(worst, 1e-5);
 }

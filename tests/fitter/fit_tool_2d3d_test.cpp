@@ -8,6 +8,8 @@
 
 #include "common/model_file.h"
 #include "fit_fixture.h"
+#include "fit_tool_fixture.h"
+#include "fitter/fitter.h"
 #include "test_data.h"
 
 namespace aam25d::test {
@@ -71,29 +73,23 @@ TEST(FitTool2d3d, BuildsBothKindsOf3dShapesAndFitsThem) {
   for (const char* model : {"nrsfm", "metric"}) {
     for (const char* algorithm : {"po2d3d", "sic2d3d"}) {
       const std::string fits = dir + "/" + model + "-" + algorithm;
-      ASSERT_EQ(
-          runCommand(tool("aam25d-fit") + " --model " + shellQuoted(dir + "/" + model + ".aam25d") +
-                         " --algorithm " + algorithm + " --init landmarks " + shellQuoted(in) +
-                         " -o " + shellQuoted(fits),
-                     &out),
-          0)
-          << out;
+      const ToolRun run = runFit(std::string(" --algorithm ") + algorithm + " --init landmarks " +
+                                     shellQuoted(in) + " -o " + shellQuoted(fits),
+                                 dir + "/" + model + ".aam25d");
+      ASSERT_EQ(run.code, 0) << run.output;
       for (int i = 0; i < fitted; ++i) {
-        std::ifstream f(fits + "/" + fs::path(images[i]).stem().string() + ".json");
-        const nlohmann::json j = nlohmann::json::parse(f);
+        const nlohmann::json j =
+            readJson(fits + "/" + fs::path(images[i]).stem().string() + ".json");
         EXPECT_EQ(j["algorithm"], algorithm);
         ASSERT_TRUE(j.contains("shape3d")) << j.dump();
         EXPECT_EQ(j["shape3d"]["p"].size(),
                   static_cast<size_t>(model == std::string("nrsfm") ? nrsfm.shape3d.modeCount()
                                                                     : metric.shape3d.modeCount()));
         EXPECT_GT(j["shape3d"]["scale"].get<double>(), 0.0);
-        double sum = 0;
-        const auto& px = j["shape3d"]["shape_px"];
-        ASSERT_EQ(px.size(), j["landmarks"].size());
-        for (size_t k = 0; k < px.size(); ++k)
-          sum += std::pow(px[k][0].get<double>() - j["landmarks"][k][0].get<double>(), 2) +
-                 std::pow(px[k][1].get<double>() - j["landmarks"][k][1].get<double>(), 2);
-        const double rms = std::sqrt(sum / px.size());
+        // The x, y columns of the 3D shape in pixels are its projection.
+        const Points projection = jsonPoints(j["shape3d"]["shape_px"]);
+        ASSERT_EQ(projection.size(), j["landmarks"].size());
+        const double rms = pointRms(projection, jsonPoints(j["landmarks"]));
         std::printf("%s %s %s: 2D shape %.3f px from its 3D projection, status %s\n", model,
                     algorithm, fs::path(images[i]).stem().c_str(), rms,
                     j["status"].get<std::string>().c_str());
@@ -145,12 +141,11 @@ TEST(FitTool2d3d, RefusesBadInput) {
       << out;
   EXPECT_NE(out.find("is a 2D model"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir + "/m.aam25d"));
-  const int rc = runCommand(tool("aam25d-fit") + " --model " + shellQuoted(dir + "/plain.aam25d") +
-                                " --algorithm po2d3d " + shellQuoted(few) + " -o " +
-                                shellQuoted(dir + "/fits"),
-                            &out);
-  EXPECT_TRUE(rc == 1 || rc == 2) << rc << "\n" << out;
-  EXPECT_NE(out.find("--nrsfm"), std::string::npos) << out;
+  const ToolRun fit =
+      runFit("--algorithm po2d3d " + shellQuoted(few) + " -o " + shellQuoted(dir + "/fits"),
+             dir + "/plain.aam25d");
+  EXPECT_TRUE(fit.code == 1 || fit.code == 2) << fit.code << "\n" << fit.output;
+  EXPECT_NE(fit.output.find("--nrsfm"), std::string::npos) << fit.output;
   EXPECT_FALSE(fs::exists(dir + "/fits"));
   fs::remove_all(dir);
 }
