@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <stdexcept>
 
 namespace aam25d::test {
 namespace fs = std::filesystem;
@@ -70,6 +72,22 @@ std::string makeScratchDir(const std::string& tag) {
 bool quickMode() {
   const char* quick = std::getenv("AAM25D_TEST_QUICK");
   return quick != nullptr && std::string(quick) == "1";
+}
+
+void buildOnce(const std::string& path, const std::function<void()>& build) {
+  if (std::filesystem::exists(path)) return;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  const std::string lock_path = path + ".lock";
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open the lock file " + lock_path);
+  ::flock(fd, LOCK_EX);  // released by close, or by the kernel if this process dies
+  try {
+    if (!std::filesystem::exists(path)) build();
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
 }
 
 int runCommand(const std::string& command, std::string* output) {

@@ -2,6 +2,7 @@
 // Where tests find data: the real files (AAM25D_DATA, default ../shared/data beside the
 // repository), the repository's own data/ folder, the built tools, and a fresh scratch folder.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,11 @@ int runCommand(const std::string& command,
 // `s` as one word of a /bin/sh command line (single quotes; an embedded ' kept).
 std::string shellQuoted(const std::string& s);
 std::vector<uint8_t> fileBytes(const std::string& path);  // empty when unreadable
+// Makes `path` once for all test processes: the first to take the lock `path`.lock runs
+// `build` (which must leave `path` complete, e.g. by a rename) while the others wait for it;
+// later calls find `path` and return at once. ctest runs every test in its own process, and
+// tests that start together would otherwise each build the same fixture.
+void buildOnce(const std::string& path, const std::function<void()>& build);
 // Starts `args` (args[0]: the program's path) as a child process, its stdout and stderr to the
 // file `log`, for tests that signal a running tool; waitStatus() reaps it.
 int startProcess(const std::vector<std::string>& args, const std::string& log);

@@ -15,3 +15,9 @@ file(GLOB eval_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(t ${eval_tests})
   include(${t})
 endforeach()
+# The quick reruns are the suite's longest tests (20-70 s, each a chain of tools on one core):
+# started last, as a fresh tree without timings orders them, one of them ran alone at the end.
+get_property(eval_test_names DIRECTORY PROPERTY TESTS)
+if(eval_test_names)
+  set_tests_properties(${eval_test_names} PROPERTIES COST 100)
+endif()

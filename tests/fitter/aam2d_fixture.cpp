@@ -18,13 +18,13 @@ const Model& model2d() {
   static const Model model = [] {
     const std::string dir = fs::path(fitFixtureModelPath()).parent_path().string();
     const std::string path = dir + "/face2d.aam25d";
-    if (!fs::exists(path)) {
+    buildOnce(path, [&] {
       std::string out;
       if (runCommand("'" + toolPath("aam25d-build") + "' --2d '" + dir + "/cap/faces/cam1' -o '" +
                          path + "'",
                      &out) != 0)
         throw Error("building the 2D fixture model failed:\n" + out);
-    }
+    });
     return loadModel(path);
   }();
   return model;

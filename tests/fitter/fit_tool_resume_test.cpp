@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -45,20 +46,35 @@ int lineCount(const std::string& path) {
   return n;
 }
 
-// One clip, its start landmarks and the uninterrupted run's outputs, shared by the tests.
+// One clip, its start landmarks and the uninterrupted run's outputs (shared_/ref), made once
+// for all the tests' processes beside the fixture model (test::buildOnce), for this build of the
+// tool; each test writes its own runs into dir_.
 class Resume : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(test::makeScratchDir("fit-tool-resume"));
-    clip_ = new test::Clip(test::writeClip(*dir_, clipFrames(), 71));
-    test::writeLandmarks(*dir_ + "/clip.pts", test::perturbedLandmarks(clip_->truth[0], 72));
-    const test::ToolRun run = runFit(args() + " -o " + shellQuoted(*dir_ + "/ref"));
-    ASSERT_EQ(run.code, 0) << run.output;
-    reference_ = new Json(readJson(*dir_ + "/ref/clip.json"));
+    const auto tool_time = fs::last_write_time(test::toolPath("aam25d-fit"));
+    shared_ = new std::string(
+        fs::path(test::fitFixtureModelPath()).parent_path().string() + "/resume-" +
+        std::to_string(clipFrames()) + "-" +
+        std::to_string(static_cast<uint64_t>(tool_time.time_since_epoch().count())));
+    clip_ = new test::Clip{*shared_ + "/clip.avi", {}};
+    // The marker is written last: a build that died half way is redone.
+    test::buildOnce(*shared_ + ".done", [] {
+      fs::remove_all(*shared_);
+      fs::create_directories(*shared_);
+      const test::Clip clip = test::writeClip(*shared_, clipFrames(), 71);
+      test::writeLandmarks(*shared_ + "/clip.pts", test::perturbedLandmarks(clip.truth[0], 72));
+      const test::ToolRun run = runFit(args() + " -o " + shellQuoted(*shared_ + "/ref"));
+      if (run.code != 0) throw std::runtime_error("the reference run failed:\n" + run.output);
+      std::ofstream(*shared_ + ".done") << "done\n";
+    });
+    reference_ = new Json(readJson(*shared_ + "/ref/clip.json"));
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
+    delete shared_;
     delete clip_;
     delete reference_;
   }
@@ -134,11 +150,13 @@ class Resume : public ::testing::Test {
   }
 
   static std::string* dir_;
+  static std::string* shared_;
   static test::Clip* clip_;
   static Json* reference_;
 };
 
 std::string* Resume::dir_ = nullptr;
+std::string* Resume::shared_ = nullptr;
 test::Clip* Resume::clip_ = nullptr;
 Json* Resume::reference_ = nullptr;
 
@@ -226,7 +244,7 @@ TEST_F(Resume, RefusesRunsItCannotContinue) {
   expectRefused(args() + " --resume", *dir_ + "/other.aam25d", 1, "model_checksum: ");
   fs::create_directories(*dir_ + "/elsewhere");
   test::writeClip(*dir_ + "/elsewhere", 8, 73);
-  test::writeLandmarks(*dir_ + "/elsewhere/clip.pts", readPts(*dir_ + "/clip.pts").points);
+  test::writeLandmarks(*dir_ + "/elsewhere/clip.pts", readPts(*shared_ + "/clip.pts").points);
   expectRefused(
       "--init landmarks --quiet --overlay --resume " + shellQuoted(*dir_ + "/elsewhere/clip.avi"),
       model, 1, "video: ");
@@ -257,7 +275,7 @@ TEST_F(Resume, RefusesRunsItCannotContinue) {
 // is replaced, with a warning.
 TEST_F(Resume, CompleteRunsStayAndPartialOnesRestartWithoutResume) {
   const std::string out = *dir_ + "/complete";
-  fs::copy(*dir_ + "/ref", out, fs::copy_options::recursive);
+  fs::copy(*shared_ + "/ref", out, fs::copy_options::recursive);
   const auto written = fs::last_write_time(out + "/clip.json");
   const test::ToolRun again = runFit(args() + " --resume -o " + shellQuoted(out));
   ASSERT_EQ(again.code, 0) << again.output;

@@ -50,6 +50,11 @@ std::string buildModel(const std::string& dir) {
 }
 
 TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
+  // The sanitizer run (quick mode, an instrumented build): the package's layout and its use by
+  // a consumer are the Release run's to check; instrumented, the consumer's compile is most of
+  // two minutes, and its fit runs the library code the fitter tests run instrumented.
+  if (test::quickMode() && std::string(AAM25D_CONSUMER_FLAGS).find("sanitize") != std::string::npos)
+    GTEST_SKIP() << "sanitizer run: the install is checked in the Release run";
   const std::string dir = test::makeScratchDir("install");
   const std::string prefix = dir + "/prefix";
   const std::string cmake = shellQuoted(AAM25D_CMAKE_COMMAND);

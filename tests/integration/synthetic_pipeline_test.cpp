@@ -49,23 +49,27 @@ class SyntheticPipeline : public ::testing::Test {
                          &out),
               0)
         << out;
-    ASSERT_EQ(
-        runCommand(shellQuoted(toolPath("aam25d-build")) + " --stereo " +
-                       shellQuoted(dir_ + "/cap/faces/cam1") + " " +
-                       shellQuoted(dir_ + "/cap/faces/cam2") + " " +
-                       shellQuoted(dir_ + "/cap/faces/cam3") +
-                       // Keep enough modes to compare all four true ones.
-                       " --variance 0.99 --calib " + shellQuoted(dir_ + "/rig.yml") + " -o " +
-                       shellQuoted(dir_ + "/face.aam25d") + " --report " +
-                       shellQuoted(dir_ + "/report.json") +
-                       // Camera 1's images again as monocular ones: their fits have known truth.
-                       " --monocular " + shellQuoted(dir_ + "/cap/faces/cam1") + " --fits " +
-                       shellQuoted(dir_ + "/fits.json") +
-                       // Quick mode: the prior weight given rather than chosen by held-out
-                       // fits (the fitter fixture's build chooses its own in both runs).
-                       (test::quickMode() ? " --prior 1000" : ""),
-                   &out),
-        0)
+    ASSERT_EQ(runCommand(
+                  shellQuoted(toolPath("aam25d-build")) + " --stereo " +
+                      shellQuoted(dir_ + "/cap/faces/cam1") + " " +
+                      shellQuoted(dir_ + "/cap/faces/cam2") + " " +
+                      shellQuoted(dir_ + "/cap/faces/cam3") +
+                      // Keep enough modes to compare all four true ones.
+                      " --variance 0.99 --calib " + shellQuoted(dir_ + "/rig.yml") + " -o " +
+                      shellQuoted(dir_ + "/face.aam25d") + " --report " +
+                      shellQuoted(dir_ + "/report.json") +
+                      // Camera 1's images again as monocular ones: their fits have known
+                      // truth. Not in quick mode (the sanitizer run): they double the images
+                      // the instrumented dlib detector measures its box on (a second each);
+                      // ImmBuild checks --monocular-style fits and --fits there.
+                      (test::quickMode() ? std::string()
+                                         : " --monocular " + shellQuoted(dir_ + "/cap/faces/cam1") +
+                                               " --fits " + shellQuoted(dir_ + "/fits.json")) +
+                      // Quick mode: the prior weight given rather than chosen by held-out
+                      // fits (the fitter fixture's build chooses its own in both runs).
+                      (test::quickMode() ? " --prior 1000" : ""),
+                  &out),
+              0)
         << out;
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -174,7 +178,7 @@ TEST_F(SyntheticPipeline, CalibrateBuildAndCompareWithTruth) {
     SCOPED_TRACE("model file");
     checkModelFile();
   }
-  {
+  if (!test::quickMode()) {
     SCOPED_TRACE("monocular fits");
     checkMonocularFits();
   }
