@@ -100,3 +100,19 @@ add_test(NAME CiData.MissingDataFailsTheIntegrationTests
           -P ${CMAKE_CURRENT_SOURCE_DIR}/ci_requires_data.cmake)
 set_tests_properties(CiData.MissingDataFailsTheIntegrationTests PROPERTIES LABELS integration)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay.cmake)
+
+# ctest starts the longest tests first when it knows their times from earlier runs
+# (Testing/Temporary/CTestCostData.txt); a fresh tree (CI) has none and starts them in the order
+# they were defined, which leaves a core idle behind the last long ones. A new tree starts from
+# times measured on a 2-core machine (tests/ctest_costs/, the file ctest wrote there; to refresh,
+# copy it back after a full run). Only the order depends on it: a test it lacks runs as well.
+set(AAM25D_CTEST_COSTS "${PROJECT_BINARY_DIR}/Testing/Temporary/CTestCostData.txt")
+if(NOT EXISTS "${AAM25D_CTEST_COSTS}")
+  if(AAM25D_SANITIZE)
+    set(costs_seed sanitized)
+  else()
+    set(costs_seed release)
+  endif()
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/ctest_costs/${costs_seed}.txt
+    "${AAM25D_CTEST_COSTS}" COPYONLY)
+endif()
