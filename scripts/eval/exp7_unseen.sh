@@ -22,7 +22,9 @@
 #
 # --quick: persons 01-12 in 2 folds, ESFA and SIC 2D at the default and 0, no variants,
 # baselines or seen set; asserts the bounds measured for it (see the assert line below).
-# Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON.
+# Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON. Full runs
+# take subsets (space separated; empty for none): ALGOS, PRIORS, VARIANTS (ALGORITHM:VARIANT,
+# anchors-SD for --anchors SD), FEATURES; SEEN=0 and BASELINES=0 leave those parts out.
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
 # (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
 # exp7-ced-seen.png,
@@ -37,11 +39,14 @@ if [[ $QUICK == 1 ]]; then
   LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0 VARIANTS=() BASELINES=0
   FEATURES=()
 else
-  LAST=30 FOLDS=5 ALGOS=(esfa sfa sic2d po2d) PRIORS=(default 0 300 3000) SEEN=1 BASELINES=1
+  LAST=30 FOLDS=5
+  read -r -a ALGOS <<<"${ALGOS-esfa sfa sic2d po2d}"
+  read -r -a PRIORS <<<"${PRIORS-default 0 300 3000}"
+  SEEN=${SEEN:-1} BASELINES=${BASELINES:-1}
   # ALGORITHM:VARIANT at the default prior; variants name aam25d-fit options (variant_args).
-  VARIANTS=(esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors sic2d:finest)
+  read -r -a VARIANTS <<<"${VARIANTS-esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors sic2d:finest}"
   # FEATURE_FITS: ALGORITHM:PRIOR:LEVELS per feature type.
-  FEATURES=(igo dsift)
+  read -r -a FEATURES <<<"${FEATURES-igo dsift}"
   FEATURE_FITS=(esfa:default:all esfa:0:all esfa:default:finest sfa:default:all
     sic2d:default:all po2d:default:all)
   require_tools aam25d-landmark aam25d-eval-opencv-aam
@@ -58,6 +63,7 @@ variant_args() {
     haar-finest) echo "--init detector --detector haar --levels finest" ;;
     hog) echo "--init detector --detector dlib" ;;
     anchors) echo "--anchors 0.03" ;;
+    anchors-*) echo "--anchors ${1#anchors-}" ;;
   esac
 }
 echo "folds $FOLDS of $PER_FOLD persons (01-$LAST), algorithms ${ALGOS[*]}, priors ${PRIORS[*]}" \
