@@ -75,14 +75,14 @@ bool quickMode() {
 }
 
 void buildOnce(const std::string& path, const std::function<void()>& build) {
-  if (std::filesystem::exists(path)) return;
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  if (fs::exists(path)) return;
+  fs::create_directories(fs::path(path).parent_path());
   const std::string lock_path = path + ".lock";
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error("cannot open the lock file " + lock_path);
   ::flock(fd, LOCK_EX);  // released by close, or by the kernel if this process dies
   try {
-    if (!std::filesystem::exists(path)) build();
+    if (!fs::exists(path)) build();
   } catch (...) {
     ::close(fd);
     throw;

@@ -251,6 +251,18 @@ std::vector<Image> collectImages(const std::vector<std::string>& inputs) {
   return images;
 }
 
+// The objective of the trials and of their ground truth alike: the paper's experiment, the
+// maximum-likelihood fit of one level (not the tools' defaults, MAP priors coarse to fine, whose
+// minimum sits about 1.5 px from it: no trial would count as converged to it).
+Params paperObjective(Algorithm algorithm, int max_iterations) {
+  Params params;
+  params.algorithm = algorithm;
+  params.max_iterations = max_iterations;
+  params.prior_weight = 0;
+  params.coarse_to_fine = false;
+  return params;
+}
+
 // Ground truth of one image for one model kind (see the file comment).
 Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o) {
   Truth t;
@@ -270,16 +282,10 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
     start = InitialEstimate::fromPose(pf.pose);
     start.p = pf.p;
   }
-  Params reference;
-  reference.algorithm = mk.constrained ? Algorithm::kSic2d3d
-                        : mk.two_d     ? Algorithm::kSic2d
-                                       : Algorithm::kEsfa;
-  reference.max_iterations = o.gt_iterations;
-  // The trials' own objective (below): the maximum-likelihood fit of one level. A reference of
-  // the tools' defaults (MAP priors, coarse to fine) sits at another minimum, about 1.5 px from
-  // the one the trials return to, and no trial would count as converged.
-  reference.prior_weight = 0;
-  reference.coarse_to_fine = false;
+  const Params reference = paperObjective(mk.constrained ? Algorithm::kSic2d3d
+                                          : mk.two_d     ? Algorithm::kSic2d
+                                                         : Algorithm::kEsfa,
+                                          o.gt_iterations);
   const Fitter fitter(mk.fit_model, reference);
   start.lambda = fitter.describe(im.pixels, start).lambda;
   const FitResult r = fitter.fit(im.pixels, start);
@@ -487,12 +493,8 @@ int run(const Options& o) {
   // The fits.
   std::vector<Fitter> fitters;
   for (size_t a = 0; a < algorithms.size(); ++a) {
-    Params params;
-    params.algorithm = algorithms[a];
-    params.max_iterations = o.max_iterations;
+    Params params = paperObjective(algorithms[a], o.max_iterations);
     params.record_iterates = true;
-    params.prior_weight = 0;        // the paper's experiment: maximum-likelihood fits
-    params.coarse_to_fine = false;  // of one level
     fitters.emplace_back(kinds[algorithm_kind[a]].fit_model, params);
   }
   std::vector<Job> jobs;
