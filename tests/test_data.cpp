@@ -14,6 +14,7 @@
 #include <iterator>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 namespace aam25d::test {
 namespace fs = std::filesystem;
@@ -61,11 +62,43 @@ std::string repoData(const std::string& rel) { return std::string(AAM25D_REPO_DA
 
 std::string toolPath(const std::string& name) { return std::string(AAM25D_TOOLS_DIR) + "/" + name; }
 
+namespace {
+
+// The scratch folders this process made, removed when its tests end: every passing run used to
+// leave its folders in the temporary directory (a full suite about 500, 1.4 GB). They stay
+// when a test failed (their paths printed, to look into) or AAM25D_KEEP_SCRATCH=1.
+std::vector<std::string>& scratchDirs() {
+  static std::vector<std::string> dirs;
+  return dirs;
+}
+
+class ScratchCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    const char* keep = std::getenv("AAM25D_KEEP_SCRATCH");
+    const bool failed = ::testing::UnitTest::GetInstance()->Failed();
+    for (const std::string& dir : scratchDirs()) {
+      if (failed || (keep != nullptr && std::string(keep) == "1")) {
+        if (fs::exists(dir)) std::fprintf(stderr, "scratch folder kept: %s\n", dir.c_str());
+        continue;
+      }
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
+  }
+};
+
+[[maybe_unused]] const ::testing::Environment* const kScratchCleanup =
+    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
+
+}  // namespace
+
 std::string makeScratchDir(const std::string& tag) {
   std::random_device rd;
   fs::path dir = fs::temp_directory_path() /
                  ("aam25d-test-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
   fs::create_directories(dir);
+  scratchDirs().push_back(dir.string());
   return dir.string();
 }
 

@@ -15,7 +15,9 @@ std::string sharedData(const std::string& rel);  // sharedDataDir() + "/" + rel
 bool haveSharedData();
 std::string repoData(const std::string& rel);        // files carried by the repository
 std::string toolPath(const std::string& name);       // built command-line tool
-std::string makeScratchDir(const std::string& tag);  // empty temporary folder, unique per call
+// An empty temporary folder, unique per call, removed when the process's tests end unless one
+// failed or AAM25D_KEEP_SCRATCH=1.
+std::string makeScratchDir(const std::string& tag);
 // AAM25D_TEST_QUICK=1 (scripts/test_sanitized.sh): the slowest tests run fewer trials, frames or
 // angles, with the same pass criteria, so the instrumented suite fits in CI time.
 bool quickMode();
