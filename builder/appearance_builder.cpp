@@ -79,7 +79,8 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
   }
   model.base_mesh = layoutBaseMesh(
       s0p, model.triangles, options.mesh_width,
-      options.target_pixels > 0 ? options.target_pixels : defaultTargetPixels(options.features));
+      options.target_pixels > 0 ? options.target_pixels : defaultTargetPixels(options.features),
+      options.band);
   AppearanceReport report;
   model.features = options.features;
   model.appearance = warpedTextureModel(textureFrameOf(model), samples, 0, options.features,
@@ -93,7 +94,7 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
   for (size_t i = options.coarse_levels.size(); i-- > 0;) {
     const CoarseLevelOptions& o = options.coarse_levels[i];
     CoarseLevel level;
-    level.base_mesh = layoutBaseMesh(s0p, model.triangles, 0, o.target_pixels);
+    level.base_mesh = layoutBaseMesh(s0p, model.triangles, 0, o.target_pixels, options.band);
     if (level.base_mesh.pixels.size() > 0.7 * finer_pixels) continue;
     finer_pixels = level.base_mesh.pixels.size();
     level.image_blur = levelImageBlur(level.base_mesh.scale);
@@ -104,7 +105,7 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
                                       : std::min(pca.max_modes, model.appearance.modeCount());
     const BaseMeshGeometry& g = level.base_mesh;
     level.appearance =
-        warpedTextureModel(makeTextureFrame(g.vertices, model.triangles, g.width, g.height),
+        warpedTextureModel(makeTextureFrame(g.vertices, model.triangles, g.width, g.height, g.band),
                            samples, level.image_blur, options.features, pca,
                            "level " + std::to_string(i + 1) + " of " +
                                std::to_string(options.coarse_levels.size() + 1) + ": ",

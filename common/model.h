@@ -44,7 +44,10 @@ struct BaseMeshGeometry {
   std::vector<Eigen::Vector2d> vertices;             // s0p in texture-frame pixels
   double scale = 0;                                  // texture-frame pixels per camera pixel of s0p
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();  // frame = scale * camera_pixel + offset
-  std::vector<Eigen::Vector2i> pixels;               // (x, y) of every pixel inside the mesh
+  // Width (frame pixels) of the band outside the mesh outline that the frame also holds (format
+  // 1.9; 0 before: common/texture_frame.h).
+  double band = 0;
+  std::vector<Eigen::Vector2i> pixels;  // (x, y) of every pixel inside the mesh or its band
   bool empty() const { return pixels.empty(); }
 };
 

@@ -124,7 +124,9 @@ const char* const kKnownRecords[] = {
     // format 1.6: dlib's HOG detector's box relation beside the cascade's (optional)
     "detector.dlib.box_relation",
     // format 1.8: a 2D model's 3D shape model for the 2D+3D fit (optional)
-    "shape3d.s0", "shape3d.phi", "shape3d.variances"};
+    "shape3d.s0", "shape3d.phi", "shape3d.variances",
+    // format 1.9: the texture frame's band outside the mesh outline (optional; 0 without)
+    "base_mesh.band"};
 
 // The detectors whose box relations a model stores, and their records: the Viola-Jones
 // cascade's keeps its format 1.2 name.
@@ -141,6 +143,7 @@ const char* const kLevelRecords[] = {"level",
                                      "base_mesh.transform",
                                      "base_mesh.vertices",
                                      "base_mesh.pixels",
+                                     "base_mesh.band",
                                      "appearance.mean",
                                      "appearance.modes",
                                      "appearance.variances",
@@ -172,6 +175,7 @@ void validateAppearance(const Model& model, const BaseMeshGeometry& g, const App
     fail("base mesh vertices disagree with the shape model's vertex count");
   if (!(g.scale > 0) || !std::isfinite(g.scale) || !g.offset.allFinite())
     fail("base mesh transform is invalid");
+  if (!(g.band >= 0 && g.band <= std::max(g.width, g.height))) fail("base mesh band is invalid");
   // The vertices lie in the texture frame (layoutBaseMesh keeps a margin), give or take a pixel:
   // one far outside would overflow the rasteriser's int pixel coordinates.
   for (size_t i = 0; i < g.vertices.size(); ++i) {
@@ -298,6 +302,9 @@ void addAppearanceRecords(const std::function<void(const std::string&, Record)>&
   std::vector<int32_t> pixels;
   for (const Eigen::Vector2i& p : g.pixels) pixels.insert(pixels.end(), {p.x(), p.y()});
   add(prefix + "base_mesh.pixels", intRecord(pixels, g.pixels.size(), 2));
+  // Only when there is one: a model without a band stays readable by format 1.8 readers.
+  if (g.band > 0)
+    add(prefix + "base_mesh.band", doubleRecord(Eigen::VectorXd::Constant(1, g.band), true));
   add(prefix + "appearance.mean", doubleRecord(a.mean, true));
   add(prefix + "appearance.modes", doubleRecord(a.modes, false));
   add(prefix + "appearance.variances", doubleRecord(a.variances, true));
@@ -324,6 +331,8 @@ void readAppearanceRecords(const RecordReader& in, const RecordFile& file, const
     g->vertices.push_back(vertices.row(i).transpose());
   const std::vector<int32_t> pixels = in.ints(prefix + "base_mesh.pixels", 2, &rows);
   for (uint64_t i = 0; i < rows; ++i) g->pixels.emplace_back(pixels[2 * i], pixels[2 * i + 1]);
+  if (file.records.count(prefix + "base_mesh.band"))
+    g->band = in.vector(prefix + "base_mesh.band", 1)[0];
   const int64_t n = static_cast<int64_t>(rows) * channels;
   a->mean = in.vector(prefix + "appearance.mean", n);
   a->modes = in.matrix(prefix + "appearance.modes", n);

@@ -11,8 +11,9 @@ inline constexpr uint16_t kModelFormatMajor = 1;
 // 1.1: base mesh + appearance; 1.2: robust scale, detector box; 1.3: 2D AAM models (pdm2d.*);
 // 1.4: the MAP fit's default prior weight; 1.5: coarse-to-fine levels (coarse<i>.*); 1.6: dlib
 // detector box relation; 1.7: the appearance's feature type (meta "features"), channel-major
-// appearance vectors of channels x pixels
-inline constexpr uint16_t kModelFormatMinor = 8;
+// appearance vectors of channels x pixels; 1.8: a 2D model's 3D shape (shape3d.*); 1.9: the
+// texture frame's outline band (base_mesh.band)
+inline constexpr uint16_t kModelFormatMinor = 9;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

@@ -31,6 +31,7 @@ Json levelsJson(const Model& m) {
                  double blur) {
     levels.push_back({{"pixels", g.pixels.size()},
                       {"texture_frame", {g.width, g.height}},
+                      {"outline_band_px", g.band},
                       {"shape_modes", shape_modes},
                       {"appearance_modes", a.modeCount()},
                       {"image_blur_px", blur}});

@@ -30,15 +30,22 @@ struct TextureFrame {
   }
 };
 
-// Rasterises the mesh: a pixel belongs to the first triangle that contains its centre.
+// Rasterises the mesh: a pixel belongs to the first triangle that contains its centre. With
+// `band` > 0, a pixel outside the mesh but within `band` frame pixels of its outline belongs to
+// the triangle of the nearest outline edge, its weights that triangle's affine map extended
+// past the edge: the frame then also holds the strip just outside the face (the contour's edge
+// against the background), which moves with the outline vertices.
 TextureFrame makeTextureFrame(const std::vector<Eigen::Vector2d>& vertices,
-                              const std::vector<Eigen::Vector3i>& triangles, int width, int height);
+                              const std::vector<Eigen::Vector3i>& triangles, int width, int height,
+                              double band = 0);
 
 // Places s0p (camera pixels) in a texture frame `mesh_width` pixels wide (margin included);
-// mesh_width <= 0 picks the width at which the mesh holds about `target_pixels` pixels.
+// mesh_width <= 0 picks the width at which the mesh and its band hold about `target_pixels`
+// pixels. `band_fraction` sets the outline band (makeTextureFrame) as a fraction of the mean
+// shape's width.
 BaseMeshGeometry layoutBaseMesh(const std::vector<Eigen::Vector2d>& s0p_camera,
                                 const std::vector<Eigen::Vector3i>& triangles, int mesh_width,
-                                int target_pixels = 25000, int margin = 2);
+                                int target_pixels = 25000, double band_fraction = 0);
 
 // The frame of a model's stored base mesh geometry.
 TextureFrame textureFrameOf(const Model& model);

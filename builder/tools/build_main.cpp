@@ -71,6 +71,10 @@ options:
   --max-modes N      at most N shape modes
   --mesh-width PX    texture frame width (default: the mesh holds about 25,000 pixels; 6,000
                      for --features dsift, whose channels are pooled over 2 image pixels)
+  --band F           the texture frame also holds a band outside the landmarks' outline, F times
+                     the mean face's width wide, warped with the outline's triangles: the
+                     contour's edge against the background; helps when the background is
+                     alike in every image (IMM: 0.05), hurts when it varies (default 0)
   --levels LIST|none the coarse-to-fine fit's coarser levels, their texture frame pixel counts
                      coarsest first (default 2500,8000; the finest holds about 25,000); each
                      learned from images smoothed for its resolution; none: one level
@@ -194,7 +198,16 @@ Options parse(int argc, char** argv) {
       o.report_path = args.value(a);
     else if (a == "--mesh-width")
       o.appearance.mesh_width = args.integer(a);
-    else if (a == "--levels")
+    else if (a == "--band") {
+      const double band = args.number(a);
+      if (!(band >= 0 && band <= 0.5)) {
+        char got[32];
+        std::snprintf(got, sizeof got, "%g", band);
+        throw UsageError("--band expects a fraction of the face width in [0, 0.5], got " +
+                         std::string(got));
+      }
+      o.appearance.band = band;
+    } else if (a == "--levels")
       o.appearance.coarse_levels = coarseLevelsOf(parseLevels(args.value(a)));
     else if (a == "--features") {
       const std::string v = args.value(a);

@@ -60,6 +60,9 @@ void printSummary(const std::string& path, const Model& m) {
         featureName(m.features).c_str(), m.channelCount(), m.channelCount() == 1 ? "" : "s",
         m.appearance.modeCount(), 100 * m.appearance.variance_kept, m.appearance.training_textures,
         m.base_mesh.pixels.size(), m.base_mesh.width, m.base_mesh.height);
+  if (m.base_mesh.band > 0)
+    std::printf("  texture frames include a band of %.1f px (finest frame) outside the outline\n",
+                m.base_mesh.band);
   for (size_t i = 0; i < m.coarse_levels.size(); ++i)
     std::printf("  coarse-to-fine %s\n", coarseLevelSummary(m, i).c_str());
   for (const auto& [detector, r] : m.box_relations)

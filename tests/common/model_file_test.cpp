@@ -286,6 +286,21 @@ TEST_F(ModelFileTest, AppearanceRoundTripsBitForBit) {
   EXPECT_EQ(readAll(path_), readAll(again));
 }
 
+// The outline band (format 1.9) round trips per level; a model without one writes no band record
+// (so 1.8 readers still read it) and loads with band 0.
+TEST_F(ModelFileTest, OutlineBandRoundTripsAndIsOptional) {
+  saveModel(withAppearance(), path_);
+  EXPECT_EQ(decodeRecordFile(readAll(path_), path_, kModelMagic).records.count("base_mesh.band"),
+            0u);
+  EXPECT_EQ(loadModel(path_).base_mesh.band, 0.0);
+  Model m = withAppearance();
+  m.base_mesh.band = 1.25;
+  saveModel(m, path_);
+  EXPECT_EQ(loadModel(path_).base_mesh.band, 1.25);
+  m.base_mesh.band = -1;
+  EXPECT_THROW(saveModel(m, path_), Error);
+}
+
 // Rewrites one record of a saved model file (the checksum recomputed), to reach the reader's
 // checks with geometry saveModel would refuse.
 void rewriteRecord(const std::string& path, const std::string& name,
@@ -309,6 +324,7 @@ Model withCoarseLevel() {
   l.base_mesh.height = 4;
   l.base_mesh.scale = 0.25;
   l.base_mesh.offset = Eigen::Vector2d(0.5, 1);
+  l.base_mesh.band = 0.75;
   l.base_mesh.vertices = {{1, 1}, {3.5, 1}, {3.5, 2.5}, {1, 2.5}};
   for (int y = 1; y <= 2; ++y)
     for (int x = 1; x <= 3; ++x) l.base_mesh.pixels.emplace_back(x, y);
@@ -337,6 +353,7 @@ TEST_F(ModelFileTest, CoarseLevelsRoundTripBitForBit) {
   EXPECT_EQ(l.appearance.robust_scale, m.coarse_levels[0].appearance.robust_scale);
   EXPECT_EQ(l.appearance.variance_kept, 0.8);
   EXPECT_EQ(l.appearance.training_textures, 12);
+  EXPECT_EQ(l.base_mesh.band, 0.75);
   EXPECT_TRUE(loaded.extra_records.empty());
   EXPECT_EQ(loaded.appearance.mean, m.appearance.mean);  // the finest level is untouched
   const std::string again = dir_ + "/again.aam25d";

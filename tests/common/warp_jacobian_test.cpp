@@ -95,17 +95,19 @@ Eigen::VectorXd flatten(const Eigen::Matrix2Xd& xs) {
   return Eigen::Map<const Eigen::VectorXd>(xs.data(), xs.size());  // column-major: x, y, ...
 }
 
-// The texture frame over the projected base mesh, shifted to a small frame.
-TextureFrame frameOf(const Model& m) {
+// The texture frame over the projected base mesh, shifted to a small frame; with `band` > 0 it
+// also holds the pixels within `band` of the outline (extrapolated weights).
+TextureFrame frameOf(const Model& m, double band = 0) {
   std::vector<Eigen::Vector2d> s0p = projectedInstance(m, {}, {}, {});
   Eigen::Vector2d lo = s0p[0], hi = s0p[0];
   for (const auto& x : s0p) {
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
-  for (auto& x : s0p) x += Eigen::Vector2d(2, 2) - lo;
-  return makeTextureFrame(s0p, m.triangles, static_cast<int>(hi.x() - lo.x()) + 5,
-                          static_cast<int>(hi.y() - lo.y()) + 5);
+  const double pad = 2 + std::ceil(band);
+  for (auto& x : s0p) x += Eigen::Vector2d(pad, pad) - lo;
+  return makeTextureFrame(s0p, m.triangles, static_cast<int>(hi.x() - lo.x() + 2 * pad) + 1,
+                          static_cast<int>(hi.y() - lo.y() + 2 * pad) + 1, band);
 }
 
 TEST(WarpJacobian, PoseBasisHasTheStructureOfEq5) {
@@ -188,8 +190,10 @@ class WarpJacobianFD : public ::testing::TestWithParam<bool> {};  // param: far 
 TEST_P(WarpJacobianFD, VertexAndWarpJacobiansMatchFiniteDifferences) {
   std::mt19937 rng(GetParam() ? 11 : 12);
   const Model m = smallModel(rng);
-  const TextureFrame frame = frameOf(m);
-  ASSERT_GT(frame.pixelCount(), 1000);
+  // The frame with an outline band: its outside pixels move by the extrapolated weights, and
+  // the analytic Jacobians must hold there too.
+  const TextureFrame frame = frameOf(m, 6);
+  ASSERT_GT(frame.pixelCount(), frameOf(m).pixelCount() + 200);
   const Eigen::VectorXd s_psi =
       GetParam() ? rotatedOffset(m.pdm.s0) : Eigen::VectorXd::Zero(m.pdm.s0.size());
   double worst_vp = 0, worst_vq = 0, worst_wp = 0, worst_wq = 0;

@@ -518,6 +518,12 @@ std::vector<Case> buildCases() {
                     "--features",
                     {"grey, igo, dsift", "'hog'"}};
        }},
+      {"NegativeBand",
+       [o](const std::string& d) {
+         copyImm(d + "/imm");
+         return Run{
+             "--2d " + shellQuoted(d + "/imm") + " --band -0.1" + o(d), "--band", {"[0, 0.5]"}};
+       }},
       {"TwoDWrongLandmarkCount",
        [o](const std::string& d) {
          copyImm(d + "/imm");
