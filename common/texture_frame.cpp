@@ -27,22 +27,6 @@ double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
   return (p - (a + t * ab)).norm();
 }
 
-// The mesh's outline: every edge that only one triangle has, with that triangle.
-std::vector<std::pair<Eigen::Vector2i, int>> outlineEdges(
-    const std::vector<Eigen::Vector3i>& triangles) {
-  std::map<std::pair<int, int>, std::pair<int, int>> edges;  // (lo, hi) -> (uses, triangle)
-  for (size_t t = 0; t < triangles.size(); ++t)
-    for (int j = 0; j < 3; ++j) {
-      const int a = triangles[t][j], b = triangles[t][(j + 1) % 3];
-      auto& e = edges[{std::min(a, b), std::max(a, b)}];
-      if (e.first++ == 0) e.second = static_cast<int>(t);
-    }
-  std::vector<std::pair<Eigen::Vector2i, int>> out;
-  for (const auto& [ends, use] : edges)
-    if (use.first == 1) out.push_back({Eigen::Vector2i(ends.first, ends.second), use.second});
-  return out;
-}
-
 // Assigns the frame's pixels outside the mesh within `band` of its outline (makeTextureFrame).
 void addOutlineBand(const std::vector<Eigen::Vector2d>& vertices,
                     const std::vector<Eigen::Vector3i>& triangles, int width, int height,
@@ -70,6 +54,21 @@ void addOutlineBand(const std::vector<Eigen::Vector2d>& vertices,
 }
 
 }  // namespace
+
+std::vector<std::pair<Eigen::Vector2i, int>> outlineEdges(
+    const std::vector<Eigen::Vector3i>& triangles) {
+  std::map<std::pair<int, int>, std::pair<int, int>> edges;  // (lo, hi) -> (uses, triangle)
+  for (size_t t = 0; t < triangles.size(); ++t)
+    for (int j = 0; j < 3; ++j) {
+      const int a = triangles[t][j], b = triangles[t][(j + 1) % 3];
+      auto& e = edges[{std::min(a, b), std::max(a, b)}];
+      if (e.first++ == 0) e.second = static_cast<int>(t);
+    }
+  std::vector<std::pair<Eigen::Vector2i, int>> out;
+  for (const auto& [ends, use] : edges)
+    if (use.first == 1) out.push_back({Eigen::Vector2i(ends.first, ends.second), use.second});
+  return out;
+}
 
 TextureFrame makeTextureFrame(const std::vector<Eigen::Vector2d>& vertices,
                               const std::vector<Eigen::Vector3i>& triangles, int width, int height,

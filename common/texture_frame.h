@@ -39,6 +39,11 @@ TextureFrame makeTextureFrame(const std::vector<Eigen::Vector2d>& vertices,
                               const std::vector<Eigen::Vector3i>& triangles, int width, int height,
                               double band = 0);
 
+// The mesh's outline: every edge (its two vertex indices, ascending) that only one triangle has,
+// with that triangle's index; sorted by the vertex pair.
+std::vector<std::pair<Eigen::Vector2i, int>> outlineEdges(
+    const std::vector<Eigen::Vector3i>& triangles);
+
 // Places s0p (camera pixels) in a texture frame `mesh_width` pixels wide (margin included);
 // mesh_width <= 0 picks the width at which the mesh and its band hold about `target_pixels`
 // pixels. `band_fraction` sets the outline band (makeTextureFrame) as a fraction of the mean
