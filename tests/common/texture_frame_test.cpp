@@ -24,8 +24,10 @@ TEST(TextureFrame, CoversEveryPixelCentreOnce) {
   EXPECT_EQ(f.indexAt(13, 5), -1);
 }
 
-TEST(TextureFrame, BarycentricWeightsReproduceThePixel) {
-  const TextureFrame f = squareFrame();
+// Every pixel's weights combine its triangle's vertices into the pixel itself and sum to 1;
+// returns the least weight.
+double expectWeightsReproduceThePixels(const TextureFrame& f) {
+  double least = 0;
   for (int i = 0; i < f.pixelCount(); ++i) {
     const Eigen::Vector3i& t = f.triangles[f.pixel_triangle[i]];
     const Eigen::Vector2d p = f.weights(0, i) * f.vertices[t[0]] +
@@ -33,8 +35,13 @@ TEST(TextureFrame, BarycentricWeightsReproduceThePixel) {
                               f.weights(2, i) * f.vertices[t[2]];
     EXPECT_LT((p - f.pixels[i].cast<double>()).norm(), 1e-12);
     EXPECT_NEAR(f.weights.col(i).sum(), 1.0, 1e-12);
-    EXPECT_GE(f.weights.col(i).minCoeff(), -1e-9);
+    least = std::min(least, f.weights.col(i).minCoeff());
   }
+  return least;
+}
+
+TEST(TextureFrame, BarycentricWeightsReproduceThePixel) {
+  EXPECT_GE(expectWeightsReproduceThePixels(squareFrame()), -1e-9);
 }
 
 TEST(TextureFrame, VertexImagesAreTheWeights) {
@@ -88,17 +95,7 @@ TEST(TextureFrame, OutlineBandHoldsThePixelsNearTheOutline) {
     }
   EXPECT_EQ(f.pixelCount(), 11 * 7 + outside);
   EXPECT_EQ(outside, 2 * 11 + 2 * 7 + 4);  // one row or column per side, one pixel per corner
-  double least_weight = 0;
-  for (int i = 0; i < f.pixelCount(); ++i) {
-    const Eigen::Vector3i& t = f.triangles[f.pixel_triangle[i]];
-    const Eigen::Vector2d p = f.weights(0, i) * f.vertices[t[0]] +
-                              f.weights(1, i) * f.vertices[t[1]] +
-                              f.weights(2, i) * f.vertices[t[2]];
-    EXPECT_LT((p - f.pixels[i].cast<double>()).norm(), 1e-12);
-    EXPECT_NEAR(f.weights.col(i).sum(), 1.0, 1e-12);
-    least_weight = std::min(least_weight, f.weights.col(i).minCoeff());
-  }
-  EXPECT_LT(least_weight, -0.05);
+  EXPECT_LT(expectWeightsReproduceThePixels(f), -0.05);
   // The band pixel left of the square's left edge (x = 1, y = 5) belongs to the triangle with
   // that edge, (0, 2, 3).
   EXPECT_EQ(f.pixel_triangle[f.indexAt(1, 5)], 1);
