@@ -98,8 +98,10 @@ TEST(TextureFrame, OutlineBandHoldsThePixelsNearTheOutline) {
   EXPECT_LT(expectWeightsReproduceThePixels(f), -0.05);
   // The band pixel left of the square's left edge (x = 1, y = 5) belongs to the triangle with
   // that edge, (0, 2, 3).
+  ASSERT_GE(f.indexAt(1, 5), 0);
   EXPECT_EQ(f.pixel_triangle[f.indexAt(1, 5)], 1);
-  EXPECT_EQ(f.pixel_triangle[f.indexAt(5, 0)], 0);  // above the top edge: triangle (0, 1, 2)
+  ASSERT_GE(f.indexAt(5, 1), 0);
+  EXPECT_EQ(f.pixel_triangle[f.indexAt(5, 1)], 0);  // above the top edge: triangle (0, 1, 2)
 }
 
 // With a band the layout keeps the mesh and its band inside the frame and the pixel count near
