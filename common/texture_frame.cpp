@@ -45,15 +45,22 @@ void addOutlineBand(const std::vector<Eigen::Vector2d>& vertices,
       }
       if (best_triangle < 0 || best > band) continue;
       const Eigen::Vector3i& t = triangles[best_triangle];
-      Eigen::Matrix2d edges;
-      edges << vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]];
-      if (!(std::abs(edges.determinant()) > 1e-12)) continue;  // a sliver has no affine map
+      if (!affineCoordinates(vertices[t[0]], vertices[t[1]], vertices[t[2]], p, &(*bary)[k]))
+        continue;
       (*tri_of)[k] = best_triangle;
-      (*bary)[k] = edges.inverse() * (p - vertices[t[0]]);
     }
 }
 
 }  // namespace
+
+bool affineCoordinates(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                       const Eigen::Vector2d& p, Eigen::Vector2d* alpha_beta) {
+  Eigen::Matrix2d edges;
+  edges << b - a, c - a;
+  if (!(std::abs(edges.determinant()) > 1e-12)) return false;
+  *alpha_beta = edges.inverse() * (p - a);
+  return true;
+}
 
 std::vector<std::pair<Eigen::Vector2i, int>> outlineEdges(
     const std::vector<Eigen::Vector3i>& triangles) {

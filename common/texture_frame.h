@@ -39,6 +39,12 @@ TextureFrame makeTextureFrame(const std::vector<Eigen::Vector2d>& vertices,
                               const std::vector<Eigen::Vector3i>& triangles, int width, int height,
                               double band = 0);
 
+// (alpha, beta) with p = a + alpha (b - a) + beta (c - a): the weights of b and c in the
+// triangle's affine map, also for p outside it (the outline band). False for a sliver, which
+// has no affine map.
+bool affineCoordinates(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                       const Eigen::Vector2d& p, Eigen::Vector2d* alpha_beta);
+
 // The mesh's outline: every edge (its two vertex indices, ascending) that only one triangle has,
 // with that triangle's index; sorted by the vertex pair.
 std::vector<std::pair<Eigen::Vector2i, int>> outlineEdges(

@@ -1,6 +1,5 @@
 #include "datasets/model_render.h"
 
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -18,6 +17,15 @@ Eigen::VectorXd instanceShape(const Model& model, const ModelInstance& instance)
   return pdmInstance(model.pdm, instance.p, {}, poseOffsetShape(model.pdm.s0, offset));
 }
 
+// A texture-frame position as the renderer's UV (OBJ convention, pixel centres).
+Eigen::Vector2d frameUv(const Eigen::Vector2d& f, const cv::Size& texture_size) {
+  return {(f.x() + 0.5) / texture_size.width, 1.0 - (f.y() + 0.5) / texture_size.height};
+}
+
+double cross2(const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
+  return u.x() * v.y() - u.y() * v.x();
+}
+
 // The outline band's geometry (BaseMeshGeometry::band), for rendering: per outline edge a strip
 // of two triangles reaching past the band, in the plane of the edge's triangle, its points the
 // affine combinations of that triangle's vertices the frame's band pixels use. The strips
@@ -27,50 +35,31 @@ void addOutlineBandStrips(const BaseMeshGeometry& g, const cv::Size& texture_siz
                           TexturedMesh* mesh) {
   const std::vector<Eigen::Vector3i> triangles = mesh->triangles;
   const double reach = g.band + 1.5;  // past the last band pixel's centre
-  auto uvOf = [&](const Eigen::Vector2d& f) {
-    return Eigen::Vector2d((f.x() + 0.5) / texture_size.width,
-                           1.0 - (f.y() + 0.5) / texture_size.height);
-  };
   for (const auto& [ends, t] : outlineEdges(triangles)) {
     const Eigen::Vector3i& tri = triangles[t];
-    const Eigen::Vector2d& a = g.vertices[tri[0]];
-    Eigen::Matrix2d edges;
-    edges << g.vertices[tri[1]] - a, g.vertices[tri[2]] - a;
-    if (!(std::abs(edges.determinant()) > 1e-12)) continue;
-    const Eigen::Matrix2d to_bary = edges.inverse();
+    const Eigen::Vector2d &a = g.vertices[tri[0]], &b = g.vertices[tri[1]], &c = g.vertices[tri[2]];
     const int i = ends[0], j = ends[1];
-    const int k = tri[0] != i && tri[0] != j   ? tri[0]
-                  : tri[1] != i && tri[1] != j ? tri[1]
-                                               : tri[2];
     const Eigen::Vector2d vi = g.vertices[i], vj = g.vertices[j];
     const Eigen::Vector2d along = (vj - vi).normalized();
     Eigen::Vector2d out(along.y(), -along.x());
-    if (out.dot(g.vertices[k] - vi) > 0) out = -out;
-    const Eigen::Vector2d oi = vi + reach * (out - along), oj = vj + reach * (out + along);
-    const int first = static_cast<int>(mesh->vertices.cols());
-    mesh->vertices.conservativeResize(3, first + 2);
-    int n = first;
-    for (const Eigen::Vector2d& f : {oi, oj}) {
-      const Eigen::Vector2d w = to_bary * (f - a);
-      mesh->vertices.col(n++) = (1 - w.x() - w.y()) * mesh->vertices.col(tri[0]) +
-                                w.x() * mesh->vertices.col(tri[1]) +
-                                w.y() * mesh->vertices.col(tri[2]);
-      mesh->uv.push_back(uvOf(f));
+    if (out.dot((a + b + c) / 3 - vi) > 0) out = -out;  // away from the triangle
+    const Eigen::Vector2d outer[2] = {vi + reach * (out - along), vj + reach * (out + along)};
+    Eigen::Vector2d w[2];
+    if (!affineCoordinates(a, b, c, outer[0], &w[0]) ||
+        !affineCoordinates(a, b, c, outer[1], &w[1]))
+      continue;
+    const int oi = static_cast<int>(mesh->vertices.cols()), oj = oi + 1;
+    mesh->vertices.conservativeResize(3, oi + 2);
+    for (int e = 0; e < 2; ++e) {
+      mesh->vertices.col(oi + e) = (1 - w[e].x() - w[e].y()) * mesh->vertices.col(tri[0]) +
+                                   w[e].x() * mesh->vertices.col(tri[1]) +
+                                   w[e].y() * mesh->vertices.col(tri[2]);
+      mesh->uv.push_back(frameUv(outer[e], texture_size));
     }
     // Wound as the edge's triangle is, so that back-face culling treats the strip alike.
-    const auto cross = [&](int p, int q, int r) {
-      const auto at = [&](int idx) -> Eigen::Vector2d {
-        return idx < static_cast<int>(g.vertices.size()) ? g.vertices[idx]
-                                                         : (idx == first ? oi : oj);
-      };
-      const Eigen::Vector2d u = at(q) - at(p), v = at(r) - at(p);
-      return u.x() * v.y() - u.y() * v.x();
-    };
-    const bool flip = (cross(tri[0], tri[1], tri[2]) > 0) != (cross(i, j, first + 1) > 0);
-    mesh->triangles.push_back(flip ? Eigen::Vector3i(i, first + 1, j)
-                                   : Eigen::Vector3i(i, j, first + 1));
-    mesh->triangles.push_back(flip ? Eigen::Vector3i(i, first, first + 1)
-                                   : Eigen::Vector3i(i, first + 1, first));
+    const bool flip = (cross2(b - a, c - a) > 0) != (cross2(vj - vi, outer[1] - vi) > 0);
+    mesh->triangles.push_back(flip ? Eigen::Vector3i(i, oj, j) : Eigen::Vector3i(i, j, oj));
+    mesh->triangles.push_back(flip ? Eigen::Vector3i(i, oi, oj) : Eigen::Vector3i(i, oj, oi));
   }
 }
 
@@ -143,8 +132,7 @@ cv::Mat renderModelInstance(const Model& model, const ModelInstance& instance,
   mesh.vertices = instanceCameraPoints(model, instance);
   mesh.triangles = model.triangles;
   const BaseMeshGeometry& g = model.base_mesh;
-  for (const Eigen::Vector2d& f : g.vertices)
-    mesh.uv.emplace_back((f.x() + 0.5) / texture.cols, 1.0 - (f.y() + 0.5) / texture.rows);
+  for (const Eigen::Vector2d& f : g.vertices) mesh.uv.push_back(frameUv(f, texture.size()));
   if (g.band > 0) addOutlineBandStrips(g, texture.size(), &mesh);
   const Camera& camera = model.camera;
   cv::Mat full = background.empty()

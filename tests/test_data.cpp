@@ -75,10 +75,11 @@ std::vector<std::string>& scratchDirs() {
 class ScratchCleanup : public ::testing::Environment {
  public:
   void TearDown() override {
-    const char* keep = std::getenv("AAM25D_KEEP_SCRATCH");
-    const bool failed = ::testing::UnitTest::GetInstance()->Failed();
+    const char* keep_env = std::getenv("AAM25D_KEEP_SCRATCH");
+    const bool keep = ::testing::UnitTest::GetInstance()->Failed() ||
+                      (keep_env != nullptr && std::string(keep_env) == "1");
     for (const std::string& dir : scratchDirs()) {
-      if (failed || (keep != nullptr && std::string(keep) == "1")) {
+      if (keep) {
         if (fs::exists(dir)) std::fprintf(stderr, "scratch folder kept: %s\n", dir.c_str());
         continue;
       }
