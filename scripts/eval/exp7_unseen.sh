@@ -24,7 +24,8 @@
 # baselines or seen set; asserts the bounds measured for it (see the assert line below).
 # Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON. Full runs
 # take subsets (space separated; empty for none): ALGOS, PRIORS, VARIANTS (ALGORITHM:VARIANT,
-# anchors-SD for --anchors SD), FEATURES; SEEN=0 and BASELINES=0 leave those parts out.
+# anchors-SD for --anchors SD), FEATURES, BANDS (aam25d-build --band F per fold: ESFA and
+# SIC 2D at the default prior, variant band-F); SEEN=0 and BASELINES=0 leave those parts out.
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
 # (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
 # exp7-ced-seen.png,
@@ -37,7 +38,7 @@ require_data imm
 JOBS=${JOBS:-1}
 if [[ $QUICK == 1 ]]; then
   LAST=12 FOLDS=2 ALGOS=(esfa sic2d) PRIORS=(default 0) SEEN=0 VARIANTS=() BASELINES=0
-  FEATURES=()
+  FEATURES=() BANDS=()
 else
   LAST=30 FOLDS=5
   read -r -a ALGOS <<<"${ALGOS-esfa sfa sic2d po2d}"
@@ -47,6 +48,7 @@ else
   read -r -a VARIANTS <<<"${VARIANTS-esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors sic2d:finest}"
   # FEATURE_FITS: ALGORITHM:PRIOR:LEVELS per feature type.
   read -r -a FEATURES <<<"${FEATURES-igo dsift}"
+  read -r -a BANDS <<<"${BANDS-0.05}"
   FEATURE_FITS=(esfa:default:all esfa:0:all esfa:default:finest sfa:default:all
     sic2d:default:all po2d:default:all)
   require_tools aam25d-landmark aam25d-eval-opencv-aam
@@ -60,6 +62,7 @@ variant_args() {
     haar) echo "--init detector --detector haar" ;;
     features-*-finest) echo "--levels finest" ;;
     features-*) ;;
+    band-*) ;;
     haar-finest) echo "--init detector --detector haar --levels finest" ;;
     hog) echo "--init detector --detector dlib" ;;
     anchors) echo "--anchors 0.03" ;;
@@ -138,6 +141,20 @@ for ((k = 0; k < FOLDS; k++)); do
       wait_slot
       fit_one "$OUT/fits/fold$k/$a-$w-$variant" "$model" "$a" "$w" "$OUT/test_$k" "$variant" &
       specs+=("unseen:$k:$a:$w:$variant=$OUT/fits/fold$k/$a-$w-$variant")
+    done
+  done
+  for b in "${BANDS[@]}"; do
+    m25b=$OUT/models/model25_${k}_band$b.aam25d m2db=$OUT/models/model2d_${k}_band$b.aam25d
+    run "build25_${k}_band$b.log" "$BIN/aam25d-build" --multiview "$OUT/train_$k" --band "$b" \
+      -o "$m25b"
+    run "build2d_${k}_band$b.log" "$BIN/aam25d-build" --2d "$OUT/train_$k" --band "$b" -o "$m2db"
+    for a in esfa sic2d; do
+      model=$m25b
+      is_2d_algorithm "$a" && model=$m2db
+      wait_slot
+      fit_one "$OUT/fits/fold$k/$a-default-band-$b" "$model" "$a" default "$OUT/test_$k" \
+        "band-$b" &
+      specs+=("unseen:$k:$a:default:band-$b=$OUT/fits/fold$k/$a-default-band-$b")
     done
   done
   if [[ $BASELINES == 1 ]]; then
