@@ -34,8 +34,8 @@ struct AppearanceOptions {
   // shape's width (layoutBaseMesh); its pixels count towards target_pixels. Without it the jaw
   // points see skin on one side only. It helps where the background behind the contour looks
   // alike in every image and hurts where it does not (docs/results/exp7-unseen.md): IMM's 5
-  // folds of unseen persons, ESFA, mean landmark RMS 6.70 px without, 6.46 at 0.05 (the jaw's
-  // median 8.34 -> 7.45 px); the demo's renders over random backgrounds, 70 -> 23 % within 2 px.
+  // folds of unseen persons, ESFA, mean landmark RMS 6.70 px without, 6.44 at 0.05 (the jaw's
+  // median 8.34 -> 7.51 px); the demo's renders over random backgrounds, 70 -> 23 % within 2 px.
   // Hence off by default until the fit weighs pixels by their training variance.
   double band = 0;
   // What the appearance describes (common/features.h): Model::features, for every level.
