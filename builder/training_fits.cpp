@@ -50,7 +50,7 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   params.algorithm = Algorithm::kEsfa;
   params.max_iterations = options.max_iterations;
   params.coarse_to_fine = false;  // from the true landmarks: the finest level alone
-  const auto fit_model = std::make_shared<const FitModel>(model);
+  const auto fit_model = std::make_shared<const FitModel>(model, PixelNoise::kUniform);
   const Fitter fitter(fit_model, params);
   const std::vector<int> picked = evenlySpread(own_camera, options.max_fits);
   const int N = fit_model->sampleCount();

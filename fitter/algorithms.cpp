@@ -96,4 +96,14 @@ bool is2dAlgorithm(Algorithm a) {
 }
 bool uses3dConstraint(Algorithm a) { return algorithmInfo(a).shape3d_constraint; }
 
+PixelNoise pixelNoiseFromName(const std::string& name) {
+  if (name == "uniform") return PixelNoise::kUniform;
+  if (name == "per-sample") return PixelNoise::kPerSample;
+  throw Error("unknown pixel noise model '" + name + "' (uniform, per-sample)");
+}
+
+std::string pixelNoiseName(PixelNoise noise) {
+  return noise == PixelNoise::kUniform ? "uniform" : "per-sample";
+}
+
 }  // namespace aam25d

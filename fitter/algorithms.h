@@ -56,6 +56,11 @@ std::string algorithmName(Algorithm a);
 std::string algorithmNames(const std::function<bool(const AlgorithmInfo&)>& which);
 std::string algorithmNames(AlgorithmFamily family);
 
+// "uniform", "per-sample" (the command line's and the Python module's names); throws Error on
+// another name.
+PixelNoise pixelNoiseFromName(const std::string& name);
+std::string pixelNoiseName(PixelNoise noise);
+
 bool isSimultaneous(Algorithm a);    // solves lambda with p, q (SFA family, SIC 2D)
 bool isEfficient(Algorithm a);       // 2.5D: gradients of the appearance, not of the image
 bool isRobust(Algorithm a);          // Talwar weights + back-face culling

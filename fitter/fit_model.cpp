@@ -1,12 +1,17 @@
 #include "fitter/fit_model.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+
 #include "common/error.h"
 #include "common/model_levels.h"
 #include "fitter/inverse_compositional.h"
 
 namespace aam25d {
 
-FrameGradient::FrameGradient(const TextureFrame& frame) {
+FrameGradient::FrameGradient(const TextureFrame& frame, Eigen::VectorXf sample_scale)
+    : sample_scale_(std::move(sample_scale)) {
   const int n = frame.pixelCount();
   x_pair_.resize(n);
   y_pair_.resize(n);
@@ -36,6 +41,15 @@ FrameGradient::FrameGradient(const TextureFrame& frame) {
 }
 
 Eigen::Matrix2Xf FrameGradient::operator()(const Eigen::VectorXf& t) const {
+  if (sample_scale_.size() == 0) return unscaled(t);
+  if (t.size() != sample_scale_.size())
+    throw Error("frame gradient: texture size does not match the sample scales");
+  Eigen::Matrix2Xf g = unscaled(t.cwiseQuotient(sample_scale_));
+  g.array().rowwise() *= sample_scale_.transpose().array();
+  return g;
+}
+
+Eigen::Matrix2Xf FrameGradient::unscaled(const Eigen::VectorXf& t) const {
   const int n = static_cast<int>(factor_.size());
   if (n == 0 || t.size() % n != 0)
     throw Error("frame gradient: texture size does not match the frame");
@@ -52,7 +66,7 @@ Eigen::Matrix2Xf FrameGradient::operator()(const Eigen::VectorXf& t) const {
   return g;
 }
 
-FitModel::FitModel(Model model) : model_(std::move(model)) {
+FitModel::FitModel(Model model, PixelNoise noise) : model_(std::move(model)) {
   if (model_.appearance.empty() || model_.base_mesh.empty())
     throw Error(
         "this model has no appearance model (built with --shape-only?): it cannot be fitted");
@@ -64,24 +78,82 @@ FitModel::FitModel(Model model) : model_(std::move(model)) {
   basis_.resize(n, a.modes.cols() + 2);
   basis_.leftCols(a.modes.cols()) = a.modes.cast<float>();
   basis_.rightCols(2) = a.gain_offset.cast<float>();
+  if (a.robust_scale.size() == n) mad_scale_ = a.robust_scale.cast<float>();
+  whitenAppearance(noise);
   basis_dot_mean_ = (basis_.transpose() * mean_).cast<double>();
-  gradient_ = FrameGradient(frame_);
+  gradient_ = FrameGradient(frame_, sample_scale_);
   mean_gradient_ = gradient_(mean_);
   for (const Eigen::Vector3i& t : frame_.triangles) {
     const Eigen::Vector2d e1 = frame_.vertices[t[1]] - frame_.vertices[t[0]];
     const Eigen::Vector2d e2 = frame_.vertices[t[2]] - frame_.vertices[t[0]];
     base_orientation_.push_back(e1.x() * e2.y() - e1.y() * e2.x());
   }
-  if (a.robust_scale.size() == n) mad_scale_ = a.robust_scale.cast<float>();
   vertex_triangles_.resize(model_.vertexCount());
   for (size_t t = 0; t < frame_.triangles.size(); ++t)
     for (int j = 0; j < 3; ++j)
       vertex_triangles_[frame_.triangles[t][j]].push_back(static_cast<int>(t));
   for (int level = 0; level + 1 < levelCount(model_); ++level) {
-    auto coarse = std::make_shared<FitModel>(levelModel(model_, level));
+    auto coarse = std::make_shared<FitModel>(levelModel(model_, level), noise);
     coarse->image_blur_ = model_.coarse_levels[level].image_blur;
     coarse_.push_back(std::move(coarse));
   }
+}
+
+void FitModel::whitenAppearance(PixelNoise noise) {
+  const AppearanceModel& a = model_.appearance;
+  const int m = static_cast<int>(a.modes.cols()), M = m + 2;
+  appearance_variances_ = Eigen::VectorXd::Zero(M);
+  appearance_variances_.head(m) = a.variances;
+  if (noise != PixelNoise::kPerSample || mad_scale_.size() != sampleCount()) return;
+  // sigma_i from the training fits' Talwar thresholds (proportional to each sample's residual
+  // scale), floored at half their median: a sample the training fits happened to explain almost
+  // exactly must not dominate the fit. Weights 1 / sigma_i^2, scaled to a mean of one so that
+  // the data term keeps its size against the prior.
+  std::vector<float> sorted(mad_scale_.data(), mad_scale_.data() + mad_scale_.size());
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double floor = 0.5 * sorted[sorted.size() / 2];
+  if (!(floor > 0)) return;
+  const Eigen::ArrayXd sigma2 = mad_scale_.cast<double>().array().max(floor).square();
+  Eigen::ArrayXd w = sigma2.inverse();
+  w /= w.mean();
+  // The prior's sigma^2 is the uniform model's mean residual variance; whitened, each sample's
+  // residual variance is w_i sigma_i^2 (in the thresholds' units, so only the ratio counts).
+  noise_variance_factor_ = (w * sigma2).mean() / sigma2.mean();
+  const Eigen::VectorXd s = w.sqrt().matrix();
+  // S [modes, gain, offset] = Q R with Q orthonormal (R from the Cholesky factor of its Gram
+  // matrix); the prior precision P on the model's lambda becomes R^-T P R^-1 on R lambda, and
+  // its eigenvectors U make it diagonal again: basis Q U, lambda_fit = U^T R lambda_model.
+  const Eigen::MatrixXd B = s.asDiagonal() * basis_.cast<double>();
+  const Eigen::MatrixXd R = Eigen::LLT<Eigen::MatrixXd>(B.transpose() * B).matrixU();
+  const Eigen::MatrixXd R_inv =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(M, M));
+  Eigen::VectorXd precision = Eigen::VectorXd::Zero(M);
+  for (int i = 0; i < m; ++i)
+    if (a.variances[i] > 0) precision[i] = 1.0 / a.variances[i];
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(R_inv.transpose() *
+                                                           precision.asDiagonal() * R_inv);
+  const Eigen::MatrixXd& U = eig.eigenvectors();
+  const double largest = eig.eigenvalues().maxCoeff();
+  for (int k = 0; k < M; ++k) {
+    const double d = eig.eigenvalues()[k];
+    appearance_variances_[k] = d > 1e-12 * largest ? 1.0 / d : 0.0;
+  }
+  basis_ = (B * (R_inv * U)).cast<float>();
+  lambda_from_model_ = U.transpose() * R;
+  lambda_to_model_ = R_inv * U;
+  mean_.array() *= s.cast<float>().array();
+  if (mad_scale_.size()) mad_scale_.array() *= s.cast<float>().array();
+  sample_scale_ = s.cast<float>();
+}
+
+Eigen::VectorXd FitModel::lambdaToModel(const Eigen::VectorXd& lambda) const {
+  if (lambda_to_model_.size() == 0 || lambda.size() != lambda_to_model_.cols()) return lambda;
+  return lambda_to_model_ * lambda;
+}
+
+Eigen::VectorXd FitModel::lambdaFromModel(const Eigen::VectorXd& lambda) const {
+  if (lambda_from_model_.size() == 0 || lambda.size() != lambda_from_model_.cols()) return lambda;
+  return lambda_from_model_ * lambda;
 }
 
 const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {

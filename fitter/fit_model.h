@@ -12,6 +12,7 @@
 #include "common/features.h"
 #include "common/model.h"
 #include "common/texture_frame.h"
+#include "fitter/types.h"
 
 namespace aam25d {
 
@@ -21,13 +22,20 @@ using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 // in frame pixels, per channel: central differences between mesh pixels, one-sided at the mesh
 // border. Linear, so the gradient of A0 + sum lambda_i A_i is the same combination of the
 // gradients of the A_i (eq. 28).
+//
+// For a fit model that weighs its samples (PixelNoise::kPerSample), textures are whitened, t_w
+// = s .* t, and the gradient the fit needs is s .* grad(t) (the noise model scales each
+// residual, not the image's spatial structure): given `sample_scale` s, the operator takes a
+// whitened texture and returns that.
 class FrameGradient {
  public:
   FrameGradient() = default;
-  explicit FrameGradient(const TextureFrame& frame);
+  explicit FrameGradient(const TextureFrame& frame, Eigen::VectorXf sample_scale = {});
   Eigen::Matrix2Xf operator()(const Eigen::VectorXf& texture) const;
 
  private:
+  Eigen::Matrix2Xf unscaled(const Eigen::VectorXf& texture) const;
+  Eigen::VectorXf sample_scale_;
   // Per pixel: the two samples and the factor of each axis' difference (-1: none).
   std::vector<Eigen::Vector2i> x_pair_, y_pair_;
   std::vector<Eigen::Vector2f> factor_;
@@ -36,7 +44,8 @@ class FrameGradient {
 class FitModel {
  public:
   // Throws Error if the model has no appearance model. Prepares the model's coarse levels too.
-  explicit FitModel(Model model);
+  // PixelNoise::kPerSample on a model without residual scales is kUniform.
+  explicit FitModel(Model model, PixelNoise noise = Params{}.pixel_noise);
 
   const Model& model() const { return model_; }
   // The feature image the fit samples (common/features.h) of a level's float grey image: the
@@ -52,6 +61,22 @@ class FitModel {
   int vertexCount() const { return model_.vertexCount(); }
   int shapeCount() const { return model_.shapeModeCount(); }
   int appearanceCount() const { return static_cast<int>(basis_.cols()); }  // m + 2
+
+  // With per-sample noise every texture the fit compares is whitened (s .* t, s_i proportional
+  // to 1 / sigma_i): sampled images (whiten()), A0, the basis and the robust thresholds. The
+  // basis is then orthonormal in the whitened space and rotated so that the prior on lambda
+  // stays diagonal: its lambda are not the model file's (lambdaToModel / lambdaFromModel).
+  bool whitened() const { return sample_scale_.size() > 0; }
+  const Eigen::VectorXf& sampleScale() const { return sample_scale_; }  // s; empty: uniform
+  void whiten(Eigen::VectorXf* samples) const {
+    if (whitened()) samples->array() *= sample_scale_.array();
+  }
+  // The residual variance the MAP prior is weighed against, relative to the uniform model's.
+  double noiseVarianceFactor() const { return noise_variance_factor_; }
+  // Per appearance parameter of this basis, the prior variance (0: flat, gain and offset).
+  const Eigen::VectorXd& appearanceVariances() const { return appearance_variances_; }
+  Eigen::VectorXd lambdaToModel(const Eigen::VectorXd& lambda) const;
+  Eigen::VectorXd lambdaFromModel(const Eigen::VectorXd& lambda) const;
 
   const Eigen::VectorXf& mean() const { return mean_; }  // A0
   // [A_1 .. A_m, A_{m+1}, A_{m+2}]: the modes and the orthonormalised gain and offset images.
@@ -101,8 +126,14 @@ class FitModel {
   double imageBlur() const { return image_blur_; }
 
  private:
+  void whitenAppearance(PixelNoise noise);
+
   Model model_;
   std::vector<std::shared_ptr<const FitModel>> coarse_;
+  Eigen::VectorXf sample_scale_;
+  double noise_variance_factor_ = 1.0;
+  Eigen::VectorXd appearance_variances_;
+  Eigen::MatrixXd lambda_to_model_, lambda_from_model_;  // empty: identity
   double image_blur_ = 0;
   TextureFrame frame_;
   Eigen::VectorXf mean_;

@@ -33,7 +33,7 @@ FitState initialState(const FitModel& fm, const InitialEstimate& start, Algorith
   const int n = fm.shapeCount(), M = fm.appearanceCount();
   FitState st;
   st.p = start.p.size() ? start.p : Eigen::VectorXd::Zero(n);
-  st.lambda = start.lambda.size() ? start.lambda : Eigen::VectorXd::Zero(M);
+  st.lambda = start.lambda.size() ? fm.lambdaFromModel(start.lambda) : Eigen::VectorXd::Zero(M);
   if (st.p.size() != n || st.lambda.size() != M)
     throw Error("the initial estimate has " + std::to_string(st.p.size()) + " shape and " +
                 std::to_string(st.lambda.size()) + " appearance parameters; the model has " +
@@ -69,7 +69,9 @@ FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& leve
       algorithmInfo(params.algorithm).family == AlgorithmFamily::kInverseCompositional2d
           ? makeIteration2d(fm, params, features)
           : makeIteration25d(fm, params, features, start.anchors);
-  return runFit(*iteration, st, params);
+  FitResult r = runFit(*iteration, st, params);
+  r.lambda = fm.lambdaToModel(r.lambda);
+  return r;
 }
 
 }  // namespace
@@ -112,7 +114,7 @@ FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidT
 }
 
 Fitter::Fitter(Model model, Params params)
-    : Fitter(std::make_shared<const FitModel>(std::move(model)), params) {}
+    : Fitter(std::make_shared<const FitModel>(std::move(model), params.pixel_noise), params) {}
 
 Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
     : fit_model_(std::move(fit_model)), params_(params) {
@@ -147,11 +149,17 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
 
 FitResult Fitter::describe(const cv::Mat& image, const InitialEstimate& at) const {
   const FitModel& fm = *fit_model_;
-  if (fm.model().is2d()) return describe2d(fm, image, at);
-  requireCameraSize(fm.model(), image);
-  const Eigen::VectorXd p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
-  if (p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
-  return describe25d(fm, fm.featuresOf(toGreyFloat(image)), p, at.pose);
+  FitResult r;
+  if (fm.model().is2d()) {
+    r = describe2d(fm, image, at);
+  } else {
+    requireCameraSize(fm.model(), image);
+    const Eigen::VectorXd p = at.p.size() ? at.p : Eigen::VectorXd::Zero(fm.shapeCount());
+    if (p.size() != fm.shapeCount()) throw Error("describe: wrong number of shape parameters");
+    r = describe25d(fm, fm.featuresOf(toGreyFloat(image)), p, at.pose);
+  }
+  r.lambda = fm.lambdaToModel(r.lambda);
+  return r;
 }
 
 void Fitter::precompute() const {

@@ -22,6 +22,7 @@ class ImageGradient : public GradientPolicy {
     g.image.resize(2, fm_.sampleCount());
     g.image.row(0) = sampleBilinear(grad_x_, ev.positions).transpose();
     g.image.row(1) = sampleBilinear(grad_y_, ev.positions).transpose();
+    if (fm_.whitened()) g.image.array().rowwise() *= fm_.sampleScale().transpose().array();
     return g;
   }
   Eigen::MatrixXd basisCoupling(const Gradient& g, const Eigen::VectorXd&) const override {

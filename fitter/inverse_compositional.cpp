@@ -44,6 +44,7 @@ Warped2d warp2d(const FitModel& fm, const cv::Mat& features, const FitState& st,
   w.vertices = shapeInstance2d(fm.model().pdm2d, st.p, st.similarity);
   int outside = 0;
   w.warped = sampleBilinear(features, warpPositions(fm.frame(), w.vertices), &outside);
+  fm.whiten(&w.warped);
   if (outside > max_outside * fm.pixelCount())
     w.failure = "the face mesh left the image (" +
                 std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";
@@ -143,7 +144,7 @@ class InverseCompositional2d : public FitIteration {
       : fm_(fm),
         params_(params),
         features_(features),
-        prior_(fm.model(), priorWeight(fm.model(), params)),
+        prior_(fm, priorWeight(fm.model(), params)),
         constrained_(uses3dConstraint(params.algorithm)) {}
 
   std::string evaluateWarp(const FitState& st) override {

@@ -22,7 +22,7 @@ class Iteration25d : public FitIteration {
       : fm_(fm),
         params_(params),
         features_(features),
-        prior_(fm.model(), priorWeight(fm.model(), params)),
+        prior_(fm, priorWeight(fm.model(), params)),
         anchors_(anchors, prior_.scale(), fm.vertexCount()) {
     if (isRobust(params.algorithm)) weighting_ = std::make_unique<RobustWeighting>(fm, params);
     appearance_ = makeAppearancePolicy(fm, params, weighting_.get(), prior_);

@@ -51,7 +51,7 @@ class MultiViewIteration : public FitIteration {
                      const std::vector<cv::Mat>& features, const Params& params)
       : reference_(reference),
         params_(params),
-        prior_(fms[0]->model(), priorWeight(fms[0]->model(), params)),
+        prior_(*fms[0], priorWeight(fms[0]->model(), params)),
         M_(fms[0]->appearanceCount()) {
     for (size_t k = 0; k < fms.size(); ++k)
       views_.push_back(std::make_unique<View>(*fms[k], features[k], params, prior_));
@@ -196,7 +196,7 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
   const Model shape = fits_size_ ? withSizeMode(model, size_sd) : model;
   for (const RigView& v : views) {
     Model seen = withView(shape, v.camera, v.camera1_to_view);
-    views_.push_back(std::make_shared<const FitModel>(std::move(seen)));
+    views_.push_back(std::make_shared<const FitModel>(std::move(seen), params.pixel_noise));
   }
   // The Fitter's checks of the parameters and the model (appearance, robust scales).
   for (const auto& fm : views_) Fitter(fm, params_);
@@ -239,7 +239,8 @@ MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
   st.offset = first.model().base_pose.inverse() * start.pose;
   st.lambda = Eigen::VectorXd::Zero(M * used);
   if (start.lambda.size() == M)
-    for (int j = 0; j < used; ++j) st.lambda.segment(j * M, M) = start.lambda;
+    for (int j = 0; j < used; ++j)
+      st.lambda.segment(j * M, M) = first.lambdaFromModel(start.lambda);
 
   MultiViewIteration iteration(first.model(), fms, features, params_);
   MultiViewFitResult out;
@@ -261,7 +262,7 @@ MultiViewFitResult MultiViewFitter::fit(const std::vector<cv::Mat>& images,
     s.p = out.fit.p;
     s.offset = offset;
     s.lambda = all.segment(j * M, M);
-    out.view_lambda[k] = s.lambda;
+    out.view_lambda[k] = views_[k]->lambdaToModel(s.lambda);
     const WarpEvaluation ev = evaluateWarp25d(*views_[k], features[j], s, 1.0);
     if (ev.failure.empty())
       out.view_error[k] = weightedRms(

@@ -36,16 +36,26 @@ double priorWeight(const Model& model, const Params& params) {
 }
 
 ParameterPrior::ParameterPrior(const Model& model, double weight) {
+  Eigen::VectorXd appearance_variances =
+      Eigen::VectorXd::Zero(model.appearance.variances.size() + 2);
+  appearance_variances.head(model.appearance.variances.size()) = model.appearance.variances;
+  set(model, weight, 1.0, appearance_variances);
+}
+
+ParameterPrior::ParameterPrior(const FitModel& fm, double weight) {
+  set(fm.model(), weight, fm.noiseVarianceFactor(), fm.appearanceVariances());
+}
+
+void ParameterPrior::set(const Model& model, double weight, double noise_factor,
+                         const Eigen::VectorXd& appearance_variances) {
   if (!isValidPriorWeight(weight))
     throw Error("the prior weight must be finite and not negative, got " + std::to_string(weight));
-  const double scale = weight * residualVariance(model);
+  const double scale = weight * residualVariance(model) * noise_factor;
   active_ = scale > 0;
   if (!active_) return;
   scale_ = scale;
   shape_ = precisions(model.is2d() ? model.pdm2d.variances : model.pdm.variances, scale);
-  appearance_ = Eigen::VectorXd::Zero(model.appearance.variances.size() + 2);
-  appearance_.head(model.appearance.variances.size()) =
-      precisions(model.appearance.variances, scale);
+  appearance_ = precisions(appearance_variances, scale);
 }
 
 void ParameterPrior::add(const Eigen::VectorXd& precision, const Eigen::VectorXd& x, int first,

@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "common/model.h"
+#include "fitter/fit_model.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -38,6 +39,10 @@ class ParameterPrior {
  public:
   ParameterPrior() = default;  // inactive
   ParameterPrior(const Model& model, double weight);
+  // The prior of a fit model's own parameters: with per-sample noise its lambda and its
+  // residual variance are the whitened ones (FitModel::appearanceVariances,
+  // FitModel::noiseVarianceFactor).
+  ParameterPrior(const FitModel& fm, double weight);
 
   bool active() const { return active_; }
   // w sigma^2: what the prior terms (and the landmark anchors, fitter/landmark_anchors.h) are
@@ -60,6 +65,8 @@ class ParameterPrior {
   Eigen::VectorXd shrinkAppearance(const Eigen::VectorXd& c) const;
 
  private:
+  void set(const Model& model, double weight, double noise_factor,
+           const Eigen::VectorXd& appearance_variances);
   bool active_ = false;
   double scale_ = 0;
   Eigen::VectorXd shape_, appearance_;

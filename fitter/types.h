@@ -47,6 +47,13 @@ enum class RobustScale {
 // (the frame scale alone). docs/results.md compares them.
 enum class EfficientGradient { kSimilarity, kWarped, kBasePose };
 
+// The noise model of the residual: one variance for every sample (the paper, and the
+// probabilistic AAM's sigma^2), or one per sample from the training fits' residual scales
+// (AppearanceModel::robust_scale), a diagonal Gaussian: a sample whose training residuals
+// spread widely (a background that changes from image to image, an eye that blinks) counts
+// less than one the model explains well. The fit then minimises sum_i E_i^2 / sigma_i^2.
+enum class PixelNoise { kUniform, kPerSample };
+
 struct Params {
   Algorithm algorithm = Algorithm::kEsfa;
   int max_iterations = 40;
@@ -65,6 +72,10 @@ struct Params {
   // The MAP fit's prior weight w (fitter/parameter_prior.h): unset = the model's (chosen at
   // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
   std::optional<double> prior_weight;
+  // The residual's noise model (PixelNoise). Uniform by default: per sample lifts the fits over
+  // varying backgrounds (the demo's faces 70 -> 77 % within 2 px, with --band 23 -> 77 %) but
+  // not IMM's unseen persons (75.0 -> 72.8 % within 7.5 px; 76.7 % with --band 0.05).
+  PixelNoise pixel_noise = PixelNoise::kUniform;
   // Fit the model's coarse levels first (Model::coarse_levels), coarsest first, each from the
   // previous level's result, then the finest; false: the finest alone (what the tracker does
   // from the previous frame). max_iterations applies to each level. A one-level model fits its

@@ -32,6 +32,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
   ev.positions = warpPositions(fm.frame(), ev.vertices);
   int outside = 0;
   ev.warped = sampleBilinear(features, ev.positions, &outside);
+  fm.whiten(&ev.warped);
   if (outside > max_outside * fm.pixelCount())
     ev.failure = "the face mesh left the image (" +
                  std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";

@@ -62,7 +62,7 @@ struct PyFitter {
 
 Params makeParams(const Model& model, const std::optional<std::string>& algorithm,
                   int max_iterations, std::optional<double> prior, int threads,
-                  const std::string& levels) {
+                  const std::string& levels, const std::string& pixel_noise) {
   Params params;
   if (algorithm) {
     try {
@@ -83,6 +83,11 @@ Params makeParams(const Model& model, const std::optional<std::string>& algorith
   if (levels != "all" && levels != "finest")
     throw py::value_error("levels must be 'all' or 'finest', got '" + levels + "'");
   params.coarse_to_fine = levels == "all";
+  try {
+    params.pixel_noise = pixelNoiseFromName(pixel_noise);
+  } catch (const Error& e) {
+    throw py::value_error(e.what());
+  }
   return params;
 }
 
@@ -320,10 +325,10 @@ PYBIND11_MODULE(aam25d, m) {
                        "serve fits on several threads (the GIL is released while fitting).")
       .def(py::init([](const PyModel& model, std::optional<std::string> algorithm,
                        int max_iterations, std::optional<double> prior, int threads,
-                       const std::string& levels) {
+                       const std::string& levels, const std::string& pixel_noise) {
              auto f = std::make_unique<PyFitter>();
-             const Params params =
-                 makeParams(*model.model, algorithm, max_iterations, prior, threads, levels);
+             const Params params = makeParams(*model.model, algorithm, max_iterations, prior,
+                                              threads, levels, pixel_noise);
              f->fitter = std::make_unique<Fitter>(*model.model, params);
              f->fitter->precompute();
              f->detector = defaultDetector();
@@ -331,9 +336,11 @@ PYBIND11_MODULE(aam25d, m) {
            }),
            py::arg("model"), py::arg("algorithm") = py::none(), py::arg("max_iterations") = 40,
            py::arg("prior") = py::none(), py::arg("threads") = 1, py::arg("levels") = "all",
+           py::arg("pixel_noise") = "uniform",
            "algorithm: esfa (default; sic2d for a 2D AAM), sfa, nfa, enfa, the robust ones, ...; "
            "prior: the MAP weight (default: the model's, 0 = maximum likelihood); levels: 'all' "
-           "(coarse to fine) or 'finest'.")
+           "(coarse to fine) or 'finest'; pixel_noise: 'uniform' (the paper's) or 'per-sample' "
+           "(each sample weighed by its training residual variance).")
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
            "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
            "camera's size. start: None (a face detection: dlib's HOG detector where built in, "

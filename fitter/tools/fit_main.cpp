@@ -82,6 +82,11 @@ options:
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
+  --pixel-noise N       the residual's noise model: uniform (default: one variance for every
+                        sample, the paper's) or per-sample (each sample weighed by one over its
+                        residual variance in the model's training fits, so that what varies
+                        from image to image, such as the background in an outline band
+                        (aam25d-build --band), counts little; a 2D AAM has no such variances)
   --constraint-weight K  po2d3d, sic2d3d: K, the weight of the 2D+3D constraint that the 2D
                         shape project a 3D instance, against the image error's sum of squares
                         (default 10000, the paper's)
@@ -273,6 +278,13 @@ std::optional<Options> parseOptions(int argc, char** argv) {
         throw UsageError("--max-iterations must be in 1..10000");
     } else if (a == "--prior") {
       o.params.prior_weight = priorWeightOption(args, a);
+    } else if (a == "--pixel-noise") {
+      const std::string v = args.value(a);
+      try {
+        o.params.pixel_noise = pixelNoiseFromName(v);
+      } catch (const Error& e) {
+        throw UsageError(std::string("--pixel-noise: ") + e.what());
+      }
     } else if (a == "--constraint-weight") {
       o.params.constraint_weight = args.number(a);
       if (!(o.params.constraint_weight > 0 && std::isfinite(o.params.constraint_weight)))
@@ -812,6 +824,7 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       {"max_iterations", p.max_iterations},
       {"levels", p.coarse_to_fine ? "all" : "finest"},
       {"prior", p.prior_weight ? Json(*p.prior_weight) : Json("model")},
+      {"pixel_noise", pixelNoiseName(p.pixel_noise)},
       {"tracking_prior", o.tracked_prior_weight ? Json(*o.tracked_prior_weight) : Json("prior")},
       {"robust_scale", robust},
       {"init", initKindName(o.init)},
