@@ -106,12 +106,15 @@ void FitModel::whitenAppearance(PixelNoise noise) {
   appearance_variances_.head(m) = a.variances;
   if (noise != PixelNoise::kPerSample || mad_scale_.size() != sampleCount()) return;
   // sigma_i from the training fits' Talwar thresholds (proportional to each sample's residual
-  // scale), floored at half their median: a sample the training fits happened to explain almost
-  // exactly must not dominate the fit. Weights 1 / sigma_i^2, scaled to a mean of one so that
+  // scale), floored at their median: the training fits are of faces the model was built from,
+  // whose residuals understate a new face's where the model explains its own textures well, so
+  // the weights only discount the samples that vary more than the typical one (IMM's unseen
+  // persons with --band 0.05: 76.7 % within 7.5 px with this floor, 75.6 % at half the median;
+  // the demo's faces 77 % either way). Weights 1 / sigma_i^2, scaled to a mean of one so that
   // the data term keeps its size against the prior.
   std::vector<float> sorted(mad_scale_.data(), mad_scale_.data() + mad_scale_.size());
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double floor = 0.5 * sorted[sorted.size() / 2];
+  const double floor = sorted[sorted.size() / 2];
   if (!(floor > 0)) return;
   const Eigen::ArrayXd sigma2 = mad_scale_.cast<double>().array().max(floor).square();
   Eigen::ArrayXd w = sigma2.inverse();

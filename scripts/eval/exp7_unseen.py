@@ -32,6 +32,7 @@ VARIANT = {"default": "default start, levels", "finest": "default start, finest 
            "haar": "Viola-Jones start, levels", "haar-finest": "Viola-Jones start, finest level",
            "hog": "dlib HOG detector start, levels",
            "anchors": "default start, levels, dlib anchors 0.03",
+           "per-sample": "default start, levels, per-sample noise",
            "-": "its own"}
 
 
