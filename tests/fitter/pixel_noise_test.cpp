@@ -104,7 +104,9 @@ TEST(PixelNoise, ModelWithoutScalesFitsAsUniform) {
 
 // Where the model says a region's samples vary (scales x8 over the frame's left third), an
 // image that shows something else there (random blobs over the face's left third) pulls the
-// uniform fit off and not the per-sample one. ESFA from the paper's k = 1 starts, no prior.
+// uniform fit off and much less the per-sample one. ESFA from the paper's k = 1 starts, no
+// prior. Measured: within 1 px uniform 0/18 (mean 4.18 px), per-sample 8/18 (0.99 px); quick
+// mode 0/9 and 5/9.
 TEST(PixelNoise, DiscountsARegionTheModelSaysVaries) {
   Model model = test::fitFixtureModel();
   const TextureFrame frame = textureFrameOf(model);
