@@ -29,6 +29,8 @@ class Fitter {
   // Throws Error if the model has no appearance (a shape-only model cannot be fitted), or if
   // the robust scale asks for MAD scales the model does not hold.
   explicit Fitter(Model model, Params params = {});
+  // A shared FitModel fits with the noise model it was built with (FitModel's constructor):
+  // params.pixel_noise is then not consulted.
   Fitter(std::shared_ptr<const FitModel> fit_model, Params params);
 
   // Fits `image` (8-bit or float, grey or BGR, of the model camera's size; any size for a 2D

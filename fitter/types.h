@@ -151,8 +151,10 @@ struct FitResult {
   // The iterations of each level of a coarse-to-fine fit, coarsest first (one entry for a
   // one-level fit).
   std::vector<int> level_iterations;
-  double error = 0;  // final RMS of the error image, in the model's feature units (grey levels
-                     // for a grey model; common/features.h)
+  // Final RMS of the error image, in the model's feature units (grey levels for a grey model;
+  // common/features.h); with PixelNoise::kPerSample of the whitened error image (weights of mean
+  // one, so of the same order, but an error on the face's steady samples reads larger).
+  double error = 0;
   std::vector<double> cost;     // RMS of the error image at each iteration (before update),
                                 // the levels one after the other
   double visible_fraction = 1;  // robust methods: share of samples with non-zero weight
