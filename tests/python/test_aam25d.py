@@ -76,6 +76,17 @@ def test_fit_from_landmarks_is_the_tools_fit(model, tmp_path):
     # A pose start: the fit's own pose, one more fit from there.
     again = aam25d.Fitter(model).fit(image, start=r.pose)
     assert np.abs(again.landmarks - r.landmarks).max() < 2.0
+    # The per-sample noise model through both, the same again.
+    weighed = aam25d.Fitter(model, pixel_noise="per-sample").fit(image, start=start)
+    out_weighed = tmp_path / "out-weighed"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "landmarks",
+                    "--pixel-noise", "per-sample", image_path, "-o", str(out_weighed)],
+                   check=True, capture_output=True)
+    tool_weighed = json.load(open(str(out_weighed / "face.json")))
+    assert np.abs(weighed.landmarks - np.array(tool_weighed["landmarks"])).max() < 1e-9
+    assert np.abs(weighed.lam - np.array(tool_weighed["lambda"])).max() < 1e-6
+    with pytest.raises(ValueError, match="pixel noise"):
+        aam25d.Fitter(model, pixel_noise="gaussian")
 
 
 def test_with_camera_of_its_own_camera_fits_the_same(model):
