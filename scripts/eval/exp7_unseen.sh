@@ -99,6 +99,13 @@ baselines_one() {
   touch "$d/opencv-aam.ok"
 }
 wait_slot() { while [[ $(jobs -rp | wc -l) -ge $JOBS ]]; do wait -n || true; done; }
+# queue_variant MODEL ALG PRIOR VARIANT: fold k's fit of that variant, in the background when a
+# slot is free, and its spec for the report.
+queue_variant() {
+  wait_slot
+  fit_one "$OUT/fits/fold$k/$2-$3-$4" "$1" "$2" "$3" "$OUT/test_$k" "$4" &
+  specs+=("unseen:$k:$2:$3:$4=$OUT/fits/fold$k/$2-$3-$4")
+}
 
 specs=()
 for ((k = 0; k < FOLDS; k++)); do
@@ -125,10 +132,7 @@ for ((k = 0; k < FOLDS; k++)); do
   for v in "${VARIANTS[@]}"; do
     a=${v%%:*} variant=${v#*:} model=$m25
     is_2d_algorithm "$a" && model=$m2d
-    wait_slot
-    fit_one "$OUT/fits/fold$k/$a-default-$variant" "$model" "$a" default "$OUT/test_$k" \
-      "$variant" &
-    specs+=("unseen:$k:$a:default:$variant=$OUT/fits/fold$k/$a-default-$variant")
+    queue_variant "$model" "$a" default "$variant"
   done
   for f in "${FEATURES[@]}"; do
     m25f=$OUT/models/model25_${k}_$f.aam25d m2df=$OUT/models/model2d_${k}_$f.aam25d
@@ -141,9 +145,7 @@ for ((k = 0; k < FOLDS; k++)); do
       [[ $levels == finest ]] && variant+=-finest
       model=$m25f
       is_2d_algorithm "$a" && model=$m2df
-      wait_slot
-      fit_one "$OUT/fits/fold$k/$a-$w-$variant" "$model" "$a" "$w" "$OUT/test_$k" "$variant" &
-      specs+=("unseen:$k:$a:$w:$variant=$OUT/fits/fold$k/$a-$w-$variant")
+      queue_variant "$model" "$a" "$w" "$variant"
     done
   done
   for b in "${BANDS[@]}"; do
@@ -154,16 +156,10 @@ for ((k = 0; k < FOLDS; k++)); do
     for a in esfa sic2d; do
       model=$m25b
       is_2d_algorithm "$a" && model=$m2db
-      wait_slot
-      fit_one "$OUT/fits/fold$k/$a-default-band-$b" "$model" "$a" default "$OUT/test_$k" \
-        "band-$b" &
-      specs+=("unseen:$k:$a:default:band-$b=$OUT/fits/fold$k/$a-default-band-$b")
+      queue_variant "$model" "$a" default "band-$b"
     done
     # The band with the per-sample noise model (2D AAMs hold no residual scales: ESFA alone).
-    wait_slot
-    fit_one "$OUT/fits/fold$k/esfa-default-band-$b-per-sample" "$m25b" esfa default \
-      "$OUT/test_$k" "band-$b-per-sample" &
-    specs+=("unseen:$k:esfa:default:band-$b-per-sample=$OUT/fits/fold$k/esfa-default-band-$b-per-sample")
+    queue_variant "$m25b" esfa default "band-$b-per-sample"
   done
   if [[ $BASELINES == 1 ]]; then
     wait_slot
