@@ -3,6 +3,7 @@
 // library ships OpenCV's Viola-Jones cascade (fitter/haar_face_detector.h); datasets/ adds
 // dlib's HOG detector (datasets/dlib_face_detector.h). Each detector's boxes sit differently
 // on a face, so a model stores one box relation per detector name (Model::box_relations).
+#include <algorithm>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 #include <string>
@@ -18,6 +19,23 @@ class FaceDetector {
   // Faces in `image` (8-bit BGR, BGRA or grey), largest first; faces narrower than min_width
   // pixels are ignored. Not thread-safe: one detector per thread.
   virtual std::vector<cv::Rect> detect(const cv::Mat& image, int min_width = 40) const = 0;
+
+  // A place that may hold the face, for a caller that checks each one (aam25d-fit fits them all
+  // and keeps the fit the model explains best). `detected`: the detector's own decision says
+  // face; the others are the boxes a detector with scores rated just below its threshold.
+  struct Candidate {
+    cv::Rect box;
+    bool detected = true;
+  };
+  // At most `max_count` candidates, the likeliest first. By default the detections, largest
+  // first; a detector with scores overrides it.
+  virtual std::vector<Candidate> candidates(const cv::Mat& image, int max_count,
+                                            int min_width = 40) const {
+    std::vector<Candidate> out;
+    for (const cv::Rect& box : detect(image, min_width)) out.push_back({box, true});
+    out.resize(std::min<size_t>(out.size(), static_cast<size_t>(std::max(0, max_count))));
+    return out;
+  }
 };
 
 }  // namespace aam25d

@@ -19,6 +19,15 @@ class DlibFaceDetector : public FaceDetector {
 
   std::string name() const override { return "dlib"; }
   std::vector<cv::Rect> detect(const cv::Mat& image, int min_width = 40) const override;
+  // The boxes scoring at least kCandidateThreshold, the best scored first: the detections
+  // (score >= 0, dlib's decision) and the near misses. dlib's HOG filters score a face turned
+  // by about 30 degrees near zero: of the 50 renders of scripts/demo.sh and the fitter tests'
+  // captures (yaw up to 33 degrees over textured backgrounds) 7 scored between -0.50 and
+  // -0.05, and in 2 more only a background patch scored above 0. dlib's examples lower the
+  // threshold to -1 to list near misses; -0.8 keeps the margin over -0.5.
+  std::vector<Candidate> candidates(const cv::Mat& image, int max_count,
+                                    int min_width = 40) const override;
+  static constexpr double kCandidateThreshold = -0.8;
 
  private:
   struct Impl;  // keeps dlib's headers out of every includer

@@ -42,10 +42,14 @@ std::optional<Landmarks2D> DlibLandmarkSource::detect(const cv::Mat& image) {
   // The HOG search on a reduced copy, the predictor (cheap) on the full resolution.
   const std::vector<cv::Rect> faces = impl_->detector.detect(bgr, 0);
   if (faces.empty()) return std::nullopt;
-  const cv::Rect& best = faces[0];
-  const dlib::rectangle box(best.x, best.y, best.x + best.width - 1, best.y + best.height - 1);
+  return landmarksIn(bgr, faces[0]);
+}
+
+Landmarks2D DlibLandmarkSource::landmarksIn(const cv::Mat& image, const cv::Rect& box) {
+  const cv::Mat bgr = dlibBgrImage(image, "DlibLandmarkSource::landmarksIn");
+  const dlib::rectangle rect(box.x, box.y, box.x + box.width - 1, box.y + box.height - 1);
   dlib::cv_image<dlib::bgr_pixel> full_view(bgr);
-  const dlib::full_object_detection shape = impl_->predictor(full_view, box);
+  const dlib::full_object_detection shape = impl_->predictor(full_view, rect);
   Landmarks2D landmarks;
   landmarks.points.reserve(shape.num_parts());
   for (unsigned long i = 0; i < shape.num_parts(); ++i) {
@@ -55,5 +59,7 @@ std::optional<Landmarks2D> DlibLandmarkSource::detect(const cv::Mat& image) {
   landmarks.source = name();
   return landmarks;
 }
+
+const FaceDetector& DlibLandmarkSource::detector() const { return impl_->detector; }
 
 }  // namespace aam25d

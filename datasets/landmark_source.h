@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "common/face_detector.h"
 #include "common/landmarks.h"
 
 namespace aam25d {
@@ -37,6 +38,10 @@ class DlibLandmarkSource : public LandmarkSource {
 
   std::string name() const override { return "dlib"; }
   std::optional<Landmarks2D> detect(const cv::Mat& image) override;
+  // The 68 points the predictor places in `box` (full-resolution pixels) of `image`.
+  Landmarks2D landmarksIn(const cv::Mat& image, const cv::Rect& box);
+  // Its HOG detector (the boxes detect() and landmarksIn() work from).
+  const FaceDetector& detector() const;
 
  private:
   struct Impl;  // keeps dlib's headers out of every includer

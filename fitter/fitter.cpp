@@ -74,6 +74,18 @@ FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& leve
   return r;
 }
 
+// How much of the image the model leaves unexplained where `r` ended: the RMS of the error image
+// over the RMS of the sampled texture about its own mean (the square root of 1 - R^2). Free of
+// the image's contrast, so that a flat or dim patch, whose error is small only because little
+// varies there, does not beat a face. Infinite for a fit that failed.
+double unexplainedShare(const FitModel& level, const cv::Mat& level_grey, const FitResult& r) {
+  if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) return INFINITY;
+  const cv::Mat features = level.featuresOf(level_grey);
+  return level.model().is2d()
+             ? unexplainedShare2d(level, features, r.p, r.similarity)
+             : unexplainedShare25d(level, features, r.p, r.head_pose.pdm_to_camera);
+}
+
 }  // namespace
 
 std::string fitStatusName(FitStatus s) {
@@ -177,59 +189,118 @@ void Fitter::precompute() const {
 
 const Model& Fitter::model() const { return fit_model_->model(); }
 
-FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const {
+// A coarse-to-fine fit under way: where the next level starts and what the levels so far did.
+struct Fitter::LevelChain {
+  InitialEstimate start;  // the fit's own start (its lambda and anchors)
+  InitialEstimate next;   // the next level's start
+  FitResult coarse;       // the coarse levels' iterations, costs and iterates so far
+  FitResult last;         // the result of the last level run
+};
+
+std::vector<const FitModel*> Fitter::levelsToFit() const {
+  std::vector<const FitModel*> levels;
+  if (params_.coarse_to_fine)
+    for (const std::shared_ptr<const FitModel>& l : fit_model_->coarseLevels())
+      levels.push_back(l.get());
+  levels.push_back(fit_model_.get());
+  return levels;
+}
+
+Fitter::LevelChain Fitter::startChain(const InitialEstimate& start) const {
+  LevelChain c;
+  c.start = start;
+  c.next = start;
+  // The appearance parameters belong to one level's basis: the start's lambda is the finest's.
+  if (levelsToFit().size() > 1) c.next.lambda.resize(0);
+  return c;
+}
+
+// Coarse to fine: each level starts from the pose and shape of the one below it (the shape
+// parameters the level lacks at zero). A coarse level that diverges passes its own start on.
+void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& level_grey, LevelChain* c) const {
   const FitModel& fm = *fit_model_;
-  const Model& model = fm.model();
-  if (!model.is2d()) requireCameraSize(model, image);
-  const cv::Mat grey = toGreyFloat(image);
-  if (!params_.coarse_to_fine || fm.coarseLevels().empty()) {
-    FitResult r = fitLevel(fm, params_, grey, start);
-    r.level_iterations = {r.iterations};
-    return r;
+  if (&level == &fm) {
+    if (c->coarse.level_iterations.empty()) {  // a one-level fit: the start as given
+      c->last = fitLevel(fm, params_, level_grey, c->next);
+      return;
+    }
+    InitialEstimate finest_start = c->next;
+    finest_start.p = resizedShape(c->next.p, fm.shapeCount());
+    finest_start.lambda = c->start.lambda;
+    c->last = fitLevel(fm, params_, level_grey, finest_start);
+    return;
   }
-  // Coarse to fine: each level starts from the pose and shape of the one below it (the shape
-  // parameters the level lacks at zero). A level that diverges passes its own start on. The
-  // appearance parameters belong to one level's basis: the start's lambda is the finest's.
-  InitialEstimate next = start;
-  next.lambda.resize(0);
-  FitResult coarse;
-  for (const std::shared_ptr<const FitModel>& level : fm.coarseLevels()) {
-    Params level_params = params_;
-    // The same balance of prior and data at every level: the data term sums over the level's
-    // pixels, so the weight scales with their number.
-    level_params.prior_weight = priorWeight(model, params_) * level->pixelCount() / fm.pixelCount();
-    if (level->madScale().size() == 0) level_params.robust_scale = RobustScale::kFraction;
-    // 2D+3D: a coarse level keeps only the first 2D shape modes, which cannot follow the
-    // projections of the 3D shapes (the constraint then pulls the fit off the face: PO 2D+3D 6
-    // and SIC 2D+3D 9 of the 16 renders of tests/fitter/aam2d3d_test.cpp converged with it at
-    // every level, 16 and 16 without it at the coarse ones); such a level fits the 2D AAM alone.
-    if (uses3dConstraint(params_.algorithm) && level->shapeCount() < fm.shapeCount())
-      level_params.algorithm =
-          params_.algorithm == Algorithm::kPo2d3d ? Algorithm::kPo2d : Algorithm::kSic2d;
-    InitialEstimate level_start = next;
-    level_start.p = resizedShape(next.p, level->shapeCount());
-    const FitResult r =
-        fitLevel(*level, level_params, levelImage(grey, level->imageBlur()), level_start);
-    coarse.iterations += r.iterations;
-    coarse.level_iterations.push_back(r.iterations);
-    coarse.cost.insert(coarse.cost.end(), r.cost.begin(), r.cost.end());
-    coarse.iterate_landmarks.insert(coarse.iterate_landmarks.end(), r.iterate_landmarks.begin(),
-                                    r.iterate_landmarks.end());
-    if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) continue;
-    next = {r.head_pose.pdm_to_camera, r.p, {}};
-    next.similarity = r.similarity;
-    next.anchors = start.anchors;
-  }
-  next.p = resizedShape(next.p, fm.shapeCount());
-  next.lambda = start.lambda;
-  FitResult r = fitLevel(fm, params_, grey, next);
-  r.level_iterations = coarse.level_iterations;
+  Params level_params = params_;
+  // The same balance of prior and data at every level: the data term sums over the level's
+  // pixels, so the weight scales with their number.
+  level_params.prior_weight =
+      priorWeight(fm.model(), params_) * level.pixelCount() / fm.pixelCount();
+  if (level.madScale().size() == 0) level_params.robust_scale = RobustScale::kFraction;
+  // 2D+3D: a coarse level keeps only the first 2D shape modes, which cannot follow the
+  // projections of the 3D shapes (the constraint then pulls the fit off the face: PO 2D+3D 6
+  // and SIC 2D+3D 9 of the 16 renders of tests/fitter/aam2d3d_test.cpp converged with it at
+  // every level, 16 and 16 without it at the coarse ones); such a level fits the 2D AAM alone.
+  if (uses3dConstraint(params_.algorithm) && level.shapeCount() < fm.shapeCount())
+    level_params.algorithm =
+        params_.algorithm == Algorithm::kPo2d3d ? Algorithm::kPo2d : Algorithm::kSic2d;
+  InitialEstimate level_start = c->next;
+  level_start.p = resizedShape(c->next.p, level.shapeCount());
+  c->last = fitLevel(level, level_params, level_grey, level_start);
+  const FitResult& r = c->last;
+  c->coarse.iterations += r.iterations;
+  c->coarse.level_iterations.push_back(r.iterations);
+  c->coarse.cost.insert(c->coarse.cost.end(), r.cost.begin(), r.cost.end());
+  c->coarse.iterate_landmarks.insert(c->coarse.iterate_landmarks.end(), r.iterate_landmarks.begin(),
+                                     r.iterate_landmarks.end());
+  if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) return;
+  c->next = {r.head_pose.pdm_to_camera, r.p, {}};
+  c->next.similarity = r.similarity;
+  c->next.anchors = c->start.anchors;
+}
+
+FitResult Fitter::finishChain(LevelChain* c) const {
+  FitResult r = std::move(c->last);
+  r.level_iterations = c->coarse.level_iterations;
   r.level_iterations.push_back(r.iterations);
-  r.iterations += coarse.iterations;
-  r.cost.insert(r.cost.begin(), coarse.cost.begin(), coarse.cost.end());
-  r.iterate_landmarks.insert(r.iterate_landmarks.begin(), coarse.iterate_landmarks.begin(),
-                             coarse.iterate_landmarks.end());
+  r.iterations += c->coarse.iterations;
+  r.cost.insert(r.cost.begin(), c->coarse.cost.begin(), c->coarse.cost.end());
+  r.iterate_landmarks.insert(r.iterate_landmarks.begin(), c->coarse.iterate_landmarks.begin(),
+                             c->coarse.iterate_landmarks.end());
   return r;
+}
+
+FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const {
+  return fitBest(image, {start}, nullptr);
+}
+
+FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimate>& starts,
+                          FitChoice* choice) const {
+  if (starts.empty()) throw Error("Fitter::fitBest: no start");
+  const FitModel& fm = *fit_model_;
+  if (!fm.model().is2d()) requireCameraSize(fm.model(), image);
+  const cv::Mat grey = toGreyFloat(image);
+  const std::vector<const FitModel*> levels = levelsToFit();
+  const auto levelGrey = [&](const FitModel* level) {
+    return level == &fm ? grey : levelImage(grey, level->imageBlur());
+  };
+  // Every start through the first level; the one whose fit there leaves the least of the image
+  // unexplained goes on alone (at the coarsest level a start costs a tenth of a fit or less).
+  const cv::Mat first_grey = levelGrey(levels[0]);
+  const bool score = choice || starts.size() > 1;
+  std::vector<LevelChain> chains;
+  std::vector<double> shares;
+  size_t best = 0;
+  for (size_t i = 0; i < starts.size(); ++i) {
+    chains.push_back(startChain(starts[i]));
+    fitNextLevel(*levels[0], first_grey, &chains[i]);
+    if (!score) break;
+    shares.push_back(unexplainedShare(*levels[0], first_grey, chains[i].last));
+    if (shares[i] < shares[best]) best = i;
+  }
+  if (choice) *choice = {best, shares};
+  LevelChain& c = chains[best];
+  for (size_t k = 1; k < levels.size(); ++k) fitNextLevel(*levels[k], levelGrey(levels[k]), &c);
+  return finishChain(&c);
 }
 
 }  // namespace aam25d

@@ -38,6 +38,20 @@ class Fitter {
   // status, not an exception.
   FitResult fit(const cv::Mat& image, const InitialEstimate& start) const;
 
+  // Fits `image` from the likeliest of several starts (e.g. each box a face detector found):
+  // every start through the first level (the coarsest, or the finest of a model without
+  // levels), and the one whose fit there leaves the smallest share of the sampled texture
+  // unexplained (FitChoice) on through the others. One start and no `choice`: fit() exactly.
+  // Throws Error when `starts` is empty.
+  struct FitChoice {
+    size_t index = 0;            // the start taken
+    std::vector<double> shares;  // per start: the RMS of the first level's error image over
+                                 // the RMS of its sampled texture about its mean, in [0, 1]
+                                 // for a fit that explains something; infinite for a failure
+  };
+  FitResult fitBest(const cv::Mat& image, const std::vector<InitialEstimate>& starts,
+                    FitChoice* choice) const;
+
   // The state `at` describes, without iterating: its landmarks and 3D shape, the appearance
   // parameters that best explain the image there (lambda = A^T (I(W) - A0), the start's lambda
   // ignored) and the RMS of the remaining error image. E.g. the lambda_GT of eq. 49.
@@ -53,6 +67,12 @@ class Fitter {
   std::shared_ptr<const FitModel> fitModel() const { return fit_model_; }
 
  private:
+  struct LevelChain;
+  std::vector<const FitModel*> levelsToFit() const;  // coarse to fine, the finest last
+  LevelChain startChain(const InitialEstimate& start) const;
+  void fitNextLevel(const FitModel& level, const cv::Mat& level_grey, LevelChain* chain) const;
+  FitResult finishChain(LevelChain* chain) const;
+
   std::shared_ptr<const FitModel> fit_model_;
   Params params_;
 };

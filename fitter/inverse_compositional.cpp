@@ -343,4 +343,13 @@ FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEsti
   return r;
 }
 
+double unexplainedShare2d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
+                          const Eigen::Vector4d& similarity) {
+  FitState st;
+  st.similarity = similarity;
+  st.p = p;
+  const Warped2d w = warp2d(fm, features, st, 1.0);
+  return w.failure.empty() ? unexplainedShare(fm, w.warped) : INFINITY;
+}
+
 }  // namespace aam25d

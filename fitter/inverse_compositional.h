@@ -43,4 +43,9 @@ void precompute2d(const FitModel& fm, const Params& params);
 // Fitter::describe for a 2D model.
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at);
 
+// unexplainedShare (fitter/normal_equations.h) of the texture sampled at (p, similarity);
+// infinite where the mesh cannot be sampled.
+double unexplainedShare2d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
+                          const Eigen::Vector4d& similarity);
+
 }  // namespace aam25d

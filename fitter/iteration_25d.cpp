@@ -1,5 +1,7 @@
 #include "fitter/iteration_25d.h"
 
+#include <cmath>
+
 #include "common/warp_jacobian.h"
 #include "fitter/algorithms.h"
 #include "fitter/appearance_policy.h"
@@ -151,6 +153,15 @@ FitResult describe25d(const FitModel& fm, const cv::Mat& features, const Eigen::
   r.lambda = basisProject(fm.basis(), e, nullptr, 1);
   r.error = weightedRms(Eigen::VectorXf(e - fm.basis() * r.lambda.cast<float>()), nullptr);
   return r;
+}
+
+double unexplainedShare25d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
+                           const RigidTransform& pose) {
+  FitState at;
+  at.p = p;
+  at.offset = fm.model().base_pose.inverse() * pose;
+  const WarpEvaluation ev = evaluateWarp25d(fm, features, at, 1.0);
+  return ev.failure.empty() ? unexplainedShare(fm, ev.warped) : INFINITY;
 }
 
 }  // namespace aam25d

@@ -39,4 +39,9 @@ void describeGeometry(const Model& model, const FitState& state, FitResult* resu
 FitResult describe25d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
                       const RigidTransform& pose);
 
+// unexplainedShare (fitter/normal_equations.h) of the texture sampled at (p, pose); infinite
+// where the mesh cannot be sampled.
+double unexplainedShare25d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
+                           const RigidTransform& pose);
+
 }  // namespace aam25d

@@ -211,6 +211,14 @@ Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
   return sum;
 }
 
+double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
+  const Eigen::VectorXf e = warped - fm.mean();
+  const Eigen::VectorXd lambda = basisProject(fm.basis(), e, nullptr, 1);
+  const double residual = (e - fm.basis() * lambda.cast<float>()).squaredNorm();
+  const double spread = (warped.array() - warped.mean()).matrix().squaredNorm();
+  return spread > 0 ? std::sqrt(residual / spread) : INFINITY;
+}
+
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {
   const int n = fm.sampleCount();
   Eigen::VectorXf a(n);

@@ -101,7 +101,10 @@ options:
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the face detector
                         (--detector) where it cannot or finds no face (then the Viola-Jones
-                        cascade when --detector is dlib, whose search has just failed)
+                        cascade when --detector is dlib, whose search has just failed). Images:
+                        every box found or nearly found (dlib's near misses) is a start, fitted
+                        through the coarsest level; the fit leaving the least of the image
+                        unexplained goes on (a near miss alone only where it explains the image)
   --init detector       start from a face detection (--detector) and PnP; videos are tracked:
                         each frame starts from the previous one, re-detected when a fit fails
   --detector haar|dlib  the detector of the detector start and of the videos' re-detections:
@@ -145,7 +148,8 @@ options:
                         3D mesh from the front, the side and above, and the fit's numbers
 outputs in OUT, per image IMAGE.ext:
   IMAGE.json            image, algorithm, status (converged, iteration_limit, diverged, no_face),
-                        message, init, detection_box, iterations, level_iterations (per level,
+                        message, init, detection_box, starts_tried (the automatic starts the
+                        fit chose from), iterations, level_iterations (per level,
                         coarsest first), error, cost (per iteration, the levels in turn),
                         landmarks, shape_camera_mm (v x 3, camera frame), pose {R, t_mm, yaw_deg,
                         pitch_deg, roll_deg}, p, lambda, time_ms, camera {K, distortion,
@@ -720,20 +724,23 @@ FitRecord fitImage(Context& ctx, const Input& in, const cv::Mat& image, bool sin
     start = landmarkStart(fitter.model(), in);
     r.init = "landmarks";
   } else {
-    StartOrigin origin;
-    const std::optional<InitialEstimate> s = ctx.starts->find(fitter.model(), image, &origin);
-    r.init = origin.init;
-    r.detection = origin.detection;
-    r.detector = origin.detector;
-    if (!s) {
+    std::optional<AutomaticStarts::Found> found = ctx.starts->fit(fitter, image);
+    if (!found) {
       if (single) throw Error("no face detected in '" + in.path + "'");
+      r.init = ctx.starts->lastInChain();
       r.fit.status = FitStatus::kNoFace;
       r.fit.algorithm = ctx.options.params.algorithm;
       r.fit.message = "no face detected";
       r.time_ms = millisecondsSince(t0);
       return r;
     }
-    start = *s;
+    r.init = found->origin.init;
+    r.detection = found->origin.detection;
+    r.detector = found->origin.detector;
+    r.starts_tried = found->starts_tried;
+    r.fit = std::move(found->fit);
+    r.time_ms = millisecondsSince(t0);
+    return r;
   }
   r.fit = fitter.fit(image, start);
   r.time_ms = millisecondsSince(t0);

@@ -182,6 +182,7 @@ Json fitRecordJson(const FitRecord& r) {
                           {"detector", r.detector}};
   else
     j["detection_box"] = nullptr;
+  j["starts_tried"] = r.starts_tried;
   j["iterations"] = f.iterations;
   j["level_iterations"] = f.level_iterations;
   j["error"] = fitted ? Json(f.error) : Json();
@@ -259,6 +260,7 @@ FitRecord fitRecordFromJson(const Json& j) {
                              box.at("width").get<int>(), box.at("height").get<int>());
       r.detector = box.at("detector").get<std::string>();
     }
+    r.starts_tried = j.value("starts_tried", 1);  // not in the records of 0.1 before it
     r.time_ms = j.at("time_ms").get<double>();
     FitResult& f = r.fit;
     f.algorithm = algorithmFromName(j.at("algorithm").get<std::string>());

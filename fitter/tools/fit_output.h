@@ -22,6 +22,7 @@ struct FitRecord {
   std::string init;                   // "detector", "landmarks" or "tracked"
   std::optional<cv::Rect> detection;  // the detector box the fit started from
   std::string detector;               // the detector that gave it ("haar", "dlib")
+  int starts_tried = 1;               // the automatic starts the fit chose from (fitBest)
   bool redetected = false;            // video: the tracker restarted from a new detection
   bool lost = false;  // video: no usable fit in this frame, so the next one is re-detected
   cv::Size image_size;

@@ -1,5 +1,6 @@
 #include "fitter/tools/fit_start.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "common/cli.h"
@@ -66,15 +67,39 @@ DlibStart::DlibStart(const Model& model, double anchor_sd)
 std::optional<InitialEstimate> DlibStart::start(const Model& model, const cv::Mat& image) const {
   const std::optional<Landmarks2D> found = source->detect(image);
   if (!found || found->points.size() != 68) return std::nullopt;
+  return startFrom(model, *found);
+}
+
+std::vector<StartCandidate> DlibStart::candidates(const Model& model, const cv::Mat& image,
+                                                  int max_count) const {
+  std::vector<StartCandidate> out;
+#if AAM25D_WITH_DLIB
+  auto& dlib = static_cast<DlibLandmarkSource&>(*source);
+  for (const FaceDetector::Candidate& c : dlib.detector().candidates(image, max_count, 0)) {
+    const Landmarks2D found = dlib.landmarksIn(image, c.box);
+    if (found.points.size() != 68) continue;
+    StartCandidate s;
+    s.start = startFrom(model, found);
+    s.origin.init = "dlib";
+    s.detected = c.detected;
+    out.push_back(std::move(s));
+  }
+#else
+  (void)model, (void)image, (void)max_count;
+#endif
+  return out;
+}
+
+InitialEstimate DlibStart::startFrom(const Model& model, const Landmarks2D& found) const {
   std::vector<int> vertices;
   std::vector<Eigen::Vector2d> points;
   for (const auto& [vertex, ibug] : shared) {
     vertices.push_back(vertex);
-    points.push_back(found->points[ibug]);
+    points.push_back(found.points[ibug]);
   }
   InitialEstimate start = initialEstimateFromPoints(model, vertices, points);
   // iBUG-68's outer eye corners (36, 45): the face's scale in the image.
-  const double eyes = (found->points[36] - found->points[45]).norm();
+  const double eyes = (found.points[36] - found.points[45]).norm();
   if (anchor_sd > 0 && eyes > 0) start.anchors = {vertices, points, anchor_sd * eyes};
   return start;
 }
@@ -90,28 +115,48 @@ AutomaticStarts::AutomaticStarts(const Model& model, InitKind init, const std::s
     fallback_detector_ = makeFaceDetector("haar");
 }
 
-std::optional<InitialEstimate> AutomaticStarts::find(const Model& model, const cv::Mat& image,
-                                                     StartOrigin* origin) const {
-  // dlib first where it is set up (--init dlib, auto), then the detector (detector, auto; with
-  // --init dlib it exists only to re-detect in videos).
-  std::optional<InitialEstimate> s;
-  if (dlib_) {
-    s = dlib_->start(model, image);
-    origin->init = "dlib";
-  }
-  if (!s && detector_ && init_ != InitKind::kDlib) {
-    // dlib's HOG search has just found no face: the cascade may.
+bool anyDetected(const std::vector<StartCandidate>& candidates) {
+  return std::any_of(candidates.begin(), candidates.end(),
+                     [](const StartCandidate& c) { return c.detected; });
+}
+
+std::vector<StartCandidate> AutomaticStarts::candidates(const Model& model,
+                                                        const cv::Mat& image) const {
+  std::vector<StartCandidate> out;
+  if (dlib_) out = dlib_->candidates(model, image, kMaxCandidates);
+  if (!anyDetected(out) && detector_ && init_ != InitKind::kDlib) {
+    // dlib's HOG search has decided on no face: the cascade may.
     const FaceDetector& detector =
         dlib_ && detector_->name() == "dlib" ? *fallback_detector_ : *detector_;
-    cv::Rect box;
-    s = detectInitialEstimate(model, detector, image, &box);
-    origin->init = "detector";
-    if (s) {
-      origin->detection = box;
-      origin->detector = detector.name();
+    const BoxRelation relation = boxRelationOf(model, detector.name());
+    for (const FaceDetector::Candidate& c : detector.candidates(image, kMaxCandidates)) {
+      StartCandidate s{initialEstimateFromBox(model, cv::Rect2d(c.box), relation),
+                       {"detector", c.box, detector.name()},
+                       c.detected};
+      out.push_back(std::move(s));
     }
   }
-  return s;
+  return out;
+}
+
+std::optional<AutomaticStarts::Found> AutomaticStarts::fit(const Fitter& fitter,
+                                                           const cv::Mat& image) const {
+  const std::vector<StartCandidate> found = candidates(fitter.model(), image);
+  if (found.empty()) return std::nullopt;
+  // Every box a detector found or nearly found: the model says which one holds the face.
+  Fitter::FitChoice choice;
+  FitResult fit;
+  if (found.size() == 1 && found[0].detected) {
+    fit = fitter.fit(image, found[0].start);
+  } else {
+    std::vector<InitialEstimate> starts;
+    for (const StartCandidate& c : found) starts.push_back(c.start);
+    fit = fitter.fitBest(image, starts, &choice);
+    // A near miss alone holds a face only where the model explains the image.
+    if (!anyDetected(found) && choice.shares[choice.index] > kNearMissMaxShare) return std::nullopt;
+  }
+  const StartCandidate& chosen = found[choice.index];
+  return Found{std::move(fit), chosen.start, chosen.origin, static_cast<int>(found.size())};
 }
 
 }  // namespace aam25d

@@ -14,6 +14,7 @@
 #include "common/face_detector.h"
 #include "common/model.h"
 #include "datasets/landmark_source.h"
+#include "fitter/fitter.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -34,6 +35,21 @@ constexpr char kDefaultDetector[] = "haar";
 // "haar" or "dlib"; throws UsageError for another name or dlib in a build without it.
 std::unique_ptr<FaceDetector> makeFaceDetector(const std::string& name);
 
+// What a start came from: "dlib" or "detector" (and then the box and the detector's name).
+struct StartOrigin {
+  std::string init;
+  std::optional<cv::Rect> detection;
+  std::string detector;
+};
+
+// A start a fit may take (AutomaticStarts::candidates): where it came from, and whether its
+// detector decided there is a face there (`detected`) or only nearly did.
+struct StartCandidate {
+  InitialEstimate start;
+  StartOrigin origin;
+  bool detected = true;
+};
+
 // --init dlib (and auto): dlib's 68 points, of which the model's scheme shares `shared` (model
 // vertex, iBUG-68 index).
 struct DlibStart {
@@ -43,6 +59,12 @@ struct DlibStart {
   DlibStart(const Model& model, double anchor_sd);
   // The start, or nullopt when dlib finds no face.
   std::optional<InitialEstimate> start(const Model& model, const cv::Mat& image) const;
+  // A start in each of the boxes dlib's detector found or nearly found
+  // (FaceDetector::candidates), at most `max_count`.
+  std::vector<StartCandidate> candidates(const Model& model, const cv::Mat& image,
+                                         int max_count) const;
+  // The start from dlib's 68 points `found`.
+  InitialEstimate startFrom(const Model& model, const Landmarks2D& found) const;
 
   static constexpr size_t kMinShared = 6;
   std::vector<std::pair<int, int>> shared;
@@ -50,12 +72,8 @@ struct DlibStart {
   std::unique_ptr<LandmarkSource> source;
 };
 
-// What a start came from: "dlib" or "detector" (and then the box and the detector's name).
-struct StartOrigin {
-  std::string init;
-  std::optional<cv::Rect> detection;
-  std::string detector;
-};
+// Whether a detector decided on a face in any of `candidates`.
+bool anyDetected(const std::vector<StartCandidate>& candidates);
 
 // The automatic starts of one run (not --init landmarks, which reads files).
 class AutomaticStarts {
@@ -65,10 +83,34 @@ class AutomaticStarts {
   AutomaticStarts(const Model& model, InitKind init, const std::string& detector, double anchor_sd,
                   bool with_detector);
 
-  // The start of `image` for `model` (the model as the image's camera sees it), or nullopt when
-  // no face is found; `origin` says where it came from.
-  std::optional<InitialEstimate> find(const Model& model, const cv::Mat& image,
-                                      StartOrigin* origin) const;
+  // The starts an image fit chooses from (Fitter::fitBest): dlib first where it is set up
+  // (--init dlib, auto), then the detector (detector, auto; with --init dlib it exists only to
+  // re-detect in videos); every box the detector found or nearly found (at most kMaxCandidates per
+  // detector), the likeliest first; the cascade's too when dlib decided on no face. Empty when
+  // nothing came near. A fit from a near miss holds a face only when it explains the image
+  // (kNearMissMaxShare): alone, such a box is as often a patch of background.
+  std::vector<StartCandidate> candidates(const Model& model, const cv::Mat& image) const;
+  static constexpr int kMaxCandidates = 3;
+  // The largest unexplained share (Fitter::FitChoice) of a fit from a box that no detector
+  // decided is a face, for it to count as one: the fits' shares at the coarsest level were
+  // 0.14-0.45 on IMM's unseen persons (median 0.28, 180 images), 0.05-0.23 on the faces of
+  // scripts/demo.sh's renders and 0.70-0.88 on the background patches dlib nearly took there.
+  static constexpr double kNearMissMaxShare = 0.6;
+  // The fit of `image` from its candidates (Fitter::fitBest; a lone detection fitted as it is),
+  // or nullopt when there is no face: no candidate, or near misses alone whose best fit leaves
+  // more than kNearMissMaxShare of the image unexplained.
+  struct Found {
+    FitResult fit;
+    InitialEstimate start;  // the start the fit went on from
+    StartOrigin origin;
+    int starts_tried = 0;
+  };
+  std::optional<Found> fit(const Fitter& fitter, const cv::Mat& image) const;
+
+  // The start the chain tries last ("dlib" or "detector"): what a record of no face names.
+  const char* lastInChain() const {
+    return detector_ && init_ != InitKind::kDlib ? "detector" : "dlib";
+  }
 
   const DlibStart* dlib() const { return dlib_.get(); }
   const FaceDetector* detector() const { return detector_.get(); }

@@ -292,11 +292,12 @@ RigFit::FrameFit RigFit::fitViews(const std::vector<cv::Mat>& images,
       landmarks[k] = (*landmark_files)[k].points;
       v["start"] = "landmarks";
     } else {
-      StartOrigin origin;
-      view_start[k] = starts_->find(single_[k]->model(), images[k], &origin);
-      v["start"] = view_start[k] ? origin.init : "no_face";
-      if (view_start[k]) {
-        const FitResult one = single_[k]->fit(images[k], *view_start[k]);
+      // As a one-view image fit starts: every box found or nearly found, the best fit kept.
+      const std::optional<AutomaticStarts::Found> found = starts_->fit(*single_[k], images[k]);
+      v["start"] = found ? found->origin.init : "no_face";
+      if (found) {
+        view_start[k] = found->start;
+        const FitResult& one = found->fit;
         v["view_fit"] = {{"status", fitStatusName(one.status)},
                          {"iterations", one.iterations},
                          {"error", one.error}};

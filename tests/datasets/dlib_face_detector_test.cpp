@@ -37,6 +37,38 @@ TEST(DlibFaceDetector, FindsTheImmFaceAroundItsLandmarks) {
   EXPECT_TRUE(detector.detect(image, faces[0].width + 1).empty());
 }
 
+// The candidates: the detection first and flagged, then near misses (none flagged, none
+// repeating a likelier box), at most max_count; on a chessboard nothing detected.
+TEST(DlibFaceDetector, CandidatesAreTheDetectionsThenTheNearMisses) {
+  if (!test::haveSharedData()) GTEST_SKIP() << "no shared data";
+  const cv::Mat image = cv::imread(test::sharedData("imm/05-1m.jpg"), cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const DlibFaceDetector detector;
+  const std::vector<cv::Rect> faces = detector.detect(image);
+  ASSERT_EQ(faces.size(), 1u);
+  const std::vector<FaceDetector::Candidate> all = detector.candidates(image, 3);
+  ASSERT_GE(all.size(), 1u);
+  ASSERT_LE(all.size(), 3u);
+  EXPECT_EQ(all[0].box, faces[0]);
+  EXPECT_TRUE(all[0].detected);
+  for (size_t i = 1; i < all.size(); ++i) {
+    EXPECT_FALSE(all[i].detected);
+    for (size_t j = 0; j < i; ++j) {
+      const double both = (all[i].box & all[j].box).area();
+      EXPECT_LE(both / (all[i].box.area() + all[j].box.area() - both), 0.5);
+    }
+  }
+  const std::vector<FaceDetector::Candidate> one = detector.candidates(image, 1);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].box, faces[0]);
+  EXPECT_TRUE(detector.candidates(image, 0).empty());
+  EXPECT_TRUE(detector.candidates(cv::Mat(), 3).empty());
+
+  const cv::Mat board = cv::imread(test::sharedData("stereo-chessboard/left01.jpg"));
+  ASSERT_FALSE(board.empty());
+  for (const FaceDetector::Candidate& c : detector.candidates(board, 3)) EXPECT_FALSE(c.detected);
+}
+
 TEST(DlibFaceDetector, NoFaceOnAChessboardAndEmptyImages) {
   if (!test::haveSharedData()) GTEST_SKIP() << "no shared data";
   const cv::Mat board = cv::imread(test::sharedData("stereo-chessboard/left01.jpg"));

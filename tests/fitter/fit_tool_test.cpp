@@ -23,6 +23,7 @@
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
 #include "datasets/landmark_source.h"
+#include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
 #include "fit_tool_fixture.h"
 #include "fitter/camera_rescale.h"
@@ -570,6 +571,40 @@ TEST(FitTool, DefaultStartIsDlibForAnIbug68Model) {
     EXPECT_LT(error, 2.0) << r.image;
   }
   EXPECT_GE(from_dlib, 2) << run.output;
+}
+
+// dlib's search scores a face turned by about 30 degrees below its threshold, and sometimes a
+// patch of background above it. The fixture's capture face_010 is such a face: before the near
+// misses were starts, the cascade's box started it and the fit ended 359 px off. Every box
+// dlib found or nearly found is a start, and the fit the model explains best is taken; a
+// background without a face, where dlib nearly takes some patches, stays without one.
+TEST(FitTool, FitsTheFaceAmongTheDetectorsNearMisses) {
+  if (!fs::exists(kDefaultDlibPredictorPath)) GTEST_SKIP() << "no " << kDefaultDlibPredictorPath;
+  const std::string dir = test::makeScratchDir("fit-tool-near-miss");
+  fs::create_directories(dir + "/in");
+  const fs::path capture = fs::path(test::fitFixtureModelPath()).parent_path() / "cap";
+  fs::copy_file(capture / "faces/cam1/face_010.png", dir + "/in/face.png");
+  const Model& model = test::fitFixtureModel();
+  const cv::Size size(model.camera.width, model.camera.height);
+  ASSERT_TRUE(cv::imwrite(dir + "/in/background.png", makeProceduralBackground(size, 91)));
+  const std::string out = dir + "/out";
+  const ToolRun run = runFit(shellQuoted(dir + "/in") + " -o " + shellQuoted(out));
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("1 no face"), std::string::npos) << run.output;
+  EXPECT_EQ(readJson(out + "/background.json").value("status", ""), "no_face");
+
+  const Json face = readJson(out + "/face.json");
+  EXPECT_EQ(face.value("init", ""), "dlib");
+  EXPECT_GE(face.value("starts_tried", 0), 2);
+  Points truth;
+  const Json captured = readJson((capture / "truth.json").string());
+  for (const Json& f : captured["faces"])
+    if (f.value("name", "") == "face_010") truth = jsonPoints(f["landmarks2d"][0]);
+  ASSERT_EQ(truth.size(), model.landmark_count);
+  const double error = pointRms(jsonPoints(face["landmarks"]), truth);
+  std::printf("face_010: %d starts, %.2f px from the truth\n", face.value("starts_tried", 0),
+              error);
+  EXPECT_LT(error, 2.0);
 }
 
 // --init dlib places the model on the points its scheme shares with iBUG-68; a scheme the

@@ -1,0 +1,150 @@
+// Fitter::fitBest: several starts (a detector's boxes), the one the model explains best taken,
+// and the unexplained share it decides by (fitter/normal_equations.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "aam2d_fixture.h"
+#include "common/error.h"
+#include "common/model_levels.h"
+#include "datasets/model_render.h"
+#include "fit_fixture.h"
+#include "fitter/fit_model.h"
+#include "fitter/fitter.h"
+#include "fitter/normal_equations.h"
+#include "fitter/shape2d.h"
+#include "test_data.h"
+
+namespace aam25d {
+namespace {
+
+// The truth's pose moved across the image by `widths` face widths (a box on the background).
+InitialEstimate shiftedStart(const Model& model, const ModelInstance& truth, double widths) {
+  const std::vector<Eigen::Vector2d> points = instanceLandmarks(model, truth);
+  double lo = points[0].x(), hi = points[0].x();
+  for (const Eigen::Vector2d& p : points) lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+  RigidTransform pose = truth.pose;
+  pose.t.x() += widths * (hi - lo) * pose.t.z() / model.camera.K(0, 0);
+  return InitialEstimate::fromPose(pose);
+}
+
+TEST(UnexplainedShare, ZeroForTheModelsOwnTexturesOneForNoise) {
+  const FitModel fm(test::fitFixtureModel());
+  const int n = fm.sampleCount();
+  EXPECT_NEAR(unexplainedShare(fm, fm.mean()), 0, 1e-5);
+  Eigen::VectorXd lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
+  lambda[0] = 20;
+  lambda[fm.appearanceCount() - 1] = -5;  // the offset (or gain) too
+  EXPECT_NEAR(unexplainedShare(fm, appearanceInstance(fm, lambda, 1)), 0, 1e-4);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> g(0, 1);
+  Eigen::VectorXf noise(n);
+  for (int i = 0; i < n; ++i) noise[i] = 128 + 30 * g(rng);
+  // A texture of independent noise: the 15 appearance directions of 25,000 explain nearly none.
+  EXPECT_GT(unexplainedShare(fm, noise), 0.99);
+  EXPECT_LE(unexplainedShare(fm, noise), 1.0);
+  // The mean texture under weaker noise: between the two.
+  const double mixed =
+      unexplainedShare(fm, Eigen::VectorXf(fm.mean() + 0.2f * (noise.array() - 128).matrix()));
+  EXPECT_GT(mixed, 0.05);
+  EXPECT_LT(mixed, 0.95);
+  // Scale free: the same texture at half the contrast.
+  EXPECT_NEAR(unexplainedShare(fm, Eigen::VectorXf(0.5f * noise)), unexplainedShare(fm, noise),
+              1e-4);
+  EXPECT_TRUE(std::isinf(unexplainedShare(fm, Eigen::VectorXf::Constant(n, 90))));
+}
+
+// A render with one start on the face and one a face width and a half off it, on the
+// background: whichever comes first, the face's start is taken and fits as fit() fits it.
+TEST(FitterFitBest, TakesTheStartOnTheFaceWhereverItIsListed) {
+  const Model& model = test::fitFixtureModel();
+  const Fitter fitter(model);
+  std::mt19937 rng(41);
+  int trials = 0;
+  for (int i = 0; i < 3; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, 70 + i);
+    const InitialEstimate on_face = shiftedStart(model, truth, 0.04);
+    const InitialEstimate off_face = shiftedStart(model, truth, i % 2 ? 1.5 : -1.5);
+    const FitResult alone = fitter.fit(image, on_face);
+    ASSERT_LT(pointRms(alone.landmarks, instanceLandmarks(model, truth)), 1.0);
+    for (const bool face_first : {true, false}) {
+      Fitter::FitChoice choice;
+      const FitResult r = fitter.fitBest(
+          image, face_first ? std::vector{on_face, off_face} : std::vector{off_face, on_face},
+          &choice);
+      const size_t face_index = face_first ? 0 : 1;
+      EXPECT_EQ(choice.index, face_index);
+      ASSERT_EQ(choice.shares.size(), 2u);
+      std::printf("shares: face %.3f, background %.3f\n", choice.shares[face_index],
+                  choice.shares[1 - face_index]);
+      // Measured at the coarsest level: 0.15-0.29 on the face (its 9 appearance modes hold the
+      // render's 13 only in part), 0.83-0.91 or a failed fit on the background.
+      EXPECT_LT(choice.shares[face_index], 0.4);
+      EXPECT_GT(choice.shares[1 - face_index], 2 * choice.shares[face_index]);
+      // The chosen start's fit is fit()'s: the same levels from the same start.
+      EXPECT_EQ(pointRms(r.landmarks, alone.landmarks), 0.0);
+      EXPECT_EQ(r.level_iterations, alone.level_iterations);
+      EXPECT_EQ(r.cost, alone.cost);
+      ++trials;
+    }
+  }
+  EXPECT_EQ(trials, 6);
+}
+
+TEST(FitterFitBest, OneStartIsTheFitAndNoStartAnError) {
+  const Model& model = test::fitFixtureModel();
+  Model one_level = model;
+  one_level.coarse_levels.clear();
+  std::mt19937 rng(43);
+  const ModelInstance truth = test::randomInstance(model, rng);
+  const cv::Mat image = test::renderForTest(model, truth, 9);
+  const InitialEstimate start = shiftedStart(model, truth, 0.05);
+  for (const Model* m : std::vector<const Model*>{&model, &one_level}) {
+    const Fitter fitter(*m);
+    Fitter::FitChoice choice;
+    const FitResult a = fitter.fit(image, start);
+    const FitResult b = fitter.fitBest(image, {start}, &choice);
+    EXPECT_EQ(pointRms(a.landmarks, b.landmarks), 0.0);
+    EXPECT_EQ(a.lambda, b.lambda);
+    EXPECT_EQ(a.level_iterations, b.level_iterations);
+    EXPECT_EQ(choice.index, 0u);
+    ASSERT_EQ(choice.shares.size(), 1u);
+    EXPECT_LT(choice.shares[0], 0.25);
+    // A model without levels decides at its finest level: the off-face start loses there too.
+    const FitResult c = fitter.fitBest(image, {shiftedStart(model, truth, 1.5), start}, &choice);
+    EXPECT_EQ(choice.index, 1u);
+    EXPECT_EQ(pointRms(a.landmarks, c.landmarks), 0.0);
+    EXPECT_THROW(fitter.fitBest(image, {}, nullptr), Error);
+  }
+  EXPECT_EQ(levelCount(one_level), 1);
+}
+
+// A 2D AAM decides the same way (its own warp): SIC 2D from a start on the face and one off it.
+TEST(FitterFitBest, ChoosesFor2dModelsToo) {
+  const Model& m = test::model2d();
+  Params params;
+  params.algorithm = Algorithm::kSic2d;
+  const Fitter fitter(m, params);
+  const cv::Mat background = makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 5);
+  const Eigen::VectorXd p = Eigen::VectorXd::Zero(m.pdm2d.modeCount());
+  const Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m.appearance.modeCount() + 2);
+  const Eigen::Vector4d q = test::centredSimilarity(m, 0.8, 4);
+  const cv::Mat image = test::render2d(m, q, p, lambda, background);
+  InitialEstimate on_face, off_face;
+  on_face.similarity = test::centredSimilarity(m, 0.8, 4, Eigen::Vector2d(3, -2));
+  off_face.similarity =
+      test::centredSimilarity(m, 0.8, 4, Eigen::Vector2d(0.3 * m.camera.width, 0));
+  Fitter::FitChoice choice;
+  const FitResult r = fitter.fitBest(image, {off_face, on_face}, &choice);
+  EXPECT_EQ(choice.index, 1u);
+  ASSERT_EQ(choice.shares.size(), 2u);
+  EXPECT_LT(choice.shares[1], 0.25);
+  EXPECT_GT(choice.shares[0], 2 * choice.shares[1]);
+  EXPECT_LT(pointRms(r.landmarks, shapeInstance2d(m.pdm2d, p, q)), 1.0);
+}
+
+}  // namespace
+}  // namespace aam25d
