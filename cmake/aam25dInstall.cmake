@@ -41,6 +41,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/multiview_fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/rig_start.h
   ${PROJECT_SOURCE_DIR}/fitter/size_mode.h
+  ${PROJECT_SOURCE_DIR}/fitter/start_candidates.h
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
   ${PROJECT_SOURCE_DIR}/fitter/types.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)

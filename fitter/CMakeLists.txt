@@ -22,6 +22,7 @@ add_library(aam25d_fitter
   multiview_fitter.cpp
   rig_start.cpp
   size_mode.cpp
+  start_candidates.cpp
   parameter_prior.cpp
   pose.cpp
   robust_weights.cpp

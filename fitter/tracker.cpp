@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "fitter/parameter_prior.h"
+#include "fitter/start_candidates.h"
 
 namespace aam25d {
 namespace {
@@ -54,11 +55,11 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
     }
   }
   out.redetected = true;
-  cv::Rect box;
-  const std::optional<InitialEstimate> start =
-      detectInitialEstimate(fitter_.model(), detector_, frame, &box);
-  if (start) out.detection = box;
-  if (!start) {
+  // Every box the detector found or nearly found; the fit the model explains best.
+  const std::vector<StartCandidate> candidates =
+      boxStartCandidates(fitter_.model(), detector_, frame);
+  std::optional<CandidateFit> found = fitCandidates(fitter_, frame, candidates);
+  if (!found) {
     out.fit = FitResult{};
     out.fit.status = FitStatus::kNoFace;
     out.fit.message = "no face detected";
@@ -66,7 +67,8 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
     previous_.reset();
     return out;
   }
-  out.fit = fitter_.fit(frame, *start);
+  out.detection = candidates[found->index].box;
+  out.fit = std::move(found->fit);
   out.lost = !acceptable(out.fit);
   if (out.lost)
     previous_.reset();

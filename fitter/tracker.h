@@ -1,7 +1,8 @@
 #pragma once
 // Tracking in a video (paper section 6.5): each frame's fit starts from the previous frame's
 // result; when a fit diverges, ends with an error above a threshold, or there is no previous
-// result, the face is detected again and the fit restarts from the detection.
+// result, the face is detected again and the fit restarts from the detection (every box the
+// detector found or nearly found, the best fit kept: fitter/start_candidates.h).
 #include <opencv2/core.hpp>
 #include <optional>
 

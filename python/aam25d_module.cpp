@@ -21,6 +21,7 @@
 #include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/parameter_prior.h"
+#include "fitter/start_candidates.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
 #ifdef AAM25D_WITH_DLIB
@@ -91,21 +92,9 @@ Params makeParams(const Model& model, const std::optional<std::string>& algorith
   return params;
 }
 
-// start: None (face detection), landmarks (v, 2), or a pose (R 3x3, t 3) of the mean shape.
-std::optional<InitialEstimate> startFrom(PyFitter& f, const cv::Mat& image, const py::object& start,
-                                         std::optional<cv::Rect>* detection) {
+// start: landmarks (v, 2), or a pose (R 3x3, t 3) of the mean shape.
+InitialEstimate startFrom(PyFitter& f, const py::object& start) {
   const Model& model = f.fitter->model();
-  if (start.is_none()) {
-    cv::Rect box;
-    std::optional<InitialEstimate> e;
-    {
-      py::gil_scoped_release release;
-      std::lock_guard<std::mutex> lock(f.detector_mutex);
-      e = detectInitialEstimate(model, *f.detector, image, &box);
-    }
-    if (e) *detection = box;
-    return e;
-  }
   if (py::isinstance<py::tuple>(start) || py::isinstance<py::list>(start)) {
     const py::sequence pose = start.cast<py::sequence>();
     if (pose.size() != 2)
@@ -126,15 +115,28 @@ std::optional<InitialEstimate> startFrom(PyFitter& f, const cv::Mat& image, cons
 PyFitResult fitImage(PyFitter& f, const py::object& image_object, const py::object& start) {
   const cv::Mat image = imageFromArray(image_object);
   PyFitResult r;
-  const std::optional<InitialEstimate> s = startFrom(f, image, start, &r.detection);
-  if (!s) {
+  if (!start.is_none()) {
+    const InitialEstimate s = startFrom(f, start);
+    py::gil_scoped_release release;
+    r.fit = f.fitter->fit(image, s);
+    return r;
+  }
+  // A face detection: every box the detector found or nearly found, the best fit kept.
+  py::gil_scoped_release release;
+  std::vector<StartCandidate> candidates;
+  {
+    std::lock_guard<std::mutex> lock(f.detector_mutex);
+    candidates = boxStartCandidates(f.fitter->model(), *f.detector, image);
+  }
+  std::optional<CandidateFit> found = fitCandidates(*f.fitter, image, candidates);
+  if (!found) {
     r.fit.status = FitStatus::kNoFace;
     r.fit.algorithm = f.fitter->params().algorithm;
     r.fit.message = "no face detected";
     return r;
   }
-  py::gil_scoped_release release;
-  r.fit = f.fitter->fit(image, *s);
+  r.detection = candidates[found->index].box;
+  r.fit = std::move(found->fit);
   return r;
 }
 
@@ -344,7 +346,8 @@ PYBIND11_MODULE(aam25d, m) {
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
            "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
            "camera's size. start: None (a face detection: dlib's HOG detector where built in, "
-           "else the Viola-Jones cascade), landmarks (v, 2), or a pose (R, t) of the mean "
+           "else the Viola-Jones cascade; every box it found or nearly found is tried and the "
+           "fit the model explains best kept), landmarks (v, 2), or a pose (R, t) of the mean "
            "shape. A failed fit is a status ('diverged', 'no_face'), not an exception.")
       .def_property_readonly("algorithm", [](const PyFitter& f) {
         return algorithmName(f.fitter->params().algorithm);

@@ -101,10 +101,11 @@ options:
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the face detector
                         (--detector) where it cannot or finds no face (then the Viola-Jones
-                        cascade when --detector is dlib, whose search has just failed). Images:
-                        every box found or nearly found (dlib's near misses) is a start, fitted
+                        cascade when --detector is dlib, whose search has just failed). Every
+                        box found or nearly found (dlib's near misses) is a start, fitted
                         through the coarsest level; the fit leaving the least of the image
-                        unexplained goes on (a near miss alone only where it explains the image)
+                        unexplained goes on (a near miss alone only where it explains the
+                        image); so too the rig's views and the videos' re-detections
   --init detector       start from a face detection (--detector) and PnP; videos are tracked:
                         each frame starts from the previous one, re-detected when a fit fails
   --detector haar|dlib  the detector of the detector start and of the videos' re-detections:

@@ -78,11 +78,7 @@ std::vector<StartCandidate> DlibStart::candidates(const Model& model, const cv::
   for (const FaceDetector::Candidate& c : dlib.detector().candidates(image, max_count, 0)) {
     const Landmarks2D found = dlib.landmarksIn(image, c.box);
     if (found.points.size() != 68) continue;
-    StartCandidate s;
-    s.start = startFrom(model, found);
-    s.origin.init = "dlib";
-    s.detected = c.detected;
-    out.push_back(std::move(s));
+    out.push_back({startFrom(model, found), c.box, c.detected});
   }
 #else
   (void)model, (void)image, (void)max_count;
@@ -115,48 +111,34 @@ AutomaticStarts::AutomaticStarts(const Model& model, InitKind init, const std::s
     fallback_detector_ = makeFaceDetector("haar");
 }
 
-bool anyDetected(const std::vector<StartCandidate>& candidates) {
-  return std::any_of(candidates.begin(), candidates.end(),
-                     [](const StartCandidate& c) { return c.detected; });
-}
-
-std::vector<StartCandidate> AutomaticStarts::candidates(const Model& model,
+std::vector<AutomaticStart> AutomaticStarts::candidates(const Model& model,
                                                         const cv::Mat& image) const {
-  std::vector<StartCandidate> out;
-  if (dlib_) out = dlib_->candidates(model, image, kMaxCandidates);
-  if (!anyDetected(out) && detector_ && init_ != InitKind::kDlib) {
+  std::vector<AutomaticStart> out;
+  if (dlib_)
+    for (StartCandidate& c : dlib_->candidates(model, image, kMaxStartCandidates))
+      out.push_back({std::move(c), {"dlib", {}, ""}});
+  const bool detected = std::any_of(out.begin(), out.end(),
+                                    [](const AutomaticStart& s) { return s.candidate.detected; });
+  if (!detected && detector_ && init_ != InitKind::kDlib) {
     // dlib's HOG search has decided on no face: the cascade may.
     const FaceDetector& detector =
         dlib_ && detector_->name() == "dlib" ? *fallback_detector_ : *detector_;
-    const BoxRelation relation = boxRelationOf(model, detector.name());
-    for (const FaceDetector::Candidate& c : detector.candidates(image, kMaxCandidates)) {
-      StartCandidate s{initialEstimateFromBox(model, cv::Rect2d(c.box), relation),
-                       {"detector", c.box, detector.name()},
-                       c.detected};
-      out.push_back(std::move(s));
-    }
+    for (StartCandidate& c : boxStartCandidates(model, detector, image))
+      out.push_back({c, {"detector", c.box, detector.name()}});
   }
   return out;
 }
 
 std::optional<AutomaticStarts::Found> AutomaticStarts::fit(const Fitter& fitter,
                                                            const cv::Mat& image) const {
-  const std::vector<StartCandidate> found = candidates(fitter.model(), image);
-  if (found.empty()) return std::nullopt;
-  // Every box a detector found or nearly found: the model says which one holds the face.
-  Fitter::FitChoice choice;
-  FitResult fit;
-  if (found.size() == 1 && found[0].detected) {
-    fit = fitter.fit(image, found[0].start);
-  } else {
-    std::vector<InitialEstimate> starts;
-    for (const StartCandidate& c : found) starts.push_back(c.start);
-    fit = fitter.fitBest(image, starts, &choice);
-    // A near miss alone holds a face only where the model explains the image.
-    if (!anyDetected(found) && choice.shares[choice.index] > kNearMissMaxShare) return std::nullopt;
-  }
-  const StartCandidate& chosen = found[choice.index];
-  return Found{std::move(fit), chosen.start, chosen.origin, static_cast<int>(found.size())};
+  const std::vector<AutomaticStart> found = candidates(fitter.model(), image);
+  std::vector<StartCandidate> starts;
+  for (const AutomaticStart& s : found) starts.push_back(s.candidate);
+  std::optional<CandidateFit> f = fitCandidates(fitter, image, starts);
+  if (!f) return std::nullopt;
+  const AutomaticStart& chosen = found[f->index];
+  return Found{std::move(f->fit), chosen.candidate.start, chosen.origin,
+               static_cast<int>(found.size())};
 }
 
 }  // namespace aam25d

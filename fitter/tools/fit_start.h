@@ -15,6 +15,7 @@
 #include "common/model.h"
 #include "datasets/landmark_source.h"
 #include "fitter/fitter.h"
+#include "fitter/start_candidates.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -42,12 +43,10 @@ struct StartOrigin {
   std::string detector;
 };
 
-// A start a fit may take (AutomaticStarts::candidates): where it came from, and whether its
-// detector decided there is a face there (`detected`) or only nearly did.
-struct StartCandidate {
-  InitialEstimate start;
+// A start an image fit may take (AutomaticStarts::candidates) and what the record says of it.
+struct AutomaticStart {
+  StartCandidate candidate;
   StartOrigin origin;
-  bool detected = true;
 };
 
 // --init dlib (and auto): dlib's 68 points, of which the model's scheme shares `shared` (model
@@ -72,9 +71,6 @@ struct DlibStart {
   std::unique_ptr<LandmarkSource> source;
 };
 
-// Whether a detector decided on a face in any of `candidates`.
-bool anyDetected(const std::vector<StartCandidate>& candidates);
-
 // The automatic starts of one run (not --init landmarks, which reads files).
 class AutomaticStarts {
  public:
@@ -83,22 +79,13 @@ class AutomaticStarts {
   AutomaticStarts(const Model& model, InitKind init, const std::string& detector, double anchor_sd,
                   bool with_detector);
 
-  // The starts an image fit chooses from (Fitter::fitBest): dlib first where it is set up
-  // (--init dlib, auto), then the detector (detector, auto; with --init dlib it exists only to
-  // re-detect in videos); every box the detector found or nearly found (at most kMaxCandidates per
-  // detector), the likeliest first; the cascade's too when dlib decided on no face. Empty when
-  // nothing came near. A fit from a near miss holds a face only when it explains the image
-  // (kNearMissMaxShare): alone, such a box is as often a patch of background.
-  std::vector<StartCandidate> candidates(const Model& model, const cv::Mat& image) const;
-  static constexpr int kMaxCandidates = 3;
-  // The largest unexplained share (Fitter::FitChoice) of a fit from a box that no detector
-  // decided is a face, for it to count as one: the fits' shares at the coarsest level were
-  // 0.14-0.45 on IMM's unseen persons (median 0.28, 180 images), 0.05-0.23 on the faces of
-  // scripts/demo.sh's renders and 0.70-0.88 on the background patches dlib nearly took there.
-  static constexpr double kNearMissMaxShare = 0.6;
-  // The fit of `image` from its candidates (Fitter::fitBest; a lone detection fitted as it is),
-  // or nullopt when there is no face: no candidate, or near misses alone whose best fit leaves
-  // more than kNearMissMaxShare of the image unexplained.
+  // The starts an image fit chooses from (fitter/start_candidates.h): dlib first where it is
+  // set up (--init dlib, auto), then the detector (detector, auto; with --init dlib it exists
+  // only to re-detect in videos); every box the detector found or nearly found (at most
+  // kMaxStartCandidates per detector), the likeliest first; the cascade's too when dlib decided
+  // on no face. Empty when nothing came near.
+  std::vector<AutomaticStart> candidates(const Model& model, const cv::Mat& image) const;
+  // The fit of `image` from its candidates (fitCandidates), or nullopt when there is no face.
   struct Found {
     FitResult fit;
     InitialEstimate start;  // the start the fit went on from

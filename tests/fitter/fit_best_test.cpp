@@ -1,5 +1,6 @@
 // Fitter::fitBest: several starts (a detector's boxes), the one the model explains best taken,
-// and the unexplained share it decides by (fitter/normal_equations.h).
+// the unexplained share it decides by (fitter/normal_equations.h), and the start candidates of
+// fitter/start_candidates.h built on them.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,8 +14,10 @@
 #include "fit_fixture.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/initial_estimate.h"
 #include "fitter/normal_equations.h"
 #include "fitter/shape2d.h"
+#include "fitter/start_candidates.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -144,6 +147,94 @@ TEST(FitterFitBest, ChoosesFor2dModelsToo) {
   EXPECT_LT(choice.shares[1], 0.25);
   EXPECT_GT(choice.shares[0], 2 * choice.shares[1]);
   EXPECT_LT(pointRms(r.landmarks, shapeInstance2d(m.pdm2d, p, q)), 1.0);
+}
+
+// A detector that reports fixed candidates (and, through detect(), its detections).
+class FixedCandidates : public FaceDetector {
+ public:
+  explicit FixedCandidates(std::vector<Candidate> candidates)
+      : candidates_(std::move(candidates)) {}
+  std::string name() const override { return "dlib"; }
+  std::vector<cv::Rect> detect(const cv::Mat&, int) const override {
+    std::vector<cv::Rect> boxes;
+    for (const Candidate& c : candidates_)
+      if (c.detected) boxes.push_back(c.box);
+    return boxes;
+  }
+  std::vector<Candidate> candidates(const cv::Mat&, int max_count, int) const override {
+    std::vector<Candidate> out = candidates_;
+    out.resize(std::min<size_t>(out.size(), max_count));
+    return out;
+  }
+
+ private:
+  std::vector<Candidate> candidates_;
+};
+
+// Each box becomes the mean shape placed by the model's relation for the detector, with its box
+// and verdict; a detector without scores lists its detections, all decided, at most max_count.
+TEST(StartCandidates, EachBoxIsAStartWithItsBoxAndVerdict) {
+  const Model& model = test::fitFixtureModel();
+  const cv::Mat image(model.camera.height, model.camera.width, CV_8UC1, cv::Scalar(0));
+  const cv::Rect a(300, 200, 280, 280), b(40, 60, 150, 150);
+  const std::vector<StartCandidate> c =
+      boxStartCandidates(model, FixedCandidates({{a, true}, {b, false}}), image);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(*c[0].box, a);
+  EXPECT_TRUE(c[0].detected);
+  EXPECT_EQ(*c[1].box, b);
+  EXPECT_FALSE(c[1].detected);
+  const InitialEstimate from_b = initialEstimateFromBox(model, b, boxRelationOf(model, "dlib"));
+  EXPECT_EQ(c[1].start.pose.t, from_b.pose.t);
+  EXPECT_EQ(c[1].start.pose.R, from_b.pose.R);
+  EXPECT_TRUE(anyDetected(c));
+  EXPECT_FALSE(anyDetected({c[1]}));
+  EXPECT_EQ(boxStartCandidates(model, FixedCandidates({{a, true}, {b, false}}), image, 1).size(),
+            1u);
+
+  // The base class's candidates: the detections, largest first as detect() gives them.
+  class Plain : public FaceDetector {
+   public:
+    std::string name() const override { return "haar"; }
+    std::vector<cv::Rect> detect(const cv::Mat&, int) const override {
+      return {cv::Rect(0, 0, 90, 90), cv::Rect(0, 0, 80, 80), cv::Rect(0, 0, 70, 70)};
+    }
+  };
+  const std::vector<FaceDetector::Candidate> plain = Plain().candidates(image, 2);
+  ASSERT_EQ(plain.size(), 2u);
+  EXPECT_EQ(plain[1].box.width, 80);
+  EXPECT_TRUE(plain[0].detected && plain[1].detected);
+}
+
+// The face taken from among a detection on the background and a near miss on the face; a near
+// miss alone on the background is no face, on the face it is; a lone detection is fitted
+// whatever it holds (the detector's decision, as before candidates).
+TEST(StartCandidates, TheFitTakesTheFaceAndANearMissAloneMustExplainTheImage) {
+  const Model& model = test::fitFixtureModel();
+  const Fitter fitter(model);
+  std::mt19937 rng(47);
+  const ModelInstance truth = test::randomInstance(model, rng);
+  const cv::Mat image = test::renderForTest(model, truth, 12);
+  const StartCandidate face{shiftedStart(model, truth, 0.04), {}, false};
+  const StartCandidate background{shiftedStart(model, truth, 1.5), {}, false};
+  const FitResult alone = fitter.fit(image, face.start);
+
+  StartCandidate detected_background = background;
+  detected_background.detected = true;
+  const std::optional<CandidateFit> both =
+      fitCandidates(fitter, image, {detected_background, face});
+  ASSERT_TRUE(both.has_value());
+  EXPECT_EQ(both->index, 1u);
+  EXPECT_EQ(pointRms(both->fit.landmarks, alone.landmarks), 0.0);
+
+  const std::optional<CandidateFit> near_face = fitCandidates(fitter, image, {face});
+  ASSERT_TRUE(near_face.has_value());
+  EXPECT_EQ(pointRms(near_face->fit.landmarks, alone.landmarks), 0.0);
+  EXPECT_FALSE(fitCandidates(fitter, image, {background}).has_value());
+  const std::optional<CandidateFit> lone = fitCandidates(fitter, image, {detected_background});
+  ASSERT_TRUE(lone.has_value());
+  EXPECT_EQ(lone->index, 0u);
+  EXPECT_FALSE(fitCandidates(fitter, image, {}).has_value());
 }
 
 }  // namespace

@@ -146,6 +146,24 @@ def test_detector_start_and_tracker(model):
     assert np.abs(second.landmarks - first.landmarks).max() < 2.0
 
 
+def test_detection_start_tries_the_near_misses_as_the_tool_does(model, tmp_path):
+    """Capture 10's face is turned so far that dlib's detector rejects it (a near miss), with
+    background patches nearly taken too: Python's detection start chooses among them as
+    aam25d-fit --init detector does, to the same landmarks and box."""
+    image_path = str(tmp_path / "face.png")
+    shutil.copy(capture(10), image_path)
+    r = aam25d.Fitter(model).fit(read_image(capture(10)))
+    assert r.status != "no_face"
+    out = tmp_path / "out"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "detector",
+                    image_path, "-o", str(out)], check=True, capture_output=True)
+    tool = json.load(open(str(out / "face.json")))
+    assert tool["starts_tried"] >= 2
+    assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-9
+    box = tool["detection_box"]
+    assert tuple(r.detection_box) == (box["x"], box["y"], box["width"], box["height"])
+
+
 def test_tracker_restored_from_a_stored_frame_goes_on_as_the_original(model):
     """A stopped run resumed: a new Tracker restored from what was kept of frame 1 (its arrays,
     as a caller would store them) fits frame 2 exactly as the tracker that ran on."""
