@@ -86,6 +86,52 @@ double unexplainedShare(const FitModel& level, const cv::Mat& level_grey, const 
              : unexplainedShare25d(level, features, r.p, r.head_pose.pdm_to_camera);
 }
 
+// The starts a failed first level is fitted again from: the mean shape at `start`'s place,
+// and there moved by 15 % of the face's width left, right, up and down, and 10 % nearer and
+// farther (a detection's errors: its box off by a fraction of its width, its size by 10 %).
+std::vector<InitialEstimate> nearbyStarts(const Model& model, const InitialEstimate& start) {
+  InitialEstimate mean = start;
+  mean.p.resize(0);
+  mean.lambda.resize(0);
+  std::vector<InitialEstimate> out = {mean};
+  const double shift = 0.15, nearer = 0.9, farther = 1.1;
+  const Eigen::Vector2d directions[] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  if (model.is2d()) {
+    const ShapeModel2D& pdm = model.pdm2d;
+    const Similarity2d N = similarityOf(pdm, start.similarity);
+    const int v = pdm.vertexCount();
+    const Eigen::VectorXd xs = pdm.s0.head(v), ys = pdm.s0.tail(v);
+    const double width = std::sqrt(N.A.determinant()) * (xs.maxCoeff() - xs.minCoeff());
+    const Eigen::Vector2d centre0(xs.mean(), ys.mean());
+    for (const Eigen::Vector2d& d : directions) {
+      Similarity2d moved = N;
+      moved.t += shift * width * d;
+      out.push_back(mean);
+      out.back().similarity = similarityParameters(pdm, moved);
+    }
+    for (const double f : {1 / nearer, 1 / farther}) {  // nearer: larger in the image
+      Similarity2d scaled = N;
+      scaled.A = f * N.A;
+      scaled.t = N.apply(centre0) - scaled.A * centre0;
+      out.push_back(mean);
+      out.back().similarity = similarityParameters(pdm, scaled);
+    }
+    return out;
+  }
+  const int v = model.pdm.vertexCount();
+  const Eigen::VectorXd xs = model.pdm.s0.head(v);
+  const double width = xs.maxCoeff() - xs.minCoeff();  // mm
+  for (const Eigen::Vector2d& d : directions) {
+    out.push_back(mean);
+    out.back().pose.t.head<2>() += shift * width * d;
+  }
+  for (const double f : {nearer, farther}) {  // along the ray: the same place, another size
+    out.push_back(mean);
+    out.back().pose.t *= f;
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string fitStatusName(FitStatus s) {
@@ -286,7 +332,8 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   // Every start through the first level; the one whose fit there leaves the least of the image
   // unexplained goes on alone (at the coarsest level a start costs a tenth of a fit or less).
   const cv::Mat first_grey = levelGrey(levels[0]);
-  const bool score = choice || starts.size() > 1;
+  const bool may_restart = params_.restart_failed_starts && levels.size() > 1;
+  const bool score = choice || starts.size() > 1 || may_restart;
   std::vector<LevelChain> chains;
   std::vector<double> shares;
   size_t best = 0;
@@ -297,8 +344,30 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
     shares.push_back(unexplainedShare(*levels[0], first_grey, chains[i].last));
     if (shares[i] < shares[best]) best = i;
   }
-  if (choice) *choice = {best, shares};
-  LevelChain& c = chains[best];
+  FitChoice chosen;
+  chosen.index = best;
+  if (score) chosen.share = shares[best];
+  // Caught in a wrong minimum already at the coarsest level (the fitter tests' renders from
+  // starts three times the usual distance: 9 of 50, each 25-45 px off; from poses 10 % off,
+  // 14 of 50): the same level again from nearby, the best of all going on.
+  size_t chain = best;
+  if (may_restart && shares[best] > kFailedFitShare) {
+    for (const InitialEstimate& s : nearbyStarts(fm.model(), starts[best])) {
+      LevelChain c = startChain(s);  // the mean appearance too; the anchors kept
+      fitNextLevel(*levels[0], first_grey, &c);
+      const double share = unexplainedShare(*levels[0], first_grey, c.last);
+      ++chosen.restarts;
+      if (share < chosen.share) {
+        chosen.share = share;
+        chosen.restarted = true;
+        chains.push_back(std::move(c));
+        chain = chains.size() - 1;
+      }
+    }
+  }
+  chosen.shares = std::move(shares);
+  if (choice) *choice = chosen;
+  LevelChain& c = chains[chain];
   for (size_t k = 1; k < levels.size(); ++k) fitNextLevel(*levels[k], levelGrey(levels[k]), &c);
   return finishChain(&c);
 }

@@ -24,6 +24,12 @@ namespace aam25d {
 
 class FitModel;  // precomputed, read-only fitting data of a model (fitter/fit_model.h)
 
+// A first-level fit that leaves more than this share of the sampled texture unexplained (the
+// square root of 1 - R^2, Fitter::FitChoice) has failed. Measured at the coarsest level:
+// converged fits 0.10-0.23 on the fitter tests' renders and at most 0.45 on IMM's unseen
+// persons; the fits of those renders caught in a wrong minimum 25-70 px off, 0.59-0.93.
+constexpr double kFailedFitShare = 0.5;
+
 class Fitter {
  public:
   // Throws Error if the model has no appearance (a shape-only model cannot be fitted), or if
@@ -41,13 +47,19 @@ class Fitter {
   // Fits `image` from the likeliest of several starts (e.g. each box a face detector found):
   // every start through the first level (the coarsest, or the finest of a model without
   // levels), and the one whose fit there leaves the smallest share of the sampled texture
-  // unexplained (FitChoice) on through the others. One start and no `choice`: fit() exactly.
-  // Throws Error when `starts` is empty.
+  // unexplained (FitChoice) on through the others. Coarse to fine, when even that share is above
+  // kFailedFitShare, that start's first level is fitted again from nearby
+  // (Params::restart_failed_starts): the mean shape at its pose, moved by 15 % of the face's
+  // width left, right, up and down, and 10 % nearer and farther; the best of all goes on. One
+  // start, no `choice` and no restart: fit() exactly. Throws Error when `starts` is empty.
   struct FitChoice {
-    size_t index = 0;            // the start taken
+    size_t index = 0;            // the start the fit went on from (or whose restart it took)
     std::vector<double> shares;  // per start: the RMS of the first level's error image over
                                  // the RMS of its sampled texture about its mean, in [0, 1]
                                  // for a fit that explains something; infinite for a failure
+    double share = 0;            // that of the first-level fit the fit went on from
+    int restarts = 0;            // nearby restarts fitted (0 unless every start failed)
+    bool restarted = false;      // the fit went on from one of them
   };
   FitResult fitBest(const cv::Mat& image, const std::vector<InitialEstimate>& starts,
                     FitChoice* choice) const;

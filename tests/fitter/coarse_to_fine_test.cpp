@@ -68,11 +68,12 @@ LevelComparison compareWithTheFinestLevel(const Model& model, StartOf startOf, C
 }
 
 // The paper's perturbation (eqs. 48-49) at k = 3, three times the algorithm tests' k = 1
-// (fitter_synthetic_test.cpp). Measured on the fixture model (two coarse levels), no prior: 41 of
-// 50 within 1 px coarse to fine, 35 of 50 with the finest level alone; the misses end 25-40 px off
-// in a wrong minimum of the coarsest level already. A third, coarser level (aam25d-build
-// --levels 700,2500,8000) gives 42 of 50: the capture range is the appearance's, not the
-// level count's. Hence the bounds: at least 80 %, and 10 points above the finest alone.
+// (fitter_synthetic_test.cpp). Measured on the fixture model (two coarse levels), no prior: 50 of
+// 50 within 1 px coarse to fine, 35 of 50 with the finest level alone. Without the restarts
+// (Params::restart_failed_starts) 41 of 50: the misses ended 25-45 px off in a wrong minimum of
+// the coarsest level already, each leaving 0.59-0.86 of the image unexplained there (the
+// converged 0.10-0.23); a third, coarser level (aam25d-build --levels 700,2500,8000) had given
+// 42. Hence the bounds: the 90 %, and 10 points above the finest alone.
 TEST(FitterCoarseToFine, WidensTheCaptureRangeOfThreeTimesFartherStarts) {
   const Model& model = test::fitFixtureModel();
   ASSERT_GE(levelCount(model), 2) << "the fixture model was built without coarse levels";
@@ -91,13 +92,13 @@ TEST(FitterCoarseToFine, WidensTheCaptureRangeOfThreeTimesFartherStarts) {
       });
   std::printf("coarse to fine: %d/%d within 1 px; the finest level alone: %d/%d\n", c.converged,
               c.trials, c.converged_finest, c.trials);
-  EXPECT_GE(c.converged, c.trials * 8 / 10);
+  EXPECT_GE(c.converged, c.trials * 9 / 10);
   EXPECT_GE(c.converged, c.converged_finest + c.trials / 10);
 }
 
 // From a pose shifted by 10 % of the face width and scaled by 10 % (twice the prior
 // selection's perturbation), the levels bring more fits home than the finest level alone
-// (measured: 37 against 25 of 50).
+// (measured: 50 against 25 of 50; 37 without the restarts).
 TEST(FitterCoarseToFine, RecoversMoreDisplacedPoses) {
   // The same code paths as the test above: the sanitizer run (quick mode) saves its two minutes.
   if (test::quickMode()) GTEST_SKIP() << "quick mode: covered by the k = 3 test's code paths";
@@ -111,6 +112,48 @@ TEST(FitterCoarseToFine, RecoversMoreDisplacedPoses) {
   std::printf("displaced poses: %d/%d within 1 px coarse to fine, %d/%d the finest alone\n",
               c.converged, c.trials, c.converged_finest, c.trials);
   EXPECT_GE(c.converged, c.converged_finest + c.trials / 10);
+}
+
+// The restarts happen only where the coarsest level failed (its share above kFailedFitShare),
+// seven of them, and bring more fits home; elsewhere the fit is the one without them exactly.
+TEST(FitterCoarseToFine, RestartsOnlyWhereTheCoarsestLevelFailed) {
+  const Model& model = test::fitFixtureModel();
+  Params with;
+  with.prior_weight = 0;
+  Params without = with;
+  without.restart_failed_starts = false;
+  const Fitter a(model, with), b(model, without);
+  std::mt19937 rng(37);
+  int restarted = 0, converged_with = 0, converged_without = 0, trials = 0;
+  for (int i = 0; i < 8; ++i) {
+    const ModelInstance truth = test::randomInstance(model, rng);
+    const cv::Mat image = test::renderForTest(model, truth, 300 + i);
+    const std::vector<Eigen::Vector2d> truth_2d = instanceLandmarks(model, truth);
+    for (int j = 0; j < 2; ++j, ++trials) {
+      const InitialEstimate start = displacedStart(model, truth, 0.2, 0.1, rng);
+      Fitter::FitChoice ca, cb;
+      const FitResult ra = a.fitBest(image, {start}, &ca);
+      const FitResult rb = b.fitBest(image, {start}, &cb);
+      EXPECT_EQ(cb.restarts, 0);
+      EXPECT_FALSE(cb.restarted);
+      ASSERT_EQ(ca.shares.size(), 1u);
+      EXPECT_EQ(ca.shares, cb.shares);  // the same first level
+      EXPECT_LE(ca.share, ca.shares[0]);
+      if (ca.shares[0] > kFailedFitShare) {
+        EXPECT_EQ(ca.restarts, 7);
+        restarted += ca.restarted;
+      } else {
+        EXPECT_EQ(ca.restarts, 0);
+        EXPECT_EQ(pointRms(ra.landmarks, rb.landmarks), 0.0);
+      }
+      converged_with += pointRms(ra.landmarks, truth_2d) <= 1.0;
+      converged_without += pointRms(rb.landmarks, truth_2d) <= 1.0;
+    }
+  }
+  std::printf("poses 20 %% off: %d/%d within 1 px with restarts (%d restarted), %d without\n",
+              converged_with, trials, restarted, converged_without);
+  EXPECT_GT(restarted, 0);
+  EXPECT_GT(converged_with, converged_without);
 }
 
 // A one-level fit (Params::coarse_to_fine off) is the finest level's fit exactly, and a model
