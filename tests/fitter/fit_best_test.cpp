@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/model_levels.h"
 #include "datasets/model_render.h"
+#include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
@@ -147,6 +148,43 @@ TEST(FitterFitBest, ChoosesFor2dModelsToo) {
   EXPECT_LT(choice.shares[1], 0.25);
   EXPECT_GT(choice.shares[0], 2 * choice.shares[1]);
   EXPECT_LT(pointRms(r.landmarks, shapeInstance2d(m.pdm2d, p, q)), 1.0);
+}
+
+// The restarts of a 2D AAM (nearby similarities): SIC 2D from starts 60 px off in six
+// directions, every one's coarsest fit failed (share above kFailedFitShare) and restarted;
+// measured 5 of 6 within 1 px against none without the restarts.
+TEST(FitterFitBest, RestartsA2dFitToo) {
+  const Model& m = test::model2d();
+  ASSERT_GE(levelCount(m), 2);
+  Params with;
+  with.algorithm = Algorithm::kSic2d;
+  with.prior_weight = 0;
+  Params without = with;
+  without.restart_failed_starts = false;
+  const Fitter a(m, with), b(m, without);
+  const cv::Mat background = makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 5);
+  const Eigen::VectorXd p = Eigen::VectorXd::Zero(m.pdm2d.modeCount());
+  const Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m.appearance.modeCount() + 2);
+  const Eigen::Vector4d q = test::centredSimilarity(m, 0.8, 4);
+  const cv::Mat image = test::render2d(m, q, p, lambda, background);
+  const std::vector<Eigen::Vector2d> truth = shapeInstance2d(m.pdm2d, p, q);
+  int with_ok = 0, without_ok = 0;
+  for (int t = 0; t < 6; ++t) {
+    InitialEstimate start;
+    const Eigen::Vector2d off(60 * std::cos(t * M_PI / 6), 60 * std::sin(t * M_PI / 6));
+    start.similarity = test::centredSimilarity(m, 0.8 * (t % 2 ? 1.1 : 0.9), 4, off);
+    Fitter::FitChoice ca, cb;
+    const FitResult ra = a.fitBest(image, {start}, &ca), rb = b.fitBest(image, {start}, &cb);
+    EXPECT_GT(ca.shares[0], kFailedFitShare);
+    EXPECT_EQ(ca.restarts, 7);
+    EXPECT_EQ(cb.restarts, 0);
+    with_ok += pointRms(ra.landmarks, truth) <= 1.0;
+    without_ok += pointRms(rb.landmarks, truth) <= 1.0;
+  }
+  std::printf("2D starts 60 px off: %d/6 within 1 px with restarts, %d without\n", with_ok,
+              without_ok);
+  EXPECT_GE(with_ok, 3);
+  EXPECT_GT(with_ok, without_ok);
 }
 
 // A detector that reports fixed candidates (and, through detect(), its detections).
