@@ -332,7 +332,11 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   // Every start through the first level; the one whose fit there leaves the least of the image
   // unexplained goes on alone (at the coarsest level a start costs a tenth of a fit or less).
   const cv::Mat first_grey = levelGrey(levels[0]);
-  const bool may_restart = params_.restart_failed_starts && levels.size() > 1;
+  // Not for the robust algorithms: an occluder is unexplained by design, so their right fits of
+  // occluded faces read as failed (the occluded-quarter test of fitter_robust_test.cpp restarted
+  // every ERSFA fit, 2.3 times the time, 48 instead of 49 of 50 converged).
+  const bool may_restart =
+      params_.restart_failed_starts && levels.size() > 1 && !isRobust(params_.algorithm);
   const bool score = choice || starts.size() > 1 || may_restart;
   std::vector<LevelChain> chains;
   std::vector<double> shares;

@@ -47,7 +47,8 @@ class Fitter {
   // Fits `image` from the likeliest of several starts (e.g. each box a face detector found):
   // every start through the first level (the coarsest, or the finest of a model without
   // levels), and the one whose fit there leaves the smallest share of the sampled texture
-  // unexplained (FitChoice) on through the others. Coarse to fine, when even that share is above
+  // unexplained (FitChoice) on through the others. Coarse to fine (not the robust algorithms, for
+  // which an occluder reads as unexplained), when even that share is above
   // kFailedFitShare, that start's first level is fitted again from nearby
   // (Params::restart_failed_starts): the mean shape at its pose, moved by 15 % of the face's
   // width left, right, up and down, and 10 % nearer and farther; the best of all goes on. One
