@@ -77,10 +77,10 @@ FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& leve
 // How much of the image the model leaves unexplained where `r` ended: the RMS of the error image
 // over the RMS of the sampled texture about its own mean (the square root of 1 - R^2). Free of
 // the image's contrast, so that a flat or dim patch, whose error is small only because little
-// varies there, does not beat a face. Infinite for a fit that failed.
-double unexplainedShare(const FitModel& level, const cv::Mat& level_grey, const FitResult& r) {
+// varies there, does not beat a face. Infinite for a fit that failed. `features`: the level's
+// feature image (FitModel::featuresOf), computed once for every start.
+double unexplainedShare(const FitModel& level, const cv::Mat& features, const FitResult& r) {
   if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) return INFINITY;
-  const cv::Mat features = level.featuresOf(level_grey);
   return level.model().is2d()
              ? unexplainedShare2d(level, features, r.p, r.similarity)
              : unexplainedShare25d(level, features, r.p, r.head_pose.pdm_to_camera);
@@ -338,6 +338,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   const bool may_restart =
       params_.restart_failed_starts && levels.size() > 1 && !isRobust(params_.algorithm);
   const bool score = choice || starts.size() > 1 || may_restart;
+  const cv::Mat first_features = score ? levels[0]->featuresOf(first_grey) : cv::Mat();
   std::vector<LevelChain> chains;
   std::vector<double> shares;
   size_t best = 0;
@@ -345,7 +346,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
     chains.push_back(startChain(starts[i]));
     fitNextLevel(*levels[0], first_grey, &chains[i]);
     if (!score) break;
-    shares.push_back(unexplainedShare(*levels[0], first_grey, chains[i].last));
+    shares.push_back(unexplainedShare(*levels[0], first_features, chains[i].last));
     if (shares[i] < shares[best]) best = i;
   }
   FitChoice chosen;
@@ -359,7 +360,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
     for (const InitialEstimate& s : nearbyStarts(fm.model(), starts[best])) {
       LevelChain c = startChain(s);  // the mean appearance too; the anchors kept
       fitNextLevel(*levels[0], first_grey, &c);
-      const double share = unexplainedShare(*levels[0], first_grey, c.last);
+      const double share = unexplainedShare(*levels[0], first_features, c.last);
       ++chosen.restarts;
       if (share < chosen.share) {
         chosen.share = share;

@@ -55,14 +55,6 @@ double rms(const Eigen::VectorXf& e) {
   return e.size() ? std::sqrt(e.cast<double>().squaredNorm() / e.size()) : 0.0;
 }
 
-// PO's residual: the error with the appearance projected out, lambda its projection.
-double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
-                            Eigen::VectorXd* lambda, int threads) {
-  const Eigen::VectorXf e = warped - fm.mean();
-  *lambda = basisProject(fm.basis(), e, nullptr, threads);
-  return rms(e - fm.basis() * lambda->cast<float>());
-}
-
 HeadPose rollOnly(const ShapeModel2D& pdm, const Eigen::Vector4d& q) {
   const Similarity2d N = similarityOf(pdm, q);
   const double roll = std::atan2(N.A(1, 0), N.A(0, 0));

@@ -211,12 +211,21 @@ Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
   return sum;
 }
 
-double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
+double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
+                            Eigen::VectorXd* lambda, int threads) {
   const Eigen::VectorXf e = warped - fm.mean();
-  const Eigen::VectorXd lambda = basisProject(fm.basis(), e, nullptr, 1);
-  const double residual = (e - fm.basis() * lambda.cast<float>()).squaredNorm();
-  const double spread = (warped.array() - warped.mean()).matrix().squaredNorm();
-  return spread > 0 ? std::sqrt(residual / spread) : INFINITY;
+  *lambda = basisProject(fm.basis(), e, nullptr, threads);
+  const Eigen::VectorXf r = e - fm.basis() * lambda->cast<float>();
+  return r.size() ? std::sqrt(r.cast<double>().squaredNorm() / r.size()) : 0.0;
+}
+
+double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
+  Eigen::VectorXd lambda;
+  const double residual = projectedOutResidual(fm, warped, &lambda, 1);
+  const Eigen::VectorXf centred = warped.array() - warped.mean();
+  const double spread =
+      centred.size() ? std::sqrt(centred.cast<double>().squaredNorm() / centred.size()) : 0.0;
+  return spread > 0 ? residual / spread : INFINITY;
 }
 
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {

@@ -63,9 +63,14 @@ Eigen::MatrixXd weightedBasisGram(const RowMatrixXf& basis, const std::vector<in
 Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
                              const Eigen::VectorXf* weights, int threads);
 
-// What the appearance leaves unexplained of a sampled texture `warped`: the RMS of
-// warped - A0 - A A^T (warped - A0) over the RMS of `warped` about its own average (the square
-// root of 1 - R^2; infinite for a constant texture).
+// The RMS of the error with the appearance projected out, warped - A0 - A A^T (warped - A0)
+// (PO's residual), `lambda` receiving the projection A^T (warped - A0).
+double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
+                            Eigen::VectorXd* lambda, int threads);
+
+// What the appearance leaves unexplained of a sampled texture `warped`: projectedOutResidual
+// over the RMS of `warped` about its own average (the square root of 1 - R^2; infinite for a
+// constant texture).
 double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped);
 
 // A0 + A lambda.
