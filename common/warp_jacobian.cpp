@@ -19,6 +19,21 @@ Eigen::Vector3d cameraPoint(const RigidTransform& pose, const Eigen::VectorXd& s
   return pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
 }
 
+// Eq. 5's rows for one point b: w x b + t as a matrix acting on (wx, wy, wz, tx, ty, tz).
+Eigen::Matrix<double, 3, 6> poseRows(double X, double Y, double Z) {
+  Eigen::Matrix<double, 3, 6> rows;
+  rows << 0, Z, -Y, 1, 0, 0,  //
+      -Z, 0, X, 0, 1, 0,      //
+      Y, -X, 0, 0, 0, 1;
+  return rows;
+}
+
+void checkModes(const ShapeModel& pdm, const Eigen::VectorXd& p) {
+  if (p.size() != 0 && p.size() != pdm.modeCount())
+    throw Error("warp jacobian: " + std::to_string(p.size()) + " shape parameters for " +
+                std::to_string(pdm.modeCount()) + " modes");
+}
+
 }  // namespace
 
 Eigen::MatrixXd poseBasis(const Eigen::VectorXd& s0, const Eigen::VectorXd& s_psi) {
@@ -27,11 +42,10 @@ Eigen::MatrixXd poseBasis(const Eigen::VectorXd& s0, const Eigen::VectorXd& s_ps
   const Eigen::VectorXd b = s_psi.size() == 0 ? s0 : Eigen::VectorXd(s0 + s_psi);
   Eigen::MatrixXd psi = Eigen::MatrixXd::Zero(3 * v, 6);
   for (Eigen::Index k = 0; k < v; ++k) {
-    const double X = b[k], Y = b[v + k], Z = b[2 * v + k];
-    // Eq. 5: rows are w x b_k + t, written as a matrix acting on (wx, wy, wz, tx, ty, tz).
-    psi.row(k) << 0, Z, -Y, 1, 0, 0;
-    psi.row(v + k) << -Z, 0, X, 0, 1, 0;
-    psi.row(2 * v + k) << Y, -X, 0, 0, 0, 1;
+    const Eigen::Matrix<double, 3, 6> rows = poseRows(b[k], b[v + k], b[2 * v + k]);
+    psi.row(k) = rows.row(0);
+    psi.row(v + k) = rows.row(1);
+    psi.row(2 * v + k) = rows.row(2);
   }
   return psi;
 }
@@ -52,9 +66,7 @@ Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform&
 Eigen::VectorXd pdmInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
                             const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi) {
   checkShapeSize("s_psi", s_psi, pdm.s0.size());
-  if (p.size() != 0 && p.size() != pdm.modeCount())
-    throw Error("warp jacobian: " + std::to_string(p.size()) + " shape parameters for " +
-                std::to_string(pdm.modeCount()) + " modes");
+  checkModes(pdm, p);
   if (q.size() != 0 && q.size() != 6) throw Error("warp jacobian: q must have 6 entries");
   Eigen::VectorXd s = pdm.s0;
   if (p.size() != 0) s += pdm.phi * p;
@@ -137,6 +149,56 @@ VertexJacobians vertexJacobians(const Camera& camera, const RigidTransform& base
 VertexJacobians vertexJacobians(const Model& model, const Eigen::VectorXd& p,
                                 const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi) {
   return vertexJacobians(model.camera, model.base_pose, model.pdm, p, q, s_psi);
+}
+
+Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
+                              const RigidTransform& offset) {
+  checkModes(pdm, p);
+  const Eigen::VectorXd deformed = p.size() ? Eigen::VectorXd(pdm.s0 + pdm.phi * p) : pdm.s0;
+  const Eigen::Index v = pdm.s0.size() / 3;
+  Eigen::VectorXd s(deformed.size());
+  for (Eigen::Index k = 0; k < v; ++k) {
+    const Eigen::Vector3d X =
+        offset.apply(Eigen::Vector3d(deformed[k], deformed[v + k], deformed[2 * v + k]));
+    s[k] = X.x();
+    s[v + k] = X.y();
+    s[2 * v + k] = X.z();
+  }
+  return s;
+}
+
+std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
+                                                    const RigidTransform& offset) {
+  const Eigen::VectorXd s = posedInstance(model.pdm, p, offset);
+  const int v = model.pdm.vertexCount();
+  std::vector<Eigen::Vector2d> out(v);
+  for (int k = 0; k < v; ++k)
+    out[k] = projectPoint(model.camera, cameraPoint(model.base_pose, s, k, v));
+  return out;
+}
+
+VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
+                                     const ShapeModel& pdm, const Eigen::VectorXd& p,
+                                     const RigidTransform& offset) {
+  const Eigen::VectorXd s = posedInstance(pdm, p, offset);
+  const int v = pdm.vertexCount(), n = pdm.modeCount();
+  VertexJacobians J;
+  J.dp.resize(2 * v, n);
+  J.dq.resize(2 * v, 6);
+  Eigen::MatrixXd phi_k(3, n);
+  for (int k = 0; k < v; ++k) {
+    const Eigen::Matrix<double, 2, 3> A =
+        projectionJacobian(camera, cameraPoint(base_pose, s, k, v)) * base_pose.R;
+    for (int r = 0; r < 3; ++r) phi_k.row(r) = pdm.phi.row(r * v + k);
+    J.dp.middleRows(2 * k, 2) = (A * offset.R) * phi_k;
+    J.dq.middleRows(2 * k, 2) = A * poseRows(s[k], s[v + k], s[2 * v + k]);
+  }
+  return J;
+}
+
+VertexJacobians posedVertexJacobians(const Model& model, const Eigen::VectorXd& p,
+                                     const RigidTransform& offset) {
+  return posedVertexJacobians(model.camera, model.base_pose, model.pdm, p, offset);
 }
 
 WarpJacobians warpJacobians(const TextureFrame& frame, const VertexJacobians& vertex) {

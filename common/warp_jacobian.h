@@ -20,6 +20,15 @@
 // The camera sees x_k = proj(K, D, R0 X_k + t0) (eq. 8) with X_k the k-th point of s, R0, t0
 // the fixed base pose.
 //
+// What the fitter fits is the pose-augmented PDM with the deformation turned with the head,
+// s = T(s0 + Phi p) = s0 + s_psi + R Phi p for the accumulated pose T = (R, t) (posedInstance
+// below): eq. 1 adds Phi p unturned, which is exact only for p = 0 or no rotation, while the
+// builder aligns its training shapes by rigid motions (GPA), so a face turned by T has the shape
+// T(s0 + Phi p). A face turned by 30 degrees with eq. 1's instance sits up to 5 px off its true
+// landmarks wherever p moves the mesh by 20 mm, and the fit slides off to trade that. The
+// Jacobians follow (posedVertexJacobians): d/dp = R Phi, d/dq = Psi at the deformed, posed
+// shape. The eq. 1 functions stay for the paper's formulation and its tests.
+//
 // Row layouts: vertex Jacobians are 2v x (n or 6) with row 2k = d x_k, row 2k+1 = d y_k; warp
 // Jacobians are 2N x (n or 6) with row 2i = d W_x(pixel i), row 2i+1 = d W_y(pixel i), pixels
 // in TextureFrame order.
@@ -66,6 +75,24 @@ VertexJacobians vertexJacobians(const Camera& camera, const RigidTransform& base
                                 const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi);
 VertexJacobians vertexJacobians(const Model& model, const Eigen::VectorXd& p,
                                 const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi);
+
+// The instance the fitter fits: offset(s0 + Phi p) (PDM frame, shape vector layout), the
+// deformation turned with the head; empty p means zero.
+Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
+                              const RigidTransform& offset);
+
+// Image positions of posedInstance seen through the base pose (eq. 8), distortion included.
+std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
+                                                    const RigidTransform& offset);
+
+// d x_k / dp and d x_k / dq of posedInstance for the increment X -> R(w) X + t on the left of
+// `offset` (fitter/pose.h foldIncrement): projectionJacobian * R0 * (R Phi_k, resp. the Psi rows
+// of eq. 5 at the posed vertex X_k).
+VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
+                                     const ShapeModel& pdm, const Eigen::VectorXd& p,
+                                     const RigidTransform& offset);
+VertexJacobians posedVertexJacobians(const Model& model, const Eigen::VectorXd& p,
+                                     const RigidTransform& offset);
 
 struct WarpJacobians {
   Eigen::MatrixXd dp;  // 2N x n: dW/dp (eq. 41)

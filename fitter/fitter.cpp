@@ -161,8 +161,8 @@ FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidT
   r.p = p.size() ? p : Eigen::VectorXd::Zero(model.pdm.modeCount());
   r.q = poseVector(offset);
   r.s_psi = poseOffsetShape(model.pdm.s0, offset);
-  r.landmarks = projectedInstance(model, r.p, {}, r.s_psi);
-  const Eigen::VectorXd s = pdmInstance(model.pdm, r.p, {}, r.s_psi);
+  r.landmarks = projectedPosedInstance(model, r.p, offset);
+  const Eigen::VectorXd s = posedInstance(model.pdm, r.p, offset);
   const int v = model.pdm.vertexCount();
   r.shape_camera.resize(3, v);
   for (int k = 0; k < v; ++k)

@@ -90,7 +90,8 @@ class Fitter {
   Params params_;
 };
 
-// The PDM instance of a result in the camera frame and its projection, for (p, s_psi).
+// The PDM instance of a result in the camera frame and its projection, for (p, pose): the
+// deformed shape s0 + Phi p moved by the pose (common/warp_jacobian.h posedInstance).
 FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidTransform& pose);
 
 // 2D point RMS (pixels) between two landmark sets of the same size.

@@ -82,7 +82,7 @@ class Iteration25d : public FitIteration {
 
   std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
     const Model& model = fm_.model();
-    return projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset));
+    return projectedPosedInstance(model, st.p, st.offset);
   }
 
   void describe(const FitState& st, FitResult* result) const override {
@@ -108,7 +108,7 @@ class Iteration25d : public FitIteration {
 ShapePoseSystem shapePoseSystem(const FitModel& fm, const Eigen::VectorXd& p,
                                 const WarpEvaluation& ev, const Gradient& gradient,
                                 const ErrorImage& error, int threads) {
-  const VertexJacobians vj = vertexJacobians(fm.model(), p, {}, ev.s_psi);
+  const VertexJacobians vj = posedVertexJacobians(fm.model(), p, ev.offset);
   ShapePoseSystem sys;
   sys.V.resize(vj.dp.rows(), fm.shapeCount() + 6);
   sys.V << vj.dp, vj.dq;

@@ -153,7 +153,7 @@ class MultiViewIteration : public FitIteration {
 
   std::vector<Eigen::Vector2d> landmarksOf(const FitState& st) const override {
     const Model& model = reference_;
-    return projectedInstance(model, st.p, {}, poseOffsetShape(model.pdm.s0, st.offset));
+    return projectedPosedInstance(model, st.p, st.offset);
   }
 
   // Camera 1's description; lambda holds every view's, one after the other.

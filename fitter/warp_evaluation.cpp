@@ -18,7 +18,8 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
     ev.failure = "the parameters became non-finite";
     return ev;
   }
-  const Eigen::VectorXd s = pdmInstance(model.pdm, st.p, {}, ev.s_psi);
+  ev.offset = st.offset;
+  const Eigen::VectorXd s = posedInstance(model.pdm, st.p, st.offset);
   const int v = model.pdm.vertexCount();
   for (int k = 0; k < v; ++k) {
     const Eigen::Vector3d Xc = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
@@ -28,7 +29,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
       return ev;
     }
   }
-  ev.vertices = projectedInstance(model, st.p, {}, ev.s_psi);
+  ev.vertices = projectedPosedInstance(model, st.p, st.offset);
   ev.positions = warpPositions(fm.frame(), ev.vertices);
   int outside = 0;
   ev.warped = sampleBilinear(features, ev.positions, &outside);

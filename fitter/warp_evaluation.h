@@ -1,7 +1,8 @@
 #pragma once
 // Step 1 of a 2.5D iteration: the warp at the current parameters. The pose-augmented PDM
-// instance (eqs. 1, 7) is seen through the base pose and the camera (eq. 8); its projection is
-// the mesh whose piecewise affine warp W(x; p, q) (eq. 41) samples the image.
+// instance (eqs. 1, 7; its deformation turned with the head: common/warp_jacobian.h) is seen
+// through the base pose and the camera (eq. 8); its projection is the mesh whose piecewise affine
+// warp W(x; p, q) (eq. 41) samples the image.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <string>
@@ -17,6 +18,7 @@ struct WarpEvaluation {
   Eigen::Matrix2Xd positions;             // W(x_p) per pixel
   Eigen::VectorXf warped;                 // I(W(x_p)), per sample (pixels x channels)
   Eigen::VectorXd s_psi;                  // the pose offset of eq. 7
+  RigidTransform offset;                  // the accumulated pose it stands for (PDM -> PDM)
   std::vector<double> depths;             // camera-frame z of the mesh vertices, mm
   int image_width = 0, image_height = 0;
   std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)

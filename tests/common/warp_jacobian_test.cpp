@@ -237,6 +237,72 @@ TEST_P(WarpJacobianFD, VertexAndWarpJacobiansMatchFiniteDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(PoseOffset, WarpJacobianFD, ::testing::Bool());
 
+// The offset X -> R(w) offset(X) + t after an increment q = (w, t) (fitter/pose.h's fold).
+RigidTransform incremented(const RigidTransform& offset, const Eigen::VectorXd& q) {
+  const Eigen::Vector3d w = q.head<3>();
+  const double angle = w.norm();
+  const Eigen::Matrix3d R = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
+                                      : Eigen::Matrix3d::Identity();
+  return {R * offset.R, R * offset.t + q.tail<3>()};
+}
+
+RigidTransform turnedOffset() {
+  return {Eigen::AngleAxisd(40 * kPi / 180, Eigen::Vector3d::UnitY()).matrix(),
+          Eigen::Vector3d(8, -5, 12)};
+}
+
+TEST(WarpJacobian, PosedInstanceIsTheDeformedShapeMovedRigidly) {
+  std::mt19937 rng(21);
+  const Model m = smallModel(rng);
+  const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 15.0);
+  const RigidTransform T = turnedOffset();
+  const Points3 deformed = shapeToPoints(m.pdm.s0 + m.pdm.phi * p);
+  const Points3 posed = shapeToPoints(posedInstance(m.pdm, p, T));
+  EXPECT_LT(((T.R * deformed).colwise() + T.t - posed).cwiseAbs().maxCoeff(), 1e-9);
+  // With p = 0 it is eq. 1's instance (s0 + s_psi), and without rotation too.
+  const Eigen::VectorXd s_psi = poseOffsetShape(m.pdm.s0, T);
+  EXPECT_LT((posedInstance(m.pdm, {}, T) - pdmInstance(m.pdm, {}, {}, s_psi)).norm(), 1e-9);
+  const RigidTransform shift{Eigen::Matrix3d::Identity(), Eigen::Vector3d(3, 4, -5)};
+  EXPECT_LT(
+      (posedInstance(m.pdm, p, shift) - pdmInstance(m.pdm, p, {}, poseOffsetShape(m.pdm.s0, shift)))
+          .norm(),
+      1e-9);
+  // Turned, eq. 1 leaves Phi p unturned: the two differ by (R - I) Phi p.
+  const double apart =
+      (posedInstance(m.pdm, p, T) - pdmInstance(m.pdm, p, {}, s_psi)).cwiseAbs().maxCoeff();
+  EXPECT_GT(apart, 1.0);
+  const std::vector<Eigen::Vector2d> x = projectedPosedInstance(m, p, T);
+  for (int k = 0; k < m.pdm.vertexCount(); ++k) {
+    const Eigen::Vector3d X(posed(0, k), posed(1, k), posed(2, k));
+    EXPECT_LT((x[k] - projectPoint(m.camera, m.base_pose.apply(X))).norm(), 1e-9);
+  }
+}
+
+TEST(WarpJacobian, PosedVertexJacobiansMatchFiniteDifferencesOfTheIncrement) {
+  std::mt19937 rng(22);
+  const Model m = smallModel(rng);
+  for (const RigidTransform& T : {RigidTransform{}, turnedOffset()}) {
+    double worst_p = 0, worst_q = 0;
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 15.0);
+      const VertexJacobians J = posedVertexJacobians(m, p, T);
+      auto of_p = [&](const Eigen::VectorXd& x) {
+        return flatten(projectedPosedInstance(m, x, T));
+      };
+      auto of_q = [&](const Eigen::VectorXd& q) {
+        return flatten(projectedPosedInstance(m, p, incremented(T, q)));
+      };
+      worst_p = std::max(worst_p, relativeError(J.dp, numericJacobian(of_p, p)));
+      worst_q =
+          std::max(worst_q, relativeError(J.dq, numericJacobian(of_q, Eigen::VectorXd::Zero(6))));
+    }
+    EXPECT_LT(worst_p, 1e-6);
+    EXPECT_LT(worst_q, 1e-6);
+    std::printf("posed, offset %s: max relative FD error dx/dp %.3g dx/dq %.3g\n",
+                T.R.isIdentity() ? "zero" : "40deg", worst_p, worst_q);
+  }
+}
+
 TEST(WarpJacobian, SparseSumEqualsTheSumOverAllVertexImages) {
   // Eq. 41 literally: sum over every vertex k of its weight image times d x_k / dp.
   std::mt19937 rng(5);

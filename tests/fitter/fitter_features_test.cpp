@@ -52,7 +52,7 @@ TEST_P(FeatureJacobian, SteepestDescentImagesMatchFiniteDifferencesPerChannel) {
   const WarpEvaluation ev = evaluateWarp25d(fm, features, st, 1.0);
   ASSERT_TRUE(ev.failure.empty()) << ev.failure;
   const Eigen::Matrix2Xf g = makeGradientPolicy(fm, params, features)->compute(ev, nullptr).image;
-  const VertexJacobians vj = vertexJacobians(grey, st.p, {}, ev.s_psi);
+  const VertexJacobians vj = posedVertexJacobians(grey, st.p, st.offset);
   const WarpJacobians J = warpJacobians(fm.frame(), vj);
   const int n = fm.pixelCount(), P = fm.shapeCount() + 6;
 

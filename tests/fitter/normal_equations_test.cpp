@@ -37,7 +37,7 @@ class NormalEquations : public ::testing::TestWithParam<FeatureType> {
     }
     Eigen::VectorXd p = Eigen::VectorXd::Zero(fm_->shapeCount());
     p[0] = 0.7 * std::sqrt(fm_->model().pdm.variances[0]);
-    const VertexJacobians vj = vertexJacobians(fm_->model(), p, {}, {});
+    const VertexJacobians vj = posedVertexJacobians(fm_->model(), p, RigidTransform{});
     V_.resize(vj.dp.rows(), vj.dp.cols() + 6);
     V_ << vj.dp, vj.dq;
     // The literal SD images: grad(x) . dW/d(p, q)(x), one row per pixel.
