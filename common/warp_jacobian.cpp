@@ -75,15 +75,18 @@ Eigen::VectorXd pdmInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
   return s;
 }
 
-std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::VectorXd& p,
-                                               const Eigen::VectorXd& q,
-                                               const Eigen::VectorXd& s_psi) {
-  const Eigen::VectorXd s = pdmInstance(model.pdm, p, q, s_psi);
+std::vector<Eigen::Vector2d> projectedShape(const Model& model, const Eigen::VectorXd& s) {
   const int v = model.pdm.vertexCount();
   std::vector<Eigen::Vector2d> out(v);
   for (int k = 0; k < v; ++k)
     out[k] = projectPoint(model.camera, cameraPoint(model.base_pose, s, k, v));
   return out;
+}
+
+std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::VectorXd& p,
+                                               const Eigen::VectorXd& q,
+                                               const Eigen::VectorXd& s_psi) {
+  return projectedShape(model, pdmInstance(model.pdm, p, q, s_psi));
 }
 
 Eigen::Matrix<double, 2, 3> projectionJacobian(const Camera& camera, const Eigen::Vector3d& Xc) {
@@ -169,12 +172,7 @@ Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
 
 std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
                                                     const RigidTransform& offset) {
-  const Eigen::VectorXd s = posedInstance(model.pdm, p, offset);
-  const int v = model.pdm.vertexCount();
-  std::vector<Eigen::Vector2d> out(v);
-  for (int k = 0; k < v; ++k)
-    out[k] = projectPoint(model.camera, cameraPoint(model.base_pose, s, k, v));
-  return out;
+  return projectedShape(model, posedInstance(model.pdm, p, offset));
 }
 
 VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,

@@ -53,6 +53,10 @@ Eigen::VectorXd pdmInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
 // the PDM frame (the accumulated pose, PDM -> PDM) stands for.
 Eigen::VectorXd poseOffsetShape(const Eigen::VectorXd& s0, const RigidTransform& offset);
 
+// Image positions of a shape vector's points (PDM frame) seen through the base pose (eq. 8),
+// distortion included, through projectPoint.
+std::vector<Eigen::Vector2d> projectedShape(const Model& model, const Eigen::VectorXd& s);
+
 // Image positions x_k of the eq. 1 instance seen through the base pose (eq. 8), distortion
 // included, through projectPoint (common/projection.h's camera model).
 std::vector<Eigen::Vector2d> projectedInstance(const Model& model, const Eigen::VectorXd& p,

@@ -13,8 +13,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
   WarpEvaluation ev;
   ev.image_width = features.cols;
   ev.image_height = features.rows;
-  ev.s_psi = poseOffsetShape(model.pdm.s0, st.offset);
-  if (!st.p.allFinite() || !ev.s_psi.allFinite()) {
+  if (!st.p.allFinite() || !st.offset.R.allFinite() || !st.offset.t.allFinite()) {
     ev.failure = "the parameters became non-finite";
     return ev;
   }
@@ -29,7 +28,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
       return ev;
     }
   }
-  ev.vertices = projectedPosedInstance(model, st.p, st.offset);
+  ev.vertices = projectedShape(model, s);
   ev.positions = warpPositions(fm.frame(), ev.vertices);
   int outside = 0;
   ev.warped = sampleBilinear(features, ev.positions, &outside);

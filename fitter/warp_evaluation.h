@@ -17,8 +17,7 @@ struct WarpEvaluation {
   std::vector<Eigen::Vector2d> vertices;  // projected mesh
   Eigen::Matrix2Xd positions;             // W(x_p) per pixel
   Eigen::VectorXf warped;                 // I(W(x_p)), per sample (pixels x channels)
-  Eigen::VectorXd s_psi;                  // the pose offset of eq. 7
-  RigidTransform offset;                  // the accumulated pose it stands for (PDM -> PDM)
+  RigidTransform offset;                  // the accumulated pose (PDM -> PDM) it was evaluated at
   std::vector<double> depths;             // camera-frame z of the mesh vertices, mm
   int image_width = 0, image_height = 0;
   std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)
