@@ -222,10 +222,18 @@ double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
 double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
   Eigen::VectorXd lambda;
   const double residual = projectedOutResidual(fm, warped, &lambda, 1);
-  const Eigen::VectorXf centred = warped.array() - warped.mean();
-  const double spread =
-      centred.size() ? std::sqrt(centred.cast<double>().squaredNorm() / centred.size()) : 0.0;
-  return spread > 0 ? residual / spread : INFINITY;
+  // About its offset: the constant texture, whitened (s .* 1) for a model weighing its samples,
+  // where removing the plain average would leave part of what the offset explains in the spread.
+  const Eigen::VectorXd w = warped.cast<double>();
+  Eigen::VectorXd offset = fm.whitened() ? Eigen::VectorXd(fm.sampleScale().cast<double>())
+                                         : Eigen::VectorXd::Ones(w.size());
+  const double offset_norm2 = offset.squaredNorm();
+  const Eigen::VectorXd centred =
+      offset_norm2 > 0 ? Eigen::VectorXd(w - (offset.dot(w) / offset_norm2) * offset) : w;
+  const double spread = centred.size() ? std::sqrt(centred.squaredNorm() / centred.size()) : 0.0;
+  // A constant texture leaves rounding alone in the spread.
+  const double rms = w.size() ? std::sqrt(w.squaredNorm() / w.size()) : 0.0;
+  return spread > 1e-6 * rms ? residual / spread : INFINITY;
 }
 
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {

@@ -69,8 +69,9 @@ double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
                             Eigen::VectorXd* lambda, int threads);
 
 // What the appearance leaves unexplained of a sampled texture `warped`: projectedOutResidual
-// over the RMS of `warped` about its own average (the square root of 1 - R^2; infinite for a
-// constant texture).
+// over the RMS of `warped` about its offset (its own average; for a whitened model its
+// projection on the whitened constant texture): the square root of 1 - R^2, at most one for a
+// model whose basis holds the offset, infinite for a constant texture.
 double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped);
 
 // A0 + A lambda.

@@ -34,8 +34,12 @@ InitialEstimate shiftedStart(const Model& model, const ModelInstance& truth, dou
   return InitialEstimate::fromPose(pose);
 }
 
-TEST(UnexplainedShare, ZeroForTheModelsOwnTexturesOneForNoise) {
-  const FitModel fm(test::fitFixtureModel());
+// For both noise models: textures in the fit's (for per-sample noise whitened) space.
+class UnexplainedShare : public ::testing::TestWithParam<PixelNoise> {};
+
+TEST_P(UnexplainedShare, ZeroForTheModelsOwnTexturesOneForNoise) {
+  const FitModel fm(test::fitFixtureModel(), GetParam());
+  ASSERT_EQ(fm.whitened(), GetParam() == PixelNoise::kPerSample);
   const int n = fm.sampleCount();
   EXPECT_NEAR(unexplainedShare(fm, fm.mean()), 0, 1e-5);
   Eigen::VectorXd lambda = Eigen::VectorXd::Zero(fm.appearanceCount());
@@ -46,6 +50,7 @@ TEST(UnexplainedShare, ZeroForTheModelsOwnTexturesOneForNoise) {
   std::normal_distribution<float> g(0, 1);
   Eigen::VectorXf noise(n);
   for (int i = 0; i < n; ++i) noise[i] = 128 + 30 * g(rng);
+  fm.whiten(&noise);
   // A texture of independent noise: the 15 appearance directions of 25,000 explain nearly none.
   EXPECT_GT(unexplainedShare(fm, noise), 0.99);
   EXPECT_LE(unexplainedShare(fm, noise), 1.0);
@@ -57,8 +62,17 @@ TEST(UnexplainedShare, ZeroForTheModelsOwnTexturesOneForNoise) {
   // Scale free: the same texture at half the contrast.
   EXPECT_NEAR(unexplainedShare(fm, Eigen::VectorXf(0.5f * noise)), unexplainedShare(fm, noise),
               1e-4);
-  EXPECT_TRUE(std::isinf(unexplainedShare(fm, Eigen::VectorXf::Constant(n, 90))));
+  Eigen::VectorXf constant = Eigen::VectorXf::Constant(n, 90);
+  fm.whiten(&constant);
+  EXPECT_TRUE(std::isinf(unexplainedShare(fm, constant)));
 }
+
+INSTANTIATE_TEST_SUITE_P(NoiseModels, UnexplainedShare,
+                         ::testing::Values(PixelNoise::kUniform, PixelNoise::kPerSample),
+                         [](const auto& info) {
+                           return std::string(info.param == PixelNoise::kUniform ? "uniform"
+                                                                                 : "per_sample");
+                         });
 
 // A render with one start on the face and one a face width and a half off it, on the
 // background: whichever comes first, the face's start is taken and fits as fit() fits it.
