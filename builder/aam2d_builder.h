@@ -11,9 +11,19 @@
 
 namespace aam25d {
 
+// A 2D AAM's appearance defaults: those of a 2.5D model without the outline band, which only
+// a fit weighing samples by their training residuals copes with over varying backgrounds, and a
+// 2D AAM holds no such residuals (SIC 2D and PO 2D on the fitter tests' renders over random
+// backgrounds fail with it).
+inline AppearanceOptions aam2dAppearanceDefaults() {
+  AppearanceOptions options;
+  options.band = 0;
+  return options;
+}
+
 struct Aam2dOptions {
   ShapePcaOptions pca;
-  AppearanceOptions appearance;
+  AppearanceOptions appearance = aam2dAppearanceDefaults();
   // The fewest annotated images the build accepts (--nrsfm needs more than the 2D AAM's 2),
   // checked before the appearance model is built; `why` says what needs them.
   int min_images = 2;

@@ -33,11 +33,13 @@ struct AppearanceOptions {
   // The band outside the mesh outline every level's frame holds, as a fraction of the mean
   // shape's width (layoutBaseMesh); its pixels count towards target_pixels. Without it the jaw
   // points see skin on one side only. It helps where the background behind the contour looks
-  // alike in every image and hurts where it does not (docs/results/exp7-unseen.md): IMM's 5
-  // folds of unseen persons, ESFA, mean landmark RMS 6.70 px without, 6.44 at 0.05 (the jaw's
-  // median 8.34 -> 7.51 px); the demo's renders over random backgrounds, 70 -> 23 % within 2 px.
-  // Hence off by default until the fit weighs pixels by their training variance.
-  double band = 0;
+  // alike in every image and, fitted with one variance for every sample, hurts where it does
+  // not; the fitter's per-sample noise (fitter/types.h PixelNoise, the default) weighs the band
+  // by its training residuals, so a background that varies counts little (docs/results/
+  // exp7-unseen.md): IMM's unseen persons 72.8 -> 76.7 % within 7.5 px at 0.05, the demo's renders
+  // over random backgrounds 100 % within 2 px either way. A 2D AAM holds no residual scales to
+  // weigh it by: aam25d-build --2d leaves it out unless asked (Aam2dOptions).
+  double band = 0.05;
   // What the appearance describes (common/features.h): Model::features, for every level.
   FeatureType features = FeatureType::kGrey;
   TexturePcaOptions pca;

@@ -72,10 +72,13 @@ struct Params {
   // The MAP fit's prior weight w (fitter/parameter_prior.h): unset = the model's (chosen at
   // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
   std::optional<double> prior_weight;
-  // The residual's noise model (PixelNoise). Uniform by default: per sample lifts the fits over
-  // varying backgrounds (the demo's faces 70 -> 77 % within 2 px, with --band 23 -> 77 %) but
-  // not IMM's unseen persons (75.0 -> 72.8 % within 7.5 px; 76.7 % with --band 0.05).
-  PixelNoise pixel_noise = PixelNoise::kUniform;
+  // The residual's noise model (PixelNoise). Per sample by default: it is what lets the model's
+  // outline band (builder/appearance_builder.h) help where the background is alike in every
+  // image without hurting where it varies (docs/results/exp7-unseen.md: IMM's unseen persons
+  // within 7.5 px, a band model 76.7 % per sample, 77.2 % uniform, no band 72.8 %; the demo's
+  // renders over random backgrounds with the band 100 % within 2 px per sample, 40 % uniform).
+  // A model without residual scales (a 2D AAM) fits with one variance.
+  PixelNoise pixel_noise = PixelNoise::kPerSample;
   // Fit the model's coarse levels first (Model::coarse_levels), coarsest first, each from the
   // previous level's result, then the finest; false: the finest alone (what the tracker does
   // from the previous frame). max_iterations applies to each level. A one-level model fits its

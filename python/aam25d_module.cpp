@@ -338,11 +338,11 @@ PYBIND11_MODULE(aam25d, m) {
            }),
            py::arg("model"), py::arg("algorithm") = py::none(), py::arg("max_iterations") = 40,
            py::arg("prior") = py::none(), py::arg("threads") = 1, py::arg("levels") = "all",
-           py::arg("pixel_noise") = "uniform",
+           py::arg("pixel_noise") = "per-sample",
            "algorithm: esfa (default; sic2d for a 2D AAM), sfa, nfa, enfa, the robust ones, ...; "
            "prior: the MAP weight (default: the model's, 0 = maximum likelihood); levels: 'all' "
-           "(coarse to fine) or 'finest'; pixel_noise: 'uniform' (the paper's) or 'per-sample' "
-           "(each sample weighed by its training residual variance).")
+           "(coarse to fine) or 'finest'; pixel_noise: 'per-sample' (default: each sample "
+           "weighed by its training residual variance) or 'uniform' (the paper's).")
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
            "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
            "camera's size. start: None (a face detection: dlib's HOG detector where built in, "

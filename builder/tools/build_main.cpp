@@ -73,8 +73,9 @@ options:
                      for --features dsift, whose channels are pooled over 2 image pixels)
   --band F           the texture frame also holds a band outside the landmarks' outline, F times
                      the mean face's width wide, warped with the outline's triangles: the
-                     contour's edge against the background; helps when the background is
-                     alike in every image (IMM: 0.05), hurts when it varies (default 0)
+                     contour's edge against the background, which aam25d-fit's per-sample
+                     noise weighs by how much it varied in the training fits (default 0.05;
+                     with --2d 0: a 2D AAM holds no such variances)
   --levels LIST|none the coarse-to-fine fit's coarser levels, their texture frame pixel counts
                      coarsest first (default 2500,8000; the finest holds about 25,000); each
                      learned from images smoothed for its resolution; none: one level
@@ -109,6 +110,7 @@ struct Options {
   ShapePcaOptions pca;
   StereoShapeOptions stereo;
   AppearanceOptions appearance;
+  std::optional<double> band;  // unset: the model kind's default (2.5D 0.05, 2D none)
   PdmFitOptions fit;
   bool shape_only = false;
   std::optional<double> prior_weight;  // unset: auto
@@ -206,7 +208,7 @@ Options parse(int argc, char** argv) {
         throw UsageError("--band expects a fraction of the face width in [0, 0.5], got " +
                          std::string(got));
       }
-      o.appearance.band = band;
+      o.band = band;
     } else if (a == "--levels")
       o.appearance.coarse_levels = coarseLevelsOf(parseLevels(args.value(a)));
     else if (a == "--features") {
@@ -252,6 +254,7 @@ Options parse(int argc, char** argv) {
   if (o.nrsfm_modes < 1 || o.nrsfm_modes > 20) throw UsageError("--nrsfm-modes must be in 1..20");
   if (!o.sessions.empty() && o.calib_path.empty()) throw UsageError("--stereo needs --calib");
   if (o.out_path.empty()) throw UsageError("-o is required");
+  if (o.band) o.appearance.band = *o.band;  // the 2D build takes its own default (run2d)
   if (!(o.pca.variance_fraction > 0 && o.pca.variance_fraction <= 1))
     throw UsageError("--variance must lie in (0, 1]");
   if (!(o.appearance.pca.variance_fraction > 0 && o.appearance.pca.variance_fraction <= 1))
@@ -453,6 +456,7 @@ void add3dShapes(const Options& o, const std::optional<Model>& metric, const Aam
 
 int run2d(const Options& o) {
   Aam2dOptions options{o.pca, o.appearance};
+  options.appearance.band = o.band.value_or(aam2dAppearanceDefaults().band);
   if (!o.nrsfm_method.empty()) {  // refused before the appearance is built
     options.min_images = nrsfmMinimumFrames(o.nrsfm_modes);
     options.min_images_why = "NRSfM of " + std::to_string(o.nrsfm_modes) + " modes (--nrsfm)";

@@ -82,11 +82,11 @@ options:
   --prior W             the MAP fit's prior weight on the shape and appearance parameters
                         (default: the weight the model chose at build time; 0 = no priors, the
                         paper's maximum-likelihood fit)
-  --pixel-noise N       the residual's noise model: uniform (default: one variance for every
-                        sample, the paper's) or per-sample (each sample weighed by one over its
-                        residual variance in the model's training fits, so that what varies
-                        from image to image, such as the background in an outline band
-                        (aam25d-build --band), counts little; a 2D AAM has no such variances)
+  --pixel-noise N       the residual's noise model: per-sample (default: each sample weighed
+                        by one over its residual variance in the model's training fits, so that
+                        what varies from image to image, such as the background in the outline
+                        band, aam25d-build --band, counts little; a 2D AAM has no such variances
+                        and fits with one) or uniform (one variance for every sample, the paper's)
   --constraint-weight K  po2d3d, sic2d3d: K, the weight of the 2D+3D constraint that the 2D
                         shape project a 3D instance, against the image error's sum of squares
                         (default 10000, the paper's)

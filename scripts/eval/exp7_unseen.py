@@ -33,6 +33,7 @@ VARIANT = {"default": "default start, levels", "finest": "default start, finest 
            "hog": "dlib HOG detector start, levels",
            "anchors": "default start, levels, dlib anchors 0.03",
            "per-sample": "default start, levels, per-sample noise",
+           "uniform": "default start, levels, one noise variance",
            "-": "its own"}
 
 

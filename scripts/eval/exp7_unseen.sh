@@ -8,8 +8,8 @@
 # default prior, no prior (--prior 0) and two other weights; ESFA and SIC 2D also with the finest
 # level alone (--levels finest), ESFA from the Viola-Jones start (--init detector --detector
 # haar) with and without the levels, from dlib's HOG detector box (--detector dlib: variant
-# hog), ESFA with dlib's points kept as soft constraints (--anchors 0.03) and ESFA with the
-# per-sample noise model (--pixel-noise per-sample: variant per-sample). Feature
+# hog), ESFA with dlib's points kept as soft constraints (--anchors 0.03) and ESFA with one
+# noise variance for every sample (--pixel-noise uniform, the paper's: variant uniform). Feature
 # appearance (issue 15): per fold and feature type (igo, dsift) a 2.5D and a 2D model built with
 # --features, fitted by ESFA, SFA, SIC 2D and PO 2D at the default prior, ESFA also at --prior 0
 # and with the finest level alone (variant features-TYPE[-finest]). Baselines on the
@@ -25,9 +25,10 @@
 # baselines or seen set; asserts the bounds measured for it (see the assert line below).
 # Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON. Full runs
 # take subsets (space separated; empty for none): ALGOS, PRIORS, VARIANTS (ALGORITHM:VARIANT,
-# anchors-SD for --anchors SD), FEATURES, BANDS (aam25d-build --band F per fold: ESFA and
-# SIC 2D at the default prior, variant band-F, and ESFA with --pixel-noise per-sample, variant
-# band-F-per-sample); SEEN=0 and BASELINES=0 leave those parts out.
+# anchors-SD for --anchors SD), FEATURES, BANDS (aam25d-build --band F per fold, 0 for none
+# where the default models have 0.05: ESFA and SIC 2D at the default prior, variant band-F, and
+# ESFA with --pixel-noise uniform, variant band-F-uniform); SEEN=0 and BASELINES=0 leave those
+# parts out.
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
 # (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
 # exp7-ced-seen.png,
@@ -47,10 +48,10 @@ else
   read -r -a PRIORS <<<"${PRIORS-default 0 300 3000}"
   SEEN=${SEEN:-1} BASELINES=${BASELINES:-1}
   # ALGORITHM:VARIANT at the default prior; variants name aam25d-fit options (variant_args).
-  read -r -a VARIANTS <<<"${VARIANTS-esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors esfa:per-sample sic2d:finest}"
+  read -r -a VARIANTS <<<"${VARIANTS-esfa:finest esfa:haar esfa:haar-finest esfa:hog esfa:anchors esfa:uniform sic2d:finest}"
   # FEATURE_FITS: ALGORITHM:PRIOR:LEVELS per feature type.
   read -r -a FEATURES <<<"${FEATURES-igo dsift}"
-  read -r -a BANDS <<<"${BANDS-0.05}"
+  read -r -a BANDS <<<"${BANDS-0}"
   FEATURE_FITS=(esfa:default:all esfa:0:all esfa:default:finest sfa:default:all
     sic2d:default:all po2d:default:all)
   require_tools aam25d-landmark aam25d-eval-opencv-aam
@@ -64,7 +65,7 @@ variant_args() {
     haar) echo "--init detector --detector haar" ;;
     features-*-finest) echo "--levels finest" ;;
     features-*) ;;
-    per-sample | band-*-per-sample) echo "--pixel-noise per-sample" ;;
+    uniform | band-*-uniform) echo "--pixel-noise uniform" ;;
     band-*) ;;
     haar-finest) echo "--init detector --detector haar --levels finest" ;;
     hog) echo "--init detector --detector dlib" ;;
@@ -158,8 +159,8 @@ for ((k = 0; k < FOLDS; k++)); do
       is_2d_algorithm "$a" && model=$m2db
       queue_variant "$model" "$a" default "band-$b"
     done
-    # The band with the per-sample noise model (2D AAMs hold no residual scales: ESFA alone).
-    queue_variant "$m25b" esfa default "band-$b-per-sample"
+    # One noise variance (2D AAMs hold no residual scales and always fit so: ESFA alone).
+    queue_variant "$m25b" esfa default "band-$b-uniform"
   done
   if [[ $BASELINES == 1 ]]; then
     wait_slot

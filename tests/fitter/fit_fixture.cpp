@@ -89,7 +89,10 @@ const Model& featureFixtureModel(FeatureType type) {
   AppearanceOptions options;
   options.features = type;
   options.coarse_levels.clear();  // addAppearance replaces the model's levels with none
-  m.prior_weight.reset();         // the fallback weight: this model's was chosen for grey
+  // No training fits here, so no residual scales to weigh an outline band by (the fit's
+  // per-sample noise falls back to one variance, which the band's random backgrounds defeat).
+  options.band = 0;
+  m.prior_weight.reset();  // the fallback weight: this model's was chosen for grey
   addAppearance(m, samples, options);
   return models.emplace(type, std::move(m)).first->second;
 }

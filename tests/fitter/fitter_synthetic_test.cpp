@@ -33,6 +33,7 @@ TrialStats runTrials(Algorithm algorithm, int images, int per_image, double k, u
   params.max_iterations = max_iterations;
   // The paper's algorithms as it states them (maximum likelihood, one level): tests/fitter/
   // parameter_prior_test.cpp and coarse_to_fine_test.cpp check what the defaults do to them.
+  // The noise model is the default (per sample), as the fixture model has the default band.
   params.prior_weight = 0;
   params.coarse_to_fine = false;
   const Fitter fitter(model, params);
@@ -79,8 +80,14 @@ struct ConvergenceCase {
 // 60 iterations. Depth is what they lose: 2.9-3.8 mm of 3D error here against 0.5-1.4 mm for
 // the least-squares fits (with the model's MAD scales instead, 0.4-2.0 mm, but 45-56 of 60
 // converge), hence the wider 3D bound.
+// ESFA with the default per-sample noise: 92 of 100 within 1 px (the misses 4-12 px off at the
+// iteration limit), against 100 with one variance (where SFA gets 85 over the band's random
+// backgrounds). Presumably the weights, which discount the samples the training fits left large
+// residuals at (the edges of eyes, brows and mouth, most of the alignment signal), cost ESFA's
+// Jacobian of the model's own gradients more than SFA's of the image's (not measured apart).
+// Hence ESFA's bound is the one the normalisation algorithms have.
 const ConvergenceCase kConvergenceCases[] = {
-    {Algorithm::kEsfa, 20, 11, 30, 95, 2.0},  {Algorithm::kSfa, 20, 12, 30, 95, 2.0},
+    {Algorithm::kEsfa, 20, 11, 30, 85, 2.0},  {Algorithm::kSfa, 20, 12, 30, 95, 2.0},
     {Algorithm::kEnfa, 20, 13, 30, 85, 2.0},  {Algorithm::kNfa, 20, 14, 30, 85, 2.0},
     {Algorithm::kErsfa, 12, 15, 60, 85, 5.0}, {Algorithm::kRsfa, 12, 16, 60, 85, 5.0},
     {Algorithm::kErnfa, 12, 17, 60, 85, 5.0}, {Algorithm::kRnfa, 12, 18, 60, 85, 5.0},

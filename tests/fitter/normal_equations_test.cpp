@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "common/warp_jacobian.h"
@@ -142,7 +143,8 @@ TEST_P(NormalEquations, FusedAppearanceAndProjectionMatchTheSeparateProducts) {
 }
 
 // The frame gradient of a linear ramp is the ramp's slope in frame pixels, channel by channel
-// (channel c a ramp of slope (2 + c, c - 3)).
+// (channel c a ramp of slope (2 + c, c - 3)); for a model weighing its samples (the grey
+// fixture's residual scales) of the whitened ramp, s .* the slope.
 TEST_P(NormalEquations, FrameGradientOfARamp) {
   const TextureFrame& f = fm_->frame();
   const int n = f.pixelCount(), C = fm_->channelCount();
@@ -150,6 +152,7 @@ TEST_P(NormalEquations, FrameGradientOfARamp) {
   for (int c = 0; c < C; ++c)
     for (int i = 0; i < n; ++i)
       ramp[c * n + i] = (2.f + c) * f.pixels[i].x() + (c - 3.f) * f.pixels[i].y();
+  fm_->whiten(&ramp);
   const Eigen::Matrix2Xf g = fm_->gradient()(ramp);
   ASSERT_EQ(g.cols(), C * n);
   int checked = 0;
@@ -158,8 +161,9 @@ TEST_P(NormalEquations, FrameGradientOfARamp) {
         f.indexAt(f.pixels[i].x(), f.pixels[i].y() + 1) < 0)
       continue;
     for (int c = 0; c < C; ++c) {
-      EXPECT_NEAR(g(0, c * n + i), 2 + c, 1e-4);
-      EXPECT_NEAR(g(1, c * n + i), c - 3, 1e-4);
+      const float s = fm_->whitened() ? fm_->sampleScale()[c * n + i] : 1.f;
+      EXPECT_NEAR(g(0, c * n + i), s * (2 + c), 1e-4 * std::max(1.f, s));
+      EXPECT_NEAR(g(1, c * n + i), s * (c - 3), 1e-4 * std::max(1.f, s));
     }
     ++checked;
   }

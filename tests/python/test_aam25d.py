@@ -76,15 +76,16 @@ def test_fit_from_landmarks_is_the_tools_fit(model, tmp_path):
     # A pose start: the fit's own pose, one more fit from there.
     again = aam25d.Fitter(model).fit(image, start=r.pose)
     assert np.abs(again.landmarks - r.landmarks).max() < 2.0
-    # The per-sample noise model through both, the same again.
-    weighed = aam25d.Fitter(model, pixel_noise="per-sample").fit(image, start=start)
-    out_weighed = tmp_path / "out-weighed"
+    # The other noise model (one variance, the paper's; per-sample is the default) through both,
+    # the same again.
+    one_variance = aam25d.Fitter(model, pixel_noise="uniform").fit(image, start=start)
+    out_one_variance = tmp_path / "out-one-variance"
     subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "landmarks",
-                    "--pixel-noise", "per-sample", image_path, "-o", str(out_weighed)],
+                    "--pixel-noise", "uniform", image_path, "-o", str(out_one_variance)],
                    check=True, capture_output=True)
-    tool_weighed = json.load(open(str(out_weighed / "face.json")))
-    assert np.abs(weighed.landmarks - np.array(tool_weighed["landmarks"])).max() < 1e-9
-    assert np.abs(weighed.lam - np.array(tool_weighed["lambda"])).max() < 1e-6
+    tool_one_variance = json.load(open(str(out_one_variance / "face.json")))
+    assert np.abs(one_variance.landmarks - np.array(tool_one_variance["landmarks"])).max() < 1e-9
+    assert np.abs(one_variance.lam - np.array(tool_one_variance["lambda"])).max() < 1e-6
     with pytest.raises(ValueError, match="pixel noise"):
         aam25d.Fitter(model, pixel_noise="gaussian")
 
