@@ -19,12 +19,17 @@
 #    (QUICK_BOUNDS below) and exits 1 when one is violated.
 # Environment: BIN (default build/bin: aam25d-build, -fit, -landmark, -eval-video-tool),
 # AAM25D_DATA (default ../shared/data), MAX_ITERATIONS (aam25d-fit --max-iterations),
-# ALGOS (space-separated, overrides the list below).
+# FIT_OPTIONS (more aam25d-fit options for the tracks, space-separated, e.g. "--tracking-prior
+# 300"), ALGOS (space-separated, overrides the list below).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp6-tracking "$@"
 PY=("$PYTHON" "$ROOT/scripts/eval/exp6_tracking.py")
 FIT_OPTS=()
 [[ -z ${MAX_ITERATIONS:-} ]] || FIT_OPTS=(--max-iterations "$MAX_ITERATIONS")
+if [[ -n ${FIT_OPTIONS:-} ]]; then
+  read -r -a EXTRA_FIT_OPTS <<<"$FIT_OPTIONS"
+  FIT_OPTS+=("${EXTRA_FIT_OPTS[@]}")
+fi
 VT=$BIN/aam25d-eval-video-tool
 require_tools aam25d-build aam25d-fit aam25d-landmark aam25d-eval-video-tool
 require_data imm talking-face
