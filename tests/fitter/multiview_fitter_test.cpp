@@ -112,7 +112,9 @@ TEST(MultiView, TwoCalibratedViewsGiveTheAbsoluteShape) {
   std::vector<double> multi_mm, single_mm, multi_px;
   // Converged as experiment 1 counts it: camera 1's landmarks within 1 px of the truth.
   int trials = 0, converged = 0, multi_within = 0, single_within = 0;
-  for (int i = 0; i < (test::quickMode() ? 3 : 8); ++i) {
+  // All 8 renders in quick mode too: with 3 (6 trials) one view's median depth error came within
+  // a factor 2 of the rig's by chance (0.325 against 0.169 mm; 8 renders: 0.650 against 0.158).
+  for (int i = 0; i < 8; ++i) {
     const ModelInstance truth = test::randomInstance(model, rng);
     ModelInstance seen = truth;
     seen.pose = rig.poses[1] * truth.pose;
