@@ -116,12 +116,15 @@ class FeatureFit : public ::testing::TestWithParam<FeatureCase> {};
 // model of the same shape model. The feature model explains a render of a grey instance only
 // approximately (its appearance was learned from the fixture's captures), so its optimum lies
 // near the truth, not on it: the fit from the true parameters must end within 2.5 px of the
-// truth (median; measured 0.8-1.3 px for IGO, 1.4-2.05 for dense SIFT's half-resolution
+// truth (median; measured 0.4-0.6 px for IGO, 0.8-1.2 for dense SIFT's half-resolution
 // frame), and a fit from the paper's perturbed starts (eqs. 48-49, k = 1; the appearance at its
 // mean) converges when it ends within 0.5 px of that fit.
 TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   const FeatureCase& c = GetParam();
-  const Model& grey = test::fitFixtureModel();
+  // Rendered from the grey appearance built as the feature models are (no outline band: a
+  // render's band would paint the fixture's band appearance, which the feature models do not
+  // hold, around every face).
+  const Model& grey = test::featureFixtureModel(FeatureType::kGrey);
   const Model& model = test::featureFixtureModel(c.features);
   ASSERT_EQ(model.appearance.mean.size(),
             static_cast<Eigen::Index>(model.base_mesh.pixels.size()) * model.channelCount());
@@ -159,10 +162,12 @@ TEST_P(FeatureFit, ConvergesFromPerturbedStarts) {
   EXPECT_GE(converged, trials * c.min_converged_percent / 100);
 }
 
-// Measured (10 renders x 3 starts): IGO ESFA 27, SFA 16 (the feature image's own gradient is
-// rougher than the appearance's), ENFA 28, ERSFA 30 of 30; dense SIFT (its default 6,000-pixel
+// Measured (10 renders x 3 starts; the per-sample default fits these as uniform, the feature
+// models holding no residual scales): IGO ESFA 28, SFA 19 (the feature image's own gradient is
+// rougher than the appearance's), ENFA 23, ERSFA 28 of 30; dense SIFT (its default 6,000-pixel
 // frame, half the fixture's resolution per side, so 0.5 px is a quarter of a frame pixel)
-// ESFA 18, SFA 28.
+// ESFA 24, SFA 26. (Renders of the band-free grey model built the same way; before the fixture
+// had its band, renders of the fixture itself: IGO 27, 16, 28, 30, dense SIFT 18, 28.)
 const FeatureCase kFeatureCases[] = {
     {FeatureType::kIgo, Algorithm::kEsfa, 30, 75},   {FeatureType::kIgo, Algorithm::kSfa, 30, 35},
     {FeatureType::kIgo, Algorithm::kEnfa, 30, 75},   {FeatureType::kIgo, Algorithm::kErsfa, 60, 80},
