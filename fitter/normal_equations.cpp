@@ -211,12 +211,20 @@ Eigen::VectorXd basisProject(const RowMatrixXf& basis, const Eigen::VectorXf& e,
   return sum;
 }
 
+namespace {
+
+double rmsOf(const Eigen::VectorXd& x) {
+  return x.size() ? std::sqrt(x.squaredNorm() / x.size()) : 0.0;
+}
+
+}  // namespace
+
 double projectedOutResidual(const FitModel& fm, const Eigen::VectorXf& warped,
                             Eigen::VectorXd* lambda, int threads) {
   const Eigen::VectorXf e = warped - fm.mean();
   *lambda = basisProject(fm.basis(), e, nullptr, threads);
   const Eigen::VectorXf r = e - fm.basis() * lambda->cast<float>();
-  return r.size() ? std::sqrt(r.cast<double>().squaredNorm() / r.size()) : 0.0;
+  return rmsOf(r.cast<double>());
 }
 
 double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
@@ -225,15 +233,13 @@ double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
   // About its offset: the constant texture, whitened (s .* 1) for a model weighing its samples,
   // where removing the plain average would leave part of what the offset explains in the spread.
   const Eigen::VectorXd w = warped.cast<double>();
-  Eigen::VectorXd offset = fm.whitened() ? Eigen::VectorXd(fm.sampleScale().cast<double>())
-                                         : Eigen::VectorXd::Ones(w.size());
+  const Eigen::VectorXd offset = fm.whitened() ? Eigen::VectorXd(fm.sampleScale().cast<double>())
+                                               : Eigen::VectorXd::Ones(w.size());
   const double offset_norm2 = offset.squaredNorm();
-  const Eigen::VectorXd centred =
-      offset_norm2 > 0 ? Eigen::VectorXd(w - (offset.dot(w) / offset_norm2) * offset) : w;
-  const double spread = centred.size() ? std::sqrt(centred.squaredNorm() / centred.size()) : 0.0;
+  const double spread =
+      rmsOf(offset_norm2 > 0 ? Eigen::VectorXd(w - (offset.dot(w) / offset_norm2) * offset) : w);
   // A constant texture leaves rounding alone in the spread.
-  const double rms = w.size() ? std::sqrt(w.squaredNorm() / w.size()) : 0.0;
-  return spread > 1e-6 * rms ? residual / spread : INFINITY;
+  return spread > 1e-6 * rmsOf(w) ? residual / spread : INFINITY;
 }
 
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {
