@@ -1,5 +1,6 @@
 #include "fitter/tracker.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fitter/parameter_prior.h"
@@ -17,6 +18,21 @@ InitialEstimate startFrom(const FitResult& r) {
 
 }  // namespace
 
+double shapeDistanceSquared(const Model& model, const Eigen::VectorXd& p) {
+  const Eigen::VectorXd& var = model.is2d() ? model.pdm2d.variances : model.pdm.variances;
+  double d = 0;
+  for (int i = 0; i < std::min<int>(p.size(), var.size()); ++i)
+    if (var(i) > 0) d += p(i) * p(i) / var(i);
+  return d;
+}
+
+double implausibleShapeDistance(int modes, double sigmas) {
+  if (!std::isfinite(sigmas) || modes <= 0) return INFINITY;
+  const double k = 2.0 / (9.0 * modes);
+  const double root = std::max(0.0, 1 - k + sigmas * std::sqrt(k));
+  return modes * root * root * root;
+}
+
 Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerParams params)
     : fitter_(fitter), detector_(detector), params_(params) {
   const double sigma = std::sqrt(residualVariance(fitter.model()));
@@ -28,6 +44,13 @@ Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerPara
   if (params_.tracked_prior_weight) p.prior_weight = *params_.tracked_prior_weight;
   p.coarse_to_fine = params_.tracked_coarse_to_fine;
   tracked_fitter_.emplace(fitter.fitModel(), p);
+  max_shape_distance_ =
+      implausibleShapeDistance(fitter.model().shapeModeCount(), params_.implausible_shape_sigmas);
+  if (std::isfinite(max_shape_distance_) && params_.tracked_prior_weight) {
+    Params refit = p;
+    refit.prior_weight = fitter.params().prior_weight;  // unset: the model's
+    refit_fitter_.emplace(fitter.fitModel(), refit);
+  }
 }
 
 bool Tracker::acceptable(const FitResult& r) const {
@@ -47,8 +70,14 @@ TrackedFrame Tracker::track(const cv::Mat& frame) {
   TrackedFrame out;
   if (previous_) {
     const Fitter& f = tracked_fitter_ && !seeded_ ? *tracked_fitter_ : fitter_;
+    const bool tracked = !seeded_;
     seeded_ = false;
     out.fit = f.fit(frame, *previous_);
+    if (tracked && refit_fitter_ && acceptable(out.fit) &&
+        shapeDistanceSquared(fitter_.model(), out.fit.p) > max_shape_distance_) {
+      out.fit = refit_fitter_->fit(frame, *previous_);
+      out.refitted = true;
+    }
     if (acceptable(out.fit)) {
       previous_ = startFrom(out.fit);
       return out;

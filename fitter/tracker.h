@@ -30,12 +30,33 @@ struct TrackerParams {
   // too; detections and seeds always do (Params::coarse_to_fine). The previous frame's fit is
   // already close, and the finest level alone is the fastest.
   bool tracked_coarse_to_fine = false;
+  // A frame started from the previous fit whose shape parameters end implausibly far from the
+  // model's mean, the squared Mahalanobis distance sum_i p_i^2 / var_i above the chi-square
+  // quantile of this many normal sigmas (implausibleShapeDistance), is fitted again from the
+  // same start with the fitter's prior weight, which holds the shape back. Without a prior the
+  // tracked frames follow the face closest, but nothing stops a drift into a wrong minimum:
+  // on franck.mp4 (ESFA, 15 modes) the jaw slid onto the neck for 70 frames, distances up to
+  // 865 where the median frame has 21. At 8 sigmas (a distance of 113 for 15 modes) 17 frames
+  // are fitted again and the drift is gone (2.16 -> 2.01 px mean from dlib's points); at 6
+  // (75) the test also takes 104 frames of real expressions of this unseen face, which the
+  // prior pulls towards the mean (2.04 px). Infinity disables the test; a 2D model's shape is
+  // tested the same way. Unused when tracked frames fit at the fitter's weight anyway.
+  double implausible_shape_sigmas = 8.0;
 };
+
+// The squared Mahalanobis distance of a model's shape parameters from its mean shape.
+double shapeDistanceSquared(const Model& model, const Eigen::VectorXd& p);
+// The distance above which TrackerParams::implausible_shape_sigmas calls a shape of `modes`
+// modes implausible: the chi-square quantile with that tail (Wilson-Hilferty's approximation).
+double implausibleShapeDistance(int modes, double sigmas);
 
 struct TrackedFrame {
   FitResult fit;
   bool redetected = false;  // the fit restarted from a new detection
-  bool lost = false;        // no usable fit in this frame (no face, or the refit failed too)
+  // The tracked fit ended with an implausible shape and was fitted again with the prior
+  // (TrackerParams::implausible_shape_sigmas).
+  bool refitted = false;
+  bool lost = false;  // no usable fit in this frame (no face, or the refit failed too)
   std::optional<cv::Rect> detection;  // the detection a re-detected frame started from
 };
 
@@ -66,9 +87,11 @@ class Tracker {
   bool acceptable(const FitResult& r) const;
   const Fitter& fitter_;
   std::optional<Fitter> tracked_fitter_;  // TrackerParams::tracked_prior_weight and levels
+  std::optional<Fitter> refit_fitter_;    // the tracked frames' levels at the fitter's weight
   const FaceDetector& detector_;
   TrackerParams params_;
-  double max_error_ = 0;  // in the model's units
+  double max_error_ = 0;           // in the model's units
+  double max_shape_distance_ = 0;  // squared Mahalanobis distance; implausible above
   std::optional<InitialEstimate> previous_;
   bool seeded_ = false;  // previous_ is a seed, not a fit
 };

@@ -50,8 +50,9 @@ std::unique_ptr<FaceDetector> defaultDetector() {
 
 struct PyFitResult {
   FitResult fit;
-  bool redetected = false;  // Tracker: the fit restarted from a new detection
-  bool lost = false;        // Tracker: no usable fit in this frame
+  bool redetected = false;   // Tracker: the fit restarted from a new detection
+  bool lost = false;         // Tracker: no usable fit in this frame
+  bool shape_refit = false;  // Tracker: fitted again with the prior for an implausible shape
   std::optional<cv::Rect> detection;
 };
 
@@ -310,6 +311,7 @@ PYBIND11_MODULE(aam25d, m) {
       .def_property_readonly("cost", [](const PyFitResult& r) { return r.fit.cost; })
       .def_property_readonly("redetected", [](const PyFitResult& r) { return r.redetected; })
       .def_property_readonly("lost", [](const PyFitResult& r) { return r.lost; })
+      .def_property_readonly("shape_refit", [](const PyFitResult& r) { return r.shape_refit; })
       .def_property_readonly("detection_box",
                              [](const PyFitResult& r) -> py::object {
                                if (!r.detection) return py::none();
@@ -374,6 +376,7 @@ PYBIND11_MODULE(aam25d, m) {
             r.fit = tf.fit;
             r.redetected = tf.redetected;
             r.lost = tf.lost;
+            r.shape_refit = tf.refitted;
             r.detection = tf.detection;
             return r;
           },

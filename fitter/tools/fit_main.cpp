@@ -98,6 +98,10 @@ options:
                         whole face; docs/results/exp7-unseen.md)
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
+  --tracking-shape-sigmas S|off  videos: a frame started from the previous one whose shape
+                        ends implausibly far from the mean (its squared Mahalanobis distance
+                        above the chi-square quantile of S normal sigmas) is fitted again from
+                        the same start at --prior (default 8; off: never)
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the face detector
                         (--detector) where it cannot or finds no face (then the Viola-Jones
@@ -164,7 +168,8 @@ per video or stream VIDEO.ext, written as the frames go (memory does not grow wi
                         object as below (handed to the system per frame, on disk within a second)
   VIDEO.json            {"video", "algorithm", "fps", "run" (what --resume checks), "summary",
                         "frames": [one object per frame as IMAGE.json, plus frame,
-                        frame_time_s, redetected, lost; init is "tracked" for frames started
+                        frame_time_s, redetected, lost, shape_refit (fitted again with the
+                        prior, --tracking-shape-sigmas); init is "tracked" for frames started
                         from the previous frame]}, assembled from VIDEO.frames.jsonl when the
                         video ends (the log is then removed). Until then it holds "partial"
                         {"reason": running, SIGINT, SIGTERM or SIGHUP, "frames": finished
@@ -213,6 +218,7 @@ struct Options {
   std::string camera_path;                  // --camera
   std::optional<double> focal_px;           // --focal
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
+  double implausible_shape_sigmas = TrackerParams{}.implausible_shape_sigmas;
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
   // distance; 0 (default): no anchors.
   double anchor_sd = 0;
@@ -311,6 +317,17 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       }
     } else if (a == "--tracking-prior") {
       o.tracked_prior_weight = priorWeightOption(args, a);
+    } else if (a == "--tracking-shape-sigmas") {
+      const std::string v = args.value(a);
+      if (v == "off") {
+        o.implausible_shape_sigmas = INFINITY;
+      } else {
+        char* end = nullptr;
+        o.implausible_shape_sigmas = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end || !(o.implausible_shape_sigmas > 0) ||
+            !std::isfinite(o.implausible_shape_sigmas))
+          throw UsageError("--tracking-shape-sigmas expects off or a number > 0, got '" + v + "'");
+      }
     } else if (a == "--threads") {
       o.params.threads = args.integer(a);
       if (o.params.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores)");
@@ -834,6 +851,8 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       {"prior", p.prior_weight ? Json(*p.prior_weight) : Json("model")},
       {"pixel_noise", pixelNoiseName(p.pixel_noise)},
       {"tracking_prior", o.tracked_prior_weight ? Json(*o.tracked_prior_weight) : Json("prior")},
+      {"tracking_shape_sigmas",
+       std::isfinite(o.implausible_shape_sigmas) ? Json(o.implausible_shape_sigmas) : Json("off")},
       {"robust_scale", robust},
       {"init", initKindName(o.init)},
       {"detector", o.detector},
@@ -897,6 +916,7 @@ void addVideoSummary(const Summary& summary, Summary* total) {
   total->iterations += summary.iterations;
   total->time_ms += summary.time_ms;
   total->redetections += summary.redetections;
+  total->shape_refits += summary.shape_refits;
   ++total->videos;
   ++total->inputs;
 }
@@ -924,6 +944,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
   const Model& model = fitter.model();
   TrackerParams tracker_params;
   tracker_params.tracked_prior_weight = o.tracked_prior_weight;
+  tracker_params.implausible_shape_sigmas = o.implausible_shape_sigmas;
   Tracker tracker(fitter, *ctx.starts->detector(), tracker_params);
   Json header = {{"video", in.path},
                  {"algorithm", algorithmName(o.params.algorithm)},
@@ -983,6 +1004,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
         r.camera_source = camera_of_video.camera_source;
         summary.add(r);
         if (r.redetected) ++summary.redetections;
+        if (r.shape_refit) ++summary.shape_refits;
         if (writer) writer->write(drawFitOverlay(frame, model, r));
         ++index;
         more = writer ? v.cap.read(frame) && !frame.empty() : v.cap.grab();
@@ -1035,6 +1057,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
       r.fit.algorithm = o.params.algorithm;
       r.redetected = tf.redetected;
       r.lost = tf.lost;
+      r.shape_refit = tf.refitted;
       r.detection = tf.detection;
       if (tf.detection) r.detector = ctx.starts->detector()->name();
       r.init =
@@ -1042,6 +1065,7 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
       summary.add(r);
       if (o.verbosity >= 2) printRecordLine(r);
       if (tf.redetected) ++summary.redetections;
+      if (tf.refitted) ++summary.shape_refits;
       if (r.fit.status != FitStatus::kNoFace)
         writePts((fs::path(files.pts_dir) / (frameName(in.stem, index) + ".pts")).string(),
                  fitLandmarks(model, r.fit));
@@ -1081,9 +1105,9 @@ void fitVideo(Context& ctx, const Input& in, const RunState& run, Summary* total
   if (o.verbosity >= 1)
     std::printf(
         "%s: %d frames, %d converged, %d iteration limit, %d diverged, %d no face, %d "
-        "re-detections\n",
+        "re-detections, %d shape refits\n",
         in.path.c_str(), summary.records(), summary.converged, summary.iteration_limit,
-        summary.diverged, summary.no_face, summary.redetections);
+        summary.diverged, summary.no_face, summary.redetections, summary.shape_refits);
   addVideoSummary(summary, total);
 }
 

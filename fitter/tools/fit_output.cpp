@@ -166,6 +166,7 @@ Json fitRecordJson(const FitRecord& r) {
     j["frame_time_s"] = r.frame_time_s;
     j["redetected"] = r.redetected;
     j["lost"] = r.lost;
+    j["shape_refit"] = r.shape_refit;
   }
   j["image_size"] = {r.image_size.width, r.image_size.height};
   j["camera_rescaled"] = r.camera_rescaled;
@@ -250,6 +251,7 @@ FitRecord fitRecordFromJson(const Json& j) {
       r.frame_time_s = numberOr(j.at("frame_time_s"), -1);
       r.redetected = j.at("redetected").get<bool>();
       r.lost = j.value("lost", false);
+      r.shape_refit = j.value("shape_refit", false);
     }
     r.image_size =
         cv::Size(j.at("image_size").at(0).get<int>(), j.at("image_size").at(1).get<int>());

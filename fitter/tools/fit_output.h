@@ -24,7 +24,8 @@ struct FitRecord {
   std::string detector;               // the detector that gave it ("haar", "dlib")
   int starts_tried = 1;               // the automatic starts the fit chose from (fitBest)
   bool redetected = false;            // video: the tracker restarted from a new detection
-  bool lost = false;  // video: no usable fit in this frame, so the next one is re-detected
+  bool lost = false;         // video: no usable fit in this frame, so the next one is re-detected
+  bool shape_refit = false;  // video: fitted again with the prior (TrackedFrame::refitted)
   cv::Size image_size;
   bool camera_rescaled = false;  // the camera was rescaled to the image size
   Camera camera;                 // the camera the fit went through

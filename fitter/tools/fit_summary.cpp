@@ -34,6 +34,7 @@ void Summary::addJson(const Json& j) {
   iteration_limit += j.at("iteration_limit").get<int>();
   diverged += j.at("diverged").get<int>();
   redetections += j.at("redetections").get<int>();
+  shape_refits += j.value("shape_refits", 0);
   const int fitted = frames - j.at("no_face").get<int>();
   fits += fitted;
   if (fitted > 0) {
@@ -49,6 +50,7 @@ Json Summary::json() const {
           {"diverged", diverged},
           {"no_face", no_face},
           {"redetections", redetections},
+          {"shape_refits", shape_refits},
           {"mean_iterations", fits ? Json(iterations / fits) : Json()},
           {"mean_time_ms", fits ? Json(time_ms / fits) : Json()}};
 }

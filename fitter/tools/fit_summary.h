@@ -11,6 +11,7 @@ namespace aam25d {
 struct Summary {
   int inputs = 0, fits = 0, converged = 0, iteration_limit = 0, diverged = 0, no_face = 0;
   int redetections = 0, videos = 0;
+  int shape_refits = 0;  // video frames fitted again for an implausible shape
   double iterations = 0, time_ms = 0;
 
   void add(const FitRecord& r);
@@ -18,7 +19,7 @@ struct Summary {
   void addJson(const nlohmann::json& j);
   int records() const { return fits + no_face; }
   // {"frames", "converged", "iteration_limit", "diverged", "no_face", "redetections",
-  // "mean_iterations", "mean_time_ms"}: a video's "summary".
+  // "shape_refits", "mean_iterations", "mean_time_ms"}: a video's "summary".
   nlohmann::json json() const;
 };
 

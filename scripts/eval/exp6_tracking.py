@@ -114,6 +114,7 @@ def analyse(alg, path, ref, train_step, log=None):
     res = {
         "algorithm": alg, "frames": n, "tracked": ntr, "share_tracked": ntr / n if n else 0,
         "redetections": sum(bool(f.get("redetected")) for f in frames),
+        "shape_refits": sum(bool(f.get("shape_refit")) for f in frames),
         "statuses": st, "median_ms": median(times), "mean_ms": mean(times),
         "p95_ms": sorted(times)[int(0.95 * (n - 1))] if n else float("nan"),
         "mean_iterations": mean([f["iterations"] for f in frames if f["status"] != "no_face"]),
@@ -204,13 +205,16 @@ def cmd_report(args):
           "tracked: started from the previous frame (no re-detection) and not diverged or "
           "no_face. ms/frame: wall-clock time aam25d-fit records per frame (1 thread), which "
           "grows with the machine's load; CPU ms/frame: the tracking process's user + system "
-          "time over the frames (from /usr/bin/time), which does not.",
-          "", "| algorithm | frames | tracked | re-detections | statuses | mean iterations | "
-          "ms/frame median | mean | 95th pct | CPU ms/frame |", "|---" * 10 + "|"]
+          "time over the frames (from /usr/bin/time), which does not. Shape refits: tracked "
+          "frames fitted again with the prior for an implausible shape (aam25d-fit "
+          "--tracking-shape-sigmas).",
+          "", "| algorithm | frames | tracked | re-detections | shape refits | statuses | "
+          "mean iterations | ms/frame median | mean | 95th pct | CPU ms/frame |",
+          "|---" * 11 + "|"]
     for r in results:
-        L.append("| %s | %d | %.2f %% (%d) | %d | %s | %.1f | %.1f | %.1f | %.1f | %s |" % (
+        L.append("| %s | %d | %.2f %% (%d) | %d | %d | %s | %.1f | %.1f | %.1f | %.1f | %s |" % (
             r["algorithm"].upper(), r["frames"], 100 * r["share_tracked"], r["tracked"],
-            r["redetections"], ", ".join("%s %d" % kv for kv in sorted(r["statuses"].items())),
+            r["redetections"], r["shape_refits"], ", ".join("%s %d" % kv for kv in sorted(r["statuses"].items())),
             r["mean_iterations"], r["median_ms"], r["mean_ms"], r["p95_ms"],
             fmt(r["cpu_ms_per_frame"], 1)))
     L += ["", "## Agreement with dlib's 68 points (figure 13's legend values)", "",

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
@@ -86,6 +87,64 @@ TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   levels.seed(seed);
   levels.track(image);
   EXPECT_EQ(levels.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
+}
+
+// The implausibility bound is the chi-square quantile of a normal tail: against tabulated
+// 0.999 quantiles (z = 3.0902): within 1.5 % at 5 modes, 0.5 % from 15 (Wilson-Hilferty's
+// approximation is better the more degrees of freedom).
+TEST(Tracker, ImplausibleShapeDistanceIsTheChiSquareQuantile) {
+  EXPECT_NEAR(implausibleShapeDistance(5, 3.0902), 20.515, 0.015 * 20.515);
+  EXPECT_NEAR(implausibleShapeDistance(15, 3.0902), 37.697, 0.005 * 37.697);
+  EXPECT_NEAR(implausibleShapeDistance(40, 3.0902), 73.402, 0.005 * 73.402);
+  EXPECT_GT(implausibleShapeDistance(15, 8), implausibleShapeDistance(15, 5));
+  EXPECT_TRUE(std::isinf(implausibleShapeDistance(15, INFINITY)));
+  const Model& model = test::fitFixtureModel();
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(model.pdm.modeCount());
+  p(0) = 3 * std::sqrt(model.pdm.variances(0));
+  EXPECT_NEAR(shapeDistanceSquared(model, p), 9.0, 1e-9);
+}
+
+// A tracked frame whose shape ends beyond the bound is fitted again from the same start with
+// the fitter's prior weight (the finest level, as tracked frames are); with the test off it
+// keeps its maximum-likelihood fit.
+TEST(Tracker, ImplausibleTrackedShapesAreFittedAgainWithThePrior) {
+  const Model& model = test::fitFixtureModel();
+  const Fitter fitter(model);
+  ASSERT_GT(priorWeight(model, fitter.params()), 0);
+  Params ml = fitter.params();
+  ml.prior_weight = 0;
+  ml.coarse_to_fine = false;
+  const Fitter ml_fitter(model, ml);
+  Params finest = fitter.params();
+  finest.coarse_to_fine = false;
+  const Fitter finest_fitter(model, finest);
+  const HaarFaceDetector detector;
+  const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
+  const InitialEstimate seed = initialEstimateFromLandmarks(
+      model, projectPoints(model.camera, model.base_pose, shapeInstance(model.pdm, {})));
+  TrackerParams strict;
+  strict.implausible_shape_sigmas = -10;  // a bound of 0: every shape but the mean is beyond it
+  Tracker tracker(fitter, detector, strict);
+  tracker.seed(seed);
+  const TrackedFrame first = tracker.track(image);
+  ASSERT_FALSE(first.lost);
+  EXPECT_FALSE(first.refitted);  // a seed is fitted with the prior already
+  const InitialEstimate from_first{first.fit.head_pose.pdm_to_camera, first.fit.p,
+                                   first.fit.lambda};
+  const FitResult ml_fit = ml_fitter.fit(image, from_first);
+  ASSERT_EQ(implausibleShapeDistance(model.pdm.modeCount(), -10), 0);
+  ASSERT_GT(shapeDistanceSquared(model, ml_fit.p), 0);
+  const TrackedFrame second = tracker.track(image);
+  EXPECT_TRUE(second.refitted);
+  EXPECT_EQ(second.fit.landmarks, finest_fitter.fit(image, from_first).landmarks);
+  TrackerParams off;
+  off.implausible_shape_sigmas = INFINITY;
+  Tracker plain(fitter, detector, off);
+  plain.seed(seed);
+  plain.track(image);
+  const TrackedFrame kept = plain.track(image);
+  EXPECT_FALSE(kept.refitted);
+  EXPECT_EQ(kept.fit.landmarks, ml_fit.landmarks);
 }
 
 // A feature model's fits are not in grey levels: its error test is in sigmas of its own

@@ -144,6 +144,7 @@ def test_detector_start_and_tracker(model):
     assert first.redetected and first.status != "no_face"
     second = tracker.track(image)
     assert not second.redetected
+    assert not first.shape_refit and not second.shape_refit  # a plausible face either way
     assert np.abs(second.landmarks - first.landmarks).max() < 2.0
 
 
