@@ -25,6 +25,7 @@ void diverge(FitResult* result, const std::string& why) {
 // last step reached in `st` and the lowest-cost iterate in `best`.
 void iterate(FitIteration& iteration, const Params& params, FitState* st, FitState* best,
              double* best_cost, FitResult* result) {
+  int best_iteration = 0;
   for (int it = 0; it < params.max_iterations; ++it) {
     const std::string failure = iteration.evaluateWarp(*st);
     if (params.record_iterates) {
@@ -39,13 +40,15 @@ void iterate(FitIteration& iteration, const Params& params, FitState* st, FitSta
     if (cost < *best_cost) {
       *best_cost = cost;
       *best = *st;
+      best_iteration = it;
     }
     const Increment increment = iteration.solveIncrement(*st);
     result->iterations = it + 1;
     if (!increment.warp.allFinite())
       return diverge(result, "the parameter update became non-finite");
     iteration.update(increment, st);
-    if (increment.warp.norm() <= params.epsilon) {
+    if (increment.warp.norm() <= params.epsilon ||
+        (params.stall_iterations > 0 && it - best_iteration >= params.stall_iterations)) {
       result->status = FitStatus::kConverged;
       return;
     }

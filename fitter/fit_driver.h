@@ -64,7 +64,9 @@ class FitIteration {
   virtual void describe(const FitState& state, FitResult* result) const = 0;
 };
 
-// Runs `iteration` from `start` under `params` (max_iterations, epsilon, record_iterates).
+// Runs `iteration` from `start` under `params` (max_iterations, epsilon, stall_iterations,
+// record_iterates). Converged: the update fell below epsilon, or stall_iterations iterations
+// in a row did not lower the lowest error.
 FitResult runFit(FitIteration& iteration, FitState start, const Params& params);
 
 // A final error this many times the first iteration's cost marks a diverged fit: Gauss-Newton

@@ -180,6 +180,7 @@ Fitter::Fitter(std::shared_ptr<const FitModel> fit_model, Params params)
   if (params_.max_iterations < 1 || params_.max_iterations > 10000)
     throw Error("Fitter: max_iterations must be in 1..10000");
   if (!(params_.epsilon >= 0)) throw Error("Fitter: epsilon must be >= 0");
+  if (params_.stall_iterations < 0) throw Error("Fitter: stall_iterations must be >= 0");
   if (!(params_.outlier_fraction >= 0 && params_.outlier_fraction < 1))
     throw Error("Fitter: the outlier fraction must be in [0, 1)");
   if (params_.prior_weight && !isValidPriorWeight(*params_.prior_weight))

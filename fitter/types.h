@@ -60,6 +60,12 @@ struct Params {
   // Stop when the shape/pose update is this small: ||(dp [mm], dq [rad, mm])||. The paper's
   // ||dr|| also holds lambda (grey levels), whose scale depends on the frame size.
   double epsilon = 1e-3;
+  // Stop when this many iterations in a row have not lowered the lowest error reached; the fit
+  // returns the lowest-error iterate in any case (fitter/fit_driver.h), so the iterations after
+  // it only matter when they find a lower one. The efficient algorithms' fixed point is not the
+  // error's minimum: on franck.mp4 half the tracked frames ran to the limit with the error 0.1-1 %
+  // above its low of the first few iterations. 0: never.
+  int stall_iterations = 5;
   RobustScale robust_scale = RobustScale::kFraction;
   double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
   bool back_face_culling = true;   // robust methods: hidden triangles get zero weight

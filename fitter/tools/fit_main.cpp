@@ -76,6 +76,8 @@ options:
                         the largest F of the errors are outliers) or mad (per-pixel scales the
                         model stores)
   --max-iterations N    iteration limit per fit and level (default 40)
+  --stall-iterations N  stop a level when N iterations in a row have not lowered its lowest
+                        error (the fit returns the lowest-error iterate; default 5; 0: never)
   --levels all|finest   all (default): a model's coarse-to-fine levels, coarsest first (aam25d-
                         build --levels); finest: its finest level alone. Videos: frames started
                         from the previous frame always fit the finest level alone
@@ -287,6 +289,10 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       o.params.max_iterations = args.integer(a);
       if (o.params.max_iterations < 1 || o.params.max_iterations > 10000)
         throw UsageError("--max-iterations must be in 1..10000");
+    } else if (a == "--stall-iterations") {
+      o.params.stall_iterations = args.integer(a);
+      if (o.params.stall_iterations < 0 || o.params.stall_iterations > 10000)
+        throw UsageError("--stall-iterations must be in 0..10000 (0: never)");
     } else if (a == "--prior") {
       o.params.prior_weight = priorWeightOption(args, a);
     } else if (a == "--pixel-noise") {
@@ -847,6 +853,7 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       {"image_size", {v.first.cols, v.first.rows}},
       {"algorithm", algorithmName(p.algorithm)},
       {"max_iterations", p.max_iterations},
+      {"stall_iterations", p.stall_iterations},
       {"levels", p.coarse_to_fine ? "all" : "finest"},
       {"prior", p.prior_weight ? Json(*p.prior_weight) : Json("model")},
       {"pixel_noise", pixelNoiseName(p.pixel_noise)},

@@ -16,10 +16,10 @@
 // and the feature image's own time per 640x480 frame on one and two OpenCV threads.
 // --multiview (default 25000, the default model's finest level; --quick: 20000): ESFA fitted to
 // 1, 2 and 3 views of a rig at once (fitter/multiview_fitter.h), each ratio to the one-view fit.
-// Every fit runs with epsilon = 0 and a fixed iteration count, so ms/iteration = time / iterations
-// (per-fit setup and the final evaluation included). Exits non-zero when ESFA at the paper's size
-// (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default 5; 0: no bound)
-// per iteration; --quick measures no such size and checks no bound.
+// Every fit runs with epsilon = 0, no stall stop and a fixed iteration count, so ms/iteration =
+// time / iterations (per-fit setup and the final evaluation included). Exits non-zero when ESFA at
+// the paper's size (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default
+// 5; 0: no bound) per iteration; --quick measures no such size and checks no bound.
 //
 // The machines are noisy: quote ratios from one run. OpenMP makes the numbers load-sensitive:
 // threads = 0 runs a thread team per parallel loop (Params::threads is the fit's only parallelism;
@@ -402,6 +402,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
   Params base;
   base.max_iterations = iterations;
   base.epsilon = 0;
+  base.stall_iterations = 0;
   // One-time costs: Fitter construction (copies the model, builds the FitModel), the first ESFA
   // call (computes the coupling on first use), and the coupling alone on a second FitModel.
   base.algorithm = Algorithm::kEsfa;
@@ -516,6 +517,7 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
           params.algorithm = a;
           params.max_iterations = iterations;
           params.epsilon = 0;
+          params.stall_iterations = 0;
           params.threads = threads;
           params.coarse_to_fine = false;
           const Fitter fitter(fm, params);
@@ -594,6 +596,7 @@ void runMultiViewSection(const TexturedMesh& mesh, const std::vector<int>& sizes
       params.algorithm = Algorithm::kEsfa;
       params.max_iterations = iterations;
       params.epsilon = 0;
+      params.stall_iterations = 0;
       params.threads = threads;
       params.coarse_to_fine = false;
       auto time = [&](const std::function<int()>& fit) {

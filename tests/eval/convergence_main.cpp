@@ -260,6 +260,7 @@ Params paperObjective(Algorithm algorithm, int max_iterations) {
   params.max_iterations = max_iterations;
   params.prior_weight = 0;
   params.coarse_to_fine = false;
+  params.stall_iterations = 0;  // the paper stops on the update's size alone
   return params;
 }
 

@@ -30,6 +30,7 @@
 #include "fitter/rig_start.h"
 #include "fitter/size_mode.h"
 #include "fitter/warp_evaluation.h"
+#include "test_data.h"
 
 namespace aam25d {
 namespace {
