@@ -6,6 +6,7 @@ add_library(aam25d_builder
   base_pose.cpp
   box_relations.cpp
   contour_landmarks.cpp
+  expression_shapes.cpp
   gpa.cpp
   model_comparison.cpp
   model_plausibility.cpp

@@ -47,12 +47,13 @@ std::vector<Eigen::Vector2d> perturbedStart(const std::vector<Eigen::Vector2d>& 
 
 // The model of every person outside `fold` (persons p with p % folds == fold are held out).
 std::shared_ptr<const FitModel> foldModel(const Model& full, const std::vector<Points3>& shapes,
+                                          const std::vector<int>& shape_persons,
                                           const std::vector<TextureSample>& samples, int fold,
                                           int folds, const ShapePcaOptions& shape_options,
                                           const AppearanceOptions& appearance_options) {
   std::vector<Points3> kept_shapes;
-  for (size_t p = 0; p < shapes.size(); ++p)
-    if (static_cast<int>(p) % folds != fold) kept_shapes.push_back(shapes[p]);
+  for (size_t i = 0; i < shapes.size(); ++i)
+    if (shape_persons[i] % folds != fold) kept_shapes.push_back(shapes[i]);
   std::vector<TextureSample> kept_samples;
   for (const TextureSample& s : samples)
     if (s.group < 0 || s.group % folds != fold) kept_samples.push_back(s);
@@ -80,12 +81,16 @@ std::vector<double> refinements(const std::vector<double>& sorted, size_t b) {
 }  // namespace
 
 PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>& shapes,
+                                       const std::vector<int>& shape_persons,
                                        const std::vector<TextureSample>& samples,
                                        const ShapePcaOptions& shape_options,
                                        const AppearanceOptions& appearance_options,
                                        const PriorSelectionOptions& options) {
   PriorSelectionReport report;
-  report.persons = static_cast<int>(shapes.size());
+  if (shape_persons.size() != shapes.size())
+    throw Error("selectPriorWeight: one person per shape expected");
+  report.persons =
+      shape_persons.empty() ? 0 : *std::max_element(shape_persons.begin(), shape_persons.end()) + 1;
   const int folds = options.folds;
   if (report.persons < std::max(options.min_persons, 2 * folds)) {
     report.reason = std::to_string(report.persons) + " persons (at least " +
@@ -118,8 +123,8 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
   ProgressLine progress("prior weight: fold models");
   std::vector<std::shared_ptr<const FitModel>> fold_models;
   for (int k = 0; k < folds; ++k) {
-    fold_models.push_back(
-        foldModel(model, shapes, samples, k, folds, shape_options, appearance_options));
+    fold_models.push_back(foldModel(model, shapes, shape_persons, samples, k, folds, shape_options,
+                                    appearance_options));
     progress.update(k + 1, folds);
   }
   progress.finish();

@@ -2,9 +2,9 @@
 // The MAP fit's prior weight (fitter/parameter_prior.h), chosen at build time the way it will
 // be used: on faces the model has not seen. The training persons are split into folds; for
 // each fold a model of the other persons (shape PCA and appearance PCA, the build's own
-// options, the finest level alone) fits the fold's images from a perturbed start, once per candidate weight, and the
-// weight whose fits land nearest the images' landmarks is kept. Deterministic: fixed folds,
-// fixed starts, each fit single-threaded.
+// options, the finest level alone) fits the fold's images from a perturbed start, once per
+// candidate weight, and the weight whose fits land nearest the images' landmarks is kept.
+// Deterministic: fixed folds, fixed starts, each fit single-threaded.
 #include <string>
 #include <vector>
 
@@ -48,10 +48,13 @@ struct PriorSelectionReport {
   std::vector<PriorCandidate> candidates;  // in the order tried
 };
 
-// `shapes`: the training shapes (camera-1 frame, mm), one per person; `samples[i].group` names
-// the shape (person) each texture shows (-1: none, always in training). `model` gives the
-// camera and landmark scheme. Sets model.prior_weight when a weight was selected.
+// `shapes`: the training shapes (camera-1 frame, mm), `shape_persons[i]` the person (0, 1, ...)
+// shape i shows (one shape or several per person: a multiview build's lifted expressions);
+// `samples[i].group` names the person each texture shows (-1: none, always in training).
+// `model` gives the camera and landmark scheme. Sets model.prior_weight when a weight was
+// selected.
 PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>& shapes,
+                                       const std::vector<int>& shape_persons,
                                        const std::vector<TextureSample>& samples,
                                        const ShapePcaOptions& shape_options,
                                        const AppearanceOptions& appearance_options,

@@ -12,6 +12,8 @@
 
 #include "builder/aam2d_builder.h"
 #include "builder/appearance_builder.h"
+#include "builder/contour_landmarks.h"
+#include "builder/expression_shapes.h"
 #include "builder/model_plausibility.h"
 #include "builder/monocular_textures.h"
 #include "builder/multiview_reconstruction.h"
@@ -48,6 +50,9 @@ sources of 3D shapes:
                      views of one person are one rigid face under unknown poses, reconstructed
                      by bundle adjustment with a shared focal length
   --views LIST       the view numbers that show the neutral face (default 1,3,4,5)
+  --expressions on|off  with --multiview: lift each person's other views (IMM 2 and 6: a smile,
+                     an expression) onto 3D at the depths of their reconstructed face, as more
+                     training shapes, so the PDM has expression modes (default on)
   --focal PX         the known focal length (default: estimated)
   --ipd MM           metric scale prior: mean inter-pupillary distance (default 63)
   --2d DIR           a standard 2D AAM (Matthews and Baker 2004, the paper's PO/SIC 2D baseline)
@@ -101,6 +106,7 @@ struct Options {
   std::vector<std::vector<std::string>> sessions;
   std::string calib_path, multiview_dir, out_path, report_path, fits_path;
   std::vector<int> views = {1, 3, 4, 5};
+  bool lift_expressions = true;  // --expressions
   std::vector<std::string> monocular_dirs;
   std::vector<std::string> dirs_2d;
   std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")
@@ -170,7 +176,12 @@ Options parse(int argc, char** argv) {
       o.multiview_dir = args.value(a);
     else if (a == "--views")
       o.views = parseViews(args.value(a));
-    else if (a == "--focal")
+    else if (a == "--expressions") {
+      const std::string v = args.value(a);
+      if (v != "on" && v != "off")
+        throw UsageError("--expressions expects on or off, got '" + v + "'");
+      o.lift_expressions = v == "on";
+    } else if (a == "--focal")
       o.multiview.focal_px = args.number(a);
     else if (a == "--ipd")
       o.multiview.inter_pupillary_mm = args.number(a);
@@ -267,8 +278,9 @@ Options parse(int argc, char** argv) {
 // What a source of 3D shapes hands to the rest of the build.
 struct ShapeSource {
   ShapeModelBuild build;
-  std::vector<Points3> shapes;         // the training shapes (camera-1 frame), one per person
-  std::vector<std::string> persons;    // multiview: each shape's person label (IMM "NN")
+  std::vector<Points3> shapes;         // the training shapes (camera-1 frame)
+  std::vector<int> shape_persons;      // per shape, the person (index into persons) it shows
+  std::vector<std::string> persons;    // multiview: each person's label (IMM "NN")
   std::vector<TextureSample> samples;  // textures that come with the source (stereo views)
   std::vector<std::string> warnings;
   nlohmann::json report;
@@ -283,8 +295,15 @@ ShapeSource fromStereo(const Options& o) {
                 " frame(s) triangulated: a shape model needs at least two");
   std::vector<Points3> shapes;
   for (const TriangulatedFrame& f : tri.kept) shapes.push_back(f.points);
-  ShapeSource src{
-      buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca), shapes, {}, {}, tri.warnings, {}};
+  std::vector<int> shape_persons(shapes.size());
+  for (size_t i = 0; i < shapes.size(); ++i) shape_persons[i] = static_cast<int>(i);
+  ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca),
+                  shapes,
+                  shape_persons,
+                  {},
+                  {},
+                  tri.warnings,
+                  {}};
   if (!o.shape_only) src.samples = stereoTextureSamples(rig, tri.kept);
 
   const std::vector<bool> all(tri.landmark_count, true);
@@ -367,7 +386,38 @@ ShapeSource fromMultiview(const Options& o) {
       subjects.size(), o.views.size(), r.focal_px, o.multiview.focal_px ? " (given)" : "", r.rms_px,
       median(r.subject_rms_px),
       *std::max_element(r.subject_rms_px.begin(), r.subject_rms_px.end()));
-  ShapeSource src{buildShapeModel(r.shapes, r.camera, mv.scheme, o.pca), r.shapes, {}, {}, {}, {}};
+  std::vector<Points3> shapes = r.shapes;
+  std::vector<int> shape_persons;
+  for (size_t i = 0; i < shapes.size(); ++i) shape_persons.push_back(static_cast<int>(i));
+  std::vector<std::string> warnings;
+  nlohmann::json lifted_report = nlohmann::json::array();
+  if (o.lift_expressions) {
+    const std::vector<LiftedShape> lifted = liftOtherViews(
+        o.multiview_dir, o.views, subjects, r, contourLandmarks(mv.scheme, count), &warnings);
+    for (const std::string& w : warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
+    std::vector<double> rms;
+    for (const LiftedShape& l : lifted) {
+      shapes.push_back(l.shape);
+      shape_persons.push_back(l.subject);
+      rms.push_back(l.pose_rms_px);
+      lifted_report.push_back({{"image", l.image},
+                               {"person", subjects[l.subject].name},
+                               {"pose_rms_px", l.pose_rms_px},
+                               {"pose_points", l.pose_points}});
+    }
+    if (!lifted.empty())
+      std::printf(
+          "expressions: %zu images of other views lifted onto their person's depths (pose RMS "
+          "median %.2f px, max %.2f)\n",
+          lifted.size(), median(rms), *std::max_element(rms.begin(), rms.end()));
+  }
+  ShapeSource src{buildShapeModel(shapes, r.camera, mv.scheme, o.pca),
+                  shapes,
+                  shape_persons,
+                  {},
+                  {},
+                  warnings,
+                  {}};
   for (const MultiviewSubject& s : subjects) src.persons.push_back(s.name);
   nlohmann::json persons = nlohmann::json::array();
   for (size_t i = 0; i < subjects.size(); ++i)
@@ -375,7 +425,8 @@ ShapeSource fromMultiview(const Options& o) {
   src.report = {{"focal_px", r.focal_px},
                 {"rms_px", r.rms_px},
                 {"persons", persons},
-                {"mean_ipd_mm", r.mean_ipd_mm}};
+                {"mean_ipd_mm", r.mean_ipd_mm},
+                {"lifted_expressions", lifted_report}};
   return src;
 }
 
@@ -533,7 +584,8 @@ int run(int argc, char** argv) {
   if (!o.shape_only && o.prior_weight)
     model.prior_weight = *o.prior_weight;
   else if (!o.shape_only)
-    prior_report = selectPriorWeight(model, src.shapes, src.samples, o.pca, o.appearance);
+    prior_report =
+        selectPriorWeight(model, src.shapes, src.shape_persons, src.samples, o.pca, o.appearance);
   TrainingFitReport fit_report;
   if (!o.shape_only) fit_report = addTrainingFitStatistics(model, src.samples);
 
