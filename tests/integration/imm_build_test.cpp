@@ -67,7 +67,13 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   const Model m = loadModel(dir + "/imm.aam25d");
   EXPECT_EQ(m.landmark_scheme, "imm58");
   EXPECT_EQ(m.landmark_count, 58);
-  EXPECT_EQ(m.training_shapes, int(persons));
+  // One reconstructed shape per person and its two expression views (2, 6) lifted onto its
+  // depths (builder/expression_shapes.h), each posed within a few pixels (all 30 persons:
+  // median 3.2 px, at most 7.1 px, 2026-12-22).
+  EXPECT_EQ(m.training_shapes, int(3 * persons));
+  ASSERT_EQ(r["lifted_expressions"].size(), 2 * persons);
+  for (const auto& l : r["lifted_expressions"])
+    EXPECT_LT(l["pose_rms_px"].get<double>(), 10.0) << l;
   EXPECT_NEAR(interPupillaryDistance(m), 63.0, 1.0);            // the metric scale prior
   EXPECT_EQ(m.appearance.training_textures, int(6 * persons));  // all six images of everyone
   EXPECT_GT(m.appearance.modeCount(), 5);
@@ -82,7 +88,9 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
     rms.push_back(f["rms_px"].get<double>());
   }
   std::sort(rms.begin(), rms.end());
-  EXPECT_LT(rms[rms.size() / 2], 4.0);  // expressions (images 2, 6) included
+  // Expressions (images 2, 6) included; the lifted expressions took the median from 3.2 to
+  // 2.1 px (all 30 persons).
+  EXPECT_LT(rms[rms.size() / 2], 3.0);
   EXPECT_LT(rms.back(), 12.0);
 
   // The MAP fit's weight, chosen by leave-persons-out inside the 30 persons (candidates 0 to
