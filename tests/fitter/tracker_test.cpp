@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 
 #include "common/pdm.h"
 #include "datasets/landmark_io.h"
@@ -17,6 +18,21 @@ namespace aam25d {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The fits a tracker's frames must equal: the model's weight coarse to fine (seeds and
+// detections), the finest level without the prior (tracked frames) and with it (their refits).
+struct TrackedFits {
+  explicit TrackedFits(const Model& model)
+      : fitter(model),
+        ml(model, with(fitter.params(), 0.0)),
+        finest(model, with(fitter.params(), {})) {}
+  static Params with(Params p, std::optional<double> prior) {
+    if (prior) p.prior_weight = *prior;
+    p.coarse_to_fine = false;
+    return p;
+  }
+  Fitter fitter, ml, finest;
+};
 
 // The first frame has no previous fit: the tracker detects, fits from the detection and
 // reports the box; the next frame (the same image) starts from that fit without detecting.
@@ -50,15 +66,11 @@ TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
 TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   const Model& model = test::fitFixtureModel();
   ASSERT_FALSE(model.coarse_levels.empty());
-  const Fitter fitter(model);  // the model's weight, coarse to fine
+  const TrackedFits fits(model);
+  const Fitter& fitter = fits.fitter;
+  const Fitter& ml_fitter = fits.ml;
+  const Fitter& finest_fitter = fits.finest;
   ASSERT_GT(priorWeight(model, fitter.params()), 0);
-  Params ml = fitter.params();
-  ml.prior_weight = 0;
-  ml.coarse_to_fine = false;
-  const Fitter ml_fitter(model, ml);
-  Params finest = fitter.params();
-  finest.coarse_to_fine = false;
-  const Fitter finest_fitter(model, finest);
   const HaarFaceDetector detector;
   const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
   const InitialEstimate seed = initialEstimateFromLandmarks(
@@ -109,15 +121,11 @@ TEST(Tracker, ImplausibleShapeDistanceIsTheChiSquareQuantile) {
 // keeps its maximum-likelihood fit.
 TEST(Tracker, ImplausibleTrackedShapesAreFittedAgainWithThePrior) {
   const Model& model = test::fitFixtureModel();
-  const Fitter fitter(model);
+  const TrackedFits fits(model);
+  const Fitter& fitter = fits.fitter;
+  const Fitter& ml_fitter = fits.ml;
+  const Fitter& finest_fitter = fits.finest;
   ASSERT_GT(priorWeight(model, fitter.params()), 0);
-  Params ml = fitter.params();
-  ml.prior_weight = 0;
-  ml.coarse_to_fine = false;
-  const Fitter ml_fitter(model, ml);
-  Params finest = fitter.params();
-  finest.coarse_to_fine = false;
-  const Fitter finest_fitter(model, finest);
   const HaarFaceDetector detector;
   const cv::Mat image = cv::imread(test::fitFixtureCamera1Images().at(0));
   const InitialEstimate seed = initialEstimateFromLandmarks(
