@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 #include <set>
 
 #include "common/error.h"
@@ -16,8 +14,6 @@
 
 namespace aam25d {
 namespace {
-
-namespace fs = std::filesystem;
 
 double reprojectionError(const Camera& camera, const RigidTransform& pose, const Points3& shape,
                          const std::vector<Eigen::Vector2d>& landmarks, int i) {
@@ -124,14 +120,13 @@ std::vector<LiftedShape> liftOtherViews(const std::string& dir, const std::vecto
                                         const std::vector<bool>& contour,
                                         std::vector<std::string>* warnings) {
   const std::set<int> rigid(views.begin(), views.end());
-  const std::regex person_view(R"(^(\d+)-(\d+)(.*)$)");
   std::vector<LiftedShape> lifted;
   for (const std::string& image : listImages(dir)) {
-    const std::string stem = fs::path(image).stem().string();
-    std::smatch m;
-    if (!std::regex_match(stem, m, person_view) || rigid.count(std::stoi(m[2].str()))) continue;
+    const int view = multiviewViewOf(image);
+    if (view < 0 || rigid.count(view)) continue;
+    const std::string person = multiviewPersonOf(image);
     const auto subject = std::find_if(subjects.begin(), subjects.end(),
-                                      [&](const auto& s) { return s.name == m[1].str(); });
+                                      [&](const auto& s) { return s.name == person; });
     if (subject == subjects.end()) continue;
     const std::optional<std::string> lm_path = findLandmarkFile(image);
     if (!lm_path) {

@@ -352,6 +352,12 @@ std::string multiviewPersonOf(const std::string& image) {
   return std::regex_match(stem, m, personViewPattern()) ? m[1].str() : "";
 }
 
+int multiviewViewOf(const std::string& image) {
+  const std::string stem = fs::path(image).stem().string();
+  std::smatch m;
+  return std::regex_match(stem, m, personViewPattern()) ? std::stoi(m[2].str()) : -1;
+}
+
 std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
                                                        const std::vector<int>& views) {
   if (views.empty()) throw Error(dir, "no views asked for");

@@ -77,6 +77,8 @@ struct MultiviewResult {
 // file or a landmark count differing from the first file's is an Error naming the file.
 // The person label of an IMM-style image name (NN-K*: "NN"), or "" for another name.
 std::string multiviewPersonOf(const std::string& image);
+// The view number of an IMM-style image name (NN-K*: K), or -1 for another name.
+int multiviewViewOf(const std::string& image);
 
 std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
                                                        const std::vector<int>& views);
