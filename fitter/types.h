@@ -64,8 +64,11 @@ struct Params {
   // returns the lowest-error iterate in any case (fitter/fit_driver.h), so the iterations after
   // it only matter when they find a lower one. The efficient algorithms' fixed point is not the
   // error's minimum: on franck.mp4 half the tracked frames ran to the limit with the error 0.1-1 %
-  // above its low of the first few iterations. 0: never.
-  int stall_iterations = 5;
+  // above its low of the first few iterations. 8, not 5: after 5 an SFA level of experiment 8's
+  // one-view synthetic fits stopped before the error fell below an earlier low, and the fit
+  // ended 17 m away (franck with 8: 16.9 iterations and 19.6 ms CPU per frame, 14.3 and 16.8
+  // with 5, 32.2 and 36.5 without; the same distance from dlib's points). 0: never.
+  int stall_iterations = 8;
   RobustScale robust_scale = RobustScale::kFraction;
   double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
   bool back_face_culling = true;   // robust methods: hidden triangles get zero weight

@@ -77,7 +77,7 @@ options:
                         model stores)
   --max-iterations N    iteration limit per fit and level (default 40)
   --stall-iterations N  stop a level when N iterations in a row have not lowered its lowest
-                        error (the fit returns the lowest-error iterate; default 5; 0: never)
+                        error (the fit returns the lowest-error iterate; default 8; 0: never)
   --levels all|finest   all (default): a model's coarse-to-fine levels, coarsest first (aam25d-
                         build --levels); finest: its finest level alone. Videos: frames started
                         from the previous frame always fit the finest level alone
