@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
+#include "builder/pdm_landmark_fit.h"
 #include "common/error.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
@@ -22,56 +21,19 @@ double reprojectionError(const Camera& camera, const RigidTransform& pose, const
   return (projectPoint(camera, X) - landmarks[i]).norm();
 }
 
-// The pose of `shape` that best reprojects the points in `use` (EPnP refined, or SQPnP).
-RigidTransform posePoints(const Points3& shape, const Camera& camera,
-                          const std::vector<Eigen::Vector2d>& landmarks,
+// The pose of `shape` that best reprojects the points in `use` (pdm_landmark_fit.h).
+RigidTransform posePoints(const Points3& shape, const Camera& camera, const Landmarks2D& landmarks,
                           const std::vector<int>& use) {
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> image;
-  for (int i : use) {
-    object.emplace_back(shape(0, i), shape(1, i), shape(2, i));
-    image.emplace_back(landmarks[i].x(), landmarks[i].y());
-  }
-  cv::Mat K, D;
-  cv::eigen2cv(camera.K, K);
-  cv::eigen2cv(camera.D, D);
-  std::vector<RigidTransform> candidates;
-  auto attempt = [&](int method, bool refine) {
-    try {
-      cv::Mat rvec, tvec;
-      if (!cv::solvePnP(object, image, K, D, rvec, tvec, false, method)) return;
-      if (refine) cv::solvePnP(object, image, K, D, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-      cv::Mat R;
-      cv::Rodrigues(rvec, R);
-      RigidTransform pose;
-      cv::cv2eigen(R, pose.R);
-      cv::cv2eigen(tvec, pose.t);
-      candidates.push_back(pose);
-    } catch (const cv::Exception&) {
-      // a degenerate configuration for this solver; the other may still succeed
-    }
-  };
-  attempt(cv::SOLVEPNP_EPNP, true);
-  attempt(cv::SOLVEPNP_SQPNP, false);
-  double best = std::numeric_limits<double>::infinity();
-  RigidTransform pose;
-  for (const RigidTransform& c : candidates) {
-    double e = 0;
-    for (int i : use) e += std::pow(reprojectionError(camera, c, shape, landmarks, i), 2);
-    if (e < best) {
-      best = e;
-      pose = c;
-    }
-  }
-  if (!std::isfinite(best)) throw Error("no pose puts the face in front of the camera");
-  return pose;
+  Eigen::VectorXd weights = Eigen::VectorXd::Zero(shape.cols());
+  for (int i : use) weights[i] = 1;
+  return poseFromLandmarks(camera, shape, landmarks, weights);
 }
 
 }  // namespace
 
-LiftedShape liftOntoDepth(const Points3& shape, const Camera& camera,
-                          const std::vector<Eigen::Vector2d>& landmarks,
+LiftedShape liftOntoDepth(const Points3& shape, const Camera& camera, const Landmarks2D& observed,
                           const std::vector<bool>& contour) {
+  const std::vector<Eigen::Vector2d>& landmarks = observed.points;
   const int v = static_cast<int>(shape.cols());
   if (static_cast<int>(landmarks.size()) != v)
     throw Error(std::to_string(landmarks.size()) + " landmarks for a shape of " +
@@ -85,7 +47,7 @@ LiftedShape liftOntoDepth(const Points3& shape, const Camera& camera,
   std::vector<int> kept = fixed;
   RigidTransform pose;
   for (int round = 0; round < 10; ++round) {
-    pose = posePoints(shape, camera, landmarks, kept);
+    pose = posePoints(shape, camera, observed, kept);
     std::vector<double> errors;
     for (int i : fixed) errors.push_back(reprojectionError(camera, pose, shape, landmarks, i));
     std::vector<double> sorted = errors;
@@ -142,7 +104,7 @@ std::vector<LiftedShape> liftOtherViews(const std::string& dir, const std::vecto
                              ", the person's other views " + std::to_string(result.camera.width) +
                              "x" + std::to_string(result.camera.height));
     try {
-      LiftedShape l = liftOntoDepth(result.shapes[s], result.camera, lm.points, contour);
+      LiftedShape l = liftOntoDepth(result.shapes[s], result.camera, lm, contour);
       l.image = image;
       l.subject = s;
       lifted.push_back(std::move(l));

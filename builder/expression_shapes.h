@@ -34,8 +34,7 @@ struct LiftedShape {
 // same (at most 10 rounds; a moved mouth or brow drops out); each landmark then lies on its ray
 // at the posed shape's depth of that point. Throws Error when fewer than 6 points are left to
 // pose it or the pose puts the face behind the camera.
-LiftedShape liftOntoDepth(const Points3& shape, const Camera& camera,
-                          const std::vector<Eigen::Vector2d>& landmarks,
+LiftedShape liftOntoDepth(const Points3& shape, const Camera& camera, const Landmarks2D& landmarks,
                           const std::vector<bool>& contour);
 
 // The images in `dir` of the reconstructed subjects (IMM names NN-K*) whose view is not one of

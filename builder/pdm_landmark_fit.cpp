@@ -104,10 +104,10 @@ RigidTransform fromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   return pose;
 }
 
-// Pose of the mean shape from the landmarks: EPnP refined by OpenCV's iterative (LM) solver,
-// and SQPnP as a second candidate; the one that reprojects best wins. Both see distortion.
-RigidTransform initialPose(const Camera& camera, const Points3& mean, const Landmarks2D& landmarks,
-                           const Eigen::VectorXd& weights) {
+}  // namespace
+
+RigidTransform poseFromLandmarks(const Camera& camera, const Points3& mean,
+                                 const Landmarks2D& landmarks, const Eigen::VectorXd& weights) {
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   for (Eigen::Index i = 0; i < mean.cols(); ++i) {
@@ -155,8 +155,6 @@ RigidTransform initialPose(const Camera& camera, const Points3& mean, const Land
   return pose;
 }
 
-}  // namespace
-
 PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Landmarks2D& landmarks,
                          const PdmFitOptions& options) {
   const int v = pdm.vertexCount();
@@ -186,7 +184,7 @@ PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Land
     throw Error(source, "the shape prior needs positive mode variances");
 
   const Points3 mean = shapeToPoints(pdm.s0);
-  const RigidTransform start = initialPose(camera, mean, landmarks, weights);
+  const RigidTransform start = poseFromLandmarks(camera, mean, landmarks, weights);
 
   PdmFit fit;
   fit.p = Eigen::VectorXd::Zero(n);

@@ -15,6 +15,7 @@
 #include "common/camera.h"
 #include "common/landmarks.h"
 #include "common/model.h"
+#include "common/shape.h"
 
 namespace aam25d {
 
@@ -35,6 +36,14 @@ struct PdmFit {
   int iterations = 0;   // Ceres iterations of the final solve
   bool converged = false;
 };
+
+// The rigid pose (points' frame -> camera) that best reprojects `points` onto the landmarks
+// with weights[i] > 0: EPnP refined by OpenCV's iterative (LM) solver, and SQPnP as a second
+// candidate; the one that reprojects best wins. Both see distortion. Throws Error naming
+// landmarks.source when fewer than 6 landmarks have weight, or no candidate puts the face in
+// front of the camera.
+RigidTransform poseFromLandmarks(const Camera& camera, const Points3& points,
+                                 const Landmarks2D& landmarks, const Eigen::VectorXd& weights);
 
 // Throws Error naming landmarks.source when the landmark count differs from the PDM's vertex
 // count, when the weights are malformed, or when the pose cannot be initialised.

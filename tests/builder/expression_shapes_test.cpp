@@ -29,6 +29,10 @@ Points3 curvedFace(std::mt19937& rng) {
   return X;
 }
 
+Landmarks2D observed(const std::vector<Eigen::Vector2d>& points) {
+  return {points, "", "synthetic"};
+}
+
 struct Scene {
   Points3 neutral;      // the person's reconstructed shape (its own frame)
   RigidTransform pose;  // its frame -> the expression image's camera
@@ -68,7 +72,7 @@ Scene makeScene(unsigned seed) {
 TEST(ExpressionShapes, LiftsAnInPlaneExpressionExactly) {
   for (unsigned seed = 1; seed <= 5; ++seed) {
     const Scene s = makeScene(seed);
-    const LiftedShape l = liftOntoDepth(s.neutral, testCamera(), s.landmarks, s.contour);
+    const LiftedShape l = liftOntoDepth(s.neutral, testCamera(), observed(s.landmarks), s.contour);
     EXPECT_LT((l.shape - s.expression).cwiseAbs().maxCoeff(), 1e-6) << "seed " << seed;
     EXPECT_LT((l.pose.R - s.pose.R).norm(), 1e-8);
     EXPECT_LT((l.pose.t - s.pose.t).norm(), 1e-5);
@@ -86,7 +90,7 @@ TEST(ExpressionShapes, NoisyLandmarksLiftNearTheTruth) {
   std::normal_distribution<double> g(0, 0.5);
   std::vector<Eigen::Vector2d> noisy = s.landmarks;
   for (Eigen::Vector2d& p : noisy) p += Eigen::Vector2d(g(rng), g(rng));
-  const LiftedShape l = liftOntoDepth(s.neutral, testCamera(), noisy, s.contour);
+  const LiftedShape l = liftOntoDepth(s.neutral, testCamera(), observed(noisy), s.contour);
   const double mm_per_px = s.pose.t.z() / 1500;
   // Each coordinate within 4 sigmas of the pixel noise in mm, plus the depth error the noisy
   // pose gives (a few mm at most on a 900 mm distance).
@@ -99,9 +103,9 @@ TEST(ExpressionShapes, TooFewPointsToPoseAreAnError) {
   const Scene s = makeScene(2);
   std::vector<bool> all_contour(40, true);
   for (int i = 0; i < 5; ++i) all_contour[10 + i] = false;  // 5 points left off the contour
-  EXPECT_THROW(liftOntoDepth(s.neutral, testCamera(), s.landmarks, all_contour), Error);
+  EXPECT_THROW(liftOntoDepth(s.neutral, testCamera(), observed(s.landmarks), all_contour), Error);
   std::vector<Eigen::Vector2d> short_list(s.landmarks.begin(), s.landmarks.end() - 1);
-  EXPECT_THROW(liftOntoDepth(s.neutral, testCamera(), short_list, s.contour), Error);
+  EXPECT_THROW(liftOntoDepth(s.neutral, testCamera(), observed(short_list), s.contour), Error);
 }
 
 }  // namespace
