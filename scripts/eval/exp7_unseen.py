@@ -9,11 +9,13 @@ priors on and off.
       reads them) -> OUT/exp7_unseen.csv, OUT/summary.md (per set, algorithm, prior and variant:
       share within 7.5 px over the 58 points and over the 10 points shared with iBUG-68, median
       RMS, median time per image) and CED plots (share vs RMS threshold) OUT/exp7-ced-unseen.png,
-      OUT/exp7-ced-seen.png. --shared: aam25d-inspect --json of an IMM model, whose
-      ibug68_shared pairs (IMM index, iBUG-68 index) pick the 10 points (68-point results are
-      scored on those alone). --models: the folder of the fold models, whose build logs' chosen
-      weights the summary lists. --assert-better: ALG:PRIOR of A beats that of B on SET by at
-      least MARGIN (a share); an assertion that fails prints FAIL and exits 1.
+      OUT/exp7-ced-seen.png, and per feature type where the fits hold more than grey
+      (variants features-TYPE) OUT/exp7-ced-features-unseen.png, -seen.png. --shared:
+      aam25d-inspect --json of an IMM model, whose ibug68_shared pairs (IMM index, iBUG-68
+      index) pick the 10 points (68-point results are scored on those alone). --models: the
+      folder of the fold models, whose build logs' chosen weights the summary lists.
+      --assert-better: ALG:PRIOR of A beats that of B on SET by at least MARGIN (a share); an
+      assertion that fails prints FAIL and exits 1.
 """
 import csv
 import glob
@@ -131,6 +133,68 @@ def ced_plot(rows, test_set, path):
     plotlib.save(fig, path)
 
 
+def feature_of(variant):
+    """The feature type a variant's model holds: features-TYPE at all levels, grey for the
+    default; None for other variants (other starts, the finest level alone, ...)."""
+    if variant == "default":
+        return "grey"
+    if variant.startswith("features-") and not variant.endswith("-finest"):
+        return variant[len("features-"):]
+    return None
+
+
+def ced_features_plot(rows, test_set, path):
+    """Per algorithm at the default prior and levels, one curve per feature type (solid grey,
+    dashed igo, dotted dsift); None when the set holds one feature type only."""
+    keys = sorted({(r["algorithm"], feature_of(r["variant"])) for r in rows
+                   if r["set"] == test_set and r["prior"] == "default"
+                   and feature_of(r["variant"]) and r["rms_px"] != ""})
+    if len({f for _, f in keys}) < 2:
+        return None
+    import plotlib
+    fig, ax = plotlib.figure(f"IMM, {test_set} persons: feature types (default prior, levels)",
+                             "landmark RMS threshold (px, 58 points)", "share of images within")
+    thresholds = [0.25 * i for i in range(0, 61)]
+    styles = {"grey": "-", "igo": "--", "dsift": ":"}
+    for alg, feature in keys:
+        errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in rows
+                  if r["set"] == test_set and r["algorithm"] == alg and r["prior"] == "default"
+                  and feature_of(r["variant"]) == feature]
+        share = [sum(e <= t for e in errors) / len(errors) for t in thresholds]
+        plotlib.line(ax, alg, thresholds, share, linestyle=styles.get(feature, "-."),
+                     label=f"{LABEL.get(alg, alg)}, {feature}")
+    ax.axvline(THRESHOLD_PX, color="grey", linewidth=0.8)
+    plotlib.save(fig, path)
+    return path
+
+
+def view_kind_table(rows):
+    """Share within 7.5 px (58 points) per IMM image kind (the K of NN-K?: 1 frontal, 2 smile,
+    3 and 4 turned, 5 spot light, 6 free expression), per set and algorithm at the default
+    prior and levels, one row per feature type: where a feature type gains. [] for none."""
+    groups = {}
+    for r in rows:
+        feature = feature_of(r["variant"])
+        if r["prior"] != "default" or not feature or len(r["image"]) < 4:
+            continue
+        key = (r["set"], r["algorithm"], feature)
+        groups.setdefault(key, {}).setdefault(r["image"][3], []).append(r["rms_px"])
+    if not groups:
+        return []
+    kinds = sorted({k for g in groups.values() for k in g})
+    lines = ["", "| set | algorithm | features | " + " | ".join(f"view {k}" for k in kinds) + " |",
+             "|---|---|---|" + "---|" * len(kinds)]
+    for (test_set, alg, feature), g in sorted(groups.items()):
+        cells = []
+        for k in kinds:
+            e = g.get(k, [])
+            cells.append(f"{100 * sum(x != '' and x < THRESHOLD_PX for x in e) / len(e):.0f} %"
+                         if e else "-")
+        lines.append(f"| {test_set} | {LABEL.get(alg, alg)} | {feature} | " + " | ".join(cells)
+                     + " |")
+    return lines
+
+
 def chosen_weights(models):
     out = []
     for log in sorted(glob.glob(os.path.join(models, "..", "logs", "build25_*.log"))):
@@ -174,10 +238,13 @@ def main(args):
         if weights:
             lines += ["", "prior weights chosen by aam25d-build (model: weight): " +
                       ", ".join(f"{m}: {w}" for m, w in weights)]
+    lines += view_kind_table(rows)
     open(os.path.join(out, "summary.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
     for test_set in sorted({r["set"] for r in rows}):
         ced_plot(rows, test_set, os.path.join(out, f"exp7-ced-{test_set}.png"))
+        ced_features_plot(rows, test_set,
+                          os.path.join(out, f"exp7-ced-features-{test_set}.png"))
     failed = False
     for a in asserts:
         first, second, test_set, margin = a.split(",")

@@ -17,7 +17,7 @@
 # trained on other data, it never saw IMM) and OpenCV's FacemarkAAM trained on the fold's 24
 # persons (aam25d-eval-opencv-aam). Every row is also scored on the 10 points IMM shares with
 # iBUG-68 (aam25d-inspect --json: ibug68_shared). Seen persons: a model of 01-30 fitting its
-# own 180 images, ESFA at the default and at --prior 0.
+# own 180 images, ESFA at the default and at --prior 0, with grey and with each feature type.
 #
 #   scripts/eval/exp7_unseen.sh [--quick] [OUT_DIR]
 #
@@ -31,8 +31,9 @@
 # parts out.
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
 # (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
-# exp7-ced-seen.png,
-# summary.md, models/, fits/, logs/, commands.txt, timings.tsv, machine.txt.
+# exp7-ced-seen.png, exp7-ced-features-unseen.png and -seen.png (per feature type), summary.md
+# (with the share per IMM image kind and feature type), models/, fits/, logs/, commands.txt,
+# timings.tsv, machine.txt.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 eval_init exp7-unseen "$@"
 
@@ -181,6 +182,16 @@ if [[ $SEEN == 1 ]]; then
     wait_slot
     fit_one "$OUT/fits/seen/esfa-$w" "$OUT/models/model25_all.aam25d" esfa "$w" "$OUT/train_all" &
     specs+=("seen:all:esfa:$w=$OUT/fits/seen/esfa-$w")
+  done
+  for f in "${FEATURES[@]}"; do
+    m=$OUT/models/model25_all_$f.aam25d
+    run "build25_all_$f.log" "$BIN/aam25d-build" --multiview "$OUT/train_all" --features "$f" -o "$m"
+    for w in default 0; do
+      wait_slot
+      fit_one "$OUT/fits/seen/esfa-$w-features-$f" "$m" esfa "$w" "$OUT/train_all" \
+        "features-$f" &
+      specs+=("seen:all:esfa:$w:features-$f=$OUT/fits/seen/esfa-$w-features-$f")
+    done
   done
   wait
   part_end seen
