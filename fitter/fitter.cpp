@@ -58,12 +58,11 @@ Eigen::VectorXd resizedShape(const Eigen::VectorXd& p, int n) {
   return out;
 }
 
-// One level's fit of the (already smoothed) float grey image: its feature image is computed
-// once, here.
-FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& level_grey,
+// One level's fit of the level's feature image (FitModel::featuresOf of the image smoothed for
+// the level), which the caller computes once for every start it fits there.
+FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& features,
                    const InitialEstimate& start) {
   const FitState st = initialState(fm, start, params.algorithm);
-  const cv::Mat features = fm.featuresOf(level_grey);
   // The constructor checked that the algorithm's family matches the model.
   const std::unique_ptr<FitIteration> iteration =
       algorithmInfo(params.algorithm).family == AlgorithmFamily::kInverseCompositional2d
@@ -264,17 +263,17 @@ Fitter::LevelChain Fitter::startChain(const InitialEstimate& start) const {
 
 // Coarse to fine: each level starts from the pose and shape of the one below it (the shape
 // parameters the level lacks at zero). A coarse level that diverges passes its own start on.
-void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& level_grey, LevelChain* c) const {
+void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& features, LevelChain* c) const {
   const FitModel& fm = *fit_model_;
   if (&level == &fm) {
     if (c->coarse.level_iterations.empty()) {  // a one-level fit: the start as given
-      c->last = fitLevel(fm, params_, level_grey, c->next);
+      c->last = fitLevel(fm, params_, features, c->next);
       return;
     }
     InitialEstimate finest_start = c->next;
     finest_start.p = resizedShape(c->next.p, fm.shapeCount());
     finest_start.lambda = c->start.lambda;
-    c->last = fitLevel(fm, params_, level_grey, finest_start);
+    c->last = fitLevel(fm, params_, features, finest_start);
     return;
   }
   Params level_params = params_;
@@ -292,7 +291,7 @@ void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& level_grey, Leve
         params_.algorithm == Algorithm::kPo2d3d ? Algorithm::kPo2d : Algorithm::kSic2d;
   InitialEstimate level_start = c->next;
   level_start.p = resizedShape(c->next.p, level.shapeCount());
-  c->last = fitLevel(level, level_params, level_grey, level_start);
+  c->last = fitLevel(level, level_params, features, level_start);
   const FitResult& r = c->last;
   c->coarse.iterations += r.iterations;
   c->coarse.level_iterations.push_back(r.iterations);
@@ -327,25 +326,30 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   if (!fm.model().is2d()) requireCameraSize(fm.model(), image);
   const cv::Mat grey = toGreyFloat(image);
   const std::vector<const FitModel*> levels = levelsToFit();
-  const auto levelGrey = [&](const FitModel* level) {
-    return level == &fm ? grey : levelImage(grey, level->imageBlur());
+  const auto levelFeatures = [&](const FitModel* level) {
+    return level->featuresOf(level == &fm ? grey : levelImage(grey, level->imageBlur()));
   };
   // Every start through the first level; the one whose fit there leaves the least of the image
   // unexplained goes on alone (at the coarsest level a start costs a tenth of a fit or less).
-  const cv::Mat first_grey = levelGrey(levels[0]);
+  const cv::Mat first_features = levelFeatures(levels[0]);
   // Not for the robust algorithms: an occluder is unexplained by design, so their right fits of
   // occluded faces read as failed (the occluded-quarter test of fitter_robust_test.cpp restarted
   // every ERSFA fit, 2.3 times the time, 48 instead of 49 of 50 converged).
-  const bool may_restart =
-      params_.restart_failed_starts && levels.size() > 1 && !isRobust(params_.algorithm);
+  // Nor for feature models: kFailedFitShare was measured on grey ones. A dense feature
+  // model's right fits leave more unexplained (the coarsest level's fits of IMM's unseen
+  // persons: dense SIFT 0.53-0.65, IGO 0.56-0.67, grey 0.17-0.36), so every one of them read
+  // as failed and was fitted 7 more times: on the 180 unseen images ESFA ended the same (82.2 %
+  // within 7.5 px) in 3.5 times the time, 464 against 134 ms per image.
+  const bool may_restart = params_.restart_failed_starts && levels.size() > 1 &&
+                           !isRobust(params_.algorithm) &&
+                           fm.model().features == FeatureType::kGrey;
   const bool score = choice || starts.size() > 1 || may_restart;
-  const cv::Mat first_features = score ? levels[0]->featuresOf(first_grey) : cv::Mat();
   std::vector<LevelChain> chains;
   std::vector<double> shares;
   size_t best = 0;
   for (size_t i = 0; i < starts.size(); ++i) {
     chains.push_back(startChain(starts[i]));
-    fitNextLevel(*levels[0], first_grey, &chains[i]);
+    fitNextLevel(*levels[0], first_features, &chains[i]);
     if (!score) break;
     shares.push_back(unexplainedShare(*levels[0], first_features, chains[i].last));
     if (shares[i] < shares[best]) best = i;
@@ -360,7 +364,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   if (may_restart && shares[best] > kFailedFitShare) {
     for (const InitialEstimate& s : nearbyStarts(fm.model(), starts[best])) {
       LevelChain c = startChain(s);  // the mean appearance too; the anchors kept
-      fitNextLevel(*levels[0], first_grey, &c);
+      fitNextLevel(*levels[0], first_features, &c);
       const double share = unexplainedShare(*levels[0], first_features, c.last);
       ++chosen.restarts;
       if (share < chosen.share) {
@@ -374,7 +378,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   chosen.shares = std::move(shares);
   if (choice) *choice = chosen;
   LevelChain& c = chains[chain];
-  for (size_t k = 1; k < levels.size(); ++k) fitNextLevel(*levels[k], levelGrey(levels[k]), &c);
+  for (size_t k = 1; k < levels.size(); ++k) fitNextLevel(*levels[k], levelFeatures(levels[k]), &c);
   return finishChain(&c);
 }
 

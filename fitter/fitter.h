@@ -48,7 +48,8 @@ class Fitter {
   // every start through the first level (the coarsest, or the finest of a model without
   // levels), and the one whose fit there leaves the smallest share of the sampled texture
   // unexplained (FitChoice) on through the others. Coarse to fine (not the robust algorithms, for
-  // which an occluder reads as unexplained), when even that share is above
+  // which an occluder reads as unexplained, nor feature models, whose right fits leave more
+  // unexplained than kFailedFitShare, measured on grey ones), when even that share is above
   // kFailedFitShare, that start's first level is fitted again from nearby
   // (Params::restart_failed_starts): the mean shape at its pose, moved by 15 % of the face's
   // width left, right, up and down, and 10 % nearer and farther; the best of all goes on. One
@@ -83,7 +84,8 @@ class Fitter {
   struct LevelChain;
   std::vector<const FitModel*> levelsToFit() const;  // coarse to fine, the finest last
   LevelChain startChain(const InitialEstimate& start) const;
-  void fitNextLevel(const FitModel& level, const cv::Mat& level_grey, LevelChain* chain) const;
+  // `features`: the level's feature image (FitModel::featuresOf of the image smoothed for it).
+  void fitNextLevel(const FitModel& level, const cv::Mat& features, LevelChain* chain) const;
   FitResult finishChain(LevelChain* chain) const;
 
   std::shared_ptr<const FitModel> fit_model_;

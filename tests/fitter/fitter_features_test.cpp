@@ -7,12 +7,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "builder/appearance_builder.h"
+#include "common/model_levels.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
+#include "datasets/landmark_io.h"
+#include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
 #include "fitter/fit_driver.h"
 #include "fitter/fit_model.h"
@@ -179,6 +183,52 @@ INSTANTIATE_TEST_SUITE_P(FeatureTypes, FeatureFit, ::testing::ValuesIn(kFeatureC
                            return featureName(info.param.features) + "_" +
                                   algorithmName(info.param.algorithm);
                          });
+
+// The first level's restart from nearby starts (Fitter::fitBest) is for grey models: their
+// failed fits leave more than kFailedFitShare unexplained, a feature model's right ones do too.
+// On a textured background with no face every fit fails: the grey model's is fitted again 7
+// times, the dense SIFT model's (levels as the builder makes them) is not, and its fit is the
+// fit without restarts exactly.
+TEST(FeatureFitStarts, AFeatureModelsFailedFirstLevelIsNotRestarted) {
+  const Model& grey = test::fitFixtureModel();
+  Model dsift = grey;
+  std::vector<TextureSample> samples;
+  for (const std::string& image : test::fitFixtureCamera1Images())
+    samples.push_back(
+        {image,
+         readLandmarks(std::filesystem::path(image).replace_extension(".pts").string(),
+                       grey.landmark_count)
+             .points,
+         0, -1});
+  AppearanceOptions options;
+  options.features = FeatureType::kDsift;
+  options.band = 0;
+  addAppearance(dsift, samples, options);
+  ASSERT_GE(levelCount(grey), 2);
+  ASSERT_GE(levelCount(dsift), 2);
+  const cv::Mat background =
+      makeProceduralBackground(cv::Size(grey.camera.width, grey.camera.height), 11);
+  const InitialEstimate start{grey.base_pose, Eigen::VectorXd(), {}};
+  Params with;
+  with.algorithm = Algorithm::kEsfa;
+  with.prior_weight = 0;
+  Params without = with;
+  without.restart_failed_starts = false;
+
+  Fitter::FitChoice grey_choice;
+  Fitter(grey, with).fitBest(background, {start}, &grey_choice);
+  EXPECT_GT(grey_choice.shares.at(0), kFailedFitShare);
+  EXPECT_EQ(grey_choice.restarts, 7);
+
+  Fitter::FitChoice a, b;
+  const FitResult ra = Fitter(dsift, with).fitBest(background, {start}, &a);
+  const FitResult rb = Fitter(dsift, without).fitBest(background, {start}, &b);
+  EXPECT_GT(a.shares.at(0), kFailedFitShare);
+  EXPECT_EQ(a.restarts, 0);
+  ASSERT_EQ(ra.landmarks.size(), rb.landmarks.size());
+  EXPECT_EQ(pointRms(ra.landmarks, rb.landmarks), 0.0);
+  EXPECT_EQ(ra.iterations, rb.iterations);
+}
 
 }  // namespace
 }  // namespace aam25d
