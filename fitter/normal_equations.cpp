@@ -21,8 +21,11 @@ VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradi
   const int T = static_cast<int>(frame.triangles.size());
   using Mat6 = Eigen::Matrix<float, 6, 6>;
   using Vec6 = Eigen::Matrix<float, 6, 1>;
-  // Per triangle (its 6 vertex coordinates are fixed), then scattered once; every channel of a
-  // pixel shares its triangle and weights.
+  // Per triangle (its 6 vertex coordinates are fixed), then scattered once. Every channel of a
+  // pixel shares its triangle and barycentric weights w, so the pixel's 6 x 6 block is
+  // (w w^T) (x) G with G = sum_c rho_c g_c g_c^T (2 x 2), and its 6-vector w (x) sum_c rho_c e_c
+  // g_c: the channels sum into 5 numbers before the one Kronecker update (dense SIFT's 8
+  // channels: a third of the operations of one rank-1 update per channel).
   const int chunks = chunkCount(threads, n);
   std::vector<std::vector<Mat6>> hess(chunks, std::vector<Mat6>(T, Mat6::Zero()));
   std::vector<std::vector<Vec6>> rhs(chunks, std::vector<Vec6>(T, Vec6::Zero()));
@@ -30,19 +33,34 @@ VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradi
     std::vector<Mat6>& h = hess[chunk];
     std::vector<Vec6>& r = rhs[chunk];
     for (int i = begin; i < end; ++i) {
-      const int t = frame.pixel_triangle[i];
+      float gxx = 0, gxy = 0, gyy = 0, rx = 0, ry = 0;
+      bool any = false;
       for (int c = 0; c < channels; ++c) {
         const Eigen::Index s = static_cast<Eigen::Index>(c) * n + i;
         const float rho = weights ? (*weights)[s] : 1.f;
         if (rho == 0.f) continue;
-        Vec6 b;
-        for (int j = 0; j < 3; ++j) {
-          const float w = static_cast<float>(frame.weights(j, i));
-          b[2 * j] = w * gradient(0, s);
-          b[2 * j + 1] = w * gradient(1, s);
+        any = true;
+        const float gx = gradient(0, s), gy = gradient(1, s), re = rho * error[s];
+        gxx += rho * gx * gx;
+        gxy += rho * gx * gy;
+        gyy += rho * gy * gy;
+        rx += re * gx;
+        ry += re * gy;
+      }
+      if (!any) continue;
+      const int t = frame.pixel_triangle[i];
+      const Eigen::Vector3f w = frame.weights.col(i).cast<float>();
+      Mat6& ht = h[t];
+      for (int j = 0; j < 3; ++j) {
+        r[t][2 * j] += w[j] * rx;
+        r[t][2 * j + 1] += w[j] * ry;
+        for (int k = 0; k < 3; ++k) {
+          const float wjk = w[j] * w[k];
+          ht(2 * j, 2 * k) += wjk * gxx;
+          ht(2 * j, 2 * k + 1) += wjk * gxy;
+          ht(2 * j + 1, 2 * k) += wjk * gxy;
+          ht(2 * j + 1, 2 * k + 1) += wjk * gyy;
         }
-        h[t].noalias() += (rho * b) * b.transpose();
-        r[t] += (rho * error[s]) * b;
       }
     }
   });
