@@ -315,6 +315,10 @@ FitResult Fitter::finishChain(LevelChain* c) const {
   return r;
 }
 
+double failedFitShare(FeatureType features) {
+  return features == FeatureType::kGrey ? kFailedFitShare : kFailedFeatureFitShare;
+}
+
 FitResult Fitter::fit(const cv::Mat& image, const InitialEstimate& start) const {
   return fitBest(image, {start}, nullptr);
 }
@@ -335,14 +339,8 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   // Not for the robust algorithms: an occluder is unexplained by design, so their right fits of
   // occluded faces read as failed (the occluded-quarter test of fitter_robust_test.cpp restarted
   // every ERSFA fit, 2.3 times the time, 48 instead of 49 of 50 converged).
-  // Nor for feature models: kFailedFitShare was measured on grey ones. A dense feature
-  // model's right fits leave more unexplained (the coarsest level's fits of IMM's unseen
-  // persons: dense SIFT 0.53-0.65, IGO 0.56-0.67, grey 0.17-0.36), so every one of them read
-  // as failed and was fitted 7 more times: on the 180 unseen images ESFA ended the same (82.2 %
-  // within 7.5 px) in 3.5 times the time, 464 against 134 ms per image.
-  const bool may_restart = params_.restart_failed_starts && levels.size() > 1 &&
-                           !isRobust(params_.algorithm) &&
-                           fm.model().features == FeatureType::kGrey;
+  const bool may_restart =
+      params_.restart_failed_starts && levels.size() > 1 && !isRobust(params_.algorithm);
   const bool score = choice || starts.size() > 1 || may_restart;
   std::vector<LevelChain> chains;
   std::vector<double> shares;
@@ -361,7 +359,7 @@ FitResult Fitter::fitBest(const cv::Mat& image, const std::vector<InitialEstimat
   // starts three times the usual distance: 9 of 50, each 25-45 px off; from poses 10 % off,
   // 14 of 50): the same level again from nearby, the best of all going on.
   size_t chain = best;
-  if (may_restart && shares[best] > kFailedFitShare) {
+  if (may_restart && shares[best] > failedFitShare(fm.model().features)) {
     for (const InitialEstimate& s : nearbyStarts(fm.model(), starts[best])) {
       LevelChain c = startChain(s);  // the mean appearance too; the anchors kept
       fitNextLevel(*levels[0], first_features, &c);

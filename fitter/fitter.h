@@ -29,6 +29,15 @@ class FitModel;  // precomputed, read-only fitting data of a model (fitter/fit_m
 // converged fits 0.10-0.23 on the fitter tests' renders and at most 0.45 on IMM's unseen
 // persons; the fits of those renders caught in a wrong minimum 25-70 px off, 0.59-0.93.
 constexpr double kFailedFitShare = 0.5;
+// The same for a dense feature model (common/features.h), whose right fits leave more
+// unexplained. Measured at the coarsest level on IMM's unseen persons (5 folds, 180 images,
+// fits without restarts): the fits that ended within 7.5 px, 95 % at most 0.64-0.73 (ESFA, SFA,
+// SIC 2D, PO 2D with dense SIFT or IGO; median 0.58-0.63); the 2D fits that ended 10 px or more
+// off, 0.70-0.84 but for a few (PO 2D dense SIFT: 38 of 40 above 0.7); ESFA's and SFA's few
+// misses as often below 0.65 as above.
+constexpr double kFailedFeatureFitShare = 0.7;
+// kFailedFitShare for a grey model, kFailedFeatureFitShare for a feature model.
+double failedFitShare(FeatureType features);
 
 class Fitter {
  public:
@@ -48,9 +57,8 @@ class Fitter {
   // every start through the first level (the coarsest, or the finest of a model without
   // levels), and the one whose fit there leaves the smallest share of the sampled texture
   // unexplained (FitChoice) on through the others. Coarse to fine (not the robust algorithms, for
-  // which an occluder reads as unexplained, nor feature models, whose right fits leave more
-  // unexplained than kFailedFitShare, measured on grey ones), when even that share is above
-  // kFailedFitShare, that start's first level is fitted again from nearby
+  // which an occluder reads as unexplained), when even that share is above
+  // failedFitShare(the model's features), that start's first level is fitted again from nearby
   // (Params::restart_failed_starts): the mean shape at its pose, moved by 15 % of the face's
   // width left, right, up and down, and 10 % nearer and farther; the best of all goes on. One
   // start, no `choice` and no restart: fit() exactly. Throws Error when `starts` is empty.

@@ -31,8 +31,7 @@ std::optional<CandidateFit> fitCandidates(const Fitter& fitter, const cv::Mat& i
   CandidateFit out{fitter.fitBest(image, starts, &choice), 0};
   out.index = choice.index;
   // A near miss alone holds a face only where the model explains the image.
-  if (!anyDetected(candidates) && choice.share > kNearMissMaxShare)
-    return std::nullopt;
+  if (!anyDetected(candidates) && choice.share > kNearMissMaxShare) return std::nullopt;
   return out;
 }
 

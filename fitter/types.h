@@ -93,10 +93,10 @@ struct Params {
   // from the previous frame). max_iterations applies to each level. A one-level model fits its
   // one level either way.
   bool coarse_to_fine = true;
-  // Coarse to fine, non-robust algorithms, grey models: when the coarsest level's fit from every
-  // start leaves more than kFailedFitShare of the image unexplained (a wrong minimum), it is fitted
-  // again from nearby starts (Fitter::fitBest) and the best goes on. False: the starts as given,
-  // nothing more.
+  // Coarse to fine, non-robust algorithms: when the coarsest level's fit from every start leaves
+  // more than failedFitShare (fitter/fitter.h) of the image unexplained (a wrong minimum), it is
+  // fitted again from nearby starts (Fitter::fitBest) and the best goes on. False: the starts as
+  // given, nothing more.
   bool restart_failed_starts = true;
   // PO 2D+3D, SIC 2D+3D: K, the weight of the constraint K ||s(r) - P(3D instance)||^2 against
   // the image error's sum of squares (fitter/constraint_2d3d.h); the paper's 10^4.

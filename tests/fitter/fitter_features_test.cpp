@@ -184,12 +184,15 @@ INSTANTIATE_TEST_SUITE_P(FeatureTypes, FeatureFit, ::testing::ValuesIn(kFeatureC
                                   algorithmName(info.param.algorithm);
                          });
 
-// The first level's restart from nearby starts (Fitter::fitBest) is for grey models: their
-// failed fits leave more than kFailedFitShare unexplained, a feature model's right ones do too.
-// On a textured background with no face every fit fails: the grey model's is fitted again 7
-// times, the dense SIFT model's (levels as the builder makes them) is not, and its fit is the
-// fit without restarts exactly.
-TEST(FeatureFitStarts, AFeatureModelsFailedFirstLevelIsNotRestarted) {
+// The first level's restart from nearby starts (Fitter::fitBest) applies to feature models at
+// their own share (failedFitShare): on a textured background with no face every fit fails and
+// is fitted again 7 times, the grey fixture's and a dense SIFT model's (levels as the builder
+// makes them); a dense SIFT fit of a noisy render of a face from its true parameters, whose
+// share is above the grey models' kFailedFitShare but below the feature models', is not.
+TEST(FeatureFitStarts, AFeatureModelRestartsAboveItsOwnFailedShare) {
+  EXPECT_EQ(failedFitShare(FeatureType::kGrey), kFailedFitShare);
+  EXPECT_EQ(failedFitShare(FeatureType::kIgo), kFailedFeatureFitShare);
+  EXPECT_EQ(failedFitShare(FeatureType::kDsift), kFailedFeatureFitShare);
   const Model& grey = test::fitFixtureModel();
   Model dsift = grey;
   std::vector<TextureSample> samples;
@@ -206,28 +209,41 @@ TEST(FeatureFitStarts, AFeatureModelsFailedFirstLevelIsNotRestarted) {
   addAppearance(dsift, samples, options);
   ASSERT_GE(levelCount(grey), 2);
   ASSERT_GE(levelCount(dsift), 2);
+  Params params;
+  params.algorithm = Algorithm::kEsfa;
+  params.prior_weight = 0;
+  const Fitter grey_fitter(grey, params), dsift_fitter(dsift, params);
+
   const cv::Mat background =
       makeProceduralBackground(cv::Size(grey.camera.width, grey.camera.height), 11);
-  const InitialEstimate start{grey.base_pose, Eigen::VectorXd(), {}};
-  Params with;
-  with.algorithm = Algorithm::kEsfa;
-  with.prior_weight = 0;
-  Params without = with;
-  without.restart_failed_starts = false;
+  const InitialEstimate at_base{grey.base_pose, Eigen::VectorXd(), {}};
+  Fitter::FitChoice g, d;
+  grey_fitter.fitBest(background, {at_base}, &g);
+  dsift_fitter.fitBest(background, {at_base}, &d);
+  std::printf("background: grey share %.2f, %d restarts; dense SIFT %.2f, %d\n", g.shares.at(0),
+              g.restarts, d.shares.at(0), d.restarts);
+  EXPECT_GT(g.shares.at(0), kFailedFitShare);
+  EXPECT_EQ(g.restarts, 7);
+  EXPECT_GT(d.shares.at(0), kFailedFeatureFitShare);
+  EXPECT_EQ(d.restarts, 7);
 
-  Fitter::FitChoice grey_choice;
-  Fitter(grey, with).fitBest(background, {start}, &grey_choice);
-  EXPECT_GT(grey_choice.shares.at(0), kFailedFitShare);
-  EXPECT_EQ(grey_choice.restarts, 7);
-
-  Fitter::FitChoice a, b;
-  const FitResult ra = Fitter(dsift, with).fitBest(background, {start}, &a);
-  const FitResult rb = Fitter(dsift, without).fitBest(background, {start}, &b);
-  EXPECT_GT(a.shares.at(0), kFailedFitShare);
-  EXPECT_EQ(a.restarts, 0);
-  ASSERT_EQ(ra.landmarks.size(), rb.landmarks.size());
-  EXPECT_EQ(pointRms(ra.landmarks, rb.landmarks), 0.0);
-  EXPECT_EQ(ra.iterations, rb.iterations);
+  std::mt19937 rng(4);
+  const ModelInstance truth = test::randomInstance(grey, rng);
+  // Sensor noise of 30 grey levels: the dense SIFT fit explains less of it than of a clean
+  // render (measured shares 0.36 clean, 0.59 at this noise, 0.76 at 60), the grey fit 0.17.
+  const cv::Mat render = test::renderForTest(grey, truth, 41);
+  cv::Mat noise(render.size(), CV_32FC(render.channels()));
+  cv::RNG noise_rng(7);
+  noise_rng.fill(noise, cv::RNG::NORMAL, 0, 30);
+  cv::Mat face;
+  render.convertTo(face, CV_32F);
+  face = cv::max(cv::min(face + noise, 255), 0);
+  Fitter::FitChoice f;
+  dsift_fitter.fitBest(face, {{truth.pose, truth.p, {}}}, &f);
+  std::printf("noisy face: dense SIFT share %.2f, %d restarts\n", f.shares.at(0), f.restarts);
+  EXPECT_GT(f.shares.at(0), kFailedFitShare);
+  EXPECT_LE(f.shares.at(0), kFailedFeatureFitShare);
+  EXPECT_EQ(f.restarts, 0);
 }
 
 }  // namespace
