@@ -113,24 +113,39 @@ def summarise(rows, images_of):
     return out
 
 
-def ced_plot(rows, test_set, path):
+CED_THRESHOLDS = [0.25 * i for i in range(0, 61)]
+
+
+def ced_line(ax, rows, alg, label, style, keep):
+    """One CED curve: the share of `rows` (algorithm `alg`, `keep(row)`) within each threshold;
+    a missing result counts as a miss."""
     import plotlib
-    fig, ax = plotlib.figure(f"IMM, {test_set} persons: cumulative error distribution",
-                             "landmark RMS threshold (px, 58 points)", "share of images within")
-    thresholds = [0.25 * i for i in range(0, 61)]
-    keys = sorted({(r["algorithm"], r["prior"], r["variant"]) for r in rows
-                   if r["set"] == test_set and r["variant"] in ("default", "-")
-                   and r["rms_px"] != ""})
-    for alg, prior, variant in keys:
-        errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in rows
-                  if r["set"] == test_set and r["algorithm"] == alg and r["prior"] == prior
-                  and r["variant"] == variant]
-        share = [sum(e <= t for e in errors) / len(errors) for t in thresholds]
-        style = "-" if prior in ("default", "-") else (":" if prior == "0" else "--")
-        plotlib.line(ax, alg, thresholds, share, linestyle=style,
-                     label=f"{LABEL.get(alg, alg)}, prior {prior}")
+    errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in rows
+              if r["algorithm"] == alg and keep(r)]
+    share = [sum(e <= t for e in errors) / len(errors) for t in CED_THRESHOLDS]
+    plotlib.line(ax, alg, CED_THRESHOLDS, share, linestyle=style, label=label)
+
+
+def ced_figure(title, path, draw):
+    import plotlib
+    fig, ax = plotlib.figure(title, "landmark RMS threshold (px, 58 points)",
+                             "share of images within")
+    draw(ax)
     ax.axvline(THRESHOLD_PX, color="grey", linewidth=0.8)
     plotlib.save(fig, path)
+
+
+def ced_plot(rows, test_set, path):
+    rows = [r for r in rows if r["set"] == test_set]
+    keys = sorted({(r["algorithm"], r["prior"], r["variant"]) for r in rows
+                   if r["variant"] in ("default", "-") and r["rms_px"] != ""})
+
+    def draw(ax):
+        for alg, prior, variant in keys:
+            style = "-" if prior in ("default", "-") else (":" if prior == "0" else "--")
+            ced_line(ax, rows, alg, f"{LABEL.get(alg, alg)}, prior {prior}", style,
+                     lambda r: r["prior"] == prior and r["variant"] == variant)
+    ced_figure(f"IMM, {test_set} persons: cumulative error distribution", path, draw)
 
 
 def feature_of(variant):
@@ -146,25 +161,18 @@ def feature_of(variant):
 def ced_features_plot(rows, test_set, path):
     """Per algorithm at the default prior and levels, one curve per feature type (solid grey,
     dashed igo, dotted dsift); None when the set holds one feature type only."""
+    rows = [r for r in rows if r["set"] == test_set and r["prior"] == "default"]
     keys = sorted({(r["algorithm"], feature_of(r["variant"])) for r in rows
-                   if r["set"] == test_set and r["prior"] == "default"
-                   and feature_of(r["variant"]) and r["rms_px"] != ""})
+                   if feature_of(r["variant"]) and r["rms_px"] != ""})
     if len({f for _, f in keys}) < 2:
         return None
-    import plotlib
-    fig, ax = plotlib.figure(f"IMM, {test_set} persons: feature types (default prior, levels)",
-                             "landmark RMS threshold (px, 58 points)", "share of images within")
-    thresholds = [0.25 * i for i in range(0, 61)]
     styles = {"grey": "-", "igo": "--", "dsift": ":"}
-    for alg, feature in keys:
-        errors = [r["rms_px"] if r["rms_px"] != "" else math.inf for r in rows
-                  if r["set"] == test_set and r["algorithm"] == alg and r["prior"] == "default"
-                  and feature_of(r["variant"]) == feature]
-        share = [sum(e <= t for e in errors) / len(errors) for t in thresholds]
-        plotlib.line(ax, alg, thresholds, share, linestyle=styles.get(feature, "-."),
-                     label=f"{LABEL.get(alg, alg)}, {feature}")
-    ax.axvline(THRESHOLD_PX, color="grey", linewidth=0.8)
-    plotlib.save(fig, path)
+
+    def draw(ax):
+        for alg, feature in keys:
+            ced_line(ax, rows, alg, f"{LABEL.get(alg, alg)}, {feature}",
+                     styles.get(feature, "-."), lambda r: feature_of(r["variant"]) == feature)
+    ced_figure(f"IMM, {test_set} persons: feature types (default prior, levels)", path, draw)
     return path
 
 
