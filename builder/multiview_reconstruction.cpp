@@ -378,7 +378,7 @@ std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
       throw Error(image, "a second image of person " + m[1].str() + " view " +
                              std::to_string(view) + " (first: " + it->second + ")");
   }
-  if (found.empty()) throw Error(dir, "no images named NN-K*.jpg (person-view)");
+  if (found.empty()) throw Error(dir, "no images named NN-K* (person-view, e.g. 01-3m.jpg)");
 
   std::vector<MultiviewSubject> subjects;
   int count = -1;
@@ -390,7 +390,8 @@ std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
       const auto it = images.find(view);
       if (it == images.end())
         throw Error(dir, "person " + subject.name + " has no view " + std::to_string(view) +
-                             " (expected " + subject.name + "-" + std::to_string(view) + "*.jpg)");
+                             " (expected an image " + subject.name + "-" + std::to_string(view) +
+                             "*, e.g. .jpg or .png)");
       const std::string& image = it->second;
       const std::optional<std::string> lm_path = findLandmarkFile(image);
       if (!lm_path) throw Error(image, "no landmark file beside it (.pts .json .dat .asf)");

@@ -70,12 +70,12 @@ struct MultiviewResult {
   bool converged = false;
 };
 
-// The subjects of an IMM-style folder: images NN-K*.jpg (NN person, K view, then anything such
-// as the gender letter), grouped by NN (in numeric order), with the views listed in `views` (in
-// that order), each with its landmark file beside it (findLandmarkFile). Files not named NN-K*
-// are ignored. A person lacking one of the views, two images of one view, a missing landmark
-// file or a landmark count differing from the first file's is an Error naming the file.
-// The person label of an IMM-style image name (NN-K*: "NN"), or "" for another name.
+// The subjects of an IMM-style folder: images NN-K* of any type listImages reads (NN person, K
+// view, then anything such as the gender letter), grouped by NN (in numeric order), with the views
+// listed in `views` (in that order), each with its landmark file beside it (findLandmarkFile).
+// Files not named NN-K* are ignored. A person lacking one of the views, two images of one view, a
+// missing landmark file or a landmark count differing from the first file's is an Error naming the
+// file. The person label of an IMM-style image name (NN-K*: "NN"), or "" for another name.
 std::string multiviewPersonOf(const std::string& image);
 // The view number of an IMM-style image name (NN-K*: K), or -1 for another name.
 int multiviewViewOf(const std::string& image);
