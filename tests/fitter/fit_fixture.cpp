@@ -74,6 +74,16 @@ Model withFeatureLayout(const Model& grey, FeatureType type) {
   return m;
 }
 
+std::vector<TextureSample> fitFixtureTextureSamples() {
+  const int count = fitFixtureModel().landmark_count;
+  std::vector<TextureSample> samples;
+  for (const std::string& image : fitFixtureCamera1Images()) {
+    const fs::path pts = fs::path(image).replace_extension(".pts");
+    samples.push_back({image, readLandmarks(pts.string(), count).points, 0, -1});
+  }
+  return samples;
+}
+
 const Model& featureFixtureModel(FeatureType type) {
   static std::mutex mutex;
   static std::map<FeatureType, Model> models;
@@ -81,11 +91,7 @@ const Model& featureFixtureModel(FeatureType type) {
   auto it = models.find(type);
   if (it != models.end()) return it->second;
   Model m = fitFixtureModel();
-  std::vector<TextureSample> samples;
-  for (const std::string& image : fitFixtureCamera1Images()) {
-    const fs::path pts = fs::path(image).replace_extension(".pts");
-    samples.push_back({image, readLandmarks(pts.string(), m.landmark_count).points, 0, -1});
-  }
+  const std::vector<TextureSample> samples = fitFixtureTextureSamples();
   AppearanceOptions options;
   options.features = type;
   options.coarse_levels.clear();  // addAppearance replaces the model's levels with none

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "builder/training_textures.h"
 #include "common/model.h"
 #include "datasets/model_render.h"
 
@@ -17,6 +18,10 @@ std::string fitFixtureModelPath();
 const Model& fitFixtureModel();
 // The fixture's training captures seen by camera 1 (cap/faces/cam1/*.png), in name order.
 std::vector<std::string> fitFixtureCamera1Images();
+
+// The fixture's camera-1 captures with their landmark files' points, as the builder's texture
+// samples (builder/training_textures.h): what an appearance of the fixture is learned from.
+std::vector<TextureSample> fitFixtureTextureSamples();
 
 // The fixture's geometry with an appearance of `type`'s channel count: orthonormal modes drawn
 // at random, the orthonormalised gain and offset, no coarse levels. For tests of the

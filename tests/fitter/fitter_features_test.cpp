@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -15,7 +14,6 @@
 #include "common/model_levels.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
-#include "datasets/landmark_io.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
 #include "fitter/fit_driver.h"
@@ -195,18 +193,10 @@ TEST(FeatureFitStarts, AFeatureModelRestartsAboveItsOwnFailedShare) {
   EXPECT_EQ(failedFitShare(FeatureType::kDsift), kFailedFeatureFitShare);
   const Model& grey = test::fitFixtureModel();
   Model dsift = grey;
-  std::vector<TextureSample> samples;
-  for (const std::string& image : test::fitFixtureCamera1Images())
-    samples.push_back(
-        {image,
-         readLandmarks(std::filesystem::path(image).replace_extension(".pts").string(),
-                       grey.landmark_count)
-             .points,
-         0, -1});
   AppearanceOptions options;
   options.features = FeatureType::kDsift;
   options.band = 0;
-  addAppearance(dsift, samples, options);
+  addAppearance(dsift, test::fitFixtureTextureSamples(), options);
   ASSERT_GE(levelCount(grey), 2);
   ASSERT_GE(levelCount(dsift), 2);
   Params params;
