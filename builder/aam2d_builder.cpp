@@ -1,13 +1,12 @@
 #include "builder/aam2d_builder.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "builder/base_mesh.h"
 #include "builder/box_relations.h"
 #include "builder/shape_model_2d.h"
 #include "builder/shape_model_builder.h"
 #include "builder/training_fits.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/version.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
@@ -32,8 +31,7 @@ Model build2dModel(const std::vector<std::string>& dirs, const Aam2dOptions& opt
       const int expected = shapes.empty() ? -1 : static_cast<int>(shapes[0].size());
       const Landmarks2D lm = readLandmarks(*file, expected);
       if (first_size.empty()) {
-        const cv::Mat im = cv::imread(image, cv::IMREAD_GRAYSCALE);
-        if (im.empty()) throw Error(image, "cannot read the image (missing or corrupt)");
+        const cv::Mat im = readImageFile(image, ImageMode::kGrey);
         first_size = im.size();
         scheme = lm.scheme;
       }

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "builder/pdm_landmark_fit.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 
@@ -97,8 +97,7 @@ std::vector<LiftedShape> liftOtherViews(const std::string& dir, const std::vecto
     }
     const int s = static_cast<int>(subject - subjects.begin());
     const Landmarks2D lm = readLandmarks(*lm_path, static_cast<int>(result.shapes[s].cols()));
-    const cv::Mat pixels = cv::imread(image, cv::IMREAD_GRAYSCALE);
-    if (pixels.empty()) throw Error(image, "cannot read the image");
+    const cv::Mat pixels = readImageFile(image, ImageMode::kGrey);
     if (pixels.cols != result.camera.width || pixels.rows != result.camera.height)
       throw Error(image, "is " + std::to_string(pixels.cols) + "x" + std::to_string(pixels.rows) +
                              ", the person's other views " + std::to_string(result.camera.width) +

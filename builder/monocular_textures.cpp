@@ -1,8 +1,7 @@
 #include "builder/monocular_textures.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/progress.h"
 #include "common/warp.h"
 #include "datasets/landmark_io.h"
@@ -23,8 +22,7 @@ std::vector<MonocularFit> fitMonocularImages(const Model& model,
       continue;
     }
     // Reading the header is enough to check the size against the model's camera.
-    const cv::Mat image = cv::imread(images[i], cv::IMREAD_REDUCED_GRAYSCALE_2);
-    if (image.empty()) throw Error(images[i], "cannot read the image (missing or corrupt)");
+    const cv::Mat image = readImageFile(images[i], ImageMode::kGreyHalf);
     const int w = model.camera.width, h = model.camera.height;
     if (std::abs(image.cols - (w + 1) / 2) > 1 || std::abs(image.rows - (h + 1) / 2) > 1)
       throw Error(images[i], "image size differs from the model camera's " + std::to_string(w) +

@@ -13,11 +13,11 @@
 #include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <regex>
 
 #include "builder/contour_landmarks.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/projection.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
@@ -403,8 +403,7 @@ std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
         throw Error(*lm_path, std::to_string(lm.size()) + " landmarks where " + count_source +
                                   " has " + std::to_string(count));
       }
-      const cv::Mat pixels = cv::imread(image, cv::IMREAD_GRAYSCALE);
-      if (pixels.empty()) throw Error(image, "cannot read the image");
+      const cv::Mat pixels = readImageFile(image, ImageMode::kGrey);
       if (subject.width == 0) {
         subject.width = pixels.cols;
         subject.height = pixels.rows;

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -11,6 +11,7 @@
 #include "builder/shape_model_builder.h"
 #include "builder/training_fits.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/progress.h"
 #include "fitter/fit_model.h"
 #include "fitter/fitter.h"
@@ -107,8 +108,7 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     const TextureSample& s = samples[i];
     HeldOutFit f;
     f.fold = s.group % folds;
-    f.image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
-    if (f.image.empty()) throw Error(s.image, "cannot read the training image");
+    f.image = readImageFile(s.image, ImageMode::kGrey);
     if (f.image.cols != model.camera.width || f.image.rows != model.camera.height) continue;
     f.truth = s.vertices;
     f.start = perturbedStart(s.vertices, static_cast<int>(fits.size()), options.start_offset);
@@ -145,19 +145,28 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     }
     std::vector<double> rms(fits.size());
     const int n = static_cast<int>(fits.size());
+    // No exception may leave the parallel loop: a fit's own failure (Error) counts as a lost
+    // fit; anything else is a bug, kept and thrown after the loop instead of hidden.
+    std::exception_ptr bug;
 #ifdef _OPENMP
     const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
 #endif
     for (int j = 0; j < n; ++j) {
-      rms[j] = options.clip_px;  // a fit that fails in any way counts as lost
-      try {                      // no exception may leave the parallel loop
+      rms[j] = options.clip_px;  // a fit that fails counts as lost
+      try {
         const FitResult r = fitters[fits[j].fold].fit(fits[j].image, starts[j]);
         if (r.status != FitStatus::kDiverged && r.landmarks.size() == fits[j].truth.size())
           rms[j] = std::min(options.clip_px, pointRms(r.landmarks, fits[j].truth));
-      } catch (const std::exception&) {
+      } catch (const Error&) {
+      } catch (...) {
+#ifdef _OPENMP
+#pragma omp critical(prior_selection_bug)
+#endif
+        if (!bug) bug = std::current_exception();
       }
     }
+    if (bug) std::rethrow_exception(bug);
     PriorCandidate c;
     c.weight = weight;
     for (double e : rms) {

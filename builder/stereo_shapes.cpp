@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <optional>
 
 #include "builder/contour_landmarks.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/landmarks.h"
 #include "common/statistics.h"
 #include "datasets/image_folder.h"
@@ -150,8 +150,7 @@ StereoShapeReport triangulateSessions(const Rig& rig,
         }
         // The images themselves carry the textures later; a missing or corrupt one is an error
         // now rather than a surprise at the texture step.
-        const cv::Mat image = cv::imread(g.images[c], cv::IMREAD_REDUCED_GRAYSCALE_4);
-        if (image.empty()) throw Error(g.images[c], "cannot read the image (missing or corrupt)");
+        readImageFile(g.images[c], ImageMode::kGreyQuarter);
         views[c] = readLandmarks(*file, report.landmark_count);
         if (report.landmark_count < 0) report.landmark_count = static_cast<int>(views[c].size());
         if (report.scheme.empty())

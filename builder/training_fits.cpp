@@ -1,10 +1,10 @@
 #include "builder/training_fits.h"
 
 #include <algorithm>
-#include <opencv2/imgcodecs.hpp>
 
 #include "builder/box_relations.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/model_levels.h"
 #include "common/progress.h"
 #include "common/statistics.h"
@@ -14,19 +14,6 @@
 #include "fitter/initial_estimate.h"
 
 namespace aam25d {
-std::vector<int> evenlySpread(const std::vector<int>& indices, int count) {
-  if (static_cast<int>(indices.size()) <= count) return indices;
-  std::vector<int> out;
-  for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
-  return out;
-}
-
-std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples) {
-  std::vector<int> own;
-  for (size_t i = 0; i < samples.size(); ++i)
-    if (samples[i].view == 0) own.push_back(static_cast<int>(i));
-  return own;
-}
 
 Eigen::VectorXd talwarThresholds(const std::vector<std::vector<float>>& residuals,
                                  const TrainingFitOptions& options) {
@@ -66,8 +53,7 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
     progress.update(static_cast<int>(j), static_cast<int>(picked.size()));
     const int i = picked[j];
     const TextureSample& s = samples[i];
-    const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) throw Error(s.image, "cannot read the training image");
+    const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
     if (image.cols != model.camera.width || image.rows != model.camera.height) continue;
     const FitResult r = fitter.fit(image, initialEstimateFromLandmarks(model, s.vertices));
     if (r.status == FitStatus::kDiverged) continue;

@@ -29,12 +29,6 @@ struct TrainingFitReport {
   std::map<std::string, int> detections;  // per detector, training images where it found the face
 };
 
-// Evenly spread picks of at most `count` of the indices (all of them when there are fewer).
-std::vector<int> evenlySpread(const std::vector<int>& indices, int count);
-
-// The indices of the samples taken by the model's own camera (view 0).
-std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples);
-
 // Per pixel, the Talwar threshold from the training fits' residuals |E(x)| (residuals[x]: one per
 // fit): talwar_constant * 1.4826 * median, the median of an even count being the mean of the two
 // middle values (common/statistics.h), and at least min_sigma.

@@ -1,13 +1,26 @@
 #include "builder/training_textures.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/model_levels.h"
 #include "common/pdm.h"
 #include "common/warp.h"
 
 namespace aam25d {
+
+std::vector<int> evenlySpread(const std::vector<int>& indices, int count) {
+  if (static_cast<int>(indices.size()) <= count) return indices;
+  std::vector<int> out;
+  for (int i = 0; i < count; ++i) out.push_back(indices[size_t(i) * indices.size() / count]);
+  return out;
+}
+
+std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples) {
+  std::vector<int> own;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0) own.push_back(static_cast<int>(i));
+  return own;
+}
 
 std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
                                                 const std::vector<TriangulatedFrame>& frames) {
@@ -49,8 +62,7 @@ void WarpedTextureSource::texture(int i, Eigen::VectorXf* out) {
     return;
   }
   const TextureSample& s = samples_[i];
-  const cv::Mat image = cv::imread(s.image, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) throw Error(s.image, "cannot read the image (missing or corrupt)");
+  const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
   int outside = 0;
   *out = warpToFrame(featureImage(levelImage(toGreyFloat(image), image_blur_), features_), frame_,
                      s.vertices, &outside);

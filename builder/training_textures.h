@@ -23,6 +23,12 @@ struct TextureSample {
   int group = -1;
 };
 
+// Evenly spread picks of at most `count` of the indices (all of them when there are fewer).
+std::vector<int> evenlySpread(const std::vector<int>& indices, int count);
+
+// The indices of the samples taken by the model's own camera (view 0).
+std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples);
+
 // Every view of every triangulated frame: the frame's 3D shape (camera 1) moved into camera c
 // and projected by it (distortion included); a sample's group is its frame's index.
 std::vector<TextureSample> stereoTextureSamples(const Rig& rig,

@@ -9,6 +9,7 @@ add_library(aam25d_common
   landmark_schemes.cpp
   crc32.cpp
   features.cpp
+  image_file.cpp
   model_file.cpp
   model_levels.cpp
   model_summary.cpp
