@@ -1,22 +1,15 @@
 #include "builder/box_relations.h"
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "builder/training_fits.h"
-#include "fitter/haar_face_detector.h"
+#include "common/image_file.h"
+#include "fitter/automatic_start.h"
 #include "fitter/initial_estimate.h"
-#ifdef AAM25D_WITH_DLIB
-#include "datasets/dlib_face_detector.h"
-#endif
 
 namespace aam25d {
 
 std::vector<std::unique_ptr<FaceDetector>> buildTimeFaceDetectors() {
   std::vector<std::unique_ptr<FaceDetector>> detectors;
-  detectors.push_back(std::make_unique<HaarFaceDetector>());
-#ifdef AAM25D_WITH_DLIB
-  detectors.push_back(std::make_unique<DlibFaceDetector>());
-#endif
+  for (const char* name : kFaceDetectorNames)
+    if (isFaceDetectorBuilt(name)) detectors.push_back(makeFaceDetector(name));
   return detectors;
 }
 
@@ -28,8 +21,7 @@ std::map<std::string, int> addDetectorBoxRelations(Model& model,
   for (int i : evenlySpread(ownCameraSamples(samples), max_detections)) {
     const TextureSample& s = samples[i];
     // In colour, as aam25d-fit hands its images to the detector.
-    const cv::Mat image = cv::imread(s.image, cv::IMREAD_COLOR);
-    if (image.empty()) continue;
+    const cv::Mat image = readImageFile(s.image, ImageMode::kColour);
     for (size_t d = 0; d < detectors.size(); ++d)
       if (const auto r = boxRelationInImage(*detectors[d], image, s.vertices))
         relations[d].push_back(*r);

@@ -1,14 +1,14 @@
 #pragma once
-// The builder's second landmark source beside dlib's (datasets/landmark_source.h): a fitted AAM
+// The builder's second landmark source beside dlib's (fitter/dlib_landmark_source.h): a fitted AAM
 // (the paper got the 2D shapes of its stereo pairs by fitting a 2D AAM).
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 
+#include "common/landmark_source.h"
 #include "common/landmarks.h"
 #include "common/model.h"
-#include "datasets/landmark_source.h"
 
 namespace aam25d {
 

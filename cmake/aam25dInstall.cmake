@@ -18,9 +18,9 @@ install(TARGETS aam25d_common aam25d_fitter
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${AAM25D_INSTALL_INCLUDEDIR})
 
-# The public API only: the value types, the fitter, the multi-view fitter, the initial estimate,
-# the tracker, and the
-# model and camera types of common/ they use. Everything else (FitModel, the normal equations,
+# The public API only: the value types, the fitter, the multi-view fitter, the initial estimate
+# and the automatic start, the fitters per image size, the tracker, and the model and camera
+# types of common/ they use. Everything else (FitModel, the normal equations,
 # the policies, the command-line and file helpers) is internal and may change between versions.
 install(FILES
   ${PROJECT_SOURCE_DIR}/common/camera.h
@@ -34,8 +34,10 @@ install(FILES
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/common)
 install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/algorithms.h
+  ${PROJECT_SOURCE_DIR}/fitter/automatic_start.h
   ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
   ${PROJECT_SOURCE_DIR}/fitter/fitter.h
+  ${PROJECT_SOURCE_DIR}/fitter/fitter_cache.h
   ${PROJECT_SOURCE_DIR}/fitter/haar_face_detector.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
   ${PROJECT_SOURCE_DIR}/fitter/multiview_fitter.h
@@ -49,7 +51,7 @@ install(FILES
 install(EXPORT aam25dTargets NAMESPACE aam25d:: DESTINATION ${AAM25D_INSTALL_CMAKEDIR})
 
 # The config re-finds what the exported targets link: Eigen, OpenCV and nlohmann_json (public),
-# and OpenMP where the static fitter library uses it.
+# OpenMP where the static fitter library uses it, and dlib where it is built with it.
 get_target_property(_aam25d_fitter_libs aam25d_fitter LINK_LIBRARIES)
 if("OpenMP::OpenMP_CXX" IN_LIST _aam25d_fitter_libs)
   set(AAM25D_FITTER_OPENMP ON)

@@ -1,9 +1,10 @@
 #pragma once
 // What a fit's initial estimate needs from a face detector: boxes, largest first. The fitting
-// library ships OpenCV's Viola-Jones cascade (fitter/haar_face_detector.h); datasets/ adds
-// dlib's HOG detector (datasets/dlib_face_detector.h). Each detector's boxes sit differently
+// library ships OpenCV's Viola-Jones cascade (fitter/haar_face_detector.h) and
+// dlib's HOG detector (fitter/dlib_face_detector.h). Each detector's boxes sit differently
 // on a face, so a model stores one box relation per detector name (Model::box_relations).
 #include <algorithm>
+#include <iterator>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 #include <string>
@@ -11,10 +12,19 @@
 
 namespace aam25d {
 
+// The face detectors a model may store box relations for, and aam25d-fit --detector takes:
+// OpenCV's Viola-Jones cascade (the paper's) and dlib's HOG detector. The one list.
+inline constexpr const char* kFaceDetectorNames[] = {"haar", "dlib"};
+
+inline bool isFaceDetectorName(const std::string& name) {
+  return std::any_of(std::begin(kFaceDetectorNames), std::end(kFaceDetectorNames),
+                     [&](const char* known) { return name == known; });
+}
+
 class FaceDetector {
  public:
   virtual ~FaceDetector() = default;
-  // "haar" or "dlib": the key of the model's box relation for this detector.
+  // One of kFaceDetectorNames: the key of the model's box relation for this detector.
   virtual std::string name() const = 0;
   // Faces in `image` (8-bit BGR, BGRA or grey), largest first; faces narrower than min_width
   // pixels are ignored. Not thread-safe: one detector per thread.

@@ -9,6 +9,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/face_detector.h"
 
 namespace aam25d {
 
@@ -128,10 +129,8 @@ const char* const kKnownRecords[] = {
     // format 1.9: the texture frame's band outside the mesh outline (optional; 0 without)
     "base_mesh.band"};
 
-// The detectors whose box relations a model stores, and their records: the Viola-Jones
-// cascade's keeps its format 1.2 name.
-const char* const kBoxRelationDetectors[] = {"haar", "dlib"};
-
+// The records of the detectors' box relations (kFaceDetectorNames): the Viola-Jones cascade's
+// keeps its format 1.2 name.
 std::string boxRelationRecord(const std::string& detector) {
   return detector == "haar" ? "detector.box_relation" : "detector." + detector + ".box_relation";
 }
@@ -360,8 +359,7 @@ void validateModel(const Model& model, const std::string& source) {
     throw Error(source, "shape variances and shape modes disagree in count");
   if ((model.pdm.variances.array() < 0).any()) throw Error(source, "negative shape variance");
   for (const auto& [detector, box] : model.box_relations) {
-    if (std::find(std::begin(kBoxRelationDetectors), std::end(kBoxRelationDetectors), detector) ==
-        std::end(kBoxRelationDetectors))
+    if (!isFaceDetectorName(detector))
       throw Error(source, "a box relation for the unknown face detector '" + detector + "'");
     if (box.size() != 3 || !box.allFinite() || !(box[2] > 0))
       throw Error(source, "the " + detector +
@@ -546,7 +544,7 @@ Model loadModel(const std::string& path) {
                           &l.base_mesh, &l.appearance);
     model.coarse_levels.push_back(std::move(l));
   }
-  for (const char* detector : kBoxRelationDetectors)
+  for (const char* detector : kFaceDetectorNames)
     if (file.records.count(boxRelationRecord(detector)))
       model.box_relations[detector] = in.vector(boxRelationRecord(detector), 3);
   if (file.records.count("fit.prior_weight"))

@@ -3,10 +3,12 @@ find_package(OpenMP)
 add_library(aam25d_fitter
   algorithms.cpp
   appearance_policy.cpp
+  automatic_start.cpp
   camera_rescale.cpp
   experiment_measures.cpp
   fit_driver.cpp
   fit_model.cpp
+  fitter_cache.cpp
   gradient_policy.cpp
   initial_estimate.cpp
   fitter.cpp
@@ -29,6 +31,13 @@ add_library(aam25d_fitter
   tracker.cpp
 )
 target_link_libraries(aam25d_fitter PUBLIC aam25d_common)
+# dlib's HOG detector and 68-point predictor: the automatic start's first choice and the
+# builder's landmark bootstrap (optional; without it the start is the cascade's alone).
+if(AAM25D_WITH_DLIB)
+  target_sources(aam25d_fitter PRIVATE dlib_face_detector.cpp dlib_landmark_source.cpp)
+  target_link_libraries(aam25d_fitter PRIVATE dlib::dlib)
+  target_compile_definitions(aam25d_fitter PUBLIC AAM25D_WITH_DLIB=1)
+endif()
 if(OpenMP_CXX_FOUND)
   target_link_libraries(aam25d_fitter PRIVATE OpenMP::OpenMP_CXX)
 endif()
@@ -39,8 +48,9 @@ target_compile_definitions(aam25d_fitter PRIVATE EIGEN_DONT_PARALLELIZE)
 # aam25d-fit: images, folders and videos -> landmarks, 3D shape, pose (JSON, .pts, overlays).
 # The output writers live with the tool, so the library stays lean and free of datasets/; they
 # are a library of their own (not installed) for the tool and its unit tests.
-add_library(aam25d_fit_tool STATIC tools/fit_output.cpp tools/fit_start.cpp tools/fit_summary.cpp
-  tools/rig_fit.cpp tools/video_run.cpp)
+add_library(aam25d_fit_tool STATIC tools/fit_context.cpp tools/fit_images.cpp
+  tools/fit_inputs.cpp tools/fit_options.cpp tools/fit_output.cpp tools/fit_summary.cpp
+  tools/fit_videos.cpp tools/rig_fit.cpp tools/rig_videos.cpp tools/video_run.cpp)
 target_link_libraries(aam25d_fit_tool PUBLIC aam25d_fitter aam25d_datasets aam25d_calib)
 add_executable(aam25d-fit tools/fit_main.cpp)
 # calib/: reading the user's camera (--camera).

@@ -9,11 +9,11 @@
 
 namespace aam25d {
 
-namespace {
-
 std::string sizeText(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
 }
+
+namespace {
 
 // The frame's similarity for the new camera: frame = scale * old_pixel + offset composed with
 // the least-squares similarity old_pixel = a * new_pixel + b between the mean shape's

@@ -5,10 +5,15 @@
 // camera is re-derived here: the frame's scale per image pixel (the efficient algorithms'
 // gradients) and each coarse level's image smoothing. The detector box relations are ratios of
 // the face's own extent to the box and stay as they are.
+#include <string>
+
 #include "common/camera.h"
 #include "common/model.h"
 
 namespace aam25d {
+
+// "640x480": an image size as messages write it.
+std::string sizeText(int width, int height);
 
 // Relative difference of the two sizes' aspect ratios beyond which withCameraSize refuses.
 inline constexpr double kMaxAspectMismatch = 0.01;

@@ -29,9 +29,6 @@ inline constexpr double kFallbackPriorWeight = 1000.0;
 // modes, from the PCA's kept fraction (grey levels^2); 0 for a model without appearance.
 double residualVariance(const Model& model);
 
-// A weight the fit accepts: finite and not negative (0: no priors).
-inline bool isValidPriorWeight(double weight) { return weight >= 0 && std::isfinite(weight); }
-
 // The weight a fit uses: Params::prior_weight, else the model's, else the fallback.
 double priorWeight(const Model& model, const Params& params);
 

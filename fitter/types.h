@@ -3,6 +3,7 @@
 // what it returns. Plain data, no behaviour; fitter/algorithms.h names and describes the
 // algorithms, fitter/fitter.h fits.
 #include <Eigen/Core>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,6 +54,10 @@ enum class EfficientGradient { kSimilarity, kWarped, kBasePose };
 // spread widely (a background that changes from image to image, an eye that blinks) counts
 // less than one the model explains well. The fit then minimises sum_i E_i^2 / sigma_i^2.
 enum class PixelNoise { kUniform, kPerSample };
+
+// A prior weight (Params::prior_weight) the fit accepts: finite and not negative (0: no priors).
+// Every front end checks its users' weights with it.
+inline bool isValidPriorWeight(double weight) { return weight >= 0 && std::isfinite(weight); }
 
 struct Params {
   Algorithm algorithm = Algorithm::kEsfa;

@@ -6,27 +6,24 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/model_file.h"
 #include "common/model_summary.h"
 #include "common/version.h"
 #include "fitter/algorithms.h"
+#include "fitter/automatic_start.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/parameter_prior.h"
-#include "fitter/start_candidates.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
-#ifdef AAM25D_WITH_DLIB
-#include "datasets/dlib_face_detector.h"
-#endif
 
 namespace py = pybind11;
 
@@ -38,28 +35,19 @@ struct PyModel {
   std::string path;
 };
 
-// The detector of start=None: dlib's HOG detector where built in (aam25d-fit's default), else
-// the Viola-Jones cascade.
-std::unique_ptr<FaceDetector> defaultDetector() {
-#ifdef AAM25D_WITH_DLIB
-  return std::make_unique<DlibFaceDetector>();
-#else
-  return std::make_unique<HaarFaceDetector>();
-#endif
-}
-
 struct PyFitResult {
   FitResult fit;
   bool redetected = false;   // Tracker: the fit restarted from a new detection
   bool lost = false;         // Tracker: no usable fit in this frame
   bool shape_refit = false;  // Tracker: fitted again with the prior for an implausible shape
   std::optional<cv::Rect> detection;
+  std::string init;  // what the fit started from: landmarks, pose, dlib, detector, tracked
 };
 
 struct PyFitter {
   std::unique_ptr<Fitter> fitter;  // holds its own copy of the model
-  std::unique_ptr<FaceDetector> detector;
-  std::mutex detector_mutex;  // a detector is not thread-safe; fits are
+  // start=None: the library's automatic start, aam25d-fit's --init auto (thread-safe).
+  std::unique_ptr<AutomaticStarts> starts;
 };
 
 Params makeParams(const Model& model, const std::optional<std::string>& algorithm,
@@ -93,6 +81,28 @@ Params makeParams(const Model& model, const std::optional<std::string>& algorith
   return params;
 }
 
+// init, detector: aam25d-fit's --init (auto, detector, dlib) and --detector.
+StartOptions startOptions(const Model& model, const std::string& init,
+                          const std::string& detector) {
+  StartOptions o;
+  if (init == "auto")
+    o.init = InitKind::kAuto;
+  else if (init == "detector")
+    o.init = InitKind::kDetector;
+  else if (init == "dlib")
+    o.init = InitKind::kDlib;
+  else
+    throw py::value_error("init must be 'auto', 'detector' or 'dlib', got '" + init + "'");
+  if (!isFaceDetectorName(detector) || !isFaceDetectorBuilt(detector))
+    throw py::value_error("detector must be 'haar'" +
+                          std::string(isFaceDetectorBuilt("dlib") ? " or 'dlib'" : "") + ", got '" +
+                          detector + "'");
+  o.detector = detector;
+  if (const std::optional<std::string> problem = startProblem(model, o.init))
+    throw py::value_error(*problem);
+  return o;
+}
+
 // start: landmarks (v, 2), or a pose (R 3x3, t 3) of the mean shape.
 InitialEstimate startFrom(PyFitter& f, const py::object& start) {
   const Model& model = f.fitter->model();
@@ -117,26 +127,24 @@ PyFitResult fitImage(PyFitter& f, const py::object& image_object, const py::obje
   const cv::Mat image = imageFromArray(image_object);
   PyFitResult r;
   if (!start.is_none()) {
+    const bool pose = py::isinstance<py::tuple>(start) || py::isinstance<py::list>(start);
     const InitialEstimate s = startFrom(f, start);
     py::gil_scoped_release release;
     r.fit = f.fitter->fit(image, s);
+    r.init = pose ? "pose" : "landmarks";
     return r;
   }
-  // A face detection: every box the detector found or nearly found, the best fit kept.
   py::gil_scoped_release release;
-  std::vector<StartCandidate> candidates;
-  {
-    std::lock_guard<std::mutex> lock(f.detector_mutex);
-    candidates = boxStartCandidates(f.fitter->model(), *f.detector, image);
-  }
-  std::optional<CandidateFit> found = fitCandidates(*f.fitter, image, candidates);
+  std::optional<AutomaticStarts::Found> found = f.starts->fit(*f.fitter, image);
   if (!found) {
     r.fit.status = FitStatus::kNoFace;
     r.fit.algorithm = f.fitter->params().algorithm;
     r.fit.message = "no face detected";
+    r.init = f.starts->lastInChain();
     return r;
   }
-  r.detection = candidates[found->index].box;
+  r.detection = found->origin.detection;
+  r.init = found->origin.init;
   r.fit = std::move(found->fit);
   return r;
 }
@@ -145,6 +153,7 @@ struct PyTracker {
   py::object fitter_object;  // keeps the Fitter alive
   std::unique_ptr<FaceDetector> detector;
   std::unique_ptr<Tracker> tracker;
+  int frames = 0;  // tracked so far: the first starts from dlib's points, as aam25d-fit's do
 };
 
 py::array_t<double> shapeView(const Eigen::VectorXd& s, int dims, py::handle base) {
@@ -272,6 +281,13 @@ PYBIND11_MODULE(aam25d, m) {
       },
       py::arg("path"), "Reads a model file; aam25d.Error naming the file when it cannot.");
 
+  m.def(
+      "read_image", [](const std::string& path) { return arrayFromBgrImage(readImageFile(path)); },
+      py::arg("path"),
+      "An image file as aam25d-fit reads it: uint8 HxWx3, BGR (OpenCV's decoder, so the "
+      "pixels, and the fits, are the command line's); aam25d.Error naming the file when it "
+      "cannot be read.");
+
   py::class_<PyFitResult>(m, "FitResult", "One fit: numpy arrays and numbers.")
       .def_property_readonly("status",
                              [](const PyFitResult& r) { return fitStatusName(r.fit.status); })
@@ -311,6 +327,10 @@ PYBIND11_MODULE(aam25d, m) {
       .def_property_readonly("cost", [](const PyFitResult& r) { return r.fit.cost; })
       .def_property_readonly("redetected", [](const PyFitResult& r) { return r.redetected; })
       .def_property_readonly("lost", [](const PyFitResult& r) { return r.lost; })
+      .def_property_readonly(
+          "init", [](const PyFitResult& r) { return r.init; },
+          "what the fit started from: 'landmarks', 'pose', 'dlib', 'detector' (aam25d-fit's "
+          "\"init\"), or 'tracked' (a Tracker's frame from the previous one)")
       .def_property_readonly("shape_refit", [](const PyFitResult& r) { return r.shape_refit; })
       .def_property_readonly("detection_box",
                              [](const PyFitResult& r) -> py::object {
@@ -329,27 +349,35 @@ PYBIND11_MODULE(aam25d, m) {
                        "serve fits on several threads (the GIL is released while fitting).")
       .def(py::init([](const PyModel& model, std::optional<std::string> algorithm,
                        int max_iterations, std::optional<double> prior, int threads,
-                       const std::string& levels, const std::string& pixel_noise) {
+                       const std::string& levels, const std::string& pixel_noise,
+                       const std::string& init, const std::string& detector) {
              auto f = std::make_unique<PyFitter>();
              const Params params = makeParams(*model.model, algorithm, max_iterations, prior,
                                               threads, levels, pixel_noise);
              f->fitter = std::make_unique<Fitter>(*model.model, params);
              f->fitter->precompute();
-             f->detector = defaultDetector();
+             f->starts = std::make_unique<AutomaticStarts>(
+                 *model.model, startOptions(*model.model, init, detector));
              return f;
            }),
            py::arg("model"), py::arg("algorithm") = py::none(), py::arg("max_iterations") = 40,
            py::arg("prior") = py::none(), py::arg("threads") = 1, py::arg("levels") = "all",
-           py::arg("pixel_noise") = "per-sample",
+           py::arg("pixel_noise") = "per-sample", py::arg("init") = "auto",
+           py::arg("detector") = kDefaultDetector,
            "algorithm: esfa (default; sic2d for a 2D AAM), sfa, nfa, enfa, the robust ones, ...; "
            "prior: the MAP weight (default: the model's, 0 = maximum likelihood); levels: 'all' "
            "(coarse to fine) or 'finest'; pixel_noise: 'per-sample' (default: each sample "
-           "weighed by its training residual variance) or 'uniform' (the paper's).")
+           "weighed by its training residual variance) or 'uniform' (the paper's); init: how "
+           "fit(image) starts without a start, as aam25d-fit --init: 'auto' (default: dlib's "
+           "points where dlib can start the model, then the detector's boxes), 'detector' or "
+           "'dlib'; detector: 'dlib' (default where built in) or 'haar', as --detector.")
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
            "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
-           "camera's size. start: None (a face detection: dlib's HOG detector where built in, "
-           "else the Viola-Jones cascade; every box it found or nearly found is tried and the "
-           "fit the model explains best kept), landmarks (v, 2), or a pose (R, t) of the mean "
+           "camera's size. start: None (aam25d-fit's --init auto: dlib's points where dlib can "
+           "start "
+           "the model, then every box the face detector (dlib's HOG detector where built in, else "
+           "the Viola-Jones cascade) found or nearly found; the fit the model explains best is "
+           "kept), landmarks (v, 2), or a pose (R, t) of the mean "
            "shape. A failed fit is a status ('diverged', 'no_face'), not an exception.")
       .def_property_readonly("algorithm", [](const PyFitter& f) {
         return algorithmName(f.fitter->params().algorithm);
@@ -361,7 +389,7 @@ PYBIND11_MODULE(aam25d, m) {
       .def(py::init([](py::object fitter) {
              auto t = std::make_unique<PyTracker>();
              t->fitter_object = fitter;
-             t->detector = defaultDetector();
+             t->detector = makeFaceDetector(kDefaultDetector);
              t->tracker = std::make_unique<Tracker>(*fitter.cast<PyFitter&>().fitter, *t->detector);
              return t;
            }),
@@ -371,8 +399,20 @@ PYBIND11_MODULE(aam25d, m) {
           [](PyTracker& t, const py::object& frame_object) {
             const cv::Mat frame = imageFromArray(frame_object, "frame");
             PyFitResult r;
+            const PyFitter& f = t.fitter_object.cast<PyFitter&>();
             py::gil_scoped_release release;
+            // Frame 0 from dlib's points where dlib can start the model, re-detections by the
+            // detector: aam25d-fit's videos under --init auto.
+            bool seeded = false;
+            if (t.frames == 0)
+              if (const std::optional<InitialEstimate> s =
+                      f.starts->dlibStart(f.fitter->model(), frame)) {
+                t.tracker->seed(*s);
+                seeded = true;
+              }
             const TrackedFrame tf = t.tracker->track(frame);
+            ++t.frames;
+            r.init = tf.redetected ? "detector" : (seeded ? "dlib" : "tracked");
             r.fit = tf.fit;
             r.redetected = tf.redetected;
             r.lost = tf.lost;
@@ -381,10 +421,15 @@ PYBIND11_MODULE(aam25d, m) {
             return r;
           },
           py::arg("frame"))
-      .def("reset", [](PyTracker& t) { t.tracker->reset(); })
+      .def("reset",
+           [](PyTracker& t) {
+             t.tracker->reset();
+             t.frames = 0;
+           })
       .def(
           "restore",
           [](PyTracker& t, const py::object& previous) {
+            t.frames = std::max(t.frames, 1);  // a run continued: not its first frame
             if (previous.is_none()) return t.tracker->restore(FitResult{}, true);
             // A FitResult, or what a caller stored of one: attributes or keys R, t, p, lam.
             // (Lists too, as JSON gives them back.)

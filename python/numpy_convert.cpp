@@ -45,6 +45,15 @@ cv::Mat imageFromArray(const py::handle& object, const std::string& what) {
   return image;
 }
 
+py::array_t<uint8_t> arrayFromBgrImage(const cv::Mat& image) {
+  CV_Assert(image.type() == CV_8UC3);
+  py::array_t<uint8_t> out({static_cast<py::ssize_t>(image.rows),
+                            static_cast<py::ssize_t>(image.cols), static_cast<py::ssize_t>(3)});
+  for (int r = 0; r < image.rows; ++r)
+    std::memcpy(out.mutable_data(r, 0, 0), image.ptr(r), static_cast<size_t>(image.cols) * 3);
+  return out;
+}
+
 std::vector<Eigen::Vector2d> pointsFromArray(const py::handle& object, const std::string& what) {
   const py::array a = asArray(object, what);
   if (a.ndim() != 2 || a.shape(1) != 2)

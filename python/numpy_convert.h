@@ -15,6 +15,9 @@ namespace aam25d::python {
 // C-contiguous. The pixels are copied (a fit runs without the GIL).
 cv::Mat imageFromArray(const pybind11::handle& object, const std::string& what = "image");
 
+// An 8-bit BGR image (cv::imread's) as a new uint8 HxWx3 array.
+pybind11::array_t<uint8_t> arrayFromBgrImage(const cv::Mat& image);
+
 // A (rows, 2) float array of points (any float or integer dtype; converted to float64).
 std::vector<Eigen::Vector2d> pointsFromArray(const pybind11::handle& object,
                                              const std::string& what);

@@ -20,6 +20,7 @@
 #include "common/model_file.h"
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
+#include "fitter/dlib_landmark_source.h"
 
 namespace fs = std::filesystem;
 

@@ -396,17 +396,6 @@ void writeImageFile(const std::string& path, const cv::Mat& image) {
   });
 }
 
-cv::Mat readImage(const std::string& path) {
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-  }
-  if (image.empty())
-    throw Error(path, "cannot read the image (corrupt, truncated or an unsupported format)");
-  return image;
-}
-
 void prepareOutputFolder(const std::string& dir) {
   namespace fs = std::filesystem;
   std::error_code ec;

@@ -57,9 +57,6 @@ Landmarks2D fitLandmarks(const Model& model, const FitResult& fit);
 // (image.cols + image.rows rounded up to even) x (image.rows rounded up to even).
 cv::Mat drawFitOverlay(const cv::Mat& image, const Model& model, const FitRecord& record);
 
-// An input image as 8-bit BGR; throws Error naming `path` when it cannot be read.
-cv::Mat readImage(const std::string& path);
-
 // Creates the output folder `dir` (and its parents) or checks the one there: a folder, writable.
 // Throws Error naming it.
 void prepareOutputFolder(const std::string& dir);

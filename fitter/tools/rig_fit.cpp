@@ -13,6 +13,7 @@
 #include "common/atomic_file.h"
 #include "common/cli.h"
 #include "common/error.h"
+#include "common/image_file.h"
 #include "common/progress.h"
 #include "datasets/landmark_io.h"
 #include "fitter/camera_rescale.h"
@@ -31,8 +32,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 std::string stemOf(const std::string& path) { return fs::path(path).stem().string(); }
 
@@ -127,6 +126,8 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
   if (videos_) {
     prepareVideos(given);
   } else {
+    if (options.resume)
+      throw UsageError("--resume continues videos; the rig's views are image folders");
     prepareFolders(given, camera_of);
   }
   const double sigma = std::sqrt(residualVariance(model));
@@ -135,7 +136,8 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
           ? TrackerParams{}.max_error
           : (sigma > 0 ? TrackerParams{}.feature_max_error_sigmas * sigma : INFINITY);
   if (o.init != InitKind::kLandmarks || videos_) {
-    starts_ = std::make_unique<AutomaticStarts>(model, o.init, o.detector, o.anchor_sd, true);
+    starts_ = std::make_unique<AutomaticStarts>(
+        model, StartOptions{o.init, o.detector, o.anchor_sd, /*with_detector=*/true});
     // The model's own modes: one view cannot measure the size the multi-view fit adds.
     for (const RigView& view : views_)
       single_.push_back(
@@ -208,6 +210,9 @@ void RigFit::prepareVideos(const std::vector<std::string>& videos) {
   }
   video_path_ = videos.front();
   video_stem_ = stemOf(video_path_);
+  for (size_t k = 0; k < o.views.size(); ++k) video_frames_.push_back(nullptr);
+  for (size_t k = 0, c = 0; k < o.views.size(); ++k)
+    if (o.views[k] != "-") video_frames_[k] = counts[c++].second;
   for (size_t i = 1; i < counts.size(); ++i)
     if (counts[i].second != counts[0].second)
       std::fprintf(stderr,
@@ -220,6 +225,14 @@ void RigFit::prepareVideos(const std::vector<std::string>& videos) {
     for (size_t k = 0; k < o.views.size(); ++k)
       if (o.views[k] != "-") sources[k] = o.views[k];
     start_landmarks_.push_back(landmarkFiles(sources));
+  }
+  // --resume: the run in the output folder must be this one's (checked before anything is
+  // written, as a one-view video's).
+  if (o.resume) {
+    const VideoRunFiles files(o.out_dir, video_stem_);
+    std::error_code ec;
+    video_state_ = storedRunState(files, video_path_, o.out_dir,
+                                  fs::exists(files.json, ec) ? videoRunIdentity() : Json());
   }
 }
 
@@ -250,7 +263,7 @@ std::vector<cv::Mat> RigFit::readFrame(const FrameGroup& group) const {
   std::vector<cv::Mat> images(views_.size());
   for (size_t k = 0; k < views_.size(); ++k) {
     if (group.images[k].empty()) continue;
-    images[k] = readImage(group.images[k]);
+    images[k] = readImageFile(group.images[k]);
     checkSize(images[k], k, group.images[k]);
   }
   return images;
@@ -410,7 +423,7 @@ std::string RigFit::viewFolder(size_t k) const {
   return (fs::path(options_.out_dir) / ("view" + std::to_string(k + 1))).string();
 }
 
-FitRecord RigFit::viewRecord(const FitRecord& record, const FrameFit& f, size_t k) const {
+FitRecord RigFit::viewRecord(const FitRecord& record, double view_error, size_t k) const {
   // The fit as view k sees it: its landmarks, the shape in its camera's frame.
   const Model& seen = fitter_->viewModel(static_cast<int>(k));
   FitRecord in_view = record;
@@ -419,7 +432,7 @@ FitRecord RigFit::viewRecord(const FitRecord& record, const FrameFit& f, size_t 
   in_view.fit.landmarks = d.landmarks;
   in_view.fit.shape_camera = d.shape_camera;
   in_view.fit.head_pose = d.head_pose;
-  in_view.fit.error = f.result.view_error[k];
+  in_view.fit.error = view_error;
   in_view.camera = views_[k].camera;
   return in_view;
 }
@@ -461,140 +474,11 @@ void RigFit::fitFrame(const FrameGroup& group, size_t index, Summary* counts) {
     if (options_.overlay && f.fitted)
       writeImageFile((fs::path(viewFolder(k)) / (stem + "_overlay.png")).string(),
                      drawFitOverlay(images[k], fitter_->viewModel(static_cast<int>(k)),
-                                    viewRecord(record, f, k)));
+                                    viewRecord(record, f.result.view_error[k], k)));
   }
   writeJsonFile((fs::path(options_.out_dir) / (frame_stems_[index] + ".json")).string(),
                 frameJson(f, record, group.key, group.images, images));
   count(record, counts);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Synchronised videos
-
-bool RigFit::acceptable(const FrameFit& f) const {
-  return f.fitted && f.result.fit.status != FitStatus::kDiverged &&
-         f.result.fit.error <= max_tracked_error_;
-}
-
-void RigFit::runVideos(Summary* counts) {
-  const RigFitOptions& o = options_;
-  const size_t K = views_.size();
-  std::vector<cv::VideoCapture> caps(K);
-  double fps = 0;
-  for (size_t k = 0; k < K; ++k) {
-    if (o.views[k] == "-") continue;
-    if (!caps[k].open(o.views[k])) throw Error(o.views[k], "cannot open the video");
-    if (fps <= 0) fps = caps[k].get(cv::CAP_PROP_FPS);
-  }
-  const VideoRunFiles files(o.out_dir, video_stem_);
-  Json views = Json::array();
-  for (const std::string& v : o.views) views.push_back(v == "-" ? Json() : Json(v));
-  FitRecord camera_of_rig;
-  camera_of_rig.camera = views_[0].camera;
-  camera_of_rig.camera_source = o.rig_path;
-  const Json header = {{"video", video_path_},
-                       {"views", views},
-                       {"rig", o.rig_path},
-                       {"algorithm", algorithmName(o.params.algorithm)},
-                       {"fps", fps > 0 ? Json(fps) : Json()},
-                       {"camera", cameraJson(camera_of_rig)}};
-  FrameLog log(files.log, 0);
-  int index = 0;
-  auto writeRunState = [&](const std::string& reason) {
-    Json j = header;
-    j["partial"] = {{"reason", reason}, {"frames", index}, {"frames_file", files.log_name}};
-    j["summary"] = counts->json();
-    writeJsonFile(files.json, j);
-  };
-  writeRunState("running");
-  std::vector<cv::VideoWriter> overlays(K);
-  std::vector<std::string> overlay_tmp(K);
-  auto finishOverlays = [&] {
-    for (size_t k = 0; k < K; ++k)
-      if (overlays[k].isOpened()) {
-        overlays[k].release();
-        std::error_code ec;
-        fs::rename(overlay_tmp[k], fs::path(viewFolder(k)) / (video_stem_ + "_overlay.mp4"), ec);
-        if (ec) throw Error(overlay_tmp[k], "cannot rename the overlay: " + ec.message());
-      }
-  };
-  ProgressLine progress("tracking the rig's videos", o.verbosity == 0);
-  std::optional<InitialEstimate> previous;
-  try {
-    while (!o.max_frames || index < *o.max_frames) {
-      throwIfInterrupted();
-      std::vector<cv::Mat> images(K);
-      bool ended = false;
-      for (size_t k = 0; k < K && !ended; ++k) {
-        if (!caps[k].isOpened()) continue;
-        ended = !caps[k].read(images[k]) || images[k].empty();
-        if (!ended) checkSize(images[k], k, o.views[k] + " frame " + std::to_string(index));
-      }
-      if (ended) break;
-      const Clock::time_point t0 = Clock::now();
-      // Frame 0 from the landmark files beside the videos, when given; a frame whose fit from
-      // the previous one is lost is started afresh in every view.
-      FrameFit f =
-          fitViews(images, index == 0 && !start_landmarks_.empty() ? &start_landmarks_[0] : nullptr,
-                   previous);
-      bool redetected = false;
-      if (previous && !acceptable(f)) {
-        f = fitViews(images, nullptr, {});
-        redetected = true;
-      }
-      FitRecord record = recordOf(f, video_path_);
-      record.frame = index;
-      record.frame_time_s = fps > 0 ? index / fps : -1;
-      record.redetected = redetected;
-      record.lost = !acceptable(f);
-      record.time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      previous.reset();
-      if (!record.lost) {
-        previous = InitialEstimate{record.fit.head_pose.pdm_to_camera, record.fit.p,
-                                   f.result.view_lambda[0]};
-      }
-      std::vector<std::string> sources(K);
-      for (size_t k = 0; k < K; ++k) {
-        if (images[k].empty()) continue;
-        sources[k] = o.views[k];
-        writeViewLandmarks(
-            f, record, k,
-            (fs::path(viewFolder(k)) / (frameName(video_stem_, index) + ".pts")).string());
-        if (!o.overlay) continue;
-        const cv::Mat picture =
-            f.fitted ? drawFitOverlay(images[k], fitter_->viewModel(static_cast<int>(k)),
-                                      viewRecord(record, f, k))
-                     : drawFitOverlay(images[k], model_, record);
-        if (!overlays[k].isOpened()) {
-          overlay_tmp[k] =
-              (fs::path(viewFolder(k)) / ("." + video_stem_ + "_overlay.tmp.mp4")).string();
-          overlays[k].open(overlay_tmp[k], cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
-                           fps > 0 ? fps : 25, picture.size());
-          if (!overlays[k].isOpened())
-            throw Error(overlay_tmp[k], "cannot open an mp4v video writer");
-        }
-        overlays[k].write(picture);
-      }
-      Json j = frameJson(f, record, std::to_string(index), sources, images);
-      log.append(j);
-      count(record, counts);
-      if (redetected) ++counts->redetections;
-      ++index;
-      progress.update(index, o.max_frames ? *o.max_frames : index);
-    }
-  } catch (const Interrupted& signal) {
-    log.sync();
-    writeRunState(signalName(signal.signal));
-    finishOverlays();  // a stopped run's overlays hold its finished frames
-    throw;
-  }
-  progress.finish();
-  log.sync();
-  finishOverlays();
-  if (index == 0) throw Error(video_path_, "holds no readable frame");
-  writeFinishedVideoJson(files.json, header, counts->json(), files.log, index);
-  std::error_code ec;
-  fs::remove(files.log, ec);
 }
 
 }  // namespace aam25d

@@ -5,6 +5,7 @@
 // per view.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,11 +14,12 @@
 #include "common/model.h"
 #include "common/rig.h"
 #include "datasets/image_folder.h"
+#include "fitter/automatic_start.h"
 #include "fitter/fitter.h"
 #include "fitter/multiview_fitter.h"
 #include "fitter/tools/fit_output.h"
-#include "fitter/tools/fit_start.h"
 #include "fitter/tools/fit_summary.h"
+#include "fitter/tools/video_run.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -32,7 +34,8 @@ struct RigFitOptions {
   std::string detector = kDefaultDetector;
   double anchor_sd = 0;
   bool overlay = false;
-  int verbosity = 1;  // 0 quiet, 2 a line per frame
+  int verbosity = 1;    // 0 quiet, 2 a line per frame
+  bool resume = false;  // videos: continue the partial run in out_dir (--resume)
 };
 
 // The rig's camera 1 against the model's camera: "" when they agree within calibration noise
@@ -80,7 +83,7 @@ class RigFit {
                     const std::optional<InitialEstimate>& previous) const;
   bool acceptable(const FrameFit& f) const;  // a video's next frame may start from it
   FitRecord recordOf(const FrameFit& f, const std::string& image) const;
-  FitRecord viewRecord(const FitRecord& record, const FrameFit& f, size_t k) const;
+  FitRecord viewRecord(const FitRecord& record, double view_error, size_t k) const;
   nlohmann::json frameJson(const FrameFit& f, const FitRecord& record, const std::string& key,
                            const std::vector<std::string>& sources,
                            const std::vector<cv::Mat>& images) const;
@@ -89,6 +92,22 @@ class RigFit {
                           const std::string& pts) const;
   void count(const FitRecord& record, Summary* counts) const;
   void fitFrame(const FrameGroup& group, size_t index, Summary* counts);
+  // Videos (fitter/tools/rig_videos.cpp).
+  struct ViewOverlays;
+  nlohmann::json videoRunIdentity() const;
+  bool readVideoFrame(std::vector<cv::VideoCapture>& caps, int index,
+                      std::vector<cv::Mat>* images) const;
+  void drawVideoOverlays(const std::vector<cv::Mat>& images, const FitRecord& record,
+                         const std::vector<double>& view_error, bool fitted,
+                         ViewOverlays* overlays) const;
+  std::optional<InitialEstimate> trackedStart(const FitRecord& record,
+                                              const Eigen::VectorXd& lambda) const;
+  std::optional<InitialEstimate> replayVideoFrames(VideoRun& run,
+                                                   std::vector<cv::VideoCapture>& caps,
+                                                   ViewOverlays* overlays, Summary* counts);
+  void trackVideoFrame(const std::vector<cv::Mat>& images, VideoRun& run,
+                       std::optional<InitialEstimate>* previous, ViewOverlays* overlays, double fps,
+                       Summary* counts);
   void runVideos(Summary* counts);
 
   RigFitOptions options_;
@@ -104,6 +123,8 @@ class RigFit {
   std::string video_path_, video_stem_;                    // videos: the first view's
   std::vector<std::vector<Landmarks2D>> start_landmarks_;  // --init landmarks: per frame, view
   double max_tracked_error_ = 0;                           // videos: the tracker's threshold
+  nlohmann::json video_frames_ = nlohmann::json::array();  // videos: each view's frame count
+  RunState video_state_;                                   // videos: fresh, or --resume's run
 };
 
 }  // namespace aam25d

@@ -9,9 +9,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/record_file.h"
+#include "fitter/algorithms.h"
+#include "fitter/tools/fit_output.h"
 
 namespace aam25d {
 
@@ -150,6 +154,138 @@ std::optional<std::string> runMismatch(const Json& stored, const Json& current) 
   for (const auto& [key, value] : stored.items())
     if (!current.contains(key)) return key + ": " + value.dump() + " (this run: none)";
   return std::nullopt;
+}
+
+Json runIdentityOf(const std::string& model_path, const Params& p, const StartOptions& start,
+                   const std::optional<int>& frames_limit) {
+  char checksum[16];
+  std::snprintf(checksum, sizeof checksum, "%08x", recordFileChecksum(model_path));
+  std::error_code ec;
+  std::string robust = "mad";
+  if (p.robust_scale == RobustScale::kFraction) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "fraction:%.17g", p.outlier_fraction);
+    robust = buf;
+  }
+  return {{"model_checksum", checksum},
+          {"model_bytes", fs::file_size(model_path, ec)},
+          {"algorithm", algorithmName(p.algorithm)},
+          {"max_iterations", p.max_iterations},
+          {"stall_iterations", p.stall_iterations},
+          {"levels", p.coarse_to_fine ? "all" : "finest"},
+          {"prior", p.prior_weight ? Json(*p.prior_weight) : Json("model")},
+          {"pixel_noise", pixelNoiseName(p.pixel_noise)},
+          {"robust_scale", robust},
+          {"init", initKindName(start.init)},
+          {"detector", start.detector},
+          {"anchors", start.anchor_sd},
+          {"threads", p.threads},
+          {"frames_limit", frames_limit ? Json(*frames_limit) : Json()}};
+}
+
+RunState storedRunState(const VideoRunFiles& files, const std::string& video,
+                        const std::string& out_dir, const Json& identity) {
+  std::error_code ec;
+  if (!fs::exists(files.json, ec))
+    throw Error(video, "--resume: '" + out_dir + "' holds no run of this video (no " +
+                           fs::path(files.json).filename().string() +
+                           "); run without --resume to start one");
+  Json stored = readVideoJsonHeader(files.json);
+  if (!stored.is_object() || !stored.contains("run"))
+    throw Error(files.json, "--resume: not a video run of this version of aam25d-fit (no \"run\")");
+  if (const std::optional<std::string> m = runMismatch(stored["run"], identity))
+    throw Error(files.json, "--resume: a run of another model, video or options; " + *m);
+  if (!stored.contains("partial")) return {RunState::kComplete, std::move(stored)};
+  const int frames = stored["partial"].value("frames", 0);
+  if (frames > 0 && !fs::exists(files.log, ec))
+    throw Error(files.log, "--resume: missing, but " + files.json + " says " +
+                               std::to_string(frames) + " frames were finished");
+  return {RunState::kPartial, std::move(stored)};
+}
+
+namespace {
+
+// Temporaries that a killed run left in `dir`: files whose names start with `prefix` (an
+// unfinished overlay, a landmark file being written: common/atomic_file.h names them
+// ".NAME.tmp-...").
+void removeTemporaries(const std::string& dir, const std::string& prefix) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir.empty() ? "." : dir, ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
+}
+
+}  // namespace
+
+VideoRun::VideoRun(VideoRunFiles files, Json header, const RunState& state,
+                   const std::string& video)
+    : files_(std::move(files)), header_(std::move(header)), state_(state), video_(video) {
+  const std::string out = fs::path(files_.json).parent_path().string();
+  const std::string stem = fs::path(files_.json).stem().string();
+  removeTemporaries(out, "." + stem + "_overlay.tmp");
+  removeTemporaries(out, "." + stem + ".tmp-");
+  removeTemporaries(files_.pts_dir, ".");
+  for (const std::string& dir : files_.view_dirs) removeTemporaries(dir, "." + stem);
+  std::error_code ec;
+  if (state_.kind == RunState::kFresh) {
+    std::optional<Json> earlier;
+    if (fs::exists(files_.json, ec)) try {
+        earlier = readVideoJsonHeader(files_.json);
+      } catch (const Error&) {
+      }
+    if (earlier && earlier->contains("partial"))
+      std::fprintf(stderr,
+                   "aam25d-fit: warning: %s held a partial run of %s (%d frames); starting "
+                   "over (--resume continues one)\n",
+                   out.c_str(), video_.c_str(), (*earlier)["partial"].value("frames", 0));
+    fs::remove(files_.log, ec);
+    if (files_.view_dirs.empty()) fs::remove_all(files_.pts_dir, ec);
+  }
+  if (files_.view_dirs.empty()) {
+    fs::create_directories(files_.pts_dir, ec);
+    if (!fs::is_directory(files_.pts_dir, ec))
+      throw Error(files_.pts_dir, "cannot create the folder");
+  }
+}
+
+VideoRun::~VideoRun() = default;
+
+std::optional<FrameLogContents> VideoRun::replay(const std::function<void(const Json&)>& each) {
+  std::optional<FrameLogContents> replayed;
+  std::error_code ec;
+  if (state_.kind == RunState::kPartial && fs::exists(files_.log, ec))
+    replayed = readFrameLog(files_.log, [&](const Json& j) {
+      each(j);
+      ++frames_;
+    });
+  log_ = std::make_unique<FrameLog>(files_.log, replayed ? replayed->good_bytes : 0);
+  return replayed;
+}
+
+void VideoRun::writeState(const std::string& reason, const Json& summary) {
+  Json j = header_;
+  j["partial"] = {{"reason", reason}, {"frames", frames_}, {"frames_file", files_.log_name}};
+  j["summary"] = summary;
+  writeJsonFile(files_.json, j);
+}
+
+void VideoRun::start(const Json& summary) { writeState("running", summary); }
+
+void VideoRun::append(const Json& record) {
+  log_->append(record);
+  ++frames_;
+}
+
+void VideoRun::stop(const std::string& reason, const Json& summary) {
+  log_->sync();
+  writeState(reason, summary);
+}
+
+void VideoRun::finish(const Json& summary) {
+  log_->sync();
+  log_.reset();
+  writeFinishedVideoJson(files_.json, header_, summary, files_.log, frames_);
+  std::error_code ec;
+  fs::remove(files_.log, ec);
 }
 
 std::string frameName(const std::string& stem, int frame) {

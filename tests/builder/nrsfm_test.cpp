@@ -20,20 +20,20 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // A known deforming 3D shape seen by scaled-orthographic cameras with pixel noise.
-struct Scene {
+struct NrsfmScene {
   Points3 mean;
   std::vector<Points3> modes;
   std::vector<Points3> shapes;  // per frame, object frame
   std::vector<std::vector<Eigen::Vector2d>> frames;
 };
 
-Scene makeScene(int modes, int frames, double noise_px, unsigned seed) {
+NrsfmScene makeScene(int modes, int frames, double noise_px, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> xy(-30, 30), depth(-15, 15), angle(-35 * kDeg, 35 * kDeg),
       scale(2, 4), shift(100, 500);
   std::normal_distribution<double> normal(0, 1);
   const int v = 40;
-  Scene s;
+  NrsfmScene s;
   s.mean.resize(3, v);
   for (int i = 0; i < v; ++i) s.mean.col(i) = Eigen::Vector3d(xy(rng), xy(rng), depth(rng));
   s.mean = s.mean.colwise() - s.mean.rowwise().mean();
@@ -97,7 +97,7 @@ double largestPrincipalAngle(const std::vector<Points3>& a, const std::vector<Po
 }
 
 TEST(Nrsfm, RecoversDeformingShapeBasis) {
-  const Scene scene = makeScene(2, 120, 0.3, 7);
+  const NrsfmScene scene = makeScene(2, 120, 0.3, 7);
   NrsfmOptions options;
   options.modes = 2;
   const NrsfmResult r = nrsfmEmPpca(scene.frames, options);
@@ -207,7 +207,7 @@ TEST(Nrsfm, RecoversTheDeformationsOfASyntheticFace) {
 }
 
 TEST(Nrsfm, RecoversRigidShape) {
-  const Scene scene = makeScene(0, 60, 0.3, 3);
+  const NrsfmScene scene = makeScene(0, 60, 0.3, 3);
   NrsfmOptions options;
   options.modes = 1;
   const NrsfmResult r = nrsfmEmPpca(scene.frames, options);
@@ -226,7 +226,7 @@ TEST(Nrsfm, RecoversRigidShape) {
 }
 
 TEST(Nrsfm, AffineShapeModelFromReconstruction) {
-  const Scene scene = makeScene(2, 120, 0.3, 7);
+  const NrsfmScene scene = makeScene(2, 120, 0.3, 7);
   NrsfmOptions options;
   options.modes = 2;
   const ShapeModel m = affineShapeModel(nrsfmEmPpca(scene.frames, options));
@@ -259,7 +259,7 @@ std::string errorOf(const std::vector<std::vector<Eigen::Vector2d>>& frames, int
 }
 
 TEST(Nrsfm, RefusesBadInput) {
-  const Scene scene = makeScene(0, 10, 0.3, 5);
+  const NrsfmScene scene = makeScene(0, 10, 0.3, 5);
   auto frames = scene.frames;
   // 10 frames are enough for K = 3 (8) but not for K = 5 (12).
   const std::string few = errorOf(frames, 5);

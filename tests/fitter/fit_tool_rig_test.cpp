@@ -3,6 +3,8 @@
 // from the automatic start; frames in one view only; and the bad inputs of a rig fit refused
 // with a message naming the file, nothing written.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <thread>
 
 #include "calib/calibration_io.h"
 #include "datasets/model_render.h"
@@ -236,6 +239,121 @@ TEST(FitToolRig, TracksSynchronisedVideos) {
                              shellQuoted(dir + "/cam2.avi") + " -o " + shellQuoted(dir + "/two"));
   ASSERT_EQ(two.code, 0) << two.output;
   EXPECT_EQ(readJson(dir + "/two/cam1.json").at("frames").size(), 2u);
+}
+
+int completeLines(const std::string& path) {
+  std::ifstream in(path);
+  int n = 0;
+  std::string line;
+  while (std::getline(in, line)) n += !in.eof();
+  return n;
+}
+
+// A rig's videos stopped part way resume to the uninterrupted run's outputs, as a one-view
+// video's do (the same run lifecycle, fitter/tools/video_run.h): SIGTERM (a partial run that
+// says so) and SIGKILL at a random frame with the log's last line torn, each continued with
+// --resume; the frames' records, every view's landmarks and the counts as the uninterrupted
+// run's, no log or temporary left; a resume with other options is refused.
+TEST(FitToolRig, AStoppedRigVideoResumesToTheUninterruptedOutputs) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig-resume");
+  const int frames = test::quickMode() ? 6 : 10;
+  writeRigClips(dir, frames, 67);
+  const std::string views =
+      " --views " + shellQuoted(dir + "/cam1.avi") + " " + shellQuoted(dir + "/cam2.avi");
+  const std::string args = "--init landmarks --quiet --calib " + shellQuoted(rigFile()) + views;
+  const ToolRun ref = runFit(args + " -o " + shellQuoted(dir + "/ref"));
+  ASSERT_EQ(ref.code, 0) << ref.output;
+  const Json reference = readJson(dir + "/ref/cam1.json");
+  ASSERT_EQ(reference.at("frames").size(), static_cast<size_t>(frames));
+
+  auto stopAfter = [&](const std::string& out, int lines, int signal) {
+    const int pid =
+        test::startProcess({test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(),
+                            "--init", "landmarks", "--quiet", "--calib", rigFile(), "--views",
+                            dir + "/cam1.avi", dir + "/cam2.avi", "-o", out},
+                           out + ".log");
+    for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+         std::chrono::steady_clock::now() < deadline;) {
+      int status = 0;
+      if (::waitpid(pid, &status, WNOHANG) == pid)
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      if (completeLines(out + "/cam1.frames.jsonl") >= lines) {
+        ::kill(pid, signal);
+        return test::waitStatus(pid);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ::kill(pid, SIGKILL);
+    return test::waitStatus(pid);
+  };
+  auto expectLikeTheReference = [&](const std::string& out) {
+    const Json j = readJson(out + "/cam1.json");
+    EXPECT_FALSE(j.contains("partial"));
+    ASSERT_EQ(j.at("frames").size(), static_cast<size_t>(frames));
+    double worst = 0;
+    for (int f = 0; f < frames; ++f) {
+      const Json& a = j["frames"][f];
+      const Json& b = reference["frames"][f];
+      for (const char* key : {"frame", "status", "start", "redetected", "lost", "iterations"})
+        EXPECT_EQ(a[key], b[key]) << key << ", frame " << f;
+      for (size_t k = 0; k < 2; ++k) {
+        const test::Points pa = test::jsonPoints(a["views"][k]["landmarks"]);
+        const test::Points pb = test::jsonPoints(b["views"][k]["landmarks"]);
+        ASSERT_EQ(pa.size(), pb.size());
+        for (size_t i = 0; i < pa.size(); ++i) worst = std::max(worst, (pa[i] - pb[i]).norm());
+      }
+    }
+    EXPECT_LE(worst, 1e-6);
+    for (const char* key : {"frames", "converged", "iteration_limit", "diverged", "no_face"})
+      EXPECT_EQ(j["summary"][key], reference["summary"][key]) << key;
+    EXPECT_EQ(j["run"], reference["run"]);
+    EXPECT_FALSE(fs::exists(out + "/cam1.frames.jsonl"));
+    for (const char* view : {"view1", "view2"}) {
+      int pts = 0;
+      for (const auto& e : fs::directory_iterator(out + "/" + view))
+        pts += e.path().extension() == ".pts";
+      EXPECT_EQ(pts, frames) << view;
+    }
+    for (const std::string& f : test::filesUnder(out))
+      EXPECT_NE(fs::path(f).filename().string()[0], '.') << "temporary file left: " << f;
+  };
+
+  // SIGTERM: stopped after the current frame, the partial run says where.
+  const std::string term = dir + "/term";
+  const int status = stopAfter(term, 2, SIGTERM);
+  if (status == 0) {
+    std::printf("the run ended before the signal came\n");
+  } else {
+    ASSERT_EQ(status, 128 + SIGTERM);
+    const Json partial = readJson(term + "/cam1.json");
+    ASSERT_TRUE(partial.contains("partial")) << partial.dump(2);
+    EXPECT_EQ(partial["partial"]["reason"], "SIGTERM");
+    EXPECT_GE(partial["partial"]["frames"].get<int>(), 2);
+    // Other options than the stopped run's: refused, the partial run left as it was.
+    const ToolRun other = runFit(args + " --resume --max-iterations 7 -o " + shellQuoted(term));
+    EXPECT_EQ(other.code, 1) << other.output;
+    EXPECT_NE(other.output.find("max_iterations: "), std::string::npos) << other.output;
+    const ToolRun resumed = runFit(args + " --resume -o " + shellQuoted(term));
+    ASSERT_EQ(resumed.code, 0) << resumed.output;
+    expectLikeTheReference(term);
+  }
+  // SIGKILL at a random frame, the log's last line torn as a power cut leaves it.
+  std::mt19937 rng(9);
+  const std::string kill = dir + "/kill";
+  if (stopAfter(kill, std::uniform_int_distribution<int>(1, frames - 3)(rng), SIGKILL) != 0) {
+    const std::string log = kill + "/cam1.frames.jsonl";
+    fs::resize_file(log, fs::file_size(log) - 50);
+    const ToolRun resumed = runFit(args + " --resume -o " + shellQuoted(kill));
+    ASSERT_EQ(resumed.code, 0) << resumed.output;
+    expectLikeTheReference(kill);
+  }
+  // Image folders are fitted again, not resumed.
+  const std::vector<std::string> folders = viewFolders(dir + "/folders", 0, 2);
+  const ToolRun folder = runFit("--resume --calib " + shellQuoted(rigFile()) + " " +
+                                viewsArgs(folders) + " -o " + shellQuoted(dir + "/folder-out"));
+  EXPECT_EQ(folder.code, 2) << folder.output;
+  EXPECT_NE(folder.output.find("image folders"), std::string::npos) << folder.output;
+  fs::remove_all(dir);
 }
 
 // A copy of the fixture's rig with `edit` applied.

@@ -22,11 +22,11 @@
 
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
-#include "datasets/landmark_source.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
 #include "fit_tool_fixture.h"
 #include "fitter/camera_rescale.h"
+#include "fitter/dlib_landmark_source.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/pose.h"

@@ -1,10 +1,11 @@
 // A downstream program that knows aam25d only through its installed headers and
 // find_package(aam25d): loads a model file and an image, starts from a landmark file (iBUG .pts)
-// or from the face detector, fits, and prints one result line
+// or from the automatic start (dlib's points, the face detector's boxes and near misses: what
+// aam25d-fit and the Python module start from), fits, and prints one result line
 //   RESULT status=converged iterations=7 error=3.1 rms_px=0.42
 // (rms_px against the truth landmarks when given). Exit 0 when the fit converged.
 //
-//   aam25d-consumer MODEL IMAGE START.pts|detect [TRUTH.pts] [--algorithm esfa]
+//   aam25d-consumer MODEL IMAGE START.pts|auto [TRUTH.pts] [--algorithm esfa]
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -13,13 +14,14 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/model_file.h"
 #include "common/version.h"
+#include "fitter/automatic_start.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/multiview_fitter.h"
 #include "fitter/rig_start.h"
@@ -55,7 +57,7 @@ int run(int argc, char** argv) {
   }
   if (args.size() < 3 || args.size() > 4) {
     std::fprintf(stderr,
-                 "usage: aam25d-consumer MODEL IMAGE START.pts|detect [TRUTH.pts] "
+                 "usage: aam25d-consumer MODEL IMAGE START.pts|auto [TRUTH.pts] "
                  "[--algorithm NAME]\n");
     return 2;
   }
@@ -67,28 +69,31 @@ int run(int argc, char** argv) {
   if (image.cols != model.camera.width || image.rows != model.camera.height)
     model = aam25d::withCameraSize(model, image.cols, image.rows);
 
+  const aam25d::Fitter fitter(model, params);
   aam25d::InitialEstimate start;
-  if (args[2] == "detect") {
-    const aam25d::HaarFaceDetector detector;
-    const auto found = aam25d::detectInitialEstimate(model, detector, image);
+  aam25d::FitResult r;
+  if (args[2] == "auto") {
+    const aam25d::AutomaticStarts starts(model);
+    auto found = starts.fit(fitter, image);
     if (!found) {
       std::printf("RESULT status=no_face\n");
       return 1;
     }
-    start = *found;
+    start = found->start;
+    r = std::move(found->fit);
   } else {
     start = aam25d::initialEstimateFromLandmarks(model, readPts(args[2]));
+    r = fitter.fit(image, start);
   }
-
-  const aam25d::Fitter fitter(model, params);
-  const aam25d::FitResult r = fitter.fit(image, start);
   std::printf("RESULT status=%s iterations=%d error=%.3f", aam25d::fitStatusName(r.status).c_str(),
               r.iterations, r.error);
   if (args.size() == 4)
     std::printf(" rms_px=%.4f", aam25d::pointRms(r.landmarks, readPts(args[3])));
   std::printf(" yaw=%.2f pitch=%.2f roll=%.2f\n", r.head_pose.yaw, r.head_pose.pitch,
               r.head_pose.roll);
-  // The multi-view API is installed too: the image as the one view of a rig is the same fit.
+  // The multi-view API is installed too: the image as the one view of a rig is the same fit
+  // (from the same start; an automatic start's fit went on from the best of several).
+  if (args[2] == "auto") return r.status == aam25d::FitStatus::kConverged ? 0 : 1;
   const aam25d::MultiViewFitter rig(model, {aam25d::RigView{model.camera, {}}}, params);
   const aam25d::MultiViewFitResult as_rig = rig.fit({image}, start);
   const double rig_px = aam25d::pointRms(as_rig.fit.landmarks, r.landmarks);

@@ -81,6 +81,22 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
         "common/cli.h", "common/progress.h", "common/atomic_file.h"})
     EXPECT_FALSE(fs::exists(include_dir + "/" + internal)) << internal << " is installed";
 
+  // The boundary holds: an installed header includes only installed headers of the project
+  // (an include of an internal one would compile here and break every consumer).
+  const std::regex project_include("#include \"((common|fitter|calib|builder|datasets)/[^\"]+)\"");
+  int installed_headers = 0;
+  for (const auto& e : fs::recursive_directory_iterator(include_dir)) {
+    if (e.path().extension() != ".h") continue;
+    ++installed_headers;
+    std::ifstream header(e.path());
+    const std::string text((std::istreambuf_iterator<char>(header)),
+                           std::istreambuf_iterator<char>());
+    for (std::sregex_iterator it(text.begin(), text.end(), project_include), end; it != end; ++it)
+      EXPECT_TRUE(fs::exists(include_dir + "/" + (*it)[1].str()))
+          << e.path() << " includes " << (*it)[1] << ", which is not installed";
+  }
+  EXPECT_GE(installed_headers, 20);
+
   // 2. Configure and build the consumer against the prefix only.
   const std::string build = dir + "/consumer-build";
   ASSERT_EQ(
@@ -142,6 +158,17 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
   std::printf("%s", out.c_str());
   EXPECT_EQ(rc, 0) << out;
   std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("RESULT status=converged .*rms_px=([0-9.]+)")))
+      << out;
+  EXPECT_LT(std::stod(m[1]), 1.5) << out;
+
+  // 5. The installed automatic start (fitter/automatic_start.h), as aam25d-fit starts.
+  const int rc_auto =
+      runCommand(shellQuoted(consumer) + " " + shellQuoted(model_path) + " " +
+                     shellQuoted(dir + "/face.png") + " auto " + shellQuoted(dir + "/truth.pts"),
+                 &out);
+  std::printf("%s", out.c_str());
+  EXPECT_EQ(rc_auto, 0) << out;
   ASSERT_TRUE(std::regex_search(out, m, std::regex("RESULT status=converged .*rms_px=([0-9.]+)")))
       << out;
   EXPECT_LT(std::stod(m[1]), 1.5) << out;

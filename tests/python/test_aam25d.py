@@ -14,6 +14,7 @@ import aam25d
 
 MODEL = os.environ["AAM25D_FIT_MODEL"]
 TOOLS = os.environ["AAM25D_TOOLS_DIR"]
+DATA = os.environ.get("AAM25D_DATA") or os.environ.get("AAM25D_DEFAULT_SHARED_DATA", "")
 CAPTURES = os.path.join(os.path.dirname(MODEL), "cap", "faces", "cam1")
 
 
@@ -131,19 +132,20 @@ def test_thread_pool_gives_the_loops_results(model):
           % (t_loop, t_pool, t_loop / t_pool))
 
 
-def test_detector_start_and_tracker(model):
+def test_automatic_start_and_tracker(model):
     fitter = aam25d.Fitter(model)
     image = read_image(capture(2))
-    r = fitter.fit(image)  # a face detection
+    r = fitter.fit(image)  # the automatic start: dlib's points on this ibug68 model
     assert r.status != "no_face"
-    assert r.detection_box is not None
+    assert r.init == "dlib"
     blank = np.full_like(image, 128)
     assert fitter.fit(blank).status == "no_face"
     tracker = aam25d.Tracker(fitter)
-    first = tracker.track(image)
-    assert first.redetected and first.status != "no_face"
+    first = tracker.track(image)  # a video's first frame starts from dlib's points too
+    assert first.init == "dlib" and not first.redetected and first.status != "no_face"
+    assert np.abs(first.landmarks - r.landmarks).max() < 2.0
     second = tracker.track(image)
-    assert not second.redetected
+    assert not second.redetected and second.init == "tracked"
     assert not first.shape_refit and not second.shape_refit  # a plausible face either way
     assert np.abs(second.landmarks - first.landmarks).max() < 2.0
 
@@ -154,8 +156,8 @@ def test_detection_start_tries_the_near_misses_as_the_tool_does(model, tmp_path)
     aam25d-fit --init detector does, to the same landmarks and box."""
     image_path = str(tmp_path / "face.png")
     shutil.copy(capture(10), image_path)
-    r = aam25d.Fitter(model).fit(read_image(capture(10)))
-    assert r.status != "no_face"
+    r = aam25d.Fitter(model, init="detector").fit(read_image(capture(10)))
+    assert r.status != "no_face" and r.init == "detector"
     out = tmp_path / "out"
     subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "detector",
                     image_path, "-o", str(out)], check=True, capture_output=True)
@@ -164,6 +166,49 @@ def test_detection_start_tries_the_near_misses_as_the_tool_does(model, tmp_path)
     assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-9
     box = tool["detection_box"]
     assert tuple(r.detection_box) == (box["x"], box["y"], box["width"], box["height"])
+
+
+@pytest.fixture(scope="module")
+def imm_model(tmp_path_factory):
+    """A model of IMM persons 01-05 by aam25d-build's defaults (a few seconds)."""
+    imm = os.path.join(DATA, "imm")
+    if not os.path.isdir(imm):
+        pytest.skip("no IMM data at " + imm)
+    d = tmp_path_factory.mktemp("imm")
+    persons = d / "persons"
+    persons.mkdir()
+    for name in os.listdir(imm):
+        if name[:2] in ("01", "02", "03", "04", "05"):
+            shutil.copy(os.path.join(imm, name), str(persons / name))
+    path = str(d / "imm.aam25d")
+    subprocess.run([os.path.join(TOOLS, "aam25d-build"), "--multiview", str(persons), "--views",
+                    "1,3,4,5", "-o", path], check=True, capture_output=True)
+    return path
+
+
+def test_default_fit_is_the_command_lines_on_imm(imm_model, tmp_path):
+    """aam25d.Fitter(model).fit(image) and aam25d-fit, both with their defaults, on IMM images
+    the model saw (05-2m: 1.00 px apart while Python started from detector boxes alone) and
+    persons it did not: the same start policy (fitter/automatic_start.h), the same landmarks."""
+    imm = os.path.join(DATA, "imm")
+    names = ["05-2m.jpg", "02-4m.jpg", "12-1f.jpg", "16-3m.jpg", "29-6m.jpg", "30-1f.jpg"]
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    for n in names:
+        shutil.copy(os.path.join(imm, n), str(inputs / n))
+    out = tmp_path / "out"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", imm_model, str(inputs), "-o",
+                    str(out)], check=True, capture_output=True)
+    fitter = aam25d.Fitter(aam25d.load_model(imm_model))
+    for n in names:
+        r = fitter.fit(aam25d.read_image(str(inputs / n)))
+        tool = json.load(open(str(out / n.replace(".jpg", ".json"))))
+        assert r.status == tool["status"], n
+        assert r.init == tool["init"], n
+        assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-6, n
+        assert r.iterations == tool["iterations"], n
+    with pytest.raises(aam25d.Error, match="missing.jpg"):
+        aam25d.read_image(str(tmp_path / "missing.jpg"))
 
 
 def test_tracker_restored_from_a_stored_frame_goes_on_as_the_original(model):
@@ -210,6 +255,10 @@ def test_bad_arrays_and_files_are_refused(model, tmp_path):
         aam25d.Fitter(model, algorithm="magic")
     with pytest.raises(ValueError):
         aam25d.Fitter(model, prior=-1)
+    with pytest.raises(ValueError, match="init must be"):
+        aam25d.Fitter(model, init="landmarks")
+    with pytest.raises(ValueError, match="detector must be"):
+        aam25d.Fitter(model, detector="mtcnn")
     corrupt = tmp_path / "corrupt.aam25d"
     corrupt.write_bytes(open(MODEL, "rb").read()[:1000])
     with pytest.raises(aam25d.Error, match="corrupt.aam25d"):

@@ -1,4 +1,4 @@
-#include "datasets/dlib_face_detector.h"
+#include "fitter/dlib_face_detector.h"
 
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/image_transforms.h>

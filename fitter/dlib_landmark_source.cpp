@@ -1,3 +1,5 @@
+#include "fitter/dlib_landmark_source.h"
+
 #include <dlib/image_processing/shape_predictor.h>
 #include <dlib/opencv/cv_image.h>
 
@@ -6,8 +8,7 @@
 #include <vector>
 
 #include "common/error.h"
-#include "datasets/dlib_face_detector.h"
-#include "datasets/landmark_source.h"
+#include "fitter/dlib_face_detector.h"
 
 namespace aam25d {
 

@@ -1,12 +1,12 @@
-#include "builder/landmark_source.h"
+#include "fitter/dlib_landmark_source.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <memory>
-
 #include <opencv2/imgcodecs.hpp>
 
+#include "builder/landmark_source.h"
 #include "common/error.h"
 #include "datasets/landmark_io.h"
 #include "test_data.h"
@@ -16,7 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-#ifdef AAM25D_WITH_DLIB
+#if AAM25D_WITH_DLIB
 
 // Loading the 95 MB predictor takes a second or two: once for the whole suite.
 class DlibLandmarkSourceTest : public ::testing::Test {

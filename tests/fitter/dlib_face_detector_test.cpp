@@ -1,4 +1,4 @@
-#include "datasets/dlib_face_detector.h"
+#include "fitter/dlib_face_detector.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 namespace aam25d {
 namespace {
 
-#ifdef AAM25D_WITH_DLIB
+#if AAM25D_WITH_DLIB
 
 // A face of IMM: one box, around the annotated landmarks, whose relation to them is near the
 // default aam25d-fit uses for dlib (dlib's boxes are squares from the brows to the chin).

@@ -1,30 +1,22 @@
 #pragma once
-// Where 2D landmarks come from for images that have no landmark file: a detector that finds the
-// face and places the points. dlib's 68-point predictor is here; builder/landmark_source.h adds
-// a fitted AAM. aam25d-build bootstraps landmarks with them, aam25d-fit starts fits from them.
+// dlib's 68-point iBUG shape predictor behind its HOG face detector: the automatic start's
+// first choice (fitter/automatic_start.h) and the builder's landmark bootstrap (aam25d-landmark).
+// Built only with AAM25D_WITH_DLIB.
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 
 #include "common/face_detector.h"
+#include "common/landmark_source.h"
 #include "common/landmarks.h"
 
 namespace aam25d {
 
-class LandmarkSource {
- public:
-  virtual ~LandmarkSource() = default;
-  virtual std::string name() const = 0;
-  // Landmarks of the face in `image` (8-bit BGR, BGRA or grey, as cv::imread gives), or nullopt
-  // when no face is found. Not thread-safe: one source per thread.
-  virtual std::optional<Landmarks2D> detect(const cv::Mat& image) = 0;
-};
-
 inline constexpr char kDefaultDlibPredictorPath[] =
     "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
 
-// dlib's HOG frontal face detector (datasets/dlib_face_detector.h, searching at most
+// dlib's HOG frontal face detector (fitter/dlib_face_detector.h, searching at most
 // detect_max_side pixels) and the 68-point iBUG shape predictor. The largest face wins; the
 // points are placed on the full-resolution image. Scheme "ibug68".
 class DlibLandmarkSource : public LandmarkSource {

@@ -1,0 +1,80 @@
+#pragma once
+// Prepared fitters per image size, for a front end that meets images of several sizes (a folder
+// of photographs, a video after a folder): each size needs the model re-derived for its camera
+// (fitter/camera_rescale.h) and the fitter's one-time precomputation. The cache keeps the most
+// recently used sizes only, so a folder of photographs of a thousand sizes holds at most
+// `capacity` prepared fitters at a time (each one a copy of the model plus its precomputations),
+// not a thousand.
+#include <list>
+#include <memory>
+#include <string>
+
+#include "common/camera.h"
+#include "common/model.h"
+#include "fitter/fitter.h"
+#include "fitter/types.h"
+
+namespace aam25d {
+
+// The camera the fits go through: the model's own (default), a calibrated camera (aam25d-fit
+// --camera FILE), or a pinhole of a given focal length for photographs nobody calibrated
+// (--focal F: principal point at the image centre, no distortion).
+struct CameraChoice {
+  enum class Kind { kModel, kFile, kFocal } kind = Kind::kModel;
+  Camera file_camera;   // kFile
+  std::string file;     // kFile: the file it came from, for messages and records
+  double focal_px = 0;  // kFocal
+};
+
+// --focal F for width x height images.
+Camera focalCamera(double focal_px, int width, int height);
+
+// Where a fitter's camera comes from.
+struct CameraOrigin {
+  std::string source;     // "model", the --camera file, "focal"; + ", rescaled"; "" for 2D
+  bool rescaled = false;  // the model's or the file's camera rescaled to the image size
+};
+
+class FitterCache {
+ public:
+  // Most front ends alternate between a few sizes (a folder of one camera, a video and its
+  // stills); four keeps those warm.
+  static constexpr size_t kDefaultCapacity = 4;
+
+  // Prepares the fitter of the camera's own size now, so that a model or camera that cannot be
+  // fitted fails before any output (Error naming `model_path` or the camera file).
+  FitterCache(const Model& model, const Params& params, const std::string& model_path,
+              CameraChoice camera = {}, size_t capacity = kDefaultCapacity);
+
+  struct Prepared {
+    std::shared_ptr<const Fitter> fitter;  // stays valid after the cache lets it go
+    CameraOrigin camera_origin;
+    bool made = false;    // this call prepared it
+    std::string warning;  // made with a rescaled camera: what a front end tells its user
+  };
+  // The precomputed fitter for images of this size: another size of the same aspect ratio gets
+  // the camera rescaled; another aspect ratio is an Error naming `input` (a calibration is
+  // needed). A 2D AAM has no camera: one fitter for every size. Evicts the least recently used
+  // size beyond the capacity.
+  Prepared get(int width, int height, const std::string& input);
+
+  size_t size() const { return entries_.size(); }
+  size_t capacity() const { return capacity_; }
+
+ private:
+  struct Entry {
+    int width = 0, height = 0;
+    Prepared prepared;
+  };
+  Camera cameraFor(int width, int height, const std::string& input, CameraOrigin* origin) const;
+  Prepared make(int width, int height, const std::string& input) const;
+
+  const Model& model_;
+  Params params_;
+  std::string model_path_;
+  CameraChoice camera_;
+  size_t capacity_;
+  std::list<Entry> entries_;  // the most recently used first; a handful, so a list suffices
+};
+
+}  // namespace aam25d

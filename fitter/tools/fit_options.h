@@ -1,0 +1,44 @@
+#pragma once
+// aam25d-fit's command line: the usage text, the options and their parsing (every check that
+// needs no file: a usage error is exit status 2, before anything is read or written).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fitter/automatic_start.h"
+#include "fitter/tracker.h"
+#include "fitter/types.h"
+
+namespace aam25d {
+
+struct Options {
+  std::string model_path, out_dir;
+  std::vector<std::string> inputs;
+  Params params;
+  bool robust_scale_given = false;
+  bool algorithm_given = false;
+  InitKind init = InitKind::kAuto;
+  std::string detector = kDefaultDetector;  // --detector
+  int verbosity = 1;                        // 0 --quiet, 1 default, 2 --verbose
+  std::string camera_path;                  // --camera
+  std::optional<double> focal_px;           // --focal
+  std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
+  double implausible_shape_sigmas = TrackerParams{}.implausible_shape_sigmas;
+  // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
+  // distance; 0 (default): no anchors.
+  double anchor_sd = 0;
+  bool overlay = false;
+  std::optional<int> max_frames;  // --frames
+  std::vector<int> devices;       // --input-device
+  bool resume = false;
+  std::string rig_path;            // --calib: fit the rig's views at once
+  std::vector<std::string> views;  // --views
+};
+
+// The usage text (with the algorithm names of fitter/algorithms.h and the default detector).
+std::string usage();
+
+// The options of argv, or nullopt after --help (the usage printed); throws UsageError.
+std::optional<Options> parseOptions(int argc, char** argv);
+
+}  // namespace aam25d
