@@ -201,29 +201,70 @@ BoardDetections detectBoards(const std::vector<std::vector<std::string>>& frames
   return det;
 }
 
-Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationParams& params,
-                               const std::vector<std::string>& camera_labels,
-                               CalibrationReport* report,
-                               const std::vector<std::vector<std::string>>* frames) {
-  CalibrationReport local;
-  CalibrationReport& rep = report ? *report : local;
-  const size_t num_frames = det.corners.size();
-  const size_t num_cameras = det.image_sizes.size();
-  auto label = [&](size_t c) {
-    return c < camera_labels.size() ? camera_labels[c] : "camera " + std::to_string(c + 1);
-  };
-  if (num_cameras == 0 || num_frames == 0) throw Error("calibration: no cameras or no frames");
-  if (params.square_mm <= 0 || !std::isfinite(params.square_mm))
-    throw Error("calibration: the square size must be positive");
-  const int min_views = std::max(1, params.min_views);
-  const size_t n_corners = static_cast<size_t>(params.board.area());
-  const std::vector<cv::Point3f> object = chessboardObjectPoints(params.board, params.square_mm);
-  auto has = [&](size_t f, size_t c) {
-    return c < det.corners[f].size() && det.corners[f][c].size() == n_corners;
-  };
+namespace {
 
-  // 1. Each camera alone.
-  std::vector<CameraState> cams(num_cameras);
+// One calibration's inputs and what its steps build, in the order they build it.
+struct RigCalibrationRun {
+  const BoardDetections& det;
+  const CalibrationParams& params;
+  const std::vector<std::string>& camera_labels;
+  const std::vector<std::vector<std::string>>* frames;
+  CalibrationReport& rep;
+  size_t num_frames, num_cameras, n_corners;
+  int min_views;
+  std::vector<cv::Point3f> object;
+  std::vector<CameraState> cams;  // step 1
+  // Corner lists as used from step 2 on: some may be reversed to agree with camera 1.
+  std::vector<std::vector<std::vector<cv::Point2f>>> corners;
+  std::vector<Pose> rig;  // step 2: camera c relative to camera 1
+  // Step 3: the refinement's parameter blocks and which observations it uses.
+  std::vector<std::array<double, 4>> intr;
+  std::vector<std::array<double, 5>> dist;
+  std::vector<std::array<double, 6>> rig_block;
+  std::vector<double> fy_over_fx;
+  std::vector<std::array<double, 6>> board;
+  std::vector<std::vector<bool>> observed;
+  std::vector<bool> frame_used;
+
+  RigCalibrationRun(const BoardDetections& d, const CalibrationParams& p,
+                    const std::vector<std::string>& labels,
+                    const std::vector<std::vector<std::string>>* f, CalibrationReport& r)
+      : det(d), params(p), camera_labels(labels), frames(f), rep(r) {
+    num_frames = det.corners.size();
+    num_cameras = det.image_sizes.size();
+    min_views = std::max(1, params.min_views);
+    n_corners = static_cast<size_t>(params.board.area());
+    object = chessboardObjectPoints(params.board, params.square_mm);
+    cams.resize(num_cameras);
+    corners = det.corners;
+    rig.resize(num_cameras);
+    intr.resize(num_cameras);
+    dist.resize(num_cameras);
+    rig_block.resize(num_cameras);
+    fy_over_fx.assign(num_cameras, 0.0);
+    board.resize(num_frames);
+    observed.assign(num_frames, std::vector<bool>(num_cameras, false));
+    frame_used.assign(num_frames, false);
+  }
+  std::string label(size_t c) const {
+    return c < camera_labels.size() ? camera_labels[c] : "camera " + std::to_string(c + 1);
+  }
+  bool has(size_t f, size_t c) const {
+    return c < det.corners[f].size() && det.corners[f][c].size() == n_corners;
+  }
+};
+
+// 1. Each camera alone (OpenCV's calibrateCamera): intrinsics and a board pose per frame.
+void calibrateEachCamera(RigCalibrationRun& run) {
+  const size_t num_frames = run.num_frames, num_cameras = run.num_cameras;
+  const int min_views = run.min_views;
+  const CalibrationParams& params = run.params;
+  const BoardDetections& det = run.det;
+  CalibrationReport& rep = run.rep;
+  std::vector<CameraState>& cams = run.cams;
+  const std::vector<cv::Point3f>& object = run.object;
+  auto has = [&](size_t f, size_t c) { return run.has(f, c); };
+  auto label = [&](size_t c) { return run.label(c); };
   rep.mono_rms.assign(num_cameras, kNaN);
   rep.mono_views.assign(num_cameras, 0);
   for (size_t c = 0; c < num_cameras; ++c) {
@@ -261,15 +302,27 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
     rep.mono_rms[c] = rms;
     rep.mono_views[c] = static_cast<int>(used.size());
   }
+}
 
-  // Corner lists as used from here on: some may be reversed to agree with camera 1.
-  std::vector<std::vector<std::vector<cv::Point2f>>> corners = det.corners;
-  std::vector<Pose> rig(num_cameras);
+// 2. Each camera against camera 1 (stereoCalibrate with the intrinsics fixed), on the frames
+// both saw whose relative pose agrees with the majority; a board seen with its corners in the
+// other order is turned round.
+void calibrateAgainstCameraOne(RigCalibrationRun& run) {
+  const size_t num_frames = run.num_frames, num_cameras = run.num_cameras;
+  const int min_views = run.min_views;
+  const CalibrationParams& params = run.params;
+  const BoardDetections& det = run.det;
+  const std::vector<std::vector<std::string>>* frames = run.frames;
+  CalibrationReport& rep = run.rep;
+  std::vector<CameraState>& cams = run.cams;
+  const std::vector<cv::Point3f>& object = run.object;
+  std::vector<std::vector<std::vector<cv::Point2f>>>& corners = run.corners;
+  std::vector<Pose>& rig = run.rig;
+  auto has = [&](size_t f, size_t c) { return run.has(f, c); };
+  auto label = [&](size_t c) { return run.label(c); };
   rep.stereo_rms.assign(num_cameras, 0.0);
   rep.stereo_views.assign(num_cameras, 0);
   rep.baselines_mm.assign(num_cameras, 0.0);
-
-  // 2. Each camera against camera 1.
   for (size_t c = 1; c < num_cameras; ++c) {
     std::vector<size_t> shared;
     for (size_t f = 0; f < num_frames; ++f) {
@@ -356,13 +409,27 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
     rep.stereo_rms[c] = rms;
     rep.stereo_views[c] = static_cast<int>(usable.size());
   }
+}
 
-  // 3. Joint refinement. Board poses live in camera 1's frame; frames camera 1 missed start from
-  // the first camera that saw them. Observations that disagree with the rig are dropped.
-  std::vector<std::array<double, 4>> intr(num_cameras);
-  std::vector<std::array<double, 5>> dist(num_cameras);
-  std::vector<std::array<double, 6>> rig_block(num_cameras);
-  std::vector<double> fy_over_fx(num_cameras, 0.0);
+// 3a. The refinement's start: the blocks from steps 1 and 2. Board poses live in camera 1's
+// frame; frames camera 1 missed start from the first camera that saw them. Observations that
+// disagree with the rig are dropped.
+void startJointRefinement(RigCalibrationRun& run) {
+  const size_t num_frames = run.num_frames, num_cameras = run.num_cameras;
+  const CalibrationParams& params = run.params;
+  const std::vector<std::vector<std::string>>* frames = run.frames;
+  CalibrationReport& rep = run.rep;
+  const std::vector<CameraState>& cams = run.cams;
+  std::vector<std::vector<std::vector<cv::Point2f>>>& corners = run.corners;
+  const std::vector<Pose>& rig = run.rig;
+  std::vector<std::array<double, 4>>& intr = run.intr;
+  std::vector<std::array<double, 5>>& dist = run.dist;
+  std::vector<std::array<double, 6>>& rig_block = run.rig_block;
+  std::vector<double>& fy_over_fx = run.fy_over_fx;
+  std::vector<std::array<double, 6>>& board = run.board;
+  std::vector<std::vector<bool>>& observed = run.observed;
+  std::vector<bool>& frame_used = run.frame_used;
+  auto has = [&](size_t f, size_t c) { return run.has(f, c); };
   for (size_t c = 0; c < num_cameras; ++c) {
     const cv::Mat& K = cams[c].K;
     intr[c] = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
@@ -370,9 +437,6 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
     rig_block[c] = toBlock(rig[c]);
     if (params.fix_aspect) fy_over_fx[c] = intr[c][1] / intr[c][0];
   }
-  std::vector<std::array<double, 6>> board(num_frames);
-  std::vector<std::vector<bool>> observed(num_frames, std::vector<bool>(num_cameras, false));
-  std::vector<bool> frame_used(num_frames, false);
   for (size_t f = 0; f < num_frames; ++f) {
     size_t first = num_cameras;
     for (size_t c = 0; c < num_cameras && first == num_cameras; ++c)
@@ -404,7 +468,24 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
       }
     }
   }
+}
 
+// 3b. Joint refinement of every camera, the rig and the board poses (Ceres); a failed solve
+// keeps the stereo calibration.
+void refineJointly(RigCalibrationRun& run) {
+  const size_t num_frames = run.num_frames, num_cameras = run.num_cameras,
+               n_corners = run.n_corners;
+  const CalibrationParams& params = run.params;
+  CalibrationReport& rep = run.rep;
+  const std::vector<cv::Point3f>& object = run.object;
+  const std::vector<std::vector<std::vector<cv::Point2f>>>& corners = run.corners;
+  std::vector<std::array<double, 4>>& intr = run.intr;
+  std::vector<std::array<double, 5>>& dist = run.dist;
+  std::vector<std::array<double, 6>>& rig_block = run.rig_block;
+  const std::vector<double>& fy_over_fx = run.fy_over_fx;
+  std::vector<std::array<double, 6>>& board = run.board;
+  const std::vector<std::vector<bool>>& observed = run.observed;
+  const std::vector<bool>& frame_used = run.frame_used;
   ceres::Problem problem;
   for (size_t f = 0; f < num_frames; ++f) {
     if (!frame_used[f]) continue;
@@ -465,7 +546,23 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
   }
   if (params.fix_aspect)
     for (size_t c = 0; c < num_cameras; ++c) intr[c][1] = intr[c][0] * fy_over_fx[c];
+}
 
+// 4. Final residuals: per view, per camera and overall.
+void finalResiduals(RigCalibrationRun& run) {
+  const size_t num_frames = run.num_frames, num_cameras = run.num_cameras,
+               n_corners = run.n_corners;
+  const CalibrationParams& params = run.params;
+  CalibrationReport& rep = run.rep;
+  const std::vector<cv::Point3f>& object = run.object;
+  const std::vector<std::vector<std::vector<cv::Point2f>>>& corners = run.corners;
+  const std::vector<std::array<double, 4>>& intr = run.intr;
+  const std::vector<std::array<double, 5>>& dist = run.dist;
+  const std::vector<std::array<double, 6>>& rig_block = run.rig_block;
+  const std::vector<double>& fy_over_fx = run.fy_over_fx;
+  const std::vector<std::array<double, 6>>& board = run.board;
+  const std::vector<std::vector<bool>>& observed = run.observed;
+  const std::vector<bool>& frame_used = run.frame_used;
   // 4. Final residuals.
   rep.view_rms.assign(num_cameras, std::vector<double>(num_frames, kNaN));
   rep.camera_rms.assign(num_cameras, 0.0);
@@ -492,7 +589,16 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
     total_n += cam_n;
   }
   rep.rms = total_n ? std::sqrt(total_sq / total_n) : kNaN;
+}
 
+// The rig the blocks describe.
+Rig rigOf(const RigCalibrationRun& run) {
+  const size_t num_cameras = run.num_cameras;
+  const BoardDetections& det = run.det;
+  CalibrationReport& rep = run.rep;
+  const std::vector<std::array<double, 4>>& intr = run.intr;
+  const std::vector<std::array<double, 5>>& dist = run.dist;
+  const std::vector<std::array<double, 6>>& rig_block = run.rig_block;
   Rig out;
   for (size_t c = 0; c < num_cameras; ++c) {
     Camera cam;
@@ -514,6 +620,27 @@ Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationPara
   out.rms = rep.rms;
   out.camera_rms = rep.camera_rms;
   return out;
+}
+
+}  // namespace
+
+Rig calibrateRigFromDetections(const BoardDetections& det, const CalibrationParams& params,
+                               const std::vector<std::string>& camera_labels,
+                               CalibrationReport* report,
+                               const std::vector<std::vector<std::string>>* frames) {
+  CalibrationReport local;
+  CalibrationReport& rep = report ? *report : local;
+  if (det.image_sizes.empty() || det.corners.empty())
+    throw Error("calibration: no cameras or no frames");
+  if (params.square_mm <= 0 || !std::isfinite(params.square_mm))
+    throw Error("calibration: the square size must be positive");
+  RigCalibrationRun run(det, params, camera_labels, frames, rep);
+  calibrateEachCamera(run);
+  calibrateAgainstCameraOne(run);
+  startJointRefinement(run);
+  refineJointly(run);
+  finalResiduals(run);
+  return rigOf(run);
 }
 
 Rig calibrateRig(const std::vector<std::vector<std::string>>& frames,
