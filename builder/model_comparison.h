@@ -10,9 +10,6 @@ namespace aam25d {
 struct ShapeModelComparison {
   double mean_rms_mm = 0;                    // per-landmark RMS distance after similarity alignment
   std::vector<double> principal_angles_deg;  // ascending; size = compared modes
-  double largestAngle() const {
-    return principal_angles_deg.empty() ? 0 : principal_angles_deg.back();
-  }
 };
 
 // true_mean: 3v shape vector; true_modes: 3v x k deformation modes (any frame; they are rotated

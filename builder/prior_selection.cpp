@@ -13,9 +13,9 @@
 #include "common/error.h"
 #include "common/image_file.h"
 #include "common/progress.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/internal/fitter_internals.h"
 
 namespace aam25d {
 namespace {
@@ -140,7 +140,7 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     params.prior_weight = weight;
     std::vector<Fitter> fitters;
     for (const auto& fm : fold_models) {
-      fitters.emplace_back(fm, params);
+      fitters.push_back(FitterInternals::sharing(fm, params));
       fitters.back().precompute();
     }
     std::vector<double> rms(fits.size());

@@ -1,6 +1,6 @@
 #pragma once
-// The MAP fit's prior weight (fitter/parameter_prior.h), chosen at build time the way it will
-// be used: on faces the model has not seen. The training persons are split into folds; for
+// The MAP fit's prior weight (fitter/internal/parameter_prior.h), chosen at build time the way it
+// will be used: on faces the model has not seen. The training persons are split into folds; for
 // each fold a model of the other persons (shape PCA and appearance PCA, the build's own
 // options, the finest level alone) fits the fold's images from a perturbed start, once per
 // candidate weight, and the weight whose fits land nearest the images' landmarks is kept.

@@ -9,9 +9,9 @@
 #include "common/progress.h"
 #include "common/statistics.h"
 #include "common/warp.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/internal/fitter_internals.h"
 
 namespace aam25d {
 
@@ -38,7 +38,7 @@ TrainingFitReport addTrainingFitStatistics(Model& model, const std::vector<Textu
   params.max_iterations = options.max_iterations;
   params.coarse_to_fine = false;  // from the true landmarks: the finest level alone
   const auto fit_model = std::make_shared<const FitModel>(model, PixelNoise::kUniform);
-  const Fitter fitter(fit_model, params);
+  const Fitter fitter = FitterInternals::sharing(fit_model, params);
   const std::vector<int> picked = evenlySpread(own_camera, options.max_fits);
   const int N = fit_model->sampleCount();
   std::vector<std::vector<float>> residuals(N);

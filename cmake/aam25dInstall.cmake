@@ -18,15 +18,18 @@ install(TARGETS aam25d_common aam25d_fitter
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${AAM25D_INSTALL_INCLUDEDIR})
 
-# The public API only: the value types, the fitter, the multi-view fitter, the initial estimate
-# and the automatic start, the fitters per image size, the tracker, and the model and camera
-# types of common/ they use. Everything else (FitModel, the normal equations,
-# the policies, the command-line and file helpers) is internal and may change between versions.
+# The public API only (the headers of fitter/, not fitter/internal/): the value types, the
+# fitter, the multi-view fitter, the initial estimate and the automatic start, the fitters per
+# image size, the tracker, and the model and camera types of common/ they use. Everything else
+# (fitter/internal/: FitModel, the normal equations, the policies; the command-line and file
+# helpers of common/) is internal and may change between versions.
 install(FILES
   ${PROJECT_SOURCE_DIR}/common/camera.h
   ${PROJECT_SOURCE_DIR}/common/error.h
   ${PROJECT_SOURCE_DIR}/common/face_detector.h
   ${PROJECT_SOURCE_DIR}/common/features.h
+  ${PROJECT_SOURCE_DIR}/common/landmark_source.h
+  ${PROJECT_SOURCE_DIR}/common/landmarks.h
   ${PROJECT_SOURCE_DIR}/common/model.h
   ${PROJECT_SOURCE_DIR}/common/model_file.h
   ${PROJECT_SOURCE_DIR}/common/record_file.h
@@ -36,6 +39,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/algorithms.h
   ${PROJECT_SOURCE_DIR}/fitter/automatic_start.h
   ${PROJECT_SOURCE_DIR}/fitter/camera_rescale.h
+  ${PROJECT_SOURCE_DIR}/fitter/fit_description.h
   ${PROJECT_SOURCE_DIR}/fitter/fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/fitter_cache.h
   ${PROJECT_SOURCE_DIR}/fitter/haar_face_detector.h
@@ -47,6 +51,13 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/tracker.h
   ${PROJECT_SOURCE_DIR}/fitter/types.h
   DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)
+# dlib's detector and 68-point predictor, where the library is built with them.
+if(AAM25D_WITH_DLIB)
+  install(FILES
+    ${PROJECT_SOURCE_DIR}/fitter/dlib_face_detector.h
+    ${PROJECT_SOURCE_DIR}/fitter/dlib_landmark_source.h
+    DESTINATION ${AAM25D_INSTALL_INCLUDEDIR}/fitter)
+endif()
 
 install(EXPORT aam25dTargets NAMESPACE aam25d:: DESTINATION ${AAM25D_INSTALL_CMAKEDIR})
 

@@ -1,34 +1,37 @@
-# The fitting library downstream trackers link: depends on common/ only, never on builder/.
+# The fitting library downstream trackers link: depends on common/ only, never on builder/. Its
+# public headers (installed: cmake/aam25dInstall.cmake) sit in fitter/, the internal ones (the
+# fitting core, the policies, the model's precomputed form) in fitter/internal/.
 find_package(OpenMP)
 add_library(aam25d_fitter
   algorithms.cpp
-  appearance_policy.cpp
   automatic_start.cpp
   camera_rescale.cpp
-  experiment_measures.cpp
-  fit_driver.cpp
-  fit_model.cpp
-  fitter_cache.cpp
-  gradient_policy.cpp
-  initial_estimate.cpp
+  fit_description.cpp
   fitter.cpp
+  fitter_cache.cpp
   haar_face_detector.cpp
-  inverse_compositional.cpp
-  iteration_25d.cpp
-  robust_weighting.cpp
-  warp_evaluation.cpp
-  shape2d.cpp
-  normal_equations.cpp
-  constraint_2d3d.cpp
-  landmark_anchors.cpp
+  initial_estimate.cpp
   multiview_fitter.cpp
   rig_start.cpp
   size_mode.cpp
   start_candidates.cpp
-  parameter_prior.cpp
-  pose.cpp
-  robust_weights.cpp
   tracker.cpp
+  internal/appearance_policy.cpp
+  internal/constraint_2d3d.cpp
+  internal/experiment_measures.cpp
+  internal/fit_driver.cpp
+  internal/fit_model.cpp
+  internal/gradient_policy.cpp
+  internal/inverse_compositional.cpp
+  internal/iteration_25d.cpp
+  internal/landmark_anchors.cpp
+  internal/normal_equations.cpp
+  internal/parameter_prior.cpp
+  internal/pose.cpp
+  internal/robust_weighting.cpp
+  internal/robust_weights.cpp
+  internal/shape2d.cpp
+  internal/warp_evaluation.cpp
 )
 target_link_libraries(aam25d_fitter PUBLIC aam25d_common)
 # dlib's HOG detector and 68-point predictor: the automatic start's first choice and the

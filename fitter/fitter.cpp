@@ -1,5 +1,6 @@
 #include "fitter/fitter.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
@@ -7,15 +8,15 @@
 #include "common/model_levels.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
-#include "fitter/constraint_2d3d.h"
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
-#include "fitter/gradient_policy.h"
-#include "fitter/inverse_compositional.h"
-#include "fitter/iteration_25d.h"
-#include "fitter/parameter_prior.h"
-#include "fitter/pose.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/constraint_2d3d.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/gradient_policy.h"
+#include "fitter/internal/inverse_compositional.h"
+#include "fitter/internal/iteration_25d.h"
+#include "fitter/internal/parameter_prior.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/shape2d.h"
 
 namespace aam25d {
 namespace {
@@ -132,43 +133,6 @@ std::vector<InitialEstimate> nearbyStarts(const Model& model, const InitialEstim
 }
 
 }  // namespace
-
-std::string fitStatusName(FitStatus s) {
-  switch (s) {
-    case FitStatus::kConverged:
-      return "converged";
-    case FitStatus::kIterationLimit:
-      return "iteration_limit";
-    case FitStatus::kDiverged:
-      return "diverged";
-    case FitStatus::kNoFace:
-      return "no_face";
-  }
-  return "unknown";
-}
-
-double pointRms(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
-  if (a.size() != b.size() || a.empty()) throw Error("pointRms: landmark counts differ");
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / a.size());
-}
-
-FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidTransform& pose) {
-  FitResult r;
-  const RigidTransform offset = model.base_pose.inverse() * pose;
-  r.p = p.size() ? p : Eigen::VectorXd::Zero(model.pdm.modeCount());
-  r.q = poseVector(offset);
-  r.s_psi = poseOffsetShape(model.pdm.s0, offset);
-  r.landmarks = projectedPosedInstance(model, r.p, offset);
-  const Eigen::VectorXd s = posedInstance(model.pdm, r.p, offset);
-  const int v = model.pdm.vertexCount();
-  r.shape_camera.resize(3, v);
-  for (int k = 0; k < v; ++k)
-    r.shape_camera.col(k) = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));
-  r.head_pose = headPoseOf(pose);
-  return r;
-}
 
 Fitter::Fitter(Model model, Params params)
     : Fitter(std::make_shared<const FitModel>(std::move(model), params.pixel_noise), params) {}

@@ -18,11 +18,13 @@
 #include "common/model.h"
 #include "common/model_file.h"
 #include "fitter/algorithms.h"
+#include "fitter/fit_description.h"
 #include "fitter/types.h"
 
 namespace aam25d {
 
-class FitModel;  // precomputed, read-only fitting data of a model (fitter/fit_model.h)
+class FitModel;          // precomputed, read-only fitting data of a model (internal)
+struct FitterInternals;  // the library's own access (fitter/internal/fitter_internals.h)
 
 // A first-level fit that leaves more than this share of the sampled texture unexplained (the
 // square root of 1 - R^2, Fitter::FitChoice) has failed. Measured at the coarsest level:
@@ -44,9 +46,6 @@ class Fitter {
   // Throws Error if the model has no appearance (a shape-only model cannot be fitted), or if
   // the robust scale asks for MAD scales the model does not hold.
   explicit Fitter(Model model, Params params = {});
-  // A shared FitModel fits with the noise model it was built with (FitModel's constructor):
-  // params.pixel_noise is then not consulted.
-  Fitter(std::shared_ptr<const FitModel> fit_model, Params params);
 
   // Fits `image` (8-bit or float, grey or BGR, of the model camera's size; any size for a 2D
   // model) from `start`. Throws Error on an image of another size; a fit that fails is a
@@ -86,9 +85,12 @@ class Fitter {
 
   const Model& model() const;
   const Params& params() const { return params_; }
-  std::shared_ptr<const FitModel> fitModel() const { return fit_model_; }
 
  private:
+  friend struct FitterInternals;
+  // A shared FitModel fits with the noise model it was built with (FitModel's constructor):
+  // params.pixel_noise is then not consulted.
+  Fitter(std::shared_ptr<const FitModel> fit_model, Params params);
   struct LevelChain;
   std::vector<const FitModel*> levelsToFit() const;  // coarse to fine, the finest last
   LevelChain startChain(const InitialEstimate& start) const;
@@ -99,12 +101,5 @@ class Fitter {
   std::shared_ptr<const FitModel> fit_model_;
   Params params_;
 };
-
-// The PDM instance of a result in the camera frame and its projection, for (p, pose): the
-// deformed shape s0 + Phi p moved by the pose (common/warp_jacobian.h posedInstance).
-FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidTransform& pose);
-
-// 2D point RMS (pixels) between two landmark sets of the same size.
-double pointRms(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b);
 
 }  // namespace aam25d

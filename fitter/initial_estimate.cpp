@@ -9,8 +9,8 @@
 #include "common/error.h"
 #include "common/pdm.h"
 #include "common/statistics.h"
-#include "fitter/pose.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/shape2d.h"
 
 namespace aam25d {
 

@@ -6,18 +6,19 @@
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/algorithms.h"
-#include "fitter/appearance_policy.h"
 #include "fitter/camera_rescale.h"
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
-#include "fitter/gradient_policy.h"
-#include "fitter/iteration_25d.h"
-#include "fitter/normal_equations.h"
-#include "fitter/parameter_prior.h"
-#include "fitter/pose.h"
-#include "fitter/robust_weighting.h"
-#include "fitter/warp_evaluation.h"
+#include "fitter/internal/appearance_policy.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/gradient_policy.h"
+#include "fitter/internal/iteration_25d.h"
+#include "fitter/internal/normal_equations.h"
+#include "fitter/internal/parameter_prior.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/robust_weighting.h"
+#include "fitter/internal/warp_evaluation.h"
 
 namespace aam25d {
 namespace {
@@ -199,7 +200,7 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
     views_.push_back(std::make_shared<const FitModel>(std::move(seen), params.pixel_noise));
   }
   // The Fitter's checks of the parameters and the model (appearance, robust scales).
-  for (const auto& fm : views_) Fitter(fm, params_);
+  for (const auto& fm : views_) FitterInternals::sharing(fm, params_);
 }
 
 const Model& MultiViewFitter::viewModel(int k) const { return views_.at(k)->model(); }

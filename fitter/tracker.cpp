@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "fitter/parameter_prior.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/parameter_prior.h"
 #include "fitter/start_candidates.h"
 
 namespace aam25d {
@@ -43,13 +44,13 @@ Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerPara
   Params p = fitter.params();
   if (params_.tracked_prior_weight) p.prior_weight = *params_.tracked_prior_weight;
   p.coarse_to_fine = params_.tracked_coarse_to_fine;
-  tracked_fitter_.emplace(fitter.fitModel(), p);
+  tracked_fitter_.emplace(FitterInternals::sharing(FitterInternals::fitModel(fitter), p));
   max_shape_distance_ =
       implausibleShapeDistance(fitter.model().shapeModeCount(), params_.implausible_shape_sigmas);
   if (std::isfinite(max_shape_distance_) && params_.tracked_prior_weight) {
     Params refit = p;
     refit.prior_weight = fitter.params().prior_weight;  // unset: the model's
-    refit_fitter_.emplace(fitter.fitModel(), refit);
+    refit_fitter_.emplace(FitterInternals::sharing(FitterInternals::fitModel(fitter), refit));
   }
 }
 

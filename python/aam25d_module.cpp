@@ -21,7 +21,6 @@
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/parameter_prior.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
 

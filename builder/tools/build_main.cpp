@@ -32,7 +32,7 @@
 #include "common/pdm.h"
 #include "common/statistics.h"
 #include "datasets/image_folder.h"
-#include "fitter/parameter_prior.h"
+#include "fitter/types.h"
 
 namespace {
 

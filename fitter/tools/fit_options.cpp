@@ -9,7 +9,6 @@
 #include "common/error.h"
 #include "common/face_detector.h"
 #include "fitter/algorithms.h"
-#include "fitter/parameter_prior.h"
 
 namespace aam25d {
 

@@ -19,7 +19,7 @@
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/parameter_prior.h"
+#include "fitter/internal/parameter_prior.h"
 #include "fitter/rig_start.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_summary.h"

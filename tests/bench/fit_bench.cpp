@@ -53,12 +53,13 @@
 #include "datasets/synthetic_face.h"
 #include "datasets/synthetic_render.h"
 #include "fitter/camera_rescale.h"
-#include "fitter/experiment_measures.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/internal/experiment_measures.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/shape2d.h"
 #include "fitter/multiview_fitter.h"
-#include "fitter/pose.h"
-#include "fitter/shape2d.h"
 
 namespace aam25d {
 namespace {
@@ -418,7 +419,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
     other.vertexCoupling();
     run.coupling_ms = msSince(t0);
   }
-  const std::shared_ptr<const FitModel> fm = esfa.fitModel();
+  const std::shared_ptr<const FitModel> fm = FitterInternals::fitModel(esfa);
   // The 2D baselines fit the same render from the true landmarks' similarity, p perturbed alike.
   const Model model2d = makeBench2dModel(model, mesh, target, 5);
   const auto fm2d = std::make_shared<const FitModel>(model2d);
@@ -445,7 +446,7 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
       Params params = base;
       params.algorithm = a;
       params.threads = thread_counts[ti];
-      fitters.emplace_back(is2dAlgorithm(a) ? fm2d : fm, params);
+      fitters.push_back(FitterInternals::sharing(is2dAlgorithm(a) ? fm2d : fm, params));
     }
     auto startOf = [&](int ai) { return is2dAlgorithm(kAlgorithms[ai]) ? start2d : bi.start; };
     for (int ai = 0; ai < kAlgorithmCount; ++ai) fitters[ai].fit(bi.image, startOf(ai));  // warm-up
@@ -520,7 +521,7 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
           params.stall_iterations = 0;
           params.threads = threads;
           params.coarse_to_fine = false;
-          const Fitter fitter(fm, params);
+          const Fitter fitter = FitterInternals::sharing(fm, params);
           InitialEstimate start = bi.start;
           if (type != FeatureType::kGrey) start.lambda.resize(0);
           fitter.precompute();

@@ -43,11 +43,12 @@
 #include "datasets/image_folder.h"
 #include "datasets/landmark_io.h"
 #include "fitter/algorithms.h"
-#include "fitter/experiment_measures.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/experiment_measures.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/shape2d.h"
 
 namespace {
 
@@ -287,7 +288,7 @@ Truth groundTruthOrThrow(const ModelKind& mk, const Image& im, const Options& o)
                                           : mk.two_d     ? Algorithm::kSic2d
                                                          : Algorithm::kEsfa,
                                           o.gt_iterations);
-  const Fitter fitter(mk.fit_model, reference);
+  const Fitter fitter = FitterInternals::sharing(mk.fit_model, reference);
   start.lambda = fitter.describe(im.pixels, start).lambda;
   const FitResult r = fitter.fit(im.pixels, start);
   t.state = start;
@@ -496,7 +497,7 @@ int run(const Options& o) {
   for (size_t a = 0; a < algorithms.size(); ++a) {
     Params params = paperObjective(algorithms[a], o.max_iterations);
     params.record_iterates = true;
-    fitters.emplace_back(kinds[algorithm_kind[a]].fit_model, params);
+    fitters.push_back(FitterInternals::sharing(kinds[algorithm_kind[a]].fit_model, params));
   }
   std::vector<Job> jobs;
   for (int a = 0; a < static_cast<int>(algorithms.size()); ++a)

@@ -27,7 +27,7 @@
 #include "datasets/model_render.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 
 namespace {
 

@@ -14,11 +14,12 @@
 #include "common/model_file.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
-#include "fitter/constraint_2d3d.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
-#include "fitter/inverse_compositional.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/constraint_2d3d.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/inverse_compositional.h"
+#include "fitter/internal/shape2d.h"
 #include "test_data.h"
 
 namespace aam25d::test {
@@ -234,11 +235,13 @@ TEST(Aam2d3dFit, PoAndSicConvergeToProjectionsOfTheir3dShapes) {
   po_params.algorithm = Algorithm::kPo2d3d;
   sic_params.algorithm = Algorithm::kSic2d3d;
   po_params.max_iterations = sic_params.max_iterations = 60;
-  const Fitter po(fm, po_params), sic(fm, sic_params);
+  const Fitter po = FitterInternals::sharing(fm, po_params);
+  const Fitter sic = FitterInternals::sharing(fm, sic_params);
   Params po2_params = po_params, sic2_params = sic_params;
   po2_params.algorithm = Algorithm::kPo2d;
   sic2_params.algorithm = Algorithm::kSic2d;
-  const Fitter po2(fm, po2_params), sic2(fm, sic2_params);
+  const Fitter po2 = FitterInternals::sharing(fm, po2_params);
+  const Fitter sic2 = FitterInternals::sharing(fm, sic2_params);
   int po2_ok = 0, sic2_ok = 0;
   const cv::Mat background =
       makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 13);

@@ -7,7 +7,7 @@
 #include "common/model_file.h"
 #include "datasets/model_render.h"
 #include "fit_fixture.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/shape2d.h"
 #include "test_data.h"
 
 namespace aam25d::test {

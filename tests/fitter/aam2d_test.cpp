@@ -17,11 +17,12 @@
 #include "datasets/model_render.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
 #include "fitter/haar_face_detector.h"
-#include "fitter/inverse_compositional.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/inverse_compositional.h"
+#include "fitter/internal/shape2d.h"
 #include "fitter/tracker.h"
 #include "test_data.h"
 
@@ -149,7 +150,8 @@ TEST(Aam2dFit, PoAndSicConvergeOnRendersOfKnownInstances) {
   po_params.algorithm = Algorithm::kPo2d;
   sic_params.algorithm = Algorithm::kSic2d;
   po_params.max_iterations = sic_params.max_iterations = 60;
-  const Fitter po(fm, po_params), sic(fm, sic_params);
+  const Fitter po = FitterInternals::sharing(fm, po_params);
+  const Fitter sic = FitterInternals::sharing(fm, sic_params);
   const cv::Mat background =
       makeProceduralBackground(cv::Size(m.camera.width, m.camera.height), 11);
   std::mt19937 rng(21);

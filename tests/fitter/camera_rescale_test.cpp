@@ -10,9 +10,9 @@
 #include "common/error.h"
 #include "common/model_levels.h"
 #include "fit_fixture.h"
-#include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/internal/experiment_measures.h"
 
 namespace aam25d {
 namespace {

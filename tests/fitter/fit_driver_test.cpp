@@ -1,4 +1,4 @@
-#include "fitter/fit_driver.h"
+#include "fitter/internal/fit_driver.h"
 
 #include <gtest/gtest.h>
 

@@ -11,8 +11,8 @@
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
 #include "datasets/synthetic_render.h"
-#include "fitter/experiment_measures.h"
-#include "fitter/pose.h"
+#include "fitter/internal/experiment_measures.h"
+#include "fitter/internal/pose.h"
 #include "test_data.h"
 
 namespace aam25d::test {

@@ -9,7 +9,7 @@
 
 #include "common/camera.h"
 #include "datasets/landmark_io.h"
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 #include "test_data.h"
 
 namespace aam25d::test {

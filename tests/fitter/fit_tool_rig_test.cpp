@@ -22,7 +22,7 @@
 #include "fit_tool_fixture.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 #include "test_data.h"
 
 namespace aam25d {

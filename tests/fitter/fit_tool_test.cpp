@@ -29,7 +29,7 @@
 #include "fitter/dlib_landmark_source.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 #include "test_data.h"
 
 namespace aam25d {

@@ -16,12 +16,12 @@
 #include "common/warp_jacobian.h"
 #include "datasets/synthetic_render.h"
 #include "fit_fixture.h"
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
-#include "fitter/gradient_policy.h"
-#include "fitter/pose.h"
-#include "fitter/warp_evaluation.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/gradient_policy.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/warp_evaluation.h"
 #include "test_data.h"
 
 namespace aam25d {

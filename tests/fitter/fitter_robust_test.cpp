@@ -9,7 +9,7 @@
 #include "common/statistics.h"
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 #include "test_data.h"
 
 namespace aam25d {

@@ -8,8 +8,8 @@
 #include <random>
 
 #include "fit_fixture.h"
-#include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
+#include "fitter/internal/experiment_measures.h"
 #include "test_data.h"
 
 namespace aam25d {

@@ -1,4 +1,4 @@
-#include "fitter/landmark_anchors.h"
+#include "fitter/internal/landmark_anchors.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include "common/error.h"
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
-#include "fitter/parameter_prior.h"
+#include "fitter/internal/parameter_prior.h"
 #include "test_data.h"
 
 namespace aam25d {

@@ -2,7 +2,7 @@
 // steepest-descent images (eqs. 14, 17, 21, 24, 34), built here the slow, literal way: for grey
 // models and for feature models of 2 and 8 channels (one steepest-descent row per pixel and
 // channel, common/features.h).
-#include "fitter/normal_equations.h"
+#include "fitter/internal/normal_equations.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include "common/warp_jacobian.h"
 #include "fit_fixture.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
 
 namespace aam25d {
 namespace {

@@ -12,8 +12,9 @@
 
 #include "common/warp.h"
 #include "fit_fixture.h"
-#include "fitter/fit_model.h"
 #include "fitter/fitter.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -90,7 +91,7 @@ TEST(PixelNoise, ModelWithoutScalesFitsAsUniform) {
   uniform_params.pixel_noise = PixelNoise::kUniform;
   per_sample_params.pixel_noise = PixelNoise::kPerSample;
   const Fitter uniform(bare, uniform_params), per_sample(bare, per_sample_params);
-  EXPECT_FALSE(per_sample.fitModel()->whitened());
+  EXPECT_FALSE(FitterInternals::fitModel(per_sample)->whitened());
   std::mt19937 rng(11);
   const ModelInstance truth = test::randomInstance(bare, rng);
   const cv::Mat image = test::renderForTest(bare, truth, 5);

@@ -12,7 +12,7 @@
 #include "datasets/landmark_io.h"
 #include "fit_fixture.h"
 #include "fitter/haar_face_detector.h"
-#include "fitter/parameter_prior.h"
+#include "fitter/internal/parameter_prior.h"
 
 namespace aam25d {
 namespace {

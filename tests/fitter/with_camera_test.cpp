@@ -10,8 +10,8 @@
 #include "common/pdm.h"
 #include "fit_fixture.h"
 #include "fitter/camera_rescale.h"
-#include "fitter/experiment_measures.h"
 #include "fitter/fitter.h"
+#include "fitter/internal/experiment_measures.h"
 #include "test_data.h"
 
 namespace aam25d {

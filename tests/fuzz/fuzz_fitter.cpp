@@ -22,7 +22,8 @@
 #include "common/model_file.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/fitter_internals.h"
+#include "fitter/internal/shape2d.h"
 #include "fuzz_support.h"
 
 namespace {
@@ -46,7 +47,7 @@ const Loaded& loaded(bool two_d) {
         const aam25d::Model m =
             aam25d::loadModel(modelPath("AAM25D_FUZZ_FIT_MODEL", AAM25D_FUZZ_FIT_MODEL));
         l.model = aam25d::withCameraSize(m, m.camera.width / 8, m.camera.height / 8);
-        l.fit_model = aam25d::Fitter(l.model).fitModel();
+        l.fit_model = aam25d::FitterInternals::fitModel(aam25d::Fitter(l.model));
         return l;
       }(),
       [] {
@@ -57,7 +58,7 @@ const Loaded& loaded(bool two_d) {
         l.model.camera.height = 96;
         aam25d::Params po;
         po.algorithm = aam25d::Algorithm::kPo2d;  // a 2D model's Fitter wants a 2D algorithm
-        l.fit_model = aam25d::Fitter(l.model, po).fitModel();
+        l.fit_model = aam25d::FitterInternals::fitModel(aam25d::Fitter(l.model, po));
         return l;
       }()};
   return models[two_d ? 1 : 0];
@@ -143,7 +144,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
 
   try {
-    const aam25d::Fitter fitter(l.fit_model, params);
+    const aam25d::Fitter fitter = aam25d::FitterInternals::sharing(l.fit_model, params);
     const aam25d::FitResult r = describe ? fitter.describe(image, start) : fitter.fit(image, start);
     switch (r.status) {
       case aam25d::FitStatus::kConverged:

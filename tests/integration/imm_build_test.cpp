@@ -95,9 +95,20 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
 
   // The MAP fit's weight, chosen by leave-persons-out inside the 30 persons (candidates 0 to
   // 10^3.5, builder/prior_selection.h).
+  // The model holds the candidate whose held-out fits came closest (the smaller weight on a
+  // tie), as the report lists them.
   ASSERT_TRUE(m.prior_weight.has_value());
-  EXPECT_GE(*m.prior_weight, 0.0);
-  EXPECT_LE(*m.prior_weight, 3200.0);
+  EXPECT_EQ(r["prior_weight"].get<double>(), *m.prior_weight);
+  if (!test::quickMode()) {
+    ASSERT_GE(r["prior_candidates"].size(), 3u);
+    const nlohmann::json* best = nullptr;
+    for (const nlohmann::json& c : r["prior_candidates"])
+      if (!best || c["mean_rms_px"] < (*best)["mean_rms_px"] ||
+          (c["mean_rms_px"] == (*best)["mean_rms_px"] && c["weight"] < (*best)["weight"]))
+        best = &c;
+    EXPECT_EQ((*best)["weight"].get<double>(), *m.prior_weight) << r["prior_candidates"].dump();
+    EXPECT_LE(*m.prior_weight, 3200.0);  // within the candidates' range, 0 to 10^3.5
+  }
   EXPECT_NE(out.find(test::quickMode() ? "prior weight: 1000 (given)" : "prior weight: "),
             std::string::npos)
       << out;

@@ -76,9 +76,9 @@ TEST(Install, ConsumerFindsThePackageBuildsAndFits) {
         cmake_dir + "/aam25dTargets.cmake"})
     EXPECT_TRUE(fs::exists(file)) << file << " not installed:\n" << out;
   // Internal headers stay out of the package: the installed API is the small, stable one.
-  for (const char* internal :
-       {"fitter/fit_model.h", "fitter/normal_equations.h", "fitter/pose.h", "fitter/fit_driver.h",
-        "common/cli.h", "common/progress.h", "common/atomic_file.h"})
+  for (const char* internal : {"fitter/internal/fit_model.h", "fitter/internal/normal_equations.h",
+                               "fitter/internal/pose.h", "fitter/internal/fit_driver.h",
+                               "common/cli.h", "common/progress.h", "common/atomic_file.h"})
     EXPECT_FALSE(fs::exists(include_dir + "/" + internal)) << internal << " is installed";
 
   // The boundary holds: an installed header includes only installed headers of the project

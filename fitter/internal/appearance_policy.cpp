@@ -1,9 +1,9 @@
-#include "fitter/appearance_policy.h"
+#include "fitter/internal/appearance_policy.h"
 
 #include <Eigen/Cholesky>
 
 #include "fitter/algorithms.h"
-#include "fitter/normal_equations.h"
+#include "fitter/internal/normal_equations.h"
 
 namespace aam25d {
 namespace {

@@ -1,4 +1,4 @@
-#include "fitter/robust_weights.h"
+#include "fitter/internal/robust_weights.h"
 
 #include <algorithm>
 #include <cmath>

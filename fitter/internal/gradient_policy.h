@@ -13,9 +13,9 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/warp_evaluation.h"
 #include "fitter/types.h"
-#include "fitter/warp_evaluation.h"
 
 namespace aam25d {
 

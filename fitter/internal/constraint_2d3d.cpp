@@ -1,4 +1,4 @@
-#include "fitter/constraint_2d3d.h"
+#include "fitter/internal/constraint_2d3d.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/shape2d.h"
 
 namespace aam25d {
 namespace {

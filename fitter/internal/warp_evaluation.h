@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
 
 namespace aam25d {
 

@@ -14,7 +14,7 @@
 
 #include "common/model.h"
 #include "common/scaled_orthographic.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
 
 namespace aam25d {
 

@@ -1,4 +1,4 @@
-#include "fitter/warp_evaluation.h"
+#include "fitter/internal/warp_evaluation.h"
 
 #include <algorithm>
 

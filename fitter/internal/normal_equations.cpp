@@ -1,4 +1,4 @@
-#include "fitter/normal_equations.h"
+#include "fitter/internal/normal_equations.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "fitter/parallel.h"
+#include "fitter/internal/parallel.h"
 
 namespace aam25d {
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "common/texture_frame.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
 
 namespace aam25d {
 

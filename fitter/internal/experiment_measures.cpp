@@ -1,4 +1,4 @@
-#include "fitter/experiment_measures.h"
+#include "fitter/internal/experiment_measures.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "fitter/parameter_prior.h"
+#include "fitter/internal/parameter_prior.h"
 
 #include <algorithm>
 #include <cmath>

@@ -9,9 +9,9 @@
 #include <memory>
 #include <opencv2/core.hpp>
 
-#include "fitter/appearance_policy.h"
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/appearance_policy.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
 #include "fitter/types.h"
 
 namespace aam25d {

@@ -1,4 +1,4 @@
-#include "fitter/inverse_compositional.h"
+#include "fitter/internal/inverse_compositional.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -7,11 +7,11 @@
 #include "common/error.h"
 #include "common/warp.h"
 #include "fitter/algorithms.h"
-#include "fitter/constraint_2d3d.h"
-#include "fitter/normal_equations.h"
-#include "fitter/parameter_prior.h"
-#include "fitter/pose.h"
-#include "fitter/shape2d.h"
+#include "fitter/internal/constraint_2d3d.h"
+#include "fitter/internal/normal_equations.h"
+#include "fitter/internal/parameter_prior.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/shape2d.h"
 
 namespace aam25d {
 namespace {

@@ -1,4 +1,4 @@
-#include "fitter/pose.h"
+#include "fitter/internal/pose.h"
 
 #include <Eigen/Geometry>
 #include <cmath>

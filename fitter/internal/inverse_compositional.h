@@ -17,9 +17,9 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
-#include "fitter/fitter.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/types.h"
 
 namespace aam25d {
 

@@ -1,18 +1,18 @@
-#include "fitter/iteration_25d.h"
+#include "fitter/internal/iteration_25d.h"
 
 #include <cmath>
 
 #include "common/warp_jacobian.h"
 #include "fitter/algorithms.h"
-#include "fitter/appearance_policy.h"
-#include "fitter/fitter.h"
-#include "fitter/gradient_policy.h"
-#include "fitter/landmark_anchors.h"
-#include "fitter/normal_equations.h"
-#include "fitter/parameter_prior.h"
-#include "fitter/pose.h"
-#include "fitter/robust_weighting.h"
-#include "fitter/warp_evaluation.h"
+#include "fitter/fit_description.h"
+#include "fitter/internal/appearance_policy.h"
+#include "fitter/internal/gradient_policy.h"
+#include "fitter/internal/landmark_anchors.h"
+#include "fitter/internal/normal_equations.h"
+#include "fitter/internal/parameter_prior.h"
+#include "fitter/internal/pose.h"
+#include "fitter/internal/robust_weighting.h"
+#include "fitter/internal/warp_evaluation.h"
 
 namespace aam25d {
 namespace {

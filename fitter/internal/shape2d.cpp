@@ -1,4 +1,4 @@
-#include "fitter/shape2d.h"
+#include "fitter/internal/shape2d.h"
 
 #include <Eigen/LU>
 #include <cmath>

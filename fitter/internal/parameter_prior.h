@@ -14,7 +14,7 @@
 #include <cmath>
 
 #include "common/model.h"
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
 #include "fitter/types.h"
 
 namespace aam25d {

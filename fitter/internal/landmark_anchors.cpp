@@ -1,4 +1,4 @@
-#include "fitter/landmark_anchors.h"
+#include "fitter/internal/landmark_anchors.h"
 
 #include <cmath>
 #include <string>

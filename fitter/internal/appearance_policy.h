@@ -12,12 +12,12 @@
 #include <memory>
 #include <string>
 
-#include "fitter/fit_driver.h"
-#include "fitter/fit_model.h"
-#include "fitter/gradient_policy.h"
-#include "fitter/parameter_prior.h"
-#include "fitter/robust_weighting.h"
-#include "fitter/warp_evaluation.h"
+#include "fitter/internal/fit_driver.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/gradient_policy.h"
+#include "fitter/internal/parameter_prior.h"
+#include "fitter/internal/robust_weighting.h"
+#include "fitter/internal/warp_evaluation.h"
 
 namespace aam25d {
 

@@ -1,4 +1,4 @@
-#include "fitter/robust_weighting.h"
+#include "fitter/internal/robust_weighting.h"
 
 #include <cmath>
 

@@ -5,7 +5,7 @@
 
 #include "common/camera.h"
 #include "common/warp_jacobian.h"  // poseOffsetShape
-#include "fitter/fitter.h"
+#include "fitter/types.h"
 
 namespace aam25d {
 

@@ -1,4 +1,4 @@
-#include "fitter/fit_model.h"
+#include "fitter/internal/fit_model.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -6,7 +6,7 @@
 
 #include "common/error.h"
 #include "common/model_levels.h"
-#include "fitter/inverse_compositional.h"
+#include "fitter/internal/inverse_compositional.h"
 
 namespace aam25d {
 

@@ -5,10 +5,10 @@
 // model's per-sample MAD scales. A feature image's channels share their pixel's visibility.
 #include <Eigen/Core>
 
-#include "fitter/fit_model.h"
-#include "fitter/robust_weights.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/robust_weights.h"
+#include "fitter/internal/warp_evaluation.h"
 #include "fitter/types.h"
-#include "fitter/warp_evaluation.h"
 
 namespace aam25d {
 

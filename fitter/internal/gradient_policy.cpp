@@ -1,10 +1,10 @@
-#include "fitter/gradient_policy.h"
+#include "fitter/internal/gradient_policy.h"
 
 #include <opencv2/imgproc.hpp>
 
 #include "common/warp.h"
 #include "fitter/algorithms.h"
-#include "fitter/normal_equations.h"
+#include "fitter/internal/normal_equations.h"
 
 namespace aam25d {
 namespace {
