@@ -34,6 +34,17 @@ if(AAM25D_SANITIZE)
   add_link_options(${AAM25D_SANITIZER_FLAGS})
   # Eigen's index assertions check what ASan checks anyway, and slow Eigen's inner loops.
   add_compile_definitions(EIGEN_NO_DEBUG)
+  # Eigen's heap allocator must be the one the prebuilt libraries use. Under -fsanitize=address
+  # Eigen switches to its hand-made aligned allocator (it stores the malloc'd pointer 8 bytes
+  # before the block), while Debian's libceres.a, built without ASan, uses plain malloc/free.
+  # The two disagree on inline functions that both define (an ODR violation), and the linker
+  # keeps one copy of each: aam25d-check-synthetic freed by hand a block that Ceres's copy of
+  # aligned_malloc had malloc'd, which ASan reported as a heap-buffer-overflow 8 bytes before a
+  # 40-byte VectorXd. Plain malloc, as outside the sanitizer (glibc's and ASan's are 16-byte
+  # aligned, all Eigen needs without AVX): tests/common/eigen_allocation_test.cpp.
+  set(AAM25D_SANITIZER_DEFINES -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_compile_options(${AAM25D_SANITIZER_DEFINES})
+  string(APPEND AAM25D_SANITIZER_FLAGS_STRING " ${AAM25D_SANITIZER_DEFINES}")
 endif()
 option(AAM25D_WITH_DLIB "Build the dlib landmark bootstrapper" ON)
 
