@@ -344,6 +344,74 @@ const std::regex& personViewPattern() {
   return pattern;
 }
 
+// Every subject seen in two views or more, of one image size, with one landmark count.
+void checkSubjects(const std::vector<MultiviewSubject>& subjects, const MultiviewOptions& options) {
+  if (subjects.empty()) throw Error("multiview: no subjects");
+  const MultiviewSubject& first = subjects[0];
+  if (first.views.empty()) throw Error("multiview: subject '" + first.name + "' has no views");
+  const int v = static_cast<int>(first.views[0].size());
+  const int width = first.width, height = first.height;
+  for (const MultiviewSubject& s : subjects) {
+    const std::string where = s.images.empty() ? "subject " + s.name : s.images[0];
+    if (s.views.size() < 2) throw Error(where, "a subject needs at least two views");
+    if (s.width != width || s.height != height || width <= 0 || height <= 0)
+      throw Error(where, "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                             " (all subjects share one camera, " + std::to_string(width) + "x" +
+                             std::to_string(height) + ")");
+    for (const Landmarks2D& lm : s.views)
+      if (static_cast<int>(lm.size()) != v)
+        throw Error(lm.source.empty() ? where : lm.source,
+                    std::to_string(lm.size()) + " landmarks, expected " + std::to_string(v));
+  }
+  if (!(options.inter_pupillary_mm > 0)) throw Error("multiview: inter_pupillary_mm must be > 0");
+  if (options.focal_px && !(*options.focal_px > 0))
+    throw Error("multiview: the focal length must be > 0");
+}
+
+// The reconstruction's outcome: the camera, each subject's shape and view poses, and the
+// reprojection RMS per view, per subject and over all.
+MultiviewResult resultOf(const std::vector<MultiviewSubject>& subjects,
+                         const std::vector<SubjectState>& states, double f,
+                         const Eigen::Vector2d& centre, const std::vector<std::vector<int>>& eyes) {
+  const int v = static_cast<int>(subjects[0].views[0].size());
+  MultiviewResult result;
+  result.focal_px = f;
+  result.camera = pinholeCamera(f, centre);
+  result.camera.D = Eigen::VectorXd::Zero(5);  // as calibration files hold it
+  result.camera.width = subjects[0].width;
+  result.camera.height = subjects[0].height;
+  double total2 = 0;
+  long total_count = 0;
+  for (size_t s = 0; s < subjects.size(); ++s) {
+    const SubjectState& state = states[s];
+    std::vector<RigidTransform> poses;
+    std::vector<double> view_rms;
+    double subject2 = 0;
+    for (size_t k = 0; k < state.poses.size(); ++k) {
+      poses.push_back(toRigid(state.poses[k]));
+      double view2 = 0;
+      for (int i = 0; i < v; ++i) {
+        const Eigen::Vector3d Xc = poses.back().apply(state.X.col(i));
+        const Eigen::Vector2d pixel = f * Xc.head<2>() / Xc.z() + centre;
+        view2 += Xc.z() > 0 ? (pixel - subjects[s].views[k].points[i]).squaredNorm()
+                            : std::numeric_limits<double>::infinity();
+      }
+      view_rms.push_back(std::sqrt(view2 / v));
+      subject2 += view2;
+    }
+    total2 += subject2;
+    total_count += v * static_cast<long>(state.poses.size());
+    result.shapes.push_back(state.X);
+    result.view_poses.push_back(std::move(poses));
+    result.view_rms_px.push_back(std::move(view_rms));
+    result.subject_rms_px.push_back(std::sqrt(subject2 / (v * state.poses.size())));
+    result.mean_ipd_mm +=
+        (eyeCentre(state.X, eyes[0]) - eyeCentre(state.X, eyes[1])).norm() / subjects.size();
+  }
+  result.rms_px = std::sqrt(total2 / total_count);
+  return result;
+}
+
 }  // namespace
 
 std::string multiviewPersonOf(const std::string& image) {
@@ -420,26 +488,10 @@ std::vector<MultiviewSubject> collectMultiviewSubjects(const std::string& dir,
 
 MultiviewResult reconstructMultiview(const std::vector<MultiviewSubject>& subjects,
                                      const MultiviewOptions& options) {
-  if (subjects.empty()) throw Error("multiview: no subjects");
+  checkSubjects(subjects, options);
   const MultiviewSubject& first = subjects[0];
-  if (first.views.empty()) throw Error("multiview: subject '" + first.name + "' has no views");
   const int v = static_cast<int>(first.views[0].size());
   const int width = first.width, height = first.height;
-  for (const MultiviewSubject& s : subjects) {
-    const std::string where = s.images.empty() ? "subject " + s.name : s.images[0];
-    if (s.views.size() < 2) throw Error(where, "a subject needs at least two views");
-    if (s.width != width || s.height != height || width <= 0 || height <= 0)
-      throw Error(where, "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                             " (all subjects share one camera, " + std::to_string(width) + "x" +
-                             std::to_string(height) + ")");
-    for (const Landmarks2D& lm : s.views)
-      if (static_cast<int>(lm.size()) != v)
-        throw Error(lm.source.empty() ? where : lm.source,
-                    std::to_string(lm.size()) + " landmarks, expected " + std::to_string(v));
-  }
-  if (!(options.inter_pupillary_mm > 0)) throw Error("multiview: inter_pupillary_mm must be > 0");
-  if (options.focal_px && !(*options.focal_px > 0))
-    throw Error("multiview: the focal length must be > 0");
   const std::vector<std::vector<int>> eyes = eyeGroupsFor(subjects, options, v);
   const std::vector<bool> contour = contourFor(subjects, options, v, eyes);
 
@@ -502,43 +554,9 @@ MultiviewResult reconstructMultiview(const std::vector<MultiviewSubject>& subjec
       scaleSubject(states[s], 1 / inverse_mean / depth[s]);
   }
 
-  MultiviewResult result;
-  result.focal_px = f;
-  result.camera = pinholeCamera(f, centre);
-  result.camera.D = Eigen::VectorXd::Zero(5);  // as calibration files hold it
-  result.camera.width = width;
-  result.camera.height = height;
+  MultiviewResult result = resultOf(subjects, states, f, centre, eyes);
   result.iterations = iterations;
   result.converged = converged;
-  double total2 = 0;
-  long total_count = 0;
-  for (size_t s = 0; s < subjects.size(); ++s) {
-    const SubjectState& state = states[s];
-    std::vector<RigidTransform> poses;
-    std::vector<double> view_rms;
-    double subject2 = 0;
-    for (size_t k = 0; k < state.poses.size(); ++k) {
-      poses.push_back(toRigid(state.poses[k]));
-      double view2 = 0;
-      for (int i = 0; i < v; ++i) {
-        const Eigen::Vector3d Xc = poses.back().apply(state.X.col(i));
-        const Eigen::Vector2d pixel = f * Xc.head<2>() / Xc.z() + centre;
-        view2 += Xc.z() > 0 ? (pixel - subjects[s].views[k].points[i]).squaredNorm()
-                            : std::numeric_limits<double>::infinity();
-      }
-      view_rms.push_back(std::sqrt(view2 / v));
-      subject2 += view2;
-    }
-    total2 += subject2;
-    total_count += v * static_cast<long>(state.poses.size());
-    result.shapes.push_back(state.X);
-    result.view_poses.push_back(std::move(poses));
-    result.view_rms_px.push_back(std::move(view_rms));
-    result.subject_rms_px.push_back(std::sqrt(subject2 / (v * state.poses.size())));
-    result.mean_ipd_mm +=
-        (eyeCentre(state.X, eyes[0]) - eyeCentre(state.X, eyes[1])).norm() / subjects.size();
-  }
-  result.rms_px = std::sqrt(total2 / total_count);
   return result;
 }
 

@@ -519,6 +519,141 @@ cv::Mat makeProceduralBackground(cv::Size size, uint32_t seed) {
   return out;
 }
 
+namespace {
+
+// The texture's skin: base colour, low-frequency blotches (mostly brightness, a little redness,
+// so the skin does not look painted), a darker rim and warmer cheeks. L: the landmarks in
+// texture pixels; face_scale: the outer eye corners' distance.
+cv::Mat proceduralSkin(const std::vector<cv::Point2f>& L, double face_scale, int size,
+                       cv::RNG& rng) {
+  auto dist = [](cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); };
+  const cv::Size sz(size, size);
+  cv::Mat skin(sz, CV_32FC3, cv::Scalar(145, 172, 214));
+  cv::Mat lum(std::max(2, size / 24), std::max(2, size / 24), CV_32F);
+  cv::Mat red(lum.size(), CV_32F);
+  rng.fill(lum, cv::RNG::NORMAL, 0.0, 8.0);
+  rng.fill(red, cv::RNG::NORMAL, 0.0, 4.0);
+  cv::resize(lum, lum, sz, 0, 0, cv::INTER_CUBIC);
+  cv::resize(red, red, sz, 0, 0, cv::INTER_CUBIC);
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      const float l = lum.at<float>(y, x), r = red.at<float>(y, x);
+      skin.at<cv::Vec3f>(y, x) += cv::Vec3f(l - r, l - r, l + r);
+    }
+  }
+  const cv::Point2f centre = (L[30] + L[27]) * 0.5f;
+  const cv::Point2f cheek_r = (L[36] + L[48]) * 0.5f + (L[36] - L[45]) * 0.12f;
+  const cv::Point2f cheek_l = (L[45] + L[54]) * 0.5f + (L[45] - L[36]) * 0.12f;
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      const cv::Point2f p(static_cast<float>(x), static_cast<float>(y));
+      const double r = dist(p, centre) / face_scale;
+      const double rim = std::min(1.0, std::max(0.0, r - 0.7));
+      const double cr = std::exp(-std::pow(dist(p, cheek_r) / (0.22 * face_scale), 2)) +
+                        std::exp(-std::pow(dist(p, cheek_l) / (0.22 * face_scale), 2));
+      skin.at<cv::Vec3f>(y, x) +=
+          cv::Vec3f(static_cast<float>(-30 * rim - 8 * cr), static_cast<float>(-30 * rim - 14 * cr),
+                    static_cast<float>(-25 * rim + 6 * cr));
+    }
+  }
+  return skin;
+}
+
+// The facial features painted onto the skin, each drawn as a soft mask and blended with its
+// colour.
+struct FeaturePainter {
+  cv::Mat& skin;
+  const std::vector<cv::Point2f>& L;
+  int size;
+  double px;                        // one "face percent" in texture pixels
+  static constexpr int kShift = 2;  // 2 fractional bits for the drawing calls
+
+  static float dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
+  std::vector<cv::Point> range(int a, int b) const {
+    std::vector<cv::Point> pts;
+    for (int i = a; i <= b; ++i)
+      pts.emplace_back(cv::Point(cvRound(L[i].x * 4), cvRound(L[i].y * 4)));
+    return pts;
+  }
+  cv::Mat blank() const { return cv::Mat(cv::Size(size, size), CV_8U, cv::Scalar(0)); }
+  void blend(const cv::Mat& mask8, double blur, const cv::Scalar& colour, double opacity) {
+    cv::Mat mask;
+    mask8.convertTo(mask, CV_32F, opacity / 255.0);
+    if (blur > 0) cv::GaussianBlur(mask, mask, cv::Size(0, 0), blur);
+    for (int y = 0; y < size; ++y) {
+      for (int x = 0; x < size; ++x) {
+        const float a = mask.at<float>(y, x);
+        if (a <= 0) continue;
+        cv::Vec3f& s = skin.at<cv::Vec3f>(y, x);
+        for (int c = 0; c < 3; ++c) s[c] = s[c] * (1 - a) + static_cast<float>(colour[c]) * a;
+      }
+    }
+  }
+
+  void brows() {
+    cv::Mat m = blank();
+    const int thick = std::max(2, cvRound(5 * px));
+    cv::polylines(m, std::vector<std::vector<cv::Point>>{range(17, 21), range(22, 26)}, false,
+                  cv::Scalar(255), thick, cv::LINE_AA, kShift);
+    blend(m, 1.5 * px, cv::Scalar(45, 60, 85), 0.85);
+  }
+  // Eye `e` (0, 1): sclera, iris, pupil, lid line.
+  void eye(int e) {
+    const int first = 36 + 6 * e;
+    const std::vector<cv::Point> outline = range(first, first + 5);
+    cv::Mat m = blank();
+    cv::fillPoly(m, std::vector<std::vector<cv::Point>>{outline}, cv::Scalar(255), cv::LINE_AA,
+                 kShift);
+    blend(m, 0.5 * px, cv::Scalar(215, 220, 228), 1.0);
+    cv::Point2f c(0, 0);
+    for (int i = first; i < first + 6; ++i) c += L[i] * (1.0f / 6.0f);
+    const double h = 0.5 * (dist(L[first + 1], L[first + 5]) + dist(L[first + 2], L[first + 4]));
+    cv::Mat iris = blank(), clip = m.clone();
+    cv::circle(iris, cv::Point(cvRound(c.x * 4), cvRound(c.y * 4)), cvRound(0.55 * h * 4),
+               cv::Scalar(255), cv::FILLED, cv::LINE_AA, kShift);
+    cv::min(iris, clip, iris);
+    blend(iris, 0.3 * px, cv::Scalar(60, 85, 110), 1.0);
+    cv::Mat pupil = blank();
+    cv::circle(pupil, cv::Point(cvRound(c.x * 4), cvRound(c.y * 4)), cvRound(0.22 * h * 4),
+               cv::Scalar(255), cv::FILLED, cv::LINE_AA, kShift);
+    cv::min(pupil, clip, pupil);
+    blend(pupil, 0.3 * px, cv::Scalar(20, 20, 25), 1.0);
+    cv::Mat lid = blank();
+    cv::polylines(lid, std::vector<std::vector<cv::Point>>{outline}, true, cv::Scalar(255),
+                  std::max(1, cvRound(1.5 * px)), cv::LINE_AA, kShift);
+    blend(lid, 0.4 * px, cv::Scalar(40, 45, 60), 0.9);
+  }
+  // The lips, then the mouth opening between the inner lip contour.
+  void mouth() {
+    cv::Mat m = blank();
+    cv::fillPoly(m, std::vector<std::vector<cv::Point>>{range(48, 59)}, cv::Scalar(255),
+                 cv::LINE_AA, kShift);
+    blend(m, 0.8 * px, cv::Scalar(95, 95, 175), 0.9);
+    cv::Mat inner = blank();
+    cv::fillPoly(inner, std::vector<std::vector<cv::Point>>{range(60, 67)}, cv::Scalar(255),
+                 cv::LINE_AA, kShift);
+    blend(inner, 0.5 * px, cv::Scalar(40, 35, 70), 1.0);
+  }
+  // The nostrils under the nose between the alar base (31, 35) and the columella (33), and a
+  // soft shadow line along the nose sides so the nose reads in appearance.
+  void nose() {
+    cv::Mat m = blank();
+    for (const auto& [outer, mid] : {std::pair<int, int>{31, 32}, std::pair<int, int>{35, 34}}) {
+      const cv::Point2f c = (L[outer] + L[mid] + L[33]) * (1.0f / 3.0f);
+      const float w = 0.45f * static_cast<float>(dist(L[outer], L[33]));
+      cv::ellipse(m, cv::RotatedRect(c, cv::Size2f(w, 0.5f * w), 0.0f), cv::Scalar(255), cv::FILLED,
+                  cv::LINE_AA);
+    }
+    blend(m, 0.8 * px, cv::Scalar(55, 65, 100), 0.9);
+    cv::Mat shadow = blank();
+    cv::polylines(shadow, std::vector<std::vector<cv::Point>>{range(27, 30)}, false,
+                  cv::Scalar(255), std::max(1, cvRound(3 * px)), cv::LINE_AA, kShift);
+    blend(shadow, 3 * px, cv::Scalar(150, 175, 220), 0.4);
+  }
+};
+
+}  // namespace
+
 cv::Mat makeProceduralFaceTexture(const TexturedMesh& mesh,
                                   const std::vector<int>& landmark_vertices, int size,
                                   uint32_t seed) {
@@ -537,125 +672,16 @@ cv::Mat makeProceduralFaceTexture(const TexturedMesh& mesh,
     L.emplace_back(static_cast<float>(t.x() * size - 0.5),
                    static_cast<float>((1.0 - t.y()) * size - 0.5));
   }
-  auto range = [&](int a, int b) {
-    std::vector<cv::Point> pts;
-    for (int i = a; i <= b; ++i)
-      pts.emplace_back(cv::Point(cvRound(L[i].x * 4), cvRound(L[i].y * 4)));
-    return pts;  // 2 fractional bits for the drawing calls below
-  };
-  auto dist = [](cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); };
-  const double face_scale = dist(L[36], L[45]);  // outer eye corners
+  const double face_scale = FeaturePainter::dist(L[36], L[45]);  // outer eye corners
   cv::RNG rng(seed ? seed : 0x51ed270bu);
-  const cv::Size sz(size, size);
-
-  // Skin: base colour, low-frequency blotches, a darker rim and warmer cheeks.
-  cv::Mat skin(sz, CV_32FC3, cv::Scalar(145, 172, 214));
-  {  // blotches: mostly brightness, a little redness, so the skin does not look painted
-    cv::Mat lum(std::max(2, size / 24), std::max(2, size / 24), CV_32F);
-    cv::Mat red(lum.size(), CV_32F);
-    rng.fill(lum, cv::RNG::NORMAL, 0.0, 8.0);
-    rng.fill(red, cv::RNG::NORMAL, 0.0, 4.0);
-    cv::resize(lum, lum, sz, 0, 0, cv::INTER_CUBIC);
-    cv::resize(red, red, sz, 0, 0, cv::INTER_CUBIC);
-    for (int y = 0; y < size; ++y) {
-      for (int x = 0; x < size; ++x) {
-        const float l = lum.at<float>(y, x), r = red.at<float>(y, x);
-        skin.at<cv::Vec3f>(y, x) += cv::Vec3f(l - r, l - r, l + r);
-      }
-    }
-  }
-  const cv::Point2f centre = (L[30] + L[27]) * 0.5f;
-  const cv::Point2f cheek_r = (L[36] + L[48]) * 0.5f + (L[36] - L[45]) * 0.12f;
-  const cv::Point2f cheek_l = (L[45] + L[54]) * 0.5f + (L[45] - L[36]) * 0.12f;
-  for (int y = 0; y < size; ++y) {
-    for (int x = 0; x < size; ++x) {
-      const cv::Point2f p(static_cast<float>(x), static_cast<float>(y));
-      const double r = dist(p, centre) / face_scale;
-      const double rim = std::min(1.0, std::max(0.0, r - 0.7));
-      const double cr = std::exp(-std::pow(dist(p, cheek_r) / (0.22 * face_scale), 2)) +
-                        std::exp(-std::pow(dist(p, cheek_l) / (0.22 * face_scale), 2));
-      skin.at<cv::Vec3f>(y, x) +=
-          cv::Vec3f(static_cast<float>(-30 * rim - 8 * cr), static_cast<float>(-30 * rim - 14 * cr),
-                    static_cast<float>(-25 * rim + 6 * cr));
-    }
-  }
-
-  // Features, each drawn as a soft mask and blended with its colour.
-  auto blend = [&](const cv::Mat& mask8, double blur, const cv::Scalar& colour, double opacity) {
-    cv::Mat mask;
-    mask8.convertTo(mask, CV_32F, opacity / 255.0);
-    if (blur > 0) cv::GaussianBlur(mask, mask, cv::Size(0, 0), blur);
-    for (int y = 0; y < size; ++y) {
-      for (int x = 0; x < size; ++x) {
-        const float a = mask.at<float>(y, x);
-        if (a <= 0) continue;
-        cv::Vec3f& s = skin.at<cv::Vec3f>(y, x);
-        for (int c = 0; c < 3; ++c) s[c] = s[c] * (1 - a) + static_cast<float>(colour[c]) * a;
-      }
-    }
-  };
-  auto blank = [&] { return cv::Mat(sz, CV_8U, cv::Scalar(0)); };
-  const int shift = 2;
-  const double px = face_scale / 100.0;  // one "face percent" in texture pixels
-
-  {  // brows
-    cv::Mat m = blank();
-    const int thick = std::max(2, cvRound(5 * px));
-    cv::polylines(m, std::vector<std::vector<cv::Point>>{range(17, 21), range(22, 26)}, false,
-                  cv::Scalar(255), thick, cv::LINE_AA, shift);
-    blend(m, 1.5 * px, cv::Scalar(45, 60, 85), 0.85);
-  }
-  for (int e = 0; e < 2; ++e) {  // eyes: sclera, iris, pupil, lid line
-    const int first = 36 + 6 * e;
-    const std::vector<cv::Point> eye = range(first, first + 5);
-    cv::Mat m = blank();
-    cv::fillPoly(m, std::vector<std::vector<cv::Point>>{eye}, cv::Scalar(255), cv::LINE_AA, shift);
-    blend(m, 0.5 * px, cv::Scalar(215, 220, 228), 1.0);
-    cv::Point2f c(0, 0);
-    for (int i = first; i < first + 6; ++i) c += L[i] * (1.0f / 6.0f);
-    const double h = 0.5 * (dist(L[first + 1], L[first + 5]) + dist(L[first + 2], L[first + 4]));
-    cv::Mat iris = blank(), clip = m.clone();
-    cv::circle(iris, cv::Point(cvRound(c.x * 4), cvRound(c.y * 4)), cvRound(0.55 * h * 4),
-               cv::Scalar(255), cv::FILLED, cv::LINE_AA, shift);
-    cv::min(iris, clip, iris);
-    blend(iris, 0.3 * px, cv::Scalar(60, 85, 110), 1.0);
-    cv::Mat pupil = blank();
-    cv::circle(pupil, cv::Point(cvRound(c.x * 4), cvRound(c.y * 4)), cvRound(0.22 * h * 4),
-               cv::Scalar(255), cv::FILLED, cv::LINE_AA, shift);
-    cv::min(pupil, clip, pupil);
-    blend(pupil, 0.3 * px, cv::Scalar(20, 20, 25), 1.0);
-    cv::Mat lid = blank();
-    cv::polylines(lid, std::vector<std::vector<cv::Point>>{eye}, true, cv::Scalar(255),
-                  std::max(1, cvRound(1.5 * px)), cv::LINE_AA, shift);
-    blend(lid, 0.4 * px, cv::Scalar(40, 45, 60), 0.9);
-  }
-  {  // lips, then the mouth opening between the inner lip contour
-    cv::Mat m = blank();
-    cv::fillPoly(m, std::vector<std::vector<cv::Point>>{range(48, 59)}, cv::Scalar(255),
-                 cv::LINE_AA, shift);
-    blend(m, 0.8 * px, cv::Scalar(95, 95, 175), 0.9);
-    cv::Mat inner = blank();
-    cv::fillPoly(inner, std::vector<std::vector<cv::Point>>{range(60, 67)}, cv::Scalar(255),
-                 cv::LINE_AA, shift);
-    blend(inner, 0.5 * px, cv::Scalar(40, 35, 70), 1.0);
-  }
-  {  // nostrils: under the nose between the alar base (31, 35) and the columella (33)
-    cv::Mat m = blank();
-    for (const auto& [outer, mid] : {std::pair<int, int>{31, 32}, std::pair<int, int>{35, 34}}) {
-      const cv::Point2f c = (L[outer] + L[mid] + L[33]) * (1.0f / 3.0f);
-      const float w = 0.45f * static_cast<float>(dist(L[outer], L[33]));
-      cv::ellipse(m, cv::RotatedRect(c, cv::Size2f(w, 0.5f * w), 0.0f), cv::Scalar(255), cv::FILLED,
-                  cv::LINE_AA);
-    }
-    blend(m, 0.8 * px, cv::Scalar(55, 65, 100), 0.9);
-  }
-  {  // a soft shadow line along the nose sides so the nose reads in appearance
-    cv::Mat m = blank();
-    cv::polylines(m, std::vector<std::vector<cv::Point>>{range(27, 30)}, false, cv::Scalar(255),
-                  std::max(1, cvRound(3 * px)), cv::LINE_AA, shift);
-    blend(m, 3 * px, cv::Scalar(150, 175, 220), 0.4);
-  }
-  cv::Mat pores(sz, CV_32F);
+  cv::Mat skin = proceduralSkin(L, face_scale, size, rng);
+  FeaturePainter paint{skin, L, size, face_scale / 100.0};
+  paint.brows();
+  paint.eye(0);
+  paint.eye(1);
+  paint.mouth();
+  paint.nose();
+  cv::Mat pores(skin.size(), CV_32F);
   rng.fill(pores, cv::RNG::NORMAL, 0.0, 5.0);
   cv::GaussianBlur(pores, pores, cv::Size(0, 0), 0.8);
   cv::Mat pores3;

@@ -168,18 +168,8 @@ py::array_t<double> vectorView(const Eigen::VectorXd& v, py::handle base) {
   return readOnlyView(v.data(), {v.size()}, {1}, base);
 }
 
-}  // namespace
-}  // namespace aam25d::python
-
-PYBIND11_MODULE(aam25d, m) {
-  using namespace aam25d;
-  using namespace aam25d::python;
-  m.doc() =
-      "2.5D Active Appearance Models: fit a metric 3D face model to images from one calibrated "
-      "camera (landmarks, 3D shape in mm, head pose).";
-  m.attr("__version__") = kToolVersion;
-  py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
-
+// aam25d.Model: a model file's contents, read-only views.
+void bindModel(py::module_& m) {
   py::class_<PyModel>(m, "Model", "A model file (aam25d-build); read-only.")
       .def_property_readonly("path", [](const PyModel& p) { return p.path; })
       .def_property_readonly("format_version",
@@ -269,7 +259,10 @@ PYBIND11_MODULE(aam25d, m) {
                " landmarks (" + p.model->landmark_scheme + "), format " + p.model->format_version +
                ">";
       });
+}
 
+// aam25d.load_model and aam25d.read_image.
+void bindFiles(py::module_& m) {
   m.def(
       "load_model",
       [](const std::string& path) {
@@ -286,7 +279,10 @@ PYBIND11_MODULE(aam25d, m) {
       "An image file as aam25d-fit reads it: uint8 HxWx3, BGR (OpenCV's decoder, so the "
       "pixels, and the fits, are the command line's); aam25d.Error naming the file when it "
       "cannot be read.");
+}
 
+// aam25d.FitResult: one fit as numpy arrays and numbers.
+void bindFitResult(py::module_& m) {
   py::class_<PyFitResult>(m, "FitResult", "One fit: numpy arrays and numbers.")
       .def_property_readonly("status",
                              [](const PyFitResult& r) { return fitStatusName(r.fit.status); })
@@ -342,7 +338,10 @@ PYBIND11_MODULE(aam25d, m) {
                std::to_string(r.fit.iterations) + " iterations, error " +
                std::to_string(r.fit.error) + ">";
       });
+}
 
+// aam25d.Fitter: fits of one model, with the library's automatic start.
+void bindFitter(py::module_& m) {
   py::class_<PyFitter>(m, "Fitter",
                        "A fitter of one model; read-only after construction, so one Fitter can "
                        "serve fits on several threads (the GIL is released while fitting).")
@@ -381,7 +380,10 @@ PYBIND11_MODULE(aam25d, m) {
       .def_property_readonly("algorithm", [](const PyFitter& f) {
         return algorithmName(f.fitter->params().algorithm);
       });
+}
 
+// aam25d.Tracker: a video's fits, aam25d-fit's tracking rules.
+void bindTracker(py::module_& m) {
   py::class_<PyTracker>(m, "Tracker",
                         "A video's fits: each frame starts from the previous one, re-detected "
                         "when a fit fails (the rule of aam25d-fit's videos).")
@@ -457,4 +459,22 @@ PYBIND11_MODULE(aam25d, m) {
           "lam) as if it had just been tracked; None: the next frame is re-detected. The "
           "tracker holds nothing else, so the next fit is the one the earlier run would have "
           "made.");
+}
+
+}  // namespace
+}  // namespace aam25d::python
+
+PYBIND11_MODULE(aam25d, m) {
+  using namespace aam25d;
+  using namespace aam25d::python;
+  m.doc() =
+      "2.5D Active Appearance Models: fit a metric 3D face model to images from one calibrated "
+      "camera (landmarks, 3D shape in mm, head pose).";
+  m.attr("__version__") = kToolVersion;
+  py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
+  bindModel(m);
+  bindFiles(m);
+  bindFitResult(m);
+  bindFitter(m);
+  bindTracker(m);
 }
