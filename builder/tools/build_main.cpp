@@ -275,6 +275,13 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
+// An annotated image of a source and the person (index into ShapeSource::persons) it shows,
+// -1 for none (--monocular images).
+struct SourceImage {
+  std::string path;
+  int person = -1;
+};
+
 // What a source of 3D shapes hands to the rest of the build.
 struct ShapeSource {
   ShapeModelBuild build;
@@ -282,6 +289,9 @@ struct ShapeSource {
   std::vector<int> shape_persons;      // per shape, the person (index into persons) it shows
   std::vector<std::string> persons;    // multiview: each person's label (IMM "NN")
   std::vector<TextureSample> samples;  // textures that come with the source (stereo views)
+  // Multiview: every annotated image of the folder, with the person it shows, for the PDM fits
+  // that give their meshes (the monocular step). Read once, here, where the folder is.
+  std::vector<SourceImage> images;
   std::vector<std::string> warnings;
   nlohmann::json report;
 };
@@ -300,6 +310,7 @@ ShapeSource fromStereo(const Options& o) {
   ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca),
                   shapes,
                   shape_persons,
+                  {},
                   {},
                   {},
                   tri.warnings,
@@ -416,9 +427,15 @@ ShapeSource fromMultiview(const Options& o) {
                   shape_persons,
                   {},
                   {},
+                  {},
                   warnings,
                   {}};
   for (const MultiviewSubject& s : subjects) src.persons.push_back(s.name);
+  for (const std::string& image : listImages(o.multiview_dir)) {
+    const auto it = std::find(src.persons.begin(), src.persons.end(), multiviewPersonOf(image));
+    src.images.push_back(
+        {image, it == src.persons.end() ? -1 : static_cast<int>(it - src.persons.begin())});
+  }
   nlohmann::json persons = nlohmann::json::array();
   for (size_t i = 0; i < subjects.size(); ++i)
     persons.push_back({{"name", subjects[i].name}, {"rms_px", r.subject_rms_px[i]}});
@@ -550,18 +567,21 @@ int run(int argc, char** argv) {
   ShapeSource src = o.sessions.empty() ? fromMultiview(o) : fromStereo(o);
   Model& model = src.build.model;
 
-  // Monocular images: the PDM fitted to their landmarks gives their mesh (and ground truth).
-  std::vector<std::string> monocular = o.monocular_dirs;
-  if (!o.multiview_dir.empty()) monocular.insert(monocular.begin(), o.multiview_dir);
-  std::vector<MonocularFit> fits;
-  for (const std::string& dir : monocular) {
-    std::vector<std::string> warnings;
-    const std::vector<MonocularFit> f =
-        fitMonocularImages(model, listImages(dir), o.fit, &warnings);
-    for (const std::string& w : warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
-    src.warnings.insert(src.warnings.end(), warnings.begin(), warnings.end());
-    fits.insert(fits.end(), f.begin(), f.end());
+  // Monocular images: the PDM fitted to their landmarks gives their mesh (and ground truth):
+  // the source's own images (multiview), each with its person, then --monocular's.
+  std::vector<SourceImage> monocular = src.images;
+  for (const std::string& dir : o.monocular_dirs)
+    for (const std::string& image : listImages(dir)) monocular.push_back({image, -1});
+  std::vector<std::string> paths;
+  std::map<std::string, int> person_of;
+  for (const SourceImage& image : monocular) {
+    paths.push_back(image.path);
+    person_of[image.path] = image.person;
   }
+  std::vector<std::string> warnings;
+  const std::vector<MonocularFit> fits = fitMonocularImages(model, paths, o.fit, &warnings);
+  for (const std::string& w : warnings) std::cerr << "aam25d-build: warning: " << w << "\n";
+  src.warnings.insert(src.warnings.end(), warnings.begin(), warnings.end());
   if (!fits.empty()) {
     std::vector<double> rms;
     for (const MonocularFit& f : fits) rms.push_back(f.fit.rms_px);
@@ -569,11 +589,7 @@ int run(int argc, char** argv) {
                 fits.size(), median(rms), *std::max_element(rms.begin(), rms.end()));
     if (!o.shape_only) {
       std::vector<TextureSample> more = monocularTextureSamples(model, fits);
-      for (TextureSample& s : more) {  // the multiview person each image shows
-        const auto it =
-            std::find(src.persons.begin(), src.persons.end(), multiviewPersonOf(s.image));
-        if (it != src.persons.end()) s.group = static_cast<int>(it - src.persons.begin());
-      }
+      for (TextureSample& s : more) s.group = person_of.at(s.image);
       src.samples.insert(src.samples.end(), more.begin(), more.end());
     }
   }
