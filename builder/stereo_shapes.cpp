@@ -192,4 +192,33 @@ StereoShapeReport triangulateSessions(const Rig& rig,
   return report;
 }
 
+StereoStatistics stereoStatistics(const StereoShapeReport& tri) {
+  StereoStatistics st;
+  const std::vector<bool> all(tri.landmark_count, true);
+  const std::vector<bool> contour = contourLandmarks(tri.scheme, tri.landmark_count);
+  std::vector<bool> inner(contour.size());
+  for (size_t i = 0; i < contour.size(); ++i) inner[i] = !contour[i];
+  st.rms_all_px = reprojectionRms(tri.kept, all);
+  st.rms_inner_px = reprojectionRms(tri.kept, inner);
+  st.rms_contour_px = reprojectionRms(tri.kept, contour);
+  st.rms_all_observations_px = allObservationsRms(tri.kept, all);
+  st.rms_contour_all_observations_px = allObservationsRms(tri.kept, contour);
+  for (const TriangulatedFrame& f : tri.kept) {
+    st.slid_observations += f.slid_observations;
+    for (const auto& errors : f.view_errors_px)
+      for (double e : errors) st.observations += std::isfinite(e);
+  }
+  st.landmark_rms_px.resize(tri.landmark_count);
+  for (int i = 0; i < tri.landmark_count; ++i) {
+    std::vector<bool> one(tri.landmark_count, false);
+    one[i] = true;
+    st.landmark_rms_px[i] = reprojectionRms(tri.kept, one);
+  }
+  st.worst_landmarks.resize(tri.landmark_count);
+  for (int i = 0; i < tri.landmark_count; ++i) st.worst_landmarks[i] = i;
+  std::sort(st.worst_landmarks.begin(), st.worst_landmarks.end(),
+            [&](int a, int b) { return st.landmark_rms_px[a] > st.landmark_rms_px[b]; });
+  return st;
+}
+
 }  // namespace aam25d

@@ -59,4 +59,16 @@ double reprojectionRms(const std::vector<TriangulatedFrame>& frames,
 double allObservationsRms(const std::vector<TriangulatedFrame>& frames,
                           const std::vector<bool>& select);
 
+// What aam25d-build reports of a triangulation: the reprojection RMS over all points, the inner
+// face and the contour (the used observations, and every one, slid contour ones included), the
+// slid observations, and per landmark its RMS over the frames, the worst first.
+struct StereoStatistics {
+  double rms_all_px = 0, rms_inner_px = 0, rms_contour_px = 0;
+  double rms_all_observations_px = 0, rms_contour_all_observations_px = 0;
+  int slid_observations = 0, observations = 0;
+  std::vector<double> landmark_rms_px;  // per landmark
+  std::vector<int> worst_landmarks;     // the landmarks by their RMS, the worst first
+};
+StereoStatistics stereoStatistics(const StereoShapeReport& report);
+
 }  // namespace aam25d

@@ -317,46 +317,22 @@ ShapeSource fromStereo(const Options& o) {
                   {}};
   if (!o.shape_only) src.samples = stereoTextureSamples(rig, tri.kept);
 
-  const std::vector<bool> all(tri.landmark_count, true);
-  const std::vector<bool> contour = contourLandmarks(tri.scheme, tri.landmark_count);
-  std::vector<bool> inner(contour.size());
-  for (size_t i = 0; i < contour.size(); ++i) inner[i] = !contour[i];
-  const double rms_all = reprojectionRms(tri.kept, all);
-  const double rms_inner = reprojectionRms(tri.kept, inner);
-  const double rms_contour = reprojectionRms(tri.kept, contour);
-  const double raw_all = allObservationsRms(tri.kept, all);
-  const double raw_contour = allObservationsRms(tri.kept, contour);
-  int slid = 0, observations = 0;
-  for (const TriangulatedFrame& f : tri.kept) {
-    slid += f.slid_observations;
-    for (const auto& errors : f.view_errors_px)
-      for (double e : errors) observations += std::isfinite(e);
-  }
-  // Per landmark, over the frames: which points triangulate worst.
-  std::vector<double> landmark_rms(tri.landmark_count);
-  for (int i = 0; i < tri.landmark_count; ++i) {
-    std::vector<bool> one(tri.landmark_count, false);
-    one[i] = true;
-    landmark_rms[i] = reprojectionRms(tri.kept, one);
-  }
-  std::vector<int> worst(tri.landmark_count);
-  for (int i = 0; i < tri.landmark_count; ++i) worst[i] = i;
-  std::sort(worst.begin(), worst.end(),
-            [&](int a, int b) { return landmark_rms[a] > landmark_rms[b]; });
+  const StereoStatistics st = stereoStatistics(tri);
 
   std::printf("frames: %zu triangulated, %zu dropped\n", tri.kept.size(), tri.dropped.size());
   for (const TriangulatedFrame& f : tri.kept)
     std::printf("  %-60s %d views  RMS %.2f px\n", f.name.c_str(), f.views, f.rms_px);
   std::printf("reprojection RMS: %.3f px all points, %.3f px inner face, %.3f px contour\n",
-              rms_all, rms_inner, rms_contour);
-  if (slid > 0)
+              st.rms_all_px, st.rms_inner_px, st.rms_contour_px);
+  if (st.slid_observations > 0)
     std::printf(
         "contour: %d of %d observations slid along the silhouette and were not used "
         "(RMS over every observation: %.3f px all points, %.3f px contour)\n",
-        slid, observations, raw_all, raw_contour);
+        st.slid_observations, st.observations, st.rms_all_observations_px,
+        st.rms_contour_all_observations_px);
   std::printf("worst landmarks (1-based, RMS px):");
   for (int k = 0; k < std::min(5, tri.landmark_count); ++k)
-    std::printf(" %d:%.2f", worst[k] + 1, landmark_rms[worst[k]]);
+    std::printf(" %d:%.2f", st.worst_landmarks[k] + 1, st.landmark_rms_px[st.worst_landmarks[k]]);
   std::printf("\n");
 
   nlohmann::json frames = nlohmann::json::array();
@@ -373,14 +349,14 @@ ShapeSource fromStereo(const Options& o) {
     dropped.push_back({{"name", f.name}, {"rms_px", f.rms_px}});
   src.report = {{"frames", frames},
                 {"dropped", dropped},
-                {"rms_all_px", rms_all},
-                {"rms_inner_px", rms_inner},
-                {"rms_contour_px", rms_contour},
-                {"rms_all_observations_px", raw_all},
-                {"rms_contour_all_observations_px", raw_contour},
-                {"slid_observations", slid},
-                {"observations", observations},
-                {"landmark_rms_px", landmark_rms}};
+                {"rms_all_px", st.rms_all_px},
+                {"rms_inner_px", st.rms_inner_px},
+                {"rms_contour_px", st.rms_contour_px},
+                {"rms_all_observations_px", st.rms_all_observations_px},
+                {"rms_contour_all_observations_px", st.rms_contour_all_observations_px},
+                {"slid_observations", st.slid_observations},
+                {"observations", st.observations},
+                {"landmark_rms_px", st.landmark_rms_px}};
   return src;
 }
 
