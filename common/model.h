@@ -98,7 +98,7 @@ struct Model {
                        // are then unused but for the image size the model was trained on
   // A 2D model's 3D shape model for the combined 2D+3D fit (format 1.8; Matthews, Xiao and
   // Baker 2007): 3D shapes up to scale, which a scaled-orthographic camera projects onto the 2D
-  // shape (fitter/constraint_2d3d.h). Empty otherwise.
+  // shape (fitter/internal/constraint_2d3d.h). Empty otherwise.
   ShapeModel shape3d;
   // Where shape3d came from: "em-ppca" (non-rigid structure from motion of the training shapes,
   // builder/nrsfm.h) or "metric" (a 2.5D model's metric PDM); empty without shape3d.
@@ -115,7 +115,7 @@ struct Model {
   // relative to its box (fitter/initial_estimate.h), measured on the training images:
   // (dx, dy, width) in box widths; a detector is absent when not measured.
   std::map<std::string, Eigen::VectorXd> box_relations;
-  // The MAP fit's default prior weight (fitter/parameter_prior.h), chosen at build time by
+  // The MAP fit's default prior weight (fitter/internal/parameter_prior.h), chosen at build time by
   // fitting held-out training persons; unset in models of format 1.3 and older.
   std::optional<double> prior_weight;
   // Records this version does not interpret (written by a newer minor version); kept so that

@@ -4,7 +4,7 @@
 // Matthews, Xiao and Baker, "2D vs. 3D deformable face models", IJCV 2007): a 3D point X maps
 // to scale * (the first two rows of R) X + t. Non-rigid structure from motion recovers its
 // shapes under this camera (builder/nrsfm.h), and the 2D+3D fit constrains the 2D shape to be
-// such a projection (fitter/constraint_2d3d.h).
+// such a projection (fitter/internal/constraint_2d3d.h).
 #include <Eigen/Core>
 #include <vector>
 

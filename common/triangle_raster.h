@@ -1,6 +1,6 @@
 #pragma once
 // The one triangle rasteriser: the texture frame (common/texture_frame.cpp), the robust fitter's
-// occlusion depth buffer (fitter/robust_weights.cpp) and the synthetic renderer
+// occlusion depth buffer (fitter/internal/robust_weights.cpp) and the synthetic renderer
 // (datasets/synthetic_render.cpp) all visit a triangle's pixels through it.
 //
 // A pixel is its integer centre (x, y). It is inside a triangle when its three barycentric

@@ -90,7 +90,7 @@ std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Ei
                                                     const RigidTransform& offset);
 
 // d x_k / dp and d x_k / dq of posedInstance for the increment X -> R(w) X + t on the left of
-// `offset` (fitter/pose.h foldIncrement): projectionJacobian * R0 * (R Phi_k, resp. the Psi rows
+// `offset` (fitter/internal/pose.h foldIncrement): projectionJacobian * R0 * (R Phi_k, resp. the Psi rows
 // of eq. 5 at the posed vertex X_k).
 VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
                                      const ShapeModel& pdm, const Eigen::VectorXd& p,

@@ -1,4 +1,5 @@
 add_library(aam25d_datasets
+  experiment_measures.cpp
   landmark_io.cpp
   image_folder.cpp
   obj_mesh.cpp

@@ -18,7 +18,6 @@ add_library(aam25d_fitter
   tracker.cpp
   internal/appearance_policy.cpp
   internal/constraint_2d3d.cpp
-  internal/experiment_measures.cpp
   internal/fit_driver.cpp
   internal/fit_model.cpp
   internal/gradient_policy.cpp

@@ -1,6 +1,6 @@
 #pragma once
 // The one table of fitting algorithms: each row names an algorithm and the policies its
-// iteration is built from (fitter/fit_driver.h runs them). Adding an algorithm is one row here
+// iteration is built from (fitter/internal/fit_driver.h runs them). Adding an algorithm is one row here
 // plus, where no existing policy fits, one policy class.
 #include <functional>
 #include <string>

@@ -7,9 +7,9 @@
 // differ in exposure). Several views fix what one cannot: the face's size against its depth, so
 // the 3D shape and pose come out metric.
 //
-// The iteration is the one-view algorithm's on the same driver (fitter/fit_driver.h): per view,
+// The iteration is the one-view algorithm's on the same driver (fitter/internal/fit_driver.h): per view,
 // the warp, the error image, the gradient and the shape/pose normal equations of
-// fitter/normal_equations.h; each view's lambda block is eliminated (its Schur complement,
+// fitter/internal/normal_equations.h; each view's lambda block is eliminated (its Schur complement,
 // AppearancePolicy::reduce), the views' reduced systems are summed with the shape prior once,
 // and each view's lambda increment is back-substituted. Finest level only.
 #include <memory>

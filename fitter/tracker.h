@@ -16,7 +16,7 @@ struct TrackerParams {
   // re-detected and fitted again; infinity disables the test.
   double max_error = 30.0;
   // The same test for a feature model (common/features.h), whose errors are not in grey levels:
-  // the threshold is this many times the model's residual sigma (fitter/parameter_prior.h
+  // the threshold is this many times the model's residual sigma (fitter/internal/parameter_prior.h
   // residualVariance, in the feature's units). 30 grey levels are 5.6 sigmas of a grey model
   // of IMM (sigma 5.3), so a feature model gets as many of its own.
   double feature_max_error_sigmas = 30.0 / 5.3;

@@ -66,7 +66,7 @@ struct Params {
   // ||dr|| also holds lambda (grey levels), whose scale depends on the frame size.
   double epsilon = 1e-3;
   // Stop when this many iterations in a row have not lowered the lowest error reached; the fit
-  // returns the lowest-error iterate in any case (fitter/fit_driver.h), so the iterations after
+  // returns the lowest-error iterate in any case (fitter/internal/fit_driver.h), so the iterations after
   // it only matter when they find a lower one. The efficient algorithms' fixed point is not the
   // error's minimum: on franck.mp4 half the tracked frames ran to the limit with the error 0.1-1 %
   // above its low of the first few iterations. 8, not 5: after 5 an SFA level of experiment 8's
@@ -83,7 +83,7 @@ struct Params {
   EfficientGradient efficient_gradient = EfficientGradient::kSimilarity;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
-  // The MAP fit's prior weight w (fitter/parameter_prior.h): unset = the model's (chosen at
+  // The MAP fit's prior weight w (fitter/internal/parameter_prior.h): unset = the model's (chosen at
   // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
   std::optional<double> prior_weight;
   // The residual's noise model (PixelNoise). Per sample by default: it is what lets the model's
@@ -104,7 +104,7 @@ struct Params {
   // given, nothing more.
   bool restart_failed_starts = true;
   // PO 2D+3D, SIC 2D+3D: K, the weight of the constraint K ||s(r) - P(3D instance)||^2 against
-  // the image error's sum of squares (fitter/constraint_2d3d.h); the paper's 10^4.
+  // the image error's sum of squares (fitter/internal/constraint_2d3d.h); the paper's 10^4.
   double constraint_weight = 1e4;
   int threads = 1;  // per fit; 0 = all cores
   // Keep the landmarks of every iterate in FitResult::iterate_landmarks (the RMS-versus-
@@ -117,7 +117,7 @@ std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "div
 
 // Points a landmark detector found (dlib's 68, say) that a fit keeps as soft constraints: the
 // objective gains w sigma^2 sum_i ||x_(vertices_i) - points_i||^2 / sd_px^2, the MAP term of a
-// Gaussian observation of those vertices, weighed like the priors (fitter/landmark_anchors.h).
+// Gaussian observation of those vertices, weighed like the priors (fitter/internal/landmark_anchors.h).
 // The 2.5D algorithms use them; the 2D baselines ignore them.
 struct LandmarkAnchors {
   std::vector<int> vertices;            // model vertex indices

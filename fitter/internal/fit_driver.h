@@ -19,7 +19,7 @@ struct FitState {
   RigidTransform offset;  // 2.5D: the pose offset T_AAM as a rigid motion of the PDM frame
   Eigen::Vector4d similarity = Eigen::Vector4d::Zero();  // 2D: q of N(x; q)
   Eigen::VectorXd lambda;  // appearance parameters (modes, then gain and offset)
-  // 2D+3D: the 3D shape and its weak-perspective camera (fitter/constraint_2d3d.h); set by the
+  // 2D+3D: the 3D shape and its weak-perspective camera (fitter/internal/constraint_2d3d.h); set by the
   // iteration from the 2D start when empty.
   Eigen::VectorXd p3d;
   ScaledOrthographic camera3d;

@@ -186,7 +186,7 @@ class InverseCompositional2d : public FitIteration {
     if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 4, false, H, b);
   }
 
-  // 2D+3D: K ||F + G dr + J3 dtheta||^2 (fitter/constraint_2d3d.h) and the MAP prior on p3 added
+  // 2D+3D: K ||F + G dr + J3 dtheta||^2 (fitter/internal/constraint_2d3d.h) and the MAP prior on p3 added
   // to H d = b, whose first 4 + n rows are dr; dtheta's rows are appended after the others.
   void addConstraint(const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
     if (!constrained_) return;

@@ -33,7 +33,7 @@ std::vector<Eigen::Vector2d> composeInverseIncrement(
     const FitModel& fm, const std::vector<Eigen::Vector2d>& image_vertices,
     const Eigen::VectorXd& dr);
 
-// The iteration of PO 2D or SIC 2D (params.algorithm), on the fit driver (fitter/fit_driver.h).
+// The iteration of PO 2D or SIC 2D (params.algorithm), on the fit driver (fitter/internal/fit_driver.h).
 std::unique_ptr<FitIteration> makeIteration2d(const FitModel& fm, const Params& params,
                                               const cv::Mat& features);
 
@@ -43,7 +43,7 @@ void precompute2d(const FitModel& fm, const Params& params);
 // Fitter::describe for a 2D model.
 FitResult describe2d(const FitModel& fm, const cv::Mat& image, const InitialEstimate& at);
 
-// unexplainedShare (fitter/normal_equations.h) of the texture sampled at (p, similarity);
+// unexplainedShare (fitter/internal/normal_equations.h) of the texture sampled at (p, similarity);
 // infinite where the mesh cannot be sampled.
 double unexplainedShare2d(const FitModel& fm, const cv::Mat& features, const Eigen::VectorXd& p,
                           const Eigen::Vector4d& similarity);

@@ -1,7 +1,7 @@
 #pragma once
 // Landmark anchors (LandmarkAnchors, fitter/types.h): a landmark detector's points as Gaussian
 // observations of the model vertices they mark. Weighed like the MAP priors
-// (fitter/parameter_prior.h), the objective becomes
+// (fitter/internal/parameter_prior.h), the objective becomes
 //   ||E||^2 + w sigma^2 (p' Lp^-1 p + lambda' La^-1 lambda + sum_i ||x_(k_i) - d_i||^2 / sd^2):
 // the points a detector places well (eye and mouth corners) stay near it while the appearance
 // places the rest. aam25d-fit --anchors SD uses dlib's points (off by default: on IMM's unseen

@@ -42,7 +42,7 @@ class ParameterPrior {
   ParameterPrior(const FitModel& fm, double weight);
 
   bool active() const { return active_; }
-  // w sigma^2: what the prior terms (and the landmark anchors, fitter/landmark_anchors.h) are
+  // w sigma^2: what the prior terms (and the landmark anchors, fitter/internal/landmark_anchors.h) are
   // weighed by against ||E||^2; 0 when inactive.
   double scale() const { return scale_; }
   // Per parameter, w sigma^2 / variance: n entries for p, m + 2 for lambda (0 for the gain and

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Experiment 7 (issue 14): fitting faces the model has never seen, with the MAP priors
-# (fitter/parameter_prior.h) and the coarse-to-fine levels. Leave-persons-out on IMM persons
+# (fitter/internal/parameter_prior.h) and the coarse-to-fine levels. Leave-persons-out on IMM persons
 # 01-30: 5 folds of 6 persons, a 2.5D model (aam25d-build --multiview, default options: the prior
 # weight chosen inside the 24 training persons, two coarse levels) and a 2D AAM (aam25d-build
 # --2d) of the other 24, fitting the fold's 36 images with aam25d-fit's defaults (the default

@@ -54,7 +54,7 @@
 #include "datasets/synthetic_render.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 #include "fitter/internal/fit_model.h"
 #include "fitter/internal/fitter_internals.h"
 #include "fitter/internal/pose.h"

@@ -237,7 +237,7 @@ TEST_P(WarpJacobianFD, VertexAndWarpJacobiansMatchFiniteDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(PoseOffset, WarpJacobianFD, ::testing::Bool());
 
-// The offset X -> R(w) offset(X) + t after an increment q = (w, t) (fitter/pose.h's fold).
+// The offset X -> R(w) offset(X) + t after an increment q = (w, t) (fitter/internal/pose.h's fold).
 RigidTransform incremented(const RigidTransform& offset, const Eigen::VectorXd& q) {
   const Eigen::Vector3d w = q.head<3>();
   const double angle = w.norm();

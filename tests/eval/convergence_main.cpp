@@ -45,7 +45,7 @@
 #include "fitter/algorithms.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 #include "fitter/internal/fit_model.h"
 #include "fitter/internal/fitter_internals.h"
 #include "fitter/internal/shape2d.h"

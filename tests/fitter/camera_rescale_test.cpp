@@ -12,7 +12,7 @@
 #include "fit_fixture.h"
 #include "fitter/fitter.h"
 #include "fitter/initial_estimate.h"
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 
 namespace aam25d {
 namespace {

@@ -1,5 +1,5 @@
 // Fitter::fitBest: several starts (a detector's boxes), the one the model explains best taken,
-// the unexplained share it decides by (fitter/normal_equations.h), and the start candidates of
+// the unexplained share it decides by (fitter/internal/normal_equations.h), and the start candidates of
 // fitter/start_candidates.h built on them.
 #include <gtest/gtest.h>
 

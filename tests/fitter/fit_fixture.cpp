@@ -11,7 +11,7 @@
 #include "common/model_file.h"
 #include "datasets/landmark_io.h"
 #include "datasets/synthetic_render.h"
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 #include "fitter/internal/pose.h"
 #include "test_data.h"
 

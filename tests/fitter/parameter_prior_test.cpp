@@ -1,4 +1,4 @@
-// The MAP fit's priors (fitter/parameter_prior.h): the weight's precedence, sigma^2, the normal
+// The MAP fit's priors (fitter/internal/parameter_prior.h): the weight's precedence, sigma^2, the normal
 // equations' prior terms against a direct solve, and what the prior does to fits of the fixture
 // model's own instances.
 #include "fitter/internal/parameter_prior.h"

@@ -1,4 +1,4 @@
-// Per-sample noise (PixelNoise::kPerSample, fitter/fit_model.h): the fit model whitens every
+// Per-sample noise (PixelNoise::kPerSample, fitter/internal/fit_model.h): the fit model whitens every
 // texture by s_i ~ 1 / sigma_i from the model's training-fit residual scales. The whitened
 // model must describe the same textures with the same prior, the gradients must be the scaled
 // gradients of the unwhitened textures, and a fit must then discount what the model says

@@ -11,7 +11,7 @@
 #include "fit_fixture.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 #include "test_data.h"
 
 namespace aam25d {

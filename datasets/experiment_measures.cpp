@@ -1,4 +1,4 @@
-#include "fitter/internal/experiment_measures.h"
+#include "datasets/experiment_measures.h"
 
 #include <cmath>
 
