@@ -98,7 +98,8 @@ options:
   --resume              continue the partial runs of the videos in OUT (stopped by a signal, a
                         kill or a power cut) from their last finished frame, with the options,
                         model and video they were started with (refused when any differs); a
-                        video already complete in OUT is left as it is. Images are fitted again
+                        video already complete in OUT is left as it is; a rig's videos (--calib)
+                        likewise. Images are fitted again
   --calib FILE          with --views: the calibrated rig whose synchronised views are fitted at
                         once (aam25d-calib's file; camera 1 the model's camera, checked)
   --views DIR|VIDEO...  one image folder (or one video) per rig camera, camera 1 first (2 or
