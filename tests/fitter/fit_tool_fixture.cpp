@@ -1,11 +1,15 @@
 #include "fit_tool_fixture.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <thread>
 
 #include "common/camera.h"
 #include "datasets/landmark_io.h"
@@ -87,6 +91,32 @@ Clip writeClip(const std::string& dir, int frames, unsigned seed) {
   }
   writer.release();
   return clip;
+}
+
+int completeLines(const std::string& path) {
+  std::ifstream in(path);
+  int n = 0;
+  std::string line;
+  while (std::getline(in, line)) n += !in.eof();
+  return n;
+}
+
+int signalAfterLogLines(const std::vector<std::string>& argv, const std::string& process_log,
+                        const std::string& frame_log, int lines, int signal) {
+  const int pid = startProcess(argv, process_log);
+  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+       std::chrono::steady_clock::now() < deadline;) {
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid)
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (completeLines(frame_log) >= lines) {
+      ::kill(pid, signal);
+      return waitStatus(pid);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ::kill(pid, SIGKILL);
+  return waitStatus(pid);
 }
 
 }  // namespace aam25d::test

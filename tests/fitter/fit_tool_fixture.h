@@ -31,6 +31,15 @@ Points jsonPoints(const nlohmann::json& j);        // [[x, y], ...]
 // Files (at any depth) under `dir`; none when it does not exist.
 std::vector<std::string> filesUnder(const std::string& dir);
 
+// The complete lines (ending in a newline) of a file; 0 when it does not exist.
+int completeLines(const std::string& path);
+
+// Starts `argv` (its output to `process_log`) and sends it `signal` once the frame log
+// `frame_log` holds `lines` complete lines; the exit status as a shell reports it (0 when the
+// process finished first; SIGKILL after 300 s without that many lines).
+int signalAfterLogLines(const std::vector<std::string>& argv, const std::string& process_log,
+                        const std::string& frame_log, int lines, int signal);
+
 // Frame `frame` of a clip of `frames`: `base` turning from -4 to +4 degrees of yaw and drifting
 // sideways (1.5 and 0.5 mm per frame) from the model's base pose.
 ModelInstance clipInstance(const Model& model, const ModelInstance& base, int frame, int frames);

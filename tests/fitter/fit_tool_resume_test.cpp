@@ -38,14 +38,6 @@ using test::shellQuoted;
 // half of it.
 int clipFrames() { return test::quickMode() ? 15 : 30; }
 
-int lineCount(const std::string& path) {
-  std::ifstream in(path);
-  int n = 0;
-  std::string line;
-  while (std::getline(in, line)) n += !in.eof();  // complete lines only
-  return n;
-}
-
 // One clip, its start landmarks and the uninterrupted run's outputs (shared_/ref), made once
 // for all the tests' processes beside the fixture model (test::buildOnce), for this build of the
 // tool; each test writes its own runs into dir_.
@@ -97,20 +89,8 @@ class Resume : public ::testing::Test {
   // Starts the tool into `out` and sends `signal` once its frame log holds `lines` frames;
   // returns the exit status as a shell reports it (0 if it finished first).
   static int stopAfter(const std::string& out, int lines, int signal) {
-    const int pid = test::startProcess(argv(out), out + ".log");
-    for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
-         std::chrono::steady_clock::now() < deadline;) {
-      int status = 0;
-      if (::waitpid(pid, &status, WNOHANG) == pid)
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      if (lineCount(out + "/clip.frames.jsonl") >= lines) {
-        ::kill(pid, signal);
-        return test::waitStatus(pid);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    ::kill(pid, SIGKILL);
-    return test::waitStatus(pid);
+    return test::signalAfterLogLines(argv(out), out + ".log", out + "/clip.frames.jsonl", lines,
+                                     signal);
   }
 
   // A finished run's outputs against the uninterrupted run's: every frame's landmarks within
@@ -182,7 +162,7 @@ TEST_F(Resume, SignalKeepsAPartialRunThatResumesToTheUninterruptedOutputs) {
     EXPECT_FALSE(partial.contains("frames"));
     EXPECT_GE(done, 3);
     EXPECT_LT(done, clipFrames());
-    EXPECT_EQ(lineCount(out + "/clip.frames.jsonl"), done);
+    EXPECT_EQ(test::completeLines(out + "/clip.frames.jsonl"), done);
     int overlay_frames = 0;
     cv::VideoCapture overlay(out + "/clip_overlay.mp4");
     for (cv::Mat frame; overlay.read(frame);) ++overlay_frames;

@@ -241,14 +241,6 @@ TEST(FitToolRig, TracksSynchronisedVideos) {
   EXPECT_EQ(readJson(dir + "/two/cam1.json").at("frames").size(), 2u);
 }
 
-int completeLines(const std::string& path) {
-  std::ifstream in(path);
-  int n = 0;
-  std::string line;
-  while (std::getline(in, line)) n += !in.eof();
-  return n;
-}
-
 // A rig's videos stopped part way resume to the uninterrupted run's outputs, as a one-view
 // video's do (the same run lifecycle, fitter/tools/video_run.h): SIGTERM (a partial run that
 // says so) and SIGKILL at a random frame with the log's last line torn, each continued with
@@ -267,25 +259,13 @@ TEST(FitToolRig, AStoppedRigVideoResumesToTheUninterruptedOutputs) {
   ASSERT_EQ(reference.at("frames").size(), static_cast<size_t>(frames));
 
   auto stopAfter = [&](const std::string& out, int lines, int signal) {
-    const int pid =
-        test::startProcess({test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(),
-                            "--init", "landmarks", "--quiet", "--calib", rigFile(), "--views",
-                            dir + "/cam1.avi", dir + "/cam2.avi", "-o", out},
-                           out + ".log");
-    for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
-         std::chrono::steady_clock::now() < deadline;) {
-      int status = 0;
-      if (::waitpid(pid, &status, WNOHANG) == pid)
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      if (completeLines(out + "/cam1.frames.jsonl") >= lines) {
-        ::kill(pid, signal);
-        return test::waitStatus(pid);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    ::kill(pid, SIGKILL);
-    return test::waitStatus(pid);
+    return test::signalAfterLogLines(
+        {test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(), "--init",
+         "landmarks", "--quiet", "--calib", rigFile(), "--views", dir + "/cam1.avi",
+         dir + "/cam2.avi", "-o", out},
+        out + ".log", out + "/cam1.frames.jsonl", lines, signal);
   };
+
   auto expectLikeTheReference = [&](const std::string& out) {
     const Json j = readJson(out + "/cam1.json");
     EXPECT_FALSE(j.contains("partial"));
