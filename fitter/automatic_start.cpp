@@ -52,6 +52,13 @@ const char* initKindName(InitKind kind) {
   return "auto";
 }
 
+std::optional<InitKind> initKindFromName(const std::string& name) {
+  for (InitKind kind :
+       {InitKind::kAuto, InitKind::kDetector, InitKind::kLandmarks, InitKind::kDlib})
+    if (name == initKindName(kind)) return kind;
+  return std::nullopt;
+}
+
 bool isFaceDetectorBuilt(const std::string& name) {
   return name == "haar" || (name == "dlib" && kWithDlib);
 }

@@ -25,6 +25,8 @@ namespace aam25d {
 // then only provides the detector of a video's re-detections.
 enum class InitKind { kAuto, kDetector, kLandmarks, kDlib };
 const char* initKindName(InitKind kind);
+// The kind called `name` ("auto", "detector", "landmarks", "dlib"), or nullopt.
+std::optional<InitKind> initKindFromName(const std::string& name);
 
 // The face detectors (common/face_detector.h names them) and the default one: dlib's HOG
 // detector where built in. On IMM's unseen persons (exp7, ESFA with levels) its start ends as

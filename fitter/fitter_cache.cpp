@@ -49,23 +49,31 @@ FitterCache::Prepared FitterCache::get(int width, int height, const std::string&
   return made;
 }
 
-Camera FitterCache::cameraFor(int width, int height, const std::string& input,
-                              CameraOrigin* origin) const {
+const std::string& FitterCache::cameraSource() const {
+  return camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_;
+}
+
+Camera FitterCache::cameraFor(int width, int height, const std::string& input, CameraOrigin* origin,
+                              std::string* warning) const {
   if (camera_.kind == CameraChoice::Kind::kFocal) {
     origin->source = "focal";
     return focalCamera(camera_.focal_px, width, height);
   }
   const bool file = camera_.kind == CameraChoice::Kind::kFile;
   const Camera& base = file ? camera_.file_camera : model_.camera;
-  const std::string& from = file ? camera_.file : model_path_;
   origin->source = file ? camera_.file : "model";
   if (width == base.width && height == base.height) return base;
   if (!sameAspectRatio(base, width, height))
-    throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" + from +
-                           ") is " + sizeText(base.width, base.height) +
+    throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" +
+                           cameraSource() + ") is " + sizeText(base.width, base.height) +
                            ", another aspect ratio: give this camera's calibration (--camera)");
   origin->source += ", rescaled";
   origin->rescaled = true;
+  char ratio[32];
+  std::snprintf(ratio, sizeof ratio, "%.4g", static_cast<double>(width) / base.width);
+  *warning = "'" + input + "' is " + sizeText(width, height) + " but the camera (" +
+             cameraSource() + ") is " + sizeText(base.width, base.height) +
+             ": fitting with the camera rescaled by " + ratio + " (same aspect ratio)";
   return rescaledCamera(base, width, height);
 }
 
@@ -74,21 +82,11 @@ FitterCache::Prepared FitterCache::make(int width, int height, const std::string
   p.made = true;
   Model model = model_;
   if (!model_.is2d()) {
-    const Camera camera = cameraFor(width, height, input, &p.camera_origin);
-    if (p.camera_origin.rescaled) {
-      const Camera& base =
-          camera_.kind == CameraChoice::Kind::kFile ? camera_.file_camera : model_.camera;
-      char ratio[32];
-      std::snprintf(ratio, sizeof ratio, "%.4g", static_cast<double>(width) / base.width);
-      p.warning = "'" + input + "' is " + sizeText(width, height) + " but the camera (" +
-                  (camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_) +
-                  ") is " + sizeText(base.width, base.height) +
-                  ": fitting with the camera rescaled by " + ratio + " (same aspect ratio)";
-    }
+    const Camera camera = cameraFor(width, height, input, &p.camera_origin, &p.warning);
     try {
       model = withCamera(model_, camera);  // the model itself for its own camera
     } catch (const Error& e) {
-      throw Error(camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_, e.what());
+      throw Error(cameraSource(), e.what());
     }
   }
   std::shared_ptr<Fitter> fitter;

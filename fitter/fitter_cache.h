@@ -66,7 +66,11 @@ class FitterCache {
     int width = 0, height = 0;
     Prepared prepared;
   };
-  Camera cameraFor(int width, int height, const std::string& input, CameraOrigin* origin) const;
+  // The camera for images of this size, where it comes from, and the warning of a rescaled one.
+  Camera cameraFor(int width, int height, const std::string& input, CameraOrigin* origin,
+                   std::string* warning) const;
+  // The file the camera comes from (--camera), else the model's: what messages name.
+  const std::string& cameraSource() const;
   Prepared make(int width, int height, const std::string& input) const;
 
   const Model& model_;

@@ -84,14 +84,10 @@ Params makeParams(const Model& model, const std::optional<std::string>& algorith
 StartOptions startOptions(const Model& model, const std::string& init,
                           const std::string& detector) {
   StartOptions o;
-  if (init == "auto")
-    o.init = InitKind::kAuto;
-  else if (init == "detector")
-    o.init = InitKind::kDetector;
-  else if (init == "dlib")
-    o.init = InitKind::kDlib;
-  else
+  const std::optional<InitKind> kind = initKindFromName(init);
+  if (!kind || *kind == InitKind::kLandmarks)  // fit(image, start=landmarks) is that one
     throw py::value_error("init must be 'auto', 'detector' or 'dlib', got '" + init + "'");
+  o.init = *kind;
   if (!isFaceDetectorName(detector) || !isFaceDetectorBuilt(detector))
     throw py::value_error("detector must be 'haar'" +
                           std::string(isFaceDetectorBuilt("dlib") ? " or 'dlib'" : "") + ", got '" +

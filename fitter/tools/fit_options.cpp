@@ -280,16 +280,10 @@ bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
     }
   } else if (a == "--init") {
     const std::string v = args.value(a);
-    if (v == "auto")
-      o.init = InitKind::kAuto;
-    else if (v == "detector")
-      o.init = InitKind::kDetector;
-    else if (v == "landmarks")
-      o.init = InitKind::kLandmarks;
-    else if (v == "dlib")
-      o.init = InitKind::kDlib;
-    else
+    const std::optional<InitKind> init = initKindFromName(v);
+    if (!init)
       throw UsageError("--init expects auto, detector, dlib or landmarks, got '" + v + "'");
+    o.init = *init;
   } else if (a == "--camera") {
     o.camera_path = args.value(a);
   } else if (a == "--focal") {

@@ -90,6 +90,7 @@ RunState resumableState(const Options& o, const Input& in) {
                 "come again)");
   const VideoRunFiles files(o.out_dir, in.stem);
   std::error_code ec;
+  // No run at all is refused before the video is opened, which could fail for its own reasons.
   if (!fs::exists(files.json, ec)) return storedRunState(files, in.path, o.out_dir, {});
   VideoSource v;
   openVideo(in, &v);
@@ -193,30 +194,29 @@ class OneViewVideo {
 
   void replayFinished(cv::VideoWriter* writer) {
     std::optional<FitRecord> last;
-    const std::optional<FrameLogContents> replayed = run_.replay([&](const Json& j) {
-      const int index = run_.frames();
-      if (!more_)
-        throw Error(in_.path, "ends before frame " + std::to_string(index) +
-                                  ", which its partial run's log holds");
-      FitRecord r;
-      try {
-        r = fitRecordFromJson(j);
-      } catch (const Error& e) {
-        throw Error(run_.files().log, "frame " + std::to_string(index) + ": " + e.what());
-      }
-      r.camera = camera_of_video_.camera;
-      r.camera_source = camera_of_video_.camera_source;
-      count(r);
-      if (writer) writer->write(drawFitOverlay(frame_, model_, r));
-      more_ = writer ? v_.cap.read(frame_) && !frame_.empty() : v_.cap.grab();
-      last = std::move(r);
-    });
+    const std::optional<FrameLogContents> replayed = run_.replay(
+        [&](const Json& j) {
+          const int index = run_.frames();
+          if (!more_)
+            throw Error(in_.path, "ends before frame " + std::to_string(index) +
+                                      ", which its partial run's log holds");
+          FitRecord r;
+          try {
+            r = fitRecordFromJson(j);
+          } catch (const Error& e) {
+            throw Error(run_.files().log, "frame " + std::to_string(index) + ": " + e.what());
+          }
+          r.camera = camera_of_video_.camera;
+          r.camera_source = camera_of_video_.camera_source;
+          count(r);
+          if (writer) writer->write(drawFitOverlay(frame_, model_, r));
+          more_ = writer ? v_.cap.read(frame_) && !frame_.empty() : v_.cap.grab();
+          last = std::move(r);
+        },
+        o_.verbosity >= 1);
     if (!replayed) return;
     if (more_ && !writer && run_.frames() > 0) more_ = v_.cap.retrieve(frame_) && !frame_.empty();
     if (last) tracker_.restore(last->fit, last->lost);
-    if (o_.verbosity >= 1)
-      std::printf("%s: resuming at frame %d%s\n", in_.path.c_str(), run_.frames(),
-                  replayed->torn ? " (a torn last line of the log was dropped)" : "");
   }
 
   // Frame 0 from the landmarks or dlib, when given; re-detections by the detector.
@@ -291,10 +291,7 @@ void fitVideo(FitContext& ctx, const Input& in, const RunState& run, Summary* to
   if (run.kind == RunState::kComplete) {
     Summary done;
     done.addJson(run.stored.at("summary"));
-    std::fprintf(stderr,
-                 "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
-                 "leaves it as it is\n",
-                 in.path.c_str(), o.out_dir.c_str(), done.records());
+    warnRunComplete(in.path, o.out_dir, done.records());
     addVideoSummary(done, total);
     return;
   }

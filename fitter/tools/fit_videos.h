@@ -10,7 +10,6 @@
 
 namespace aam25d {
 
-
 // Checked for every video before anything is written: a video without a run in OUT, a run of
 // another model, video or options, or a live stream is refused (an Error naming the file).
 RunState resumableState(const Options& o, const Input& in);

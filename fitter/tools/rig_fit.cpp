@@ -229,10 +229,8 @@ void RigFit::prepareVideos(const std::vector<std::string>& videos) {
   // --resume: the run in the output folder must be this one's (checked before anything is
   // written, as a one-view video's).
   if (o.resume) {
-    const VideoRunFiles files(o.out_dir, video_stem_);
-    std::error_code ec;
-    video_state_ = storedRunState(files, video_path_, o.out_dir,
-                                  fs::exists(files.json, ec) ? videoRunIdentity() : Json());
+    video_state_ = storedRunState(VideoRunFiles(o.out_dir, video_stem_), video_path_, o.out_dir,
+                                  videoRunIdentity());
   }
 }
 

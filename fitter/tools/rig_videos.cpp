@@ -122,36 +122,36 @@ std::optional<InitialEstimate> RigFit::replayVideoFrames(VideoRun& run,
                                                          ViewOverlays* overlays, Summary* counts) {
   std::optional<InitialEstimate> previous;
   std::vector<cv::Mat> images;
-  const std::optional<FrameLogContents> replayed = run.replay([&](const Json& j) {
-    const int index = run.frames();
-    if (!readVideoFrame(caps, index, &images))
-      throw Error(video_path_, "ends before frame " + std::to_string(index) +
-                                   ", which its partial run's log holds");
-    FitRecord record;
-    std::vector<double> view_error(views_.size(), 0.0);
-    Eigen::VectorXd lambda;
-    try {
-      record = fitRecordFromJson(j);
-      const Json& views = j.at("views");
-      for (size_t k = 0; k < views_.size(); ++k)
-        if (views.at(k).value("error", Json()).is_number())
-          view_error[k] = views.at(k).at("error").get<double>();
-      if (views.at(0).contains("lambda")) {
-        const std::vector<double> l = views.at(0).at("lambda").get<std::vector<double>>();
-        lambda = Eigen::Map<const Eigen::VectorXd>(l.data(), static_cast<Eigen::Index>(l.size()));
-      }
-    } catch (const std::exception& e) {
-      throw Error(run.files().log, "frame " + std::to_string(index) + ": " + e.what());
-    }
-    count(record, counts);
-    if (record.redetected) ++counts->redetections;
-    if (options_.overlay)
-      drawVideoOverlays(images, record, view_error, !j.at("start").is_null(), overlays);
-    previous = trackedStart(record, lambda);
-  });
-  if (replayed && options_.verbosity >= 1)
-    std::printf("%s: resuming at frame %d%s\n", video_path_.c_str(), run.frames(),
-                replayed->torn ? " (a torn last line of the log was dropped)" : "");
+  run.replay(
+      [&](const Json& j) {
+        const int index = run.frames();
+        if (!readVideoFrame(caps, index, &images))
+          throw Error(video_path_, "ends before frame " + std::to_string(index) +
+                                       ", which its partial run's log holds");
+        FitRecord record;
+        std::vector<double> view_error(views_.size(), 0.0);
+        Eigen::VectorXd lambda;
+        try {
+          record = fitRecordFromJson(j);
+          const Json& views = j.at("views");
+          for (size_t k = 0; k < views_.size(); ++k)
+            if (views.at(k).value("error", Json()).is_number())
+              view_error[k] = views.at(k).at("error").get<double>();
+          if (views.at(0).contains("lambda")) {
+            const std::vector<double> l = views.at(0).at("lambda").get<std::vector<double>>();
+            lambda =
+                Eigen::Map<const Eigen::VectorXd>(l.data(), static_cast<Eigen::Index>(l.size()));
+          }
+        } catch (const std::exception& e) {
+          throw Error(run.files().log, "frame " + std::to_string(index) + ": " + e.what());
+        }
+        count(record, counts);
+        if (record.redetected) ++counts->redetections;
+        if (options_.overlay)
+          drawVideoOverlays(images, record, view_error, !j.at("start").is_null(), overlays);
+        previous = trackedStart(record, lambda);
+      },
+      options_.verbosity >= 1);
   return previous;
 }
 
@@ -198,10 +198,7 @@ void RigFit::runVideos(Summary* counts) {
   const RigFitOptions& o = options_;
   if (video_state_.kind == RunState::kComplete) {
     counts->addJson(video_state_.stored.at("summary"));
-    std::fprintf(stderr,
-                 "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
-                 "leaves it as it is\n",
-                 video_path_.c_str(), o.out_dir.c_str(), counts->records());
+    warnRunComplete(video_path_, o.out_dir, counts->records());
     return;
   }
   const size_t K = views_.size();

@@ -249,7 +249,8 @@ VideoRun::VideoRun(VideoRunFiles files, Json header, const RunState& state,
 
 VideoRun::~VideoRun() = default;
 
-std::optional<FrameLogContents> VideoRun::replay(const std::function<void(const Json&)>& each) {
+std::optional<FrameLogContents> VideoRun::replay(const std::function<void(const Json&)>& each,
+                                                 bool announce) {
   std::optional<FrameLogContents> replayed;
   std::error_code ec;
   if (state_.kind == RunState::kPartial && fs::exists(files_.log, ec))
@@ -258,7 +259,17 @@ std::optional<FrameLogContents> VideoRun::replay(const std::function<void(const 
       ++frames_;
     });
   log_ = std::make_unique<FrameLog>(files_.log, replayed ? replayed->good_bytes : 0);
+  if (replayed && announce)
+    std::printf("%s: resuming at frame %d%s\n", video_.c_str(), frames_,
+                replayed->torn ? " (a torn last line of the log was dropped)" : "");
   return replayed;
+}
+
+void warnRunComplete(const std::string& video, const std::string& out_dir, int frames) {
+  std::fprintf(stderr,
+               "aam25d-fit: warning: %s is complete in %s already (%d frames); --resume "
+               "leaves it as it is\n",
+               video.c_str(), out_dir.c_str(), frames);
 }
 
 void VideoRun::writeState(const std::string& reason, const Json& summary) {

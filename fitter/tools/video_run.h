@@ -114,8 +114,10 @@ class VideoRun {
   VideoRun& operator=(const VideoRun&) = delete;
 
   // A partial run's finished frames, each(record) in order, then the log opened after them;
-  // nullopt when there was no log to replay (a fresh run). Called once, before start().
-  std::optional<FrameLogContents> replay(const std::function<void(const nlohmann::json&)>& each);
+  // nullopt when there was no log to replay (a fresh run). `announce`: say on stdout where the
+  // run resumes. Called once, before start().
+  std::optional<FrameLogContents> replay(const std::function<void(const nlohmann::json&)>& each,
+                                         bool announce);
   // VIDEO.json says the run is running, with its counts so far.
   void start(const nlohmann::json& summary);
   // A finished frame's record.
@@ -139,6 +141,9 @@ class VideoRun {
   std::unique_ptr<FrameLog> log_;
   int frames_ = 0;
 };
+
+// The warning for a video --resume finds complete in `out_dir` (`frames` of them): it is left.
+void warnRunComplete(const std::string& video, const std::string& out_dir, int frames);
 
 // A frame's output name: STEM_000123.
 std::string frameName(const std::string& stem, int frame);
