@@ -44,6 +44,7 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/fitter/fitter_cache.h
   ${PROJECT_SOURCE_DIR}/fitter/haar_face_detector.h
   ${PROJECT_SOURCE_DIR}/fitter/initial_estimate.h
+  ${PROJECT_SOURCE_DIR}/fitter/shape_start.h
   ${PROJECT_SOURCE_DIR}/fitter/multiview_fitter.h
   ${PROJECT_SOURCE_DIR}/fitter/rig_start.h
   ${PROJECT_SOURCE_DIR}/fitter/size_mode.h

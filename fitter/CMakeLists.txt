@@ -11,6 +11,7 @@ add_library(aam25d_fitter
   fitter_cache.cpp
   haar_face_detector.cpp
   initial_estimate.cpp
+  shape_start.cpp
   multiview_fitter.cpp
   rig_start.cpp
   size_mode.cpp

@@ -13,6 +13,7 @@
 #endif
 #include "fitter/haar_face_detector.h"
 #include "fitter/initial_estimate.h"
+#include "fitter/shape_start.h"
 
 namespace aam25d {
 
@@ -91,6 +92,7 @@ std::optional<std::string> startProblem(const Model& model, InitKind init) {
 struct AutomaticStarts::Dlib {
   std::vector<std::pair<int, int>> shared;
   double anchor_sd = 0;
+  double shape_sd = 0;
 #if AAM25D_WITH_DLIB
   // Loaded on first use under --init auto (95 MB, a second or two: a front end that makes a
   // fitter per model should not pay it before its first automatic start); at once for dlib.
@@ -109,9 +111,11 @@ struct AutomaticStarts::Dlib {
       vertices.push_back(vertex);
       points.push_back(found.points[ibug]);
     }
-    InitialEstimate start = initialEstimateFromPoints(model, vertices, points);
     // iBUG-68's outer eye corners (36, 45): the face's scale in the image.
     const double eyes = (found.points[36] - found.points[45]).norm();
+    InitialEstimate start = shape_sd > 0 && eyes > 0
+                                ? initialEstimateWithShape(model, vertices, points, shape_sd * eyes)
+                                : initialEstimateFromPoints(model, vertices, points);
     if (anchor_sd > 0 && eyes > 0) start.anchors = {vertices, points, anchor_sd * eyes};
     return start;
   }
@@ -154,6 +158,7 @@ AutomaticStarts::AutomaticStarts(const Model& model, const StartOptions& options
     dlib_ = std::make_unique<Dlib>();
     dlib_->shared = sharedWithIbug68(model.landmark_scheme, model.landmark_count);
     dlib_->anchor_sd = options.anchor_sd;
+    dlib_->shape_sd = options.shape_sd;
 #if AAM25D_WITH_DLIB
     if (options.init == InitKind::kDlib) dlib_->source();  // a missing predictor fails now
 #endif

@@ -56,6 +56,9 @@ struct StartOrigin {
   std::string detector;
 };
 
+// The default of StartOptions::shape_sd (aam25d-fit --start-shape).
+inline constexpr double kDefaultStartShapeSd = 0.03;
+
 struct StartOptions {
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;  // of the detector start and of re-detections
@@ -65,6 +68,10 @@ struct StartOptions {
   // The face detector is made even where the start does not use it (a video's re-detections
   // under --init dlib or landmarks).
   bool with_detector = false;
+  // dlib starts: the model's shape and pose fitted to dlib's points under the shape prior
+  // (initialEstimateWithShape), their noise this share of dlib's outer-eye-corner distance;
+  // 0: the mean shape at their pose.
+  double shape_sd = kDefaultStartShapeSd;
 };
 
 // The automatic starts of one model. Thread-safe: the detectors run under a lock, the fits

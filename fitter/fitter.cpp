@@ -59,6 +59,15 @@ Eigen::VectorXd resizedShape(const Eigen::VectorXd& p, int n) {
   return out;
 }
 
+// A coarse level's shape `level_p` followed by the start's values of the modes the level lacks
+// (a start fitted to another landmarker's points knows them; the mean shape's are zero).
+Eigen::VectorXd withStartModes(const Eigen::VectorXd& level_p, const Eigen::VectorXd& start_p) {
+  if (start_p.size() <= level_p.size()) return level_p;
+  Eigen::VectorXd out = start_p;
+  out.head(level_p.size()) = level_p;
+  return out;
+}
+
 // One level's fit of the level's feature image (FitModel::featuresOf of the image smoothed for
 // the level), which the caller computes once for every start it fits there.
 FitResult fitLevel(const FitModel& fm, const Params& params, const cv::Mat& features,
@@ -226,7 +235,8 @@ Fitter::LevelChain Fitter::startChain(const InitialEstimate& start) const {
 }
 
 // Coarse to fine: each level starts from the pose and shape of the one below it (the shape
-// parameters the level lacks at zero). A coarse level that diverges passes its own start on.
+// parameters the level lacks at the start's values). A coarse level that diverges passes its own
+// start on.
 void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& features, LevelChain* c) const {
   const FitModel& fm = *fit_model_;
   if (&level == &fm) {
@@ -263,7 +273,7 @@ void Fitter::fitNextLevel(const FitModel& level, const cv::Mat& features, LevelC
   c->coarse.iterate_landmarks.insert(c->coarse.iterate_landmarks.end(), r.iterate_landmarks.begin(),
                                      r.iterate_landmarks.end());
   if (r.status == FitStatus::kDiverged || r.status == FitStatus::kNoFace) return;
-  c->next = {r.head_pose.pdm_to_camera, r.p, {}};
+  c->next = {r.head_pose.pdm_to_camera, withStartModes(r.p, c->start.p), {}};
   c->next.similarity = r.similarity;
   c->next.anchors = c->start.anchors;
 }

@@ -106,25 +106,18 @@ InitialEstimate initialEstimateFromPoints(const Model& model, const std::vector<
       return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, points, false).q);
     const std::vector<Eigen::Vector2d> s0 =
         shapeInstance2d(model.pdm2d, Eigen::VectorXd(), Eigen::Vector4d::Zero());
-    // The least-squares similarity x -> M x + t of the mean shape's subset onto the points
-    // (M = [c -d; d c]), applied to the whole mean shape, whose similarity is then exact.
-    Eigen::Vector2d from_mean = Eigen::Vector2d::Zero(), to_mean = Eigen::Vector2d::Zero();
-    for (int i = 0; i < n; ++i) {
-      from_mean += s0[vertices[i]] / n;
-      to_mean += points[i] / n;
+    // The least-squares similarity of the mean shape's subset onto the points, applied to the
+    // whole mean shape, whose similarity is then exact.
+    std::vector<Eigen::Vector2d> subset;
+    for (int k : vertices) subset.push_back(s0[k]);
+    Similarity2d M;
+    try {
+      M = similarityOnto(subset, points);
+    } catch (const Error&) {
+      throw Error("initial estimate: the points coincide on the mean shape");
     }
-    double c = 0, d = 0, norm = 0;
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector2d a = s0[vertices[i]] - from_mean, b = points[i] - to_mean;
-      c += a.dot(b);
-      d += a.x() * b.y() - a.y() * b.x();
-      norm += a.squaredNorm();
-    }
-    if (!(norm > 0)) throw Error("initial estimate: the points coincide on the mean shape");
-    Eigen::Matrix2d M;
-    M << c / norm, -d / norm, d / norm, c / norm;
     std::vector<Eigen::Vector2d> placed;
-    for (const Eigen::Vector2d& x : s0) placed.push_back(to_mean + M * (x - from_mean));
+    for (const Eigen::Vector2d& x : s0) placed.push_back(M.apply(x));
     return InitialEstimate::fromSimilarity(shapeParameters2d(model.pdm2d, placed, false).q);
   }
   const Points3 s0 = shapeInstance(model.pdm, Eigen::VectorXd());

@@ -39,6 +39,30 @@ Eigen::Vector4d similarityParameters(const ShapeModel2D& pdm, const Similarity2d
   return {a * s0_norm, b * s0_norm, N.t.x() * root_v, N.t.y() * root_v};
 }
 
+Similarity2d similarityOnto(const std::vector<Eigen::Vector2d>& from,
+                            const std::vector<Eigen::Vector2d>& to) {
+  const size_t n = from.size();
+  if (n != to.size() || n < 2) throw Error("similarity: " + std::to_string(n) + " points");
+  Eigen::Vector2d from_mean = Eigen::Vector2d::Zero(), to_mean = Eigen::Vector2d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    from_mean += from[i] / n;
+    to_mean += to[i] / n;
+  }
+  // A = [c -d; d c] minimises sum |A a_i - b_i|^2 over the centred points.
+  double c = 0, d = 0, norm = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d a = from[i] - from_mean, b = to[i] - to_mean;
+    c += a.dot(b);
+    d += a.x() * b.y() - a.y() * b.x();
+    norm += a.squaredNorm();
+  }
+  if (!(norm > 0)) throw Error("similarity: the points coincide");
+  Similarity2d N;
+  N.A << c / norm, -d / norm, d / norm, c / norm;
+  N.t = to_mean - N.A * from_mean;
+  return N;
+}
+
 std::vector<Eigen::Vector2d> shapeInstance2d(const ShapeModel2D& pdm, const Eigen::VectorXd& p,
                                              const Eigen::Vector4d& q) {
   if (p.size() != 0 && p.size() != pdm.modeCount())

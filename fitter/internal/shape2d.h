@@ -23,6 +23,11 @@ Eigen::VectorXd stackedPoints2d(const std::vector<Eigen::Vector2d>& points);
 Similarity2d similarityOf(const ShapeModel2D& pdm, const Eigen::Vector4d& q);
 Eigen::Vector4d similarityParameters(const ShapeModel2D& pdm, const Similarity2d& N);
 
+// The least-squares similarity x -> A x + t taking `from` onto `to` (same length, at least 2 not
+// all coincident; Error otherwise).
+Similarity2d similarityOnto(const std::vector<Eigen::Vector2d>& from,
+                            const std::vector<Eigen::Vector2d>& to);
+
 // The image positions of the vertices, N(s0 + Phi p; q); p empty: the mean shape.
 std::vector<Eigen::Vector2d> shapeInstance2d(const ShapeModel2D& pdm, const Eigen::VectorXd& p,
                                              const Eigen::Vector4d& q);

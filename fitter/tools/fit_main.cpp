@@ -43,6 +43,7 @@ int fitRigViews(const Options& o, const Model& model) {
   rig.init = o.init;
   rig.detector = o.detector;
   rig.anchor_sd = o.anchor_sd;
+  rig.shape_sd = o.shape_sd;
   rig.overlay = o.overlay;
   rig.verbosity = o.verbosity;
   rig.max_frames = o.max_frames;
@@ -127,7 +128,7 @@ int run(int argc, char** argv) {
   }
   if (o.init != InitKind::kLandmarks || !videos.empty())
     ctx.starts = std::make_unique<AutomaticStarts>(
-        model, StartOptions{o.init, o.detector, o.anchor_sd, /*with_detector=*/!videos.empty()});
+        model, startOptionsOf(o, /*with_detector=*/!videos.empty()));
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
 

@@ -59,6 +59,10 @@ options:
                         (--prior 0 turns them off too). Default off: the image alone places the
                         landmarks (on IMM the anchors bring the shared points nearer but not the
                         whole face; docs/results/exp7-unseen.md)
+  --start-shape SD|off  dlib starts: fit the model's shape and pose to dlib's points under the
+                        shape prior, their noise SD as a share of dlib's outer-eye-corner
+                        distance (default 0.03), so the fit begins where dlib ended; off: the
+                        mean shape at the pose of dlib's points
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
   --tracking-shape-sigmas S|off  videos: a frame started from the previous one whose shape
@@ -264,6 +268,16 @@ bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
       o.anchor_sd = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !(o.anchor_sd > 0 && o.anchor_sd <= 1))
         throw UsageError("--anchors expects off or a share in (0, 1], got '" + v + "'");
+    }
+  } else if (a == "--start-shape") {
+    const std::string v = args.value(a);
+    if (v == "off") {
+      o.shape_sd = 0;
+    } else {
+      char* end = nullptr;
+      o.shape_sd = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(o.shape_sd > 0 && o.shape_sd <= 1))
+        throw UsageError("--start-shape expects off or a share in (0, 1], got '" + v + "'");
     }
   } else if (a == "--tracking-prior") {
     o.tracked_prior_weight = priorWeightOption(args, a);

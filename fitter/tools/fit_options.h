@@ -27,6 +27,9 @@ struct Options {
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
   // distance; 0 (default): no anchors.
   double anchor_sd = 0;
+  // dlib starts: dlib's points' noise as that share, under which the start fits the model's
+  // shape to them (--start-shape); 0: the mean shape at their pose.
+  double shape_sd = kDefaultStartShapeSd;
   bool overlay = false;
   std::optional<int> max_frames;  // --frames
   std::vector<int> devices;       // --input-device
@@ -37,6 +40,19 @@ struct Options {
 
 // The usage text (with the algorithm names of fitter/algorithms.h and the default detector).
 std::string usage();
+
+// The automatic starts' options of a front end's (Options, RigFitOptions): one place that names
+// every field, so a new one cannot be left out of a front end or of a video run's identity.
+template <class FrontEndOptions>
+StartOptions startOptionsOf(const FrontEndOptions& o, bool with_detector) {
+  StartOptions s;
+  s.init = o.init;
+  s.detector = o.detector;
+  s.anchor_sd = o.anchor_sd;
+  s.shape_sd = o.shape_sd;
+  s.with_detector = with_detector;
+  return s;
+}
 
 // The options of argv, or nullopt after --help (the usage printed); throws UsageError.
 std::optional<Options> parseOptions(int argc, char** argv);

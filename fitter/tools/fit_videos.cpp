@@ -55,7 +55,7 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
   else if (!o.camera_path.empty())
     camera = fs::weakly_canonical(o.camera_path, ec).string();
   Json identity =
-      runIdentityOf(o.model_path, o.params, {o.init, o.detector, o.anchor_sd, false}, o.max_frames);
+      runIdentityOf(o.model_path, o.params, startOptionsOf(o, false), o.max_frames);
   identity["video"] = in.stream ? in.path : fs::weakly_canonical(in.path, ec).string();
   identity["video_frames"] = v.frame_count;
   identity["image_size"] = {v.first.cols, v.first.rows};

@@ -21,6 +21,7 @@
 #include "fitter/initial_estimate.h"
 #include "fitter/internal/parameter_prior.h"
 #include "fitter/rig_start.h"
+#include "fitter/tools/fit_options.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_summary.h"
 #include "fitter/tools/video_run.h"
@@ -137,7 +138,7 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
           : (sigma > 0 ? TrackerParams{}.feature_max_error_sigmas * sigma : INFINITY);
   if (o.init != InitKind::kLandmarks || videos_) {
     starts_ = std::make_unique<AutomaticStarts>(
-        model, StartOptions{o.init, o.detector, o.anchor_sd, /*with_detector=*/true});
+        model, startOptionsOf(o, /*with_detector=*/true));
     // The model's own modes: one view cannot measure the size the multi-view fit adds.
     for (const RigView& view : views_)
       single_.push_back(

@@ -33,6 +33,7 @@ struct RigFitOptions {
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;
   double anchor_sd = 0;
+  double shape_sd = kDefaultStartShapeSd;
   bool overlay = false;
   int verbosity = 1;    // 0 quiet, 2 a line per frame
   bool resume = false;  // videos: continue the partial run in out_dir (--resume)

@@ -14,6 +14,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "common/record_file.h"
+#include "fitter/tools/fit_options.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/rig_fit.h"
 #include "fitter/tools/video_run.h"
@@ -68,7 +69,7 @@ bool RigFit::acceptable(const FrameFit& f) const {
 Json RigFit::videoRunIdentity() const {
   const RigFitOptions& o = options_;
   Json identity =
-      runIdentityOf(o.model_path, o.params, {o.init, o.detector, o.anchor_sd, true}, o.max_frames);
+      runIdentityOf(o.model_path, o.params, startOptionsOf(o, true), o.max_frames);
   char checksum[16];
   std::snprintf(checksum, sizeof checksum, "%08x", recordFileChecksum(o.rig_path));
   identity["rig"] = canonical(o.rig_path);

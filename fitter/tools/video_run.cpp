@@ -179,6 +179,7 @@ Json runIdentityOf(const std::string& model_path, const Params& p, const StartOp
           {"init", initKindName(start.init)},
           {"detector", start.detector},
           {"anchors", start.anchor_sd},
+          {"start_shape", start.shape_sd},
           {"threads", p.threads},
           {"frames_limit", frames_limit ? Json(*frames_limit) : Json()}};
 }
