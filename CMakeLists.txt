@@ -57,6 +57,10 @@ find_package(CGAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # gzipped calibration files, checked before OpenCV parses them
+# libexif (Debian libexif-dev): the focal length a photograph states, for aam25d-fit's camera
+# of a photograph nobody calibrated (datasets/exif_focal.h).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EXIF REQUIRED IMPORTED_TARGET libexif)
 if(AAM25D_WITH_DLIB)
   find_package(dlib REQUIRED)  # Debian libdlib-dev ships dlibConfig.cmake (dlib::dlib)
 endif()

@@ -1,4 +1,5 @@
 add_library(aam25d_datasets
+  exif_focal.cpp
   experiment_measures.cpp
   landmark_io.cpp
   image_folder.cpp
@@ -9,6 +10,7 @@ add_library(aam25d_datasets
   model_render.cpp
 )
 target_link_libraries(aam25d_datasets PUBLIC aam25d_common ${OpenCV_LIBS})
+target_link_libraries(aam25d_datasets PRIVATE PkgConfig::EXIF)
 target_include_directories(aam25d_datasets PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # aam25d-synth: the synthetic stereo captures (boards, faces, exact truth) of the default demo.

@@ -1,6 +1,7 @@
 #include "fitter/fitter_cache.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -8,6 +9,10 @@
 #include "fitter/camera_rescale.h"
 
 namespace aam25d {
+
+double defaultFocalPx(int width, int height) {
+  return 0.5 * std::max(width, height) / std::tan(0.5 * kDefaultFieldOfViewDeg * M_PI / 180.0);
+}
 
 Camera focalCamera(double focal_px, int width, int height) {
   Camera c;
@@ -30,21 +35,39 @@ FitterCache::FitterCache(const Model& model, const Params& params, const std::st
   get(base.width, base.height, file ? camera_.file : model_path);
 }
 
-FitterCache::Prepared FitterCache::get(int width, int height, const std::string& input) {
-  if (model_.is2d()) {  // a 2D AAM has no camera: one fitter for every image size
-    width = model_.camera.width;
-    height = model_.camera.height;
-  }
+namespace {
+
+bool sameCamera(const Camera& a, const Camera& b) {
+  return a.width == b.width && a.height == b.height && a.K == b.K && a.D.size() == b.D.size() &&
+         a.D == b.D;
+}
+
+std::string number(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", x);
+  return text;
+}
+
+}  // namespace
+
+FitterCache::Prepared FitterCache::get(int width, int height, const std::string& input,
+                                       std::optional<double> stated_focal_px) {
+  CameraOrigin origin;
+  std::string warning;
+  // A 2D AAM has no camera: one fitter for every image size.
+  const Camera camera = model_.is2d()
+                            ? model_.camera
+                            : cameraFor(width, height, input, stated_focal_px, &origin, &warning);
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
-    if (it->width != width || it->height != height) continue;
+    if (!sameCamera(it->camera, camera)) continue;
     entries_.splice(entries_.begin(), entries_, it);  // now the most recently used
     Prepared found = entries_.front().prepared;
     found.made = false;
     found.warning.clear();
     return found;
   }
-  Prepared made = make(width, height, input);
-  entries_.push_front({width, height, made});
+  Prepared made = make(camera, origin, warning);
+  entries_.push_front({camera, made});
   if (entries_.size() > capacity_) entries_.pop_back();
   return made;
 }
@@ -53,7 +76,8 @@ const std::string& FitterCache::cameraSource() const {
   return camera_.kind == CameraChoice::Kind::kFile ? camera_.file : model_path_;
 }
 
-Camera FitterCache::cameraFor(int width, int height, const std::string& input, CameraOrigin* origin,
+Camera FitterCache::cameraFor(int width, int height, const std::string& input,
+                              std::optional<double> stated_focal_px, CameraOrigin* origin,
                               std::string* warning) const {
   if (camera_.kind == CameraChoice::Kind::kFocal) {
     origin->source = "focal";
@@ -63,26 +87,45 @@ Camera FitterCache::cameraFor(int width, int height, const std::string& input, C
   const Camera& base = file ? camera_.file_camera : model_.camera;
   origin->source = file ? camera_.file : "model";
   if (width == base.width && height == base.height) return base;
-  if (!sameAspectRatio(base, width, height))
+  const std::string other_size = "'" + input + "' is " + sizeText(width, height) +
+                                 " but the camera (" + cameraSource() + ") is " +
+                                 sizeText(base.width, base.height);
+  // Another size under the model's camera: a photograph of an unknown camera. What its file
+  // states about its focal length beats any guess.
+  if (!file && stated_focal_px && *stated_focal_px > 0 && std::isfinite(*stated_focal_px)) {
+    origin->source = "exif";
+    *warning = other_size + ": fitting with the focal length its EXIF data states (" +
+               number(*stated_focal_px) + " px)";
+    return focalCamera(*stated_focal_px, width, height);
+  }
+  if (sameAspectRatio(base, width, height)) {
+    origin->source += ", rescaled";
+    origin->rescaled = true;
+    *warning = other_size + ": fitting with the camera rescaled by " +
+               number(static_cast<double>(width) / base.width) + " (same aspect ratio)";
+    return rescaledCamera(base, width, height);
+  }
+  if (file)
     throw Error(input, "the image is " + sizeText(width, height) + " but the camera (" +
                            cameraSource() + ") is " + sizeText(base.width, base.height) +
                            ", another aspect ratio: give this camera's calibration (--camera)");
-  origin->source += ", rescaled";
-  origin->rescaled = true;
-  char ratio[32];
-  std::snprintf(ratio, sizeof ratio, "%.4g", static_cast<double>(width) / base.width);
-  *warning = "'" + input + "' is " + sizeText(width, height) + " but the camera (" +
-             cameraSource() + ") is " + sizeText(base.width, base.height) +
-             ": fitting with the camera rescaled by " + ratio + " (same aspect ratio)";
-  return rescaledCamera(base, width, height);
+  origin->source = "field of view";
+  const double focal = defaultFocalPx(width, height);
+  *warning = other_size + ", another aspect ratio, and its file states no focal length: fitting " +
+             "with a pinhole of a " + number(kDefaultFieldOfViewDeg) +
+             " degree field of view (focal " + number(focal) +
+             " px; --focal or --camera give the real one)";
+  return focalCamera(focal, width, height);
 }
 
-FitterCache::Prepared FitterCache::make(int width, int height, const std::string& input) const {
+FitterCache::Prepared FitterCache::make(const Camera& camera, CameraOrigin origin,
+                                        std::string warning) const {
   Prepared p;
   p.made = true;
+  p.camera_origin = std::move(origin);
+  p.warning = std::move(warning);
   Model model = model_;
   if (!model_.is2d()) {
-    const Camera camera = cameraFor(width, height, input, &p.camera_origin, &p.warning);
     try {
       model = withCamera(model_, camera);  // the model itself for its own camera
     } catch (const Error& e) {

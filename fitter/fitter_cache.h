@@ -7,6 +7,7 @@
 // not a thousand.
 #include <list>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "common/camera.h"
@@ -18,7 +19,8 @@ namespace aam25d {
 
 // The camera the fits go through: the model's own (default), a calibrated camera (aam25d-fit
 // --camera FILE), or a pinhole of a given focal length for photographs nobody calibrated
-// (--focal F: principal point at the image centre, no distortion).
+// (--focal F: principal point at the image centre, no distortion). Under the model's own, an
+// image of another size is a photograph of an unknown camera: see FitterCache::get.
 struct CameraChoice {
   enum class Kind { kModel, kFile, kFocal } kind = Kind::kModel;
   Camera file_camera;   // kFile
@@ -29,9 +31,17 @@ struct CameraChoice {
 // --focal F for width x height images.
 Camera focalCamera(double focal_px, int width, int height);
 
+// The field of view assumed for a photograph of an unknown camera whose file states no focal
+// length, across its longer side: a typical webcam's or phone's main camera (60-70 degrees).
+inline constexpr double kDefaultFieldOfViewDeg = 60.0;
+// The focal length, pixels, of that field of view for a width x height image.
+double defaultFocalPx(int width, int height);
+
 // Where a fitter's camera comes from.
 struct CameraOrigin {
-  std::string source;     // "model", the --camera file, "focal"; + ", rescaled"; "" for 2D
+  // "model", the --camera file, "focal", "exif" (the file's focal length), "field of view"
+  // (kDefaultFieldOfViewDeg); + ", rescaled"; "" for 2D
+  std::string source;
   bool rescaled = false;  // the model's or the file's camera rescaled to the image size
 };
 
@@ -52,26 +62,32 @@ class FitterCache {
     bool made = false;    // this call prepared it
     std::string warning;  // made with a rescaled camera: what a front end tells its user
   };
-  // The precomputed fitter for images of this size: another size of the same aspect ratio gets
-  // the camera rescaled; another aspect ratio is an Error naming `input` (a calibration is
-  // needed). A 2D AAM has no camera: one fitter for every size. Evicts the least recently used
-  // size beyond the capacity.
-  Prepared get(int width, int height, const std::string& input);
+  // The precomputed fitter for images of this size. Under the model's camera: the model's own
+  // size gets it; another size is a photograph of an unknown camera, which gets a pinhole of
+  // `stated_focal_px` where the file states one (its EXIF data), else the model's camera
+  // rescaled where the aspect ratio is the same, else a pinhole of the default field of view;
+  // never an Error. Under --camera, another size of the same aspect ratio gets that camera
+  // rescaled and another aspect ratio is an Error naming `input` (the calibration is not this
+  // camera's). --focal: that pinhole at every size. A 2D AAM has no camera: one fitter for
+  // every size. Evicts the least recently used camera beyond the capacity.
+  Prepared get(int width, int height, const std::string& input,
+               std::optional<double> stated_focal_px = std::nullopt);
 
   size_t size() const { return entries_.size(); }
   size_t capacity() const { return capacity_; }
 
  private:
   struct Entry {
-    int width = 0, height = 0;
+    Camera camera;
     Prepared prepared;
   };
-  // The camera for images of this size, where it comes from, and the warning of a rescaled one.
-  Camera cameraFor(int width, int height, const std::string& input, CameraOrigin* origin,
+  // The camera for images of this size, where it comes from, and the warning of an assumed one.
+  Camera cameraFor(int width, int height, const std::string& input,
+                   std::optional<double> stated_focal_px, CameraOrigin* origin,
                    std::string* warning) const;
   // The file the camera comes from (--camera), else the model's: what messages name.
   const std::string& cameraSource() const;
-  Prepared make(int width, int height, const std::string& input) const;
+  Prepared make(const Camera& camera, CameraOrigin origin, std::string warning) const;
 
   const Model& model_;
   Params params_;

@@ -11,7 +11,7 @@ PACKAGES=(cmake ninja-build g++ pkg-config
   libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
   libceres-dev libcgal-dev nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libdlib-dev libdlib-data
+  libdlib-dev libdlib-data libexif-dev
   python3-numpy python3-matplotlib
   python3-dev pybind11-dev python3-pytest)
 

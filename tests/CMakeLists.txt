@@ -35,6 +35,8 @@ endfunction()
 
 aam25d_test_folder(common aam25d_common aam25d_datasets)
 aam25d_test_folder(datasets aam25d_datasets aam25d_fitter)
+# datasets/exif_focal_test.cpp writes the EXIF data it reads back.
+target_link_libraries(datasets_tests PRIVATE PkgConfig::EXIF)
 aam25d_test_folder(calib aam25d_calib)
 aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)

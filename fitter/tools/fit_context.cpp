@@ -4,10 +4,13 @@
 
 namespace aam25d {
 
-// The fitter for an image or a video of this size; the first of a new size warns when its
-// camera is rescaled (or is refused: another aspect ratio).
-FitterCache::Prepared preparedFitter(FitContext& ctx, cv::Size size, const std::string& input) {
-  FitterCache::Prepared prepared = ctx.fitters->get(size.width, size.height, input);
+// The fitter for an image or a video of this size; the first of a new camera warns when it is
+// assumed (rescaled, the file's stated focal length, the default field of view) or is refused
+// (a --camera file of another aspect ratio).
+FitterCache::Prepared preparedFitter(FitContext& ctx, cv::Size size, const std::string& input,
+                                     std::optional<double> stated_focal_px) {
+  FitterCache::Prepared prepared =
+      ctx.fitters->get(size.width, size.height, input, stated_focal_px);
   if (!prepared.warning.empty())
     std::fprintf(stderr, "aam25d-fit: warning: %s\n", prepared.warning.c_str());
   return prepared;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "common/model.h"
@@ -25,7 +26,9 @@ struct FitContext {
 
 // The fitter for an image or a video of this size; the first of a new size warns when its
 // camera is rescaled (or is refused: another aspect ratio).
-FitterCache::Prepared preparedFitter(FitContext& ctx, cv::Size size, const std::string& input);
+// stated_focal_px: the focal length the input's file states (a photograph's EXIF data).
+FitterCache::Prepared preparedFitter(FitContext& ctx, cv::Size size, const std::string& input,
+                                     std::optional<double> stated_focal_px = std::nullopt);
 
 // The camera a record's fit went through.
 void setCamera(const FitterCache::Prepared& prepared, FitRecord* r);

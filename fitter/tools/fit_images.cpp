@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "common/image_file.h"
 #include "common/progress.h"
+#include "datasets/exif_focal.h"
 #include "datasets/landmark_io.h"
 #include "fitter/tools/fit_output.h"
 
@@ -81,7 +82,8 @@ void fitImages(FitContext& ctx, const std::vector<const Input*>& images, bool si
     throwIfInterrupted();
     const Input& in = *images[i];
     const cv::Mat image = readImageFile(in.path);
-    const FitterCache::Prepared prepared = preparedFitter(ctx, image.size(), in.path);
+    const FitterCache::Prepared prepared =
+        preparedFitter(ctx, image.size(), in.path, exifFocalPx(in.path, image.cols, image.rows));
     const FitRecord r = fitImage(ctx, in, image, prepared, single);
     writeImageOutputs(ctx, in, image, prepared.fitter->model(), r);
     if (ctx.options.verbosity >= 2) printRecordLine(r);

@@ -30,7 +30,12 @@ options:
                         the model's camera: the user's own calibrated camera
   --focal PX            fit through an uncalibrated pinhole of this focal length in pixels
                         (principal point at each image's centre, no distortion); the metric
-                        depth and size then carry the focal length's error
+                        depth and size then carry the focal length's error. Without --camera
+                        or --focal, an image of another size than the model's camera is a
+                        photograph of an unknown camera: fitted through the focal length its
+                        EXIF data states, else the model's camera rescaled (same aspect
+                        ratio), else a pinhole of a 60 degree field of view (the JSON's
+                        camera.source says which)
   --algorithm NAME      {ALGORITHMS_25D} (default esfa); for a 2D AAM
                         (aam25d-build --2d): {ALGORITHMS_2D} (default sic2d)
   --robust-scale S      the robust algorithms' Talwar threshold: fraction:F (default fraction:0.1,

@@ -269,12 +269,13 @@ TEST(FitTool, CameraFileFitsImagesOfAnotherAspectRatio) {
     writeLandmarks(dir + "/small" + name + ".pts", start);
   }
   writeCameraFile(dir + "/small.yml", rescaledCamera(model.camera, w, h));
-  // Without the camera file: another aspect ratio, refused.
-  EXPECT_EQ(runFit("--init landmarks " + shellQuoted(dir + "/small/face_0.png") + " -o " +
-                   shellQuoted(dir + "/refused"))
-                .code,
-            1);
-  EXPECT_FALSE(fs::exists(dir + "/refused"));
+  // Without the camera file: another aspect ratio, a photograph of an unknown camera, fitted
+  // through the default field of view, which the JSON names.
+  const ToolRun assumed = runFit("--init landmarks " + shellQuoted(dir + "/small/face_0.png") +
+                                 " -o " + shellQuoted(dir + "/assumed"));
+  ASSERT_EQ(assumed.code, 0) << assumed.output;
+  EXPECT_NE(assumed.output.find("field of view"), std::string::npos) << assumed.output;
+  EXPECT_EQ(readJson(dir + "/assumed/face_0.json")["camera"]["source"], "field of view");
   // The camera file with images of another aspect ratio than its own: refused, naming both.
   const ToolRun mismatch =
       runFit("--init landmarks --camera " + shellQuoted(dir + "/small.yml") + " " +

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -72,12 +73,53 @@ TEST(FitterCache, TheMostRecentlyUsedSizesStayPrepared) {
   EXPECT_FALSE(cache.get(w / 4, h / 4, "q.png").made);
   EXPECT_FALSE(cache.get(w / 2, h / 2, "h.png").made);
   EXPECT_TRUE(cache.get(w, h, "a.png").made);
-  // Another aspect ratio needs a calibration: an Error naming the image.
+  EXPECT_EQ(cache.get(w, h, "a.png").camera_origin.source, "model");
+}
+
+// A photograph of an unknown camera under the model's camera is never refused: the focal length
+// its file states, else the model's camera rescaled (same aspect ratio), else the default field
+// of view. Each camera is its own cache entry, the stated focal's too.
+TEST(FitterCache, PhotographsOfUnknownCamerasGetTheStatedOrTheDefaultCamera) {
+  const Model& model = test::fitFixtureModel();
+  FitterCache cache(model, Params{}, "fixture.aam25d", {}, 4);
+  const int w = model.camera.width, h = model.camera.height;
+  const FitterCache::Prepared square = cache.get(300, 300, "square.jpg");
+  EXPECT_EQ(square.camera_origin.source, "field of view");
+  EXPECT_NE(square.warning.find("square.jpg"), std::string::npos) << square.warning;
+  EXPECT_NE(square.warning.find("60 degree field of view"), std::string::npos) << square.warning;
+  const Eigen::Matrix3d K = square.fitter->model().camera.K;
+  EXPECT_NEAR(K(0, 0), 150 / std::tan(M_PI / 6), 1e-9);  // 60 degrees across 300 px
+  EXPECT_NEAR(K(0, 2), 149.5, 1e-12);
+  EXPECT_NEAR(K(1, 2), 149.5, 1e-12);
+  const FitterCache::Prepared stated = cache.get(300, 300, "exif.jpg", 420.0);
+  EXPECT_TRUE(stated.made);
+  EXPECT_EQ(stated.camera_origin.source, "exif");
+  EXPECT_EQ(stated.fitter->model().camera.K(0, 0), 420.0);
+  EXPECT_NE(stated.warning.find("420 px"), std::string::npos) << stated.warning;
+  EXPECT_FALSE(cache.get(300, 300, "again.jpg", 420.0).made);
+  EXPECT_FALSE(cache.get(300, 300, "again.jpg").made);
+  // The model's own size keeps the model's camera whatever the file says: it is calibrated.
+  EXPECT_EQ(cache.get(w, h, "own.png", 420.0).camera_origin.source, "model");
+  EXPECT_EQ(cache.get(w / 2, h / 2, "half.png").camera_origin.source, "model, rescaled");
+  EXPECT_EQ(cache.get(w / 2, h / 2, "half.png", 420.0).camera_origin.source, "exif");
+  EXPECT_EQ(defaultFocalPx(200, 400), defaultFocalPx(400, 100));  // the longer side
+}
+
+// A calibration file of another aspect ratio is not the photograph's camera: an Error naming
+// the image and the file.
+TEST(FitterCache, ACameraFileOfAnotherAspectRatioIsRefused) {
+  const Model& model = test::fitFixtureModel();
+  CameraChoice file;
+  file.kind = CameraChoice::Kind::kFile;
+  file.file_camera = model.camera;
+  file.file = "camera.yml";
+  FitterCache cache(model, Params{}, "fixture.aam25d", file, 2);
   try {
-    cache.get(w, w, "square.png");
+    cache.get(model.camera.width, model.camera.width, "square.png", 420.0);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("square.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("camera.yml"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("another aspect ratio"), std::string::npos) << e.what();
   }
 }
