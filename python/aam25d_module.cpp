@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -20,6 +21,7 @@
 #include "fitter/automatic_start.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
+#include "fitter/fitter_cache.h"
 #include "fitter/initial_estimate.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
@@ -44,9 +46,24 @@ struct PyFitResult {
 };
 
 struct PyFitter {
-  std::unique_ptr<Fitter> fitter;  // holds its own copy of the model
+  std::shared_ptr<const Fitter> fitter;  // holds its own copy of the model
   // start=None: the library's automatic start, aam25d-fit's --init auto (thread-safe).
   std::unique_ptr<AutomaticStarts> starts;
+  // Images of another size than the model camera's: aam25d-fit's camera of a photograph
+  // (fitter/fitter_cache.h: rescaled, else the default field of view), made on first use.
+  std::unique_ptr<FitterCache> other_sizes;
+  std::mutex other_sizes_mutex;
+
+  // The fitter of this image's camera; thread-safe (the cache under its lock).
+  std::shared_ptr<const Fitter> fitterFor(const cv::Mat& image) {
+    const Camera& own = fitter->model().camera;
+    if (fitter->model().is2d() || (image.cols == own.width && image.rows == own.height))
+      return fitter;
+    const std::lock_guard<std::mutex> lock(other_sizes_mutex);
+    if (!other_sizes)
+      other_sizes = std::make_unique<FitterCache>(fitter->model(), fitter->params(), "the model");
+    return other_sizes->get(image.cols, image.rows, "the image").fitter;
+  }
 };
 
 Params makeParams(const Model& model, const std::optional<std::string>& algorithm,
@@ -99,8 +116,8 @@ StartOptions startOptions(const Model& model, const std::string& init,
 }
 
 // start: landmarks (v, 2), or a pose (R 3x3, t 3) of the mean shape.
-InitialEstimate startFrom(PyFitter& f, const py::object& start) {
-  const Model& model = f.fitter->model();
+InitialEstimate startFrom(const Fitter& fitter, const py::object& start) {
+  const Model& model = fitter.model();
   if (py::isinstance<py::tuple>(start) || py::isinstance<py::list>(start)) {
     const py::sequence pose = start.cast<py::sequence>();
     if (pose.size() != 2)
@@ -123,14 +140,20 @@ PyFitResult fitImage(PyFitter& f, const py::object& image_object, const py::obje
   PyFitResult r;
   if (!start.is_none()) {
     const bool pose = py::isinstance<py::tuple>(start) || py::isinstance<py::list>(start);
-    const InitialEstimate s = startFrom(f, start);
+    std::shared_ptr<const Fitter> fitter;
+    {
+      py::gil_scoped_release release;
+      fitter = f.fitterFor(image);
+    }
+    const InitialEstimate s = startFrom(*fitter, start);
     py::gil_scoped_release release;
-    r.fit = f.fitter->fit(image, s);
+    r.fit = fitter->fit(image, s);
     r.init = pose ? "pose" : "landmarks";
     return r;
   }
   py::gil_scoped_release release;
-  std::optional<AutomaticStarts::Found> found = f.starts->fit(*f.fitter, image);
+  const std::shared_ptr<const Fitter> fitter = f.fitterFor(image);
+  std::optional<AutomaticStarts::Found> found = f.starts->fit(*fitter, image);
   if (!found) {
     r.fit.status = FitStatus::kNoFace;
     r.fit.algorithm = f.fitter->params().algorithm;
@@ -348,8 +371,9 @@ void bindFitter(py::module_& m) {
              auto f = std::make_unique<PyFitter>();
              const Params params = makeParams(*model.model, algorithm, max_iterations, prior,
                                               threads, levels, pixel_noise);
-             f->fitter = std::make_unique<Fitter>(*model.model, params);
-             f->fitter->precompute();
+             auto fitter = std::make_shared<Fitter>(*model.model, params);
+             fitter->precompute();
+             f->fitter = std::move(fitter);
              f->starts = std::make_unique<AutomaticStarts>(
                  *model.model, startOptions(*model.model, init, detector));
              return f;
@@ -366,8 +390,11 @@ void bindFitter(py::module_& m) {
            "points where dlib can start the model, then the detector's boxes), 'detector' or "
            "'dlib'; detector: 'dlib' (default where built in) or 'haar', as --detector.")
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
-           "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW) of the model "
-           "camera's size. start: None (aam25d-fit's --init auto: dlib's points where dlib can "
+           "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW). An image of "
+           "another size than the model camera's is a photograph of an unknown camera, fitted "
+           "as aam25d-fit fits it: the model's camera rescaled (same aspect ratio), else a "
+           "pinhole of a 60 degree field of view (a numpy image has no EXIF data). start: None "
+           "(aam25d-fit's --init auto: dlib's points where dlib can "
            "start "
            "the model, then every box the face detector (dlib's HOG detector where built in, else "
            "the Viola-Jones cascade) found or nearly found; the fit the model explains best is "

@@ -112,6 +112,35 @@ def test_with_camera_of_its_own_camera_fits_the_same(model):
         model.with_camera(np.zeros((3, 3)), model.distortion, (width, height))
 
 
+def test_a_photograph_of_another_aspect_ratio_fits_as_the_tool_fits_it(model, tmp_path):
+    """An image of another size and aspect ratio (a square crop of a capture) is a photograph of
+    an unknown camera: Python fits it through the default field of view, as aam25d-fit does, to
+    the same landmarks."""
+    import matplotlib.image  # noqa: PLC0415
+    image = read_image(capture(2))
+    start = read_pts(capture(2).replace(".png", ".pts"))
+    height, width = image.shape[:2]
+    side = min(width, height) - 40
+    x0, y0 = (width - side) // 2, (height - side) // 2
+    crop = np.ascontiguousarray(image[y0:y0 + side, x0:x0 + side])
+    crop_start = start - np.array([x0, y0])
+    r = aam25d.Fitter(model).fit(crop, start=crop_start)
+    assert r.status in ("converged", "iteration_limit")
+    path = str(tmp_path / "crop.png")
+    matplotlib.image.imsave(path, crop[:, :, ::-1])
+    with open(str(tmp_path / "crop.pts"), "w") as f:
+        f.write("version: 1\nn_points: %d\n{\n" % len(crop_start))
+        f.writelines("%.9f %.9f\n" % (x + 1, y + 1) for x, y in crop_start)
+        f.write("}\n")
+    out = tmp_path / "out"
+    run = subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init",
+                          "landmarks", path, "-o", str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    tool = json.load(open(str(out / "crop.json")))
+    assert tool["camera"]["source"] == "field of view"
+    assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-6
+
+
 def test_thread_pool_gives_the_loops_results(model):
     """One Fitter, fits on two threads (the GIL released): the results of a loop, bit for bit.
     The time ratio is printed (a benchmark's business, not asserted)."""
@@ -249,8 +278,9 @@ def test_bad_arrays_and_files_are_refused(model, tmp_path):
         fitter.fit(image, start=start[:10])
     with pytest.raises(ValueError):
         fitter.fit(image, start=(np.eye(3), np.zeros(2)))
-    with pytest.raises(aam25d.Error, match="100x100"):
-        fitter.fit(image[:100, :100].copy(), start=start)
+    # Another image size is a photograph of an unknown camera, not an error (the test above).
+    assert fitter.fit(image[:100, :100].copy(), start=start).status in (
+        "converged", "iteration_limit", "diverged")
     with pytest.raises(ValueError):
         aam25d.Fitter(model, algorithm="magic")
     with pytest.raises(ValueError):
