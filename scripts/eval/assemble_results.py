@@ -10,7 +10,7 @@ import sys
 
 ORDER = ["00-overview.md", "exp1-convergence.md", "exp2-imm.md", "opencv-aam.md",
          "exp3-robustness.md", "exp4-shape3d.md", "exp5-cost.md", "exp6-tracking.md",
-         "exp7-unseen.md", "exp8-multiview.md"]
+         "exp7-unseen.md", "exp8-multiview.md", "exp9-wild.md"]
 
 
 def main():
