@@ -15,6 +15,8 @@ add_library(aam25d_builder
   multiview_reconstruction.cpp
   nrsfm.cpp
   pdm_landmark_fit.cpp
+  photo_fit.cpp
+  photograph_textures.cpp
   prior_selection.cpp
   shape_model_builder.cpp
   shape_model_2d.cpp

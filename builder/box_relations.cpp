@@ -18,7 +18,13 @@ std::map<std::string, int> addDetectorBoxRelations(Model& model,
                                                    int max_detections) {
   const std::vector<std::unique_ptr<FaceDetector>> detectors = buildTimeFaceDetectors();
   std::vector<std::vector<BoxRelation>> relations(detectors.size());
-  for (int i : evenlySpread(ownCameraSamples(samples), max_detections)) {
+  // The model's own camera's images and the photographs (--photos): where a detector meets
+  // faces as aam25d-fit hands them over (a rig's other views show the same faces again).
+  std::vector<int> candidates;
+  for (size_t i = 0; i < samples.size(); ++i)
+    if (samples[i].view == 0 || samples[i].view == kPhotographView)
+      candidates.push_back(static_cast<int>(i));
+  for (int i : evenlySpread(candidates, max_detections)) {
     const TextureSample& s = samples[i];
     // In colour, as aam25d-fit hands its images to the detector.
     const cv::Mat image = readImageFile(s.image, ImageMode::kColour);

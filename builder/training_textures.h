@@ -14,10 +14,14 @@
 namespace aam25d {
 
 // One training texture: an image and where the mesh vertices lie in it.
+// TextureSample::view of a photograph of an unknown camera (aam25d-build --photos): no camera of
+// the model or its rig.
+inline constexpr int kPhotographView = -1;
+
 struct TextureSample {
   std::string image;
   std::vector<Eigen::Vector2d> vertices;  // image pixels of the mesh vertices
-  int view = 0;                           // rig camera that took the image (0: the model's camera)
+  int view = 0;  // rig camera that took the image (0: the model's camera; kPhotographView)
   // The training shape (person) the image shows, for leave-persons-out selections
   // (builder/prior_selection.h); -1: none.
   int group = -1;

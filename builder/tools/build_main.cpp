@@ -18,6 +18,7 @@
 #include "builder/monocular_textures.h"
 #include "builder/multiview_reconstruction.h"
 #include "builder/nrsfm.h"
+#include "builder/photograph_textures.h"
 #include "builder/prior_selection.h"
 #include "builder/shape_model_builder.h"
 #include "builder/stereo_shapes.h"
@@ -70,6 +71,18 @@ options:
   --monocular DIR    more annotated images taken with the model's camera: the 3D PDM is fitted
                      to their landmarks and their textures join the appearance model (repeatable;
                      a --multiview folder is always used whole)
+  --photos DIR       annotated photographs of any size and camera (repeatable): the 3D PDM is
+                     fitted to each one's landmarks with its focal length unknown (a pinhole
+                     centred on the image, under a log-normal prior around a 60 degree field of
+                     view), and its texture, warped by the fitted mesh, joins the appearance
+                     model. A photograph without landmarks, with another point count, that does
+                     not decode, or whose fit is implausible is named and left out; a folder
+                     with no usable photograph is an error. The PDM comes from --multiview or
+                     --stereo, and from the photographs too (--photo-shapes)
+  --photo-shapes on|off  with --photos: each photograph's landmarks, lifted onto 3D at the depths
+                     of its fit, join the PDM's training shapes, and the photographs are fitted
+                     again by that PDM (default on): identity, expression and outline from the
+                     photographs, depth from the lab's shapes
   --fits FILE        write the monocular fits (p, pose, RMS per image) as JSON: the ground truth
                      of the fitting experiments
   --variance F       shape variance fraction to keep (default 0.95)
@@ -108,6 +121,8 @@ struct Options {
   std::vector<int> views = {1, 3, 4, 5};
   bool lift_expressions = true;  // --expressions
   std::vector<std::string> monocular_dirs;
+  std::vector<std::string> photo_dirs;  // --photos
+  bool photo_shapes = true;             // --photo-shapes
   std::vector<std::string> dirs_2d;
   std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")
   int nrsfm_modes = 4;
@@ -121,6 +136,13 @@ struct Options {
   bool shape_only = false;
   std::optional<double> prior_weight;  // unset: auto
 };
+
+// An on|off option's value.
+bool onOff(ArgList& args, const std::string& name) {
+  const std::string v = args.value(name);
+  if (v != "on" && v != "off") throw UsageError(name + " expects on or off, got '" + v + "'");
+  return v == "on";
+}
 
 std::vector<int> parseViews(const std::string& text) {
   std::vector<int> views;
@@ -176,12 +198,9 @@ Options parse(int argc, char** argv) {
       o.multiview_dir = args.value(a);
     else if (a == "--views")
       o.views = parseViews(args.value(a));
-    else if (a == "--expressions") {
-      const std::string v = args.value(a);
-      if (v != "on" && v != "off")
-        throw UsageError("--expressions expects on or off, got '" + v + "'");
-      o.lift_expressions = v == "on";
-    } else if (a == "--focal")
+    else if (a == "--expressions")
+      o.lift_expressions = onOff(args, a);
+    else if (a == "--focal")
       o.multiview.focal_px = args.number(a);
     else if (a == "--ipd")
       o.multiview.inter_pupillary_mm = args.number(a);
@@ -197,6 +216,10 @@ Options parse(int argc, char** argv) {
       o.pdm3d_path = args.value(a);
     else if (a == "--monocular")
       o.monocular_dirs.push_back(args.value(a));
+    else if (a == "--photos")
+      o.photo_dirs.push_back(args.value(a));
+    else if (a == "--photo-shapes")
+      o.photo_shapes = onOff(args, a);
     else if (a == "--fits")
       o.fits_path = args.value(a);
     else if (a == "-o" || a == "--output")
@@ -256,8 +279,9 @@ Options parse(int argc, char** argv) {
   const int sources = !o.sessions.empty() + !o.multiview_dir.empty() + !o.dirs_2d.empty();
   if (sources != 1)
     throw UsageError("give --stereo sessions, one --multiview folder or --2d folders");
-  if (!o.dirs_2d.empty() && (o.shape_only || !o.monocular_dirs.empty() || !o.fits_path.empty()))
-    throw UsageError("--2d takes no --shape-only, --monocular or --fits");
+  if (!o.dirs_2d.empty() &&
+      (o.shape_only || !o.monocular_dirs.empty() || !o.photo_dirs.empty() || !o.fits_path.empty()))
+    throw UsageError("--2d takes no --shape-only, --monocular, --photos or --fits");
   if ((!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) && o.dirs_2d.empty())
     throw UsageError("--nrsfm and --pdm3d give a 2D model its 3D shapes: they need --2d");
   if (!o.nrsfm_method.empty() && !o.pdm3d_path.empty())
@@ -537,10 +561,56 @@ int run2d(const Options& o) {
   return 0;
 }
 
+// --photos: the photographs fitted by the source's PDM; with --photo-shapes their lifted shapes
+// join the source's and the PDM is built again, which fits them once more. Left-out photographs
+// are warned of and recorded in `report`.
+std::vector<PhotographFit> addPhotographs(const Options& o, ShapeSource* src,
+                                          PhotographReport* report) {
+  std::vector<std::string> photos;
+  std::string folders;
+  for (const std::string& dir : o.photo_dirs) {
+    const std::vector<std::string> listed = listImages(dir);
+    photos.insert(photos.end(), listed.begin(), listed.end());
+    folders += (folders.empty() ? "" : ", ") + dir;
+  }
+  PhotoFitOptions options;
+  options.fit = o.fit;
+  std::vector<PhotographFit> fits =
+      fitPhotographs(src->build.model, photos, folders, options, report);
+  if (o.photo_shapes) {
+    for (const PhotographFit& f : fits) {
+      src->shapes.push_back(liftedPhotographShape(src->build.model.pdm, f.fit, f.landmarks));
+      src->shape_persons.push_back(-1);  // no lab person: in every fold of the prior selection
+    }
+    const Model& lab = src->build.model;
+    src->build = buildShapeModel(src->shapes, lab.camera, lab.landmark_scheme, o.pca);
+    std::printf("photograph shapes: %zu lifted at their fits' depths join the PDM's %zu others\n",
+                fits.size(), src->shapes.size() - fits.size());
+    fits = refitPhotographs(src->build.model, fits, options, report);
+  }
+  for (const std::string& w : report->left_out) std::cerr << "aam25d-build: warning: " << w << "\n";
+  src->warnings.insert(src->warnings.end(), report->left_out.begin(), report->left_out.end());
+  std::vector<double> rms, fov;
+  for (const PhotographFit& f : fits) {
+    rms.push_back(f.fit.fit.rms_px);
+    const Camera& c = f.fit.camera;
+    fov.push_back(2 * std::atan(0.5 * std::max(c.width, c.height) / c.K(0, 0)) * 180 / M_PI);
+  }
+  if (fits.empty()) throw Error(folders, "--photos: every photograph was left out");
+  std::printf(
+      "photographs: %zu of %d fitted (%zu left out), landmark RMS median %.2f px, field of view "
+      "median %.1f degrees\n",
+      fits.size(), report->listed, report->left_out.size(), median(rms), median(fov));
+  return fits;
+}
+
 int run(int argc, char** argv) {
   const Options o = parse(argc, argv);
   if (!o.dirs_2d.empty()) return run2d(o);
   ShapeSource src = o.sessions.empty() ? fromMultiview(o) : fromStereo(o);
+  PhotographReport photo_report;
+  const std::vector<PhotographFit> photo_fits =
+      o.photo_dirs.empty() ? std::vector<PhotographFit>{} : addPhotographs(o, &src, &photo_report);
   Model& model = src.build.model;
 
   // Monocular images: the PDM fitted to their landmarks gives their mesh (and ground truth):
@@ -568,6 +638,11 @@ int run(int argc, char** argv) {
       for (TextureSample& s : more) s.group = person_of.at(s.image);
       src.samples.insert(src.samples.end(), more.begin(), more.end());
     }
+  }
+
+  if (!o.shape_only) {
+    const std::vector<TextureSample> photos = photographTextureSamples(model, photo_fits);
+    src.samples.insert(src.samples.end(), photos.begin(), photos.end());
   }
 
   AppearanceReport texture_report;
@@ -634,6 +709,8 @@ int run(int argc, char** argv) {
     report["appearance_variance_kept"] = model.appearance.variance_kept;
     report["pixels"] = model.base_mesh.pixels.size();
     report["monocular_fits"] = fits.size();
+    report["photographs"] = {{"listed", photo_report.listed},
+                             {"left_out", photo_report.left_out.size()}};
     report["prior_weight"] =
         model.prior_weight ? nlohmann::json(*model.prior_weight) : nlohmann::json();
     nlohmann::json tried = nlohmann::json::array();
