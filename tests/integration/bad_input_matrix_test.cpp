@@ -502,6 +502,21 @@ std::vector<Case> buildCases() {
          const std::string out = d + "/modèle 1.aam25d";
          return Run{a + " -o " + shellQuoted(out), "", {}, {out}};
        }},
+      {"PhotosWithNoAnnotatedImage",
+       [o](const std::string& d) {
+         const std::string a = stereoCapture(d);
+         fs::create_directories(d + "/photos");
+         cv::imwrite(d + "/photos/unannotated.jpg", cv::Mat(200, 300, CV_8UC1, cv::Scalar(9)));
+         return Run{a + " --photos " + shellQuoted(d + "/photos") + o(d),
+                    d + "/photos",
+                    {"none of the 1 photographs could be used", "unannotated.jpg"}};
+       }},
+      {"PhotosEmptyFolder",
+       [o](const std::string& d) {
+         const std::string a = stereoCapture(d);
+         fs::create_directories(d + "/photos");
+         return Run{a + " --photos " + shellQuoted(d + "/photos") + o(d), d + "/photos", {}};
+       }},
       {"TwoDMissingFolder",
        [o](const std::string& d) {
          return Run{"--2d " + shellQuoted(d + "/nothere") + o(d), d + "/nothere", {"not found"}};
