@@ -261,29 +261,24 @@ bool parseParamsOption(const std::string& a, ArgList& args, Options& o) {
   return true;
 }
 
+// A share of dlib's outer-eye-corner distance in (0, 1], or off (0).
+double shareOrOff(ArgList& args, const std::string& name) {
+  const std::string v = args.value(name);
+  if (v == "off") return 0;
+  char* end = nullptr;
+  const double share = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end || !(share > 0 && share <= 1))
+    throw UsageError(name + " expects off or a share in (0, 1], got '" + v + "'");
+  return share;
+}
+
 // How fits start and track (--init, --detector, --anchors, the camera, the tracking rules);
 // false when `a` is not one of them.
 bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
   if (a == "--anchors") {
-    const std::string v = args.value(a);
-    if (v == "off") {
-      o.anchor_sd = 0;
-    } else {
-      char* end = nullptr;
-      o.anchor_sd = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(o.anchor_sd > 0 && o.anchor_sd <= 1))
-        throw UsageError("--anchors expects off or a share in (0, 1], got '" + v + "'");
-    }
+    o.anchor_sd = shareOrOff(args, a);
   } else if (a == "--start-shape") {
-    const std::string v = args.value(a);
-    if (v == "off") {
-      o.shape_sd = 0;
-    } else {
-      char* end = nullptr;
-      o.shape_sd = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(o.shape_sd > 0 && o.shape_sd <= 1))
-        throw UsageError("--start-shape expects off or a share in (0, 1], got '" + v + "'");
-    }
+    o.shape_sd = shareOrOff(args, a);
   } else if (a == "--tracking-prior") {
     o.tracked_prior_weight = priorWeightOption(args, a);
   } else if (a == "--tracking-shape-sigmas") {
