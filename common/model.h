@@ -118,6 +118,10 @@ struct Model {
   // The MAP fit's default prior weight (fitter/internal/parameter_prior.h), chosen at build time by
   // fitting held-out training persons; unset in models of format 1.3 and older.
   std::optional<double> prior_weight;
+  // The dlib anchors' default deviation (fitter/internal/landmark_anchors.h), a share of dlib's
+  // outer-eye-corner distance, for a model trained on photographs (aam25d-build --photos),
+  // where dlib places points the appearance cannot; unset (every other model): no anchors.
+  std::optional<double> anchor_sd;
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;

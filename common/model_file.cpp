@@ -127,7 +127,9 @@ const char* const kKnownRecords[] = {
     // format 1.8: a 2D model's 3D shape model for the 2D+3D fit (optional)
     "shape3d.s0", "shape3d.phi", "shape3d.variances",
     // format 1.9: the texture frame's band outside the mesh outline (optional; 0 without)
-    "base_mesh.band"};
+    "base_mesh.band",
+    // format 1.10: the dlib anchors' default deviation (optional; none without)
+    "fit.anchor_sd"};
 
 // The records of the detectors' box relations (kFaceDetectorNames): the Viola-Jones cascade's
 // keeps its format 1.2 name.
@@ -368,6 +370,8 @@ void validateModel(const Model& model, const std::string& source) {
   }
   if (model.prior_weight && !(std::isfinite(*model.prior_weight) && *model.prior_weight >= 0))
     throw Error(source, "the prior weight must be finite and not negative");
+  if (model.anchor_sd && !(*model.anchor_sd > 0 && *model.anchor_sd <= 1))
+    throw Error(source, "the anchors' deviation must lie in (0, 1]");
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
     throw Error(source, "the shape model holds non-finite numbers");
   if (const std::string problem = cameraProblem(model.camera); !problem.empty())
@@ -448,6 +452,8 @@ void saveModel(const Model& model, const std::string& path) {
   }
   if (model.prior_weight)
     add("fit.prior_weight", doubleRecord(Eigen::VectorXd::Constant(1, *model.prior_weight), true));
+  if (model.anchor_sd)
+    add("fit.anchor_sd", doubleRecord(Eigen::VectorXd::Constant(1, *model.anchor_sd), true));
   for (const auto& [detector, box] : model.box_relations)
     add(boxRelationRecord(detector), doubleRecord(box, true));
   for (const auto& [name, record] : model.extra_records)
@@ -549,6 +555,7 @@ Model loadModel(const std::string& path) {
       model.box_relations[detector] = in.vector(boxRelationRecord(detector), 3);
   if (file.records.count("fit.prior_weight"))
     model.prior_weight = in.vector("fit.prior_weight", 1)[0];
+  if (file.records.count("fit.anchor_sd")) model.anchor_sd = in.vector("fit.anchor_sd", 1)[0];
   for (const auto& [name, record] : file.records)
     if (!isKnownRecord(name)) model.extra_records[name] = record;
   validateModel(model, path);

@@ -12,8 +12,9 @@ inline constexpr uint16_t kModelFormatMajor = 1;
 // 1.4: the MAP fit's default prior weight; 1.5: coarse-to-fine levels (coarse<i>.*); 1.6: dlib
 // detector box relation; 1.7: the appearance's feature type (meta "features"), channel-major
 // appearance vectors of channels x pixels; 1.8: a 2D model's 3D shape (shape3d.*); 1.9: the
-// texture frame's outline band (base_mesh.band)
-inline constexpr uint16_t kModelFormatMinor = 9;
+// texture frame's outline band (base_mesh.band); 1.10: the dlib anchors' default deviation
+// (fit.anchor_sd)
+inline constexpr uint16_t kModelFormatMinor = 10;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

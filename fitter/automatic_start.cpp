@@ -157,7 +157,7 @@ AutomaticStarts::AutomaticStarts(const Model& model, const StartOptions& options
   if (options.init == InitKind::kDlib || auto_dlib) {
     dlib_ = std::make_unique<Dlib>();
     dlib_->shared = sharedWithIbug68(model.landmark_scheme, model.landmark_count);
-    dlib_->anchor_sd = options.anchor_sd;
+    dlib_->anchor_sd = options.anchor_sd.value_or(model.anchor_sd.value_or(0.0));
     dlib_->shape_sd = options.shape_sd;
 #if AAM25D_WITH_DLIB
     if (options.init == InitKind::kDlib) dlib_->source();  // a missing predictor fails now

@@ -63,8 +63,9 @@ struct StartOptions {
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;  // of the detector start and of re-detections
   // dlib starts: keep dlib's points as soft constraints through the fit, each with this
-  // standard deviation as a share of dlib's outer-eye-corner distance; 0: none.
-  double anchor_sd = 0;
+  // standard deviation as a share of dlib's outer-eye-corner distance; 0: none; nullopt
+  // (default): the model's own (Model::anchor_sd: an in-the-wild model's), else none.
+  std::optional<double> anchor_sd;
   // The face detector is made even where the start does not use it (a video's re-detections
   // under --init dlib or landmarks).
   bool with_detector = false;

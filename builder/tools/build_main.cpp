@@ -79,6 +79,11 @@ options:
                      not decode, or whose fit is implausible is named and left out; a folder
                      with no usable photograph is an error. The PDM comes from --multiview or
                      --stereo, and from the photographs too (--photo-shapes)
+  --anchors SD|off   with --photos: the model's default for aam25d-fit --anchors, dlib's points
+                     kept as soft constraints through its fits with this deviation (a share of
+                     dlib's outer-eye-corner distance; default 0.01: on 113 held-out AFW
+                     photographs ESFA's AUC@0.08 is 0.402 with them and 0.234 without,
+                     docs/results/exp9-wild.md); off: none
   --photo-shapes on|off  with --photos: each photograph's landmarks, lifted onto 3D at the depths
                      of its fit, join the PDM's training shapes, and the photographs are fitted
                      again by that PDM (default on): identity, expression and outline from the
@@ -123,6 +128,7 @@ struct Options {
   std::vector<std::string> monocular_dirs;
   std::vector<std::string> photo_dirs;  // --photos
   bool photo_shapes = true;             // --photo-shapes
+  double photo_anchor_sd = 0.01;        // --anchors (with --photos; 0: off)
   std::vector<std::string> dirs_2d;
   std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")
   int nrsfm_modes = 4;
@@ -186,6 +192,7 @@ std::vector<int> parseLevels(const std::string& text) {
 }
 
 Options parse(int argc, char** argv) {
+  bool anchors_given = false;
   ArgList args(argc, argv);
   Options o;
   while (!args.empty()) {
@@ -220,7 +227,15 @@ Options parse(int argc, char** argv) {
       o.photo_dirs.push_back(args.value(a));
     else if (a == "--photo-shapes")
       o.photo_shapes = onOff(args, a);
-    else if (a == "--fits")
+    else if (a == "--anchors") {
+      const std::string v = args.value(a);
+      char* end = nullptr;
+      const double sd = v == "off" ? 0 : std::strtod(v.c_str(), &end);
+      if (v != "off" && (v.empty() || *end || !(sd > 0 && sd <= 1)))
+        throw UsageError("--anchors expects off or a share in (0, 1], got '" + v + "'");
+      o.photo_anchor_sd = sd;
+      anchors_given = true;
+    } else if (a == "--fits")
       o.fits_path = args.value(a);
     else if (a == "-o" || a == "--output")
       o.out_path = args.value(a);
@@ -282,6 +297,8 @@ Options parse(int argc, char** argv) {
   if (!o.dirs_2d.empty() &&
       (o.shape_only || !o.monocular_dirs.empty() || !o.photo_dirs.empty() || !o.fits_path.empty()))
     throw UsageError("--2d takes no --shape-only, --monocular, --photos or --fits");
+  if (o.photo_dirs.empty() && anchors_given)
+    throw UsageError("--anchors sets a model's default for photographs: it needs --photos");
   if ((!o.nrsfm_method.empty() || !o.pdm3d_path.empty()) && o.dirs_2d.empty())
     throw UsageError("--nrsfm and --pdm3d give a 2D model its 3D shapes: they need --2d");
   if (!o.nrsfm_method.empty() && !o.pdm3d_path.empty())
@@ -612,6 +629,7 @@ int run(int argc, char** argv) {
   const std::vector<PhotographFit> photo_fits =
       o.photo_dirs.empty() ? std::vector<PhotographFit>{} : addPhotographs(o, &src, &photo_report);
   Model& model = src.build.model;
+  if (!o.photo_dirs.empty() && o.photo_anchor_sd > 0) model.anchor_sd = o.photo_anchor_sd;
 
   // Monocular images: the PDM fitted to their landmarks gives their mesh (and ground truth):
   // the source's own images (multiview), each with its person, then --monocular's.

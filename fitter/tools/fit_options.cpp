@@ -58,12 +58,15 @@ options:
   --constraint-weight K  po2d3d, sic2d3d: K, the weight of the 2D+3D constraint that the 2D
                         shape project a 3D instance, against the image error's sum of squares
                         (default 10000, the paper's)
-  --anchors SD|off      dlib starts: keep dlib's points as soft constraints through the fit,
+  --anchors SD|off|model  dlib starts: keep dlib's points as soft constraints through the fit,
                         each with this standard deviation as a share of dlib's outer-eye-corner
                         distance (dlib's own error on IMM: 0.03), weighed like the priors
-                        (--prior 0 turns them off too). Default off: the image alone places the
-                        landmarks (on IMM the anchors bring the shared points nearer but not the
-                        whole face; docs/results/exp7-unseen.md)
+                        (--prior 0 turns them off too). Default model: the model's own, which
+                        a model built with --photos holds (0.01: in the wild the anchors keep
+                        dlib's shape where the appearance cannot; docs/results/exp9-wild.md)
+                        and every other model does not (off: the image alone places the
+                        landmarks; on IMM the anchors bring the shared points nearer but not
+                        the whole face, docs/results/exp7-unseen.md)
   --start-shape SD|off  dlib starts: fit the model's shape and pose to dlib's points under the
                         shape prior, their noise SD as a share of dlib's outer-eye-corner
                         distance (default 0.03), so the fit begins where dlib ended; off: the
@@ -261,14 +264,14 @@ bool parseParamsOption(const std::string& a, ArgList& args, Options& o) {
   return true;
 }
 
-// A share of dlib's outer-eye-corner distance in (0, 1], or off (0).
-double shareOrOff(ArgList& args, const std::string& name) {
-  const std::string v = args.value(name);
+// Option `name`'s value `v`: a share of dlib's outer-eye-corner distance in (0, 1], or off (0);
+// `words` are the words the option takes besides a share, for the message.
+double shareOrOff(const std::string& name, const std::string& v, const std::string& words) {
   if (v == "off") return 0;
   char* end = nullptr;
   const double share = std::strtod(v.c_str(), &end);
   if (v.empty() || *end || !(share > 0 && share <= 1))
-    throw UsageError(name + " expects off or a share in (0, 1], got '" + v + "'");
+    throw UsageError(name + " expects " + words + " or a share in (0, 1], got '" + v + "'");
   return share;
 }
 
@@ -276,9 +279,13 @@ double shareOrOff(ArgList& args, const std::string& name) {
 // false when `a` is not one of them.
 bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
   if (a == "--anchors") {
-    o.anchor_sd = shareOrOff(args, a);
+    const std::string v = args.value(a);
+    if (v == "model")
+      o.anchor_sd.reset();
+    else
+      o.anchor_sd = shareOrOff(a, v, "model, off");
   } else if (a == "--start-shape") {
-    o.shape_sd = shareOrOff(args, a);
+    o.shape_sd = shareOrOff(a, args.value(a), "off");
   } else if (a == "--tracking-prior") {
     o.tracked_prior_weight = priorWeightOption(args, a);
   } else if (a == "--tracking-shape-sigmas") {

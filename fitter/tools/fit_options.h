@@ -25,8 +25,8 @@ struct Options {
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
   double implausible_shape_sigmas = TrackerParams{}.implausible_shape_sigmas;
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
-  // distance; 0 (default): no anchors.
-  double anchor_sd = 0;
+  // distance; 0: no anchors; nullopt (default, --anchors model): the model's own.
+  std::optional<double> anchor_sd;
   // dlib starts: dlib's points' noise as that share, under which the start fits the model's
   // shape to them (--start-shape); 0: the mean shape at their pose.
   double shape_sd = kDefaultStartShapeSd;

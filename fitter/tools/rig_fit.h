@@ -32,7 +32,7 @@ struct RigFitOptions {
   Params params;
   InitKind init = InitKind::kAuto;
   std::string detector = kDefaultDetector;
-  double anchor_sd = 0;
+  std::optional<double> anchor_sd;  // nullopt: the model's
   double shape_sd = kDefaultStartShapeSd;
   bool overlay = false;
   int verbosity = 1;    // 0 quiet, 2 a line per frame

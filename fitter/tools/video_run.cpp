@@ -178,7 +178,7 @@ Json runIdentityOf(const std::string& model_path, const Params& p, const StartOp
           {"robust_scale", robust},
           {"init", initKindName(start.init)},
           {"detector", start.detector},
-          {"anchors", start.anchor_sd},
+          {"anchors", start.anchor_sd ? Json(*start.anchor_sd) : Json("model")},
           {"start_shape", start.shape_sd},
           {"threads", p.threads},
           {"frames_limit", frames_limit ? Json(*frames_limit) : Json()}};

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -207,6 +208,21 @@ TEST_F(ModelFileTest, PriorWeightRoundTripsAndIsOptional) {
   EXPECT_EQ(loaded.format_version, "1." + std::to_string(kModelFormatMinor));
   m.prior_weight = -1;
   EXPECT_THROW(saveModel(m, path_), Error);
+}
+
+// Format 1.10: an in-the-wild model's default anchors; absent, no anchors; out of (0, 1] refused.
+TEST_F(ModelFileTest, AnchorDeviationRoundTripsAndIsOptional) {
+  EXPECT_FALSE(loadModel(path_).anchor_sd.has_value());
+  Model m = makeModel();
+  m.anchor_sd = 0.01;
+  saveModel(m, path_);
+  const Model loaded = loadModel(path_);
+  ASSERT_TRUE(loaded.anchor_sd.has_value());
+  EXPECT_EQ(*loaded.anchor_sd, 0.01);
+  for (const double bad : {0.0, -0.1, 1.5, double(NAN)}) {
+    m.anchor_sd = bad;
+    EXPECT_THROW(saveModel(m, path_), Error) << bad;
+  }
 }
 
 TEST_F(ModelFileTest, ReadsAFormat13FileWithoutAPriorWeight) {
