@@ -13,7 +13,7 @@ convention.
       NME > 0.08 or no fit. Writes OUT/exp9_wild.csv (heldout,method,variant,image,nme,status,
       seconds,yaw_deg), OUT/summary.md (per held-out collection and spec: images, AUC, failure
       share, median NME, median seconds; per |yaw| range by the fitted 2.5D pose where a spec
-      has one) and OUT/exp9-ced-HELDOUT.png (share vs NME).
+      has one; every spec binned by the image's 2.5D yaw) and OUT/exp9-ced-HELDOUT.png.
       --assert-auc SPEC,MIN: the AUC of METHOD:VARIANT over all held-out images is at least
       MIN; --assert-better A,B,MARGIN: the AUC of spec A exceeds that of B by MARGIN (may be
       negative). A failed assertion prints FAIL and exits 1.
@@ -105,17 +105,21 @@ def score(args):
         lines.append("| %s | %s | %s | %d | %.3f | %.1f %% | %.4f | %s |" % (
             key[0], key[1], key[2], len(g), a, 100 * fails, median(errors),
             "%.3f" % median(secs) if secs else "-"))
-    yawed = {k: g for k, g in groups.items() if k[0] == "all" and
-             any(r["yaw_deg"] is not None for r in g)}
-    if yawed:
-        lines += ["", "By |yaw| of the fitted 2.5D pose (all held-out images):", "",
+    # Each image's yaw: its 2.5D default fit's where there is one, else any 2.5D fit's; every
+    # row (dlib's and the 2D AAM's too, which have no pose) is binned by it.
+    yaw_of = {}
+    for r in sorted(rows, key=lambda r: r["variant"] != "default"):
+        if r["yaw_deg"] is not None:
+            yaw_of.setdefault((r["heldout"], r["image"]), r["yaw_deg"])
+    if yaw_of:
+        lines += ["", "By |yaw| of the image's fitted 2.5D pose (all held-out images):", "",
                   "| method | variant | " + " | ".join(n for n, _, _ in YAW_RANGES) + " |",
                   "|---|---|" + "---|" * len(YAW_RANGES)]
-        for key, g in sorted(yawed.items()):
+        for key, g in sorted((k, g) for k, g in groups.items() if k[0] == "all"):
             cells = []
             for _, lo, hi in YAW_RANGES:
-                e = [r["nme"] for r in g if r["yaw_deg"] is not None and
-                     lo <= abs(r["yaw_deg"]) < hi]
+                e = [r["nme"] for r in g if (r["heldout"], r["image"]) in yaw_of and
+                     lo <= abs(yaw_of[(r["heldout"], r["image"])]) < hi]
                 cells.append("AUC %.3f (%d)" % (auc(e), len(e)) if e else "-")
             lines.append("| %s | %s | %s |" % (key[1], key[2], " | ".join(cells)))
     open(os.path.join(out, "summary.md"), "w").write("\n".join(lines) + "\n")
