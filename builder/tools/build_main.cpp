@@ -599,8 +599,9 @@ std::vector<PhotographFit> addPhotographs(const Options& o, ShapeSource* src,
       src->shapes.push_back(liftedPhotographShape(src->build.model.pdm, f.fit, f.landmarks));
       src->shape_persons.push_back(-1);  // no lab person: in every fold of the prior selection
     }
-    const Model& lab = src->build.model;
-    src->build = buildShapeModel(src->shapes, lab.camera, lab.landmark_scheme, o.pca);
+    const Camera camera = src->build.model.camera;
+    const std::string scheme = src->build.model.landmark_scheme;
+    src->build = buildShapeModel(src->shapes, camera, scheme, o.pca);
     std::printf("photograph shapes: %zu lifted at their fits' depths join the PDM's %zu others\n",
                 fits.size(), src->shapes.size() - fits.size());
     fits = refitPhotographs(src->build.model, fits, options, report);
