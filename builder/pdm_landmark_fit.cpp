@@ -155,8 +155,8 @@ RigidTransform poseFromLandmarks(const Camera& camera, const Points3& mean,
   return pose;
 }
 
-PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Landmarks2D& landmarks,
-                         const PdmFitOptions& options) {
+Eigen::VectorXd checkedLandmarkWeights(const ShapeModel& pdm, const Landmarks2D& landmarks,
+                                       const PdmFitOptions& options) {
   const int v = pdm.vertexCount();
   const int n = pdm.modeCount();
   const std::string& source = landmarks.source.empty() ? "landmarks" : landmarks.source;
@@ -182,6 +182,14 @@ PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Land
     throw Error(source, "prior_weight must be finite and >= 0");
   if (options.prior_weight > 0 && n > 0 && !(pdm.variances.minCoeff() > 0))
     throw Error(source, "the shape prior needs positive mode variances");
+  return weights;
+}
+
+PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Landmarks2D& landmarks,
+                         const PdmFitOptions& options) {
+  const int v = pdm.vertexCount();
+  const int n = pdm.modeCount();
+  const Eigen::VectorXd weights = checkedLandmarkWeights(pdm, landmarks, options);
 
   const Points3 mean = shapeToPoints(pdm.s0);
   const RigidTransform start = poseFromLandmarks(camera, mean, landmarks, weights);

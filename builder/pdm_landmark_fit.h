@@ -45,6 +45,13 @@ struct PdmFit {
 RigidTransform poseFromLandmarks(const Camera& camera, const Points3& points,
                                  const Landmarks2D& landmarks, const Eigen::VectorXd& weights);
 
+// The per-landmark weights fitPdmToLandmarks uses (options.landmark_weights, else all 1), after
+// its checks of the input: Error naming landmarks.source for a landmark count other than the
+// PDM's vertex count, a malformed PDM, malformed weights, a non-finite landmark, a bad prior
+// weight or a prior without positive variances.
+Eigen::VectorXd checkedLandmarkWeights(const ShapeModel& pdm, const Landmarks2D& landmarks,
+                                       const PdmFitOptions& options);
+
 // Throws Error naming landmarks.source when the landmark count differs from the PDM's vertex
 // count, when the weights are malformed, or when the pose cannot be initialised.
 PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Landmarks2D& landmarks,

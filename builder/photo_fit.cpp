@@ -162,17 +162,13 @@ PhotoFit fitPdmToPhotograph(const ShapeModel& pdm, int width, int height,
                 "the focal prior needs a field of view in (0, 180) degrees and a "
                 "positive deviation");
   if (width <= 0 || height <= 0) throw Error(source, "the photograph has no pixels");
-  // The argument checks and the weights are fitPdmToLandmarks' own: run it once through the
-  // prior's camera, which also gives the fallback.
+  // fitPdmToLandmarks' own checks of the input and its weights.
+  const Eigen::VectorXd weights = checkedLandmarkWeights(pdm, landmarks, options.fit);
   const double longer = std::max(width, height);
   const double f0 = 0.5 * longer / std::tan(0.5 * options.prior_fov_deg * M_PI / 180);
-  const Camera prior_camera = focalCamera(f0, width, height);
-  const PdmFit fixed = fitPdmToLandmarks(pdm, prior_camera, landmarks, options.fit);
-  Eigen::VectorXd weights = options.fit.landmark_weights.size()
-                                ? options.fit.landmark_weights
-                                : Eigen::VectorXd::Ones(pdm.vertexCount());
   // Starts at a narrow, the prior's and a wide field of view: the focal length and the depth
-  // trade off, so one start can end in the wrong valley.
+  // trade off, so one start can end in the wrong valley. The prior's start initialises the pose
+  // as the fixed-focal fit would: where its PnP fails, that Error (naming the file) stands.
   Solved best;
   for (const double fov : {25.0, options.prior_fov_deg, 90.0}) {
     const double focal = 0.5 * longer / std::tan(0.5 * fov * M_PI / 180);
@@ -180,11 +176,13 @@ PhotoFit fitPdmToPhotograph(const ShapeModel& pdm, int width, int height,
       Solved s = solveFrom(pdm, width, height, landmarks, weights, options, focal, std::log(f0));
       if (s.cost < best.cost) best = std::move(s);
     } catch (const Error&) {
-      // A start whose PnP failed: the others may not.
+      if (fov == options.prior_fov_deg) throw;  // the others may fail where this one does not
     }
   }
-  if (!std::isfinite(best.cost)) return {fixed, prior_camera};
-  return best.fit;
+  if (std::isfinite(best.cost)) return best.fit;
+  // No start converged to a finite cost: the fixed-focal fit through the prior's camera.
+  const Camera prior_camera = focalCamera(f0, width, height);
+  return {fitPdmToLandmarks(pdm, prior_camera, landmarks, options.fit), prior_camera};
 }
 
 Points3 liftedPhotographShape(const ShapeModel& pdm, const PhotoFit& fit,

@@ -14,12 +14,6 @@
 namespace aam25d {
 namespace {
 
-Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d m;
-  m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return m;
-}
-
 double squaredCost(const Eigen::VectorXd& r) { return r.allFinite() ? r.squaredNorm() : INFINITY; }
 
 // The 2D AAM: the similarity and p alternate, each the exact minimiser with the other fixed.

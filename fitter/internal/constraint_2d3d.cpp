@@ -6,16 +6,11 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "fitter/internal/pose.h"
 #include "fitter/internal/shape2d.h"
 
 namespace aam25d {
 namespace {
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& x) {
-  Eigen::Matrix3d S;
-  S << 0, -x.z(), x.y(), x.z(), 0, -x.x(), -x.y(), x.x(), 0;
-  return S;
-}
 
 // Rows k (x) and v + k (y) of a stacked 2D matrix.
 Eigen::Matrix<double, 2, Eigen::Dynamic> vertexRows(const Eigen::MatrixXd& M, int v, int k) {
@@ -55,7 +50,7 @@ Eigen::MatrixXd constraintJacobian3d(const ShapeModel& shape3d, const Shape3dSta
     for (int c = 0; c < 3; ++c) phi_k.row(c) = shape3d.phi.row(c * v + k);
     Eigen::Matrix<double, 2, Eigen::Dynamic> Jk(2, n3 + 6);
     Jk.leftCols(n3) = s * PR * phi_k;
-    Jk.middleCols(n3, 3) = -s * PR * skew(X.col(k));  // R (I + [w]x) X = R X - R [X]x w
+    Jk.middleCols(n3, 3) = -s * PR * crossMatrix(X.col(k));  // R (I + [w]x) X = R X - R [X]x w
     Jk.col(n3 + 3) = PR * X.col(k);
     Jk.rightCols(2).setIdentity();
     // F = s2d - P: the minus sign.
