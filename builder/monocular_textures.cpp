@@ -13,6 +13,10 @@ std::vector<MonocularFit> fitMonocularImages(const Model& model,
                                              const PdmFitOptions& options,
                                              std::vector<std::string>* warnings) {
   std::vector<MonocularFit> fits;
+  // The model's contour slides in these fits as in the fitter's, so that the meshes the
+  // textures are sampled with follow the fitter's convention.
+  PdmFitOptions sliding = options;
+  sliding.contour_curves = model.contour_curves;
   ProgressLine progress("fitting the 3D PDM to monocular landmarks");
   for (size_t i = 0; i < images.size(); ++i) {
     progress.update(static_cast<int>(i), static_cast<int>(images.size()));
@@ -28,7 +32,7 @@ std::vector<MonocularFit> fitMonocularImages(const Model& model,
       throw Error(images[i], "image size differs from the model camera's " + std::to_string(w) +
                                  "x" + std::to_string(h));
     const Landmarks2D lm = readLandmarks(*file, model.landmark_count);
-    fits.push_back({images[i], *file, fitPdmToLandmarks(model.pdm, model.camera, lm, options)});
+    fits.push_back({images[i], *file, fitPdmToLandmarks(model.pdm, model.camera, lm, sliding)});
   }
   progress.update(static_cast<int>(images.size()), static_cast<int>(images.size()));
   return fits;

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "builder/contour_residual.h"
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "common/projection.h"
@@ -23,12 +25,13 @@ namespace {
 // blocks: [p (n) when n > 0], angle-axis (3), translation (3).
 struct LandmarkResidual {
   LandmarkResidual(const Camera& camera, Eigen::Vector3d mean, Eigen::Matrix3Xd modes,
-                   Eigen::Vector2d observed, double sqrt_weight)
+                   Eigen::Vector2d observed, double sqrt_weight, const ContourCurve* curve)
       : camera(camera),
         mean(std::move(mean)),
         modes(std::move(modes)),
         observed(std::move(observed)),
-        sqrt_weight(sqrt_weight) {}
+        sqrt_weight(sqrt_weight),
+        curve(curve) {}
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
@@ -41,6 +44,7 @@ struct LandmarkResidual {
       X[r] = T(mean[r]);
       for (int j = 0; j < n; ++j) X[r] += T(modes(r, j)) * p[j];
     }
+    slideContourVertex(curve, w, t, X);
     T Xc[3];
     ceres::AngleAxisRotatePoint(w, X, Xc);
     for (int r = 0; r < 3; ++r) Xc[r] += t[r];
@@ -56,6 +60,7 @@ struct LandmarkResidual {
   Eigen::Matrix3Xd modes;  // the vertex's 3 rows of Phi
   Eigen::Vector2d observed;
   double sqrt_weight;
+  const ContourCurve* curve;  // the vertex's, or null: a fixed point
 };
 
 // Gaussian shape prior as residuals sqrt(prior_weight / sigma_j^2) p_j (linear, so analytic).
@@ -204,12 +209,14 @@ PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Land
   if (n > 0) blocks.push_back(fit.p.data());
   blocks.push_back(w.data());
   blocks.push_back(t.data());
+  const std::vector<const ContourCurve*> curve_of = curvesByVertex(options.contour_curves, v);
   for (int i = 0; i < v; ++i) {
     if (weights[i] <= 0) continue;
     Eigen::Matrix3Xd modes(3, n);
     for (int r = 0; r < 3; ++r) modes.row(r) = pdm.phi.row(r * v + i);
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<LandmarkResidual, 8>(new LandmarkResidual(
-        camera, mean.col(i), std::move(modes), landmarks.points[i], std::sqrt(weights[i])));
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<LandmarkResidual, 8>(
+        new LandmarkResidual(camera, mean.col(i), std::move(modes), landmarks.points[i],
+                             std::sqrt(weights[i]), curve_of[i]));
     if (n > 0) cost->AddParameterBlock(n);
     cost->AddParameterBlock(3);
     cost->AddParameterBlock(3);
@@ -240,8 +247,9 @@ PdmFit fitPdmToLandmarks(const ShapeModel& pdm, const Camera& camera, const Land
   fit.pose.t = t;
   fit.iterations = static_cast<int>(summary.iterations.size()) - 1;  // entry 0 is the start
   fit.converged = summary.termination_type == ceres::CONVERGENCE;
-  fit.rms_px =
-      std::sqrt(meanSquaredError(camera, fit.pose, shapeInstance(pdm, fit.p), landmarks, weights));
+  fit.rms_px = std::sqrt(meanSquaredError(
+      camera, fit.pose, slidShape(options.contour_curves, shapeInstance(pdm, fit.p), fit.pose),
+      landmarks, weights));
   if (!std::isfinite(fit.rms_px)) fit.converged = false;
   return fit;
 }

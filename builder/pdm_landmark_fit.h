@@ -11,6 +11,7 @@
 // (px^2) per coordinate under the PDM's Gaussian shape prior: prior_weight = 4 means "landmarks
 // are good to about 2 px"; 0 gives the plain least-squares fit.
 #include <Eigen/Core>
+#include <vector>
 
 #include "common/camera.h"
 #include "common/landmarks.h"
@@ -27,6 +28,10 @@ struct PdmFitOptions {
   // > 0: Huber loss of this scale (px) on each landmark's residual, against gross outliers.
   double robust_scale_px = 0;
   int max_iterations = 200;
+  // The model's contour curves (Model::contour_curves): their vertices slide to the silhouette
+  // of the fitted pose as the fitter's do (common/contour_slide.h), so that the meshes the
+  // builder samples textures with follow the fitter's convention. Empty: fixed points.
+  std::vector<ContourCurve> contour_curves;
 };
 
 struct PdmFit {

@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "builder/contour_residual.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "fitter/fitter_cache.h"
@@ -23,6 +24,7 @@ struct PhotoLandmarkResidual {
   Eigen::Matrix3Xd modes;  // the vertex's 3 rows of Phi
   Eigen::Vector2d observed;
   double sqrt_weight;
+  const ContourCurve* curve;  // the vertex's, or null: a fixed point
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
@@ -34,6 +36,7 @@ struct PhotoLandmarkResidual {
       X[r] = T(mean[r]);
       for (int j = 0; j < n; ++j) X[r] += T(modes(r, j)) * p[j];
     }
+    slideContourVertex(curve, params[b], params[b + 1], X);
     T Xc[3];
     ceres::AngleAxisRotatePoint(params[b], X, Xc);
     for (int r = 0; r < 3; ++r) Xc[r] += params[b + 1][r];
@@ -80,13 +83,15 @@ Solved solveFrom(const ShapeModel& pdm, int width, int height, const Landmarks2D
   blocks.push_back(t.data());
   blocks.push_back(&log_f);
   ceres::Problem problem;
+  const std::vector<const ContourCurve*> curve_of = curvesByVertex(options.fit.contour_curves, v);
   for (int i = 0; i < v; ++i) {
     if (weights[i] <= 0) continue;
     Eigen::Matrix3Xd modes(3, n);
     for (int r = 0; r < 3; ++r) modes.row(r) = pdm.phi.row(r * v + i);
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<PhotoLandmarkResidual, 8>(
-        new PhotoLandmarkResidual{start_camera.K(0, 2), start_camera.K(1, 2), mean.col(i),
-                                  std::move(modes), landmarks.points[i], std::sqrt(weights[i])});
+    auto* cost =
+        new ceres::DynamicAutoDiffCostFunction<PhotoLandmarkResidual, 8>(new PhotoLandmarkResidual{
+            start_camera.K(0, 2), start_camera.K(1, 2), mean.col(i), std::move(modes),
+            landmarks.points[i], std::sqrt(weights[i]), curve_of[i]});
     if (n > 0) cost->AddParameterBlock(n);
     cost->AddParameterBlock(3);
     cost->AddParameterBlock(3);
@@ -135,7 +140,8 @@ Solved solveFrom(const ShapeModel& pdm, int width, int height, const Landmarks2D
   s.fit.fit.iterations = static_cast<int>(summary.iterations.size()) - 1;
   s.fit.fit.converged = summary.termination_type == ceres::CONVERGENCE;
   const std::vector<Eigen::Vector2d> projected =
-      projectPoints(s.fit.camera, s.fit.fit.pose, shapeInstance(pdm, p));
+      projectPoints(s.fit.camera, s.fit.fit.pose,
+                    slidShape(options.fit.contour_curves, shapeInstance(pdm, p), s.fit.fit.pose));
   double sum2 = 0;
   int count = 0;
   for (int i = 0; i < v; ++i) {
@@ -186,8 +192,9 @@ PhotoFit fitPdmToPhotograph(const ShapeModel& pdm, int width, int height,
 }
 
 Points3 liftedPhotographShape(const ShapeModel& pdm, const PhotoFit& fit,
-                              const Landmarks2D& landmarks) {
-  const Points3 instance = shapeInstance(pdm, fit.fit.p);
+                              const Landmarks2D& landmarks,
+                              const std::vector<ContourCurve>& curves) {
+  const Points3 instance = slidShape(curves, shapeInstance(pdm, fit.fit.p), fit.fit.pose);
   const Eigen::Matrix3d& K = fit.camera.K;
   Points3 lifted(3, instance.cols());
   for (Eigen::Index i = 0; i < instance.cols(); ++i) {
@@ -196,6 +203,11 @@ Points3 liftedPhotographShape(const ShapeModel& pdm, const PhotoFit& fit,
     lifted.col(i) << depth * (x.x() - K(0, 2)) / K(0, 0), depth * (x.y() - K(1, 2)) / K(1, 1),
         depth;
   }
+  // A contour landmark marks the silhouette of this pose: slid back by its shift, it is the
+  // point the PDM's convention (the base pose's silhouette) stores.
+  const Points3 fixed = shapeInstance(pdm, fit.fit.p);
+  for (const ContourCurve& c : curves)
+    lifted.col(c.vertex) -= fit.fit.pose.R * (instance.col(c.vertex) - fixed.col(c.vertex));
   return lifted;
 }
 

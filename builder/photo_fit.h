@@ -50,8 +50,11 @@ PhotoFit fitPdmToPhotograph(const ShapeModel& pdm, int width, int height,
 // at the depth the fitted instance has at that vertex (as builder/expression_shapes.h lifts a
 // lab person's expressions). A training shape with the photograph's own outline, expression and
 // identity across the image plane and the PDM's depths along the ray.
+// With `curves` (the model's contour curves, as the fit slid them), a contour landmark is slid
+// back to the PDM's convention (the base pose's silhouette; common/contour_slide.h).
 Points3 liftedPhotographShape(const ShapeModel& pdm, const PhotoFit& fit,
-                              const Landmarks2D& landmarks);
+                              const Landmarks2D& landmarks,
+                              const std::vector<ContourCurve>& curves = {});
 
 // Why a photograph's fit is not a face the PDM explains (the landmarks of another face, of
 // another scheme's order, or a gross annotation error), or nullopt when it is plausible.

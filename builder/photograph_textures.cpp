@@ -3,6 +3,7 @@
 #include <functional>
 #include <optional>
 
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/image_file.h"
 #include "common/pdm.h"
@@ -16,7 +17,10 @@ namespace {
 // implausible.
 PhotographFit fitOne(const Model& model, const std::string& image, const Landmarks2D& landmarks,
                      int width, int height, const PhotoFitOptions& options) {
-  PhotoFit fit = fitPdmToPhotograph(model.pdm, width, height, landmarks, options);
+  // The model's contour slides in the fit as in the fitter's (common/contour_slide.h).
+  PhotoFitOptions sliding = options;
+  sliding.fit.contour_curves = model.contour_curves;
+  PhotoFit fit = fitPdmToPhotograph(model.pdm, width, height, landmarks, sliding);
   if (const std::optional<std::string> reason =
           implausiblePhotoFit(model.pdm, fit, landmarks, options))
     throw Error(landmarks.source, "implausible fit: " + *reason);
@@ -97,7 +101,9 @@ std::vector<TextureSample> photographTextureSamples(const Model& model,
   for (const PhotographFit& f : fits) {
     TextureSample s;
     s.image = f.image;
-    s.vertices = projectPoints(f.fit.camera, f.fit.fit.pose, shapeInstance(model.pdm, f.fit.fit.p));
+    s.vertices = projectPoints(
+        f.fit.camera, f.fit.fit.pose,
+        slidShape(model.contour_curves, shapeInstance(model.pdm, f.fit.fit.p), f.fit.fit.pose));
     s.view = kPhotographView;
     samples.push_back(std::move(s));
   }

@@ -58,8 +58,8 @@ std::shared_ptr<const FitModel> foldModel(const Model& full, const std::vector<P
   std::vector<TextureSample> kept_samples;
   for (const TextureSample& s : samples)
     if (s.group < 0 || s.group % folds != fold) kept_samples.push_back(s);
-  ShapeModelBuild build =
-      buildShapeModel(kept_shapes, full.camera, full.landmark_scheme, shape_options);
+  ShapeModelBuild build = buildShapeModel(kept_shapes, full.camera, full.landmark_scheme,
+                                          shape_options, !full.contour_curves.empty());
   // The finest level alone: the weight is the finest level's (the coarse levels scale it by
   // their pixel counts, docs/fitting-core.md), and from starts this near the levels end where the
   // finest level alone does (exp7: 74.4 against 75.0 %), at a third of the build and fit time.

@@ -5,6 +5,7 @@
 
 #include "builder/base_mesh.h"
 #include "builder/base_pose.h"
+#include "common/contour_slide.h"
 #include "common/pdm.h"
 #include "common/version.h"
 
@@ -20,8 +21,8 @@ std::string utcTimestamp() {
 }
 
 ShapeModelBuild buildShapeModel(const std::vector<Points3>& shapes, const Camera& camera,
-                                const std::string& landmark_scheme,
-                                const ShapePcaOptions& options) {
+                                const std::string& landmark_scheme, const ShapePcaOptions& options,
+                                bool contour_slide) {
   ShapeModelBuild build;
   build.gpa = generalisedProcrustes(shapes);
   const PdmFrame frame = estimatePdmFrame(build.gpa);
@@ -44,6 +45,7 @@ ShapeModelBuild buildShapeModel(const std::vector<Points3>& shapes, const Camera
   m.base_pose = frame.base_pose;
   m.pdm = pca.model;
   m.triangles = delaunayTriangles(projectPoints(camera, m.base_pose, shapeToPoints(m.pdm.s0)));
+  if (contour_slide) m.contour_curves = contourCurvesOf(m);
   return build;
 }
 

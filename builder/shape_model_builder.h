@@ -1,6 +1,7 @@
 #pragma once
 // Metric 3D shapes (camera-1 frame) -> GPA -> PDM frame and base pose -> PCA -> projected base
-// mesh: the shape half of a model file.
+// mesh, and the contour landmarks' curves (common/contour_slide.h): the shape half of a model
+// file.
 #include <string>
 #include <vector>
 
@@ -18,9 +19,10 @@ struct ShapeModelBuild {
   double total_variance = 0;
 };
 
+// `contour_slide` false: no contour curves (aam25d-build --contour-slide off).
 ShapeModelBuild buildShapeModel(const std::vector<Points3>& shapes, const Camera& camera,
                                 const std::string& landmark_scheme,
-                                const ShapePcaOptions& options = {});
+                                const ShapePcaOptions& options = {}, bool contour_slide = true);
 
 // Current UTC time as ISO 8601 (for the model's creation stamp).
 std::string utcTimestamp();

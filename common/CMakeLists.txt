@@ -23,6 +23,7 @@ add_library(aam25d_common
   thin_svd.cpp
   warp.cpp
   warp_jacobian.cpp
+  contour_slide.cpp
 )
 target_include_directories(aam25d_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

@@ -76,6 +76,21 @@ struct AppearanceModel {
 // `shape_modes` modes and a smaller texture frame with its own appearance model, learned from
 // training images smoothed by a Gaussian of `image_blur` camera pixels, as the fitter smooths
 // the image it fits at this level (common/model_levels.h).
+// A contour landmark's path across the cheek (format 1.11; common/contour_slide.h): the ellipse
+// x(phi) = centre + lateral cos(phi) outward + depth sin(phi) forward in the PDM frame, which
+// approximates the face's horizontal cross-section through the landmark. The landmark marks
+// where the line of sight grazes that section, so it sits at the angle phi where the ellipse's
+// normal is perpendicular to the ray from the camera centre; at `base_angle` (the training
+// shapes' convention: the silhouette seen from the base pose) it is the PDM's own vertex.
+struct ContourCurve {
+  int vertex = -1;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d outward = Eigen::Vector3d::UnitX();  // unit, away from the face's midline
+  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ();  // unit, toward the face's front
+  double lateral = 0, depth = 0;                       // semi-axes (mm)
+  double base_angle = 0;                               // radians
+};
+
 struct CoarseLevel {
   int shape_modes = 0;
   double image_blur = 0;  // Gaussian sigma, camera pixels
@@ -122,6 +137,11 @@ struct Model {
   // outer-eye-corner distance, for a model trained on photographs (aam25d-build --photos),
   // where dlib places points the appearance cannot; unset (every other model): no anchors.
   std::optional<double> anchor_sd;
+  // The contour landmarks' paths across the cheeks (ContourCurve; format 1.11): a fit slides
+  // each contour vertex along its curve to the silhouette of the current pose. Empty (a 2D
+  // model, a scheme without a contour, older files, aam25d-build --contour-slide off): the
+  // contour vertices are fixed points of the face like every other.
+  std::vector<ContourCurve> contour_curves;
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
   std::map<std::string, Record> extra_records;

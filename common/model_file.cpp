@@ -129,7 +129,12 @@ const char* const kKnownRecords[] = {
     // format 1.9: the texture frame's band outside the mesh outline (optional; 0 without)
     "base_mesh.band",
     // format 1.10: the dlib anchors' default deviation (optional; none without)
-    "fit.anchor_sd"};
+    "fit.anchor_sd",
+    // format 1.11: the contour landmarks' curves across the cheeks (optional; none without)
+    "pdm.contour"};
+
+// pdm.contour: one row per curve, (vertex, centre, outward, forward, lateral, depth, base angle).
+constexpr int kContourColumns = 13;
 
 // The records of the detectors' box relations (kFaceDetectorNames): the Viola-Jones cascade's
 // keeps its format 1.2 name.
@@ -372,6 +377,17 @@ void validateModel(const Model& model, const std::string& source) {
     throw Error(source, "the prior weight must be finite and not negative");
   if (model.anchor_sd && !(*model.anchor_sd > 0 && *model.anchor_sd <= 1))
     throw Error(source, "the anchors' deviation must lie in (0, 1]");
+  for (const ContourCurve& c : model.contour_curves) {
+    if (model.is2d() || c.vertex < 0 || c.vertex >= v)
+      throw Error(source, "a contour curve names vertex " + std::to_string(c.vertex) +
+                              (model.is2d() ? " of a 2D model" : ", out of range"));
+    if (!(c.lateral > 0 && c.depth > 0 && std::isfinite(c.lateral) && std::isfinite(c.depth) &&
+          std::isfinite(c.base_angle) && c.centre.allFinite() &&
+          std::abs(c.outward.norm() - 1) < 1e-6 && std::abs(c.forward.norm() - 1) < 1e-6 &&
+          std::abs(c.outward.dot(c.forward)) < 1e-6))
+      throw Error(source, "the contour curve of vertex " + std::to_string(c.vertex) +
+                              " needs positive semi-axes and orthonormal axes");
+  }
   if (!model.pdm.s0.allFinite() || !model.pdm.phi.allFinite() || !model.pdm.variances.allFinite())
     throw Error(source, "the shape model holds non-finite numbers");
   if (const std::string problem = cameraProblem(model.camera); !problem.empty())
@@ -456,6 +472,15 @@ void saveModel(const Model& model, const std::string& path) {
     add("fit.anchor_sd", doubleRecord(Eigen::VectorXd::Constant(1, *model.anchor_sd), true));
   for (const auto& [detector, box] : model.box_relations)
     add(boxRelationRecord(detector), doubleRecord(box, true));
+  if (!model.contour_curves.empty()) {
+    Eigen::MatrixXd rows(model.contour_curves.size(), kContourColumns);
+    for (size_t i = 0; i < model.contour_curves.size(); ++i) {
+      const ContourCurve& c = model.contour_curves[i];
+      rows.row(i) << c.vertex, c.centre.transpose(), c.outward.transpose(), c.forward.transpose(),
+          c.lateral, c.depth, c.base_angle;
+    }
+    add("pdm.contour", doubleRecord(rows, false));
+  }
   for (const auto& [name, record] : model.extra_records)
     if (!isKnownRecord(name)) add(name, record);
 
@@ -556,6 +581,22 @@ Model loadModel(const std::string& path) {
   if (file.records.count("fit.prior_weight"))
     model.prior_weight = in.vector("fit.prior_weight", 1)[0];
   if (file.records.count("fit.anchor_sd")) model.anchor_sd = in.vector("fit.anchor_sd", 1)[0];
+  if (file.records.count("pdm.contour")) {
+    const Eigen::MatrixXd rows = in.matrix("pdm.contour", -1, kContourColumns);
+    for (Eigen::Index i = 0; i < rows.rows(); ++i) {
+      ContourCurve c;
+      if (rows(i, 0) != std::floor(rows(i, 0)) || std::abs(rows(i, 0)) > 1e6)
+        throw Error(path, "record 'pdm.contour' names a non-integer vertex");
+      c.vertex = static_cast<int>(rows(i, 0));
+      c.centre = rows.block<1, 3>(i, 1).transpose();
+      c.outward = rows.block<1, 3>(i, 4).transpose();
+      c.forward = rows.block<1, 3>(i, 7).transpose();
+      c.lateral = rows(i, 10);
+      c.depth = rows(i, 11);
+      c.base_angle = rows(i, 12);
+      model.contour_curves.push_back(c);
+    }
+  }
   for (const auto& [name, record] : file.records)
     if (!isKnownRecord(name)) model.extra_records[name] = record;
   validateModel(model, path);

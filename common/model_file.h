@@ -13,8 +13,8 @@ inline constexpr uint16_t kModelFormatMajor = 1;
 // detector box relation; 1.7: the appearance's feature type (meta "features"), channel-major
 // appearance vectors of channels x pixels; 1.8: a 2D model's 3D shape (shape3d.*); 1.9: the
 // texture frame's outline band (base_mesh.band); 1.10: the dlib anchors' default deviation
-// (fit.anchor_sd)
-inline constexpr uint16_t kModelFormatMinor = 10;
+// (fit.anchor_sd); 1.11: the contour landmarks' curves across the cheeks (pdm.contour)
+inline constexpr uint16_t kModelFormatMinor = 11;
 
 // Writes atomically (temporary file + rename). Throws aam25d::Error naming the path.
 void saveModel(const Model& model, const std::string& path);

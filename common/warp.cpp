@@ -3,6 +3,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/pdm.h"
 
@@ -10,7 +11,8 @@ namespace aam25d {
 
 std::vector<Eigen::Vector2d> projectedMesh(const Model& model, const Eigen::VectorXd& p,
                                            const RigidTransform& pose) {
-  return projectPoints(model.camera, pose, shapeInstance(model.pdm, p));
+  return projectPoints(model.camera, pose,
+                       slidShape(model.contour_curves, shapeInstance(model.pdm, p), pose));
 }
 
 Eigen::Matrix2Xd warpPositions(const TextureFrame& frame,

@@ -11,7 +11,8 @@
 namespace aam25d {
 
 // Image positions of the mesh vertices for shape parameters p and a pose (PDM frame -> camera):
-// the PDM instance (eq. 1) projected by the full perspective camera with distortion (eq. 8).
+// the PDM instance (eq. 1), its contour vertices slid to the pose's silhouette (common/
+// contour_slide.h), projected by the full perspective camera with distortion (eq. 8).
 std::vector<Eigen::Vector2d> projectedMesh(const Model& model, const Eigen::VectorXd& p,
                                            const RigidTransform& pose);
 

@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/projection.h"
 
@@ -154,11 +155,14 @@ VertexJacobians vertexJacobians(const Model& model, const Eigen::VectorXd& p,
   return vertexJacobians(model.camera, model.base_pose, model.pdm, p, q, s_psi);
 }
 
-Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
-                              const RigidTransform& offset) {
-  checkModes(pdm, p);
-  const Eigen::VectorXd deformed = p.size() ? Eigen::VectorXd(pdm.s0 + pdm.phi * p) : pdm.s0;
-  const Eigen::Index v = pdm.s0.size() / 3;
+namespace {
+
+// offset(deformed + shifts) per vertex, shape vector layout.
+Eigen::VectorXd posedShape(Eigen::VectorXd deformed, const RigidTransform& offset,
+                           const std::vector<ContourShift>& shifts) {
+  const Eigen::Index v = deformed.size() / 3;
+  for (const ContourShift& c : shifts)
+    for (int r = 0; r < 3; ++r) deformed[r * v + c.vertex] += c.shift[r];
   Eigen::VectorXd s(deformed.size());
   for (Eigen::Index k = 0; k < v; ++k) {
     const Eigen::Vector3d X =
@@ -170,33 +174,62 @@ Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
   return s;
 }
 
-std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
-                                                    const RigidTransform& offset) {
-  return projectedShape(model, posedInstance(model.pdm, p, offset));
+Eigen::VectorXd deformedShape(const ShapeModel& pdm, const Eigen::VectorXd& p) {
+  checkModes(pdm, p);
+  return p.size() ? Eigen::VectorXd(pdm.s0 + pdm.phi * p) : pdm.s0;
 }
 
-VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
-                                     const ShapeModel& pdm, const Eigen::VectorXd& p,
-                                     const RigidTransform& offset) {
-  const Eigen::VectorXd s = posedInstance(pdm, p, offset);
+// The Jacobians of the posed shape `s` (posedShape of p's deformation), the contour shifts'
+// derivatives included.
+VertexJacobians posedJacobiansAt(const Camera& camera, const RigidTransform& base_pose,
+                                 const ShapeModel& pdm, const RigidTransform& offset,
+                                 const Eigen::VectorXd& s,
+                                 const std::vector<ContourShift>& shifts) {
   const int v = pdm.vertexCount(), n = pdm.modeCount();
   VertexJacobians J;
   J.dp.resize(2 * v, n);
   J.dq.resize(2 * v, 6);
   Eigen::MatrixXd phi_k(3, n);
+  std::vector<Eigen::Matrix<double, 2, 3>> A(v);
   for (int k = 0; k < v; ++k) {
-    const Eigen::Matrix<double, 2, 3> A =
-        projectionJacobian(camera, cameraPoint(base_pose, s, k, v)) * base_pose.R;
+    A[k] = projectionJacobian(camera, cameraPoint(base_pose, s, k, v)) * base_pose.R;
     for (int r = 0; r < 3; ++r) phi_k.row(r) = pdm.phi.row(r * v + k);
-    J.dp.middleRows(2 * k, 2) = (A * offset.R) * phi_k;
-    J.dq.middleRows(2 * k, 2) = A * poseRows(s[k], s[v + k], s[2 * v + k]);
+    J.dp.middleRows(2 * k, 2) = (A[k] * offset.R) * phi_k;
+    J.dq.middleRows(2 * k, 2) = A[k] * poseRows(s[k], s[v + k], s[2 * v + k]);
   }
+  for (const ContourShift& c : shifts)
+    J.dq.middleRows(2 * c.vertex, 2) += A[c.vertex] * offset.R * c.d_shift_dq;
   return J;
+}
+
+}  // namespace
+
+Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
+                              const RigidTransform& offset) {
+  return posedShape(deformedShape(pdm, p), offset, {});
+}
+
+Eigen::VectorXd posedInstance(const Model& model, const Eigen::VectorXd& p,
+                              const RigidTransform& offset) {
+  return posedShape(deformedShape(model.pdm, p), offset, contourShifts(model, offset));
+}
+
+std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
+                                                    const RigidTransform& offset) {
+  return projectedShape(model, posedInstance(model, p, offset));
+}
+
+VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
+                                     const ShapeModel& pdm, const Eigen::VectorXd& p,
+                                     const RigidTransform& offset) {
+  return posedJacobiansAt(camera, base_pose, pdm, offset, posedInstance(pdm, p, offset), {});
 }
 
 VertexJacobians posedVertexJacobians(const Model& model, const Eigen::VectorXd& p,
                                      const RigidTransform& offset) {
-  return posedVertexJacobians(model.camera, model.base_pose, model.pdm, p, offset);
+  const std::vector<ContourShift> shifts = contourShifts(model, offset);
+  const Eigen::VectorXd s = posedShape(deformedShape(model.pdm, p), offset, shifts);
+  return posedJacobiansAt(model.camera, model.base_pose, model.pdm, offset, s, shifts);
 }
 
 WarpJacobians warpJacobians(const TextureFrame& frame, const VertexJacobians& vertex) {

@@ -80,21 +80,27 @@ VertexJacobians vertexJacobians(const Camera& camera, const RigidTransform& base
 VertexJacobians vertexJacobians(const Model& model, const Eigen::VectorXd& p,
                                 const Eigen::VectorXd& q, const Eigen::VectorXd& s_psi);
 
-// The instance the fitter fits: offset(s0 + Phi p) (PDM frame, shape vector layout), the
-// deformation turned with the head; empty p means zero.
+// The PDM's instance turned with the head: offset(s0 + Phi p) (PDM frame, shape vector layout),
+// the deformation turned with the head; empty p means zero.
 Eigen::VectorXd posedInstance(const ShapeModel& pdm, const Eigen::VectorXd& p,
                               const RigidTransform& offset);
+// The instance the fitter fits: the same with the model's contour vertices slid to the
+// silhouette of the pose (common/contour_slide.h; none where Model::contour_curves is empty).
+Eigen::VectorXd posedInstance(const Model& model, const Eigen::VectorXd& p,
+                              const RigidTransform& offset);
 
-// Image positions of posedInstance seen through the base pose (eq. 8), distortion included.
+// Image positions of the model's posedInstance seen through the base pose (eq. 8), distortion
+// included.
 std::vector<Eigen::Vector2d> projectedPosedInstance(const Model& model, const Eigen::VectorXd& p,
                                                     const RigidTransform& offset);
 
 // d x_k / dp and d x_k / dq of posedInstance for the increment X -> R(w) X + t on the left of
-// `offset` (fitter/internal/pose.h foldIncrement): projectionJacobian * R0 * (R Phi_k, resp. the Psi rows
-// of eq. 5 at the posed vertex X_k).
+// `offset` (fitter/internal/pose.h foldIncrement): projectionJacobian * R0 * (R Phi_k, resp. the
+// Psi rows of eq. 5 at the posed vertex X_k).
 VertexJacobians posedVertexJacobians(const Camera& camera, const RigidTransform& base_pose,
                                      const ShapeModel& pdm, const Eigen::VectorXd& p,
                                      const RigidTransform& offset);
+// The model's: of its posedInstance, the contour vertices' slide with the pose included.
 VertexJacobians posedVertexJacobians(const Model& model, const Eigen::VectorXd& p,
                                      const RigidTransform& offset);
 

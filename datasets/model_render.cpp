@@ -14,7 +14,7 @@ namespace {
 
 Eigen::VectorXd instanceShape(const Model& model, const ModelInstance& instance) {
   const RigidTransform offset = model.base_pose.inverse() * instance.pose;
-  return posedInstance(model.pdm, instance.p, offset);
+  return posedInstance(model, instance.p, offset);
 }
 
 // A texture-frame position as the renderer's UV (OBJ convention, pixel centres).

@@ -37,7 +37,7 @@ FitResult describeFit(const Model& model, const Eigen::VectorXd& p, const RigidT
   r.q = poseVector(offset);
   r.s_psi = poseOffsetShape(model.pdm.s0, offset);
   r.landmarks = projectedPosedInstance(model, r.p, offset);
-  const Eigen::VectorXd s = posedInstance(model.pdm, r.p, offset);
+  const Eigen::VectorXd s = posedInstance(model, r.p, offset);
   const int v = model.pdm.vertexCount();
   r.shape_camera.resize(3, v);
   for (int k = 0; k < v; ++k)

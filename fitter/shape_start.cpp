@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/camera.h"
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "fitter/initial_estimate.h"
@@ -77,7 +78,19 @@ Eigen::VectorXd shapeStartResiduals(const Model& model, const std::vector<int>& 
   const ShapeModel& pdm = model.pdm;
   const int v = pdm.vertexCount(), m = pdm.modeCount(), n = static_cast<int>(vertices.size());
   const double fx = model.camera.K(0, 0), fy = model.camera.K(1, 1);
-  const Eigen::VectorXd s = pdm.s0 + pdm.phi * p;
+  Eigen::VectorXd s = pdm.s0 + pdm.phi * p;
+  // Contour vertices slide to the silhouette of the pose (common/contour_slide.h): the camera
+  // centre in the PDM frame is pose^-1(0) = -R^T t, and under the increment (exp([w]x) R,
+  // t + dt) it moves by -R^T (dt + [t]x w) to first order.
+  Eigen::Matrix<double, 3, 6> d_camera;
+  d_camera << -pose.R.transpose() * crossMatrix(pose.t), -pose.R.transpose();
+  const std::vector<ContourShift> shifts =
+      contourShifts(model.contour_curves, -pose.R.transpose() * pose.t, d_camera);
+  std::vector<const ContourShift*> shift_of(v, nullptr);
+  for (const ContourShift& c : shifts) {
+    shift_of[c.vertex] = &c;
+    for (int a = 0; a < 3; ++a) s[a * v + c.vertex] += c.shift[a];
+  }
   Eigen::VectorXd r(2 * n + m);
   if (J) J->setZero(2 * n + m, 6 + m);
   for (int i = 0; i < n; ++i) {
@@ -101,6 +114,7 @@ Eigen::VectorXd shapeStartResiduals(const Model& model, const std::vector<int>& 
     J->block(2 * i, 0, 2, 3) = -dproj * crossMatrix(RY);  // exp([w]x) R Y ~ R Y + w x R Y
     J->block(2 * i, 3, 2, 3) = dproj;
     J->block(2 * i, 6, 2, m) = dproj * pose.R * dY;
+    if (shift_of[k]) J->block(2 * i, 0, 2, 6) += dproj * pose.R * shift_of[k]->d_shift_dq;
   }
   for (int j = 0; j < m; ++j) {
     const double sd = std::sqrt(pdm.variances[j]);

@@ -88,6 +88,9 @@ options:
                      of its fit, join the PDM's training shapes, and the photographs are fitted
                      again by that PDM (default on): identity, expression and outline from the
                      photographs, depth from the lab's shapes
+  --contour-slide on|off  2.5D models: give the jaw line's points curves across the cheeks
+                     along which the fitter slides them to the silhouette of the face's pose
+                     (default on; format 1.11, common/contour_slide.h); off: fixed points
   --fits FILE        write the monocular fits (p, pose, RMS per image) as JSON: the ground truth
                      of the fitting experiments
   --variance F       shape variance fraction to keep (default 0.95)
@@ -128,6 +131,7 @@ struct Options {
   std::vector<std::string> monocular_dirs;
   std::vector<std::string> photo_dirs;  // --photos
   bool photo_shapes = true;             // --photo-shapes
+  bool contour_slide = true;            // --contour-slide
   double photo_anchor_sd = 0.01;        // --anchors (with --photos; 0: off)
   std::vector<std::string> dirs_2d;
   std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")
@@ -227,6 +231,8 @@ Options parse(int argc, char** argv) {
       o.photo_dirs.push_back(args.value(a));
     else if (a == "--photo-shapes")
       o.photo_shapes = onOff(args, a);
+    else if (a == "--contour-slide")
+      o.contour_slide = onOff(args, a);
     else if (a == "--anchors") {
       const std::string v = args.value(a);
       char* end = nullptr;
@@ -348,7 +354,7 @@ ShapeSource fromStereo(const Options& o) {
   for (const TriangulatedFrame& f : tri.kept) shapes.push_back(f.points);
   std::vector<int> shape_persons(shapes.size());
   for (size_t i = 0; i < shapes.size(); ++i) shape_persons[i] = static_cast<int>(i);
-  ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca),
+  ShapeSource src{buildShapeModel(shapes, rig.cameras[0], tri.scheme, o.pca, o.contour_slide),
                   shapes,
                   shape_persons,
                   {},
@@ -439,7 +445,7 @@ ShapeSource fromMultiview(const Options& o) {
           "median %.2f px, max %.2f)\n",
           lifted.size(), median(rms), *std::max_element(rms.begin(), rms.end()));
   }
-  ShapeSource src{buildShapeModel(shapes, r.camera, mv.scheme, o.pca),
+  ShapeSource src{buildShapeModel(shapes, r.camera, mv.scheme, o.pca, o.contour_slide),
                   shapes,
                   shape_persons,
                   {},
@@ -596,12 +602,13 @@ std::vector<PhotographFit> addPhotographs(const Options& o, ShapeSource* src,
       fitPhotographs(src->build.model, photos, folders, options, report);
   if (o.photo_shapes) {
     for (const PhotographFit& f : fits) {
-      src->shapes.push_back(liftedPhotographShape(src->build.model.pdm, f.fit, f.landmarks));
+      src->shapes.push_back(liftedPhotographShape(src->build.model.pdm, f.fit, f.landmarks,
+                                                  src->build.model.contour_curves));
       src->shape_persons.push_back(-1);  // no lab person: in every fold of the prior selection
     }
     const Camera camera = src->build.model.camera;
     const std::string scheme = src->build.model.landmark_scheme;
-    src->build = buildShapeModel(src->shapes, camera, scheme, o.pca);
+    src->build = buildShapeModel(src->shapes, camera, scheme, o.pca, o.contour_slide);
     std::printf("photograph shapes: %zu lifted at their fits' depths join the PDM's %zu others\n",
                 fits.size(), src->shapes.size() - fits.size());
     fits = refitPhotographs(src->build.model, fits, options, report);

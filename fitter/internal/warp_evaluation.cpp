@@ -18,7 +18,7 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
     return ev;
   }
   ev.offset = st.offset;
-  const Eigen::VectorXd s = posedInstance(model.pdm, st.p, st.offset);
+  const Eigen::VectorXd s = posedInstance(model, st.p, st.offset);
   const int v = model.pdm.vertexCount();
   for (int k = 0; k < v; ++k) {
     const Eigen::Vector3d Xc = model.base_pose.apply(Eigen::Vector3d(s[k], s[v + k], s[2 * v + k]));

@@ -76,7 +76,9 @@ int run(int argc, char** argv) {
   if (!parsed) return 0;
   FitContext ctx;
   ctx.options = *parsed;
-  const Model model = loadModel(ctx.options.model_path);
+  Model loaded = loadModel(ctx.options.model_path);
+  if (!ctx.options.contour_slide) loaded.contour_curves.clear();
+  const Model model = std::move(loaded);
   if (model.is2d() && !ctx.options.algorithm_given)
     ctx.options.params.algorithm = Algorithm::kSic2d;
   const Options& o = ctx.options;

@@ -71,6 +71,10 @@ options:
                         shape prior, their noise SD as a share of dlib's outer-eye-corner
                         distance (default 0.03), so the fit begins where dlib ended; off: the
                         mean shape at the pose of dlib's points
+  --contour-slide model|off  2.5D models: the jaw line's points slide across the cheeks to the
+                        silhouette of the fitted pose, along the curves the model holds
+                        (default model; format 1.11, aam25d-build writes them); off: they
+                        stay fixed points of the face, as in models without curves
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
   --tracking-shape-sigmas S|off  videos: a frame started from the previous one whose shape
@@ -286,6 +290,10 @@ bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
       o.anchor_sd = shareOrOff(a, v, "model, off");
   } else if (a == "--start-shape") {
     o.shape_sd = shareOrOff(a, args.value(a), "off");
+  } else if (a == "--contour-slide") {
+    const std::string v = args.value(a);
+    if (v != "model" && v != "off") throw UsageError(a + " expects model or off, got '" + v + "'");
+    o.contour_slide = v == "model";
   } else if (a == "--tracking-prior") {
     o.tracked_prior_weight = priorWeightOption(args, a);
   } else if (a == "--tracking-shape-sigmas") {

@@ -30,6 +30,9 @@ struct Options {
   // dlib starts: dlib's points' noise as that share, under which the start fits the model's
   // shape to them (--start-shape); 0: the mean shape at their pose.
   double shape_sd = kDefaultStartShapeSd;
+  // --contour-slide: the model's contour vertices slide to the silhouette (common/
+  // contour_slide.h) where it holds curves; false: they stay fixed points.
+  bool contour_slide = true;
   bool overlay = false;
   std::optional<int> max_frames;  // --frames
   std::vector<int> devices;       // --input-device

@@ -25,10 +25,10 @@
 # baselines or seen set; asserts the bounds measured for it (see the assert line below).
 # Environment: BIN, AAM25D_DATA, JOBS (fit processes at a time, default 1), PYTHON. Full runs
 # take subsets (space separated; empty for none): ALGOS, PRIORS, VARIANTS (ALGORITHM:VARIANT,
-# anchors-SD for --anchors SD), FEATURES, BANDS (aam25d-build --band F per fold, 0 for none
-# where the default models have 0.05: ESFA and SIC 2D at the default prior, variant band-F, and
-# ESFA with --pixel-noise uniform, variant band-F-uniform); SEEN=0 and BASELINES=0 leave those
-# parts out.
+# anchors-SD for --anchors SD, slide-off for --contour-slide off), FEATURES, BANDS
+# (aam25d-build --band F per fold, 0 for none where the default models have 0.05: ESFA and SIC
+# 2D at the default prior, variant band-F, and ESFA with --pixel-noise uniform, variant
+# band-F-uniform); SEEN=0 and BASELINES=0 leave those parts out.
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp7-unseen[-quick]): exp7_unseen.csv
 # (set,fold,algorithm,prior,variant,image,rms_px,rms10_px,status,seconds), exp7-ced-unseen.png,
 # exp7-ced-seen.png, exp7-ced-features-unseen.png and -seen.png (per feature type), summary.md
@@ -71,6 +71,7 @@ variant_args() {
     haar-finest) echo "--init detector --detector haar --levels finest" ;;
     hog) echo "--init detector --detector dlib" ;;
     anchors) echo "--anchors 0.03" ;;
+    slide-off) echo "--contour-slide off" ;;
     anchors-*) echo "--anchors ${1#anchors-}" ;;
   esac
 }

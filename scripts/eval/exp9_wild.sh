@@ -19,7 +19,8 @@
 # HELEN photograph (168); asserts the bounds measured for it (see the assert line below).
 # Environment: BIN, AAM25D_DATA, PYTHON; full runs take subsets (space separated): HELDOUT
 # (default "lfpw helen afw"), FEATURES (default "grey igo dsift"), MODELS (default "2d 25d"),
-# VARIANTS (2D: default, shape-off, box), VARIANTS25 (2.5D: default, anchors-off, box),
+# VARIANTS (2D: default, shape-off, box), VARIANTS25 (2.5D: default, anchors-off, box; also
+# slide-off, the contour fixed: --contour-slide off),
 # TRAIN_EVERY and TEST_EVERY (use every Nth photograph, default 1).
 # Outputs in OUT_DIR (default ${TMPDIR:-/tmp}/aam25d-exp9-wild[-quick]): exp9_wild.csv
 # (heldout,method,variant,image,nme,status,seconds,yaw_deg), summary.md, exp9-ced-HELDOUT.png,
@@ -46,6 +47,7 @@ variant_args() {
     default) ;;
     shape-off) echo "--start-shape off" ;;
     anchors-off) echo "--anchors off" ;;
+    slide-off) echo "--contour-slide off" ;;
     box) echo "--init detector" ;;
   esac
 }

@@ -16,6 +16,8 @@
 // and the feature image's own time per 640x480 frame on one and two OpenCV threads.
 // --multiview (default 25000, the default model's finest level; --quick: 20000): ESFA fitted to
 // 1, 2 and 3 views of a rig at once (fitter/multiview_fitter.h), each ratio to the one-view fit.
+// Last, ESFA and SFA with the model's sliding contour (common/contour_slide.h) against the fixed
+// contour, per size.
 // Every fit runs with epsilon = 0, no stall stop and a fixed iteration count, so ms/iteration =
 // time / iterations (per-fit setup and the final evaluation included). Exits non-zero when ESFA at
 // the paper's size (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default
@@ -42,6 +44,7 @@
 #include "builder/base_mesh.h"
 #include "builder/shape_model_2d.h"
 #include "builder/texture_pca.h"
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/features.h"
 #include "common/model_file.h"
@@ -49,12 +52,12 @@
 #include "common/texture_frame.h"
 #include "common/version.h"
 #include "common/warp.h"
+#include "datasets/experiment_measures.h"
 #include "datasets/model_render.h"
 #include "datasets/synthetic_face.h"
 #include "datasets/synthetic_render.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
-#include "datasets/experiment_measures.h"
 #include "fitter/internal/fit_model.h"
 #include "fitter/internal/fitter_internals.h"
 #include "fitter/internal/pose.h"
@@ -628,6 +631,47 @@ void runMultiViewSection(const TexturedMesh& mesh, const std::vector<int>& sizes
   }
 }
 
+// The sliding contour (common/contour_slide.h): ESFA and SFA per iteration with the bench model's
+// contour curves against the same model without them, in the same run, round robin. The slide
+// adds a closed-form angle and a 3x6 product per contour vertex to each iteration's vertex
+// Jacobians; the precomputations in the texture frame do not depend on it.
+void runContourSlideSection(const TexturedMesh& mesh, const std::vector<int>& sizes, int reps,
+                            int iterations) {
+  std::printf("\n== sliding contour: ms per iteration (median), ratio to the fixed contour ==\n");
+  for (int target : sizes) {
+    const Model fixed = makeBenchModel(mesh, target, 5);
+    Model sliding = fixed;
+    sliding.contour_curves = contourCurvesOf(fixed);
+    const BenchImage bi = makeBenchImage(fixed, 17);
+    std::printf("%6zu px, %zu sliding vertices:", fixed.base_mesh.pixels.size(),
+                sliding.contour_curves.size());
+    for (Algorithm a : {Algorithm::kEsfa, Algorithm::kSfa}) {
+      Params params;
+      params.algorithm = a;
+      params.max_iterations = iterations;
+      params.epsilon = 0;
+      params.stall_iterations = 0;
+      params.coarse_to_fine = false;
+      const Fitter with(sliding, params), without(fixed, params);
+      with.fit(bi.image, bi.start);  // warm-up: the coupling
+      without.fit(bi.image, bi.start);
+      std::vector<double> slid_ms, fixed_ms;
+      for (int r = 0; r < reps; ++r) {
+        Clock::time_point t0 = Clock::now();
+        const int its = with.fit(bi.image, bi.start).iterations;
+        slid_ms.push_back(msSince(t0) / std::max(1, its));
+        t0 = Clock::now();
+        const int fixed_its = without.fit(bi.image, bi.start).iterations;
+        fixed_ms.push_back(msSince(t0) / std::max(1, fixed_its));
+      }
+      std::printf(" %s %.3f ms/it sliding, %.3f fixed, x%.3f;", algorithmName(a).c_str(),
+                  median(slid_ms), median(fixed_ms), median(slid_ms) / median(fixed_ms));
+    }
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+}
+
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
            int iterations, double bound_ms, const std::string& csv_path,
            const std::vector<FeatureType>& features, const std::vector<int>& multiview_sizes) {
@@ -700,6 +744,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
 
   runFeatureSection(mesh, sizes, thread_counts, features, reps, iterations);
   runMultiViewSection(mesh, multiview_sizes, thread_counts, reps, iterations);
+  runContourSlideSection(mesh, sizes, reps, iterations);
 
   // The target: ESFA at the largest size, single-threaded.
   int status = 0;

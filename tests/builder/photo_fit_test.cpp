@@ -8,7 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
+#include "builder/pdm_landmark_fit.h"
 #include "builder/photograph_textures.h"
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "datasets/landmark_io.h"
@@ -90,6 +92,59 @@ TEST(PhotoFit, LiftsExactLandmarksOntoThePosedInstance) {
   const Points3 posed = shapeInstance(pdm, ph.p);
   for (Eigen::Index i = 0; i < posed.cols(); ++i)
     EXPECT_LT((lifted.col(i) - ph.pose.apply(posed.col(i))).norm(), 1e-9);
+}
+
+// Curves across the patch's sides (common/contour_slide.h) for its vertices beyond 50 mm of the
+// midline, the base pose's camera 450 mm in front (-z).
+std::vector<ContourCurve> sideCurves(const ShapeModel& pdm) {
+  std::vector<ContourCurve> curves;
+  const Points3 mean = shapeInstance(pdm, Eigen::VectorXd());
+  for (Eigen::Index k = 0; k < mean.cols(); ++k) {
+    if (std::abs(mean(0, k)) < 50) continue;
+    ContourCurve c;
+    c.vertex = static_cast<int>(k);
+    c.outward =
+        mean(0, k) > 0 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+    c.forward = -Eigen::Vector3d::UnitZ();
+    c.lateral = std::abs(mean(0, k));
+    c.depth = 50;
+    placeCurve(mean.col(k), Eigen::Vector3d(0, 0, -450), &c);
+    curves.push_back(c);
+  }
+  return curves;
+}
+
+// Landmarks whose contour points slid to a turned face's silhouette: the fits that slide the
+// same curves (fixed focal and unknown focal) recover them exactly, the fixed-point fit cannot,
+// and the lifted shape slides the contour back to the PDM's convention.
+TEST(PhotoFit, SlidingContourLandmarksAreFittedAndLiftedInThePdmsConvention) {
+  std::mt19937 rng(13);
+  const ShapeModel pdm = test::randomPdm(rng, 60, 6);
+  const std::vector<ContourCurve> curves = sideCurves(pdm);
+  ASSERT_GE(curves.size(), 6u);
+  Photograph ph = photograph(pdm, rng, 800, 600, 700, 600, 35);
+  ph.landmarks.points =
+      projectPoints(ph.camera, ph.pose, slidShape(curves, shapeInstance(pdm, ph.p), ph.pose));
+  PhotoFitOptions options;
+  options.fit.prior_weight = 0.01;
+  const PdmFit fixed = fitPdmToLandmarks(pdm, ph.camera, ph.landmarks, options.fit);
+  options.fit.contour_curves = curves;
+  const PdmFit sliding = fitPdmToLandmarks(pdm, ph.camera, ph.landmarks, options.fit);
+  EXPECT_LT(sliding.rms_px, 0.02);
+  EXPECT_LT(rotationAngleDeg(sliding.pose.R, ph.pose.R), 0.05);
+  EXPECT_GT(fixed.rms_px, 10 * sliding.rms_px + 0.3);
+  const PhotoFit photo = fitPdmToPhotograph(pdm, 800, 600, ph.landmarks, options);
+  EXPECT_LT(photo.fit.rms_px, 0.05);
+  EXPECT_NEAR(photo.camera.K(0, 0) / 700, 1.0, 0.02);
+  // Lifted at the truth: every vertex, the contour's slid back, is the unslid instance posed.
+  PhotoFit truth;
+  truth.camera = ph.camera;
+  truth.fit.pose = ph.pose;
+  truth.fit.p = ph.p;
+  const Points3 lifted = liftedPhotographShape(pdm, truth, ph.landmarks, curves);
+  const Points3 posed = shapeInstance(pdm, ph.p);
+  for (Eigen::Index i = 0; i < posed.cols(); ++i)
+    EXPECT_LT((lifted.col(i) - ph.pose.apply(posed.col(i))).norm(), 1e-6) << "vertex " << i;
 }
 
 // Landmarks of no face the PDM explains: the same points shuffled.

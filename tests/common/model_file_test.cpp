@@ -225,6 +225,44 @@ TEST_F(ModelFileTest, AnchorDeviationRoundTripsAndIsOptional) {
   }
 }
 
+// Format 1.11: the contour curves round-trip exactly; absent, none; malformed ones refused.
+TEST_F(ModelFileTest, ContourCurvesRoundTripAndAreOptional) {
+  EXPECT_TRUE(loadModel(path_).contour_curves.empty());
+  Model m = makeModel();
+  ContourCurve c;
+  c.vertex = 1;
+  c.centre = Eigen::Vector3d(-12.5, 3.25, 40.125);
+  c.outward = Eigen::Vector3d(0.6, 0, 0.8);
+  c.forward = Eigen::Vector3d(-0.8, 0, 0.6);
+  c.lateral = 61.5;
+  c.depth = 44.75;
+  c.base_angle = 0.0625;
+  m.contour_curves = {c};
+  saveModel(m, path_);
+  const Model loaded = loadModel(path_);
+  ASSERT_EQ(loaded.contour_curves.size(), 1u);
+  const ContourCurve& l = loaded.contour_curves[0];
+  EXPECT_EQ(l.vertex, 1);
+  EXPECT_EQ(l.centre, c.centre);
+  EXPECT_EQ(l.outward, c.outward);
+  EXPECT_EQ(l.forward, c.forward);
+  EXPECT_EQ(l.lateral, c.lateral);
+  EXPECT_EQ(l.depth, c.depth);
+  EXPECT_EQ(l.base_angle, c.base_angle);
+  ContourCurve bad = c;
+  bad.vertex = m.vertexCount();
+  m.contour_curves = {bad};
+  EXPECT_THROW(saveModel(m, path_), Error);
+  bad = c;
+  bad.depth = 0;
+  m.contour_curves = {bad};
+  EXPECT_THROW(saveModel(m, path_), Error);
+  bad = c;
+  bad.forward = bad.outward;
+  m.contour_curves = {bad};
+  EXPECT_THROW(saveModel(m, path_), Error);
+}
+
 TEST_F(ModelFileTest, ReadsAFormat13FileWithoutAPriorWeight) {
   // The same bytes with the minor version set back to 3: what a 1.3 tool wrote.
   std::vector<uint8_t> bytes = readAll(path_);

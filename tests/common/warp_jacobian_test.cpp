@@ -8,6 +8,7 @@
 #include <functional>
 #include <random>
 
+#include "common/contour_slide.h"
 #include "common/projection.h"
 #include "common/shape.h"
 #include "common/warp.h"
@@ -301,6 +302,90 @@ TEST(WarpJacobian, PosedVertexJacobiansMatchFiniteDifferencesOfTheIncrement) {
     std::printf("posed, offset %s: max relative FD error dx/dp %.3g dx/dq %.3g\n",
                 T.R.isIdentity() ? "zero" : "40deg", worst_p, worst_q);
   }
+}
+
+// smallModel with curves across its sides (common/contour_slide.h): the ring vertices away
+// from the midline slide toward the camera (-z in the PDM frame) or away from it.
+Model slidingModel(std::mt19937& rng) {
+  Model m = smallModel(rng);
+  const int v = m.pdm.vertexCount();
+  for (int k = 1; k < v; ++k) {
+    const Eigen::Vector3d X(m.pdm.s0[k], m.pdm.s0[v + k], m.pdm.s0[2 * v + k]);
+    if (std::abs(X.x()) < 30) continue;
+    ContourCurve c;
+    c.vertex = k;
+    c.outward = X.x() > 0 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+    c.forward = -Eigen::Vector3d::UnitZ();
+    c.lateral = std::abs(X.x());
+    c.depth = 40;
+    placeCurve(X, cameraCentreInPdm(m), &c);
+    m.contour_curves.push_back(c);
+  }
+  return m;
+}
+
+TEST(WarpJacobian, SlidingContourJacobiansMatchFiniteDifferencesOfTheIncrement) {
+  std::mt19937 rng(23);
+  const Model m = slidingModel(rng);
+  ASSERT_GE(m.contour_curves.size(), 4u);
+  Model fixed = m;
+  fixed.contour_curves.clear();
+  const RigidTransform half_turn{
+      Eigen::AngleAxisd(20 * kPi / 180, Eigen::Vector3d::UnitY()).matrix(),
+      Eigen::Vector3d(4, 2, 6)};
+  for (const RigidTransform& T : {half_turn, turnedOffset()}) {
+    const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 15.0);
+    const VertexJacobians J = posedVertexJacobians(m, p, T);
+    const VertexJacobians J_fixed = posedVertexJacobians(fixed, p, T);
+    auto of_q = [&](const Eigen::VectorXd& q) {
+      return flatten(projectedPosedInstance(m, p, incremented(T, q)));
+    };
+    auto of_p = [&](const Eigen::VectorXd& x) { return flatten(projectedPosedInstance(m, x, T)); };
+    const Eigen::MatrixXd numeric_q = numericJacobian(of_q, Eigen::VectorXd::Zero(6));
+    EXPECT_LT(relativeError(J.dq, numeric_q), 1e-6);
+    EXPECT_LT(relativeError(J.dp, numericJacobian(of_p, p)), 1e-6);
+    // The slide's own term, on the sliding vertices' rows: present, and right.
+    for (const ContourCurve& c : m.contour_curves) {
+      const Eigen::MatrixXd slide =
+          J.dq.middleRows(2 * c.vertex, 2) - J_fixed.dq.middleRows(2 * c.vertex, 2);
+      const Eigen::MatrixXd numeric_slide =
+          numeric_q.middleRows(2 * c.vertex, 2) - J_fixed.dq.middleRows(2 * c.vertex, 2);
+      // A vertex whose slide is clamped (the near cheek) has none: differences' rounding only.
+      const double scale = J_fixed.dq.middleRows(2 * c.vertex, 2).cwiseAbs().maxCoeff();
+      if (slide.cwiseAbs().maxCoeff() == 0) {
+        EXPECT_LT(numeric_slide.cwiseAbs().maxCoeff(), 1e-6 * scale) << "vertex " << c.vertex;
+        continue;
+      }
+      EXPECT_LT(relativeError(slide, numeric_slide), 1e-5) << "vertex " << c.vertex;
+    }
+    const double moved = (J.dq - J_fixed.dq).cwiseAbs().maxCoeff();
+    EXPECT_GT(moved, 0.01 * J_fixed.dq.cwiseAbs().maxCoeff());
+  }
+}
+
+TEST(WarpJacobian, SlidingContourLeavesTheBasePoseAndTheOtherVerticesAlone) {
+  std::mt19937 rng(24);
+  const Model m = slidingModel(rng);
+  Model fixed = m;
+  fixed.contour_curves.clear();
+  const Eigen::VectorXd p = randomMatrix(rng, 3, 1, 15.0);
+  // At the base pose every contour vertex is its curve's silhouette already.
+  const Eigen::VectorXd at_base = posedInstance(m, p, RigidTransform{});
+  EXPECT_LT((at_base - posedInstance(fixed.pdm, p, RigidTransform{})).cwiseAbs().maxCoeff(), 1e-9);
+  // Turned, the contour vertices move and no other does.
+  const Points3 slid = shapeToPoints(posedInstance(m, p, turnedOffset()));
+  const Points3 still = shapeToPoints(posedInstance(fixed.pdm, p, turnedOffset()));
+  std::vector<bool> sliding(m.pdm.vertexCount(), false);
+  for (const ContourCurve& c : m.contour_curves) sliding[c.vertex] = true;
+  int moved = 0;
+  for (int k = 0; k < m.pdm.vertexCount(); ++k) {
+    const double d = (slid.col(k) - still.col(k)).norm();
+    if (!sliding[k]) {
+      EXPECT_LT(d, 1e-9) << "vertex " << k;
+    }
+    moved += d > 1.0;
+  }
+  EXPECT_GE(moved, 2);
 }
 
 TEST(WarpJacobian, SparseSumEqualsTheSumOverAllVertexImages) {

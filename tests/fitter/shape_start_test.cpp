@@ -6,6 +6,7 @@
 #include <random>
 
 #include "aam2d_fixture.h"
+#include "common/contour_slide.h"
 #include "common/error.h"
 #include "common/pdm.h"
 #include "fit_fixture.h"
@@ -31,6 +32,14 @@ RigidTransform turnedPose(const Model& model) {
   return pose;
 }
 
+// The model's landmarks of shape p at `pose` (PDM -> camera): its contour slid to the pose's
+// silhouette (common/contour_slide.h), as the start fits them.
+std::vector<Eigen::Vector2d> landmarksAt(const Model& model, const RigidTransform& pose,
+                                         const Eigen::VectorXd& p) {
+  return projectPoints(model.camera, pose,
+                       slidShape(model.contour_curves, shapeInstance(model.pdm, p), pose));
+}
+
 // Every 3rd vertex, as another landmarker's shared points would be.
 std::vector<int> someVertices(int v) {
   std::vector<int> out;
@@ -41,34 +50,50 @@ std::vector<int> someVertices(int v) {
 // The analytic Jacobian of the 2.5D cost against central differences, in every column: the
 // rotation increment applied on the left, the translation, each shape mode.
 TEST(ShapeStart, JacobianMatchesFiniteDifferences) {
-  const Model& model = test::fitFixtureModel();
-  const RigidTransform pose = turnedPose(model);
-  const Eigen::VectorXd p = 0.5 * oneSigmaShape(model.pdm.variances);
-  const std::vector<int> vertices = someVertices(model.vertexCount());
-  std::vector<Eigen::Vector2d> points;
-  const std::vector<Eigen::Vector2d> all =
-      projectPoints(model.camera, model.base_pose, shapeInstance(model.pdm, Eigen::VectorXd()));
-  for (int k : vertices) points.push_back(all[k]);
-  Eigen::MatrixXd J;
-  shapeStartResiduals(model, vertices, points, 2.0, pose, p, &J);
-  const int m = model.pdm.modeCount();
-  ASSERT_EQ(J.cols(), 6 + m);
-  const double h = 1e-6;
-  for (int c = 0; c < 6 + m; ++c) {
-    auto at = [&](double step) {
-      RigidTransform q = pose;
-      Eigen::VectorXd pp = p;
-      if (c < 3)
-        q.R = rotationFromVector(step * Eigen::Vector3d::Unit(c)) * pose.R;
-      else if (c < 6)
-        q.t[c - 3] += step;
-      else
-        pp[c - 6] += step;
-      return shapeStartResiduals(model, vertices, points, 2.0, q, pp);
-    };
-    const Eigen::VectorXd numeric = (at(h) - at(-h)) / (2 * h);
-    EXPECT_LT((numeric - J.col(c)).norm(), 1e-5 * (1 + numeric.norm())) << "column " << c;
+  Model sliding = test::fitFixtureModel();
+  sliding.contour_curves = contourCurvesOf(sliding);
+  ASSERT_FALSE(sliding.contour_curves.empty());
+  for (const Model* with : {&test::fitFixtureModel(), static_cast<const Model*>(&sliding)}) {
+    SCOPED_TRACE(with->contour_curves.empty() ? "fixed contour" : "sliding contour");
+    const Model& model = *with;
+    const RigidTransform pose = turnedPose(model);
+    const Eigen::VectorXd p = 0.5 * oneSigmaShape(model.pdm.variances);
+    const std::vector<int> vertices = someVertices(model.vertexCount());
+    std::vector<Eigen::Vector2d> points;
+    const std::vector<Eigen::Vector2d> all =
+        projectPoints(model.camera, model.base_pose, shapeInstance(model.pdm, Eigen::VectorXd()));
+    for (int k : vertices) points.push_back(all[k]);
+    Eigen::MatrixXd J;
+    shapeStartResiduals(model, vertices, points, 2.0, pose, p, &J);
+    const int m = model.pdm.modeCount();
+    ASSERT_EQ(J.cols(), 6 + m);
+    const double h = 1e-6;
+    for (int c = 0; c < 6 + m; ++c) {
+      auto at = [&](double step) {
+        RigidTransform q = pose;
+        Eigen::VectorXd pp = p;
+        if (c < 3)
+          q.R = rotationFromVector(step * Eigen::Vector3d::Unit(c)) * pose.R;
+        else if (c < 6)
+          q.t[c - 3] += step;
+        else
+          pp[c - 6] += step;
+        return shapeStartResiduals(model, vertices, points, 2.0, q, pp);
+      };
+      const Eigen::VectorXd numeric = (at(h) - at(-h)) / (2 * h);
+      EXPECT_LT((numeric - J.col(c)).norm(), 1e-5 * (1 + numeric.norm())) << "column " << c;
+    }
   }
+  // The turned pose slides the sliding fixture's far cheek: the residuals differ.
+  const RigidTransform pose = turnedPose(sliding);
+  const std::vector<int> vertices = someVertices(sliding.vertexCount());
+  const std::vector<Eigen::Vector2d> points(vertices.size(), Eigen::Vector2d(320, 240));
+  const Eigen::VectorXd p = Eigen::VectorXd::Zero(sliding.pdm.modeCount());
+  EXPECT_GT((shapeStartResiduals(sliding, vertices, points, 2.0, pose, p) -
+             shapeStartResiduals(test::fitFixtureModel(), vertices, points, 2.0, pose, p))
+                .cwiseAbs()
+                .maxCoeff(),
+            0.5);
 }
 
 // Exact projections of a known shape under a known pose: with little noise the start recovers
@@ -77,8 +102,7 @@ TEST(ShapeStart, RecoversTheShapeAndPoseOfExactPoints25d) {
   const Model& model = test::fitFixtureModel();
   const RigidTransform pose = turnedPose(model);
   const Eigen::VectorXd p = oneSigmaShape(model.pdm.variances);
-  const std::vector<Eigen::Vector2d> all =
-      projectPoints(model.camera, pose, shapeInstance(model.pdm, p));
+  const std::vector<Eigen::Vector2d> all = landmarksAt(model, pose, p);
   const std::vector<int> vertices = someVertices(model.vertexCount());
   std::vector<Eigen::Vector2d> points;
   for (int k : vertices) points.push_back(all[k]);
@@ -89,12 +113,10 @@ TEST(ShapeStart, RecoversTheShapeAndPoseOfExactPoints25d) {
   EXPECT_LT((e.pose.t - pose.t).norm(), 0.5);                              // mm
   EXPECT_LT(rotationVector(e.pose.R * pose.R.transpose()).norm(), 0.002);  // rad
   // Every vertex lands on its projection, the ones not given too.
-  const std::vector<Eigen::Vector2d> fitted =
-      projectPoints(model.camera, e.pose, shapeInstance(model.pdm, e.p));
+  const std::vector<Eigen::Vector2d> fitted = landmarksAt(model, e.pose, e.p);
   double worst = 0, worst_mean = 0;
   const InitialEstimate mean = initialEstimateFromPoints(model, vertices, points);
-  const std::vector<Eigen::Vector2d> at_mean =
-      projectPoints(model.camera, mean.pose, shapeInstance(model.pdm, Eigen::VectorXd()));
+  const std::vector<Eigen::Vector2d> at_mean = landmarksAt(model, mean.pose, Eigen::VectorXd());
   for (int k = 0; k < model.vertexCount(); ++k) {
     worst = std::max(worst, (fitted[k] - all[k]).norm());
     worst_mean = std::max(worst_mean, (at_mean[k] - all[k]).norm());
@@ -108,8 +130,7 @@ TEST(ShapeStart, ThePriorShrinksTheShapeAsTheNoiseGrows) {
   const Model& model = test::fitFixtureModel();
   const RigidTransform pose = turnedPose(model);
   const Eigen::VectorXd p = oneSigmaShape(model.pdm.variances);
-  const std::vector<Eigen::Vector2d> all =
-      projectPoints(model.camera, pose, shapeInstance(model.pdm, p));
+  const std::vector<Eigen::Vector2d> all = landmarksAt(model, pose, p);
   std::vector<int> vertices(model.vertexCount());
   for (int k = 0; k < model.vertexCount(); ++k) vertices[k] = k;
   auto distance = [&](double noise) {
