@@ -19,10 +19,10 @@ struct ShapeModelBuild {
   double total_variance = 0;
 };
 
-// `contour_slide` false: no contour curves (aam25d-build --contour-slide off).
+// `contour_slide`: give the contour landmarks curves (aam25d-build --contour-slide on).
 ShapeModelBuild buildShapeModel(const std::vector<Points3>& shapes, const Camera& camera,
                                 const std::string& landmark_scheme,
-                                const ShapePcaOptions& options = {}, bool contour_slide = true);
+                                const ShapePcaOptions& options = {}, bool contour_slide = false);
 
 // Current UTC time as ISO 8601 (for the model's creation stamp).
 std::string utcTimestamp();

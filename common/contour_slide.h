@@ -2,14 +2,14 @@
 // Contour landmarks that slide with the head's pose (issue 40). A jaw-line landmark marks where
 // the line of sight grazes the cheek, not a fixed point of the skin: under yaw the far cheek's
 // silhouette moves toward the nose (the near one is the jawbone's edge, which stays; see the
-// limits below). Each contour vertex of a
-// 2.5D model carries a curve across the cheek (Model::contour_curves, an ellipse in the
-// horizontal section through the vertex); at a pose the vertex is taken where that section's
-// surface normal is perpendicular to the ray from the camera centre (its silhouette), shifted
-// from the PDM's vertex by the curve's displacement between the base pose's silhouette and this
-// one. The shift depends on the pose alone (the mean shape's curve), so the instance stays
-// linear in the shape parameters; its derivative with respect to the pose increment enters the
-// vertex Jacobians (common/warp_jacobian.h posedVertexJacobians).
+// limits below). Each contour vertex of a 2.5D model with curves (Model::contour_curves;
+// aam25d-build --contour-slide on) carries an ellipse in the horizontal section through it; at a
+// pose the vertex is taken where that section's surface normal is perpendicular to the ray from
+// the camera centre (its silhouette), shifted from the PDM's vertex by the curve's displacement
+// between the base pose's silhouette and this one. The shift depends on the pose alone (the
+// mean shape's curve), so the instance stays linear in the shape parameters; its derivative with
+// respect to the pose increment enters the vertex Jacobians (common/warp_jacobian.h
+// posedVertexJacobians).
 //
 // For the silhouette angle phi of a curve with centre c, semi-axes a (outward o) and d (forward
 // f) and the camera centre C (head frame): with r = C - c, u = r.o / a, w = r.f / d, the

@@ -88,9 +88,11 @@ options:
                      of its fit, join the PDM's training shapes, and the photographs are fitted
                      again by that PDM (default on): identity, expression and outline from the
                      photographs, depth from the lab's shapes
-  --contour-slide on|off  2.5D models: give the jaw line's points curves across the cheeks
-                     along which the fitter slides them to the silhouette of the face's pose
-                     (default on; format 1.11, common/contour_slide.h); off: fixed points
+  --contour-slide on|off  2.5D models: on gives the jaw line's points curves across the
+                     cheeks along which the fitter slides them to the silhouette of the face's
+                     pose (format 1.11, common/contour_slide.h); default off, fixed points: the
+                     slide ties on IMM's unseen persons (79.4 against 78.9 % within 7.5 px) and
+                     on AFW (AUC 0.416 both), docs/results/exp7-unseen.md
   --fits FILE        write the monocular fits (p, pose, RMS per image) as JSON: the ground truth
                      of the fitting experiments
   --variance F       shape variance fraction to keep (default 0.95)
@@ -131,7 +133,7 @@ struct Options {
   std::vector<std::string> monocular_dirs;
   std::vector<std::string> photo_dirs;  // --photos
   bool photo_shapes = true;             // --photo-shapes
-  bool contour_slide = true;            // --contour-slide
+  bool contour_slide = false;           // --contour-slide
   double photo_anchor_sd = 0.01;        // --anchors (with --photos; 0: off)
   std::vector<std::string> dirs_2d;
   std::string nrsfm_method;  // with --2d: recover shape3d by NRSfM ("em-ppca")

@@ -73,8 +73,9 @@ options:
                         mean shape at the pose of dlib's points
   --contour-slide model|off  2.5D models: the jaw line's points slide across the cheeks to the
                         silhouette of the fitted pose, along the curves the model holds
-                        (default model; format 1.11, aam25d-build writes them); off: they
-                        stay fixed points of the face, as in models without curves
+                        (default model; format 1.11, aam25d-build --contour-slide on writes
+                        them); off: they stay fixed points of the face, as in models without
+                        curves
   --tracking-prior W    videos: the prior weight of the frames started from the previous one
                         (default 0; frame 0 and re-detections use --prior)
   --tracking-shape-sigmas S|off  videos: a frame started from the previous one whose shape

@@ -475,6 +475,19 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
   return run;
 }
 
+// A fit of exactly `iterations` iterations of one level (epsilon 0, no stall stop): what the
+// sections below time per iteration.
+Params fixedIterations(Algorithm a, int iterations, int threads) {
+  Params params;
+  params.algorithm = a;
+  params.max_iterations = iterations;
+  params.epsilon = 0;
+  params.stall_iterations = 0;
+  params.threads = threads;
+  params.coarse_to_fine = false;
+  return params;
+}
+
 // The bench model with the appearance of `type`: A0 the feature image of the bench render warped
 // at the true landmarks (so that the fit converges as the grey one does), C x N smooth random
 // orthonormal modes, the orthonormalised gain and offset.
@@ -517,14 +530,8 @@ void runFeatureSection(const TexturedMesh& mesh, const std::vector<int>& sizes,
         std::printf("%6zu px x %d ch %-6s t=%-7s:", model.base_mesh.pixels.size(),
                     featureChannels(type), featureName(type).c_str(), threadLabel(threads).c_str());
         for (Algorithm a : algorithms) {
-          Params params;
-          params.algorithm = a;
-          params.max_iterations = iterations;
-          params.epsilon = 0;
-          params.stall_iterations = 0;
-          params.threads = threads;
-          params.coarse_to_fine = false;
-          const Fitter fitter = FitterInternals::sharing(fm, params);
+          const Fitter fitter =
+              FitterInternals::sharing(fm, fixedIterations(a, iterations, threads));
           InitialEstimate start = bi.start;
           if (type != FeatureType::kGrey) start.lambda.resize(0);
           fitter.precompute();
@@ -596,13 +603,7 @@ void runMultiViewSection(const TexturedMesh& mesh, const std::vector<int>& sizes
     start.pose = truth.pose * (model.base_pose.inverse() * bi.start.pose);
     start.lambda.resize(0);
     for (int threads : thread_counts) {
-      Params params;
-      params.algorithm = Algorithm::kEsfa;
-      params.max_iterations = iterations;
-      params.epsilon = 0;
-      params.stall_iterations = 0;
-      params.threads = threads;
-      params.coarse_to_fine = false;
+      const Params params = fixedIterations(Algorithm::kEsfa, iterations, threads);
       auto time = [&](const std::function<int()>& fit) {
         fit();  // warm-up: the first fit computes the coupling
         std::vector<double> ms, per_it;
@@ -646,12 +647,7 @@ void runContourSlideSection(const TexturedMesh& mesh, const std::vector<int>& si
     std::printf("%6zu px, %zu sliding vertices:", fixed.base_mesh.pixels.size(),
                 sliding.contour_curves.size());
     for (Algorithm a : {Algorithm::kEsfa, Algorithm::kSfa}) {
-      Params params;
-      params.algorithm = a;
-      params.max_iterations = iterations;
-      params.epsilon = 0;
-      params.stall_iterations = 0;
-      params.coarse_to_fine = false;
+      const Params params = fixedIterations(a, iterations, 1);
       const Fitter with(sliding, params), without(fixed, params);
       with.fit(bi.image, bi.start);  // warm-up: the coupling
       without.fit(bi.image, bi.start);

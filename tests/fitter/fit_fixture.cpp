@@ -31,7 +31,7 @@ std::string fitFixtureModelPath() {
                  &out) != 0 ||
       runCommand(q + toolPath("aam25d-build") + q + " --stereo " + q + dir + "/cap/faces/cam1" + q +
                      " " + q + dir + "/cap/faces/cam2" + q + " --calib " + q + dir +
-                     "/cap/rig_truth.yml" + q + " --contour-slide off -o " + q + model + q,
+                     "/cap/rig_truth.yml" + q + " -o " + q + model + q,
                  &out) != 0)
     throw Error("building the fitter fixture model failed:\n" + out);
   return model;

@@ -1,9 +1,9 @@
 #pragma once
 // A small real model for fitter tests, built once by the tools from synthetic stereo captures
 // (aam25d-synth -> aam25d-build with the true rig), and synthetic renders of its own instances
-// with known parameters. The captures mark the jaw at fixed vertices of their face meshes, not
-// at the silhouette, so the fixture's contour is fixed (--contour-slide off); the sliding
-// contour's tests give it curves (common/contour_slide.h contourCurvesOf).
+// with known parameters. Its contour is fixed (aam25d-build's default; the captures mark the jaw
+// at fixed vertices of their face meshes); the sliding contour's tests give it curves
+// (common/contour_slide.h contourCurvesOf).
 #include <random>
 #include <string>
 #include <vector>
