@@ -138,9 +138,9 @@ struct Model {
   // where dlib places points the appearance cannot; unset (every other model): no anchors.
   std::optional<double> anchor_sd;
   // The contour landmarks' paths across the cheeks (ContourCurve; format 1.11): a fit slides
-  // each contour vertex along its curve to the silhouette of the current pose. Empty (a 2D
-  // model, a scheme without a contour, older files, aam25d-build --contour-slide off): the
-  // contour vertices are fixed points of the face like every other.
+  // each contour vertex along its curve to the silhouette of the current pose. Written by
+  // aam25d-build --contour-slide on; empty otherwise (the default build, a 2D model, a scheme
+  // without a contour, older files): the contour vertices are fixed points like every other.
   std::vector<ContourCurve> contour_curves;
   // Records this version does not interpret (written by a newer minor version); kept so that
   // re-saving a model does not lose them.
