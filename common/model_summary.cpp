@@ -88,6 +88,8 @@ Json modelSummaryJson(const Model& m) {
   const Json D = vectorToJson(m.camera.D);
   const Json variances = vectorToJson(m.pdm.variances);
   const double ipd = interPupillaryDistance(m);
+  Json sliding = Json::array();  // the contour vertices that slide (format 1.11)
+  for (const ContourCurve& c : m.contour_curves) sliding.push_back(c.vertex);
   return {{"format_version", m.format_version},
           {"kind", "2.5d"},
           {"tool_version", m.tool_version},
@@ -117,7 +119,8 @@ Json modelSummaryJson(const Model& m) {
           {"texture_frame", {m.base_mesh.width, m.base_mesh.height}},
           {"levels", levelsJson(m)},
           {"box_relations", boxRelationsJson(m)},
-          {"ibug68_shared", sharedWithIbug68Json(m)}};
+          {"ibug68_shared", sharedWithIbug68Json(m)},
+          {"sliding_contour_vertices", sliding}};
 }
 
 }  // namespace aam25d

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "common/model_summary.h"
 #include "common/shape.h"
 
 namespace aam25d {
@@ -67,6 +68,13 @@ TEST(ContourSlide, CurvesPassThroughTheirVerticesAsTheBasePoseSilhouette) {
   Model unknown = m;
   unknown.landmark_scheme = "custom";
   EXPECT_TRUE(contourCurvesOf(unknown).empty());
+
+  // aam25d-inspect --json lists them.
+  Model sliding = m;
+  sliding.contour_curves = curves;
+  EXPECT_EQ(modelSummaryJson(sliding)["sliding_contour_vertices"].get<std::vector<int>>(),
+            expected);
+  EXPECT_TRUE(modelSummaryJson(m)["sliding_contour_vertices"].empty());
 }
 
 TEST(ContourSlide, SilhouetteAngleIsWhereTheRayGrazesTheCurve) {
