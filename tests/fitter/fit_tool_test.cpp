@@ -721,7 +721,8 @@ TEST(FitTool, UsageErrorsExitWithTwo) {
         "--prior nan " + shellQuoted(image) + out, "--levels some " + shellQuoted(image) + out,
         "--anchors 0 " + shellQuoted(image) + out, "--anchors 2 " + shellQuoted(image) + out,
         "--detector mtcnn " + shellQuoted(image) + out, "--detector " + shellQuoted(image),
-        "--pixel-noise gaussian " + shellQuoted(image) + out}) {
+        "--pixel-noise gaussian " + shellQuoted(image) + out,
+        "--contour-slide on " + shellQuoted(image) + out}) {
     const ToolRun run = runFit(args);
     EXPECT_EQ(run.code, 2) << args << "\n" << run.output;
     EXPECT_NE(run.output.find("usage:"), std::string::npos) << run.output;

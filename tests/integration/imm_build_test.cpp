@@ -195,5 +195,71 @@ TEST(ImmBuild, MultiviewModelFromMonocularViews) {
   fs::remove_all(dir);
 }
 
+// --contour-slide on: the model holds curves for IMM's jaw but its chin, inspect lists them, the
+// builder's own landmark fits slide them and still meet the landmarks, and a turned view fits
+// with them (persons 01-06 with the prior given, to stay quick).
+TEST(ImmBuild, SlidingContourModel) {
+  const std::string data = test::sharedData("imm");
+  if (!fs::is_directory(data)) GTEST_SKIP() << "no real data at " << data;
+  const std::string dir = test::makeScratchDir("imm-sliding");
+  const std::string images = dir + "/persons";
+  fs::create_directories(images);
+  for (const auto& e : fs::directory_iterator(data))
+    if (std::stoi(e.path().filename().string().substr(0, 2)) <= 6)
+      fs::copy_file(e.path(), images + "/" + e.path().filename().string());
+  const std::string model = dir + "/imm.aam25d";
+  std::string out;
+  ASSERT_EQ(test::runCommand(shellQuoted(test::toolPath("aam25d-build")) + " --multiview " +
+                                 shellQuoted(images) + " --contour-slide on --prior 1000 -o " +
+                                 shellQuoted(model) + " --fits " + shellQuoted(dir + "/fits.json"),
+                             &out),
+            0)
+      << out;
+  const Model m = loadModel(model);
+  std::vector<int> sliding;
+  for (const ContourCurve& c : m.contour_curves) sliding.push_back(c.vertex);
+  // IMM's jaw is points 0-12 with the chin at 6.
+  ASSERT_GE(sliding.size(), 10u);
+  for (int k : sliding) {
+    EXPECT_LT(k, 13);
+    EXPECT_NE(k, 6);
+  }
+  ASSERT_EQ(
+      test::runCommand(
+          shellQuoted(test::toolPath("aam25d-inspect")) + " --json " + shellQuoted(model), &out),
+      0)
+      << out;
+  EXPECT_EQ(nlohmann::json::parse(out.substr(out.find('{')))["sliding_contour_vertices"]
+                .get<std::vector<int>>(),
+            sliding);
+  std::ifstream fits_in(dir + "/fits.json");
+  const nlohmann::json fits = nlohmann::json::parse(fits_in);
+  ASSERT_EQ(fits.size(), 36u);
+  std::vector<double> rms;
+  for (const auto& f : fits) rms.push_back(f["rms_px"].get<double>());
+  std::sort(rms.begin(), rms.end());
+  EXPECT_LT(rms[rms.size() / 2], 3.0);
+  // A turned view (and its landmark file as the start) fits with the slide, and
+  // --contour-slide off fits the same image too.
+  const std::string in = dir + "/in";
+  fs::create_directories(in);
+  for (const char* ext : {".jpg", ".dat"})
+    fs::copy_file(data + "/03-4m" + ext, in + std::string("/03-4m") + ext);
+  const std::string fit = shellQuoted(test::toolPath("aam25d-fit")) + " --model " +
+                          shellQuoted(model) + " --init landmarks " + shellQuoted(in);
+  ASSERT_EQ(test::runCommand(fit + " -o " + shellQuoted(dir + "/slid"), &out), 0) << out;
+  ASSERT_EQ(test::runCommand(fit + " --contour-slide off -o " + shellQuoted(dir + "/fixed"), &out),
+            0)
+      << out;
+  const Landmarks2D truth = readDat(in + "/03-4m.dat");
+  for (const char* run : {"/slid", "/fixed"}) {
+    const Landmarks2D fitted = readLandmarks(dir + run + "/03-4m.pts", 58);
+    double sum = 0;
+    for (int k = 0; k < 58; ++k) sum += (fitted.points[k] - truth.points[k]).squaredNorm();
+    EXPECT_LT(std::sqrt(sum / 58), 8.0) << run;  // a seen person, turned
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace aam25d
