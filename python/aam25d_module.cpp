@@ -367,28 +367,42 @@ void bindFitter(py::module_& m) {
       .def(py::init([](const PyModel& model, std::optional<std::string> algorithm,
                        int max_iterations, std::optional<double> prior, int threads,
                        const std::string& levels, const std::string& pixel_noise,
-                       const std::string& init, const std::string& detector) {
+                       const std::string& init, const std::string& detector,
+                       const std::string& contour_slide) {
+             if (contour_slide != "model" && contour_slide != "off")
+               throw py::value_error("contour_slide must be 'model' or 'off', got '" +
+                                     contour_slide + "'");
+             // 'off': the contour vertices fixed, as aam25d-fit --contour-slide off.
+             const Model* used = model.model.get();
+             Model fixed_contour;
+             if (contour_slide == "off" && !used->contour_curves.empty()) {
+               fixed_contour = *used;
+               fixed_contour.contour_curves.clear();
+               used = &fixed_contour;
+             }
              auto f = std::make_unique<PyFitter>();
-             const Params params = makeParams(*model.model, algorithm, max_iterations, prior,
-                                              threads, levels, pixel_noise);
-             auto fitter = std::make_shared<Fitter>(*model.model, params);
+             const Params params =
+                 makeParams(*used, algorithm, max_iterations, prior, threads, levels, pixel_noise);
+             auto fitter = std::make_shared<Fitter>(*used, params);
              fitter->precompute();
              f->fitter = std::move(fitter);
-             f->starts = std::make_unique<AutomaticStarts>(
-                 *model.model, startOptions(*model.model, init, detector));
+             f->starts =
+                 std::make_unique<AutomaticStarts>(*used, startOptions(*used, init, detector));
              return f;
            }),
            py::arg("model"), py::arg("algorithm") = py::none(), py::arg("max_iterations") = 40,
            py::arg("prior") = py::none(), py::arg("threads") = 1, py::arg("levels") = "all",
            py::arg("pixel_noise") = "per-sample", py::arg("init") = "auto",
-           py::arg("detector") = kDefaultDetector,
+           py::arg("detector") = kDefaultDetector, py::arg("contour_slide") = "model",
            "algorithm: esfa (default; sic2d for a 2D AAM), sfa, nfa, enfa, the robust ones, ...; "
            "prior: the MAP weight (default: the model's, 0 = maximum likelihood); levels: 'all' "
            "(coarse to fine) or 'finest'; pixel_noise: 'per-sample' (default: each sample "
            "weighed by its training residual variance) or 'uniform' (the paper's); init: how "
            "fit(image) starts without a start, as aam25d-fit --init: 'auto' (default: dlib's "
            "points where dlib can start the model, then the detector's boxes), 'detector' or "
-           "'dlib'; detector: 'dlib' (default where built in) or 'haar', as --detector.")
+           "'dlib'; detector: 'dlib' (default where built in) or 'haar', as --detector; "
+           "contour_slide: 'model' (default: the jaw slides where the model holds contour "
+           "curves, aam25d-build --contour-slide on) or 'off', as --contour-slide.")
       .def("fit", &fitImage, py::arg("image"), py::arg("start") = py::none(),
            "Fits a numpy image (uint8 HxW / HxWx3 BGR / HxWx4, or float32 HxW). An image of "
            "another size than the model camera's is a photograph of an unknown camera, fitted "

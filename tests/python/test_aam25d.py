@@ -262,6 +262,39 @@ def test_tracker_restored_from_a_stored_frame_goes_on_as_the_original(model):
         resumed.restore(dict(stored, p=[0.0]))
 
 
+def test_sliding_contour_is_the_tools(tmp_path):
+    """A model built with --contour-slide on, fitted through Python and aam25d-fit, with the
+    slide (the default, contour_slide='model') and without it ('off'): the same landmarks."""
+    sliding_model = str(tmp_path / "sliding.aam25d")
+    cap = os.path.dirname(CAPTURES)
+    subprocess.run([os.path.join(TOOLS, "aam25d-build"), "--stereo", CAPTURES,
+                    os.path.join(cap, "cam2"), "--calib",
+                    os.path.join(os.path.dirname(cap), "rig_truth.yml"), "--contour-slide", "on",
+                    "--prior", "1000", "-o", sliding_model], check=True, capture_output=True)
+    m = aam25d.load_model(sliding_model)
+    assert len(m.inspect()["sliding_contour_vertices"]) >= 10
+    k = 7
+    image_path = str(tmp_path / "face.png")
+    shutil.copy(capture(k), image_path)
+    shutil.copy(capture(k).replace(".png", ".pts"), str(tmp_path / "face.pts"))
+    start = read_pts(capture(k).replace(".png", ".pts"))
+    image = read_image(capture(k))
+    fits = {}
+    for mode in ("model", "off"):
+        r = aam25d.Fitter(m, contour_slide=mode).fit(image, start=start)
+        out = tmp_path / ("out-" + mode)
+        subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", sliding_model, "--init",
+                        "landmarks", "--contour-slide", mode, image_path, "-o", str(out)],
+                       check=True, capture_output=True)
+        tool = json.load(open(str(out / "face.json")))
+        assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-9, mode
+        fits[mode] = r.landmarks
+    # The slide moves the turned face's contour points, not every point alike.
+    assert np.abs(fits["model"] - fits["off"]).max() > 1e-6
+    with pytest.raises(ValueError, match="contour_slide must be"):
+        aam25d.Fitter(m, contour_slide="on")
+
+
 def test_bad_arrays_and_files_are_refused(model, tmp_path):
     fitter = aam25d.Fitter(model)
     image = read_image(capture(2))
