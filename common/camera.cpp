@@ -14,6 +14,12 @@ Eigen::Vector2d distortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2
   return out;
 }
 
+Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d m;
+  m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+  return m;
+}
+
 Eigen::Vector2d undistortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xd) {
   if (D.size() == 0 || D.cwiseAbs().maxCoeff() == 0.0) return xd;
   Eigen::Vector2d x = xd;

@@ -32,6 +32,10 @@ struct RigidTransform {
   }
 };
 
+// [a]x, the matrix of the cross product a x (.): the first-order rotation increment's
+// derivative, R (I + [w]x) X = R X - R [X]x w.
+Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& a);
+
 // Applies the distortion model to normalised coordinates (x/z, y/z).
 Eigen::Vector2d distortNormalized(const Eigen::VectorXd& D, const Eigen::Vector2d& xn);
 

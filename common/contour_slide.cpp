@@ -10,12 +10,6 @@
 namespace aam25d {
 namespace {
 
-Eigen::Matrix3d crossOf(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d m;
-  m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return m;
-}
-
 Eigen::Vector3d curveTangent(const ContourCurve& c, double phi) {
   return -c.lateral * std::sin(phi) * c.outward + c.depth * std::cos(phi) * c.forward;
 }
@@ -78,7 +72,7 @@ std::vector<ContourShift> contourShifts(const Model& model, const RigidTransform
   // with respect to the increment: offset^-1(inc^-1(C)), inc^-1(C) = C - t - w x C to first order.
   const Eigen::Vector3d camera = offset.inverse().apply(camera_pdm);
   Eigen::Matrix<double, 3, 6> d_camera;
-  d_camera.leftCols<3>() = offset.R.transpose() * crossOf(camera_pdm);
+  d_camera.leftCols<3>() = offset.R.transpose() * crossMatrix(camera_pdm);
   d_camera.rightCols<3>() = -offset.R.transpose();
   return contourShifts(model.contour_curves, camera, d_camera);
 }

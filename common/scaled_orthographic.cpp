@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 
+#include "common/camera.h"
 #include "common/error.h"
 
 namespace aam25d {
@@ -59,9 +60,7 @@ ScaledOrthographic fitScaledOrthographic(const Points3& X,
       const Eigen::Vector3d Xk = X.col(k);
       const Eigen::Vector2d r = c.scale * PR * Xk + c.t - image[k];
       Eigen::Matrix<double, 2, 6> J;
-      Eigen::Matrix3d skew;
-      skew << 0, -Xk.z(), Xk.y(), Xk.z(), 0, -Xk.x(), -Xk.y(), Xk.x(), 0;
-      J.leftCols<3>() = -c.scale * PR * skew;  // d(R (I + [w]x) X)/dw = -R [X]x
+      J.leftCols<3>() = -c.scale * PR * crossMatrix(Xk);  // d(R (I + [w]x) X)/dw = -R [X]x
       J.col(3) = PR * Xk;
       J.rightCols<2>().setIdentity();
       H += J.transpose() * J;

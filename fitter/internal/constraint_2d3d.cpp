@@ -5,8 +5,8 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "common/camera.h"
 #include "common/error.h"
-#include "fitter/internal/pose.h"
 #include "fitter/internal/shape2d.h"
 
 namespace aam25d {

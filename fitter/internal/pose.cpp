@@ -11,12 +11,6 @@ Eigen::Matrix3d rotationFromVector(const Eigen::Vector3d& w) {
   return Eigen::AngleAxisd(theta, w / theta).toRotationMatrix();
 }
 
-Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d m;
-  m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return m;
-}
-
 Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
   return aa.angle() * aa.axis();

@@ -13,9 +13,6 @@ namespace aam25d {
 Eigen::Matrix3d rotationFromVector(const Eigen::Vector3d& w);
 Eigen::Vector3d rotationVector(const Eigen::Matrix3d& R);
 
-// [a]x, the matrix of the cross product a x (.).
-Eigen::Matrix3d crossMatrix(const Eigen::Vector3d& a);
-
 // The offset after an increment q = (w, t) about the PDM origin: X -> R(w) offset(X) + t. The
 // paper's s_psi <- s_psi + Psi q is this to first order; folding with the exact rotation keeps
 // the mesh rigid over long sequences instead of letting first-order errors accumulate.

@@ -8,7 +8,7 @@ the fitted jaw polyline (how near the fitted outline runs, wherever its points s
   jaw_errors.py IMM_DIR FIT_DIR...
 
 FIT_DIR holds IMAGE.pts files (aam25d-fit's output; searched one folder deep too), compared
-with IMM_DIR/IMAGE.dat.
+with IMM_DIR/IMAGE.dat, both read as experiment 7's scorer reads them.
 """
 import glob
 import math
@@ -16,17 +16,10 @@ import os
 import statistics
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from exp7_unseen import read_dat, read_pts  # noqa: E402
+
 JAW = 13  # IMM's jaw: points 1-13
-
-
-def read_dat(path):
-    return [(float(t[1]), float(t[2])) for t in (line.split() for line in open(path))
-            if len(t) == 3]
-
-
-def read_pts(path):
-    body = open(path).read().split("{")[1].split("}")[0].split()
-    return [(float(body[i]), float(body[i + 1])) for i in range(0, len(body) - 1, 2)]
 
 
 def segment_distance(p, a, b):
