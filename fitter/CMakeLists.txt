@@ -52,7 +52,7 @@ target_compile_definitions(aam25d_fitter PRIVATE EIGEN_DONT_PARALLELIZE)
 # The output writers live with the tool, so the library stays lean and free of datasets/; they
 # are a library of their own (not installed) for the tool and its unit tests.
 add_library(aam25d_fit_tool STATIC tools/fit_context.cpp tools/fit_images.cpp
-  tools/fit_inputs.cpp tools/fit_options.cpp tools/fit_output.cpp tools/fit_summary.cpp
+  tools/fit_inputs.cpp tools/fit_options.cpp tools/fit_output.cpp tools/fit_session.cpp tools/fit_summary.cpp
   tools/fit_videos.cpp tools/rig_fit.cpp tools/rig_videos.cpp tools/video_run.cpp)
 target_link_libraries(aam25d_fit_tool PUBLIC aam25d_fitter aam25d_datasets aam25d_calib)
 add_executable(aam25d-fit tools/fit_main.cpp)

@@ -25,6 +25,7 @@
 #include "fitter/initial_estimate.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
+#include "python/fit_session_binding.h"
 
 namespace py = pybind11;
 
@@ -514,4 +515,5 @@ PYBIND11_MODULE(aam25d, m) {
   bindFitResult(m);
   bindFitter(m);
   bindTracker(m);
+  bindFitSession(m);
 }

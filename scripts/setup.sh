@@ -13,7 +13,8 @@ PACKAGES=(cmake ninja-build g++ pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev
   libdlib-dev libdlib-data libexif-dev
   python3-numpy python3-matplotlib
-  python3-dev pybind11-dev python3-pytest)
+  python3-dev pybind11-dev python3-pytest
+  python3-distributed python3-dask)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -75,13 +75,18 @@ set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_mo
 
 # The Python module's pytest suite (tests/python), on the fitter tests' fixture model.
 if(AAM25D_BUILD_PYTHON)
-  add_test(NAME python_module
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -s -p no:cacheprovider
-            ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties(python_module PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;AAM25D_FIT_MODEL=${AAM25D_FIT_FIXTURE_DIR}/face.aam25d;AAM25D_TOOLS_DIR=${PROJECT_BINARY_DIR}/bin;AAM25D_DEFAULT_SHARED_DATA=${AAM25D_SHARED_DATA};MPLBACKEND=Agg"
-    FIXTURES_REQUIRED fit_model LABELS python)
-  add_dependencies(fitter_tests aam25d_python)
+  # python_batch: aam25d-batch on a real Dask cluster (a scheduler and two worker processes).
+  foreach(pair "python_module;test_aam25d.py" "python_batch;test_batch.py")
+    list(GET pair 0 name)
+    list(GET pair 1 file)
+    add_test(NAME ${name}
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q -s -p no:cacheprovider
+              ${CMAKE_CURRENT_SOURCE_DIR}/python/${file})
+    set_tests_properties(${name} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;AAM25D_FIT_MODEL=${AAM25D_FIT_FIXTURE_DIR}/face.aam25d;AAM25D_TOOLS_DIR=${PROJECT_BINARY_DIR}/bin;AAM25D_DEFAULT_SHARED_DATA=${AAM25D_SHARED_DATA};MPLBACKEND=Agg"
+      FIXTURES_REQUIRED fit_model LABELS python)
+  endforeach()
+  add_dependencies(fitter_tests aam25d_python aam25d_batch)
 endif()
 
 # Tests that drive the command-line tools need them built first.

@@ -23,8 +23,8 @@
 #include "fitter/tools/fit_inputs.h"
 #include "fitter/tools/fit_options.h"
 #include "fitter/tools/fit_output.h"
+#include "fitter/tools/fit_session.h"
 #include "fitter/tools/fit_summary.h"
-#include "fitter/tools/fit_videos.h"
 #include "fitter/tools/rig_fit.h"
 
 namespace {
@@ -74,63 +74,20 @@ int run(int argc, char** argv) {
   deferInterrupts();  // stop between images and frames: finished ones stay, nothing half-written
   std::optional<Options> parsed = parseOptions(argc, argv);
   if (!parsed) return 0;
-  FitContext ctx;
-  ctx.options = *parsed;
-  Model loaded = loadModel(ctx.options.model_path);
-  if (!ctx.options.contour_slide) loaded.contour_curves.clear();
-  const Model model = std::move(loaded);
-  if (model.is2d() && !ctx.options.algorithm_given)
-    ctx.options.params.algorithm = Algorithm::kSic2d;
-  const Options& o = ctx.options;
-  if (o.robust_scale_given && !isRobust(o.params.algorithm))
-    std::fprintf(stderr,
-                 "aam25d-fit: warning: --robust-scale only affects the robust algorithms "
-                 "(%s), not %s\n",
-                 algorithmNames([](const AlgorithmInfo& row) {
-                   return row.weighting == Weighting::kRobust;
-                 }).c_str(),
-                 algorithmName(o.params.algorithm).c_str());
-
-  ctx.model = &model;
-  if (const std::optional<std::string> problem = startProblem(model, o.init))
-    throw UsageError(*problem);
-  if (!o.rig_path.empty()) return fitRigViews(o, model);
-  CameraChoice camera;
-  if (!o.camera_path.empty() || o.focal_px) {
-    if (model.is2d())
-      throw UsageError(std::string(o.focal_px ? "--focal" : "--camera") +
-                       ": a 2D AAM has no camera (it fits images of any size as they are)");
-    if (o.focal_px) {
-      camera.kind = CameraChoice::Kind::kFocal;
-      camera.focal_px = *o.focal_px;
-      std::fprintf(stderr,
-                   "aam25d-fit: warning: --focal %g: an uncalibrated camera (principal point at "
-                   "the image centre, no distortion); the metric depth and size carry the focal "
-                   "length's error\n",
-                   *o.focal_px);
-    } else {
-      camera.kind = CameraChoice::Kind::kFile;
-      camera.file = o.camera_path;
-      camera.file_camera = readCameraIntrinsics(o.camera_path, 1);
-      if (camera.file_camera.width <= 0 || camera.file_camera.height <= 0)
-        throw Error(o.camera_path, "has no image size for camera 1 (image_size1 or image_size)");
-    }
-  }
-  ctx.fitters = std::make_unique<FitterCache>(model, o.params, o.model_path, camera);
+  FitSession session(*parsed);
+  const Options& o = session.options();
+  if (!o.rig_path.empty()) return fitRigViews(o, session.model());
 
   std::vector<Input> inputs = expandInputs(o.inputs, o.devices);
   checkOutputNames(inputs, o.out_dir);
-  if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, model.vertexCount());
+  if (o.init == InitKind::kLandmarks) readStartLandmarks(inputs, session.model().vertexCount());
   std::vector<const Input*> images, videos;
   for (const Input& in : inputs) (in.video ? videos : images).push_back(&in);
   std::vector<RunState> video_states(videos.size());
   if (o.resume) {
     if (videos.empty()) throw UsageError("--resume continues videos, and no video was given");
-    for (size_t i = 0; i < videos.size(); ++i) video_states[i] = resumableState(o, *videos[i]);
+    for (size_t i = 0; i < videos.size(); ++i) video_states[i] = session.resumableState(*videos[i]);
   }
-  if (o.init != InitKind::kLandmarks || !videos.empty())
-    ctx.starts = std::make_unique<AutomaticStarts>(
-        model, startOptionsOf(o, /*with_detector=*/!videos.empty()));
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);
 
@@ -138,8 +95,9 @@ int run(int argc, char** argv) {
   const bool single =
       inputs.size() == 1 && images.size() == 1 && !fs::is_directory(o.inputs.front());
   Summary summary;
-  fitImages(ctx, images, single, &summary);
-  for (size_t i = 0; i < videos.size(); ++i) fitVideo(ctx, *videos[i], video_states[i], &summary);
+  session.fitImages(images, single, &summary);
+  for (size_t i = 0; i < videos.size(); ++i)
+    session.fitVideo(*videos[i], video_states[i], &summary);
 
   std::printf(
       "aam25d-fit: %d input%s, %d %s: %d converged, %d iteration limit, %d diverged, %d no face",

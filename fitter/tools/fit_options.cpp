@@ -355,10 +355,8 @@ void checkOptions(const Options& o) {
   if (o.out_dir.empty()) throw UsageError("give the output folder with -o");
 }
 
-}  // namespace
-
-std::optional<Options> parseOptions(int argc, char** argv) {
-  ArgList args(argc, argv);
+// The options of `args`; nullopt after --help.
+std::optional<Options> parseArgs(ArgList& args) {
   Options o;
   while (!args.empty()) {
     const std::string a = args.next();
@@ -400,8 +398,38 @@ std::optional<Options> parseOptions(int argc, char** argv) {
       o.inputs.push_back(a);
     }
   }
-  checkOptions(o);
   return o;
+}
+
+}  // namespace
+
+std::optional<Options> parseOptions(int argc, char** argv) {
+  ArgList args(argc, argv);
+  std::optional<Options> o = parseArgs(args);
+  if (o) checkOptions(*o);
+  return o;
+}
+
+Options parseSessionOptions(const std::vector<std::string>& arguments) {
+  std::vector<std::string> copies(1, "aam25d-fit");
+  copies.insert(copies.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (std::string& a : copies) argv.push_back(a.data());
+  ArgList args(static_cast<int>(argv.size()), argv.data());
+  std::optional<Options> o = parseArgs(args);
+  if (!o) throw UsageError("--help: a session's options print no usage (aam25d-fit --help does)");
+  if (!o->inputs.empty())
+    throw UsageError("a session's options hold no inputs ('" + o->inputs.front() +
+                     "'): its fits are given them one by one");
+  if (!o->devices.empty() || !o->rig_path.empty() || !o->views.empty() || o->resume)
+    throw UsageError(
+        "a session fits image and video files: --input-device, --calib, --views and --resume "
+        "(a session continues a partial video itself) do not apply");
+  if (o->model_path.empty()) throw UsageError("give the model file with --model");
+  if (o->out_dir.empty()) throw UsageError("give the output folder with -o");
+  if (!o->camera_path.empty() && o->focal_px)
+    throw UsageError("--camera and --focal both give the camera: give one");
+  return *o;
 }
 
 }  // namespace aam25d

@@ -60,4 +60,10 @@ StartOptions startOptionsOf(const FrontEndOptions& o, bool with_detector) {
 // The options of argv, or nullopt after --help (the usage printed); throws UsageError.
 std::optional<Options> parseOptions(int argc, char** argv);
 
+// A fit session's options (fitter/tools/fit_session.h: aam25d-batch's workers, the Python
+// module's FitSession): aam25d-fit's, without the program name and without inputs, which the
+// session is given one by one. --model and -o are required; --input-device, --calib, --views
+// and --resume are refused. Throws UsageError.
+Options parseSessionOptions(const std::vector<std::string>& arguments);
+
 }  // namespace aam25d

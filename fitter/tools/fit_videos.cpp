@@ -54,8 +54,7 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
     camera = "focal " + Json(*o.focal_px).dump();
   else if (!o.camera_path.empty())
     camera = fs::weakly_canonical(o.camera_path, ec).string();
-  Json identity =
-      runIdentityOf(o.model_path, o.params, startOptionsOf(o, false), o.max_frames);
+  Json identity = runIdentityOf(o.model_path, o.params, startOptionsOf(o, false), o.max_frames);
   identity["video"] = in.stream ? in.path : fs::weakly_canonical(in.path, ec).string();
   identity["video_frames"] = v.frame_count;
   identity["image_size"] = {v.first.cols, v.first.rows};
@@ -95,6 +94,16 @@ RunState resumableState(const Options& o, const Input& in) {
   VideoSource v;
   openVideo(in, &v);
   return storedRunState(files, in.path, o.out_dir, runIdentity(o, in, v));
+}
+
+RunState continuableState(const Options& o, const Input& in) {
+  std::error_code ec;
+  if (in.stream || !fs::exists(VideoRunFiles(o.out_dir, in.stem).json, ec)) return {};
+  try {
+    return resumableState(o, in);
+  } catch (const Error&) {
+    return {};  // a run of other options, or one that cannot go on: a fresh run replaces it
+  }
 }
 
 namespace {

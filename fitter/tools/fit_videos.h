@@ -13,6 +13,9 @@ namespace aam25d {
 // Checked for every video before anything is written: a video without a run in OUT, a run of
 // another model, video or options, or a live stream is refused (an Error naming the file).
 RunState resumableState(const Options& o, const Input& in);
+// A batch's state of a video: fresh where OUT holds no run of it, or one that --resume would
+// refuse (another model, video or options; its log lost); else the stored run's.
+RunState continuableState(const Options& o, const Input& in);
 
 // Tracks the video `in` from where `run` left it, adding its counts to `total`; a signal stops
 // it between frames (Interrupted, the run marked partial).

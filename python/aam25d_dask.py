@@ -1,0 +1,448 @@
+"""aam25d on a Dask cluster: aam25d-batch, the batch fit of folders of images and videos.
+
+The client expands the inputs as aam25d-fit does and cuts them into tasks: one task per video
+(its frames are tracked, each from the one before, so a video is never split), and one per chunk
+of images. Each worker keeps an aam25d.FitSession per model and options, so it reads the model
+once, and the task writes aam25d-fit's own files to OUT as each image or frame finishes
+(atomically, by aam25d-fit's code). What travels: paths, not pixels; the workers read the inputs
+and write OUT on storage they share with the client. The model travels as a path (default) or,
+with --send-model, as its bytes, sent once to every worker (a worker plugin).
+
+A worker that dies mid-task loses nothing: Dask runs the task again elsewhere; its images are
+fitted again into the same files, and its video continues from the frames its log holds, by
+aam25d-fit --resume's rules, so the frames equal one uninterrupted run's. A finished task leaves a
+marker in OUT/.aam25d-batch/, so a rerun of the same batch skips it.
+"""
+import argparse
+import glob
+import hashlib
+import json
+import logging
+import os
+import sys
+import threading
+import time
+
+import aam25d
+
+MARKER_DIR = ".aam25d-batch"
+DEFAULT_CHUNK = 8
+DEFAULT_CONNECT_TIMEOUT_S = 10.0
+
+USAGE = """\
+aam25d-batch --model MODEL [options] INPUT... -o OUT [-- FIT_OPTIONS...]
+
+Fits images, folders of images and videos as Dask tasks, on a running cluster (--scheduler,
+--scheduler-file) or on a local one of this machine's cores (default). OUT holds the files
+aam25d-fit writes, with the same landmarks. FIT_OPTIONS, after --, are aam25d-fit's (e.g.
+-- --algorithm ersfa --overlay); --model, -o, --resume, --calib and devices are not among them.
+"""
+
+
+# ---------------------------------------------------------------------------------------------
+# The worker's side: sessions, the sent model, the task.
+
+_sessions_lock = threading.Lock()
+_idle_sessions = {}  # (model path, out dir, options) -> [FitSession] not in use
+_sent_models = {}  # sha256 -> this worker's copy of a model sent as bytes
+
+
+class ModelUnreadable(Exception):
+    """A worker could not read the model, or the options cannot fit it: every task would fail
+    the same way, so the batch stops."""
+
+
+def _worker_name():
+    try:
+        from distributed import get_worker  # noqa: PLC0415
+        return get_worker().address
+    except (ImportError, ValueError):
+        return "pid %d" % os.getpid()
+
+
+def _model_path(model):
+    kind, value = model
+    if kind == "path":
+        return value
+    path = _sent_models.get(value)
+    if path is None:
+        raise ModelUnreadable("worker %s: the model's bytes (sha256 %s) did not reach it"
+                              % (_worker_name(), value[:12]))
+    return path
+
+
+def _acquire_session(model, out_dir, options):
+    path = _model_path(model)
+    key = (path, out_dir, tuple(options))
+    with _sessions_lock:
+        idle = _idle_sessions.setdefault(key, [])
+        if idle:
+            return key, idle.pop()
+    try:
+        session = aam25d.FitSession(["--model", path, "-o", out_dir] + list(options))
+    except (aam25d.Error, ValueError) as e:
+        raise ModelUnreadable("worker %s: %s" % (_worker_name(), e)) from None
+    return key, session
+
+
+def _release_session(key, session):
+    with _sessions_lock:
+        _idle_sessions[key].append(session)
+
+
+def _add_counts(total, counts):
+    for k, v in counts.items():
+        total[k] = total.get(k, 0) + v
+
+
+def load_model_on_worker(model, out_dir, options):
+    """Reads the model and checks the options on this worker now (the batch's start), keeping the
+    session for its tasks. Returns None, or what went wrong."""
+    try:
+        key, session = _acquire_session(model, out_dir, options)
+    except ModelUnreadable as e:
+        return str(e)
+    _release_session(key, session)
+    return None
+
+
+def fit_task(model, out_dir, options, kind, paths):
+    """One task: a video, or a chunk of images fitted one by one (one that fails is reported by
+    name; the others are fitted). Returns {"counts", "failed": [[path, message]]}."""
+    key, session = _acquire_session(model, out_dir, options)
+    counts, failed = {}, []
+    try:
+        if kind == "video":
+            try:
+                _add_counts(counts, session.fit_video(paths[0]))
+            except aam25d.Error as e:
+                failed.append([paths[0], str(e)])
+        else:
+            for path in paths:
+                try:
+                    _add_counts(counts, session.fit_images([path]))
+                except aam25d.Error as e:
+                    failed.append([path, str(e)])
+    finally:
+        _release_session(key, session)
+    return {"counts": counts, "failed": failed}
+
+
+def _sent_model_plugin(data, sha):
+    """A worker plugin that holds the model's bytes: every worker, one that joins later too,
+    writes them once to its local directory (atomically) and fits from that copy."""
+    from distributed import WorkerPlugin  # noqa: PLC0415
+
+    class SentModel(WorkerPlugin):
+        name = "aam25d-model-" + sha[:16]
+
+        def __init__(self):
+            self.data, self.sha = data, sha
+
+        def setup(self, worker):
+            path = os.path.join(worker.local_directory, "aam25d-model-%s.aam25d" % self.sha[:16])
+            if not os.path.exists(path):
+                tmp = path + ".tmp-%d" % os.getpid()
+                with open(tmp, "wb") as f:
+                    f.write(self.data)
+                os.replace(tmp, path)
+            # This class travels by value (cloudpickle): the module's own table, not a copy.
+            import aam25d_dask  # noqa: PLC0415
+            aam25d_dask._sent_models[self.sha] = path
+
+    return SentModel()
+
+
+# ---------------------------------------------------------------------------------------------
+# The client's side.
+
+class BatchError(Exception):
+    """A batch that cannot run (exit status 1), said for the user."""
+
+
+class BatchUsageError(BatchError):
+    """Options that do not go together (exit status 2, as aam25d-fit's usage errors)."""
+
+
+def parse_args(argv):
+    fit_options = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, fit_options = argv[:i], argv[i + 1:]
+    p = argparse.ArgumentParser(prog="aam25d-batch", usage=USAGE, add_help=True)
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="image files, folders of images, video files")
+    p.add_argument("--model", required=True, help="the model file (aam25d-build)")
+    p.add_argument("-o", "--output", required=True, dest="out", help="the output folder")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running Dask scheduler (tcp://host:8786, tls://...)")
+    where.add_argument("--scheduler-file", metavar="F",
+                       help="a running scheduler's file (dask-scheduler --scheduler-file F)")
+    p.add_argument("--workers", type=int, default=0,
+                   help="the local cluster's worker processes (default: this machine's cores)")
+    p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
+                   help="images per task (default %d)" % DEFAULT_CHUNK)
+    p.add_argument("--send-model", action="store_true",
+                   help="send the model's bytes to every worker once (default: the workers "
+                        "read the --model path themselves)")
+    p.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT_S,
+                   metavar="S", help="seconds to reach the scheduler (default %g)"
+                   % DEFAULT_CONNECT_TIMEOUT_S)
+    p.add_argument("--quiet", action="store_true", help="no progress, only the summary")
+    p.add_argument("--version", action="version", version="aam25d-batch " + aam25d.__version__)
+    args = p.parse_args(argv)
+    if args.chunk < 1:
+        p.error("--chunk must be at least 1")
+    if args.workers < 0:
+        p.error("--workers must be at least 1 (0: this machine's cores)")
+    if args.workers and (args.scheduler or args.scheduler_file):
+        p.error("--workers sizes the local cluster; a running one has its own workers")
+    for o in fit_options:
+        if o in ("--model", "-o", "--output"):
+            p.error("%s is aam25d-batch's own option: give it before --" % o)
+    args.fit_options = fit_options
+    return args
+
+
+def _file_identity(path):
+    st = os.stat(path)
+    return [path, st.st_size, st.st_mtime_ns]
+
+
+def _model_identity(args, model):
+    if model[0] == "bytes":
+        return ["sha256", model[1]]
+    try:
+        return _file_identity(model[1])
+    except OSError:  # the workers' path, not the client's: known by its name alone
+        return [model[1]]
+
+
+def make_tasks(inputs, chunk, identity):
+    """Videos first (the longest tasks), then the images in chunks, each with the hash of what
+    its results depend on: the model, the options, its input files as they are now."""
+    videos = [[i["path"]] for i in inputs if i["video"]]
+    images = [i["path"] for i in inputs if not i["video"]]
+    groups = [("video", v) for v in videos]
+    groups += [("images", images[k:k + chunk]) for k in range(0, len(images), chunk)]
+    tasks = []
+    for kind, paths in groups:
+        key = json.dumps([aam25d.__version__, identity, kind, [_file_identity(p) for p in paths]])
+        digest = hashlib.sha256(key.encode()).hexdigest()[:24]
+        tasks.append({"kind": kind, "paths": paths, "id": digest})
+    return tasks
+
+
+def _write_marker(out, task, result):
+    folder = os.path.join(out, MARKER_DIR)
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, task["id"] + ".json")
+    tmp = path + ".tmp-%d" % os.getpid()
+    with open(tmp, "w") as f:
+        json.dump({"kind": task["kind"], "inputs": task["paths"], "counts": result["counts"]}, f)
+    os.replace(tmp, path)
+
+
+def _read_marker(out, task):
+    try:
+        with open(os.path.join(out, MARKER_DIR, task["id"] + ".json")) as f:
+            return {"counts": json.load(f)["counts"], "failed": []}
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _remove_temporaries(out, inputs):
+    """What a killed worker left half-written of an image's outputs (common/atomic_file.h names
+    them .NAME.tmp-...); a video's run removes its own when it continues. Every task is over, so
+    none is being written."""
+    for i in inputs:
+        for path in glob.glob(os.path.join(glob.escape(out), "." + glob.escape(i["stem"]) + "*")):
+            if ".tmp" in os.path.basename(path):
+                try:
+                    os.remove(path)
+                except OSError:
+                    pass
+
+
+class Progress:
+    """A bar on a terminal, a log line per task otherwise."""
+
+    def __init__(self, total, quiet):
+        self.total, self.done, self.quiet = total, 0, quiet
+        self.tty = sys.stderr.isatty()
+        self.t0 = time.monotonic()
+
+    def task_done(self, task, result):
+        self.done += 1
+        if self.quiet:
+            return
+        what = (os.path.basename(task["paths"][0]) if task["kind"] == "video"
+                else "%d images from %s" % (len(task["paths"]),
+                                            os.path.basename(task["paths"][0])))
+        if result is None:
+            state = "failed"
+        elif result.get("skipped"):
+            state = "skipped (done before)"
+        elif result["failed"]:
+            state = "done, %d of its inputs failed" % len(result["failed"])
+        else:
+            state = "done"
+        if self.tty:
+            width = 30
+            filled = width * self.done // max(1, self.total)
+            sys.stderr.write("\raam25d-batch [%s%s] %d/%d tasks, %.0f s  "
+                             % ("#" * filled, " " * (width - filled), self.done, self.total,
+                                time.monotonic() - self.t0))
+            if self.done == self.total:
+                sys.stderr.write("\n")
+        else:
+            sys.stderr.write("aam25d-batch: task %d/%d %s: %s\n"
+                             % (self.done, self.total, state, what))
+        sys.stderr.flush()
+
+
+def _connect(args):
+    """The cluster's client and, for a local cluster, the cluster (closed by the caller)."""
+    from distributed import Client, LocalCluster  # noqa: PLC0415
+    if args.scheduler_file:
+        if not os.path.isfile(args.scheduler_file):
+            raise BatchError("%s: no such scheduler file (dask-scheduler --scheduler-file "
+                             "writes it)" % args.scheduler_file)
+        where = "the scheduler of " + args.scheduler_file
+        kwargs = {"scheduler_file": args.scheduler_file}
+    elif args.scheduler:
+        where = "the scheduler at " + args.scheduler
+        kwargs = {"address": args.scheduler}
+    else:
+        # The workers import aam25d and this module from where this process found them.
+        here = [os.path.dirname(os.path.abspath(aam25d.__file__)),
+                os.path.dirname(os.path.abspath(__file__))]
+        path = os.environ.get("PYTHONPATH", "")
+        os.environ["PYTHONPATH"] = os.pathsep.join(here + ([path] if path else []))
+        cluster = LocalCluster(n_workers=args.workers or os.cpu_count() or 1,
+                               threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    try:
+        return Client(timeout=args.connect_timeout, **kwargs), None
+    except (OSError, TimeoutError) as e:
+        raise BatchError("cannot reach %s within %g s (%s)"
+                         % (where, args.connect_timeout, e)) from None
+
+
+def _summary_line(counts, tasks, skipped, workers, seconds):
+    records = counts.get("fits", 0) + counts.get("no_face", 0)
+    line = ("aam25d-batch: %d input%s, %d images or frames: %d converged, %d iteration limit, "
+            "%d diverged, %d no face"
+            % (counts.get("inputs", 0), "" if counts.get("inputs", 0) == 1 else "s", records,
+               counts.get("converged", 0), counts.get("iteration_limit", 0),
+               counts.get("diverged", 0), counts.get("no_face", 0)))
+    if counts.get("fits"):
+        line += "; mean %.1f iterations, %.1f ms per fit" % (
+            counts["iterations"] / counts["fits"], counts["time_ms"] / counts["fits"])
+    if counts.get("videos"):
+        line += "; %d re-detections" % counts.get("redetections", 0)
+    line += "; %d task%s (%d skipped: done before) on %d worker%s in %.1f s" % (
+        tasks, "" if tasks == 1 else "s", skipped, workers, "" if workers == 1 else "s", seconds)
+    return line
+
+
+def run(argv):
+    args = parse_args(argv)
+    t0 = time.monotonic()
+    out = os.path.abspath(args.out)
+    try:
+        aam25d.check_fit_options(["--model", args.model, "-o", out] + args.fit_options)
+    except ValueError as e:
+        raise BatchUsageError("the fit options after --: %s" % e) from None
+    inputs = aam25d.fit_inputs([os.path.abspath(p) for p in args.inputs], out)
+    if not inputs:
+        raise BatchError("no images or videos in %s" % " ".join(args.inputs))
+    if args.send_model:
+        try:
+            with open(args.model, "rb") as f:
+                data = f.read()
+        except OSError as e:
+            raise BatchError("%s: cannot read the model (%s)" % (args.model, e.strerror)) from None
+        aam25d.load_model(args.model)  # sent only once it reads as a model
+        model = ("bytes", hashlib.sha256(data).hexdigest())
+    else:
+        model = ("path", os.path.abspath(args.model))
+    options = ["--quiet"] + args.fit_options  # the workers' own lines would go to their logs
+    tasks = make_tasks(inputs, args.chunk, [_model_identity(args, model), args.fit_options])
+
+    progress = Progress(len(tasks), args.quiet)
+    counts, failed, skipped = {}, [], 0
+    pending = []
+    for task in tasks:
+        done = _read_marker(out, task)
+        if done is None:
+            pending.append(task)
+            continue
+        skipped += 1
+        _add_counts(counts, done["counts"])
+        progress.task_done(task, dict(done, skipped=True))
+
+    workers = 0
+    if pending:
+        client, cluster = _connect(args)
+        try:
+            if model[0] == "bytes":
+                client.register_worker_plugin(_sent_model_plugin(data, model[1]))
+            # Every worker reads the model now: one that cannot stops the batch before any task.
+            problems = [p for p in client.run(load_model_on_worker, model, out, options).values()
+                        if p]
+            if problems:
+                raise BatchError("the model cannot be fitted: " + "; ".join(problems))
+            workers = len(client.scheduler_info()["workers"])
+            os.makedirs(out, exist_ok=True)
+            futures = {}
+            for task in pending:
+                f = client.submit(fit_task, model, out, options, task["kind"], task["paths"],
+                                  key="aam25d-%s-%s" % (task["kind"], task["id"]), pure=False)
+                futures[f] = task
+            from distributed import as_completed  # noqa: PLC0415
+            for f in as_completed(futures):
+                task = futures[f]
+                try:
+                    result = f.result()
+                except ModelUnreadable as e:
+                    raise BatchError(str(e)) from None
+                except Exception as e:  # noqa: BLE001  (a task that killed its workers)
+                    failed += [[p, "%s: %s" % (type(e).__name__, e)] for p in task["paths"]]
+                    progress.task_done(task, None)
+                    continue
+                _add_counts(counts, result["counts"])
+                failed += result["failed"]
+                if not result["failed"]:
+                    _write_marker(out, task, result)
+                progress.task_done(task, result)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        _remove_temporaries(out, inputs)
+
+    print(_summary_line(counts, len(tasks), skipped, workers, time.monotonic() - t0),
+          flush=True)
+    for path, message in failed:
+        print("aam25d-batch: error: %s" % (message if path in message else path + ": " + message),
+              file=sys.stderr)
+    if failed:
+        return 1
+    if counts.get("fits", 0) == 0:
+        raise BatchError("no face found in any input; outputs are in '%s'" % out)
+    return 0
+
+
+def main(argv=None):
+    try:
+        return run(sys.argv[1:] if argv is None else argv)
+    except (BatchError, aam25d.Error) as e:
+        print("aam25d-batch: error: %s" % e, file=sys.stderr)
+        return 2 if isinstance(e, BatchUsageError) else 1
+    except KeyboardInterrupt:
+        print("aam25d-batch: interrupted; finished tasks are kept, a rerun does the rest",
+              file=sys.stderr)
+        return 130
