@@ -71,7 +71,32 @@ def _model_path(model):
     return path
 
 
+_allocator_set = False
+
+
+def _keep_freed_memory_for_reuse():
+    """Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536 (its pre-spawn-environ),
+    which also freezes glibc's mmap threshold at 128 KiB: each of a fit's large temporaries is
+    then mapped afresh and its pages faulted in, iteration after iteration (measured: 240 ms per
+    IMM image against aam25d-fit's 85 ms). Back to glibc's own ceiling for both, once per
+    process, so a worker fits at aam25d-fit's speed."""
+    global _allocator_set
+    if _allocator_set or not sys.platform.startswith("linux"):
+        return
+    _allocator_set = True
+    try:
+        import ctypes  # noqa: PLC0415
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's malloc.h
+    mmap_max = 32 << 20  # DEFAULT_MMAP_THRESHOLD_MAX on 64-bit
+    libc.mallopt(m_mmap_threshold, mmap_max)
+    libc.mallopt(m_trim_threshold, 2 * mmap_max)
+
+
 def _acquire_session(model, out_dir, options):
+    _keep_freed_memory_for_reuse()
     path = _model_path(model)
     key = (path, out_dir, tuple(options))
     with _sessions_lock:
