@@ -1,6 +1,7 @@
 #include "builder/appearance_builder.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -33,8 +34,16 @@ AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<Textur
     }
     line->update(done, total);
   };
-  AppearanceModel appearance = textureModel(source, pca);
+  TexturePcaReport pca_report;
+  AppearanceModel appearance = textureModel(source, pca, &pca_report);
   if (line) line->finish();
+  if (pca_report.method == TexturePcaMethod::kRandomized)
+    std::printf(
+        "%srandomised texture PCA (sketch %d, %.0f reads of each texture): %d modes explain "
+        "%.2f %% of the variance; the exact PCA's %d at most %.2f %%\n",
+        label.c_str(), pca_report.sketch_width, pca_report.passes, appearance.modeCount(),
+        100 * appearance.variance_kept, appearance.modeCount(),
+        100 * std::min(1.0, appearance.variance_kept + pca_report.unexplained_bound));
   if (report) *report = {source.count(), source.outsideSamples()};
   return appearance;
 }

@@ -2,8 +2,11 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <random>
+#include <string>
 #include <utility>
 
 #include "common/error.h"
@@ -40,6 +43,7 @@ class TextureReader {
   explicit TextureReader(TextureSource& source) : source_(source), pixels_(source.pixels()) {}
 
   const Eigen::VectorXf& read(int i) {
+    ++reads_;
     source_.texture(i, &buffer_);
     if (buffer_.size() != pixels_)
       throw Error("texture " + std::to_string(i) + " has " + std::to_string(buffer_.size()) +
@@ -55,11 +59,49 @@ class TextureReader {
     for (int k = 0; k < n; ++k) block->col(k) = read(first + k).cast<double>() - mean;
   }
 
+  Index pixels() const { return pixels_; }
+  long long reads() const { return reads_; }
+
  private:
   TextureSource& source_;
   Index pixels_;
   Eigen::VectorXf buffer_;
+  long long reads_ = 0;
 };
+
+// The textures in blocks of `block`: [first(b), first(b) + size(b)).
+struct Blocks {
+  int n, block, count;
+  Blocks(int n_, int block_) : n(n_), block(std::min(block_, n_)), count((n + block - 1) / block) {}
+  int first(int b) const { return b * block; }
+  int size(int b) const { return std::min(block, n - b * block); }
+};
+
+// What a method found: the kept eigenvalues of X^T X (decreasing), the eigen-images, the total.
+struct Modes {
+  Eigen::VectorXd lambda;
+  Eigen::MatrixXd images;  // P x m
+  double trace = 0;        // the centred textures' sum of squares
+};
+
+// The fewest leading eigenvalues reaching the fraction of `trace`, at most `limit`, none
+// numerically null.
+Index modesToKeep(const Eigen::VectorXd& decreasing, double trace, double fraction, Index limit) {
+  const double floor = kNullEigenvalue * std::max(decreasing.size() ? decreasing[0] : 0.0, 0.0);
+  Index keep = 0;
+  double kept = 0;
+  while (keep < limit && keep < decreasing.size() && trace > 0 &&
+         kept < fraction * trace * (1 - 1e-12) && decreasing[keep] > floor &&
+         decreasing[keep] > 0) {
+    kept += decreasing[keep];
+    ++keep;
+  }
+  return keep;
+}
+
+bool reachesFraction(const Eigen::VectorXd& lambda, double trace, double fraction) {
+  return trace <= 0 || lambda.sum() >= fraction * trace * (1 - 1e-12);
+}
 
 void report(const TexturePcaOptions& options, const char* stage, int done, int total) {
   if (options.progress) options.progress(stage, done, total);
@@ -112,7 +154,182 @@ Eigen::MatrixXd orthonormalGainOffset(const Eigen::MatrixXd& modes, const Eigen:
   return result;
 }
 
-AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options) {
+namespace {
+
+// Passes 2 and 3 of the exact PCA (the header's method).
+Modes gramModes(TextureReader& reader, const Eigen::VectorXd& mean, const Blocks& blocks,
+                const TexturePcaOptions& options, Index limit) {
+  const int n = blocks.n;
+  Modes out;
+  Eigen::MatrixXd weights;  // N x m: v_i / sqrt(lambda_i)
+  {
+    // Pass 2: the lower triangle of G, block pairs (j >= i); all SelfAdjointEigenSolver reads.
+    Eigen::MatrixXd gram(n, n);
+    {
+      Eigen::MatrixXd xi, xj;
+      const int pairs = blocks.count * (blocks.count + 1) / 2;
+      int done = 0;
+      for (int bi = 0; bi < blocks.count; ++bi) {
+        const int fi = blocks.first(bi), si = blocks.size(bi);
+        reader.readCentred(fi, si, mean, &xi);
+        gram.block(fi, fi, si, si).noalias() = xi.transpose() * xi;
+        report(options, "texture Gram matrix", ++done, pairs);
+        for (int bj = bi + 1; bj < blocks.count; ++bj) {
+          reader.readCentred(blocks.first(bj), blocks.size(bj), mean, &xj);
+          gram.block(blocks.first(bj), fi, blocks.size(bj), si).noalias() = xj.transpose() * xi;
+          report(options, "texture Gram matrix", ++done, pairs);
+        }
+      }
+    }  // frees the blocks before the eigensolver doubles the N^2 storage
+    out.trace = gram.diagonal().sum();
+
+    report(options, "texture eigen-decomposition", 0, 1);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(gram);
+    if (eigen.info() != Eigen::Success)
+      throw Error("texture PCA: the eigen-decomposition of the Gram matrix did not converge");
+    gram.resize(0, 0);
+    report(options, "texture eigen-decomposition", 1, 1);
+
+    const Eigen::VectorXd all = eigen.eigenvalues().reverse();
+    const Index keep = modesToKeep(all, out.trace, options.variance_fraction, limit);
+    out.lambda = all.head(keep);
+    weights.resize(n, keep);
+    for (Index k = 0; k < keep; ++k)
+      weights.col(k) = eigen.eigenvectors().col(n - 1 - k) / std::sqrt(out.lambda[k]);
+  }  // frees G's eigenvectors before pass 3
+
+  // Pass 3: the eigen-images A = X V Lambda^-1/2.
+  out.images = Eigen::MatrixXd::Zero(reader.pixels(), out.lambda.size());
+  if (out.lambda.size() > 0) {
+    Eigen::MatrixXd xb;
+    for (int b = 0; b < blocks.count; ++b) {
+      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
+      out.images.noalias() += xb * weights.middleRows(blocks.first(b), blocks.size(b));
+      report(options, "texture eigen-images", blocks.first(b) + blocks.size(b), n);
+    }
+  }
+  return out;
+}
+
+// Rows [first, first + rows) of the Gaussian test matrix Omega (N x width): row i depends on
+// the seed and i alone.
+void testMatrixRows(unsigned long long seed, int first, int rows, int width, Eigen::MatrixXd* out) {
+  out->resize(rows, width);
+  for (int r = 0; r < rows; ++r) {
+    std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + static_cast<unsigned long long>(first + r));
+    std::normal_distribution<double> normal;
+    for (int c = 0; c < width; ++c) (*out)(r, c) = normal(rng);
+  }
+}
+
+// An orthonormal basis of y's columns (Householder QR: a sketch can be rank deficient).
+Eigen::MatrixXd orthonormalBasis(const Eigen::MatrixXd& y) {
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(y);
+  return qr.householderQ() * Eigen::MatrixXd::Identity(y.rows(), y.cols());
+}
+
+// The randomised subspace iteration of the header, widening the sketch until it holds the
+// modes the fraction needs.
+Modes randomizedModes(TextureReader& reader, const Eigen::VectorXd& mean, const Blocks& blocks,
+                      const TexturePcaOptions& options, Index limit, TexturePcaReport* rep) {
+  const int n = blocks.n;
+  int width = options.sketch_width > 0 ? options.sketch_width
+              : options.max_modes >= 0 ? options.max_modes + kSketchOversampling
+                                       : 64;
+  Eigen::MatrixXd xb, omega, z;
+  while (true) {
+    width = std::max(1, std::min(width, n));
+    const std::string label = "randomised texture PCA (sketch " + std::to_string(width) + ")";
+    const int passes = options.power_iterations + 2;
+    int pass = 0;
+    // Pass: the sketch Y = X Omega, and the total sum of squares.
+    Modes out;
+    Eigen::MatrixXd y = Eigen::MatrixXd::Zero(reader.pixels(), width);
+    for (int b = 0; b < blocks.count; ++b) {
+      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
+      out.trace += xb.squaredNorm();
+      testMatrixRows(options.seed, blocks.first(b), blocks.size(b), width, &omega);
+      y.noalias() += xb * omega;
+    }
+    report(options, label.c_str(), ++pass, passes);
+    Eigen::MatrixXd q = orthonormalBasis(y);
+    // Passes: the power iterations Y = X (X^T Q), re-orthonormalised each time.
+    for (int it = 0; it < options.power_iterations; ++it) {
+      y.setZero();
+      for (int b = 0; b < blocks.count; ++b) {
+        reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
+        z.noalias() = xb.transpose() * q;
+        y.noalias() += xb * z;
+      }
+      q = orthonormalBasis(y);
+      report(options, label.c_str(), ++pass, passes);
+    }
+    y.resize(0, 0);
+    // Pass: S = (Q^T X)(Q^T X)^T; its trace is the variance inside span(Q), exactly.
+    Eigen::MatrixXd inside = Eigen::MatrixXd::Zero(width, width);
+    for (int b = 0; b < blocks.count; ++b) {
+      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
+      z.noalias() = q.transpose() * xb;
+      inside.selfadjointView<Eigen::Lower>().rankUpdate(z);
+    }
+    report(options, label.c_str(), ++pass, passes);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
+        Eigen::MatrixXd(inside.selfadjointView<Eigen::Lower>()));
+    if (eigen.info() != Eigen::Success)
+      throw Error("texture PCA: the eigen-decomposition of the sketch did not converge");
+    const Eigen::VectorXd all = eigen.eigenvalues().reverse();
+    const bool whole = width >= n;  // the sketch spans every centred texture
+    const Index reliable = whole ? width : std::max(0, width - kSketchOversampling);
+    const Index keep =
+        modesToKeep(all, out.trace, options.variance_fraction, std::min<Index>(limit, reliable));
+    out.lambda = all.head(keep);
+    const bool enough =
+        reachesFraction(out.lambda, out.trace, options.variance_fraction) || keep >= limit;
+    // Fewer modes than the sketch can hold, yet short of the fraction: the rest are null.
+    const bool null_tail = keep < reliable;
+    if (enough || whole || null_tail) {
+      out.images.resize(reader.pixels(), keep);
+      for (Index k = 0; k < keep; ++k)
+        out.images.col(k).noalias() = q * eigen.eigenvectors().col(width - 1 - k);
+      if (rep) {
+        rep->sketch_width = width;
+        rep->unexplained_bound =
+            out.trace > 0 ? std::max(0.0, out.trace - inside.trace()) / out.trace : 0;
+      }
+      return out;
+    }
+    width *= 2;
+  }
+}
+
+}  // namespace
+
+TexturePcaMethod resolvedTexturePcaMethod(TexturePcaMethod method, int n) {
+  if (method != TexturePcaMethod::kAuto) return method;
+  return n <= kGramMaxTextures ? TexturePcaMethod::kGram : TexturePcaMethod::kRandomized;
+}
+
+TexturePcaMethod texturePcaMethodFromName(const std::string& name) {
+  if (name == "auto") return TexturePcaMethod::kAuto;
+  if (name == "gram") return TexturePcaMethod::kGram;
+  if (name == "randomized") return TexturePcaMethod::kRandomized;
+  throw Error("the texture PCA method is auto, gram or randomized, not '" + name + "'");
+}
+
+std::string texturePcaMethodName(TexturePcaMethod method) {
+  switch (method) {
+    case TexturePcaMethod::kAuto:
+      return "auto";
+    case TexturePcaMethod::kGram:
+      return "gram";
+    case TexturePcaMethod::kRandomized:
+      return "randomized";
+  }
+  return "auto";
+}
+
+AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options,
+                             TexturePcaReport* report_out) {
   const int n = source.count();
   const int pixels = source.pixels();
   if (n < 2)
@@ -122,79 +339,31 @@ AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& opt
     throw Error("texture PCA: the variance fraction must lie in (0, 1]");
   if (options.max_modes < -1) throw Error("texture PCA: max_modes must be -1 (no limit) or >= 0");
   if (options.block_size < 1) throw Error("texture PCA: the block size must be at least 1");
-  const int block = std::min(options.block_size, n);
-  const int blocks = (n + block - 1) / block;
-  auto first = [&](int b) { return b * block; };
-  auto size = [&](int b) { return std::min(block, n - b * block); };
+  if (options.sketch_width < 0 || options.power_iterations < 0)
+    throw Error("texture PCA: the sketch width and the power iterations must be >= 0");
+  const Blocks blocks(n, options.block_size);
   TextureReader reader(source);
 
   // Pass 1: the mean A0.
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(pixels);
   for (int i = 0; i < n; ++i) {
     mean += reader.read(i).cast<double>();
-    if ((i + 1) % block == 0 || i + 1 == n) report(options, "texture mean", i + 1, n);
+    if ((i + 1) % blocks.block == 0 || i + 1 == n) report(options, "texture mean", i + 1, n);
   }
   mean /= n;
 
-  Eigen::VectorXd lambda;   // kept eigenvalues of G, decreasing
-  Eigen::MatrixXd weights;  // N x m: v_i / sqrt(lambda_i)
-  double trace = 0;
-  {
-    // Pass 2: the lower triangle of G, block pairs (j >= i); all SelfAdjointEigenSolver reads.
-    Eigen::MatrixXd gram(n, n);
-    {
-      Eigen::MatrixXd xi, xj;
-      const int pairs = blocks * (blocks + 1) / 2;
-      int done = 0;
-      for (int bi = 0; bi < blocks; ++bi) {
-        reader.readCentred(first(bi), size(bi), mean, &xi);
-        gram.block(first(bi), first(bi), size(bi), size(bi)).noalias() = xi.transpose() * xi;
-        report(options, "texture Gram matrix", ++done, pairs);
-        for (int bj = bi + 1; bj < blocks; ++bj) {
-          reader.readCentred(first(bj), size(bj), mean, &xj);
-          gram.block(first(bj), first(bi), size(bj), size(bi)).noalias() = xj.transpose() * xi;
-          report(options, "texture Gram matrix", ++done, pairs);
-        }
-      }
-    }  // frees the blocks before the eigensolver doubles the N^2 storage
-    trace = gram.diagonal().sum();
+  // Centring leaves rank <= N - 1.
+  const Index limit = options.max_modes >= 0 ? std::min<Index>(options.max_modes, n - 1) : n - 1;
+  TexturePcaReport rep;
+  rep.method = resolvedTexturePcaMethod(options.method, n);
+  Modes found = rep.method == TexturePcaMethod::kGram
+                    ? gramModes(reader, mean, blocks, options, limit)
+                    : randomizedModes(reader, mean, blocks, options, limit, &rep);
+  rep.passes = static_cast<double>(reader.reads()) / n;
+  if (report_out) *report_out = rep;
 
-    report(options, "texture eigen-decomposition", 0, 1);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(gram);
-    if (eigen.info() != Eigen::Success)
-      throw Error("texture PCA: the eigen-decomposition of the Gram matrix did not converge");
-    gram.resize(0, 0);
-    report(options, "texture eigen-decomposition", 1, 1);
-
-    // Choose m: the fewest modes reaching the fraction, at most max_modes, none numerically null.
-    // Centring leaves rank <= N - 1.
-    const Eigen::VectorXd all = eigen.eigenvalues().reverse();
-    const Index limit = options.max_modes >= 0 ? std::min<Index>(options.max_modes, n - 1) : n - 1;
-    const double floor = kNullEigenvalue * std::max(all[0], 0.0);
-    Index keep = 0;
-    double kept = 0;
-    while (keep < limit && trace > 0 && kept < options.variance_fraction * trace * (1 - 1e-12) &&
-           all[keep] > floor && all[keep] > 0) {
-      kept += all[keep];
-      ++keep;
-    }
-    lambda = all.head(keep);
-    weights.resize(n, keep);
-    for (Index k = 0; k < keep; ++k)
-      weights.col(k) = eigen.eigenvectors().col(n - 1 - k) / std::sqrt(lambda[k]);
-  }  // frees G's eigenvectors before pass 3
-
-  // Pass 3: the eigen-images A = X V Lambda^-1/2.
-  const Index m = lambda.size();
-  Eigen::MatrixXd modes = Eigen::MatrixXd::Zero(pixels, m);
-  if (m > 0) {
-    Eigen::MatrixXd xb;
-    for (int b = 0; b < blocks; ++b) {
-      reader.readCentred(first(b), size(b), mean, &xb);
-      modes.noalias() += xb * weights.middleRows(first(b), size(b));
-      report(options, "texture eigen-images", first(b) + size(b), n);
-    }
-  }
+  Eigen::MatrixXd& modes = found.images;
+  const Index m = found.lambda.size();
   reorthonormalise(&modes);
   for (Index k = 0; k < m; ++k) {  // deterministic signs
     Index at;
@@ -206,8 +375,8 @@ AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& opt
   model.gain_offset = orthonormalGainOffset(modes, mean);
   model.mean = std::move(mean);
   model.modes = std::move(modes);
-  model.variances = lambda / double(n - 1);
-  model.variance_kept = trace > 0 ? lambda.sum() / trace : 1.0;
+  model.variances = found.lambda / double(n - 1);
+  model.variance_kept = found.trace > 0 ? found.lambda.sum() / found.trace : 1.0;
   model.training_textures = n;
   return model;
 }

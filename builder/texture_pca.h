@@ -51,12 +51,48 @@ class MatrixTextureSource : public TextureSource {
   Eigen::MatrixXf textures_;
 };
 
+// How the modes are found.
+//   kGram: the exact PCA above, through the N x N Gram matrix.
+//   kRandomized: randomised subspace iteration on the streamed textures (Halko, Martinsson and
+//     Tropp 2011, algorithm 4.4), for an N whose N^2 does not fit, or whose N^3 takes too long.
+//     Passes, each reading every texture once:
+//       1. the mean;
+//       2. the sketch Y = X Omega, where Omega is an N x l Gaussian test matrix whose row i
+//          depends on the seed and i alone (any block order or process gives the same Y);
+//       3. q power iterations Y = X (X^T Q), where Q is an orthonormal basis of Y;
+//       4. S = (Q^T X)(Q^T X)^T, whose eigenvectors U give the modes Q U and the variances.
+//     The sketch's width l starts at max_modes + kSketchOversampling (64 without max_modes) and
+//     doubles while the variance fraction needs more than l - kSketchOversampling modes. The
+//     error is measured, not estimated: the last pass gives the variance outside span(Q)
+//     exactly. The m modes kept explain exactly variance_kept. The exact PCA's first m modes
+//     explain at most variance_kept + unexplained_bound (TexturePcaReport), by Ky Fan's
+//     inequality applied to X^T X = X^T Q Q^T X + X^T (I - Q Q^T) X.
+//     Memory: 16 P l + 8 l^2 + 16 block_size P bytes, linear in N.
+//   kAuto (default): kGram up to kGramMaxTextures textures, kRandomized beyond.
+enum class TexturePcaMethod { kAuto, kGram, kRandomized };
+inline constexpr int kGramMaxTextures = 8000;  // 780 MiB measured at P = 70,000 (above)
+inline constexpr int kSketchOversampling = 10;
+
 struct TexturePcaOptions {
   double variance_fraction = 0.95;  // keep the fewest modes that reach this fraction, in (0, 1]
   int max_modes = -1;               // -1: no limit; 0 keeps only the mean and gain/offset
   int block_size = 256;             // textures per block (memory: 16 * block_size * P bytes)
+  TexturePcaMethod method = TexturePcaMethod::kAuto;
+  int sketch_width = 0;         // kRandomized: the first sketch's width l; 0: as described above
+  int power_iterations = 2;     // kRandomized: q
+  unsigned long long seed = 1;  // kRandomized: the test matrix's
   // Called as (stage, done, total) while the passes run; may be empty.
   std::function<void(const std::string& stage, int done, int total)> progress;
+};
+
+// What textureModel did, for the build's log.
+struct TexturePcaReport {
+  TexturePcaMethod method = TexturePcaMethod::kGram;  // the method used (never kAuto)
+  int sketch_width = 0;                               // kRandomized: the final sketch's width l
+  double passes = 0;                                  // textures read, per texture
+  // kRandomized: the share of the variance outside the final sketch's span, measured exactly.
+  // The exact PCA's as many modes explain at most variance_kept + this. 0 for kGram.
+  double unexplained_bound = 0;
 };
 
 // The appearance model of the source's textures. Modes whose eigenvalue is below 1e-9 of the
@@ -64,7 +100,14 @@ struct TexturePcaOptions {
 // Each mode's sign makes its largest-magnitude component positive. Throws Error for fewer than
 // two textures, empty or wrongly sized textures, non-finite values, bad options, or a mean (or
 // constant image) that the modes already span.
-AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options = {});
+AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options = {},
+                             TexturePcaReport* report = nullptr);
+
+// The method `method` resolves to for n textures (kAuto's rule).
+TexturePcaMethod resolvedTexturePcaMethod(TexturePcaMethod method, int n);
+// "auto", "gram", "randomized"; nullopt-free: throws Error for another name.
+TexturePcaMethod texturePcaMethodFromName(const std::string& name);
+std::string texturePcaMethodName(TexturePcaMethod method);
 
 // The gain and offset images (pixels x 2): A0 and the constant image 1, each made orthogonal to
 // the orthonormal `modes` (pixels x m, m may be 0) and to each other by modified Gram-Schmidt

@@ -113,6 +113,10 @@ options:
                      (default grey)
   --texture-variance F  appearance variance fraction to keep (default 0.95)
   --max-texture-modes N at most N appearance modes
+  --texture-pca M    how the texture PCA finds its modes: gram (exact, through the N x N Gram
+                     matrix: N^2 memory, N^3 time), randomized (randomised subspace iteration on
+                     the streamed textures: memory linear in N, and a measured bound on the
+                     variance it misses, printed) or auto (default: gram up to 8,000 textures)
   --shape-only       skip the appearance model
   --prior W|auto     the MAP fit's default prior weight stored in the model (aam25d-fit --prior);
                      auto (default): chosen by fitting held-out training persons (3 folds of the
@@ -278,7 +282,14 @@ Options parse(int argc, char** argv) {
       o.appearance.pca.variance_fraction = args.number(a);
     else if (a == "--max-texture-modes")
       o.appearance.pca.max_modes = args.integer(a);
-    else if (a == "--shape-only")
+    else if (a == "--texture-pca") {
+      const std::string v = args.value(a);
+      try {
+        o.appearance.pca.method = texturePcaMethodFromName(v);
+      } catch (const Error&) {
+        throw UsageError("--texture-pca expects auto, gram or randomized, got '" + v + "'");
+      }
+    } else if (a == "--shape-only")
       o.shape_only = true;
     else if (a == "--prior") {
       const std::string v = args.value(a);

@@ -6,6 +6,9 @@
 //   aam25d-bench-texture-pca            N in {500, 2000, 8000}
 //   aam25d-bench-texture-pca --quick    N in {200, 500}
 //   aam25d-bench-texture-pca --sizes 500,1000 [--pixels P] [--block B] [--no-baseline]
+//                            [--methods gram,randomized]   (default auto; each N with each)
+// With both methods, each N both run prints randomized's time as a ratio of gram's and the
+// difference in variance explained, beside randomized's measured bound on it.
 // Exits non-zero when the largest N's peak memory exceeds 1536 MiB.
 #include <unistd.h>
 
@@ -106,10 +109,11 @@ std::string topVariances(const Eigen::VectorXd& v) {
 }
 
 // Child: one textureModel run; prints a RESULT line for the parent.
-int runOne(int n, int pixels, int block) {
+int runOne(int n, int pixels, int block, const std::string& method) {
   SyntheticSource source(n, pixels);
   TexturePcaOptions options;
   options.block_size = block;
+  options.method = texturePcaMethodFromName(method);
   // Time between callbacks goes to the reporting stage: a callback follows the work it reports.
   std::map<std::string, double> stage_seconds;
   const auto start = std::chrono::steady_clock::now();
@@ -127,14 +131,19 @@ int runOne(int n, int pixels, int block) {
       last_percent = percent;
     }
   };
-  const AppearanceModel model = textureModel(source, options);
+  TexturePcaReport report;
+  const AppearanceModel model = textureModel(source, options, &report);
   const double total = seconds(start);
+  double sketch_s = 0;
+  for (const auto& [stage, t] : stage_seconds)
+    if (stage.rfind("randomised", 0) == 0) sketch_s += t;
   std::printf(
-      "RESULT n=%d seconds=%.3f peak_mib=%.1f modes=%d kept=%.5f mean_s=%.2f gram_s=%.2f "
-      "eigen_s=%.2f images_s=%.2f top=%s\n",
-      n, total, peakMib(), model.modeCount(), model.variance_kept, stage_seconds["texture mean"],
+      "RESULT n=%d method=%s seconds=%.3f peak_mib=%.1f modes=%d kept=%.7f bound=%.2e "
+      "mean_s=%.2f gram_s=%.2f eigen_s=%.2f images_s=%.2f sketch_s=%.2f top=%s\n",
+      n, texturePcaMethodName(report.method).c_str(), total, peakMib(), model.modeCount(),
+      model.variance_kept, report.unexplained_bound, stage_seconds["texture mean"],
       stage_seconds["texture Gram matrix"], stage_seconds["texture eigen-decomposition"],
-      stage_seconds["texture eigen-images"], topVariances(model.variances).c_str());
+      stage_seconds["texture eigen-images"], sketch_s, topVariances(model.variances).c_str());
   return 0;
 }
 
@@ -203,22 +212,36 @@ std::vector<double> parseList(const std::string& s) {
   return v;
 }
 
-int runAll(const std::vector<int>& sizes, int pixels, int block, bool baseline) {
+int runAll(const std::vector<int>& sizes, int pixels, int block, bool baseline,
+           const std::vector<std::string>& methods) {
   std::printf("texture PCA benchmark: %d pixels, block %d, textures generated on the fly\n", pixels,
               block);
   std::fflush(stdout);
   std::vector<std::map<std::string, std::string>> rows;
-  for (int n : sizes) {
-    rows.push_back(runChild("--n " + std::to_string(n) + " --pixels " + std::to_string(pixels) +
-                            " --block " + std::to_string(block)));
-  }
-  std::printf("\n%7s %10s %10s %8s %8s %8s %8s %6s %8s\n", "N", "build s", "peak MiB", "mean s",
-              "gram s", "eigen s", "images s", "modes", "kept");
+  for (int n : sizes)
+    for (const std::string& method : methods)
+      rows.push_back(runChild("--n " + std::to_string(n) + " --pixels " + std::to_string(pixels) +
+                              " --block " + std::to_string(block) + " --method " + method));
+  std::printf("\n%7s %10s %10s %10s %8s %8s %8s %8s %8s %6s %10s %9s\n", "N", "method", "build s",
+              "peak MiB", "mean s", "gram s", "eigen s", "images s", "sketch s", "modes", "kept",
+              "bound");
   for (const auto& r : rows)
-    std::printf("%7s %10.2f %10.1f %8.2f %8.2f %8.2f %8.2f %6s %8s\n", r.at("n").c_str(),
-                std::stod(r.at("seconds")), std::stod(r.at("peak_mib")), std::stod(r.at("mean_s")),
-                std::stod(r.at("gram_s")), std::stod(r.at("eigen_s")), std::stod(r.at("images_s")),
-                r.at("modes").c_str(), r.at("kept").c_str());
+    std::printf("%7s %10s %10.2f %10.1f %8.2f %8.2f %8.2f %8.2f %8.2f %6s %10s %9s\n",
+                r.at("n").c_str(), r.at("method").c_str(), std::stod(r.at("seconds")),
+                std::stod(r.at("peak_mib")), std::stod(r.at("mean_s")), std::stod(r.at("gram_s")),
+                std::stod(r.at("eigen_s")), std::stod(r.at("images_s")),
+                std::stod(r.at("sketch_s")), r.at("modes").c_str(), r.at("kept").c_str(),
+                r.at("bound").c_str());
+  // Each N run both ways: randomized against gram, in time and in the variance explained.
+  for (const auto& g : rows)
+    for (const auto& r : rows)
+      if (g.at("n") == r.at("n") && g.at("method") == "gram" && r.at("method") == "randomized")
+        std::printf(
+            "N=%s: randomized x%.3f gram's time, x%.2f its peak memory; variance explained "
+            "%+.2e against gram's (its measured bound %s)\n",
+            g.at("n").c_str(), std::stod(r.at("seconds")) / std::stod(g.at("seconds")),
+            std::stod(r.at("peak_mib")) / std::stod(g.at("peak_mib")),
+            std::stod(r.at("kept")) - std::stod(g.at("kept")), r.at("bound").c_str());
 
   int baseline_n = 500;
   const std::map<std::string, std::string>* ours = nullptr;
@@ -258,7 +281,8 @@ int runAll(const std::vector<int>& sizes, int pixels, int block, bool baseline) 
 int benchMain(int argc, char** argv) {
   std::vector<int> sizes = {500, 2000, 8000};
   int pixels = 70000, block = 256, child_n = 0;
-  std::string direct;
+  std::string direct, method = "auto";
+  std::vector<std::string> methods = {"auto"};
   bool baseline = true;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -281,15 +305,27 @@ int benchMain(int argc, char** argv) {
       direct = value();
     } else if (arg == "--no-baseline") {
       baseline = false;
+    } else if (arg == "--method") {
+      method = value();
+    } else if (arg == "--methods") {
+      methods.clear();
+      std::stringstream in(value());
+      std::string m;
+      while (std::getline(in, m, ',')) {
+        texturePcaMethodFromName(m);  // a wrong name fails here, not in a child
+        methods.push_back(m);
+      }
     } else {
       throw Error("unknown argument '" + arg +
-                  "' (use --quick, --sizes N1,N2, --pixels P, --block B, --no-baseline)");
+                  "' (use --quick, --sizes N1,N2, --pixels P, --block B, --no-baseline, "
+                  "--methods M1,M2)");
     }
   }
   if (sizes.empty() || pixels < 1 || block < 1) throw Error("bad --sizes, --pixels or --block");
   if (!direct.empty()) return runDirect(direct, child_n, pixels);
-  if (child_n > 0) return runOne(child_n, pixels, block);
-  return runAll(sizes, pixels, block, baseline);
+  if (child_n > 0) return runOne(child_n, pixels, block, method);
+  if (methods.empty()) throw Error("bad --methods");
+  return runAll(sizes, pixels, block, baseline, methods);
 }
 
 }  // namespace

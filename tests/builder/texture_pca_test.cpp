@@ -244,5 +244,117 @@ TEST(TexturePca, RefusesBadInput) {
   EXPECT_THROW(textureModel(good, options), Error);
 }
 
+// A spectrum that decays slowly: variance 100 / (k + 1) on `modes` directions, plus noise.
+Synthetic slowSpectrum(int pixels, int n, int modes, unsigned seed) {
+  Eigen::VectorXd v(modes);
+  for (int k = 0; k < modes; ++k) v[k] = 100.0 / (k + 1);
+  return makeSynthetic(pixels, n, v, 0.05, seed);
+}
+
+TEST(RandomizedTexturePca, EqualsTheGramPcaWhenTheSketchSpansEveryTexture) {
+  const Synthetic s = slowSpectrum(400, 60, 40, 11);
+  TexturePcaOptions options;
+  options.variance_fraction = 0.99;
+  options.block_size = 16;
+  MatrixTextureSource a(s.textures), b(s.textures);
+  options.method = TexturePcaMethod::kGram;
+  const AppearanceModel gram = textureModel(a, options);
+  options.method = TexturePcaMethod::kRandomized;
+  options.sketch_width = 60;  // = N
+  TexturePcaReport report;
+  const AppearanceModel randomized = textureModel(b, options, &report);
+  EXPECT_EQ(report.method, TexturePcaMethod::kRandomized);
+  EXPECT_EQ(report.sketch_width, 60);
+  ASSERT_EQ(randomized.modeCount(), gram.modeCount());
+  EXPECT_LT(subspaceSine(gram.modes, randomized.modes), 1e-6);
+  for (int k = 0; k < gram.modeCount(); ++k)
+    EXPECT_NEAR(randomized.variances[k], gram.variances[k], 1e-8 * gram.variances[k]) << k;
+  EXPECT_NEAR(randomized.variance_kept, gram.variance_kept, 1e-10);
+  EXPECT_LT(report.unexplained_bound, 1e-10);
+  EXPECT_LT((randomized.gain_offset - gram.gain_offset).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(RandomizedTexturePca, ItsMeasuredBoundHoldsAgainstTheExactPca) {
+  // 600 textures, a sketch of 40 for 30 modes: the sketch misses part of the tail.
+  const Synthetic s = slowSpectrum(500, 600, 200, 12);
+  TexturePcaOptions options;
+  options.max_modes = 30;
+  options.block_size = 64;
+  MatrixTextureSource a(s.textures), b(s.textures);
+  options.method = TexturePcaMethod::kGram;
+  const AppearanceModel gram = textureModel(a, options);
+  std::map<int, double> deficit;  // the exact modes' variance share over the randomised ones'
+  for (int q : {0, 2}) {
+    options.method = TexturePcaMethod::kRandomized;
+    options.power_iterations = q;
+    TexturePcaReport report;
+    const AppearanceModel randomized = textureModel(b, options, &report);
+    ASSERT_EQ(randomized.modeCount(), 30);
+    EXPECT_EQ(report.sketch_width, 40);
+    EXPECT_DOUBLE_EQ(report.passes, 3 + q);
+    // The exact modes explain at least as much as any 30 (optimality), at most the bound more.
+    deficit[q] = gram.variance_kept - randomized.variance_kept;
+    EXPECT_GE(deficit[q], -1e-12) << q;
+    EXPECT_LE(deficit[q], report.unexplained_bound) << q;
+    EXPECT_GT(report.unexplained_bound, 0) << q;
+    // With the power iterations the leading modes are the exact ones (without: sine 0.38).
+    if (q == 2) EXPECT_LT(subspaceSine(randomized.modes, gram.modes.leftCols(3)), 0.02);
+  }
+  // On this flat spectrum (mode 30 has 1.3 times the variance of mode 40) the power iterations
+  // take the sketch's 30 modes to within 0.6 % of the exact ones' share, 5 times nearer than none.
+  EXPECT_LT(deficit[2], 0.01);
+  EXPECT_LT(deficit[2], 0.3 * deficit[0]);
+}
+
+TEST(RandomizedTexturePca, WidensTheSketchUntilTheFractionIsReached) {
+  const Synthetic s = slowSpectrum(300, 200, 80, 13);
+  TexturePcaOptions options;
+  options.variance_fraction = 0.9;
+  options.block_size = 32;
+  MatrixTextureSource a(s.textures), b(s.textures);
+  options.method = TexturePcaMethod::kGram;
+  const AppearanceModel gram = textureModel(a, options);
+  options.method = TexturePcaMethod::kRandomized;
+  options.sketch_width = 8;
+  TexturePcaReport report;
+  const AppearanceModel randomized = textureModel(b, options, &report);
+  EXPECT_GT(report.sketch_width, 8);
+  EXPECT_GE(randomized.variance_kept, 0.9 * (1 - 1e-12));
+  EXPECT_GE(report.sketch_width, randomized.modeCount() + kSketchOversampling);
+  EXPECT_NEAR(randomized.modeCount(), gram.modeCount(), 1);
+}
+
+TEST(RandomizedTexturePca, GivesTheSameModelForAnyBlockSize) {
+  const Synthetic s = slowSpectrum(200, 90, 30, 14);
+  TexturePcaOptions options;
+  options.method = TexturePcaMethod::kRandomized;
+  options.max_modes = 12;
+  std::map<int, AppearanceModel> models;
+  for (int block : {1, 7, 1000}) {
+    options.block_size = block;
+    MatrixTextureSource source(s.textures);
+    models[block] = textureModel(source, options);
+  }
+  for (int block : {1, 7})
+    EXPECT_LT((models[block].modes - models[1000].modes).cwiseAbs().maxCoeff(), 1e-9) << block;
+}
+
+TEST(RandomizedTexturePca, AutoIsExactUpToItsLimitAndNamesParse) {
+  EXPECT_EQ(resolvedTexturePcaMethod(TexturePcaMethod::kAuto, kGramMaxTextures),
+            TexturePcaMethod::kGram);
+  EXPECT_EQ(resolvedTexturePcaMethod(TexturePcaMethod::kAuto, kGramMaxTextures + 1),
+            TexturePcaMethod::kRandomized);
+  EXPECT_EQ(resolvedTexturePcaMethod(TexturePcaMethod::kGram, 1000000), TexturePcaMethod::kGram);
+  for (TexturePcaMethod m :
+       {TexturePcaMethod::kAuto, TexturePcaMethod::kGram, TexturePcaMethod::kRandomized})
+    EXPECT_EQ(texturePcaMethodFromName(texturePcaMethodName(m)), m);
+  EXPECT_THROW(texturePcaMethodFromName("svd"), Error);
+  const Synthetic s = slowSpectrum(50, 10, 5, 15);
+  MatrixTextureSource source(s.textures);
+  TexturePcaOptions options;
+  options.sketch_width = -1;
+  EXPECT_THROW(textureModel(source, options), Error);
+}
+
 }  // namespace
 }  // namespace aam25d
