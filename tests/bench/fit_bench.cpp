@@ -17,7 +17,9 @@
 // --multiview (default 25000, the default model's finest level; --quick: 20000): ESFA fitted to
 // 1, 2 and 3 views of a rig at once (fitter/multiview_fitter.h), each ratio to the one-view fit.
 // Last, ESFA and SFA with the model's sliding contour (common/contour_slide.h) against the fixed
-// contour, per size.
+// contour, per size. Beside every algorithm, the memory floor of the same sizes and threads
+// (memory_floor.h: one fused pass, the warp, the vertex terms), measured in the same run, and
+// each algorithm's ratio to it.
 // Every fit runs with epsilon = 0, no stall stop and a fixed iteration count, so ms/iteration =
 // time / iterations (per-fit setup and the final evaluation included). Exits non-zero when ESFA at
 // the paper's size (a run with ~69K pixels), single-threaded, takes more than --bound-ms (default
@@ -63,6 +65,7 @@
 #include "fitter/internal/pose.h"
 #include "fitter/internal/shape2d.h"
 #include "fitter/multiview_fitter.h"
+#include "memory_floor.h"
 
 namespace aam25d {
 namespace {
@@ -368,6 +371,7 @@ struct SizeRun {
   double model_ms = 0, construct_ms = 0, first_esfa_ms = 0, coupling_ms = 0, start_rms = 0;
   int n2d = 0, pixels2d = 0;             // the 2D baseline model: shape modes, base mesh pixels
   std::vector<std::vector<Cell>> cells;  // [threads index][algorithm]
+  std::vector<double> floor_ms;          // [threads index]: memory_floor.h, the same run
 };
 
 std::vector<int> parseInts(const std::string& s) {
@@ -465,11 +469,15 @@ SizeRun runSize(const TexturedMesh& mesh, int target, const std::vector<int>& th
         c.rms = pointRms(res.landmarks, bi.truth_landmarks);
         c.status = fitStatusName(res.status);
       }
+    // The floor of these sizes on these threads, between the algorithms' runs and the next.
+    run.floor_ms.push_back(memoryFloorMs(*fm, bi.image, bi.truth_landmarks,
+                                         Eigen::VectorXf::Constant(fm->basis().cols(), 0.01f),
+                                         thread_counts[ti], std::max(5, reps * iterations)));
     std::printf("  threads %-7s:", threadLabel(thread_counts[ti]).c_str());
     for (int ai = 0; ai < kAlgorithmCount; ++ai)
       std::printf(" %s %.2f", algorithmName(kAlgorithms[ai]).c_str(),
                   median(run.cells[ti][ai].ms_per_it));
-    std::printf("  (ms/it)\n");
+    std::printf("; floor %.2f  (ms/it)\n", run.floor_ms[ti]);
     std::fflush(stdout);
   }
   return run;
@@ -721,6 +729,30 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
       "(start RMS %.2f px; the rms column shows the fits do converge, not a speed figure; the 2D "
       "baselines use a 2D model of n = %d modes and %d pixels)\n",
       runs[0].start_rms, runs[0].n2d, runs[0].pixels2d);
+
+  // The floor: one fused pass of what every iteration must touch (memory_floor.h).
+  std::printf("\n== ms per iteration against the memory floor of the same sizes, same run ==\n");
+  std::printf("%-7s", "alg");
+  for (const SizeRun& r : runs)
+    for (int t : thread_counts) {
+      char h[64];
+      std::snprintf(h, sizeof(h), "%dpx t=%s", r.pixels, threadLabel(t).c_str());
+      std::printf(" | %-21s", h);
+    }
+  std::printf("\n%-7s", "floor");
+  for (const SizeRun& r : runs)
+    for (size_t ti = 0; ti < thread_counts.size(); ++ti)
+      std::printf(" | %8.2f ms  x%-6.3f", r.floor_ms[ti], 1.0);
+  std::printf("\n");
+  for (int ai = 0; ai < kAlgorithmCount; ++ai) {
+    std::printf("%-7s", algorithmName(kAlgorithms[ai]).c_str());
+    for (const SizeRun& r : runs)
+      for (size_t ti = 0; ti < thread_counts.size(); ++ti) {
+        const double ms = median(r.cells[ti][ai].ms_per_it);
+        std::printf(" | %8.2f ms  x%-6.3f", ms, ms / r.floor_ms[ti]);
+      }
+    std::printf("\n");
+  }
   if (!csv_path.empty()) {
     // One row per (pixels, threads, algorithm): what scripts/eval/exp5_cost.sh tabulates.
     std::FILE* f = std::fopen(csv_path.c_str(), "w");
@@ -760,6 +792,14 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
         "\nESFA / SFA at %d px, 1 thread: %.3f (%.2f / %.2f ms per iteration; paper MATLAB "
         "780 / 1820 = %.3f)\n",
         big.pixels, esfa / sfa, esfa, sfa, 780.0 / 1820.0);
+    std::printf("ESFA / floor at %d px, 1 thread: %.3f (%.2f / %.2f ms; issue 41's target 1.3)\n",
+                big.pixels, esfa / big.floor_ms[ti], esfa, big.floor_ms[ti]);
+    for (size_t tj = 0; tj < thread_counts.size(); ++tj)
+      if (thread_counts[tj] != 1)
+        std::printf(
+            "ESFA on %s threads / 1 thread at %d px: %.3f (floor %.3f; issue 41's target 0.6)\n",
+            threadLabel(thread_counts[tj]).c_str(), big.pixels,
+            median(big.cells[tj][2].ms_per_it) / esfa, big.floor_ms[tj] / big.floor_ms[ti]);
     if (bound_ms > 0) {
       const bool ok = esfa <= bound_ms;
       std::printf("target ESFA <= %.1f ms per iteration single-threaded at %d px: %s (%.2f ms)\n",
