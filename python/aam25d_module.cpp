@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -268,6 +269,25 @@ void bindModel(py::module_& m) {
           py::arg("K"), py::arg("distortion"), py::arg("image_size"),
           "The model through another calibrated camera (K 3x3, OpenCV distortion, (width, "
           "height)): aam25d-fit --camera.")
+      .def(
+          "with_focal",
+          [](const PyModel& p, double focal_px, std::pair<int, int> image_size) {
+            if (p.model->is2d())
+              throw py::value_error("a 2D AAM has no camera (it fits images of any size)");
+            if (!(focal_px > 0) || !std::isfinite(focal_px))
+              throw py::value_error("focal_px must be a positive focal length in pixels");
+            if (image_size.first <= 0 || image_size.second <= 0)
+              throw py::value_error("image_size must be positive (width, height)");
+            PyModel out;
+            out.model = std::make_shared<const Model>(
+                withCamera(*p.model, focalCamera(focal_px, image_size.first, image_size.second)));
+            out.path = p.path;
+            return out;
+          },
+          py::arg("focal_px"), py::arg("image_size"),
+          "The model through an uncalibrated pinhole of this focal length for images of "
+          "image_size (width, height): principal point at the image centre, no distortion, as "
+          "aam25d-fit --focal. The metric depth and size then carry the focal length's error.")
       .def(
           "inspect",
           [](const PyModel& p) {

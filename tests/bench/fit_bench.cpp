@@ -676,6 +676,17 @@ void runContourSlideSection(const TexturedMesh& mesh, const std::vector<int>& si
   }
 }
 
+// The per-iteration tables' heads: a column per size and thread count.
+void printColumnHeads(const std::vector<SizeRun>& runs, const std::vector<int>& thread_counts) {
+  std::printf("%-7s", "alg");
+  for (const SizeRun& r : runs)
+    for (int t : thread_counts) {
+      char h[64];
+      std::snprintf(h, sizeof(h), "%dpx t=%s", r.pixels, threadLabel(t).c_str());
+      std::printf(" | %-21s", h);
+    }
+}
+
 int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts, int reps,
            int iterations, double bound_ms, const std::string& csv_path,
            const std::vector<FeatureType>& features, const std::vector<int>& multiview_sizes) {
@@ -701,13 +712,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
 
   // ms per iteration and ratios to SFA.
   std::printf("\n== ms per iteration (median), ratio to SFA in the same run ==\n");
-  std::printf("%-7s", "alg");
-  for (const SizeRun& r : runs)
-    for (int t : thread_counts) {
-      char h[64];
-      std::snprintf(h, sizeof(h), "%dpx t=%s", r.pixels, threadLabel(t).c_str());
-      std::printf(" | %-21s", h);
-    }
+  printColumnHeads(runs, thread_counts);
   std::printf(" | %-16s | %s\n", "paper MATLAB 69K", "rms px (1st col)");
   for (int ai = 0; ai < kAlgorithmCount; ++ai) {
     std::printf("%-7s", algorithmName(kAlgorithms[ai]).c_str());
@@ -732,13 +737,7 @@ int runAll(const std::vector<int>& sizes, const std::vector<int>& thread_counts,
 
   // The floor: one fused pass of what every iteration must touch (memory_floor.h).
   std::printf("\n== ms per iteration against the memory floor of the same sizes, same run ==\n");
-  std::printf("%-7s", "alg");
-  for (const SizeRun& r : runs)
-    for (int t : thread_counts) {
-      char h[64];
-      std::snprintf(h, sizeof(h), "%dpx t=%s", r.pixels, threadLabel(t).c_str());
-      std::printf(" | %-21s", h);
-    }
+  printColumnHeads(runs, thread_counts);
   std::printf("\n%-7s", "floor");
   for (const SizeRun& r : runs)
     for (size_t ti = 0; ti < thread_counts.size(); ++ti)

@@ -112,6 +112,26 @@ def test_with_camera_of_its_own_camera_fits_the_same(model):
         model.with_camera(np.zeros((3, 3)), model.distortion, (width, height))
 
 
+def test_with_focal_fits_as_aam25d_fit_focal(model, tmp_path):
+    """Model.with_focal (aam25d-fit --focal F): the same camera, so the same landmarks as the
+    tool's from the same start; refusals for a focal length that is not one."""
+    image_path = capture(4)
+    start = read_pts(image_path.replace(".png", ".pts"))
+    width, height = model.image_size
+    r = aam25d.Fitter(model.with_focal(1100.0, (width, height))).fit(read_image(image_path),
+                                                                     start=start)
+    out = tmp_path / "fits"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--init", "landmarks",
+                    "--focal", "1100", image_path, "-o", str(out), "--quiet"], check=True,
+                   capture_output=True)
+    tool = json.load(open(out / "face_004.json"))
+    assert tool["camera"]["source"] == "focal"
+    assert np.array_equal(r.landmarks, np.array(tool["landmarks"]))
+    for bad in (0.0, -5.0, float("nan")):
+        with pytest.raises(ValueError, match="focal"):
+            model.with_focal(bad, (width, height))
+
+
 def test_a_photograph_of_another_aspect_ratio_fits_as_the_tool_fits_it(model, tmp_path):
     """An image of another size and aspect ratio (a square crop of a capture) is a photograph of
     an unknown camera: Python fits it through the default field of view, as aam25d-fit does, to
