@@ -19,19 +19,21 @@ VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradi
       gradient.cols() != error.size() || (weights && weights->size() != error.size()))
     throw Error("vertexTerms: the error, gradient and weights do not match the frame");
   const int T = static_cast<int>(frame.triangles.size());
-  using Mat6 = Eigen::Matrix<float, 6, 6>;
-  using Vec6 = Eigen::Matrix<float, 6, 1>;
   // Per triangle (its 6 vertex coordinates are fixed), then scattered once. Every channel of a
   // pixel shares its triangle and barycentric weights w, so the pixel's 6 x 6 block is
   // (w w^T) (x) G with G = sum_c rho_c g_c g_c^T (2 x 2), and its 6-vector w (x) sum_c rho_c e_c
   // g_c: the channels sum into 5 numbers before the one Kronecker update (dense SIFT's 8
-  // channels: a third of the operations of one rank-1 update per channel).
+  // channels: a third of the operations of one rank-1 update per channel). Both factors are
+  // symmetric, so a triangle sums the 6 distinct w_j w_k times the 3 distinct entries of G
+  // (18 numbers, not the 36 of the block) and expands them into the block once, at the end.
+  struct TriangleSums {
+    float wwg[18];  // pair (j <= k) q = 0..5 of (00, 01, 02, 11, 12, 22), times (xx, xy, yy)
+    float wr[6];    // w_j (rx, ry)
+  };
   const int chunks = chunkCount(threads, n);
-  std::vector<std::vector<Mat6>> hess(chunks, std::vector<Mat6>(T, Mat6::Zero()));
-  std::vector<std::vector<Vec6>> rhs(chunks, std::vector<Vec6>(T, Vec6::Zero()));
+  std::vector<std::vector<TriangleSums>> sums(chunks, std::vector<TriangleSums>(T, TriangleSums{}));
   parallelChunks(threads, n, [&](int chunk, int begin, int end) {
-    std::vector<Mat6>& h = hess[chunk];
-    std::vector<Vec6>& r = rhs[chunk];
+    std::vector<TriangleSums>& acc = sums[chunk];
     for (int i = begin; i < end; ++i) {
       float gxx = 0, gxy = 0, gyy = 0, rx = 0, ry = 0;
       bool any = false;
@@ -48,31 +50,36 @@ VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradi
         ry += re * gy;
       }
       if (!any) continue;
-      const int t = frame.pixel_triangle[i];
-      const Eigen::Vector3f w = frame.weights.col(i).cast<float>();
-      Mat6& ht = h[t];
-      for (int j = 0; j < 3; ++j) {
-        r[t][2 * j] += w[j] * rx;
-        r[t][2 * j + 1] += w[j] * ry;
-        for (int k = 0; k < 3; ++k) {
-          const float wjk = w[j] * w[k];
-          ht(2 * j, 2 * k) += wjk * gxx;
-          ht(2 * j, 2 * k + 1) += wjk * gxy;
-          ht(2 * j + 1, 2 * k) += wjk * gxy;
-          ht(2 * j + 1, 2 * k + 1) += wjk * gyy;
-        }
-      }
+      TriangleSums& t = acc[frame.pixel_triangle[i]];
+      const float w0 = static_cast<float>(frame.weights(0, i));
+      const float w1 = static_cast<float>(frame.weights(1, i));
+      const float w2 = static_cast<float>(frame.weights(2, i));
+      const float ww[6] = {w0 * w0, w0 * w1, w0 * w2, w1 * w1, w1 * w2, w2 * w2};
+      const float g[3] = {gxx, gxy, gyy};
+      for (int q = 0; q < 6; ++q)
+        for (int e = 0; e < 3; ++e) t.wwg[3 * q + e] += ww[q] * g[e];
+      const float wr[6] = {w0 * rx, w0 * ry, w1 * rx, w1 * ry, w2 * rx, w2 * ry};
+      for (int k = 0; k < 6; ++k) t.wr[k] += wr[k];
     }
   });
+  // The pair index of (j, k) in wwg.
+  constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
   const int v = static_cast<int>(frame.vertices.size());
   VertexTerms out{Eigen::MatrixXd::Zero(2 * v, 2 * v), Eigen::VectorXd::Zero(2 * v)};
   for (int c = 0; c < chunks; ++c)
     for (int t = 0; t < T; ++t) {
       const Eigen::Vector3i& tri = frame.triangles[t];
-      for (int a = 0; a < 6; ++a) {
-        const int ra = 2 * tri[a / 2] + a % 2;
-        out.BtWE[ra] += rhs[c][t][a];
-        for (int b = 0; b < 6; ++b) out.BtWB(ra, 2 * tri[b / 2] + b % 2) += hess[c][t](a, b);
+      const TriangleSums& ts = sums[c][t];
+      for (int j = 0; j < 3; ++j) {
+        out.BtWE[2 * tri[j]] += ts.wr[2 * j];
+        out.BtWE[2 * tri[j] + 1] += ts.wr[2 * j + 1];
+        for (int k = 0; k < 3; ++k) {
+          const float* g = ts.wwg + 3 * kPair[j][k];
+          out.BtWB(2 * tri[j], 2 * tri[k]) += g[0];
+          out.BtWB(2 * tri[j], 2 * tri[k] + 1) += g[1];
+          out.BtWB(2 * tri[j] + 1, 2 * tri[k]) += g[1];
+          out.BtWB(2 * tri[j] + 1, 2 * tri[k] + 1) += g[2];
+        }
       }
     }
   return out;
