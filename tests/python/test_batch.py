@@ -132,6 +132,7 @@ def test_killed_worker_loses_nothing_and_the_rerun_skips(reference, tmp_path):
         pid = cluster.client.run(os.getpid, workers=tracking)[tracking[0]]
         os.kill(pid, signal.SIGKILL)
         frames_at_kill = open(log).read().count("\n")
+        print("killed %s (pid %d) at %d of %d frames" % (tracking[0], pid, frames_at_kill, FRAMES))
         stdout, stderr = proc.communicate(timeout=300)
         assert proc.returncode == 0, stderr
         assert frames_at_kill < FRAMES  # killed mid-video
