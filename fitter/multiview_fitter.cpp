@@ -1,6 +1,9 @@
 #include "fitter/multiview_fitter.h"
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
+#include <vector>
 
 #include "common/error.h"
 #include "common/warp.h"
@@ -15,6 +18,7 @@
 #include "fitter/internal/gradient_policy.h"
 #include "fitter/internal/iteration_25d.h"
 #include "fitter/internal/normal_equations.h"
+#include "fitter/internal/parallel.h"
 #include "fitter/internal/parameter_prior.h"
 #include "fitter/internal/pose.h"
 #include "fitter/internal/robust_weighting.h"
@@ -60,11 +64,12 @@ class MultiViewIteration : public FitIteration {
 
   std::string evaluateWarp(const FitState& st) override {
     evaluated_ = st;
-    for (size_t k = 0; k < views_.size(); ++k) {
+    forEachView([&](size_t k) {
       View& v = *views_[k];
       v.ev = evaluateWarp25d(v.fm, v.features, viewState(st, k), params_.max_outside_fraction);
-      if (!v.ev.failure.empty()) return viewName(k) + v.ev.failure;
-    }
+    });
+    for (size_t k = 0; k < views_.size(); ++k)
+      if (!views_[k]->ev.failure.empty()) return viewName(k) + views_[k]->ev.failure;
     return "";
   }
   // Camera 1's, whether or not its view has an image.
@@ -72,18 +77,23 @@ class MultiViewIteration : public FitIteration {
 
   // The cost: the RMS over every view's samples (each view has as many).
   double formErrorImage(FitState* st, std::string* failure) override {
+    std::vector<std::string> failures(views_.size());
+    std::vector<FitState> states(views_.size());
+    std::vector<double> rms(views_.size(), 0.0);
+    forEachView([&](size_t k) {
+      View& v = *views_[k];
+      states[k] = viewState(*st, k);
+      failures[k] = v.appearance->formErrorImage(v.ev, &states[k], &v.error);
+      if (failures[k].empty()) rms[k] = weightedRms(v.error.error, v.error.weights());
+    });
     double sum = 0;
     for (size_t k = 0; k < views_.size(); ++k) {
-      View& v = *views_[k];
-      FitState s = viewState(*st, k);
-      *failure = v.appearance->formErrorImage(v.ev, &s, &v.error);
-      if (!failure->empty()) {
-        *failure = viewName(k) + *failure;
+      if (!failures[k].empty()) {
+        *failure = viewName(k) + failures[k];
         return 0;
       }
-      st->lambda.segment(k * M_, M_) = s.lambda;
-      const double rms = weightedRms(v.error.error, v.error.weights());
-      sum += rms * rms;
+      st->lambda.segment(k * M_, M_) = states[k].lambda;
+      sum += rms[k] * rms[k];
     }
     return std::sqrt(sum / views_.size());
   }
@@ -92,16 +102,18 @@ class MultiViewIteration : public FitIteration {
     const int P = static_cast<int>(st.p.size()) + 6;
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(P);
-    std::vector<ReducedSystem> reduced;
-    for (size_t k = 0; k < views_.size(); ++k) {
+    std::vector<ReducedSystem> reduced(views_.size());
+    forEachView([&](size_t k) {
       View& v = *views_[k];
       const FitState s = viewState(st, k);
       const Gradient gradient = v.gradient->compute(v.ev, v.appearance->gradientTexture(v.error));
       const ShapePoseSystem sys =
           shapePoseSystem(v.fm, st.p, v.ev, gradient, v.error, params_.threads);
-      reduced.push_back(v.appearance->reduce(sys, gradient, *v.gradient, v.error, s));
-      H += reduced.back().H;
-      b += reduced.back().b;
+      reduced[k] = v.appearance->reduce(sys, gradient, *v.gradient, v.error, s);
+    });
+    for (const ReducedSystem& r : reduced) {  // in view order, as one thread would add them
+      H += r.H;
+      b += r.b;
     }
     // One shape, one prior on it.
     if (prior_.active()) ParameterPrior::add(prior_.shapePrecision(), st.p, 0, true, &H, &b);
@@ -164,6 +176,33 @@ class MultiViewIteration : public FitIteration {
   }
 
  private:
+  // fn(k) for every view, the views on as many threads as the fit may use. A view's own pixel
+  // loops keep their chunks (fitter/internal/parallel.h) and, inside this team, run them one
+  // after another (OpenMP does not nest), so every sum is the one a serial run of the views
+  // makes. An exception in a view is rethrown here, the first view's first.
+  template <class Fn>
+  void forEachView(Fn&& fn) const {
+    const int views = static_cast<int>(views_.size());
+    const int threads = std::min(effectiveThreads(params_.threads), views);
+    if (threads <= 1) {  // no team: a view's loops keep their own (a nested team is made anew)
+      for (int k = 0; k < views; ++k) fn(static_cast<size_t>(k));
+      return;
+    }
+    std::vector<std::exception_ptr> errors(views);
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+#endif
+    for (int k = 0; k < views; ++k) {
+      try {
+        fn(static_cast<size_t>(k));
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& e : errors)
+      if (e) std::rethrow_exception(e);
+  }
+
   FitState viewState(const FitState& st, size_t k) const {
     FitState s;
     s.p = st.p;
