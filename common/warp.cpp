@@ -66,6 +66,11 @@ Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& pos
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
     const float* r0 = image.ptr<float>(y0);
     const float* r1 = image.ptr<float>(y1);
+    if (C == 1) {  // grey: the loop below for c = 0, without its index arithmetic
+      values[i] =
+          (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+      continue;
+    }
     for (int c = 0; c < C; ++c)
       values[c * n + i] = (1 - fy) * ((1 - fx) * r0[x0 * C + c] + fx * r0[x1 * C + c]) +
                           fy * ((1 - fx) * r1[x0 * C + c] + fx * r1[x1 * C + c]);
