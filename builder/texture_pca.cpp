@@ -309,13 +309,6 @@ TexturePcaMethod resolvedTexturePcaMethod(TexturePcaMethod method, int n) {
   return n <= kGramMaxTextures ? TexturePcaMethod::kGram : TexturePcaMethod::kRandomized;
 }
 
-TexturePcaMethod texturePcaMethodFromName(const std::string& name) {
-  if (name == "auto") return TexturePcaMethod::kAuto;
-  if (name == "gram") return TexturePcaMethod::kGram;
-  if (name == "randomized") return TexturePcaMethod::kRandomized;
-  throw Error("the texture PCA method is auto, gram or randomized, not '" + name + "'");
-}
-
 std::string texturePcaMethodName(TexturePcaMethod method) {
   switch (method) {
     case TexturePcaMethod::kAuto:
@@ -326,6 +319,13 @@ std::string texturePcaMethodName(TexturePcaMethod method) {
       return "randomized";
   }
   return "auto";
+}
+
+TexturePcaMethod texturePcaMethodFromName(const std::string& name) {
+  for (TexturePcaMethod m :
+       {TexturePcaMethod::kAuto, TexturePcaMethod::kGram, TexturePcaMethod::kRandomized})
+    if (texturePcaMethodName(m) == name) return m;
+  throw Error("the texture PCA method is auto, gram or randomized, not '" + name + "'");
 }
 
 AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options,

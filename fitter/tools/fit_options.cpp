@@ -334,16 +334,16 @@ bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
   return true;
 }
 
-// --camera or --focal, not both.
-void checkOneCamera(const Options& o) {
+// A model, and --camera or --focal, not both: what every use of the options needs.
+void checkModelAndCamera(const Options& o) {
+  if (o.model_path.empty()) throw UsageError("give the model file with --model");
   if (!o.camera_path.empty() && o.focal_px)
     throw UsageError("--camera and --focal both give the camera: give one");
 }
 
 // What the options say together: one camera, a rig's views and nothing else, an output.
 void checkOptions(const Options& o) {
-  if (o.model_path.empty()) throw UsageError("give the model file with --model");
-  checkOneCamera(o);
+  checkModelAndCamera(o);
   if (!o.rig_path.empty() || !o.views.empty()) {
     if (o.rig_path.empty()) throw UsageError("--views needs the rig's calibration (--calib)");
     if (o.views.empty())
@@ -430,9 +430,8 @@ Options parseSessionOptions(const std::vector<std::string>& arguments) {
     throw UsageError(
         "a session fits image and video files: --input-device, --calib, --views and --resume "
         "(a session continues a partial video itself) do not apply");
-  if (o->model_path.empty()) throw UsageError("give the model file with --model");
+  checkModelAndCamera(*o);
   if (o->out_dir.empty()) throw UsageError("give the output folder with -o");
-  checkOneCamera(*o);
   return *o;
 }
 

@@ -251,14 +251,20 @@ Synthetic slowSpectrum(int pixels, int n, int modes, unsigned seed) {
   return makeSynthetic(pixels, n, v, 0.05, seed);
 }
 
+// The exact PCA of `s` under `options` (their method aside): what a randomised model is held to.
+AppearanceModel gramModelOf(const Synthetic& s, TexturePcaOptions options) {
+  options.method = TexturePcaMethod::kGram;
+  MatrixTextureSource source(s.textures);
+  return textureModel(source, options);
+}
+
 TEST(RandomizedTexturePca, EqualsTheGramPcaWhenTheSketchSpansEveryTexture) {
   const Synthetic s = slowSpectrum(400, 60, 40, 11);
   TexturePcaOptions options;
   options.variance_fraction = 0.99;
   options.block_size = 16;
-  MatrixTextureSource a(s.textures), b(s.textures);
-  options.method = TexturePcaMethod::kGram;
-  const AppearanceModel gram = textureModel(a, options);
+  const AppearanceModel gram = gramModelOf(s, options);
+  MatrixTextureSource b(s.textures);
   options.method = TexturePcaMethod::kRandomized;
   options.sketch_width = 60;  // = N
   TexturePcaReport report;
@@ -280,9 +286,8 @@ TEST(RandomizedTexturePca, ItsMeasuredBoundHoldsAgainstTheExactPca) {
   TexturePcaOptions options;
   options.max_modes = 30;
   options.block_size = 64;
-  MatrixTextureSource a(s.textures), b(s.textures);
-  options.method = TexturePcaMethod::kGram;
-  const AppearanceModel gram = textureModel(a, options);
+  const AppearanceModel gram = gramModelOf(s, options);
+  MatrixTextureSource b(s.textures);
   std::map<int, double> deficit;  // the exact modes' variance share over the randomised ones'
   for (int q : {0, 2}) {
     options.method = TexturePcaMethod::kRandomized;
@@ -311,9 +316,8 @@ TEST(RandomizedTexturePca, WidensTheSketchUntilTheFractionIsReached) {
   TexturePcaOptions options;
   options.variance_fraction = 0.9;
   options.block_size = 32;
-  MatrixTextureSource a(s.textures), b(s.textures);
-  options.method = TexturePcaMethod::kGram;
-  const AppearanceModel gram = textureModel(a, options);
+  const AppearanceModel gram = gramModelOf(s, options);
+  MatrixTextureSource b(s.textures);
   options.method = TexturePcaMethod::kRandomized;
   options.sketch_width = 8;
   TexturePcaReport report;
