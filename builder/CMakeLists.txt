@@ -24,6 +24,7 @@ add_library(aam25d_builder
   stereo_shapes.cpp
   training_fits.cpp
   training_textures.cpp
+  texture_blocks.cpp
   texture_pca.cpp
 )
 # The builder runs the fitter on its training images (robust scale, detector box relation).
@@ -44,6 +45,10 @@ endfunction()
 if(AAM25D_WITH_DLIB)
   aam25d_tool(aam25d-landmark tools/landmark_main.cpp)
 endif()
+# aam25d_build_tool: aam25d-build's run, for its main and the Python module (aam25d.build).
+add_library(aam25d_build_tool STATIC tools/build_tool.cpp)
+target_link_libraries(aam25d_build_tool PUBLIC aam25d_builder)
 aam25d_tool(aam25d-build tools/build_main.cpp)
+target_link_libraries(aam25d-build PRIVATE aam25d_build_tool)
 aam25d_tool(aam25d-inspect tools/inspect_main.cpp)
 aam25d_tool(aam25d-check-synthetic tools/check_synthetic_main.cpp)

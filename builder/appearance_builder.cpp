@@ -16,12 +16,12 @@ namespace aam25d {
 namespace {
 
 // The texture PCA of `samples` in `frame`, with the progress shown under `label`.
-AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<TextureSample> samples,
-                                   double image_blur, FeatureType features,
-                                   const TexturePcaOptions& options, const std::string& label,
+AppearanceModel warpedTextureModel(const TextureFrameSpec& frame,
+                                   const std::vector<TextureSample>& samples, double image_blur,
+                                   FeatureType features, const AppearanceOptions& options,
+                                   const TexturePcaOptions& pca_options, const std::string& label,
                                    AppearanceReport* report) {
-  WarpedTextureSource source(frame, std::move(samples), image_blur, features);
-  TexturePcaOptions pca = options;
+  TexturePcaOptions pca = pca_options;
   std::unique_ptr<ProgressLine> line;
   std::string stage;
   pca.progress = [&](const std::string& s, int done, int total) {
@@ -34,8 +34,12 @@ AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<Textur
     }
     line->update(done, total);
   };
+  const WarpedTextureBlocksFactory& make =
+      options.texture_blocks ? options.texture_blocks : localWarpedTextureBlocks;
+  const std::unique_ptr<WarpedTextureBlocks> blocks =
+      make(frame, samples, image_blur, features, pca.block_size, pca.progress);
   TexturePcaReport pca_report;
-  AppearanceModel appearance = textureModel(source, pca, &pca_report);
+  AppearanceModel appearance = textureModel(*blocks, pca, &pca_report);
   if (line) line->finish();
   if (pca_report.method == TexturePcaMethod::kRandomized)
     std::printf(
@@ -44,7 +48,7 @@ AppearanceModel warpedTextureModel(const TextureFrame& frame, std::vector<Textur
         label.c_str(), pca_report.sketch_width, pca_report.passes, appearance.modeCount(),
         100 * appearance.variance_kept, appearance.modeCount(),
         100 * std::min(1.0, appearance.variance_kept + pca_report.unexplained_bound));
-  if (report) *report = {source.count(), source.outsideSamples()};
+  if (report) *report = {blocks->count(), blocks->outsideSamples()};
   return appearance;
 }
 
@@ -92,8 +96,10 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
       options.band);
   AppearanceReport report;
   model.features = options.features;
-  model.appearance = warpedTextureModel(textureFrameOf(model), samples, 0, options.features,
-                                        options.pca, "", &report);
+  const BaseMeshGeometry& fine = model.base_mesh;
+  model.appearance =
+      warpedTextureModel({fine.vertices, model.triangles, fine.width, fine.height, fine.band},
+                         samples, 0, options.features, options, options.pca, "", &report);
 
   // Coarse levels, finest first so that each can be compared with the one above it.
   model.coarse_levels.clear();
@@ -114,8 +120,8 @@ AppearanceReport addAppearance(Model& model, std::vector<TextureSample> samples,
                                       : std::min(pca.max_modes, model.appearance.modeCount());
     const BaseMeshGeometry& g = level.base_mesh;
     level.appearance =
-        warpedTextureModel(makeTextureFrame(g.vertices, model.triangles, g.width, g.height, g.band),
-                           samples, level.image_blur, options.features, pca,
+        warpedTextureModel({g.vertices, model.triangles, g.width, g.height, g.band}, samples,
+                           level.image_blur, options.features, options, pca,
                            "level " + std::to_string(i + 1) + " of " +
                                std::to_string(options.coarse_levels.size() + 1) + ": ",
                            nullptr);

@@ -49,6 +49,9 @@ struct AppearanceOptions {
   // find the pose and the large modes, the finest refines. A level with more than 70 % of the
   // pixels of the level above it is left out. Empty: a one-level model.
   std::vector<CoarseLevelOptions> coarse_levels = coarseLevelsOf({2500, 8000});
+  // Where every level's textures are warped and its PCA passes run (builder/
+  // training_textures.h); empty: here.
+  WarpedTextureBlocksFactory texture_blocks;
 };
 
 struct AppearanceReport {

@@ -20,14 +20,6 @@
 namespace aam25d {
 namespace {
 
-// One held-out image: which fold's model fits it, the image, its landmarks and the start.
-struct HeldOutFit {
-  int fold = 0;
-  cv::Mat image;
-  std::vector<Eigen::Vector2d> truth;
-  std::vector<Eigen::Vector2d> start;
-};
-
 // The landmarks moved and scaled about their centre: a start as far off as a detector's.
 std::vector<Eigen::Vector2d> perturbedStart(const std::vector<Eigen::Vector2d>& v, int index,
                                             double share) {
@@ -79,7 +71,80 @@ std::vector<double> refinements(const std::vector<double>& sorted, size_t b) {
           b + 1 < sorted.size() ? std::sqrt(w * sorted[b + 1]) : w * half};
 }
 
+// The held-out fits on this machine's cores: the images read once, every weight's fits in
+// parallel (one single-threaded fit per thread).
+class LocalHeldOutFits : public HeldOutFits {
+ public:
+  LocalHeldOutFits(const std::vector<std::shared_ptr<const FitModel>>& fold_models,
+                   const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options)
+      : fold_models_(fold_models), fits_(fits), options_(options) {
+    for (const HeldOutFit& f : fits_) images_.push_back(readImageFile(f.image, ImageMode::kGrey));
+  }
+
+  std::vector<double> rms(double weight) override {
+    std::vector<Fitter> fitters;
+    for (const auto& fm : fold_models_) fitters.push_back(heldOutFitter(fm, weight, options_));
+    const int n = static_cast<int>(fits_.size());
+    std::vector<double> out(n, options_.clip_px);
+    // No exception may leave the parallel loop: anything heldOutFitRms does not count as a lost
+    // fit is a bug, kept and thrown after the loop instead of hidden.
+    std::exception_ptr bug;
+#ifdef _OPENMP
+    const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+#endif
+    for (int j = 0; j < n; ++j) {
+      try {
+        out[j] = heldOutFitRms(fitters[fits_[j].fold], images_[j], fits_[j], options_);
+      } catch (...) {
+#ifdef _OPENMP
+#pragma omp critical(prior_selection_bug)
+#endif
+        if (!bug) bug = std::current_exception();
+      }
+    }
+    if (bug) std::rethrow_exception(bug);
+    return out;
+  }
+
+ private:
+  std::vector<std::shared_ptr<const FitModel>> fold_models_;
+  std::vector<HeldOutFit> fits_;
+  PriorSelectionOptions options_;
+  std::vector<cv::Mat> images_;
+};
+
 }  // namespace
+
+HeldOutFits::~HeldOutFits() = default;
+
+std::unique_ptr<HeldOutFits> localHeldOutFits(
+    const std::vector<std::shared_ptr<const FitModel>>& fold_models,
+    const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options) {
+  return std::make_unique<LocalHeldOutFits>(fold_models, fits, options);
+}
+
+Fitter heldOutFitter(const std::shared_ptr<const FitModel>& fold_model, double weight,
+                     const PriorSelectionOptions& options) {
+  Params params;
+  params.algorithm = Algorithm::kEsfa;
+  params.max_iterations = options.max_iterations;
+  params.prior_weight = weight;
+  Fitter fitter = FitterInternals::sharing(fold_model, params);
+  fitter.precompute();
+  return fitter;
+}
+
+double heldOutFitRms(const Fitter& fitter, const cv::Mat& image, const HeldOutFit& fit,
+                     const PriorSelectionOptions& options) {
+  try {
+    const FitResult r = fitter.fit(image, initialEstimateFromLandmarks(fitter.model(), fit.start));
+    if (r.status != FitStatus::kDiverged && r.landmarks.size() == fit.truth.size())
+      return std::min(options.clip_px, pointRms(r.landmarks, fit.truth));
+  } catch (const Error&) {
+  }
+  return options.clip_px;  // a fit that fails counts as lost
+}
 
 PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>& shapes,
                                        const std::vector<int>& shape_persons,
@@ -108,8 +173,10 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     const TextureSample& s = samples[i];
     HeldOutFit f;
     f.fold = s.group % folds;
-    f.image = readImageFile(s.image, ImageMode::kGrey);
-    if (f.image.cols != model.camera.width || f.image.rows != model.camera.height) continue;
+    f.image = s.image;
+    // Only the model camera's images (decoded here for their size; the fits read them again).
+    const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
+    if (image.cols != model.camera.width || image.rows != model.camera.height) continue;
     f.truth = s.vertices;
     f.start = perturbedStart(s.vertices, static_cast<int>(fits.size()), options.start_offset);
     fits.push_back(std::move(f));
@@ -128,45 +195,17 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     progress.update(k + 1, folds);
   }
   progress.finish();
-  std::vector<InitialEstimate> starts;
-  for (const HeldOutFit& f : fits)
-    starts.push_back(initialEstimateFromLandmarks(fold_models[f.fold]->model(), f.start));
+  const std::unique_ptr<HeldOutFits> held_out =
+      options.held_out_fits ? options.held_out_fits(fold_models, fits, options)
+                            : localHeldOutFits(fold_models, fits, options);
 
   ProgressLine fitting("prior weight: held-out fits");
   auto evaluate = [&](double weight) {
-    Params params;
-    params.algorithm = Algorithm::kEsfa;
-    params.max_iterations = options.max_iterations;
-    params.prior_weight = weight;
-    std::vector<Fitter> fitters;
-    for (const auto& fm : fold_models) {
-      fitters.push_back(FitterInternals::sharing(fm, params));
-      fitters.back().precompute();
-    }
-    std::vector<double> rms(fits.size());
+    const std::vector<double> rms = held_out->rms(weight);
+    if (rms.size() != fits.size())
+      throw Error("prior weight: " + std::to_string(rms.size()) + " held-out fits came back of " +
+                  std::to_string(fits.size()));
     const int n = static_cast<int>(fits.size());
-    // No exception may leave the parallel loop: a fit's own failure (Error) counts as a lost
-    // fit; anything else is a bug, kept and thrown after the loop instead of hidden.
-    std::exception_ptr bug;
-#ifdef _OPENMP
-    const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-#endif
-    for (int j = 0; j < n; ++j) {
-      rms[j] = options.clip_px;  // a fit that fails counts as lost
-      try {
-        const FitResult r = fitters[fits[j].fold].fit(fits[j].image, starts[j]);
-        if (r.status != FitStatus::kDiverged && r.landmarks.size() == fits[j].truth.size())
-          rms[j] = std::min(options.clip_px, pointRms(r.landmarks, fits[j].truth));
-      } catch (const Error&) {
-      } catch (...) {
-#ifdef _OPENMP
-#pragma omp critical(prior_selection_bug)
-#endif
-        if (!bug) bug = std::current_exception();
-      }
-    }
-    if (bug) std::rethrow_exception(bug);
     PriorCandidate c;
     c.weight = weight;
     for (double e : rms) {

@@ -5,6 +5,8 @@
 // options, the finest level alone) fits the fold's images from a perturbed start, once per
 // candidate weight, and the weight whose fits land nearest the images' landmarks is kept.
 // Deterministic: fixed folds, fixed starts, each fit single-threaded.
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,8 +15,36 @@
 #include "builder/training_textures.h"
 #include "common/model.h"
 #include "common/shape.h"
+#include "fitter/fitter.h"
 
 namespace aam25d {
+
+struct PriorSelectionOptions;
+
+// One held-out image: which fold's model fits it, its landmarks and the start's landmarks.
+struct HeldOutFit {
+  int fold = 0;
+  std::string image;
+  std::vector<Eigen::Vector2d> truth;
+  std::vector<Eigen::Vector2d> start;
+};
+
+// The held-out fits of every candidate weight. The fits of one weight are independent, so
+// they may run anywhere: here on every core (localHeldOutFits), or as tasks on a cluster
+// (python/aam25d_dask_build.py) through heldOutFitter and heldOutFitRms, as the local ones do.
+class HeldOutFits {
+ public:
+  virtual ~HeldOutFits();
+  // Each fit's landmark RMS under this prior weight, clipped at options.clip_px, in `fits`' order.
+  virtual std::vector<double> rms(double weight) = 0;
+};
+// fold_models[k] fits the fits of fold k.
+using HeldOutFitsFactory = std::function<std::unique_ptr<HeldOutFits>(
+    const std::vector<std::shared_ptr<const FitModel>>& fold_models,
+    const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options)>;
+std::unique_ptr<HeldOutFits> localHeldOutFits(
+    const std::vector<std::shared_ptr<const FitModel>>& fold_models,
+    const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options);
 
 struct PriorSelectionOptions {
   int folds = 3;
@@ -31,8 +61,18 @@ struct PriorSelectionOptions {
   // (on the fitter tests' synthetic model, 10^4 leaves fits started at the truth 0.15 px
   // farther from it than no prior; 10^3.5 at most 0.06 px).
   std::vector<double> coarse_weights = {0, 100, 1000};
-  int threads = 0;  // fits at a time; 0 = all cores
+  int threads = 0;                   // localHeldOutFits: fits at a time; 0 = all cores
+  HeldOutFitsFactory held_out_fits;  // empty: localHeldOutFits
 };
+
+// A held-out fit's fitter: ESFA with the weight and options.max_iterations, precomputed.
+Fitter heldOutFitter(const std::shared_ptr<const FitModel>& fold_model, double weight,
+                     const PriorSelectionOptions& options);
+// One held-out fit's landmark RMS against fit.truth from the fold model's start at fit.start,
+// clipped at options.clip_px; a fit that fails (an Error) or diverges counts as clip_px.
+// `image` is fit.image read in grey.
+double heldOutFitRms(const Fitter& fitter, const cv::Mat& image, const HeldOutFit& fit,
+                     const PriorSelectionOptions& options);
 
 struct PriorCandidate {
   double weight = 0;

@@ -9,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "builder/texture_blocks.h"
 #include "common/error.h"
 
 namespace aam25d {
@@ -35,47 +36,6 @@ using Eigen::Index;
 
 // Below this fraction of the largest eigenvalue of G, X v / sqrt(lambda) is mostly rounding.
 constexpr double kNullEigenvalue = 1e-9;
-
-// Reads textures from the source, checking every one (a source is read several times and must
-// not hand out garbage on a later pass either).
-class TextureReader {
- public:
-  explicit TextureReader(TextureSource& source) : source_(source), pixels_(source.pixels()) {}
-
-  const Eigen::VectorXf& read(int i) {
-    ++reads_;
-    source_.texture(i, &buffer_);
-    if (buffer_.size() != pixels_)
-      throw Error("texture " + std::to_string(i) + " has " + std::to_string(buffer_.size()) +
-                  " values, expected " + std::to_string(pixels_));
-    if (!buffer_.allFinite())
-      throw Error("texture " + std::to_string(i) + " has non-finite values (NaN or inf)");
-    return buffer_;
-  }
-
-  // Textures [first, first + n) minus the mean, as the columns of *block.
-  void readCentred(int first, int n, const Eigen::VectorXd& mean, Eigen::MatrixXd* block) {
-    block->resize(pixels_, n);
-    for (int k = 0; k < n; ++k) block->col(k) = read(first + k).cast<double>() - mean;
-  }
-
-  Index pixels() const { return pixels_; }
-  long long reads() const { return reads_; }
-
- private:
-  TextureSource& source_;
-  Index pixels_;
-  Eigen::VectorXf buffer_;
-  long long reads_ = 0;
-};
-
-// The textures in blocks of `block`: [first(b), first(b) + size(b)).
-struct Blocks {
-  int n, block, count;
-  Blocks(int n_, int block_) : n(n_), block(std::min(block_, n_)), count((n + block - 1) / block) {}
-  int first(int b) const { return b * block; }
-  int size(int b) const { return std::min(block, n - b * block); }
-};
 
 // What a method found: the kept eigenvalues of X^T X (decreasing), the eigen-images, the total.
 struct Modes {
@@ -157,30 +117,14 @@ Eigen::MatrixXd orthonormalGainOffset(const Eigen::MatrixXd& modes, const Eigen:
 namespace {
 
 // Passes 2 and 3 of the exact PCA (the header's method).
-Modes gramModes(TextureReader& reader, const Eigen::VectorXd& mean, const Blocks& blocks,
+Modes gramModes(TextureBlocks& blocks, const Eigen::VectorXd& mean,
                 const TexturePcaOptions& options, Index limit) {
-  const int n = blocks.n;
+  const int n = blocks.count();
   Modes out;
   Eigen::MatrixXd weights;  // N x m: v_i / sqrt(lambda_i)
   {
-    // Pass 2: the lower triangle of G, block pairs (j >= i); all SelfAdjointEigenSolver reads.
-    Eigen::MatrixXd gram(n, n);
-    {
-      Eigen::MatrixXd xi, xj;
-      const int pairs = blocks.count * (blocks.count + 1) / 2;
-      int done = 0;
-      for (int bi = 0; bi < blocks.count; ++bi) {
-        const int fi = blocks.first(bi), si = blocks.size(bi);
-        reader.readCentred(fi, si, mean, &xi);
-        gram.block(fi, fi, si, si).noalias() = xi.transpose() * xi;
-        report(options, "texture Gram matrix", ++done, pairs);
-        for (int bj = bi + 1; bj < blocks.count; ++bj) {
-          reader.readCentred(blocks.first(bj), blocks.size(bj), mean, &xj);
-          gram.block(blocks.first(bj), fi, blocks.size(bj), si).noalias() = xj.transpose() * xi;
-          report(options, "texture Gram matrix", ++done, pairs);
-        }
-      }
-    }  // frees the blocks before the eigensolver doubles the N^2 storage
+    // Pass 2: the lower triangle of G; all SelfAdjointEigenSolver reads.
+    Eigen::MatrixXd gram = blocks.gram(mean);
     out.trace = gram.diagonal().sum();
 
     report(options, "texture eigen-decomposition", 0, 1);
@@ -199,15 +143,8 @@ Modes gramModes(TextureReader& reader, const Eigen::VectorXd& mean, const Blocks
   }  // frees G's eigenvectors before pass 3
 
   // Pass 3: the eigen-images A = X V Lambda^-1/2.
-  out.images = Eigen::MatrixXd::Zero(reader.pixels(), out.lambda.size());
-  if (out.lambda.size() > 0) {
-    Eigen::MatrixXd xb;
-    for (int b = 0; b < blocks.count; ++b) {
-      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
-      out.images.noalias() += xb * weights.middleRows(blocks.first(b), blocks.size(b));
-      report(options, "texture eigen-images", blocks.first(b) + blocks.size(b), n);
-    }
-  }
+  out.images = out.lambda.size() > 0 ? blocks.times(mean, weights, nullptr)
+                                     : Eigen::MatrixXd::Zero(blocks.pixels(), 0);
   return out;
 }
 
@@ -230,13 +167,13 @@ Eigen::MatrixXd orthonormalBasis(const Eigen::MatrixXd& y) {
 
 // The randomised subspace iteration of the header, widening the sketch until it holds the
 // modes the fraction needs.
-Modes randomizedModes(TextureReader& reader, const Eigen::VectorXd& mean, const Blocks& blocks,
+Modes randomizedModes(TextureBlocks& blocks, const Eigen::VectorXd& mean,
                       const TexturePcaOptions& options, Index limit, TexturePcaReport* rep) {
-  const int n = blocks.n;
+  const int n = blocks.count();
   int width = options.sketch_width > 0 ? options.sketch_width
               : options.max_modes >= 0 ? options.max_modes + kSketchOversampling
                                        : 64;
-  Eigen::MatrixXd xb, omega, z;
+  Eigen::MatrixXd omega;
   while (true) {
     width = std::max(1, std::min(width, n));
     const std::string label = "randomised texture PCA (sketch " + std::to_string(width) + ")";
@@ -244,34 +181,17 @@ Modes randomizedModes(TextureReader& reader, const Eigen::VectorXd& mean, const 
     int pass = 0;
     // Pass: the sketch Y = X Omega, and the total sum of squares.
     Modes out;
-    Eigen::MatrixXd y = Eigen::MatrixXd::Zero(reader.pixels(), width);
-    for (int b = 0; b < blocks.count; ++b) {
-      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
-      out.trace += xb.squaredNorm();
-      testMatrixRows(options.seed, blocks.first(b), blocks.size(b), width, &omega);
-      y.noalias() += xb * omega;
-    }
+    testMatrixRows(options.seed, 0, n, width, &omega);
+    Eigen::MatrixXd q = orthonormalBasis(blocks.times(mean, omega, &out.trace));
+    omega.resize(0, 0);
     report(options, label.c_str(), ++pass, passes);
-    Eigen::MatrixXd q = orthonormalBasis(y);
     // Passes: the power iterations Y = X (X^T Q), re-orthonormalised each time.
     for (int it = 0; it < options.power_iterations; ++it) {
-      y.setZero();
-      for (int b = 0; b < blocks.count; ++b) {
-        reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
-        z.noalias() = xb.transpose() * q;
-        y.noalias() += xb * z;
-      }
-      q = orthonormalBasis(y);
+      q = orthonormalBasis(blocks.powerStep(mean, q));
       report(options, label.c_str(), ++pass, passes);
     }
-    y.resize(0, 0);
     // Pass: S = (Q^T X)(Q^T X)^T; its trace is the variance inside span(Q), exactly.
-    Eigen::MatrixXd inside = Eigen::MatrixXd::Zero(width, width);
-    for (int b = 0; b < blocks.count; ++b) {
-      reader.readCentred(blocks.first(b), blocks.size(b), mean, &xb);
-      z.noalias() = q.transpose() * xb;
-      inside.selfadjointView<Eigen::Lower>().rankUpdate(z);
-    }
+    const Eigen::MatrixXd inside = blocks.projectedGram(mean, q);
     report(options, label.c_str(), ++pass, passes);
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
         Eigen::MatrixXd(inside.selfadjointView<Eigen::Lower>()));
@@ -288,7 +208,7 @@ Modes randomizedModes(TextureReader& reader, const Eigen::VectorXd& mean, const 
     // Fewer modes than the sketch can hold, yet short of the fraction: the rest are null.
     const bool null_tail = keep < reliable;
     if (enough || whole || null_tail) {
-      out.images.resize(reader.pixels(), keep);
+      out.images.resize(blocks.pixels(), keep);
       for (Index k = 0; k < keep; ++k)
         out.images.col(k).noalias() = q * eigen.eigenvectors().col(width - 1 - k);
       if (rep) {
@@ -330,36 +250,39 @@ TexturePcaMethod texturePcaMethodFromName(const std::string& name) {
 
 AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options,
                              TexturePcaReport* report_out) {
-  const int n = source.count();
-  const int pixels = source.pixels();
+  if (options.block_size < 1) throw Error("texture PCA: the block size must be at least 1");
+  SourceTextureBlocks blocks(source, options.block_size, options.progress);
+  return textureModel(blocks, options, report_out);
+}
+
+AppearanceModel textureModel(TextureBlocks& blocks, const TexturePcaOptions& options,
+                             TexturePcaReport* report_out) {
+  const int n = blocks.count();
+  const int pixels = blocks.pixels();
   if (n < 2)
     throw Error("texture PCA needs at least two training textures, got " + std::to_string(n));
   if (pixels <= 0) throw Error("texture PCA: the textures are empty (0 pixels)");
   if (!(options.variance_fraction > 0 && options.variance_fraction <= 1))
     throw Error("texture PCA: the variance fraction must lie in (0, 1]");
   if (options.max_modes < -1) throw Error("texture PCA: max_modes must be -1 (no limit) or >= 0");
-  if (options.block_size < 1) throw Error("texture PCA: the block size must be at least 1");
   if (options.sketch_width < 0 || options.power_iterations < 0)
     throw Error("texture PCA: the sketch width and the power iterations must be >= 0");
-  const Blocks blocks(n, options.block_size);
-  TextureReader reader(source);
+  const long long reads_before = blocks.reads();
 
   // Pass 1: the mean A0.
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(pixels);
-  for (int i = 0; i < n; ++i) {
-    mean += reader.read(i).cast<double>();
-    if ((i + 1) % blocks.block == 0 || i + 1 == n) report(options, "texture mean", i + 1, n);
-  }
-  mean /= n;
+  Eigen::VectorXd mean = blocks.sum() / n;
+  if (mean.size() != pixels)
+    throw Error("texture PCA: the textures' sum has " + std::to_string(mean.size()) +
+                " values, expected " + std::to_string(pixels));
 
   // Centring leaves rank <= N - 1.
   const Index limit = options.max_modes >= 0 ? std::min<Index>(options.max_modes, n - 1) : n - 1;
   TexturePcaReport rep;
   rep.method = resolvedTexturePcaMethod(options.method, n);
   Modes found = rep.method == TexturePcaMethod::kGram
-                    ? gramModes(reader, mean, blocks, options, limit)
-                    : randomizedModes(reader, mean, blocks, options, limit, &rep);
-  rep.passes = static_cast<double>(reader.reads()) / n;
+                    ? gramModes(blocks, mean, options, limit)
+                    : randomizedModes(blocks, mean, options, limit, &rep);
+  rep.passes = static_cast<double>(blocks.reads() - reads_before) / n;
   if (report_out) *report_out = rep;
 
   Eigen::MatrixXd& modes = found.images;

@@ -23,6 +23,7 @@
 #include <functional>
 #include <string>
 
+#include "builder/texture_blocks.h"
 #include "common/model.h"
 
 namespace aam25d {
@@ -67,7 +68,8 @@ class MatrixTextureSource : public TextureSource {
 //     exactly. The m modes kept explain exactly variance_kept. The exact PCA's first m modes
 //     explain at most variance_kept + unexplained_bound (TexturePcaReport), by Ky Fan's
 //     inequality applied to X^T X = X^T Q Q^T X + X^T (I - Q Q^T) X.
-//     Memory: 16 P l + 8 l^2 + 16 block_size P bytes, linear in N.
+//     Memory: 16 P l + 8 l^2 + 16 block_size P bytes, plus Omega's 8 N l during the sketch's
+//     pass: linear in N.
 //   kAuto (default): kGram up to kGramMaxTextures textures, kRandomized beyond.
 enum class TexturePcaMethod { kAuto, kGram, kRandomized };
 inline constexpr int kGramMaxTextures = 8000;  // 780 MiB measured at P = 70,000 (above)
@@ -101,6 +103,11 @@ struct TexturePcaReport {
 // two textures, empty or wrongly sized textures, non-finite values, bad options, or a mean (or
 // constant image) that the modes already span.
 AppearanceModel textureModel(TextureSource& source, const TexturePcaOptions& options = {},
+                             TexturePcaReport* report = nullptr);
+// The same from textures held elsewhere (builder/texture_blocks.h: on a cluster's workers);
+// options.block_size is then the blocks' business. The passes' sums may run in another order,
+// so the model agrees with the local one's to rounding.
+AppearanceModel textureModel(TextureBlocks& blocks, const TexturePcaOptions& options = {},
                              TexturePcaReport* report = nullptr);
 
 // The method `method` resolves to for n textures (kAuto's rule).

@@ -36,6 +36,17 @@ std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
   return samples;
 }
 
+Eigen::VectorXf warpedTexture(const TextureFrame& frame, const TextureSample& s, double image_blur,
+                              FeatureType features, int* outside) {
+  const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
+  int outside_pixels = 0;
+  Eigen::VectorXf t =
+      warpToFrame(featureImage(levelImage(toGreyFloat(image), image_blur), features), frame,
+                  s.vertices, &outside_pixels);
+  if (outside) *outside = outside_pixels;
+  return t;
+}
+
 WarpedTextureSource::WarpedTextureSource(const TextureFrame& frame,
                                          std::vector<TextureSample> samples, double image_blur,
                                          FeatureType features)
@@ -61,16 +72,60 @@ void WarpedTextureSource::texture(int i, Eigen::VectorXf* out) {
       throw Error("cannot read back a warped texture from the temporary file");
     return;
   }
-  const TextureSample& s = samples_[i];
-  const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
   int outside = 0;
-  *out = warpToFrame(featureImage(levelImage(toGreyFloat(image), image_blur_), features_), frame_,
-                     s.vertices, &outside);
+  *out = warpedTexture(frame_, samples_[i], image_blur_, features_, &outside);
   if (outside > 0) ++outside_samples_;
   if (std::fseek(cache_, i * bytes, SEEK_SET) != 0 ||
       std::fwrite(out->data(), 1, bytes, cache_) != static_cast<size_t>(bytes))
     throw Error("cannot write a warped texture to the temporary file (disk full?)");
   cached_[i] = true;
+}
+
+TextureFrame TextureFrameSpec::frame() const {
+  return makeTextureFrame(vertices, triangles, width, height, band);
+}
+
+namespace {
+
+// The source and its blocks, which refer to it, kept together.
+class LocalWarpedTextureBlocks : public WarpedTextureBlocks {
+ public:
+  LocalWarpedTextureBlocks(const TextureFrameSpec& spec, const std::vector<TextureSample>& samples,
+                           double image_blur, FeatureType features, int block_size,
+                           const SourceTextureBlocks::Progress& progress)
+      : frame_(spec.frame()),
+        source_(frame_, samples, image_blur, features),
+        blocks_(source_, block_size, progress) {}
+  int count() const override { return blocks_.count(); }
+  int pixels() const override { return blocks_.pixels(); }
+  Eigen::VectorXd sum() override { return blocks_.sum(); }
+  Eigen::MatrixXd gram(const Eigen::VectorXd& mean) override { return blocks_.gram(mean); }
+  Eigen::MatrixXd times(const Eigen::VectorXd& mean, const Eigen::MatrixXd& w,
+                        double* sum_squares) override {
+    return blocks_.times(mean, w, sum_squares);
+  }
+  Eigen::MatrixXd powerStep(const Eigen::VectorXd& mean, const Eigen::MatrixXd& q) override {
+    return blocks_.powerStep(mean, q);
+  }
+  Eigen::MatrixXd projectedGram(const Eigen::VectorXd& mean, const Eigen::MatrixXd& q) override {
+    return blocks_.projectedGram(mean, q);
+  }
+  long long reads() const override { return blocks_.reads(); }
+  int outsideSamples() const override { return source_.outsideSamples(); }
+
+ private:
+  TextureFrame frame_;
+  WarpedTextureSource source_;
+  SourceTextureBlocks blocks_;
+};
+
+}  // namespace
+
+std::unique_ptr<WarpedTextureBlocks> localWarpedTextureBlocks(
+    const TextureFrameSpec& frame, const std::vector<TextureSample>& samples, double image_blur,
+    FeatureType features, int block_size, const SourceTextureBlocks::Progress& progress) {
+  return std::make_unique<LocalWarpedTextureBlocks>(frame, samples, image_blur, features,
+                                                    block_size, progress);
 }
 
 }  // namespace aam25d

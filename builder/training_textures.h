@@ -2,10 +2,13 @@
 // Training textures: training images backward-warped into the texture frame through the
 // projection of their 3D shapes, served one at a time to the low-memory texture PCA.
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "builder/stereo_shapes.h"
+#include "builder/texture_blocks.h"
 #include "builder/texture_pca.h"
 #include "common/features.h"
 #include "common/rig.h"
@@ -38,6 +41,11 @@ std::vector<int> ownCameraSamples(const std::vector<TextureSample>& samples);
 std::vector<TextureSample> stereoTextureSamples(const Rig& rig,
                                                 const std::vector<TriangulatedFrame>& frames);
 
+// Sample s's image warped into the frame (see WarpedTextureSource); *outside (may be null) counts
+// the frame pixels whose source lies outside the image.
+Eigen::VectorXf warpedTexture(const TextureFrame& frame, const TextureSample& s, double image_blur,
+                              FeatureType features, int* outside = nullptr);
+
 // Warps each sample's image on first use and keeps the result in an unnamed temporary file, so
 // the PCA's later passes read floats back instead of decoding images again, and memory stays
 // at one texture. A sample whose mesh leaves the image is still used (border pixels repeat),
@@ -63,5 +71,34 @@ class WarpedTextureSource : public TextureSource {
   std::FILE* cache_ = nullptr;
   int outside_samples_ = 0;
 };
+
+// What a texture frame is made from: makeTextureFrame's arguments, which travel where a frame
+// does not.
+struct TextureFrameSpec {
+  std::vector<Eigen::Vector2d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  int width = 0, height = 0;
+  double band = 0;
+  TextureFrame frame() const;
+};
+
+// The warped training textures of one texture frame as the texture PCA's blocks, and how many
+// of them reached beyond their image.
+class WarpedTextureBlocks : public TextureBlocks {
+ public:
+  virtual int outsideSamples() const = 0;
+};
+
+// Where a build's textures are warped and its PCA passes run. Empty (AppearanceOptions'
+// default): here, by localWarpedTextureBlocks; python/aam25d_dask_build.py gives one that
+// warps and keeps the blocks on a Dask cluster's workers.
+using WarpedTextureBlocksFactory = std::function<std::unique_ptr<WarpedTextureBlocks>(
+    const TextureFrameSpec& frame, const std::vector<TextureSample>& samples, double image_blur,
+    FeatureType features, int block_size, const SourceTextureBlocks::Progress& progress)>;
+
+// A WarpedTextureSource in blocks of `block_size` (SourceTextureBlocks).
+std::unique_ptr<WarpedTextureBlocks> localWarpedTextureBlocks(
+    const TextureFrameSpec& frame, const std::vector<TextureSample>& samples, double image_blur,
+    FeatureType features, int block_size, const SourceTextureBlocks::Progress& progress);
 
 }  // namespace aam25d

@@ -10,9 +10,12 @@
 
 #include "common/error.h"
 #include "common/thin_svd.h"
+#include "subspace_fixture.h"
 
 namespace aam25d {
 namespace {
+
+using test::subspaceSine;
 
 Eigen::MatrixXd randomOrthonormal(int rows, int cols, std::mt19937* rng) {
   std::normal_distribution<double> n(0, 1);
@@ -48,12 +51,6 @@ Synthetic makeSynthetic(int pixels, int n, const Eigen::VectorXd& variances, dou
   s.textures =
       (x + Eigen::MatrixXd::NullaryExpr(pixels, n, [&] { return noise * g(rng); })).cast<float>();
   return s;
-}
-
-// Largest principal angle's sine between the column spans of orthonormal a and b.
-double subspaceSine(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  const Eigen::MatrixXd residual = b - a * (a.transpose() * b);
-  return singularValues(residual)(0);
 }
 
 void fixSigns(Eigen::MatrixXd* modes) {
@@ -303,7 +300,9 @@ TEST(RandomizedTexturePca, ItsMeasuredBoundHoldsAgainstTheExactPca) {
     EXPECT_LE(deficit[q], report.unexplained_bound) << q;
     EXPECT_GT(report.unexplained_bound, 0) << q;
     // With the power iterations the leading modes are the exact ones (without: sine 0.38).
-    if (q == 2) EXPECT_LT(subspaceSine(randomized.modes, gram.modes.leftCols(3)), 0.02);
+    if (q == 2) {
+      EXPECT_LT(subspaceSine(randomized.modes, gram.modes.leftCols(3)), 0.02);
+    }
   }
   // On this flat spectrum (mode 30 has 1.3 times the variance of mode 40) the power iterations
   // take the sketch's 30 modes to within 0.6 % of the exact ones' share, 5 times nearer than none.
