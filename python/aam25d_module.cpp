@@ -26,6 +26,7 @@
 #include "fitter/initial_estimate.h"
 #include "fitter/tracker.h"
 #include "numpy_convert.h"
+#include "python/build_binding.h"
 #include "python/fit_session_binding.h"
 
 namespace py = pybind11;
@@ -536,4 +537,5 @@ PYBIND11_MODULE(aam25d, m) {
   bindFitter(m);
   bindTracker(m);
   bindFitSession(m);
+  bindBuild(m);
 }
