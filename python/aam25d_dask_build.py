@@ -7,10 +7,10 @@ meshes, the training fits, the model file. Three parts of it run on the workers 
   to the worker's disk beyond the worker's memory limit) for every pass of that level;
 - the texture PCA's passes (builder/texture_blocks.h): one task per block (per block pair for
   the exact method's Gram matrix), each a product of its block with the mean and a small matrix
-  sent to every worker once per pass, the partial results summed pairwise in a fixed tree, so a
+  that a worker fetches once per pass, the partial results summed pairwise in a fixed tree, so a
   rerun gives the same model whatever the workers' timing;
 - the prior weight's held-out fits: one task per chunk of fits of one fold model, the fold
-  models' bytes sent once to every worker.
+  models' bytes fetched once by every worker that fits them.
 The rest (the eigen-decompositions of N x N or sketch-sized matrices, the choice of the modes and
 of the weight) stays on the client: builder/texture_pca.cpp and builder/prior_selection.cpp,
 the same code as aam25d-build's. So the model equals aam25d-build's to rounding (the sums run in
@@ -18,7 +18,8 @@ another order): the same modes to 1e-6 in subspace angle, the same prior weight.
 
 What travels: the training images by path (the workers read them from storage shared with the
 client), texture frames and landmarks as small arrays, the blocks' products, the fold models.
-A worker that dies loses its blocks: Dask warps them again elsewhere from their images.
+A worker that dies loses its blocks: Dask warps them again elsewhere from their images, and a
+pass's shared matrices are task results too, so they are made again rather than lost.
 """
 import argparse
 import hashlib
@@ -27,6 +28,7 @@ import sys
 import tempfile
 import threading
 import time
+import warnings
 
 import aam25d
 import aam25d_dask
@@ -83,6 +85,10 @@ def block_rows(warped):
     return warped[0].shape[0]
 
 
+def _identity(x):
+    return x
+
+
 def add(a, b):
     """Two partial sums: arrays, or (array, sum of squares) pairs."""
     if isinstance(a, tuple):
@@ -125,6 +131,16 @@ def forget_fold_models():
 
 # ---------------------------------------------------------------------------------------------
 # The client's side: the objects aam25d.build calls.
+
+def _shared(client, value):
+    """`value` as a task's result, for the tasks of a pass to depend on: a worker that needs it
+    fetches it once, and when the worker holding it dies the scheduler makes it again from the
+    task (a scattered value would be lost with its worker, and a broadcast waits for workers
+    that have died)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Large object of size")
+        return client.submit(_identity, value, pure=False)
+
 
 def _tree_sum(client, futures):
     """The futures' results added pairwise in a fixed tree, on the workers."""
@@ -184,7 +200,7 @@ class DaskTextureBlocks:
 
     def _each_block(self, fn, *shared):
         """fn(block, *shared) on every block, `shared` sent to every worker once."""
-        sent = [self.client.scatter(x, broadcast=True, hash=False) for x in shared]
+        sent = [_shared(self.client, x) for x in shared]
         self._reads += self.n
         return [self.client.submit(fn, b, *sent, pure=False) for b in self.blocks]
 
@@ -198,7 +214,7 @@ class DaskTextureBlocks:
     def gram(self, mean):
         import numpy as np  # noqa: PLC0415
         from distributed import as_completed  # noqa: PLC0415
-        mean_f = self.client.scatter(mean, broadcast=True, hash=False)
+        mean_f = _shared(self.client, mean)
         where = {}
         for i in range(len(self.blocks)):
             for j in range(i, len(self.blocks)):
@@ -215,7 +231,7 @@ class DaskTextureBlocks:
         return g
 
     def times(self, mean, w, want_sum_squares):
-        mean_f = self.client.scatter(mean, broadcast=True, hash=False)
+        mean_f = _shared(self.client, mean)
         self._reads += self.n
         parts = [self.client.submit(block_times, b, mean_f, w[f:f + s], pure=False)
                  for b, f, s in zip(self.blocks, self.first, self.size)]
@@ -240,7 +256,7 @@ class DaskHeldOutFits:
     def __init__(self, client, fold_models, fits, options, per_task, log):
         self.client, self.options, self.log = client, options, log
         self.n = len(fits)
-        self.models = [client.scatter(m, broadcast=True, hash=False) for m in fold_models]
+        self.models = [_shared(client, m) for m in fold_models]
         self.chunks = []  # (fold, indices into fits)
         for fold in range(len(fold_models)):
             mine = [k for k, f in enumerate(fits) if f["fold"] == fold]

@@ -75,8 +75,10 @@ set_tests_properties(fitter_fixture_model_build PROPERTIES FIXTURES_SETUP fit_mo
 
 # The Python module's pytest suite (tests/python), on the fitter tests' fixture model.
 if(AAM25D_BUILD_PYTHON)
-  # python_batch: aam25d-batch on a real Dask cluster (a scheduler and two worker processes).
-  foreach(pair "python_module;test_aam25d.py" "python_batch;test_batch.py")
+  # python_batch, python_build_dask: aam25d-batch and aam25d-build-dask on a real Dask cluster
+  # (a scheduler and two worker processes).
+  foreach(pair "python_module;test_aam25d.py" "python_batch;test_batch.py"
+               "python_build_dask;test_build_dask.py")
     list(GET pair 0 name)
     list(GET pair 1 file)
     add_test(NAME ${name}
