@@ -254,24 +254,28 @@ py::bytes modelBytes(const Model& model, const fs::path& dir, int index) {
   return py::bytes(data);
 }
 
+// A Python factory of blocks (DaskTextureBlocks) as the builder's; None: the local one.
+WarpedTextureBlocksFactory blocksFactory(const py::object& texture_blocks) {
+  if (texture_blocks.is_none()) return localWarpedTextureBlocks;
+  return [texture_blocks](
+             const TextureFrameSpec& frame, const std::vector<TextureSample>& samples,
+             double image_blur, FeatureType features, int block_size,
+             const SourceTextureBlocks::Progress&) -> std::unique_ptr<WarpedTextureBlocks> {
+    py::object blocks;
+    {
+      py::gil_scoped_acquire gil;
+      py::list list;
+      for (const TextureSample& s : samples) list.append(sampleDict(s));
+      blocks =
+          texture_blocks(frameDict(frame), list, image_blur, featureName(features), block_size);
+    }
+    return std::make_unique<PythonTextureBlocks>(std::move(blocks));
+  };
+}
+
 BuildExecution executionOf(const py::object& texture_blocks, const py::object& held_out_fits) {
   BuildExecution e;
-  if (!texture_blocks.is_none())
-    e.texture_blocks =
-        [texture_blocks](
-            const TextureFrameSpec& frame, const std::vector<TextureSample>& samples,
-            double image_blur, FeatureType features, int block_size,
-            const SourceTextureBlocks::Progress&) -> std::unique_ptr<WarpedTextureBlocks> {
-      py::object blocks;
-      {
-        py::gil_scoped_acquire gil;
-        py::list list;
-        for (const TextureSample& s : samples) list.append(sampleDict(s));
-        blocks =
-            texture_blocks(frameDict(frame), list, image_blur, featureName(features), block_size);
-      }
-      return std::make_unique<PythonTextureBlocks>(std::move(blocks));
-    };
+  if (!texture_blocks.is_none()) e.texture_blocks = blocksFactory(texture_blocks);
   if (!held_out_fits.is_none())
     e.held_out_fits = [held_out_fits](
                           const std::vector<std::shared_ptr<const FitModel>>& models,
@@ -326,6 +330,64 @@ void bindBuild(py::module_& m) {
       "level's textures; held_out_fits(fold_models, fits, options) returns an object whose "
       "rms(weight) gives the prior selection's held-out fits (fold_models: model file bytes). "
       "None runs that part here. Bad arguments raise aam25d.UsageError, bad input aam25d.Error.");
+
+  m.def(
+      "texture_frame",
+      [](const std::string& model_path, int level) {
+        const Model model = loadModel(model_path);
+        if (level < -1 || level >= static_cast<int>(model.coarse_levels.size()))
+          throw py::value_error("level must be -1 (the finest) or 0.." +
+                                std::to_string(model.coarse_levels.size()) + " (coarse)");
+        const BaseMeshGeometry& g =
+            level < 0 ? model.base_mesh : model.coarse_levels[level].base_mesh;
+        if (g.empty()) throw Error(model_path, "has no base mesh (a shape-only model)");
+        return frameDict({g.vertices, model.triangles, g.width, g.height, g.band});
+      },
+      py::arg("model_path"), py::arg("level") = -1,
+      "A model level's texture frame as warp_textures and texture_model take it (-1: the "
+      "finest level, else coarse level k, coarsest first).");
+
+  m.def(
+      "texture_model",
+      [](const py::dict& frame, const py::list& samples, double image_blur,
+         const std::string& features, const std::string& method, int block_size,
+         double variance_fraction, int max_modes, py::object texture_blocks) {
+        const TextureFrameSpec spec = frameSpec(frame);
+        std::vector<TextureSample> list;
+        for (const py::handle& s : samples) list.push_back(sampleOf(s));
+        const FeatureType type = featuresNamed(features);
+        TexturePcaOptions options;
+        options.method = texturePcaMethodFromName(method);
+        options.block_size = block_size;
+        options.variance_fraction = variance_fraction;
+        options.max_modes = max_modes;
+        const WarpedTextureBlocksFactory make = blocksFactory(texture_blocks);
+        AppearanceModel model;
+        TexturePcaReport report;
+        {
+          py::gil_scoped_release release;
+          const std::unique_ptr<WarpedTextureBlocks> blocks =
+              make(spec, list, image_blur, type, block_size, {});
+          model = textureModel(*blocks, options, &report);
+        }
+        py::dict d;
+        d["mean"] = toArray(model.mean);
+        d["modes"] = toArray(model.modes);
+        d["variances"] = toArray(model.variances);
+        d["variance_kept"] = model.variance_kept;
+        d["method"] = texturePcaMethodName(report.method);
+        d["sketch_width"] = report.sketch_width;
+        d["passes"] = report.passes;
+        d["unexplained_bound"] = report.unexplained_bound;
+        return d;
+      },
+      py::arg("frame"), py::arg("samples"), py::arg("image_blur") = 0.0,
+      py::arg("features") = "grey", py::arg("method") = "auto", py::arg("block_size") = 256,
+      py::arg("variance_fraction") = 0.95, py::arg("max_modes") = -1,
+      py::arg("texture_blocks") = py::none(),
+      "One level's texture PCA as aam25d-build makes it, here or (texture_blocks, as "
+      "aam25d.build takes it) elsewhere: a dict of the mean, modes, variances and the PCA's "
+      "report. For measuring builds (scripts/eval/dask_build_scale.py).");
 
   m.def(
       "build_usage", [] { return std::string(buildUsage()); }, "aam25d-build's --help text.");
