@@ -31,11 +31,16 @@ DEFAULT_CONNECT_TIMEOUT_S = 10.0
 
 USAGE = """\
 aam25d-batch --model MODEL [options] INPUT... -o OUT [-- FIT_OPTIONS...]
+aam25d-batch --model MODEL --calib RIG.yml --rig [NAME=]VIEW,VIEW[,...] [--rig ...] [INPUT...]
+             -o OUT [-- FIT_OPTIONS...]
 
 Fits images, folders of images and videos as Dask tasks, on a running cluster (--scheduler,
 --scheduler-file) or on a local one of this machine's cores (default). OUT holds the files
 aam25d-fit writes, with the same landmarks. FIT_OPTIONS, after --, are aam25d-fit's (e.g.
 -- --algorithm ersfa --overlay); --model, -o, --resume, --calib and devices are not among them.
+Each --rig is one session of a calibrated rig (one image folder or video per camera, camera 1
+first, as aam25d-fit --calib RIG --views takes them), fitted as one task into OUT/NAME (NAME:
+the first view's name without its extension, unless given).
 """
 
 
@@ -131,13 +136,19 @@ def load_model_on_worker(model, out_dir, options):
     return None
 
 
-def fit_task(model, out_dir, options, kind, paths):
-    """One task: a video, or a chunk of images fitted one by one (one that fails is reported by
-    name; the others are fitted). Returns {"counts", "failed": [[path, message]]}."""
+def fit_task(model, out_dir, options, kind, paths, rig=None):
+    """One task: a video, a rig's views (rig = (rig file, output folder)), or a chunk of images
+    fitted one by one (one that fails is reported by name; the others are fitted). Returns
+    {"counts", "failed": [[path, message]]}."""
     key, session = _acquire_session(model, out_dir, options)
     counts, failed = {}, []
     try:
-        if kind == "video":
+        if kind == "rig":
+            try:
+                _add_counts(counts, session.fit_rig(rig[0], paths, rig[1]))
+            except aam25d.Error as e:
+                failed.append([",".join(paths), str(e)])
+        elif kind == "video":
             try:
                 _add_counts(counts, session.fit_video(paths[0]))
             except aam25d.Error as e:
@@ -195,7 +206,7 @@ def parse_args(argv):
         i = argv.index("--")
         argv, fit_options = argv[:i], argv[i + 1:]
     p = argparse.ArgumentParser(prog="aam25d-batch", usage=USAGE, add_help=True)
-    p.add_argument("inputs", nargs="+", metavar="INPUT",
+    p.add_argument("inputs", nargs="*", metavar="INPUT",
                    help="image files, folders of images, video files")
     p.add_argument("--model", required=True, help="the model file (aam25d-build)")
     p.add_argument("-o", "--output", required=True, dest="out", help="the output folder")
@@ -206,6 +217,11 @@ def parse_args(argv):
                        help="a running scheduler's file (dask-scheduler --scheduler-file F)")
     p.add_argument("--workers", type=int, default=0,
                    help="the local cluster's worker processes (default: this machine's cores)")
+    p.add_argument("--calib", metavar="RIG",
+                   help="the calibrated rig of the --rig sessions (aam25d-calib's file)")
+    p.add_argument("--rig", action="append", default=[], metavar="[NAME=]VIEW,VIEW",
+                   help="one rig session: its views, camera 1 first, fitted at once into "
+                        "OUT/NAME (repeatable)")
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
                    help="images per task (default %d)" % DEFAULT_CHUNK)
     p.add_argument("--send-model", action="store_true",
@@ -219,6 +235,13 @@ def parse_args(argv):
     args = p.parse_args(argv)
     if args.chunk < 1:
         p.error("--chunk must be at least 1")
+    if args.rig and not args.calib:
+        p.error("--rig needs the rig's calibration (--calib RIG)")
+    if args.calib and not args.rig:
+        p.error("--calib is the rig of the --rig sessions, and none is given")
+    if not args.inputs and not args.rig:
+        p.error("give inputs (images, folders, videos) or --rig sessions")
+    args.rig_sessions = _rig_sessions(p, args.rig)
     if args.workers < 0:
         p.error("--workers must be at least 1 (0: this machine's cores)")
     if args.workers and (args.scheduler or args.scheduler_file):
@@ -228,6 +251,32 @@ def parse_args(argv):
             p.error("%s is aam25d-batch's own option: give it before --" % o)
     args.fit_options = fit_options
     return args
+
+
+def _rig_sessions(parser, specs):
+    """[(name, [views])] of the --rig options, each name once."""
+    sessions = []
+    for spec in specs:
+        name, _, views = spec.partition("=") if "=" in spec.split(",")[0] else ("", "", spec)
+        views = [v for v in views.split(",")]
+        if len(views) < 2 or any(not v for v in views):
+            parser.error("--rig %s: give two or more views, comma-separated ('-' for a camera "
+                         "without one)" % spec)
+        name = name or os.path.splitext(os.path.basename(views[0].rstrip("/")))[0]
+        if not name or "/" in name or name in (".", ".."):
+            parser.error("--rig %s: '%s' cannot name an output folder" % (spec, name))
+        if name in [n for n, _ in sessions]:
+            parser.error("two --rig sessions are named '%s': name them (--rig NAME=VIEW,...)"
+                         % name)
+        sessions.append((name, [v if v == "-" else os.path.abspath(v) for v in views]))
+    return sessions
+
+
+def _path_identity(path):
+    """A file's identity, or a folder's: its files' (what a rig's image folder holds)."""
+    if os.path.isdir(path):
+        return [path] + [_file_identity(os.path.join(path, n)) for n in sorted(os.listdir(path))]
+    return _file_identity(path)
 
 
 def _file_identity(path):
@@ -244,18 +293,23 @@ def _model_identity(args, model):
         return [model[1]]
 
 
-def make_tasks(inputs, chunk, identity):
-    """Videos first (the longest tasks), then the images in chunks, each with the hash of what
-    its results depend on: the model, the options, its input files as they are now."""
+def make_tasks(inputs, chunk, identity, rig=None, rig_sessions=()):
+    """Rig sessions and videos first (the longest tasks), then the images in chunks, each with
+    the hash of what its results depend on: the model, the options, the rig, its input files as
+    they are now."""
     videos = [[i["path"]] for i in inputs if i["video"]]
     images = [i["path"] for i in inputs if not i["video"]]
-    groups = [("video", v) for v in videos]
-    groups += [("images", images[k:k + chunk]) for k in range(0, len(images), chunk)]
+    groups = [("rig", views, name) for name, views in rig_sessions]
+    groups += [("video", v, None) for v in videos]
+    groups += [("images", images[k:k + chunk], None) for k in range(0, len(images), chunk)]
     tasks = []
-    for kind, paths in groups:
-        key = json.dumps([aam25d.__version__, identity, kind, [_file_identity(p) for p in paths]])
+    for kind, paths, name in groups:
+        what = [_path_identity(p) if p != "-" else p for p in paths]
+        if kind == "rig":
+            what = [_file_identity(rig), name] + what
+        key = json.dumps([aam25d.__version__, identity, kind, what])
         digest = hashlib.sha256(key.encode()).hexdigest()[:24]
-        tasks.append({"kind": kind, "paths": paths, "id": digest})
+        tasks.append({"kind": kind, "paths": paths, "id": digest, "name": name})
     return tasks
 
 
@@ -277,17 +331,22 @@ def _read_marker(out, task):
         return None
 
 
-def _remove_temporaries(out, inputs):
-    """What a killed worker left half-written of an image's outputs (common/atomic_file.h names
-    them .NAME.tmp-...); a video's run removes its own when it continues. Every task is over, so
-    none is being written."""
+def _remove_temporaries(out, inputs, rig_names=()):
+    """What a killed worker left half-written of an image's outputs, or in a rig session's
+    folder (common/atomic_file.h names them .NAME.tmp-...); a video's run removes its own when
+    it continues. Every task is over, so none is being written."""
+    left = []
     for i in inputs:
-        for path in glob.glob(os.path.join(glob.escape(out), "." + glob.escape(i["stem"]) + "*")):
-            if ".tmp" in os.path.basename(path):
-                try:
-                    os.remove(path)
-                except OSError:
-                    pass
+        left += glob.glob(os.path.join(glob.escape(out), "." + glob.escape(i["stem"]) + "*"))
+    for name in rig_names:
+        for folder, _, files in os.walk(os.path.join(out, name)):
+            left += [os.path.join(folder, f) for f in files if f.startswith(".")]
+    for path in left:
+        if ".tmp" in os.path.basename(path):
+            try:
+                os.remove(path)
+            except OSError:
+                pass
 
 
 class Progress:
@@ -302,9 +361,12 @@ class Progress:
         self.done += 1
         if self.quiet:
             return
-        what = (os.path.basename(task["paths"][0]) if task["kind"] == "video"
-                else "%d images from %s" % (len(task["paths"]),
-                                            os.path.basename(task["paths"][0])))
+        if task["kind"] == "rig":
+            what = "rig session %s (%d views)" % (task["name"], len(task["paths"]))
+        elif task["kind"] == "video":
+            what = os.path.basename(task["paths"][0])
+        else:
+            what = "%d images from %s" % (len(task["paths"]), os.path.basename(task["paths"][0]))
         if result is None:
             state = "failed"
         elif result.get("skipped"):
@@ -381,9 +443,13 @@ def run(argv):
         aam25d.check_fit_options(["--model", args.model, "-o", out] + args.fit_options)
     except ValueError as e:
         raise BatchUsageError("the fit options after --: %s" % e) from None
-    inputs = aam25d.fit_inputs([os.path.abspath(p) for p in args.inputs], out)
-    if not inputs:
+    inputs = (aam25d.fit_inputs([os.path.abspath(p) for p in args.inputs], out)
+              if args.inputs else [])
+    if args.inputs and not inputs:
         raise BatchError("no images or videos in %s" % " ".join(args.inputs))
+    rig = os.path.abspath(args.calib) if args.calib else None
+    if rig and not os.path.isfile(rig):
+        raise BatchError("%s: no such rig calibration file" % args.calib)
     if args.send_model:
         try:
             with open(args.model, "rb") as f:
@@ -395,7 +461,8 @@ def run(argv):
     else:
         model = ("path", os.path.abspath(args.model))
     options = ["--quiet"] + args.fit_options  # the workers' own lines would go to their logs
-    tasks = make_tasks(inputs, args.chunk, [_model_identity(args, model), args.fit_options])
+    tasks = make_tasks(inputs, args.chunk, [_model_identity(args, model), args.fit_options], rig,
+                       args.rig_sessions)
 
     progress = Progress(len(tasks), args.quiet)
     counts, failed, skipped = {}, [], 0
@@ -424,8 +491,10 @@ def run(argv):
             os.makedirs(out, exist_ok=True)
             futures = {}
             for task in pending:
+                rig_out = (rig, os.path.join(out, task["name"])) if task["kind"] == "rig" else None
                 f = client.submit(fit_task, model, out, options, task["kind"], task["paths"],
-                                  key="aam25d-%s-%s" % (task["kind"], task["id"]), pure=False)
+                                  rig_out, key="aam25d-%s-%s" % (task["kind"], task["id"]),
+                                  pure=False)
                 futures[f] = task
             from distributed import as_completed  # noqa: PLC0415
             for f in as_completed(futures):
@@ -435,7 +504,9 @@ def run(argv):
                 except ModelUnreadable as e:
                     raise BatchError(str(e)) from None
                 except Exception as e:  # noqa: BLE001  (a task that killed its workers)
-                    failed += [[p, "%s: %s" % (type(e).__name__, e)] for p in task["paths"]]
+                    names = ([",".join(task["paths"])] if task["kind"] == "rig"
+                             else task["paths"])
+                    failed += [[p, "%s: %s" % (type(e).__name__, e)] for p in names]
                     progress.task_done(task, None)
                     continue
                 _add_counts(counts, result["counts"])
@@ -447,7 +518,7 @@ def run(argv):
             client.close()
             if cluster is not None:
                 cluster.close()
-        _remove_temporaries(out, inputs)
+        _remove_temporaries(out, inputs, [name for name, _ in args.rig_sessions])
 
     print(_summary_line(counts, len(tasks), skipped, workers, time.monotonic() - t0),
           flush=True)

@@ -171,6 +171,8 @@ class DaskTextureBlocks:
 
     def __init__(self, client, frame, samples, image_blur, features, block, log):
         self.client, self.log = client, log
+        # Absolute: a worker elsewhere runs in another folder.
+        samples = [dict(s, image=os.path.abspath(s["image"])) for s in samples]
         self.n = len(samples)
         self.first = list(range(0, self.n, block))
         self.size = [min(block, self.n - f) for f in self.first]
@@ -262,7 +264,7 @@ class DaskHeldOutFits:
             mine = [k for k, f in enumerate(fits) if f["fold"] == fold]
             for a in range(0, len(mine), per_task):
                 self.chunks.append((fold, mine[a:a + per_task]))
-        self.fits = fits
+        self.fits = [dict(f, image=os.path.abspath(f["image"])) for f in fits]
 
     def rms(self, weight):
         futures = [self.client.submit(held_out_task, self.models[fold],

@@ -356,6 +356,23 @@ void bindFitResult(py::module_& m) {
       .def_property_readonly("roll", [](const PyFitResult& r) { return r.fit.head_pose.roll; })
       .def_property_readonly("p", [](const PyFitResult& r) { return toArray(r.fit.p); })
       .def_property_readonly("lam", [](const PyFitResult& r) { return toArray(r.fit.lambda); })
+      .def_property_readonly(
+          "p3d", [](const PyFitResult& r) { return toArray(r.fit.p3d); },
+          "2D+3D AAMs (po2d3d, sic2d3d): the 3D shape's parameters (Model::shape3d); empty "
+          "otherwise")
+      .def_property_readonly(
+          "weak_perspective_scale",
+          [](const PyFitResult& r) { return r.fit.weak_perspective_scale; },
+          "2D+3D AAMs: the weak-perspective camera's scale (image pixels per unit of the 3D "
+          "shape); 0 otherwise")
+      .def_property_readonly(
+          "similarity",
+          [](const PyFitResult& r) { return toArray(Eigen::VectorXd(r.fit.similarity)); },
+          "2D models: the similarity's parameters q of N(x; q) (Matthews and Baker); zeros for "
+          "2.5D models")
+      .def_property_readonly(
+          "visible_fraction", [](const PyFitResult& r) { return r.fit.visible_fraction; },
+          "robust algorithms: the share of samples with a non-zero weight (1 otherwise)")
       .def_property_readonly("error", [](const PyFitResult& r) { return r.fit.error; })
       .def_property_readonly("iterations", [](const PyFitResult& r) { return r.fit.iterations; })
       .def_property_readonly("level_iterations",

@@ -163,7 +163,24 @@ void bindFitSession(py::module_& m) {
           "Tracks a video into OUT as aam25d-fit does: a partial run of these options (a "
           "process killed mid-video) continues where it stopped, by --resume's rules, so the "
           "frames are those of one uninterrupted run; a complete one is left as it is. "
-          "Returns the counts, as fit_images.");
+          "Returns the counts, as fit_images.")
+      .def(
+          "fit_rig",
+          [](FitSession& s, const std::string& rig, const std::vector<std::string>& views,
+             const std::string& out_dir) {
+            Summary summary;
+            {
+              py::gil_scoped_release release;
+              s.fitRig(rig, views, out_dir, &summary);
+            }
+            return summaryDict(summary);
+          },
+          py::arg("rig"), py::arg("views"), py::arg("out_dir"),
+          "Fits a calibrated rig's synchronised views (one image folder or video per camera, "
+          "camera 1 first; '-' for a camera without one) into out_dir, as aam25d-fit --calib "
+          "RIG --views ... -o out_dir does with this session's other options: folders afresh, "
+          "videos continuing a partial run of these options. Returns the counts, as "
+          "fit_images.");
 }
 
 }  // namespace aam25d::python

@@ -34,20 +34,7 @@ namespace fs = std::filesystem;
 
 // --calib RIG --views ...: the rig's frames, each fitted in all its views at once.
 int fitRigViews(const Options& o, const Model& model) {
-  RigFitOptions rig;
-  rig.model_path = o.model_path;
-  rig.rig_path = o.rig_path;
-  rig.out_dir = o.out_dir;
-  rig.views = o.views;
-  rig.params = o.params;
-  rig.init = o.init;
-  rig.detector = o.detector;
-  rig.anchor_sd = o.anchor_sd;
-  rig.shape_sd = o.shape_sd;
-  rig.overlay = o.overlay;
-  rig.verbosity = o.verbosity;
-  rig.max_frames = o.max_frames;
-  rig.resume = o.resume;
+  const RigFitOptions rig = rigFitOptionsOf(o);
   RigFit fit(rig, model);  // every check before anything is written
   CreatedFolders created(o.out_dir);
   prepareOutputFolder(o.out_dir);

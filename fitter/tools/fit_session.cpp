@@ -5,13 +5,16 @@
 #include <utility>
 
 #include "calib/calibration_io.h"
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/model_file.h"
 #include "fitter/algorithms.h"
 #include "fitter/automatic_start.h"
 #include "fitter/fitter_cache.h"
 #include "fitter/tools/fit_images.h"
+#include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_videos.h"
+#include "fitter/tools/rig_fit.h"
 
 namespace aam25d {
 
@@ -95,6 +98,29 @@ RunState FitSession::resumableState(const Input& video) const {
 
 RunState FitSession::continuableState(const Input& video) const {
   return aam25d::continuableState(ctx_.options, video);
+}
+
+void FitSession::fitRig(const std::string& rig_path, const std::vector<std::string>& views,
+                        const std::string& out_dir, Summary* summary) {
+  RigFitOptions rig = rigFitOptionsOf(ctx_.options);
+  rig.rig_path = rig_path;
+  rig.views = views;
+  rig.out_dir = out_dir;
+  rig.resume = true;
+  std::unique_ptr<RigFit> fit;
+  try {
+    fit = std::make_unique<RigFit>(rig, model_);  // this run's videos, continued
+  } catch (const std::runtime_error&) {
+    // Folders (never resumed: a UsageError), no run in out_dir, or one of other options (an
+    // Error): afresh. A problem of the input itself is thrown again by this second check.
+    rig.resume = false;
+    fit = std::make_unique<RigFit>(rig, model_);
+  }
+  prepareOutputFolder(out_dir);
+  Summary counts = fit->run();
+  counts.inputs = 1;
+  counts.videos = fit->videos() ? 1 : 0;
+  summary->add(counts);
 }
 
 }  // namespace aam25d

@@ -5,6 +5,7 @@
 // fits task after task with it, so the model is read and precomputed once per worker, and the
 // outputs are aam25d-fit's files, written by the same code.
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "common/model.h"
@@ -40,6 +41,13 @@ class FitSession {
   // video or options (which a fit replaces, as aam25d-fit without --resume does); partial or
   // complete where it holds this run's.
   RunState continuableState(const Input& video) const;
+  // A calibrated rig's synchronised views (aam25d-fit --calib RIG --views ...) fitted into
+  // out_dir (created), the session's options otherwise, as aam25d-fit fits them. Image
+  // folders are fitted afresh; videos continue the run out_dir holds where it is this one's
+  // (a partial one goes on, a complete one is left as it is), else start afresh, as
+  // continuableState's rules. Everything is checked before anything is written (RigFit).
+  void fitRig(const std::string& rig_path, const std::vector<std::string>& views,
+              const std::string& out_dir, Summary* summary);
 
  private:
   void makeStarts();

@@ -7,6 +7,20 @@ namespace aam25d {
 
 using Json = nlohmann::json;
 
+void Summary::add(const Summary& other) {
+  inputs += other.inputs;
+  fits += other.fits;
+  converged += other.converged;
+  iteration_limit += other.iteration_limit;
+  diverged += other.diverged;
+  no_face += other.no_face;
+  redetections += other.redetections;
+  videos += other.videos;
+  shape_refits += other.shape_refits;
+  iterations += other.iterations;
+  time_ms += other.time_ms;
+}
+
 void Summary::add(const FitRecord& r) {
   switch (r.fit.status) {
     case FitStatus::kNoFace:

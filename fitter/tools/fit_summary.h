@@ -15,6 +15,8 @@ struct Summary {
   double iterations = 0, time_ms = 0;
 
   void add(const FitRecord& r);
+  // Another run's counts (a video's, a rig's), every field summed.
+  void add(const Summary& other);
   // A finished video's summary as json() wrote it (a video --resume leaves as it is).
   void addJson(const nlohmann::json& j);
   int records() const { return fits + no_face; }

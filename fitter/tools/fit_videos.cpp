@@ -66,18 +66,10 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
   return identity;
 }
 
-void addVideoSummary(const Summary& summary, Summary* total) {
-  total->fits += summary.fits;
-  total->converged += summary.converged;
-  total->iteration_limit += summary.iteration_limit;
-  total->diverged += summary.diverged;
-  total->no_face += summary.no_face;
-  total->iterations += summary.iterations;
-  total->time_ms += summary.time_ms;
-  total->redetections += summary.redetections;
-  total->shape_refits += summary.shape_refits;
-  ++total->videos;
-  ++total->inputs;
+void addVideoSummary(Summary summary, Summary* total) {
+  summary.videos = 1;
+  summary.inputs = 1;
+  total->add(summary);
 }
 
 }  // namespace

@@ -56,6 +56,24 @@ void printPairingWarnings(const std::vector<std::string>& warnings) {
 
 }  // namespace
 
+RigFitOptions rigFitOptionsOf(const Options& o) {
+  RigFitOptions rig;
+  rig.model_path = o.model_path;
+  rig.rig_path = o.rig_path;
+  rig.out_dir = o.out_dir;
+  rig.views = o.views;
+  rig.params = o.params;
+  rig.init = o.init;
+  rig.detector = o.detector;
+  rig.anchor_sd = o.anchor_sd;
+  rig.shape_sd = o.shape_sd;
+  rig.overlay = o.overlay;
+  rig.verbosity = o.verbosity;
+  rig.max_frames = o.max_frames;
+  rig.resume = o.resume;
+  return rig;
+}
+
 std::string checkRigCamera(const Camera& rig_camera1, const Camera& model_camera,
                            const std::string& rig_path, const std::string& model_path) {
   const Camera &r = rig_camera1, &m = model_camera;
@@ -137,8 +155,7 @@ RigFit::RigFit(const RigFitOptions& options, const Model& model)
           ? TrackerParams{}.max_error
           : (sigma > 0 ? TrackerParams{}.feature_max_error_sigmas * sigma : INFINITY);
   if (o.init != InitKind::kLandmarks || videos_) {
-    starts_ = std::make_unique<AutomaticStarts>(
-        model, startOptionsOf(o, /*with_detector=*/true));
+    starts_ = std::make_unique<AutomaticStarts>(model, startOptionsOf(o, /*with_detector=*/true));
     // The model's own modes: one view cannot measure the size the multi-view fit adds.
     for (const RigView& view : views_)
       single_.push_back(

@@ -17,6 +17,7 @@
 #include "fitter/automatic_start.h"
 #include "fitter/fitter.h"
 #include "fitter/multiview_fitter.h"
+#include "fitter/tools/fit_options.h"
 #include "fitter/tools/fit_output.h"
 #include "fitter/tools/fit_summary.h"
 #include "fitter/tools/video_run.h"
@@ -38,6 +39,9 @@ struct RigFitOptions {
   int verbosity = 1;    // 0 quiet, 2 a line per frame
   bool resume = false;  // videos: continue the partial run in out_dir (--resume)
 };
+
+// aam25d-fit's options as a rig fit's (its --calib, --views and -o included).
+RigFitOptions rigFitOptionsOf(const Options& o);
 
 // The rig's camera 1 against the model's camera: "" when they agree within calibration noise
 // (1 % in focal length and principal point), a warning's text when they differ by up to 5 %;
@@ -61,6 +65,7 @@ class RigFit {
   // (fitter/tools/video_run.h), viewK/VIDEO_000123.pts, viewK/VIDEO_overlay.mp4. Stops between
   // frames on a signal (throws Interrupted; a video's VIDEO.json then says "partial").
   Summary run();
+  bool videos() const { return videos_; }  // the views are videos (else image folders)
 
  private:
   // One frame's fit: the multi-view result, where its start came from, and the per-view part

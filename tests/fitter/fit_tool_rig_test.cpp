@@ -23,6 +23,8 @@
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
 #include "fitter/internal/pose.h"
+#include "fitter/tools/fit_options.h"
+#include "fitter/tools/fit_session.h"
 #include "test_data.h"
 
 namespace aam25d {
@@ -333,6 +335,73 @@ TEST(FitToolRig, AStoppedRigVideoResumesToTheUninterruptedOutputs) {
                                 viewsArgs(folders) + " -o " + shellQuoted(dir + "/folder-out"));
   EXPECT_EQ(folder.code, 2) << folder.output;
   EXPECT_NE(folder.output.find("image folders"), std::string::npos) << folder.output;
+  fs::remove_all(dir);
+}
+
+// aam25d-batch's rig task (FitSession::fitRig): a rig's videos killed part way continue to the
+// uninterrupted run's frames, a finished run is left as it is, a run of other options is
+// replaced, and image folders are fitted afresh (never refused as --resume refuses them).
+TEST(FitToolRig, ASessionContinuesAKilledRigVideoAndFitsFoldersAfresh) {
+  const std::string dir = test::makeScratchDir("fit-tool-rig-session");
+  const int frames = test::quickMode() ? 5 : 8;
+  writeRigClips(dir, frames, 71);
+  const std::vector<std::string> videos = {dir + "/cam1.avi", dir + "/cam2.avi"};
+  FitSession session(parseSessionOptions({"--model", test::fitFixtureModelPath(), "-o",
+                                          dir + "/unused", "--init", "landmarks", "--quiet"}));
+  Summary whole;
+  session.fitRig(rigFile(), videos, dir + "/ref", &whole);
+  EXPECT_EQ(whole.records(), frames);
+  EXPECT_EQ(whole.videos, 1);
+  EXPECT_EQ(whole.inputs, 1);
+  const Json reference = readJson(dir + "/ref/cam1.json");
+  ASSERT_EQ(reference.at("frames").size(), static_cast<size_t>(frames));
+
+  auto framesLike = [&](const Json& j) {
+    ASSERT_FALSE(j.contains("partial"));
+    ASSERT_EQ(j.at("frames").size(), static_cast<size_t>(frames));
+    for (int f = 0; f < frames; ++f)
+      for (size_t k = 0; k < 2; ++k) {
+        const test::Points a = test::jsonPoints(j["frames"][f]["views"][k]["landmarks"]);
+        const test::Points b = test::jsonPoints(reference["frames"][f]["views"][k]["landmarks"]);
+        ASSERT_EQ(a.size(), b.size());
+        for (size_t i = 0; i < a.size(); ++i) EXPECT_LE((a[i] - b[i]).norm(), 1e-6) << f;
+      }
+  };
+  // Killed at frame 2 of aam25d-fit's run of the same options: continued, not restarted.
+  const std::string kill = dir + "/kill";
+  const int status = test::signalAfterLogLines(
+      {test::toolPath("aam25d-fit"), "--model", test::fitFixtureModelPath(), "--init", "landmarks",
+       "--quiet", "--calib", rigFile(), "--views", videos[0], videos[1], "-o", kill},
+      kill + ".log", kill + "/cam1.frames.jsonl", 2, SIGKILL);
+  if (status != 0) {
+    Summary continued;
+    session.fitRig(rigFile(), videos, kill, &continued);
+    EXPECT_EQ(continued.records(), frames);
+    framesLike(readJson(kill + "/cam1.json"));
+  } else {
+    std::printf("the run ended before the signal came\n");
+  }
+  // Finished: left as it is.
+  const auto written = fs::last_write_time(dir + "/ref/cam1.json");
+  Summary again;
+  session.fitRig(rigFile(), videos, dir + "/ref", &again);
+  EXPECT_EQ(again.records(), frames);
+  EXPECT_EQ(fs::last_write_time(dir + "/ref/cam1.json"), written);
+  // A run of other options in the folder: replaced by this session's.
+  const ToolRun other = runFit("--init landmarks --quiet --max-iterations 3 --frames 2 --calib " +
+                               shellQuoted(rigFile()) + " --views " + shellQuoted(videos[0]) + " " +
+                               shellQuoted(videos[1]) + " -o " + shellQuoted(dir + "/other"));
+  ASSERT_EQ(other.code, 0) << other.output;
+  Summary replaced;
+  session.fitRig(rigFile(), videos, dir + "/other", &replaced);
+  framesLike(readJson(dir + "/other/cam1.json"));
+  // Image folders: fitted afresh, a record per frame.
+  const std::vector<std::string> folders = viewFolders(dir + "/folders", 0, 3);
+  Summary folder;
+  session.fitRig(rigFile(), folders, dir + "/folder-out", &folder);
+  EXPECT_EQ(folder.records(), 3);
+  EXPECT_EQ(folder.videos, 0);
+  EXPECT_TRUE(fs::exists(dir + "/folder-out/face_000.json"));
   fs::remove_all(dir);
 }
 

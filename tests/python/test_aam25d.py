@@ -315,6 +315,37 @@ def test_sliding_contour_is_the_tools(tmp_path):
         aam25d.Fitter(m, contour_slide="on")
 
 
+def test_2d3d_fields_are_the_tools(tmp_path):
+    """A 2D+3D AAM (aam25d-build --2d --nrsfm) fitted by SIC 2D+3D through Python and
+    aam25d-fit: the same landmarks, 3D shape parameters, weak-perspective scale and
+    similarity."""
+    model_path = str(tmp_path / "2d3d.aam25d")
+    subprocess.run([os.path.join(TOOLS, "aam25d-build"), "--2d", CAPTURES, "--nrsfm",
+                    "-o", model_path], check=True, capture_output=True)
+    m = aam25d.load_model(model_path)
+    k = 4
+    image_path = str(tmp_path / "face.png")
+    shutil.copy(capture(k), image_path)
+    shutil.copy(capture(k).replace(".png", ".pts"), str(tmp_path / "face.pts"))
+    start = read_pts(capture(k).replace(".png", ".pts"))
+    r = aam25d.Fitter(m, algorithm="sic2d3d").fit(read_image(capture(k)), start=start)
+    out = tmp_path / "out"
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", model_path, "--algorithm",
+                    "sic2d3d", "--init", "landmarks", image_path, "-o", str(out)],
+                   check=True, capture_output=True)
+    tool = json.load(open(str(out / "face.json")))
+    assert np.abs(r.landmarks - np.array(tool["landmarks"])).max() < 1e-9
+    assert r.p3d.size == len(tool["shape3d"]["p"]) > 0
+    assert np.abs(r.p3d - np.array(tool["shape3d"]["p"])).max() < 1e-9
+    assert r.weak_perspective_scale == pytest.approx(tool["shape3d"]["scale"], rel=1e-12)
+    assert r.weak_perspective_scale > 0
+    assert np.abs(r.similarity - np.array(tool["similarity"]["q"])).max() < 1e-9
+    assert r.visible_fraction == 1.0
+    # A 2.5D fit has none of them.
+    plain = aam25d.Fitter(aam25d.load_model(MODEL)).fit(read_image(capture(k)), start=start)
+    assert plain.p3d.size == 0 and plain.weak_perspective_scale == 0
+
+
 def test_bad_arrays_and_files_are_refused(model, tmp_path):
     fitter = aam25d.Fitter(model)
     image = read_image(capture(2))

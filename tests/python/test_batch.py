@@ -129,6 +129,63 @@ def test_local_cluster_equals_aam25d_fit(reference, tmp_path):
     assert_same_outputs(out, reference)
 
 
+def assert_same_tree(out, ref):
+    """Every file of a rig's outputs as aam25d-fit's: the .pts byte for byte, the records
+    without their times and paths."""
+    names = sorted(os.path.relpath(os.path.join(d, f), ref)
+                   for d, _, files in os.walk(ref) for f in files)
+    assert names == sorted(os.path.relpath(os.path.join(d, f), out)
+                           for d, _, files in os.walk(out) for f in files)
+    assert any(n.endswith(".pts") for n in names) and any(n.endswith(".json") for n in names)
+    for name in names:
+        a, b = os.path.join(out, name), os.path.join(ref, name)
+        if name.endswith(".pts"):
+            assert open(a, "rb").read() == open(b, "rb").read(), name
+        elif name.endswith(".json"):
+            ra, rb = json.load(open(a)), json.load(open(b))
+            for r in (ra, rb):
+                r.pop("time_ms", None)
+                r.pop("image", None)
+                for v in r.get("views", []):
+                    v.pop("image", None)
+            assert ra == rb, name
+
+
+def test_rig_sessions_are_aam25d_fits_and_the_rerun_skips_them(tmp_path):
+    """Two sessions of the fixture's calibrated rig (its cam1 and cam2 folders), each one task
+    written to OUT/NAME: aam25d-fit --calib's files for the same views."""
+    rig = os.path.join(os.path.dirname(MODEL), "cap", "rig_truth.yml")
+    cam2 = os.path.join(os.path.dirname(CAPTURES), "cam2")
+    options = ["--init", "landmarks"]
+    ref = str(tmp_path / "ref")
+    subprocess.run([os.path.join(TOOLS, "aam25d-fit"), "--model", MODEL, "--calib", rig,
+                    "--views", CAPTURES, cam2, "-o", ref, "--quiet", *options], check=True,
+                   capture_output=True)
+    out = str(tmp_path / "out")
+    sessions = ["--rig", "first=%s,%s" % (CAPTURES, cam2), "--rig", "%s,%s" % (CAPTURES, cam2)]
+    r = batch(out, [], "--workers", "2", "--calib", rig, *sessions, fit_options=options,
+              timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert sorted(os.listdir(out)) == [".aam25d-batch", "cam1", "first"]
+    for name in ("first", "cam1"):
+        assert_same_tree(os.path.join(out, name), ref)
+    again = batch(out, [], "--workers", "2", "--calib", rig, *sessions, fit_options=options,
+                  timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "(2 skipped: done before)" in again.stdout, again.stdout
+    # Refusals: a session without the rig, two sessions of one name, one view, no rig file.
+    r = batch(out, [], "--rig", "%s,%s" % (CAPTURES, cam2), fit_options=options)
+    assert r.returncode == 2 and "--calib" in r.stderr, r.stderr
+    r = batch(out, [], "--calib", rig, "--rig", "x=%s,%s" % (CAPTURES, cam2), "--rig",
+              "x=%s,%s" % (cam2, CAPTURES), fit_options=options)
+    assert r.returncode == 2 and "named 'x'" in r.stderr, r.stderr
+    r = batch(out, [], "--calib", rig, "--rig", CAPTURES, fit_options=options)
+    assert r.returncode == 2 and "two or more views" in r.stderr, r.stderr
+    r = batch(out, [], "--calib", str(tmp_path / "none.yml"), "--rig",
+              "%s,%s" % (CAPTURES, cam2), fit_options=options)
+    assert r.returncode == 1 and "no such rig calibration file" in r.stderr, r.stderr
+
+
 def test_unreachable_scheduler_is_an_error_within_its_timeout(tmp_path):
     t0 = time.monotonic()
     r = batch(str(tmp_path / "out"), images(1), "--scheduler", "tcp://127.0.0.1:9",
