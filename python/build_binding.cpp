@@ -299,6 +299,21 @@ BuildExecution executionOf(const py::object& texture_blocks, const py::object& h
   return e;
 }
 
+// kernel(X_b, Q) of a block, the mean and a basis, without the GIL.
+py::array_t<double> blockAndBasis(const py::handle& t, const py::handle& mean, const py::handle& q,
+                                  Eigen::MatrixXd (*kernel)(const Eigen::MatrixXd&,
+                                                            const Eigen::MatrixXd&)) {
+  const Eigen::MatrixXf block = textureBlock(t);
+  const Eigen::VectorXd mu = anyVector(mean, "mean");
+  const Eigen::MatrixXd basis = anyMatrix(q, "q");
+  Eigen::MatrixXd r;
+  {
+    py::gil_scoped_release release;
+    r = kernel(texture_block::centred(block, mu), basis);
+  }
+  return toArray(r);
+}
+
 FeatureType featuresNamed(const std::string& name) {
   const std::optional<FeatureType> f = featureTypeNamed(name);
   if (!f) throw py::value_error("features are " + featureNames() + ", not '" + name + "'");
@@ -458,27 +473,11 @@ void bindBuild(py::module_& m) {
         });
   m.def("texture_block_power_step",
         [](const py::handle& t, const py::handle& mean, const py::handle& q) {
-          const Eigen::MatrixXf block = textureBlock(t);
-          const Eigen::VectorXd mu = anyVector(mean, "mean");
-          const Eigen::MatrixXd qm = anyMatrix(q, "q");
-          Eigen::MatrixXd r;
-          {
-            py::gil_scoped_release release;
-            r = texture_block::powerStep(texture_block::centred(block, mu), qm);
-          }
-          return toArray(r);
+          return blockAndBasis(t, mean, q, texture_block::powerStep);
         });
   m.def("texture_block_projected_gram",
         [](const py::handle& t, const py::handle& mean, const py::handle& q) {
-          const Eigen::MatrixXf block = textureBlock(t);
-          const Eigen::VectorXd mu = anyVector(mean, "mean");
-          const Eigen::MatrixXd qm = anyMatrix(q, "q");
-          Eigen::MatrixXd r;
-          {
-            py::gil_scoped_release release;
-            r = texture_block::projectedGram(texture_block::centred(block, mu), qm);
-          }
-          return toArray(r);
+          return blockAndBasis(t, mean, q, texture_block::projectedGram);
         });
 
   m.def(
