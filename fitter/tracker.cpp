@@ -44,6 +44,7 @@ Tracker::Tracker(const Fitter& fitter, const FaceDetector& detector, TrackerPara
   Params p = fitter.params();
   if (params_.tracked_prior_weight) p.prior_weight = *params_.tracked_prior_weight;
   p.coarse_to_fine = params_.tracked_coarse_to_fine;
+  p.landmark_tolerance_px = params_.tracked_landmark_tolerance_px;
   tracked_fitter_.emplace(FitterInternals::sharing(FitterInternals::fitModel(fitter), p));
   max_shape_distance_ =
       implausibleShapeDistance(fitter.model().shapeModeCount(), params_.implausible_shape_sigmas);

@@ -30,6 +30,10 @@ struct TrackerParams {
   // too; detections and seeds always do (Params::coarse_to_fine). The previous frame's fit is
   // already close, and the finest level alone is the fastest.
   bool tracked_coarse_to_fine = false;
+  // The frames started from the previous frame's fit stop when an update moves no landmark by
+  // more than this many pixels (Params::landmark_tolerance_px); 0: their fitter's own rules
+  // alone (the epsilon and the stall window).
+  double tracked_landmark_tolerance_px = 0;
   // A frame started from the previous fit whose shape parameters end implausibly far from the
   // model's mean, the squared Mahalanobis distance sum_i p_i^2 / var_i above the chi-square
   // quantile of this many normal sigmas (implausibleShapeDistance), is fitted again from the

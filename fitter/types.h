@@ -74,6 +74,10 @@ struct Params {
   // ended 17 m away (franck with 8: 16.9 iterations and 19.6 ms CPU per frame, 14.3 and 16.8
   // with 5, 32.2 and 36.5 without; the same distance from dlib's points). 0: never.
   int stall_iterations = 8;
+  // Stop when the last update moved no landmark by more than this (image pixels): the
+  // iterations after it would refine the error, not the landmarks. 0: never. Tracked video
+  // frames set it (TrackerParams::tracked_landmark_tolerance_px); a single fit does not.
+  double landmark_tolerance_px = 0;
   RobustScale robust_scale = RobustScale::kFraction;
   double outlier_fraction = 0.10;  // kFraction; the paper's default, 10 %
   bool back_face_culling = true;   // robust methods: hidden triangles get zero weight

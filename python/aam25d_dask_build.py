@@ -146,7 +146,9 @@ def _tree_sum(client, futures):
     """The futures' results added pairwise in a fixed tree, on the workers."""
     level = list(futures)
     while len(level) > 1:
-        nxt = [client.submit(add, level[k], level[k + 1], pure=False)
+        # Above the blocks' tasks: a sum runs as soon as its two parts exist, so the parts
+        # (P x l doubles each) do not pile up on the workers while the blocks are processed.
+        nxt = [client.submit(add, level[k], level[k + 1], pure=False, priority=1)
                for k in range(0, len(level) - 1, 2)]
         if len(level) % 2:
             nxt.append(level[-1])
@@ -180,11 +182,13 @@ class DaskTextureBlocks:
         self.blocks = [client.submit(warp_block, frame, samples[f:f + s], image_blur, features,
                                      pure=False)
                        for f, s in zip(self.first, self.size)]
-        rows = client.gather([client.submit(block_rows, b, pure=False) for b in self.blocks])
+        self._reads = 0
+        self._holders = {}
+        self._locate()
+        rows = client.gather([self._on_block(k, block_rows) for k in range(len(self.blocks))])
         if len(set(rows)) != 1:
             raise aam25d.Error("the warped texture blocks disagree in size: %s" % sorted(set(rows)))
         self.p = rows[0]
-        self._reads = 0
         log("warped " + self.label)
 
     def count(self):
@@ -197,19 +201,37 @@ class DaskTextureBlocks:
         return self._reads
 
     def outside_samples(self):
-        return sum(self.client.gather([self.client.submit(block_outside, b, pure=False)
-                                       for b in self.blocks]))
+        self._locate()
+        return sum(self.client.gather([self._on_block(k, block_outside)
+                                       for k in range(len(self.blocks))]))
+
+    def _on_block(self, k, fn, *args):
+        """fn(block k, *args) where block k is held: Dask's work stealing would otherwise copy
+        blocks to idle workers, and every copy stays there for the level's passes (measured at
+        50,000 textures: 2.3-2.5 GB per worker against their share's 0.8 GB). Loosely: where
+        its holder is gone, the task runs where the block is made again."""
+        holders = self._holders.get(self.blocks[k].key) or None
+        return self.client.submit(fn, self.blocks[k], *args, pure=False, workers=holders,
+                                  allow_other_workers=True)
+
+    def _locate(self):
+        """Where each block is now (a pass's tasks go there), once every block is made."""
+        from distributed import wait  # noqa: PLC0415
+        wait(self.blocks)
+        self._holders = {k: list(v) for k, v in self.client.who_has(self.blocks).items()}
 
     def _each_block(self, fn, *shared):
-        """fn(block, *shared) on every block, `shared` sent to every worker once."""
+        """fn(block, *shared) on every block, `shared` fetched once by each worker."""
         sent = [_shared(self.client, x) for x in shared]
         self._reads += self.n
-        return [self.client.submit(fn, b, *sent, pure=False) for b in self.blocks]
+        self._locate()
+        return [self._on_block(k, fn, *sent) for k in range(len(self.blocks))]
 
     def sum(self):
         self._reads += self.n
-        s = _tree_sum(self.client, [self.client.submit(block_sum, b, pure=False)
-                                    for b in self.blocks])
+        self._locate()
+        s = _tree_sum(self.client, [self._on_block(k, block_sum)
+                                    for k in range(len(self.blocks))])
         self.log("texture mean of " + self.label)
         return s
 
@@ -224,7 +246,9 @@ class DaskTextureBlocks:
                                        pure=False)
                 where[f] = (i, j)
                 self._reads += self.size[i] + (self.size[j] if j != i else 0)
-        g = np.zeros((self.n, self.n))
+        # Column-major, as Eigen holds it (no transposed copy on the way in); only the lower
+        # triangle is written, so only its pages are touched.
+        g = np.zeros((self.n, self.n), order="F")
         for f in as_completed(where):  # each block of G placed as it arrives, then dropped
             i, j = where.pop(f)
             g[self.first[j]:self.first[j] + self.size[j],
@@ -235,8 +259,9 @@ class DaskTextureBlocks:
     def times(self, mean, w, want_sum_squares):
         mean_f = _shared(self.client, mean)
         self._reads += self.n
-        parts = [self.client.submit(block_times, b, mean_f, w[f:f + s], pure=False)
-                 for b, f, s in zip(self.blocks, self.first, self.size)]
+        self._locate()
+        parts = [self._on_block(k, block_times, mean_f, w[f:f + s])
+                 for k, (f, s) in enumerate(zip(self.first, self.size))]
         product, sum_squares = _tree_sum(self.client, parts)
         self.log("texture pass (X W, %d columns) of %s" % (w.shape[1], self.label))
         return (product, sum_squares if want_sum_squares else None)

@@ -1,5 +1,6 @@
 #include "fitter/internal/fit_driver.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -16,6 +17,15 @@ void judgeFinalError(FitResult* result, double final_error) {
 
 namespace {
 
+// The largest distance between corresponding points (infinite for sizes that differ: no stop).
+double maxDisplacement(const std::vector<Eigen::Vector2d>& a,
+                       const std::vector<Eigen::Vector2d>& b) {
+  if (a.size() != b.size()) return std::numeric_limits<double>::infinity();
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a[i] - b[i]).norm());
+  return worst;
+}
+
 void diverge(FitResult* result, const std::string& why) {
   result->status = FitStatus::kDiverged;
   result->message = why;
@@ -26,6 +36,7 @@ void diverge(FitResult* result, const std::string& why) {
 void iterate(FitIteration& iteration, const Params& params, FitState* st, FitState* best,
              double* best_cost, FitResult* result) {
   int best_iteration = 0;
+  std::vector<Eigen::Vector2d> previous_landmarks;
   for (int it = 0; it < params.max_iterations; ++it) {
     const std::string failure = iteration.evaluateWarp(*st);
     if (params.record_iterates) {
@@ -41,6 +52,15 @@ void iterate(FitIteration& iteration, const Params& params, FitState* st, FitSta
       *best_cost = cost;
       *best = *st;
       best_iteration = it;
+    }
+    if (params.landmark_tolerance_px > 0) {
+      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
+      if (!previous_landmarks.empty() &&
+          maxDisplacement(landmarks, previous_landmarks) <= params.landmark_tolerance_px) {
+        result->status = FitStatus::kConverged;  // this iterate is evaluated: best may be it
+        return;
+      }
+      previous_landmarks = std::move(landmarks);
     }
     const Increment increment = iteration.solveIncrement(*st);
     result->iterations = it + 1;

@@ -65,8 +65,9 @@ class FitIteration {
 };
 
 // Runs `iteration` from `start` under `params` (max_iterations, epsilon, stall_iterations,
-// record_iterates). Converged: the update fell below epsilon, or stall_iterations iterations
-// in a row did not lower the lowest error.
+// landmark_tolerance_px, record_iterates). Converged: the update fell below epsilon,
+// stall_iterations iterations in a row did not lower the lowest error, or the last update moved
+// no landmark by more than landmark_tolerance_px.
 FitResult runFit(FitIteration& iteration, FitState start, const Params& params);
 
 // A final error this many times the first iteration's cost marks a diverged fit: Gauss-Newton

@@ -82,6 +82,9 @@ options:
                         ends implausibly far from the mean (its squared Mahalanobis distance
                         above the chi-square quantile of S normal sigmas) is fitted again from
                         the same start at --prior (default 8; off: never)
+  --tracking-tolerance PX|off  videos: a frame started from the previous one stops when an
+                        update moves no landmark by more than PX pixels (default off:
+                        the stall window and --max-iterations alone)
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the face detector
                         (--detector) where it cannot or finds no face (then the Viola-Jones
@@ -308,6 +311,14 @@ bool parseStartOption(const std::string& a, ArgList& args, Options& o) {
           !std::isfinite(o.implausible_shape_sigmas))
         throw UsageError("--tracking-shape-sigmas expects off or a number > 0, got '" + v + "'");
     }
+  } else if (a == "--tracking-tolerance") {
+    const std::string v = args.value(a);
+    char* end = nullptr;
+    o.tracked_landmark_tolerance_px = v == "off" ? 0 : std::strtod(v.c_str(), &end);
+    if (v != "off" && (v.empty() || *end || !(o.tracked_landmark_tolerance_px > 0) ||
+                       !std::isfinite(o.tracked_landmark_tolerance_px)))
+      throw UsageError("--tracking-tolerance expects off or a number of pixels > 0, got '" + v +
+                       "'");
   } else if (a == "--init") {
     const std::string v = args.value(a);
     const std::optional<InitKind> init = initKindFromName(v);

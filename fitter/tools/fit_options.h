@@ -24,6 +24,7 @@ struct Options {
   std::optional<double> focal_px;           // --focal
   std::optional<double> tracked_prior_weight = TrackerParams{}.tracked_prior_weight;
   double implausible_shape_sigmas = TrackerParams{}.implausible_shape_sigmas;
+  double tracked_landmark_tolerance_px = TrackerParams{}.tracked_landmark_tolerance_px;
   // dlib starts: the anchors' standard deviation as a share of dlib's outer-eye-corner
   // distance; 0: no anchors; nullopt (default, --anchors model): the model's own.
   std::optional<double> anchor_sd;

@@ -62,6 +62,7 @@ Json runIdentity(const Options& o, const Input& in, const VideoSource& v) {
       o.tracked_prior_weight ? Json(*o.tracked_prior_weight) : Json("prior");
   identity["tracking_shape_sigmas"] =
       std::isfinite(o.implausible_shape_sigmas) ? Json(o.implausible_shape_sigmas) : Json("off");
+  identity["tracking_tolerance_px"] = o.tracked_landmark_tolerance_px;
   identity["camera"] = camera;
   return identity;
 }
@@ -173,6 +174,7 @@ class OneViewVideo {
     TrackerParams p;
     p.tracked_prior_weight = o_.tracked_prior_weight;
     p.implausible_shape_sigmas = o_.implausible_shape_sigmas;
+    p.tracked_landmark_tolerance_px = o_.tracked_landmark_tolerance_px;
     return p;
   }
 
