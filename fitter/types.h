@@ -66,11 +66,11 @@ struct Params {
   // ||dr|| also holds lambda (grey levels), whose scale depends on the frame size.
   double epsilon = 1e-3;
   // Stop when this many iterations in a row have not lowered the lowest error reached; the fit
-  // returns the lowest-error iterate in any case (fitter/internal/fit_driver.h), so the iterations after
-  // it only matter when they find a lower one. The efficient algorithms' fixed point is not the
-  // error's minimum: on franck.mp4 half the tracked frames ran to the limit with the error 0.1-1 %
-  // above its low of the first few iterations. 8, not 5: after 5 an SFA level of experiment 8's
-  // one-view synthetic fits stopped before the error fell below an earlier low, and the fit
+  // returns the lowest-error iterate in any case (fitter/internal/fit_driver.h), so the iterations
+  // after it only matter when they find a lower one. The efficient algorithms' fixed point is not
+  // the error's minimum: on franck.mp4 half the tracked frames ran to the limit with the error
+  // 0.1-1 % above its low of the first few iterations. 8, not 5: after 5 an SFA level of experiment
+  // 8's one-view synthetic fits stopped before the error fell below an earlier low, and the fit
   // ended 17 m away (franck with 8: 16.9 iterations and 19.6 ms CPU per frame, 14.3 and 16.8
   // with 5, 32.2 and 36.5 without; the same distance from dlib's points). 0: never.
   int stall_iterations = 8;
@@ -87,8 +87,8 @@ struct Params {
   EfficientGradient efficient_gradient = EfficientGradient::kSimilarity;
   // A fit whose mesh has more than this share of its pixels outside the image diverged.
   double max_outside_fraction = 0.5;
-  // The MAP fit's prior weight w (fitter/internal/parameter_prior.h): unset = the model's (chosen at
-  // build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
+  // The MAP fit's prior weight w (fitter/internal/parameter_prior.h): unset = the model's (chosen
+  // at build time), 0 = no priors (the paper's maximum-likelihood fit, bit for bit).
   std::optional<double> prior_weight;
   // The residual's noise model (PixelNoise). Per sample by default: it is what lets the model's
   // outline band (builder/appearance_builder.h) help where the background is alike in every
@@ -121,8 +121,8 @@ std::string fitStatusName(FitStatus s);  // "converged", "iteration_limit", "div
 
 // Points a landmark detector found (dlib's 68, say) that a fit keeps as soft constraints: the
 // objective gains w sigma^2 sum_i ||x_(vertices_i) - points_i||^2 / sd_px^2, the MAP term of a
-// Gaussian observation of those vertices, weighed like the priors (fitter/internal/landmark_anchors.h).
-// The 2.5D algorithms use them; the 2D baselines ignore them.
+// Gaussian observation of those vertices, weighed like the priors
+// (fitter/internal/landmark_anchors.h). The 2.5D algorithms use them; the 2D baselines ignore them.
 struct LandmarkAnchors {
   std::vector<int> vertices;            // model vertex indices
   std::vector<Eigen::Vector2d> points;  // where the detector put them, image pixels

@@ -83,8 +83,8 @@ options:
                         above the chi-square quantile of S normal sigmas) is fitted again from
                         the same start at --prior (default 8; off: never)
   --tracking-tolerance PX|off  videos: a frame started from the previous one stops when an
-                        update moves no landmark by more than PX pixels (default off:
-                        the stall window and --max-iterations alone)
+                        update moves no landmark by more than PX pixels (default 0.1;
+                        off: the stall window and --max-iterations alone)
   --threads N           threads per fit (default 1; 0 = all cores)
   --init auto           (default) dlib where it can start the model, the face detector
                         (--detector) where it cannot or finds no face (then the Viola-Jones
