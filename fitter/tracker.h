@@ -36,7 +36,7 @@ struct TrackerParams {
   // the iterations after the landmarks settle only refine the error: on franck.mp4 (ESFA, the
   // tracking experiment's model, 4800 frames) 17.9 iterations per frame without it, 10.0 at
   // 0.01 px, 6.6 at 0.03, 4.1 at 0.1, and 1.50 +- 0.47 px from dlib's points in every case
-  // (the median fit 11.1, 8.3, 5.1 and 3.4 ms; docs/results/exp6-tracking.md).
+  // (the median fit 11.1, 8.3, 5.1 and 3.2 ms; docs/results/exp6-tracking.md).
   double tracked_landmark_tolerance_px = 0.1;
   // A frame started from the previous fit whose shape parameters end implausibly far from the
   // model's mean, the squared Mahalanobis distance sum_i p_i^2 / var_i above the chi-square

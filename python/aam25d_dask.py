@@ -258,7 +258,7 @@ def _rig_sessions(parser, specs):
     sessions = []
     for spec in specs:
         name, _, views = spec.partition("=") if "=" in spec.split(",")[0] else ("", "", spec)
-        views = [v for v in views.split(",")]
+        views = views.split(",")
         if len(views) < 2 or any(not v for v in views):
             parser.error("--rig %s: give two or more views, comma-separated ('-' for a camera "
                          "without one)" % spec)
@@ -450,6 +450,10 @@ def run(argv):
     rig = os.path.abspath(args.calib) if args.calib else None
     if rig and not os.path.isfile(rig):
         raise BatchError("%s: no such rig calibration file" % args.calib)
+    for name, views in args.rig_sessions:
+        for v in views:
+            if v != "-" and not os.path.exists(v):
+                raise BatchError("--rig %s: %s: no such image folder or video" % (name, v))
     if args.send_model:
         try:
             with open(args.model, "rb") as f:

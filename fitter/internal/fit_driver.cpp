@@ -39,6 +39,17 @@ void iterate(FitIteration& iteration, const Params& params, FitState* st, FitSta
   std::vector<Eigen::Vector2d> previous_landmarks;
   for (int it = 0; it < params.max_iterations; ++it) {
     const std::string failure = iteration.evaluateWarp(*st);
+    // The landmark test, before this iterate's error is formed: its error is what runFit
+    // evaluates for the final state anyway, and iterations stays the count of updates.
+    if (failure.empty() && params.landmark_tolerance_px > 0) {
+      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
+      if (!previous_landmarks.empty() &&
+          maxDisplacement(landmarks, previous_landmarks) <= params.landmark_tolerance_px) {
+        result->status = FitStatus::kConverged;
+        return;
+      }
+      previous_landmarks = std::move(landmarks);
+    }
     if (params.record_iterates) {
       std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
       if (!landmarks.empty()) result->iterate_landmarks.push_back(std::move(landmarks));
@@ -52,15 +63,6 @@ void iterate(FitIteration& iteration, const Params& params, FitState* st, FitSta
       *best_cost = cost;
       *best = *st;
       best_iteration = it;
-    }
-    if (params.landmark_tolerance_px > 0) {
-      std::vector<Eigen::Vector2d> landmarks = iteration.warpLandmarks();
-      if (!previous_landmarks.empty() &&
-          maxDisplacement(landmarks, previous_landmarks) <= params.landmark_tolerance_px) {
-        result->status = FitStatus::kConverged;  // this iterate is evaluated: best may be it
-        return;
-      }
-      previous_landmarks = std::move(landmarks);
     }
     const Increment increment = iteration.solveIncrement(*st);
     result->iterations = it + 1;

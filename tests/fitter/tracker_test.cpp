@@ -26,9 +26,11 @@ struct TrackedFits {
       : fitter(model),
         ml(model, with(fitter.params(), 0.0)),
         finest(model, with(fitter.params(), {})) {}
-  static Params with(Params p, std::optional<double> prior) {
+  // A tracked frame's parameters: its prior weight, its levels, the landmark tolerance.
+  static Params with(Params p, std::optional<double> prior, bool coarse_to_fine = false) {
     if (prior) p.prior_weight = *prior;
-    p.coarse_to_fine = false;
+    p.coarse_to_fine = coarse_to_fine;
+    p.landmark_tolerance_px = TrackerParams{}.tracked_landmark_tolerance_px;
     return p;
   }
   Fitter fitter, ml, finest;
@@ -60,9 +62,10 @@ TEST(Tracker, DetectsFirstThenTracksFromThePreviousFit) {
 }
 
 // A seed and a detection are fitted with the fitter's own prior and levels; the frames that
-// start from the previous fit with TrackerParams::tracked_prior_weight (default 0) and the finest
-// level alone (TrackerParams::tracked_coarse_to_fine, default false): the same as such a fit
-// from the previous result.
+// start from the previous fit with TrackerParams::tracked_prior_weight (default 0), the finest
+// level alone (TrackerParams::tracked_coarse_to_fine, default false) and the landmark tolerance
+// (TrackerParams::tracked_landmark_tolerance_px): the same as such a fit from the previous
+// result.
 TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   const Model& model = test::fitFixtureModel();
   ASSERT_FALSE(model.coarse_levels.empty());
@@ -98,7 +101,8 @@ TEST(Tracker, TrackedFramesUseTheTrackingPriorWeightAndTheFinestLevel) {
   Tracker levels(fitter, detector, same);
   levels.seed(seed);
   levels.track(image);
-  EXPECT_EQ(levels.track(image).fit.landmarks, fitter.fit(image, from_first).landmarks);
+  const Fitter every_level(model, TrackedFits::with(fitter.params(), {}, true));
+  EXPECT_EQ(levels.track(image).fit.landmarks, every_level.fit(image, from_first).landmarks);
 }
 
 // The implausibility bound is the chi-square quantile of a normal tail: against tabulated

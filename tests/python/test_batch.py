@@ -184,6 +184,9 @@ def test_rig_sessions_are_aam25d_fits_and_the_rerun_skips_them(tmp_path):
     r = batch(out, [], "--calib", str(tmp_path / "none.yml"), "--rig",
               "%s,%s" % (CAPTURES, cam2), fit_options=options)
     assert r.returncode == 1 and "no such rig calibration file" in r.stderr, r.stderr
+    r = batch(out, [], "--calib", rig, "--rig", "%s,%s" % (CAPTURES, tmp_path / "nowhere"),
+              fit_options=options)
+    assert r.returncode == 1 and "nowhere: no such image folder or video" in r.stderr, r.stderr
 
 
 def test_unreachable_scheduler_is_an_error_within_its_timeout(tmp_path):
