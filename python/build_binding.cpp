@@ -254,10 +254,20 @@ py::bytes modelBytes(const Model& model, const fs::path& dir, int index) {
   return py::bytes(data);
 }
 
+// A Python callable for a std::function that the build copies without the GIL (its options
+// are copied for the fold models): the copies share one reference, dropped under the GIL.
+std::shared_ptr<const py::object> held(py::object callable) {
+  return std::shared_ptr<const py::object>(new py::object(std::move(callable)),
+                                           [](const py::object* p) {
+                                             py::gil_scoped_acquire gil;
+                                             delete p;
+                                           });
+}
+
 // A Python factory of blocks (DaskTextureBlocks) as the builder's; None: the local one.
 WarpedTextureBlocksFactory blocksFactory(const py::object& texture_blocks) {
   if (texture_blocks.is_none()) return localWarpedTextureBlocks;
-  return [texture_blocks](
+  return [factory = held(texture_blocks)](
              const TextureFrameSpec& frame, const std::vector<TextureSample>& samples,
              double image_blur, FeatureType features, int block_size,
              const SourceTextureBlocks::Progress&) -> std::unique_ptr<WarpedTextureBlocks> {
@@ -266,8 +276,7 @@ WarpedTextureBlocksFactory blocksFactory(const py::object& texture_blocks) {
       py::gil_scoped_acquire gil;
       py::list list;
       for (const TextureSample& s : samples) list.append(sampleDict(s));
-      blocks =
-          texture_blocks(frameDict(frame), list, image_blur, featureName(features), block_size);
+      blocks = (*factory)(frameDict(frame), list, image_blur, featureName(features), block_size);
     }
     return std::make_unique<PythonTextureBlocks>(std::move(blocks));
   };
@@ -277,7 +286,7 @@ BuildExecution executionOf(const py::object& texture_blocks, const py::object& h
   BuildExecution e;
   if (!texture_blocks.is_none()) e.texture_blocks = blocksFactory(texture_blocks);
   if (!held_out_fits.is_none())
-    e.held_out_fits = [held_out_fits](
+    e.held_out_fits = [factory = held(held_out_fits)](
                           const std::vector<std::shared_ptr<const FitModel>>& models,
                           const std::vector<HeldOutFit>& fits,
                           const PriorSelectionOptions& options) -> std::unique_ptr<HeldOutFits> {
@@ -291,7 +300,7 @@ BuildExecution executionOf(const py::object& texture_blocks, const py::object& h
         for (size_t k = 0; k < models.size(); ++k)
           model_list.append(modelBytes(models[k]->model(), dir, static_cast<int>(k)));
         for (const HeldOutFit& f : fits) fit_list.append(heldOutDict(f));
-        runner = held_out_fits(model_list, fit_list, priorOptionsDict(options));
+        runner = (*factory)(model_list, fit_list, priorOptionsDict(options));
       }
       fs::remove_all(dir);
       return std::make_unique<PythonHeldOutFits>(std::move(runner), fits.size());
