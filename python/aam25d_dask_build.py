@@ -349,7 +349,8 @@ def parse_args(argv):
                          "  --workers N          the local cluster's worker processes (default: "
                          "this machine's cores)\n"
                          "  --block N            training textures per block and task (default "
-                         "%d; a worker's task holds 24 N bytes per texture pixel)\n"
+                         "%d;\n                       a task holds about 24 N bytes per texture "
+                         "value)\n"
                          "  --connect-timeout S  seconds to reach the scheduler (default %g)\n"
                          "  --quiet              no log lines of the tasks\n\n"
                          % (DEFAULT_BLOCK, aam25d_dask.DEFAULT_CONNECT_TIMEOUT_S))
