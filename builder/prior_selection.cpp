@@ -71,14 +71,17 @@ std::vector<double> refinements(const std::vector<double>& sorted, size_t b) {
           b + 1 < sorted.size() ? std::sqrt(w * sorted[b + 1]) : w * half};
 }
 
-// The held-out fits on this machine's cores: the images read once, every weight's fits in
-// parallel (one single-threaded fit per thread).
+// The held-out fits on this machine's cores: every weight's fits in parallel (one
+// single-threaded fit per thread) on the images decoded once.
 class LocalHeldOutFits : public HeldOutFits {
  public:
   LocalHeldOutFits(const std::vector<std::shared_ptr<const FitModel>>& fold_models,
-                   const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options)
-      : fold_models_(fold_models), fits_(fits), options_(options) {
-    for (const HeldOutFit& f : fits_) images_.push_back(readImageFile(f.image, ImageMode::kGrey));
+                   const std::vector<HeldOutFit>& fits, std::vector<cv::Mat> images,
+                   const PriorSelectionOptions& options)
+      : fold_models_(fold_models), fits_(fits), options_(options), images_(std::move(images)) {
+    if (images_.size() != fits_.size())
+      throw Error("prior weight: " + std::to_string(images_.size()) + " images for " +
+                  std::to_string(fits_.size()) + " held-out fits");
   }
 
   std::vector<double> rms(double weight) override {
@@ -120,8 +123,9 @@ HeldOutFits::~HeldOutFits() = default;
 
 std::unique_ptr<HeldOutFits> localHeldOutFits(
     const std::vector<std::shared_ptr<const FitModel>>& fold_models,
-    const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options) {
-  return std::make_unique<LocalHeldOutFits>(fold_models, fits, options);
+    const std::vector<HeldOutFit>& fits, std::vector<cv::Mat> images,
+    const PriorSelectionOptions& options) {
+  return std::make_unique<LocalHeldOutFits>(fold_models, fits, std::move(images), options);
 }
 
 Fitter heldOutFitter(const std::shared_ptr<const FitModel>& fold_model, double weight,
@@ -169,17 +173,20 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
     if (samples[i].view == 0 && samples[i].group >= 0 && samples[i].group < report.persons)
       candidates.push_back(static_cast<int>(i));
   std::vector<HeldOutFit> fits;
+  std::vector<cv::Mat> images;  // fits[k]'s, in grey, for the fits made here
   for (int i : evenlySpread(candidates, options.max_fits)) {
     const TextureSample& s = samples[i];
     HeldOutFit f;
     f.fold = s.group % folds;
     f.image = s.image;
-    // Only the model camera's images (decoded here for their size; the fits read them again).
-    const cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
+    // Only the model camera's images.
+    cv::Mat image = readImageFile(s.image, ImageMode::kGrey);
     if (image.cols != model.camera.width || image.rows != model.camera.height) continue;
     f.truth = s.vertices;
     f.start = perturbedStart(s.vertices, static_cast<int>(fits.size()), options.start_offset);
     fits.push_back(std::move(f));
+    // Fits elsewhere read the image themselves: nothing held for them.
+    if (!options.held_out_fits) images.push_back(std::move(image));
   }
   if (fits.size() < 6) {
     report.reason = std::to_string(fits.size()) + " held-out images (at least 6 needed)";
@@ -197,7 +204,7 @@ PriorSelectionReport selectPriorWeight(Model& model, const std::vector<Points3>&
   progress.finish();
   const std::unique_ptr<HeldOutFits> held_out =
       options.held_out_fits ? options.held_out_fits(fold_models, fits, options)
-                            : localHeldOutFits(fold_models, fits, options);
+                            : localHeldOutFits(fold_models, fits, std::move(images), options);
 
   ProgressLine fitting("prior weight: held-out fits");
   auto evaluate = [&](double weight) {

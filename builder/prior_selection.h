@@ -7,6 +7,7 @@
 // Deterministic: fixed folds, fixed starts, each fit single-threaded.
 #include <functional>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -42,9 +43,12 @@ class HeldOutFits {
 using HeldOutFitsFactory = std::function<std::unique_ptr<HeldOutFits>(
     const std::vector<std::shared_ptr<const FitModel>>& fold_models,
     const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options)>;
+// images[k]: fits[k].image, decoded in grey (selectPriorWeight decodes them once, for their
+// size, and keeps them for these fits).
 std::unique_ptr<HeldOutFits> localHeldOutFits(
     const std::vector<std::shared_ptr<const FitModel>>& fold_models,
-    const std::vector<HeldOutFit>& fits, const PriorSelectionOptions& options);
+    const std::vector<HeldOutFit>& fits, std::vector<cv::Mat> images,
+    const PriorSelectionOptions& options);
 
 struct PriorSelectionOptions {
   int folds = 3;

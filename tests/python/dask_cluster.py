@@ -1,5 +1,6 @@
 """A real Dask cluster for the tests: dask-scheduler and dask-worker processes on 127.0.0.1."""
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -30,6 +31,12 @@ class Cluster:
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
         self.client = distributed.Client(scheduler_file=self.file, timeout=30)
         self.client.wait_for_workers(workers, timeout=60)
+
+    def kill_worker(self, address):
+        """SIGKILLs the worker at `address` (no nanny: it stays dead); returns its pid."""
+        pid = self.client.run(os.getpid, workers=[address])[address]
+        os.kill(pid, signal.SIGKILL)
+        return pid
 
     def close(self):
         self.client.close()

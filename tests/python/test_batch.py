@@ -6,7 +6,6 @@ import glob
 import json
 import os
 import shutil
-import signal
 import subprocess
 import time
 
@@ -98,8 +97,7 @@ def test_killed_worker_loses_nothing_and_the_rerun_skips(reference, tmp_path):
         tracking = [w for w, keys in cluster.client.processing().items()
                     if any(str(k).startswith("aam25d-video-") for k in keys)]
         assert len(tracking) == 1
-        pid = cluster.client.run(os.getpid, workers=tracking)[tracking[0]]
-        os.kill(pid, signal.SIGKILL)
+        pid = cluster.kill_worker(tracking[0])
         frames_at_kill = open(log).read().count("\n")
         print("killed %s (pid %d) at %d of %d frames" % (tracking[0], pid, frames_at_kill, FRAMES))
         stdout, stderr = proc.communicate(timeout=300)

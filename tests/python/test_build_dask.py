@@ -7,7 +7,6 @@ does not decode, and the usage errors."""
 import glob
 import os
 import shutil
-import signal
 import subprocess
 
 import numpy as np
@@ -87,8 +86,7 @@ def test_cluster_build_with_a_killed_worker_equals_the_local_build(local_model, 
             if killed is None and "texture Gram matrix" in line:
                 holders = cluster.client.has_what()
                 victim = max(holders, key=lambda w: len(holders[w]))
-                pid = cluster.client.run(os.getpid, workers=[victim])[victim]
-                os.kill(pid, signal.SIGKILL)
+                cluster.kill_worker(victim)
                 killed = victim
         assert proc.wait() == 0, "".join(log)
         assert killed is not None, "".join(log)
