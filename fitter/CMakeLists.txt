@@ -18,6 +18,7 @@ add_library(aam25d_fitter
   start_candidates.cpp
   tracker.cpp
   internal/appearance_policy.cpp
+  internal/basis_kernels.cpp
   internal/constraint_2d3d.cpp
   internal/fit_driver.cpp
   internal/fit_model.cpp

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "fitter/internal/basis_kernels.h"
 #include "fitter/internal/parallel.h"
 
 namespace aam25d {
@@ -269,12 +270,13 @@ double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped) {
 
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads) {
   const int n = fm.sampleCount();
+  const RowMatrixXf& A = fm.basis();
+  const int m = static_cast<int>(A.cols());
   Eigen::VectorXf a(n);
   const Eigen::VectorXf l = lambda.cast<float>();
   parallelChunks(threads, n, [&](int, int begin, int end) {
-    const int len = end - begin;
-    a.segment(begin, len) = fm.mean().segment(begin, len);
-    a.segment(begin, len).noalias() += fm.basis().middleRows(begin, len) * l;
+    appearanceRows(A.data() + static_cast<long>(begin) * m, end - begin, m,
+                   fm.mean().data() + begin, l.data(), a.data() + begin);
   });
   return a;
 }
@@ -284,21 +286,17 @@ Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorX
                                         Eigen::VectorXf* appearance) {
   const int n = fm.sampleCount();
   const RowMatrixXf& A = fm.basis();
+  const int m = static_cast<int>(A.cols());
   const Eigen::VectorXf l = lambda.cast<float>();
   appearance->resize(n);
   const int chunks = chunkCount(threads, n);
-  std::vector<Eigen::VectorXf> acc(chunks, Eigen::VectorXf::Zero(A.cols()));
+  std::vector<Eigen::VectorXf> acc(chunks, Eigen::VectorXf::Zero(m));
   parallelChunks(threads, n, [&](int chunk, int begin, int end) {
-    constexpr int kBlock = 256;
-    for (int b = begin; b < end; b += kBlock) {
-      const int len = std::min(kBlock, end - b);
-      const auto rows = A.middleRows(b, len);
-      appearance->segment(b, len) = fm.mean().segment(b, len);
-      appearance->segment(b, len).noalias() += rows * l;
-      acc[chunk].noalias() += rows.transpose() * warped.segment(b, len);
-    }
+    appearanceAndProjectionRows(A.data() + static_cast<long>(begin) * m, end - begin, m,
+                                fm.mean().data() + begin, l.data(), warped.data() + begin,
+                                appearance->data() + begin, acc[chunk].data());
   });
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(A.cols());
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(m);
   for (const Eigen::VectorXf& a : acc) sum += a.cast<double>();
   return sum;
 }

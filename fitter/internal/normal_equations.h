@@ -77,8 +77,8 @@ double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped);
 // A0 + A lambda.
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads);
 
-// a = A0 + A lambda and A^T warped in one pass over the basis (it is the memory traffic that
-// costs): block by block, each block of rows of A is used for both products while in cache.
+// a = A0 + A lambda and A^T warped in one pass over the basis: each row of A is loaded once for
+// both products (fitter/internal/basis_kernels.h).
 Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
                                         const Eigen::VectorXf& warped, int threads,
                                         Eigen::VectorXf* appearance);
