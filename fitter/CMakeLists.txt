@@ -32,6 +32,7 @@ add_library(aam25d_fitter
   internal/robust_weighting.cpp
   internal/robust_weights.cpp
   internal/shape2d.cpp
+  internal/vertex_terms.cpp
   internal/warp_evaluation.cpp
 )
 target_link_libraries(aam25d_fitter PUBLIC aam25d_common)

@@ -42,6 +42,12 @@ aam25d_test_folder(builder aam25d_builder)
 aam25d_test_folder(integration aam25d_builder)
 # The fitter tests build feature appearance models in-process (fit_fixture.h), hence the builder.
 aam25d_test_folder(fitter aam25d_fitter aam25d_datasets aam25d_builder aam25d_fit_tool)
+# The hand-vectorised kernels' portable path, which an AVX2 machine never runs otherwise
+# (fitter/internal/cpu_features.h): the kernel and normal-equation tests once more without them.
+add_test(NAME fitter_portable_kernels
+  COMMAND fitter_tests --gtest_filter=BasisKernels*:*NormalEquations*)
+set_tests_properties(fitter_portable_kernels PROPERTIES
+  ENVIRONMENT AAM25D_PORTABLE_KERNELS=1 LABELS fitter FIXTURES_REQUIRED fit_model)
 
 # integration/install_test.cpp installs this build tree into a scratch prefix and builds
 # tests/install_consumer against it: the installed libraries must be built, and the test needs

@@ -4,10 +4,7 @@
 #include <algorithm>
 #include <vector>
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#include <immintrin.h>
-#define AAM25D_BASIS_AVX2 1
-#endif
+#include "fitter/internal/cpu_features.h"
 
 namespace aam25d {
 namespace {
@@ -24,16 +21,7 @@ void appearanceRowsPortable(const float* basis, int rows, int m, const float* me
   a.noalias() += A * VecMap(lambda, m);
 }
 
-#ifdef AAM25D_BASIS_AVX2
-
-#define AAM25D_AVX2 __attribute__((target("avx2,fma")))
-
-AAM25D_AVX2 inline float horizontalSum(__m256 v) {
-  __m128 h = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  h = _mm_hadd_ps(h, h);
-  h = _mm_hadd_ps(h, h);
-  return _mm_cvtss_f32(h);
-}
+#ifdef AAM25D_HAVE_AVX2_KERNELS
 
 // The columns as full 8-lane blocks plus a tail of m mod 8 read through a mask; lambda and the
 // projection's accumulator are padded to whole blocks (zeros), so the tail needs no scalar loop.
@@ -43,7 +31,7 @@ struct Columns {
   __m256i mask;
 };
 
-AAM25D_AVX2 Columns columnsOf(int m) {
+AAM25D_AVX2_FMA Columns columnsOf(int m) {
   Columns c;
   c.full = m / 8 * 8;
   c.tail = m - c.full;
@@ -61,8 +49,9 @@ std::vector<float> padded(const float* x, int m) {
 
 // One row at a time, 16 columns per step: for wide bases (over 128 modes), where two rows'
 // accumulator updates per step measured slower (150 modes: x1.4).
-AAM25D_AVX2 void fusedOneRow(const float* basis, int rows, int m, const float* mean, const float* l,
-                             const float* warped, float* appearance, float* acc) {
+AAM25D_AVX2_FMA void fusedOneRow(const float* basis, int rows, int m, const float* mean,
+                                 const float* l, const float* warped, float* appearance,
+                                 float* acc) {
   const Columns c = columnsOf(m);
   for (int i = 0; i < rows; ++i) {
     const float* r = basis + static_cast<long>(i) * m;
@@ -92,8 +81,9 @@ AAM25D_AVX2 void fusedOneRow(const float* basis, int rows, int m, const float* m
 
 // Two rows per step: each accumulator block is loaded and stored once for both (81 modes:
 // x1.15 over one row at a time).
-AAM25D_AVX2 void fusedTwoRows(const float* basis, int rows, int m, const float* mean,
-                              const float* l, const float* warped, float* appearance, float* acc) {
+AAM25D_AVX2_FMA void fusedTwoRows(const float* basis, int rows, int m, const float* mean,
+                                  const float* l, const float* warped, float* appearance,
+                                  float* acc) {
   const Columns c = columnsOf(m);
   int i = 0;
   for (; i + 2 <= rows; i += 2) {
@@ -141,8 +131,8 @@ AAM25D_AVX2 void fusedTwoRows(const float* basis, int rows, int m, const float* 
                 appearance + i, acc);
 }
 
-AAM25D_AVX2 void appearanceRowsAvx2(const float* basis, int rows, int m, const float* mean,
-                                    const float* l, float* appearance) {
+AAM25D_AVX2_FMA void appearanceRowsAvx2(const float* basis, int rows, int m, const float* mean,
+                                        const float* l, float* appearance) {
   const Columns c = columnsOf(m);
   for (int i = 0; i < rows; ++i) {
     const float* r = basis + static_cast<long>(i) * m;
@@ -159,22 +149,9 @@ AAM25D_AVX2 void appearanceRowsAvx2(const float* basis, int rows, int m, const f
   }
 }
 
-bool cpuHasAvx2Fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
-
-#endif  // AAM25D_BASIS_AVX2
+#endif  // AAM25D_HAVE_AVX2_KERNELS
 
 }  // namespace
-
-bool basisKernelsVectorised() {
-#ifdef AAM25D_BASIS_AVX2
-  return cpuHasAvx2Fma();
-#else
-  return false;
-#endif
-}
 
 void appearanceAndProjectionRowsPortable(const float* basis, int rows, int m, const float* mean,
                                          const float* lambda, const float* warped,
@@ -193,7 +170,7 @@ void appearanceAndProjectionRowsPortable(const float* basis, int rows, int m, co
 void appearanceAndProjectionRows(const float* basis, int rows, int m, const float* mean,
                                  const float* lambda, const float* warped, float* appearance,
                                  float* projection) {
-#ifdef AAM25D_BASIS_AVX2
+#ifdef AAM25D_HAVE_AVX2_KERNELS
   if (cpuHasAvx2Fma() && rows > 0 && m > 0) {
     const std::vector<float> l = padded(lambda, m);
     std::vector<float> acc(l.size(), 0.f);
@@ -210,7 +187,7 @@ void appearanceAndProjectionRows(const float* basis, int rows, int m, const floa
 
 void appearanceRows(const float* basis, int rows, int m, const float* mean, const float* lambda,
                     float* appearance) {
-#ifdef AAM25D_BASIS_AVX2
+#ifdef AAM25D_HAVE_AVX2_KERNELS
   if (cpuHasAvx2Fma() && rows > 0 && m > 0) {
     const std::vector<float> l = padded(lambda, m);
     appearanceRowsAvx2(basis, rows, m, mean, l.data(), appearance);

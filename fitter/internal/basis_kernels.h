@@ -1,7 +1,7 @@
 #pragma once
 // The per-iteration products with the appearance basis, row by row over a row-major float
 // basis: what every 2.5D and 2D iteration streams the most data for. On a CPU with AVX2 and FMA
-// (checked at run time, so the binary stays portable) hand-vectorised: one load of each row
+// (fitter/internal/cpu_features.h) hand-vectorised: one load of each row
 // serves both products, and both reduce in 8-lane registers. Elsewhere, Eigen's products.
 // The two paths agree to float rounding (their sums run in another order).
 
@@ -18,9 +18,6 @@ void appearanceAndProjectionRows(const float* basis, int rows, int m, const floa
 // appearance[i] = mean[i] + basis.row(i) . lambda over the same rows.
 void appearanceRows(const float* basis, int rows, int m, const float* mean, const float* lambda,
                     float* appearance);
-
-// Whether the vectorised path runs on this CPU.
-bool basisKernelsVectorised();
 
 // The portable path alone (what a CPU without AVX2 runs): for the tests' comparison.
 void appearanceAndProjectionRowsPortable(const float* basis, int rows, int m, const float* mean,

@@ -71,6 +71,7 @@ FitModel::FitModel(Model model, PixelNoise noise) : model_(std::move(model)) {
     throw Error(
         "this model has no appearance model (built with --shape-only?): it cannot be fitted");
   frame_ = textureFrameOf(model_);
+  pixel_runs_ = pixelRunsOf(frame_);
   const AppearanceModel& a = model_.appearance;
   const int n = frame_.pixelCount() * model_.channelCount();
   if (a.mean.size() != n) throw Error("model appearance does not match its base mesh");

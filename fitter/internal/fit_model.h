@@ -12,6 +12,7 @@
 #include "common/features.h"
 #include "common/model.h"
 #include "common/texture_frame.h"
+#include "fitter/internal/vertex_terms.h"
 #include "fitter/types.h"
 
 namespace aam25d {
@@ -54,6 +55,7 @@ class FitModel {
     return featureImage(level_grey, model_.features);
   }
   const TextureFrame& frame() const { return frame_; }
+  const PixelRuns& pixelRuns() const { return pixel_runs_; }  // the frame for vertexTerms
   int pixelCount() const { return frame_.pixelCount(); }      // N, the frame's pixels
   int channelCount() const { return model_.channelCount(); }  // C (common/features.h)
   // C x N: the length of a texture, one value per pixel and channel, channel-major.
@@ -136,6 +138,7 @@ class FitModel {
   Eigen::MatrixXd lambda_to_model_, lambda_from_model_;  // empty: identity
   double image_blur_ = 0;
   TextureFrame frame_;
+  PixelRuns pixel_runs_;
   Eigen::VectorXf mean_;
   RowMatrixXf basis_;
   Eigen::VectorXd basis_dot_mean_;

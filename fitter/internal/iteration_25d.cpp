@@ -113,7 +113,7 @@ ShapePoseSystem shapePoseSystem(const FitModel& fm, const Eigen::VectorXd& p,
   sys.V.resize(vj.dp.rows(), fm.shapeCount() + 6);
   sys.V << vj.dp, vj.dq;
   const VertexTerms terms =
-      vertexTerms(fm.frame(), gradient.image, error.error, error.weights(), threads);
+      vertexTerms(fm.frame(), fm.pixelRuns(), gradient.image, error.error, error.weights(), threads);
   sys.H = sys.V.transpose() * terms.BtWB * sys.V;
   sys.b = sys.V.transpose() * terms.BtWE;
   return sys;

@@ -11,19 +11,9 @@
 
 #include "common/texture_frame.h"
 #include "fitter/internal/fit_model.h"
+#include "fitter/internal/vertex_terms.h"
 
 namespace aam25d {
-
-struct VertexTerms {
-  Eigen::MatrixXd BtWB;  // 2v x 2v
-  Eigen::VectorXd BtWE;  // 2v
-};
-
-// `gradient` is the per-sample image (or appearance) gradient in camera pixels, `error` E(x),
-// `weights` the robust weights (nullptr: all one), each over the C x N samples of a texture of
-// C channels (common/features.h): the sums run over the channels too.
-VertexTerms vertexTerms(const TextureFrame& frame, const Eigen::Matrix2Xf& gradient,
-                        const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads);
 
 // B^T A over the samples listed (all when `pixels` is null), 2v x M, unweighted. The robust
 // fitters' B^T W A with 0/1 weights is B^T A minus this over the outliers.

@@ -59,7 +59,7 @@ class NormalEquations : public ::testing::TestWithParam<FeatureType> {
 };
 
 TEST_P(NormalEquations, WeightedHessianAndGradientMatchPerPixelSums) {
-  const VertexTerms t = vertexTerms(fm_->frame(), gradient_, error_, &weights_, 2);
+  const VertexTerms t = vertexTerms(fm_->frame(), fm_->pixelRuns(), gradient_, error_, &weights_, 2);
   const Eigen::MatrixXd H = V_.transpose() * t.BtWB * V_;
   const Eigen::VectorXd b = V_.transpose() * t.BtWE;
   const Eigen::VectorXd w = weights_.cast<double>();
