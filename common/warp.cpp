@@ -17,17 +17,25 @@ std::vector<Eigen::Vector2d> projectedMesh(const Model& model, const Eigen::Vect
 
 Eigen::Matrix2Xd warpPositions(const TextureFrame& frame,
                                const std::vector<Eigen::Vector2d>& image_vertices) {
+  Eigen::Matrix2Xd out(2, frame.pixelCount());
+  warpPositionsInto(frame, image_vertices, 0, frame.pixelCount(), &out);
+  return out;
+}
+
+void warpPositionsInto(const TextureFrame& frame,
+                       const std::vector<Eigen::Vector2d>& image_vertices, int begin, int end,
+                       Eigen::Matrix2Xd* out) {
   if (image_vertices.size() != frame.vertices.size())
     throw Error("warp: " + std::to_string(image_vertices.size()) +
                 " image vertices for a mesh of " + std::to_string(frame.vertices.size()));
-  Eigen::Matrix2Xd out(2, frame.pixelCount());
-  for (int i = 0; i < frame.pixelCount(); ++i) {
+  if (out->cols() != frame.pixelCount() || begin < 0 || end > frame.pixelCount())
+    throw Error("warp: the positions do not match the frame");
+  for (int i = begin; i < end; ++i) {
     const Eigen::Vector3i& t = frame.triangles[frame.pixel_triangle[i]];
-    out.col(i) = frame.weights(0, i) * image_vertices[t[0]] +
-                 frame.weights(1, i) * image_vertices[t[1]] +
-                 frame.weights(2, i) * image_vertices[t[2]];
+    out->col(i) = frame.weights(0, i) * image_vertices[t[0]] +
+                  frame.weights(1, i) * image_vertices[t[1]] +
+                  frame.weights(2, i) * image_vertices[t[2]];
   }
-  return out;
 }
 
 cv::Mat toGreyFloat(const cv::Mat& image) {
@@ -48,12 +56,22 @@ cv::Mat toGreyFloat(const cv::Mat& image) {
 
 Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& positions,
                                int* outside) {
+  Eigen::VectorXf values(positions.cols() * image.channels());
+  const int out = sampleBilinearInto(image, positions, 0, positions.cols(), &values);
+  if (outside) *outside = out;
+  return values;
+}
+
+int sampleBilinearInto(const cv::Mat& image, const Eigen::Matrix2Xd& positions, Eigen::Index begin,
+                       Eigen::Index end, Eigen::VectorXf* values) {
   if (image.depth() != CV_32F) throw Error("sampleBilinear needs a CV_32F image");
   const int w = image.cols, h = image.rows, C = image.channels();
   const Eigen::Index n = positions.cols();
-  Eigen::VectorXf values(n * C);
+  if (values->size() != n * C || begin < 0 || end > n)
+    throw Error("sampleBilinear: the values do not match the positions");
+  float* v = values->data();
   int out = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index i = begin; i < end; ++i) {
     double x = positions(0, i), y = positions(1, i);
     if (!(x >= 0 && y >= 0 && x <= w - 1 && y <= h - 1)) {
       ++out;
@@ -67,16 +85,14 @@ Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& pos
     const float* r0 = image.ptr<float>(y0);
     const float* r1 = image.ptr<float>(y1);
     if (C == 1) {  // grey: the loop below for c = 0, without its index arithmetic
-      values[i] =
-          (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+      v[i] = (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
       continue;
     }
     for (int c = 0; c < C; ++c)
-      values[c * n + i] = (1 - fy) * ((1 - fx) * r0[x0 * C + c] + fx * r0[x1 * C + c]) +
-                          fy * ((1 - fx) * r1[x0 * C + c] + fx * r1[x1 * C + c]);
+      v[c * n + i] = (1 - fy) * ((1 - fx) * r0[x0 * C + c] + fx * r0[x1 * C + c]) +
+                     fy * ((1 - fx) * r1[x0 * C + c] + fx * r1[x1 * C + c]);
   }
-  if (outside) *outside = out;
-  return values;
+  return out;
 }
 
 Eigen::VectorXf warpToFrame(const cv::Mat& grey, const TextureFrame& frame,

@@ -21,6 +21,12 @@ std::vector<Eigen::Vector2d> projectedMesh(const Model& model, const Eigen::Vect
 Eigen::Matrix2Xd warpPositions(const TextureFrame& frame,
                                const std::vector<Eigen::Vector2d>& image_vertices);
 
+// The same for pixels [begin, end) only, into `out` (2 x N, allocated by the caller): what a
+// caller splitting the frame across threads runs per piece.
+void warpPositionsInto(const TextureFrame& frame,
+                       const std::vector<Eigen::Vector2d>& image_vertices, int begin, int end,
+                       Eigen::Matrix2Xd* out);
+
 // Converts an 8-bit or float image with 1, 3 or 4 channels to one float grey channel.
 cv::Mat toGreyFloat(const cv::Mat& image);
 
@@ -30,6 +36,11 @@ cv::Mat toGreyFloat(const cv::Mat& image);
 // counted once each in `outside` (if given).
 Eigen::VectorXf sampleBilinear(const cv::Mat& image, const Eigen::Matrix2Xd& positions,
                                int* outside = nullptr);
+
+// The same for positions [begin, end) only, into `values` (N x C, allocated by the caller);
+// returns how many of them were outside.
+int sampleBilinearInto(const cv::Mat& image, const Eigen::Matrix2Xd& positions, Eigen::Index begin,
+                       Eigen::Index end, Eigen::VectorXf* values);
 
 // The whole backward warp: image (1 or C channels) -> texture vector over the frame's pixels.
 Eigen::VectorXf warpToFrame(const cv::Mat& grey, const TextureFrame& frame,

@@ -66,7 +66,8 @@ class MultiViewIteration : public FitIteration {
     evaluated_ = st;
     forEachView([&](size_t k) {
       View& v = *views_[k];
-      v.ev = evaluateWarp25d(v.fm, v.features, viewState(st, k), params_.max_outside_fraction);
+      v.ev = evaluateWarp25d(v.fm, v.features, viewState(st, k), params_.max_outside_fraction,
+                             params_.threads);
     });
     for (size_t k = 0; k < views_.size(); ++k)
       if (!views_[k]->ev.failure.empty()) return viewName(k) + views_[k]->ev.failure;
@@ -140,7 +141,8 @@ class MultiViewIteration : public FitIteration {
     for (size_t k = 0; k < views_.size(); ++k) {
       View& v = *views_[k];
       FitState s = viewState(*st, k);
-      const WarpEvaluation ev = evaluateWarp25d(v.fm, v.features, s, params_.max_outside_fraction);
+      const WarpEvaluation ev =
+          evaluateWarp25d(v.fm, v.features, s, params_.max_outside_fraction, params_.threads);
       if (!ev.failure.empty()) {
         out.failure = viewName(k) + ev.failure;
         return out;

@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "common/model_levels.h"
 #include "fitter/internal/inverse_compositional.h"
+#include "fitter/internal/parallel.h"
 
 namespace aam25d {
 
@@ -40,29 +41,32 @@ FrameGradient::FrameGradient(const TextureFrame& frame, Eigen::VectorXf sample_s
   }
 }
 
-Eigen::Matrix2Xf FrameGradient::operator()(const Eigen::VectorXf& t) const {
-  if (sample_scale_.size() == 0) return unscaled(t);
-  if (t.size() != sample_scale_.size())
-    throw Error("frame gradient: texture size does not match the sample scales");
-  Eigen::Matrix2Xf g = unscaled(t.cwiseQuotient(sample_scale_));
-  g.array().rowwise() *= sample_scale_.transpose().array();
-  return g;
-}
-
-Eigen::Matrix2Xf FrameGradient::unscaled(const Eigen::VectorXf& t) const {
+Eigen::Matrix2Xf FrameGradient::operator()(const Eigen::VectorXf& t, int threads) const {
   const int n = static_cast<int>(factor_.size());
   if (n == 0 || t.size() % n != 0)
     throw Error("frame gradient: texture size does not match the frame");
-  const int channels = static_cast<int>(t.size() / n);
+  const bool scaled = sample_scale_.size() > 0;
+  if (scaled && t.size() != sample_scale_.size())
+    throw Error("frame gradient: texture size does not match the sample scales");
+  const float* s = scaled ? sample_scale_.data() : nullptr;
+  // The whitened texture's own values (t / s) differenced, times s at the sample.
+  const auto value = [&](Eigen::Index k) { return s ? t[k] / s[k] : t[k]; };
   Eigen::Matrix2Xf g(2, t.size());
-  for (int c = 0; c < channels; ++c) {
-    const float* tc = t.data() + static_cast<Eigen::Index>(c) * n;
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Index s = static_cast<Eigen::Index>(c) * n + i;
-      g(0, s) = factor_[i].x() * (tc[x_pair_[i].y()] - tc[x_pair_[i].x()]);
-      g(1, s) = factor_[i].y() * (tc[y_pair_[i].y()] - tc[y_pair_[i].x()]);
+  parallelChunks(threads, static_cast<int>(t.size()), [&](int, int begin, int end) {
+    Eigen::Index base = static_cast<Eigen::Index>(begin / n) * n;  // the channel's first sample
+    for (int k = begin; k < end; ++k) {
+      if (k - base == n) base += n;
+      const int i = static_cast<int>(k - base);
+      float gx = factor_[i].x() * (value(base + x_pair_[i].y()) - value(base + x_pair_[i].x()));
+      float gy = factor_[i].y() * (value(base + y_pair_[i].y()) - value(base + y_pair_[i].x()));
+      if (s) {
+        gx *= s[k];
+        gy *= s[k];
+      }
+      g(0, k) = gx;
+      g(1, k) = gy;
     }
-  }
+  });
   return g;
 }
 

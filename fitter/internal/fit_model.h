@@ -32,10 +32,10 @@ class FrameGradient {
  public:
   FrameGradient() = default;
   explicit FrameGradient(const TextureFrame& frame, Eigen::VectorXf sample_scale = {});
-  Eigen::Matrix2Xf operator()(const Eigen::VectorXf& texture) const;
+  // The gradient of every sample, on `threads` threads (fitter/internal/parallel.h).
+  Eigen::Matrix2Xf operator()(const Eigen::VectorXf& texture, int threads = 1) const;
 
  private:
-  Eigen::Matrix2Xf unscaled(const Eigen::VectorXf& texture) const;
   Eigen::VectorXf sample_scale_;
   // Per pixel: the two samples and the factor of each axis' difference (-1: none).
   std::vector<Eigen::Vector2i> x_pair_, y_pair_;

@@ -53,7 +53,8 @@ std::vector<Eigen::Matrix2f> basePoseFrameMap(const FitModel& fm,
 
 class AppearanceGradient : public GradientPolicy {
  public:
-  AppearanceGradient(const FitModel& fm, EfficientGradient mode) : fm_(fm) {
+  AppearanceGradient(const FitModel& fm, EfficientGradient mode, int threads)
+      : fm_(fm), threads_(threads) {
     per_triangle_ = mode == EfficientGradient::kWarped;
     frame_map_ = per_triangle_                            ? warpedFrameMap
                  : mode == EfficientGradient::kSimilarity ? similarityFrameMap
@@ -62,9 +63,9 @@ class AppearanceGradient : public GradientPolicy {
   Gradient compute(const WarpEvaluation& ev, const Eigen::VectorXf* appearance) const override {
     Gradient g;
     g.frame_from_image = frame_map_(fm_, ev.vertices);
-    g.image =
-        imageGradient(fm_.frame(), appearance ? fm_.gradient()(*appearance) : fm_.meanGradient(),
-                      g.frame_from_image);
+    g.image = imageGradient(fm_.frame(),
+                            appearance ? fm_.gradient()(*appearance, threads_) : fm_.meanGradient(),
+                            g.frame_from_image, threads_);
     return g;
   }
   // From the precomputed sums of the appearance gradients times the basis, contracted with
@@ -82,6 +83,7 @@ class AppearanceGradient : public GradientPolicy {
 
  private:
   const FitModel& fm_;
+  int threads_;
   bool per_triangle_ = false;
   std::vector<Eigen::Matrix2f> (*frame_map_)(const FitModel&, const std::vector<Eigen::Vector2d>&);
 };
@@ -92,7 +94,7 @@ std::unique_ptr<GradientPolicy> makeGradientPolicy(const FitModel& fm, const Par
                                                    const cv::Mat& features) {
   if (algorithmInfo(params.algorithm).gradient == GradientSource::kImage)
     return std::make_unique<ImageGradient>(fm, features, params.threads);
-  return std::make_unique<AppearanceGradient>(fm, params.efficient_gradient);
+  return std::make_unique<AppearanceGradient>(fm, params.efficient_gradient, params.threads);
 }
 
 void precomputeGradientCoupling(const FitModel& fm, const Params& params) {

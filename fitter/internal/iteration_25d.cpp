@@ -32,7 +32,7 @@ class Iteration25d : public FitIteration {
   }
 
   std::string evaluateWarp(const FitState& st) override {
-    ev_ = evaluateWarp25d(fm_, features_, st, params_.max_outside_fraction);
+    ev_ = evaluateWarp25d(fm_, features_, st, params_.max_outside_fraction, params_.threads);
     return ev_.failure;
   }
   std::vector<Eigen::Vector2d> warpLandmarks() const override { return ev_.vertices; }
@@ -63,7 +63,8 @@ class Iteration25d : public FitIteration {
   // robust algorithms).
   StateError stateError(FitState* st) override {
     StateError out;
-    const WarpEvaluation ev = evaluateWarp25d(fm_, features_, *st, params_.max_outside_fraction);
+    const WarpEvaluation ev =
+        evaluateWarp25d(fm_, features_, *st, params_.max_outside_fraction, params_.threads);
     if (!ev.failure.empty()) {
       out.failure = ev.failure;
       return out;
@@ -112,8 +113,8 @@ ShapePoseSystem shapePoseSystem(const FitModel& fm, const Eigen::VectorXd& p,
   ShapePoseSystem sys;
   sys.V.resize(vj.dp.rows(), fm.shapeCount() + 6);
   sys.V << vj.dp, vj.dq;
-  const VertexTerms terms =
-      vertexTerms(fm.frame(), fm.pixelRuns(), gradient.image, error.error, error.weights(), threads);
+  const VertexTerms terms = vertexTerms(fm.frame(), fm.pixelRuns(), gradient.image, error.error,
+                                        error.weights(), threads);
   sys.H = sys.V.transpose() * terms.BtWB * sys.V;
   sys.b = sys.V.transpose() * terms.BtWE;
   return sys;

@@ -97,13 +97,15 @@ std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
 }
 
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
-                               const std::vector<Eigen::Matrix2f>& J) {
+                               const std::vector<Eigen::Matrix2f>& J, int threads) {
   const int n = frame.pixelCount();
   if (n == 0 || frame_gradient.cols() % n != 0)
     throw Error("imageGradient: the gradient does not match the frame");
   Eigen::Matrix2Xf g(2, frame_gradient.cols());
-  for (Eigen::Index s = 0; s < g.cols(); ++s)
-    g.col(s) = J[frame.pixel_triangle[s % n]].transpose() * frame_gradient.col(s);
+  parallelChunks(threads, static_cast<int>(g.cols()), [&](int, int begin, int end) {
+    for (Eigen::Index s = begin; s < end; ++s)
+      g.col(s) = J[frame.pixel_triangle[s % n]].transpose() * frame_gradient.col(s);
+  });
   return g;
 }
 

@@ -35,7 +35,7 @@ std::vector<Eigen::Matrix2f> frameFromImageSimilarity(
 
 // g_image(x) = g_frame(x) J_t(x), per sample (row vector times J).
 Eigen::Matrix2Xf imageGradient(const TextureFrame& frame, const Eigen::Matrix2Xf& frame_gradient,
-                               const std::vector<Eigen::Matrix2f>& J);
+                               const std::vector<Eigen::Matrix2f>& J, int threads = 1);
 
 // B^T A (2v x M) from FitModel::triangleCoupling contracted with (1, lambda): the sums per
 // triangle, slot and frame axis, mapped into image pixels by each triangle's J.

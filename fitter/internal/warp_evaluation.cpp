@@ -1,14 +1,16 @@
 #include "fitter/internal/warp_evaluation.h"
 
 #include <algorithm>
+#include <numeric>
 
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
+#include "fitter/internal/parallel.h"
 
 namespace aam25d {
 
 WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, const FitState& st,
-                               double max_outside) {
+                               double max_outside, int threads) {
   const Model& model = fm.model();
   WarpEvaluation ev;
   ev.image_width = features.cols;
@@ -29,9 +31,16 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
     }
   }
   ev.vertices = projectedShape(model, s);
-  ev.positions = warpPositions(fm.frame(), ev.vertices);
-  int outside = 0;
-  ev.warped = sampleBilinear(features, ev.positions, &outside);
+  // Positions and samples piece by piece, each piece on its thread while in its cache.
+  const int n = fm.pixelCount();
+  ev.positions.resize(2, n);
+  ev.warped.resize(static_cast<Eigen::Index>(n) * features.channels());
+  std::vector<int> outside_of(chunkCount(threads, n), 0);
+  parallelChunks(threads, n, [&](int chunk, int begin, int end) {
+    warpPositionsInto(fm.frame(), ev.vertices, begin, end, &ev.positions);
+    outside_of[chunk] = sampleBilinearInto(features, ev.positions, begin, end, &ev.warped);
+  });
+  const int outside = std::accumulate(outside_of.begin(), outside_of.end(), 0);
   fm.whiten(&ev.warped);
   if (outside > max_outside * fm.pixelCount())
     ev.failure = "the face mesh left the image (" +

@@ -23,10 +23,10 @@ struct WarpEvaluation {
   std::string failure;  // non-empty: the parameters are unusable (behind the camera, ...)
 };
 
-// Samples the feature image `features` (every channel) under the mesh of `state`; a state whose
-// mesh has more than
-// `max_outside` of its pixels outside the image fails.
+// Samples the feature image `features` (every channel) under the mesh of `state`, on `threads`
+// threads (fitter/internal/parallel.h); a state whose mesh has more than `max_outside` of its
+// pixels outside the image fails.
 WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, const FitState& state,
-                               double max_outside);
+                               double max_outside, int threads = 1);
 
 }  // namespace aam25d
