@@ -43,7 +43,7 @@ aam25d_test_folder(integration aam25d_builder)
 # The fitter tests build feature appearance models in-process (fit_fixture.h), hence the builder.
 aam25d_test_folder(fitter aam25d_fitter aam25d_datasets aam25d_builder aam25d_fit_tool)
 # The hand-vectorised kernels' portable path, which an AVX2 machine never runs otherwise
-# (fitter/internal/cpu_features.h): the kernel and normal-equation tests once more without them.
+# (common/cpu_features.h): the kernel and normal-equation tests once more without them.
 add_test(NAME fitter_portable_kernels
   COMMAND fitter_tests --gtest_filter=BasisKernels*:*NormalEquations*)
 set_tests_properties(fitter_portable_kernels PROPERTIES

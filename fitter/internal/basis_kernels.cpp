@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "fitter/internal/cpu_features.h"
+#include "common/cpu_features.h"
 
 namespace aam25d {
 namespace {

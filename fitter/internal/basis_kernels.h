@@ -1,7 +1,7 @@
 #pragma once
 // The per-iteration products with the appearance basis, row by row over a row-major float
 // basis: what every 2.5D and 2D iteration streams the most data for. On a CPU with AVX2 and FMA
-// (fitter/internal/cpu_features.h) hand-vectorised: one load of each row
+// (common/cpu_features.h) hand-vectorised: one load of each row
 // serves both products, and both reduce in 8-lane registers. Elsewhere, Eigen's products.
 // The two paths agree to float rounding (their sums run in another order).
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "common/error.h"
-#include "fitter/internal/cpu_features.h"
+#include "common/cpu_features.h"
 #include "fitter/internal/parallel.h"
 
 namespace aam25d {

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <random>
 
 #include "datasets/obj_mesh.h"
 #include "datasets/synthetic_render.h"
@@ -103,6 +106,53 @@ TEST(Warp, BilinearSamplingIsExactOnLinearImages) {
   EXPECT_NEAR(v[1], 2 * 10.5 + 3 * 0.5, 1e-4);
   EXPECT_EQ(outside, 1);  // x = 40 is beyond the image: clamped to the border and counted
   EXPECT_NEAR(v[2], 2 * 29 + 3 * 5, 1e-4);
+}
+
+// Grey samples equal, bit for bit, the bilinear formula evaluated one position at a time (the
+// vectorised steps keep its operations and their order): at positions inside, on the last row
+// and column, outside (clamped and counted) and not finite, in runs that start and end anywhere
+// within an 8-position step; and a piece [begin, end) fills only its own entries.
+TEST(Warp, GreySamplesEqualThePerPositionFormulaExactly) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> inside_x(0, 63), inside_y(0, 47), wide(-10, 80);
+  cv::Mat img(48, 64, CV_32F);
+  cv::randu(img, 0, 255);
+  const int n = 203;
+  Eigen::Matrix2Xd pos(2, n);
+  for (int i = 0; i < n; ++i) pos.col(i) << inside_x(rng), inside_y(rng);
+  pos.col(17) << 63, 47;  // the last pixel exactly
+  pos.col(40) << 63, 12.5;
+  pos.col(41) << 20.25, 47;
+  pos.col(90) << -3, 12;  // outside: counted and clamped
+  pos.col(91) << 30, 70;
+  pos.col(150) << std::nan(""), 3;
+  pos.col(151) << 5, INFINITY;
+  for (int i = 160; i < 170; ++i) pos.col(i) << wide(rng), wide(rng);
+  int expected_outside = 0;
+  Eigen::VectorXf expected(n);
+  for (int i = 0; i < n; ++i) {
+    double x = pos(0, i), y = pos(1, i);
+    if (!(x >= 0 && y >= 0 && x <= 63 && y <= 47)) {
+      ++expected_outside;
+      x = std::isfinite(x) ? std::clamp(x, 0.0, 63.0) : 0.0;
+      y = std::isfinite(y) ? std::clamp(y, 0.0, 47.0) : 0.0;
+    }
+    const int x0 = std::min(static_cast<int>(x), 62), y0 = std::min(static_cast<int>(y), 46);
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    const float a = img.at<float>(y0, x0), b = img.at<float>(y0, x0 + 1);
+    const float c = img.at<float>(y0 + 1, x0), d = img.at<float>(y0 + 1, x0 + 1);
+    expected[i] = (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
+  }
+  int outside = -1;
+  const Eigen::VectorXf v = sampleBilinear(img, pos, &outside);
+  EXPECT_EQ(outside, expected_outside);
+  for (int i = 0; i < n; ++i) ASSERT_EQ(v[i], expected[i]) << "position " << i;
+  for (const auto& [begin, end] : {std::pair{3, 29}, std::pair{85, 100}, std::pair{195, 203}}) {
+    Eigen::VectorXf piece = Eigen::VectorXf::Constant(n, -1.f);
+    sampleBilinearInto(img, pos, begin, end, &piece);
+    for (int i = 0; i < n; ++i)
+      ASSERT_EQ(piece[i], i >= begin && i < end ? expected[i] : -1.f) << "position " << i;
+  }
 }
 
 TEST(Warp, IdentityMeshGivesTheFrameBack) {

@@ -8,6 +8,9 @@
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define AAM25D_HAVE_AVX2_KERNELS 1
 #define AAM25D_AVX2_FMA __attribute__((target("avx2,fma")))
+// Without FMA: the compiler contracts a * b + c into one rounding where FMA is enabled, so code
+// that must round as the baseline build does (bit for bit) is compiled for AVX2 alone.
+#define AAM25D_AVX2_ONLY __attribute__((target("avx2")))
 #include <immintrin.h>
 #endif
 
