@@ -17,7 +17,10 @@ void appearanceRowsPortable(const float* basis, int rows, int m, const float* me
                             const float* lambda, float* appearance) {
   const RowMap A(basis, rows, m);
   Eigen::Map<Eigen::VectorXf> a(appearance, rows);
-  a = VecMap(mean, rows);
+  if (mean)
+    a = VecMap(mean, rows);
+  else
+    a.setZero();
   a.noalias() += A * VecMap(lambda, m);
 }
 
@@ -75,7 +78,7 @@ AAM25D_AVX2_FMA void fusedOneRow(const float* basis, int rows, int m, const floa
       d1 = _mm256_fmadd_ps(x, _mm256_loadu_ps(l + j), d1);
       _mm256_storeu_ps(acc + j, _mm256_fmadd_ps(x, w, _mm256_loadu_ps(acc + j)));
     }
-    appearance[i] = mean[i] + horizontalSum(_mm256_add_ps(d0, d1));
+    appearance[i] = (mean ? mean[i] : 0.f) + horizontalSum(_mm256_add_ps(d0, d1));
   }
 }
 
@@ -145,7 +148,7 @@ AAM25D_AVX2_FMA void appearanceRowsAvx2(const float* basis, int rows, int m, con
     for (; j < c.full; j += 8)
       d0 = _mm256_fmadd_ps(_mm256_loadu_ps(r + j), _mm256_loadu_ps(l + j), d0);
     if (c.tail) d1 = _mm256_fmadd_ps(_mm256_maskload_ps(r + j, c.mask), _mm256_loadu_ps(l + j), d1);
-    appearance[i] = mean[i] + horizontalSum(_mm256_add_ps(d0, d1));
+    appearance[i] = (mean ? mean[i] : 0.f) + horizontalSum(_mm256_add_ps(d0, d1));
   }
 }
 

@@ -15,7 +15,8 @@ void appearanceAndProjectionRows(const float* basis, int rows, int m, const floa
                                  const float* lambda, const float* warped, float* appearance,
                                  float* projection);
 
-// appearance[i] = mean[i] + basis.row(i) . lambda over the same rows.
+// appearance[i] = mean[i] + basis.row(i) . lambda over the same rows (mean null: zero), e.g.
+// the ESFA coupling's contraction with (1, lambda) (FitModel::vertexCoupling).
 void appearanceRows(const float* basis, int rows, int m, const float* mean, const float* lambda,
                     float* appearance);
 

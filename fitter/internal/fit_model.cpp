@@ -204,7 +204,7 @@ const FitModel::ProjectOut2d& FitModel::projectOut2d() const {
   return project_out_;
 }
 
-const Eigen::MatrixXf& FitModel::triangleCoupling() const {
+const RowMatrixXf& FitModel::triangleCoupling() const {
   std::call_once(coupling_once_, [this] {
     const int n = pixelCount(), M = appearanceCount();
     const int T = static_cast<int>(frame_.triangles.size());
@@ -240,9 +240,9 @@ const Eigen::MatrixXf& FitModel::triangleCoupling() const {
   return coupling_;
 }
 
-const Eigen::MatrixXf& FitModel::vertexCoupling() const {
+const RowMatrixXf& FitModel::vertexCoupling() const {
   std::call_once(vertex_coupling_once_, [this] {
-    const Eigen::MatrixXf& tri = triangleCoupling();
+    const RowMatrixXf& tri = triangleCoupling();
     const int M = appearanceCount();
     vertex_coupling_.setZero(static_cast<Eigen::Index>(vertexCount()) * 2 * M, M + 1);
     for (size_t t = 0; t < frame_.triangles.size(); ++t)

@@ -98,11 +98,11 @@ class FitModel {
   // column i of this (T * 6 * (m+2)) x (m+3) matrix, rows ((t * 3 + j) * 2 + e) * (m+2) + c.
   // Contracted with (1, lambda) it gives the same sums for grad A(lambda), which the fitter maps
   // into image pixels triangle by triangle. Computed on first call (thread-safe).
-  const Eigen::MatrixXf& triangleCoupling() const;
+  const RowMatrixXf& triangleCoupling() const;
   // The same summed over the triangles of each vertex k, rows ((k * 2 + e) * (m+2)) + c: enough
   // when one Jacobian maps every triangle (the similarity and base-pose gradients), and a
   // quarter of the size, so the per-iteration contraction reads a quarter of the memory.
-  const Eigen::MatrixXf& vertexCoupling() const;
+  const RowMatrixXf& vertexCoupling() const;
 
   // 2D models, PO 2D: the steepest-descent images of A0 with the appearance basis projected out
   // (N x (4 + n)) and their Hessian; constant, computed on first call (thread-safe).
@@ -147,9 +147,9 @@ class FitModel {
   std::vector<double> base_orientation_;
   Eigen::VectorXf mad_scale_;
   mutable std::once_flag coupling_once_;
-  mutable Eigen::MatrixXf coupling_;
+  mutable RowMatrixXf coupling_;
   mutable std::once_flag vertex_coupling_once_;
-  mutable Eigen::MatrixXf vertex_coupling_;
+  mutable RowMatrixXf vertex_coupling_;
   mutable std::once_flag warp_jacobian_once_;
   mutable WarpJacobian2d warp_jacobian_;
   mutable std::once_flag project_out_once_;

@@ -4,7 +4,9 @@
 
 #include "common/warp.h"
 #include "fitter/algorithms.h"
+#include "fitter/internal/basis_kernels.h"
 #include "fitter/internal/normal_equations.h"
+#include "fitter/internal/parallel.h"
 
 namespace aam25d {
 namespace {
@@ -74,11 +76,14 @@ class AppearanceGradient : public GradientPolicy {
     const int M = fm_.appearanceCount();
     Eigen::VectorXf ext(M + 1);
     ext << 1.f, lambda.cast<float>();
-    if (per_triangle_)
-      return couplingFromTriangles(fm_.frame(), fm_.triangleCoupling() * ext, g.frame_from_image,
-                                   M);
-    return couplingFromVertices(fm_.vertexCoupling() * ext, g.frame_from_image[0],
-                                fm_.vertexCount(), M);
+    const RowMatrixXf& coupling = per_triangle_ ? fm_.triangleCoupling() : fm_.vertexCoupling();
+    Eigen::VectorXf contracted(coupling.rows());
+    parallelChunks(threads_, static_cast<int>(coupling.rows()), [&](int, int begin, int end) {
+      appearanceRows(coupling.data() + static_cast<long>(begin) * (M + 1), end - begin, M + 1,
+                     nullptr, ext.data(), contracted.data() + begin);
+    });
+    if (per_triangle_) return couplingFromTriangles(fm_.frame(), contracted, g.frame_from_image, M);
+    return couplingFromVertices(contracted, g.frame_from_image[0], fm_.vertexCount(), M);
   }
 
  private:
