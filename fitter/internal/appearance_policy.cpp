@@ -26,12 +26,14 @@ class Simultaneous : public AppearancePolicy {
 
   std::string formErrorImage(const WarpEvaluation& ev, FitState* st,
                              ErrorImage* out) const override {
-    if (!weighting_)  // A^T E = A^T A0 + lambda - A^T I(W) (A orthonormal): one pass over A
+    if (!weighting_) {  // A^T E = A^T A0 + lambda - A^T I(W) (A orthonormal): one pass over A
       out->AtE = fm_.basisDotMean() + st->lambda -
-                 appearanceAndProjection(fm_, st->lambda, ev.warped, threads_, &out->appearance);
-    else
+                 appearanceAndProjection(fm_, st->lambda, ev.warped, threads_, &out->appearance,
+                                         &out->error);
+    } else {
       out->appearance = appearanceInstance(fm_, st->lambda, threads_);
-    out->error = out->appearance - ev.warped;
+      out->error = out->appearance - ev.warped;
+    }
     return weighting_ ? weigh(fm_, *weighting_, ev, out) : "";
   }
 

@@ -39,7 +39,7 @@ class Iteration25d : public FitIteration {
 
   double formErrorImage(FitState* st, std::string* failure) override {
     *failure = appearance_->formErrorImage(ev_, st, &error_);
-    return failure->empty() ? weightedRms(error_.error, error_.weights()) : 0.0;
+    return failure->empty() ? weightedRms(error_.error, error_.weights(), params_.threads) : 0.0;
   }
 
   // The steepest-descent images are never formed pixel by pixel: SD = B V (fitter/

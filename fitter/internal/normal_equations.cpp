@@ -211,18 +211,22 @@ Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& la
 
 Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
                                         const Eigen::VectorXf& warped, int threads,
-                                        Eigen::VectorXf* appearance) {
+                                        Eigen::VectorXf* appearance, Eigen::VectorXf* error) {
   const int n = fm.sampleCount();
   const RowMatrixXf& A = fm.basis();
   const int m = static_cast<int>(A.cols());
   const Eigen::VectorXf l = lambda.cast<float>();
   appearance->resize(n);
+  if (error) error->resize(n);
   const int chunks = chunkCount(threads, n);
   std::vector<Eigen::VectorXf> acc(chunks, Eigen::VectorXf::Zero(m));
   parallelChunks(threads, n, [&](int chunk, int begin, int end) {
     appearanceAndProjectionRows(A.data() + static_cast<long>(begin) * m, end - begin, m,
                                 fm.mean().data() + begin, l.data(), warped.data() + begin,
                                 appearance->data() + begin, acc[chunk].data());
+    if (error)  // while this piece is in cache
+      error->segment(begin, end - begin) =
+          appearance->segment(begin, end - begin) - warped.segment(begin, end - begin);
   });
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(m);
   for (const Eigen::VectorXf& a : acc) sum += a.cast<double>();

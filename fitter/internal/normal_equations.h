@@ -68,10 +68,11 @@ double unexplainedShare(const FitModel& fm, const Eigen::VectorXf& warped);
 Eigen::VectorXf appearanceInstance(const FitModel& fm, const Eigen::VectorXd& lambda, int threads);
 
 // a = A0 + A lambda and A^T warped in one pass over the basis: each row of A is loaded once for
-// both products (fitter/internal/basis_kernels.h).
+// both products (fitter/internal/basis_kernels.h); with `error`, also a - warped.
 Eigen::VectorXd appearanceAndProjection(const FitModel& fm, const Eigen::VectorXd& lambda,
                                         const Eigen::VectorXf& warped, int threads,
-                                        Eigen::VectorXf* appearance);
+                                        Eigen::VectorXf* appearance,
+                                        Eigen::VectorXf* error = nullptr);
 
 // Solves H x = b by a symmetric factorisation, with a tiny ridge if H is singular (e.g. a
 // robust fit whose visible pixels cannot constrain a parameter).

@@ -1,6 +1,9 @@
 #include "fitter/internal/robust_weighting.h"
 
 #include <cmath>
+#include <vector>
+
+#include "fitter/internal/parallel.h"
 
 namespace aam25d {
 
@@ -31,12 +34,24 @@ RobustWeights RobustWeighting::operator()(const WarpEvaluation& ev,
   return talwarWeights(error, visible, sigma, mad ? fm_.madScale() : Eigen::VectorXf());
 }
 
-double weightedRms(const Eigen::VectorXf& e, const Eigen::VectorXf* w) {
-  double sum = 0, count = 0;
-  for (Eigen::Index i = 0; i < e.size(); ++i) {
-    const double wi = w ? (*w)[i] : 1.0;
-    sum += wi * double(e[i]) * e[i];
-    count += wi;
+double weightedRms(const Eigen::VectorXf& e, const Eigen::VectorXf* w, int threads) {
+  const int n = static_cast<int>(e.size());
+  const int chunks = chunkCount(threads, n);
+  std::vector<double> sums(chunks, 0.0), counts(chunks, 0.0);
+  parallelChunks(threads, n, [&](int chunk, int begin, int end) {
+    double sum = 0, count = 0;
+    for (int i = begin; i < end; ++i) {
+      const double wi = w ? (*w)[i] : 1.0;
+      sum += wi * double(e[i]) * e[i];
+      count += wi;
+    }
+    sums[chunk] = sum;
+    counts[chunk] = count;
+  });
+  double sum = 0, count = 0;  // in chunk order: one thread's sum on one thread
+  for (int c = 0; c < chunks; ++c) {
+    sum += sums[c];
+    count += counts[c];
   }
   return count > 0 ? std::sqrt(sum / count) : 0.0;
 }

@@ -25,6 +25,6 @@ class RobustWeighting {
 };
 
 // RMS of an error image, weighted (weights null: all one); zero when nothing is weighted.
-double weightedRms(const Eigen::VectorXf& error, const Eigen::VectorXf* weights);
+double weightedRms(const Eigen::VectorXf& error, const Eigen::VectorXf* weights, int threads = 1);
 
 }  // namespace aam25d

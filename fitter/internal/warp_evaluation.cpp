@@ -39,9 +39,14 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
   parallelChunks(threads, n, [&](int chunk, int begin, int end) {
     warpPositionsInto(fm.frame(), ev.vertices, begin, end, &ev.positions);
     outside_of[chunk] = sampleBilinearInto(features, ev.positions, begin, end, &ev.warped);
+    if (fm.whitened())  // this piece's samples in every channel
+      for (int c = 0; c < features.channels(); ++c) {
+        const Eigen::Index at = static_cast<Eigen::Index>(c) * n + begin;
+        ev.warped.segment(at, end - begin).array() *=
+            fm.sampleScale().segment(at, end - begin).array();
+      }
   });
   const int outside = std::accumulate(outside_of.begin(), outside_of.end(), 0);
-  fm.whiten(&ev.warped);
   if (outside > max_outside * fm.pixelCount())
     ev.failure = "the face mesh left the image (" +
                  std::to_string(100 * outside / std::max(1, fm.pixelCount())) + " % outside)";
