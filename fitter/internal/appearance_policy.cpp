@@ -45,6 +45,7 @@ class Simultaneous : public AppearancePolicy {
   Increment solve(const ShapePoseSystem& sys, const Gradient& gradient,
                   const GradientPolicy& gradient_policy, const ErrorImage& e,
                   const FitState& st) const override {
+    if (!e.weighted) return solveWithDiagonalAppearance(sys, gradient, gradient_policy, e, st);
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd H;
     Eigen::VectorXd b;
@@ -72,6 +73,29 @@ class Simultaneous : public AppearancePolicy {
   }
 
  private:
+  // Unweighted, A'WA is the identity (A orthonormal) and the prior adds a diagonal: with D that
+  // diagonal, the shape/pose increment solves (H_ww - H_wl D^-1 H_lw) d = b_w - H_wl D^-1 b_l and
+  // the appearance's is D^-1 (b_l - H_lw d), the full system's solution without factorising its
+  // (n + 6 + m + 2)^2 matrix.
+  Increment solveWithDiagonalAppearance(const ShapePoseSystem& sys, const Gradient& gradient,
+                                        const GradientPolicy& gradient_policy, const ErrorImage& e,
+                                        const FitState& st) const {
+    const int M = fm_.appearanceCount();
+    const Eigen::MatrixXd Hpl =
+        -sys.V.transpose() * gradient_policy.basisCoupling(gradient, st.lambda);
+    Eigen::VectorXd D = Eigen::VectorXd::Ones(M);
+    Eigen::VectorXd bl = -e.AtE;
+    if (prior_.active()) {
+      D += prior_.appearancePrecision();
+      bl -= prior_.appearancePrecision().cwiseProduct(st.lambda);
+    }
+    const Eigen::VectorXd Dinv = D.cwiseInverse();
+    const Eigen::MatrixXd HplDinv = Hpl * Dinv.asDiagonal();
+    const Eigen::MatrixXd H = sys.H - HplDinv * Hpl.transpose();
+    const Eigen::VectorXd dw = solveSymmetric(H, sys.b - HplDinv * bl);
+    return {dw, Dinv.cwiseProduct(bl - Hpl.transpose() * dw)};
+  }
+
   void normalEquations(const ShapePoseSystem& sys, const Gradient& gradient,
                        const GradientPolicy& gradient_policy, const ErrorImage& e,
                        const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
