@@ -45,7 +45,11 @@ class Simultaneous : public AppearancePolicy {
   Increment solve(const ShapePoseSystem& sys, const Gradient& gradient,
                   const GradientPolicy& gradient_policy, const ErrorImage& e,
                   const FitState& st) const override {
-    if (!e.weighted) return solveWithDiagonalAppearance(sys, gradient, gradient_policy, e, st);
+    if (!e.weighted) {
+      const ReducedSystem r = reduceWithDiagonalAppearance(sys, gradient, gradient_policy, e, st);
+      const Eigen::VectorXd dw = solveSymmetric(r.H, r.b);
+      return {dw, r.lambda_base - r.lambda_of_warp * dw};
+    }
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd H;
     Eigen::VectorXd b;
@@ -59,6 +63,7 @@ class Simultaneous : public AppearancePolicy {
   ReducedSystem reduce(const ShapePoseSystem& sys, const Gradient& gradient,
                        const GradientPolicy& gradient_policy, const ErrorImage& e,
                        const FitState& st) const override {
+    if (!e.weighted) return reduceWithDiagonalAppearance(sys, gradient, gradient_policy, e, st);
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd H;
     Eigen::VectorXd b;
@@ -73,13 +78,11 @@ class Simultaneous : public AppearancePolicy {
   }
 
  private:
-  // Unweighted, A'WA is the identity (A orthonormal) and the prior adds a diagonal: with D that
-  // diagonal, the shape/pose increment solves (H_ww - H_wl D^-1 H_lw) d = b_w - H_wl D^-1 b_l and
-  // the appearance's is D^-1 (b_l - H_lw d), the full system's solution without factorising its
-  // (n + 6 + m + 2)^2 matrix.
-  Increment solveWithDiagonalAppearance(const ShapePoseSystem& sys, const Gradient& gradient,
-                                        const GradientPolicy& gradient_policy, const ErrorImage& e,
-                                        const FitState& st) const {
+  // Unweighted, A'WA is the identity (A orthonormal) and the prior adds a diagonal D, so H_ll^-1
+  // is D^-1: the reduced system without factorising the (n + 6 + m + 2)^2 whole one.
+  ReducedSystem reduceWithDiagonalAppearance(const ShapePoseSystem& sys, const Gradient& gradient,
+                                             const GradientPolicy& gradient_policy,
+                                             const ErrorImage& e, const FitState& st) const {
     const int M = fm_.appearanceCount();
     const Eigen::MatrixXd Hpl =
         -sys.V.transpose() * gradient_policy.basisCoupling(gradient, st.lambda);
@@ -90,10 +93,12 @@ class Simultaneous : public AppearancePolicy {
       bl -= prior_.appearancePrecision().cwiseProduct(st.lambda);
     }
     const Eigen::VectorXd Dinv = D.cwiseInverse();
-    const Eigen::MatrixXd HplDinv = Hpl * Dinv.asDiagonal();
-    const Eigen::MatrixXd H = sys.H - HplDinv * Hpl.transpose();
-    const Eigen::VectorXd dw = solveSymmetric(H, sys.b - HplDinv * bl);
-    return {dw, Dinv.cwiseProduct(bl - Hpl.transpose() * dw)};
+    ReducedSystem r;
+    r.lambda_of_warp = Dinv.asDiagonal() * Hpl.transpose();
+    r.lambda_base = Dinv.cwiseProduct(bl);
+    r.H = sys.H - Hpl * r.lambda_of_warp;
+    r.b = sys.b - Hpl * r.lambda_base;
+    return r;
   }
 
   void normalEquations(const ShapePoseSystem& sys, const Gradient& gradient,
