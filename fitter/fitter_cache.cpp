@@ -7,6 +7,8 @@
 
 #include "common/error.h"
 #include "fitter/camera_rescale.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
 
 namespace aam25d {
 
@@ -66,7 +68,12 @@ FitterCache::Prepared FitterCache::get(int width, int height, const std::string&
     found.warning.clear();
     return found;
   }
-  Prepared made = make(camera, origin, warning);
+  // A cached fitter's precomputation serves every camera of the model (FitModel::forCamera).
+  const std::shared_ptr<const FitModel> prepared =
+      entries_.empty() || model_.is2d()
+          ? nullptr
+          : FitterInternals::fitModel(*entries_.front().prepared.fitter);
+  Prepared made = make(camera, origin, warning, prepared);
   entries_.push_front({camera, made});
   if (entries_.size() > capacity_) entries_.pop_back();
   return made;
@@ -119,22 +126,23 @@ Camera FitterCache::cameraFor(int width, int height, const std::string& input,
 }
 
 FitterCache::Prepared FitterCache::make(const Camera& camera, CameraOrigin origin,
-                                        std::string warning) const {
+                                        std::string warning,
+                                        const std::shared_ptr<const FitModel>& prepared) const {
   Prepared p;
   p.made = true;
   p.camera_origin = std::move(origin);
   p.warning = std::move(warning);
-  Model model = model_;
-  if (!model_.is2d()) {
-    try {
-      model = withCamera(model_, camera);  // the model itself for its own camera
-    } catch (const Error& e) {
-      throw Error(cameraSource(), e.what());
-    }
+  Model model;
+  try {  // the model itself for its own camera
+    model = model_.is2d() ? model_ : withCamera(model_, camera);
+  } catch (const Error& e) {
+    throw Error(cameraSource(), e.what());
   }
   std::shared_ptr<Fitter> fitter;
   try {
-    fitter = std::make_shared<Fitter>(std::move(model), params_);
+    fitter = prepared ? std::make_shared<Fitter>(FitterInternals::sharing(
+                            prepared->forCamera(std::move(model)), params_))
+                      : std::make_shared<Fitter>(std::move(model), params_);
   } catch (const Error& e) {
     throw Error(model_path_, e.what());
   }

@@ -87,7 +87,10 @@ class FitterCache {
                    std::string* warning) const;
   // The file the camera comes from (--camera), else the model's: what messages name.
   const std::string& cameraSource() const;
-  Prepared make(const Camera& camera, CameraOrigin origin, std::string warning) const;
+  // `prepared`: a cached fitter's data, whose precomputation the new camera's shares (null: a
+  // fresh one).
+  Prepared make(const Camera& camera, CameraOrigin origin, std::string warning,
+                const std::shared_ptr<const FitModel>& prepared) const;
 
   const Model& model_;
   Params params_;

@@ -104,6 +104,46 @@ FitModel::FitModel(Model model, PixelNoise noise) : model_(std::move(model)) {
   }
 }
 
+FitModel::FitModel(const FitModel& prepared, Model model)
+    : model_(std::move(model)),
+      coarse_(prepared.coarse_),
+      sample_scale_(prepared.sample_scale_),
+      noise_variance_factor_(prepared.noise_variance_factor_),
+      appearance_variances_(prepared.appearance_variances_),
+      lambda_to_model_(prepared.lambda_to_model_),
+      lambda_from_model_(prepared.lambda_from_model_),
+      image_blur_(prepared.image_blur_),
+      frame_(prepared.frame_),
+      pixel_runs_(prepared.pixel_runs_),
+      mean_(prepared.mean_),
+      basis_(prepared.basis_),
+      basis_dot_mean_(prepared.basis_dot_mean_),
+      gradient_(prepared.gradient_),
+      mean_gradient_(prepared.mean_gradient_),
+      base_orientation_(prepared.base_orientation_),
+      mad_scale_(prepared.mad_scale_),
+      lazy_(prepared.lazy_),
+      vertex_triangles_(prepared.vertex_triangles_) {
+  const BaseMeshGeometry& a = prepared.model_.base_mesh;
+  const BaseMeshGeometry& b = model_.base_mesh;
+  if (b.vertices != a.vertices || b.pixels != a.pixels || b.band != a.band ||
+      model_.triangles != prepared.model_.triangles ||
+      model_.appearance.mean.size() != prepared.model_.appearance.mean.size() ||
+      model_.appearance.modes.cols() != prepared.model_.appearance.modes.cols() ||
+      model_.coarse_levels.size() != prepared.model_.coarse_levels.size())
+    throw Error("FitModel::forCamera: the model has another frame or appearance");
+  for (size_t level = 0; level < coarse_.size(); ++level) {
+    std::shared_ptr<FitModel> coarse(
+        new FitModel(*prepared.coarse_[level], levelModel(model_, static_cast<int>(level))));
+    coarse->image_blur_ = model_.coarse_levels[level].image_blur;
+    coarse_[level] = std::move(coarse);
+  }
+}
+
+std::shared_ptr<const FitModel> FitModel::forCamera(Model model) const {
+  return std::shared_ptr<const FitModel>(new FitModel(*this, std::move(model)));
+}
+
 void FitModel::whitenAppearance(PixelNoise noise) {
   const AppearanceModel& a = model_.appearance;
   const int m = static_cast<int>(a.modes.cols()), M = m + 2;
@@ -165,7 +205,7 @@ Eigen::VectorXd FitModel::lambdaFromModel(const Eigen::VectorXd& lambda) const {
 }
 
 const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {
-  std::call_once(warp_jacobian_once_, [this] {
+  std::call_once(lazy_->warp_jacobian_once, [this] {
     if (!model_.is2d()) throw Error("the 2D warp Jacobian exists for 2D models only");
     const ShapeModel2D& pdm = model_.pdm2d;
     const int v = pdm.vertexCount(), P = 4 + pdm.modeCount(), N = frame_.pixelCount();
@@ -173,39 +213,39 @@ const FitModel::WarpJacobian2d& FitModel::warpJacobian2d() const {
     Eigen::MatrixXd S(2 * v, P);
     S << pdm.similarity, pdm.phi;
     const Eigen::MatrixXf Sf = (frameScale() * S).cast<float>();
-    warp_jacobian_.dx.setZero(sampleCount(), P);
-    warp_jacobian_.dy.setZero(sampleCount(), P);
+    lazy_->warp_jacobian.dx.setZero(sampleCount(), P);
+    lazy_->warp_jacobian.dy.setZero(sampleCount(), P);
     for (int i = 0; i < N; ++i) {
       const Eigen::Vector3i& t = frame_.triangles[frame_.pixel_triangle[i]];
       for (int j = 0; j < 3; ++j) {
         const float w = static_cast<float>(frame_.weights(j, i));
-        warp_jacobian_.dx.row(i) += w * Sf.row(t[j]);
-        warp_jacobian_.dy.row(i) += w * Sf.row(v + t[j]);
+        lazy_->warp_jacobian.dx.row(i) += w * Sf.row(t[j]);
+        lazy_->warp_jacobian.dy.row(i) += w * Sf.row(v + t[j]);
       }
     }
     for (int c = 1; c < channelCount(); ++c) {  // every channel of a pixel moves alike
-      warp_jacobian_.dx.middleRows(static_cast<Eigen::Index>(c) * N, N) =
-          warp_jacobian_.dx.topRows(N);
-      warp_jacobian_.dy.middleRows(static_cast<Eigen::Index>(c) * N, N) =
-          warp_jacobian_.dy.topRows(N);
+      lazy_->warp_jacobian.dx.middleRows(static_cast<Eigen::Index>(c) * N, N) =
+          lazy_->warp_jacobian.dx.topRows(N);
+      lazy_->warp_jacobian.dy.middleRows(static_cast<Eigen::Index>(c) * N, N) =
+          lazy_->warp_jacobian.dy.topRows(N);
     }
   });
-  return warp_jacobian_;
+  return lazy_->warp_jacobian;
 }
 
 const FitModel::ProjectOut2d& FitModel::projectOut2d() const {
-  std::call_once(project_out_once_, [this] {
+  std::call_once(lazy_->project_out_once, [this] {
     if (!model_.is2d()) throw Error("project-out terms exist for 2D models only");
     RowMatrixXf sd = steepestDescent2d(*this, mean_gradient_);
     sd -= basis_ * (basis_.transpose() * sd).eval();  // the basis is orthonormal
-    project_out_.hessian = (sd.transpose() * sd).cast<double>();
-    project_out_.sd = std::move(sd);
+    lazy_->project_out.hessian = (sd.transpose() * sd).cast<double>();
+    lazy_->project_out.sd = std::move(sd);
   });
-  return project_out_;
+  return lazy_->project_out;
 }
 
 const RowMatrixXf& FitModel::triangleCoupling() const {
-  std::call_once(coupling_once_, [this] {
+  std::call_once(lazy_->coupling_once, [this] {
     const int n = pixelCount(), M = appearanceCount();
     const int T = static_cast<int>(frame_.triangles.size());
     // Gradients of A0 and of every basis image, frame pixels.
@@ -216,7 +256,7 @@ const RowMatrixXf& FitModel::triangleCoupling() const {
     std::vector<std::vector<int>> pixels_of(T);
     for (int c = 0; c < channelCount(); ++c)
       for (int i = 0; i < n; ++i) pixels_of[frame_.pixel_triangle[i]].push_back(c * n + i);
-    coupling_.setZero(static_cast<Eigen::Index>(T) * 6 * M, M + 1);
+    lazy_->coupling.setZero(static_cast<Eigen::Index>(T) * 6 * M, M + 1);
     // Per triangle, slot and axis, one small GEMM: (pixels x images)^T (pixels x basis).
     for (int t = 0; t < T; ++t) {
       const std::vector<int>& px = pixels_of[t];
@@ -232,27 +272,27 @@ const RowMatrixXf& FitModel::triangleCoupling() const {
             for (int i = 0; i <= M; ++i) g(k, i) = w * grads[i](e, px[k]);
           }
           // Block rows of (t, j, e): entry (c, i) = sum_x w g_i(x) A_c(x).
-          coupling_.middleRows(static_cast<Eigen::Index>((t * 3 + j) * 2 + e) * M, M) =
+          lazy_->coupling.middleRows(static_cast<Eigen::Index>((t * 3 + j) * 2 + e) * M, M) =
               rows.transpose() * g;
         }
     }
   });
-  return coupling_;
+  return lazy_->coupling;
 }
 
 const RowMatrixXf& FitModel::vertexCoupling() const {
-  std::call_once(vertex_coupling_once_, [this] {
+  std::call_once(lazy_->vertex_coupling_once, [this] {
     const RowMatrixXf& tri = triangleCoupling();
     const int M = appearanceCount();
-    vertex_coupling_.setZero(static_cast<Eigen::Index>(vertexCount()) * 2 * M, M + 1);
+    lazy_->vertex_coupling.setZero(static_cast<Eigen::Index>(vertexCount()) * 2 * M, M + 1);
     for (size_t t = 0; t < frame_.triangles.size(); ++t)
       for (int j = 0; j < 3; ++j)
         for (int e = 0; e < 2; ++e)
-          vertex_coupling_.middleRows(static_cast<Eigen::Index>(frame_.triangles[t][j] * 2 + e) * M,
-                                      M) +=
+          lazy_->vertex_coupling.middleRows(
+              static_cast<Eigen::Index>(frame_.triangles[t][j] * 2 + e) * M, M) +=
               tri.middleRows(static_cast<Eigen::Index>((t * 3 + j) * 2 + e) * M, M);
   });
-  return vertex_coupling_;
+  return lazy_->vertex_coupling;
 }
 
 }  // namespace aam25d

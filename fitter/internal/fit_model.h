@@ -48,6 +48,13 @@ class FitModel {
   // PixelNoise::kPerSample on a model without residual scales is kUniform.
   explicit FitModel(Model model, PixelNoise noise = Params{}.pixel_noise);
 
+  // The fitting data of `model`, this one's model for another camera (withCamera, withView:
+  // the same frame and appearance, another camera, base pose and frame similarity), without
+  // recomputing what depends on the frame and the appearance alone: the whitened basis, the
+  // gradients, and ESFA's couplings, shared. A fresh FitModel of `model` has the same data.
+  // Throws Error if `model` has another frame or appearance.
+  std::shared_ptr<const FitModel> forCamera(Model model) const;
+
   const Model& model() const { return model_; }
   // The feature image the fit samples (common/features.h) of a level's float grey image: the
   // image itself for a grey model.
@@ -128,6 +135,8 @@ class FitModel {
   double imageBlur() const { return image_blur_; }
 
  private:
+  // forCamera: every member but the model copied, the lazy ones shared.
+  FitModel(const FitModel& prepared, Model model);
   void whitenAppearance(PixelNoise noise);
 
   Model model_;
@@ -146,14 +155,19 @@ class FitModel {
   Eigen::Matrix2Xf mean_gradient_;
   std::vector<double> base_orientation_;
   Eigen::VectorXf mad_scale_;
-  mutable std::once_flag coupling_once_;
-  mutable RowMatrixXf coupling_;
-  mutable std::once_flag vertex_coupling_once_;
-  mutable RowMatrixXf vertex_coupling_;
-  mutable std::once_flag warp_jacobian_once_;
-  mutable WarpJacobian2d warp_jacobian_;
-  mutable std::once_flag project_out_once_;
-  mutable ProjectOut2d project_out_;
+  // What is computed on first use; it depends on the frame and the appearance alone, so the
+  // fitting data of the same model for another camera (forCamera) share it.
+  struct Lazy {
+    std::once_flag coupling_once;
+    RowMatrixXf coupling;
+    std::once_flag vertex_coupling_once;
+    RowMatrixXf vertex_coupling;
+    std::once_flag warp_jacobian_once;
+    WarpJacobian2d warp_jacobian;
+    std::once_flag project_out_once;
+    ProjectOut2d project_out;
+  };
+  std::shared_ptr<Lazy> lazy_ = std::make_shared<Lazy>();
   std::vector<std::vector<int>> vertex_triangles_;
 };
 

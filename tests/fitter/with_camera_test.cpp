@@ -11,6 +11,9 @@
 #include "fit_fixture.h"
 #include "fitter/camera_rescale.h"
 #include "fitter/fitter.h"
+#include "fitter/fitter_cache.h"
+#include "fitter/internal/fit_model.h"
+#include "fitter/internal/fitter_internals.h"
 #include "datasets/experiment_measures.h"
 #include "test_data.h"
 
@@ -135,6 +138,52 @@ TEST(WithCamera, FitsImagesOfAnotherCameraAsWellAsItsOwn) {
 }
 
 // The model's own camera changes nothing; an invalid camera or a 2D model is refused.
+// The fitting data of another camera made from a prepared one's (FitModel::forCamera, what the
+// fitter cache does for each new image size) equals a fresh one's, bit for bit: the frame
+// similarity, every level's smoothing, the whitened basis, ESFA's coupling (shared, not
+// recomputed); and its fits are the fresh fitter's. A model of another frame is refused.
+TEST(WithCamera, AnotherCamerasFitModelFromAPreparedOneIsAFreshOne) {
+  const Model& model = test::fitFixtureModel();
+  ASSERT_FALSE(model.coarse_levels.empty());
+  const FitModel prepared(model);
+  const RowMatrixXf& coupling = prepared.vertexCoupling();
+  const Model other = withCamera(model, focalCamera(1400, 500, 380));
+  const std::shared_ptr<const FitModel> shared = prepared.forCamera(other);
+  const FitModel fresh(other);
+  EXPECT_EQ(&shared->vertexCoupling(), &coupling) << "shared, not recomputed";
+  EXPECT_EQ(shared->vertexCoupling(), fresh.vertexCoupling());
+  EXPECT_EQ(shared->basis(), fresh.basis());
+  EXPECT_EQ(shared->mean(), fresh.mean());
+  EXPECT_EQ(shared->frameScale(), fresh.frameScale());
+  EXPECT_NE(shared->frameScale(), prepared.frameScale());
+  EXPECT_EQ(shared->model().camera.K, other.camera.K);
+  ASSERT_EQ(shared->coarseLevels().size(), fresh.coarseLevels().size());
+  for (size_t k = 0; k < fresh.coarseLevels().size(); ++k) {
+    EXPECT_EQ(shared->coarseLevels()[k]->imageBlur(), fresh.coarseLevels()[k]->imageBlur());
+    EXPECT_EQ(shared->coarseLevels()[k]->frameScale(), fresh.coarseLevels()[k]->frameScale());
+    EXPECT_EQ(shared->coarseLevels()[k]->basis(), fresh.coarseLevels()[k]->basis());
+  }
+
+  Params params;
+  params.algorithm = Algorithm::kEsfa;
+  const Fitter from_shared = FitterInternals::sharing(shared, params);
+  const Fitter from_fresh(other, params);
+  ModelInstance truth;
+  truth.pose = other.base_pose;
+  truth.p = Eigen::VectorXd::Zero(other.shapeModeCount());
+  truth.p[0] = 0.5 * std::sqrt(other.pdm.variances[0]);
+  const cv::Mat image = test::renderForTest(other, truth, 7);
+  InitialEstimate start{truth.pose, Eigen::VectorXd::Zero(other.shapeModeCount()), {}};
+  const FitResult a = from_shared.fit(image, start), b = from_fresh.fit(image, start);
+  ASSERT_EQ(a.landmarks.size(), b.landmarks.size());
+  for (size_t i = 0; i < a.landmarks.size(); ++i) EXPECT_EQ(a.landmarks[i], b.landmarks[i]);
+  EXPECT_EQ(a.iterations, b.iterations);
+
+  Model moved = other;
+  moved.base_mesh.vertices[0].x() += 1;
+  EXPECT_THROW(prepared.forCamera(moved), Error);
+}
+
 TEST(WithCamera, OwnCameraIsTheSameModelAndBadCamerasAreRefused) {
   const Model& model = test::fitFixtureModel();
   const Model same = withCamera(model, model.camera);
