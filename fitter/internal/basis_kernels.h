@@ -1,8 +1,8 @@
 #pragma once
 // The per-iteration products with the appearance basis, row by row over a row-major float
 // basis: what every 2.5D and 2D iteration streams the most data for. On a CPU with AVX2 and FMA
-// (common/cpu_features.h) hand-vectorised: one load of each row
-// serves both products, and both reduce in 8-lane registers. Elsewhere, Eigen's products.
+// (common/cpu_features.h) hand-vectorised: one load of each row serves both products, and both
+// reduce in 8-lane registers. Elsewhere, Eigen's products.
 // The two paths agree to float rounding (their sums run in another order).
 
 namespace aam25d {
