@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "common/error.h"
 #include "common/warp.h"
 #include "common/warp_jacobian.h"
 #include "fitter/internal/parallel.h"
@@ -31,7 +32,9 @@ WarpEvaluation evaluateWarp25d(const FitModel& fm, const cv::Mat& features, cons
     }
   }
   ev.vertices = projectedShape(model, s);
-  // Positions and samples piece by piece, each piece on its thread while in its cache.
+  // Positions and samples piece by piece, each piece on its thread while in its cache. What the
+  // pieces would refuse is refused here, outside the threads (an exception must not leave them).
+  if (features.depth() != CV_32F) throw Error("evaluateWarp25d: the feature image is not float");
   const int n = fm.pixelCount();
   ev.positions.resize(2, n);
   ev.warped.resize(static_cast<Eigen::Index>(n) * features.channels());
