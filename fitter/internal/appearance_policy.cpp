@@ -53,7 +53,7 @@ class Simultaneous : public AppearancePolicy {
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd H;
     Eigen::VectorXd b;
-    normalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
+    weightedNormalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
     const Eigen::VectorXd dr = solveSymmetric(H, b);
     return {dr.head(P), dr.tail(M)};
   }
@@ -67,7 +67,7 @@ class Simultaneous : public AppearancePolicy {
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd H;
     Eigen::VectorXd b;
-    normalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
+    weightedNormalEquations(sys, gradient, gradient_policy, e, st, &H, &b);
     const Eigen::LDLT<Eigen::MatrixXd> Hll(H.bottomRightCorner(M, M));
     ReducedSystem r;
     r.lambda_of_warp = Hll.solve(H.bottomLeftCorner(M, P));
@@ -101,18 +101,17 @@ class Simultaneous : public AppearancePolicy {
     return r;
   }
 
-  void normalEquations(const ShapePoseSystem& sys, const Gradient& gradient,
-                       const GradientPolicy& gradient_policy, const ErrorImage& e,
-                       const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
+  // The whole weighted system (the unweighted one is reduceWithDiagonalAppearance's).
+  void weightedNormalEquations(const ShapePoseSystem& sys, const Gradient& gradient,
+                               const GradientPolicy& gradient_policy, const ErrorImage& e,
+                               const FitState& st, Eigen::MatrixXd* H, Eigen::VectorXd* b) const {
     const int M = fm_.appearanceCount(), P = static_cast<int>(sys.b.size());
     Eigen::MatrixXd BtWA = gradient_policy.basisCoupling(gradient, st.lambda);
-    if (e.weighted && !e.robust.outliers.empty())
+    if (!e.robust.outliers.empty())
       BtWA -= gradientBasisCoupling(fm_.frame(), gradient.image, fm_.basis(), &e.robust.outliers,
                                     threads_);
-    const Eigen::MatrixXd AtWA = e.weighted ? weightedBasisGram(fm_.basis(), e.robust.outliers)
-                                            : Eigen::MatrixXd::Identity(M, M);
-    const Eigen::VectorXd AtWE =
-        e.weighted ? basisProject(fm_.basis(), e.error, e.weights(), threads_) : e.AtE;
+    const Eigen::MatrixXd AtWA = weightedBasisGram(fm_.basis(), e.robust.outliers);
+    const Eigen::VectorXd AtWE = basisProject(fm_.basis(), e.error, e.weights(), threads_);
     H->resize(P + M, P + M);
     const Eigen::MatrixXd Hpl = -sys.V.transpose() * BtWA;
     *H << sys.H, Hpl, Hpl.transpose(), AtWA;
