@@ -98,6 +98,7 @@ struct CoarseLevel {
   AppearanceModel appearance;
 };
 
+// A new member is copied by untexturedCopy (common/model_levels.cpp) too, unless it is a texture.
 struct Model {
   std::string format_version;  // as read from the file ("1.1"); saving writes the current
   std::string tool_version;

@@ -9,13 +9,41 @@
 
 namespace aam25d {
 
+Model untexturedCopy(const Model& model) {
+  Model out;
+  out.format_version = model.format_version;
+  out.tool_version = model.tool_version;
+  out.created = model.created;
+  out.landmark_scheme = model.landmark_scheme;
+  out.landmark_count = model.landmark_count;
+  out.training_shapes = model.training_shapes;
+  out.shape_variance_kept = model.shape_variance_kept;
+  out.camera = model.camera;
+  out.base_pose = model.base_pose;
+  out.pdm = model.pdm;
+  out.pdm2d = model.pdm2d;
+  out.shape3d = model.shape3d;
+  out.shape3d_source = model.shape3d_source;
+  out.triangles = model.triangles;
+  out.base_mesh = model.base_mesh;
+  out.features = model.features;
+  out.box_relations = model.box_relations;
+  out.prior_weight = model.prior_weight;
+  out.anchor_sd = model.anchor_sd;
+  out.contour_curves = model.contour_curves;
+  out.extra_records = model.extra_records;
+  return out;
+}
+
 Model levelModel(const Model& model, int level) {
   if (level < 0 || level >= levelCount(model))
     throw Error("levelModel: level " + std::to_string(level) + " of a model with " +
                 std::to_string(levelCount(model)) + " levels");
-  Model out = model;
-  out.coarse_levels.clear();
-  if (level == levelCount(model) - 1) return out;
+  Model out = untexturedCopy(model);
+  if (level == levelCount(model) - 1) {
+    out.appearance = model.appearance;
+    return out;
+  }
   const CoarseLevel& l = model.coarse_levels[level];
   out.base_mesh = l.base_mesh;
   out.appearance = l.appearance;

@@ -14,6 +14,11 @@ inline int levelCount(const Model& model) {
   return static_cast<int>(model.coarse_levels.size()) + 1;
 }
 
+// Every member of `model` but its textures (the finest appearance and the coarse levels). A
+// level's model replaces them: copying them first copied tens of megabytes per level, for every
+// camera a photograph of a new size prepares.
+Model untexturedCopy(const Model& model);
+
 // The model as level `level` sees it (0 = coarsest, levelCount - 1 = the finest): that level's
 // base mesh and appearance, the shape model cut to the level's first modes, no coarse levels.
 Model levelModel(const Model& model, int level);

@@ -11,6 +11,7 @@
 
 #include "common/crc32.h"
 #include "common/error.h"
+#include "common/model_levels.h"
 #include "common/record_file.h"
 #include "test_data.h"
 
@@ -413,6 +414,45 @@ TEST_F(ModelFileTest, CoarseLevelsRoundTripBitForBit) {
   const std::string again = dir_ + "/again.aam25d";
   saveModel(loaded, again);
   EXPECT_EQ(readAll(path_), readAll(again));
+}
+
+// levelModel copies every member but the textures (untexturedCopy): the finest level of a model
+// with every optional member set saves to the model's own bytes without its coarse levels, and
+// a coarse level to the whole copy with that level's mesh, appearance and shape modes.
+TEST_F(ModelFileTest, ALevelsModelKeepsEveryMemberButTheOtherLevelsTextures) {
+  Model m = withCoarseLevel();
+  m.prior_weight = 316.25;
+  m.anchor_sd = 0.01;
+  m.box_relations["dlib"] = Eigen::Vector3d(-0.02, 0.11, 0.87);
+  ContourCurve c;
+  c.vertex = 1;
+  c.outward = Eigen::Vector3d(0.6, 0, 0.8);
+  c.forward = Eigen::Vector3d(-0.8, 0, 0.6);
+  c.lateral = 61.5;
+  c.depth = 44.75;
+  m.contour_curves = {c};
+  Record extra;
+  extra.type = RecordType::kFloat32;
+  extra.dims = {2};
+  extra.bytes.assign(8, 1);
+  m.extra_records["appearance.future"] = extra;
+  const auto bytesOf = [&](const Model& model, const std::string& name) {
+    const std::string path = dir_ + "/" + name + ".aam25d";
+    saveModel(model, path);
+    return readAll(path);
+  };
+  Model finest = m;
+  finest.coarse_levels.clear();
+  EXPECT_EQ(bytesOf(levelModel(m, 1), "finest"), bytesOf(finest, "finest_reference"));
+  Model coarse = finest;
+  coarse.base_mesh = m.coarse_levels[0].base_mesh;
+  coarse.appearance = m.coarse_levels[0].appearance;
+  coarse.pdm.phi = m.pdm.phi.leftCols(1);
+  coarse.pdm.variances = m.pdm.variances.head(1);
+  EXPECT_EQ(bytesOf(levelModel(m, 0), "coarse"), bytesOf(coarse, "coarse_reference"));
+  const Model untextured = untexturedCopy(m);
+  EXPECT_EQ(untextured.appearance.mean.size(), 0);
+  EXPECT_TRUE(untextured.coarse_levels.empty());
 }
 
 TEST_F(ModelFileTest, RefusesCoarseLevelsThatDisagree) {
