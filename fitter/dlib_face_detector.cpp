@@ -57,8 +57,10 @@ double overlap(const cv::Rect& a, const cv::Rect& b) {
 }
 
 // The HOG search for boxes scoring at least `threshold` (dlib's own decision: 0), in
-// full-resolution pixels: on a reduced copy, and one pyramid level up when that finds no face
-// scoring 0 (small images, or a face too small at the reduced scale).
+// full-resolution pixels: on the image (a reduced copy of a large one), and one pyramid level up
+// only when that finds no face scoring 0 (a face too small for the detector's 80-pixel window at
+// that scale). The search up costs four times the pixels: searching there first spent 50 ms of
+// a 90 ms photograph fit on faces the image's own scale finds.
 std::vector<ScoredBox> searchFaces(dlib::frontal_face_detector& detector, int detect_max_side,
                                    const cv::Mat& bgr, double threshold, int min_width) {
   // The HOG search dominates the cost and grows with the pixel count: a reduced copy.
@@ -70,7 +72,7 @@ std::vector<ScoredBox> searchFaces(dlib::frontal_face_detector& detector, int de
   dlib::cv_image<dlib::bgr_pixel> small_view(small);
 
   std::vector<dlib::rect_detection> found;
-  if (downscaled) detector(small_view, found, threshold);
+  detector(small_view, found, threshold);
   const auto detected = [](const dlib::rect_detection& d) { return d.detection_confidence >= 0; };
   if (std::none_of(found.begin(), found.end(), detected)) {
     dlib::pyramid_down<2> pyramid;

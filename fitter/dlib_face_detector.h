@@ -7,9 +7,9 @@
 
 namespace aam25d {
 
-// The face is searched on a copy scaled to at most detect_max_side pixels (speed on large
-// frames) and, when none is found there or the image is no larger, once more at twice that
-// scale (the detector's smallest face is about 80 px); boxes are in full-resolution pixels.
+// The face is searched on the image, or on a copy scaled to at most detect_max_side pixels
+// (speed on large frames), and, when none is found there, once more at twice that scale (the
+// detector's smallest face is about 80 px); boxes are in full-resolution pixels.
 class DlibFaceDetector : public FaceDetector {
  public:
   explicit DlibFaceDetector(int detect_max_side = 512);
