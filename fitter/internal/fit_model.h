@@ -61,43 +61,45 @@ class FitModel {
   cv::Mat featuresOf(const cv::Mat& level_grey) const {
     return featureImage(level_grey, model_.features);
   }
-  const TextureFrame& frame() const { return frame_; }
-  const PixelRuns& pixelRuns() const { return pixel_runs_; }  // the frame for vertexTerms
-  int pixelCount() const { return frame_.pixelCount(); }      // N, the frame's pixels
-  int channelCount() const { return model_.channelCount(); }  // C (common/features.h)
+  const TextureFrame& frame() const { return data_->frame; }
+  const PixelRuns& pixelRuns() const { return data_->pixel_runs; }  // the frame for vertexTerms
+  int pixelCount() const { return data_->frame.pixelCount(); }      // N, the frame's pixels
+  int channelCount() const { return model_.channelCount(); }        // C (common/features.h)
   // C x N: the length of a texture, one value per pixel and channel, channel-major.
-  int sampleCount() const { return static_cast<int>(mean_.size()); }
+  int sampleCount() const { return static_cast<int>(data_->mean.size()); }
   int vertexCount() const { return model_.vertexCount(); }
   int shapeCount() const { return model_.shapeModeCount(); }
-  int appearanceCount() const { return static_cast<int>(basis_.cols()); }  // m + 2
+  int appearanceCount() const { return static_cast<int>(data_->basis.cols()); }  // m + 2
 
   // With per-sample noise every texture the fit compares is whitened (s .* t, s_i proportional
   // to 1 / sigma_i): sampled images (whiten()), A0, the basis and the robust thresholds. The
   // basis is then orthonormal in the whitened space and rotated so that the prior on lambda
   // stays diagonal: its lambda are not the model file's (lambdaToModel / lambdaFromModel).
-  bool whitened() const { return sample_scale_.size() > 0; }
-  const Eigen::VectorXf& sampleScale() const { return sample_scale_; }  // s; empty: uniform
+  bool whitened() const { return data_->sample_scale.size() > 0; }
+  const Eigen::VectorXf& sampleScale() const { return data_->sample_scale; }  // s; empty: uniform
   void whiten(Eigen::VectorXf* samples) const {
-    if (whitened()) samples->array() *= sample_scale_.array();
+    if (whitened()) samples->array() *= data_->sample_scale.array();
   }
   // The residual variance the MAP prior is weighed against, relative to the uniform model's.
-  double noiseVarianceFactor() const { return noise_variance_factor_; }
+  double noiseVarianceFactor() const { return data_->noise_variance_factor; }
   // Per appearance parameter of this basis, the prior variance (0: flat, gain and offset).
-  const Eigen::VectorXd& appearanceVariances() const { return appearance_variances_; }
+  const Eigen::VectorXd& appearanceVariances() const { return data_->appearance_variances; }
   Eigen::VectorXd lambdaToModel(const Eigen::VectorXd& lambda) const;
   Eigen::VectorXd lambdaFromModel(const Eigen::VectorXd& lambda) const;
 
-  const Eigen::VectorXf& mean() const { return mean_; }  // A0
+  const Eigen::VectorXf& mean() const { return data_->mean; }  // A0
   // [A_1 .. A_m, A_{m+1}, A_{m+2}]: the modes and the orthonormalised gain and offset images.
-  const RowMatrixXf& basis() const { return basis_; }
-  const Eigen::VectorXd& basisDotMean() const { return basis_dot_mean_; }  // A^T A0
-  const FrameGradient& gradient() const { return gradient_; }
-  const Eigen::Matrix2Xf& meanGradient() const { return mean_gradient_; }  // grad A0, frame px
-  double frameScale() const { return model_.base_mesh.scale; }             // frame px per camera px
+  const RowMatrixXf& basis() const { return data_->basis; }
+  const Eigen::VectorXd& basisDotMean() const { return data_->basis_dot_mean; }  // A^T A0
+  const FrameGradient& gradient() const { return data_->gradient; }
+  const Eigen::Matrix2Xf& meanGradient() const {
+    return data_->mean_gradient;
+  }                                                             // grad A0, frame px
+  double frameScale() const { return model_.base_mesh.scale; }  // frame px per camera px
   // Triangle signed areas of s0p in the frame: back-face culling compares against their sign.
-  const std::vector<double>& baseOrientation() const { return base_orientation_; }
+  const std::vector<double>& baseOrientation() const { return data_->base_orientation; }
   // Per-sample Talwar threshold from training fits; empty when the model holds none.
-  const Eigen::VectorXf& madScale() const { return mad_scale_; }
+  const Eigen::VectorXf& madScale() const { return data_->mad_scale; }
 
   // For ESFA, per triangle t, vertex slot j and frame axis e, the sums over the triangle's
   // samples x (pixels of every channel) of w_j(x) d_e A_i(x) [A_1(x) .. A_{m+2}(x)] for every
@@ -126,7 +128,7 @@ class FitModel {
   };
   const WarpJacobian2d& warpJacobian2d() const;
   // 2D models: for each vertex, the triangles that use it (the composition averages over them).
-  const std::vector<std::vector<int>>& vertexTriangles() const { return vertex_triangles_; }
+  const std::vector<std::vector<int>>& vertexTriangles() const { return data_->vertex_triangles; }
 
   // The coarse-to-fine fit's coarser levels (Model::coarse_levels), coarsest first: each the
   // fitting data of levelModel(model, i) (common/model_levels.h); empty for a one-level model.
@@ -135,29 +137,24 @@ class FitModel {
   double imageBlur() const { return image_blur_; }
 
  private:
-  // forCamera: every member but the model copied, the lazy ones shared.
-  FitModel(const FitModel& prepared, Model model);
-  void whitenAppearance(PixelNoise noise);
-
-  Model model_;
-  std::vector<std::shared_ptr<const FitModel>> coarse_;
-  Eigen::VectorXf sample_scale_;
-  double noise_variance_factor_ = 1.0;
-  Eigen::VectorXd appearance_variances_;
-  Eigen::MatrixXd lambda_to_model_, lambda_from_model_;  // empty: identity
-  double image_blur_ = 0;
-  TextureFrame frame_;
-  PixelRuns pixel_runs_;
-  Eigen::VectorXf mean_;
-  RowMatrixXf basis_;
-  Eigen::VectorXd basis_dot_mean_;
-  FrameGradient gradient_;
-  Eigen::Matrix2Xf mean_gradient_;
-  std::vector<double> base_orientation_;
-  Eigen::VectorXf mad_scale_;
-  // What is computed on first use; it depends on the frame and the appearance alone, so the
-  // fitting data of the same model for another camera (forCamera) share it.
-  struct Lazy {
+  // What depends on the frame and the appearance alone: shared, not copied, by the fitting data
+  // of the same model for every camera (forCamera). Written while the first is constructed; the
+  // lazy members once each, on first use (std::call_once).
+  struct FrameData {
+    Eigen::VectorXf sample_scale;
+    double noise_variance_factor = 1.0;
+    Eigen::VectorXd appearance_variances;
+    Eigen::MatrixXd lambda_to_model, lambda_from_model;  // empty: identity
+    TextureFrame frame;
+    PixelRuns pixel_runs;
+    Eigen::VectorXf mean;
+    RowMatrixXf basis;
+    Eigen::VectorXd basis_dot_mean;
+    FrameGradient gradient;
+    Eigen::Matrix2Xf mean_gradient;
+    std::vector<double> base_orientation;
+    Eigen::VectorXf mad_scale;
+    std::vector<std::vector<int>> vertex_triangles;
     std::once_flag coupling_once;
     RowMatrixXf coupling;
     std::once_flag vertex_coupling_once;
@@ -167,8 +164,15 @@ class FitModel {
     std::once_flag project_out_once;
     ProjectOut2d project_out;
   };
-  std::shared_ptr<Lazy> lazy_ = std::make_shared<Lazy>();
-  std::vector<std::vector<int>> vertex_triangles_;
+
+  // forCamera: the frame data shared, the coarse levels' too.
+  FitModel(const FitModel& prepared, Model model);
+  void whitenAppearance(PixelNoise noise);
+
+  Model model_;
+  std::vector<std::shared_ptr<const FitModel>> coarse_;
+  double image_blur_ = 0;  // per camera: a level's blur is in its camera's pixels
+  std::shared_ptr<FrameData> data_ = std::make_shared<FrameData>();
 };
 
 }  // namespace aam25d
