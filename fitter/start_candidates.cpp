@@ -25,9 +25,24 @@ std::optional<CandidateFit> fitCandidates(const Fitter& fitter, const cv::Mat& i
   if (candidates.empty()) return std::nullopt;
   if (candidates.size() == 1 && candidates[0].detected)
     return CandidateFit{fitter.fit(image, candidates[0].start), 0};
+  // The detections first: one whose fit explains the image as a face's does stands, and the
+  // near misses are not fitted. Compared with them by the share alone, a near miss on another
+  // face or the background won 14 of the 20 failures of 113 held-out AFW photographs
+  // (detections' shares 0.40-0.58, the near misses' 0.25-0.47).
   std::vector<InitialEstimate> starts;
-  for (const StartCandidate& c : candidates) starts.push_back(c.start);
+  std::vector<size_t> detected;
+  for (size_t i = 0; i < candidates.size(); ++i)
+    if (candidates[i].detected) {
+      starts.push_back(candidates[i].start);
+      detected.push_back(i);
+    }
   Fitter::FitChoice choice;
+  if (!starts.empty() && starts.size() < candidates.size()) {
+    CandidateFit out{fitter.fitBest(image, starts, &choice), detected[choice.index]};
+    if (choice.share <= kNearMissMaxShare) return out;
+  }
+  starts.clear();
+  for (const StartCandidate& c : candidates) starts.push_back(c.start);
   CandidateFit out{fitter.fitBest(image, starts, &choice), 0};
   out.index = choice.index;
   // A near miss alone holds a face only where the model explains the image.

@@ -2,7 +2,7 @@
 // Starts from every box a face detector found or nearly found, and the fit that chooses among
 // them. A face turned by about 30 degrees often scores just below a detector's threshold, and
 // a patch of background sometimes above it; the model tells them apart (Fitter::fitBest: the
-// fit that leaves the smallest share of the sampled texture unexplained).
+// fit that leaves the smallest share of the sampled texture unexplained), a detection first.
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -43,9 +43,11 @@ struct CandidateFit {
   size_t index = 0;  // the candidate the fit went on from
 };
 
-// The fit of `image` from the likeliest candidate (a lone detection is fitted as it is), or
-// nullopt when there is no face: no candidate, or near misses alone whose best fit leaves more
-// than kNearMissMaxShare of the image unexplained.
+// The fit of `image` from the likeliest candidate, or nullopt when there is no face: no
+// candidate, or near misses alone whose best fit leaves more than kNearMissMaxShare of the
+// image unexplained. A lone detection is fitted as it is. The detections are fitted first; the
+// near misses compete (Fitter::fitBest over every candidate) only when the best detection's
+// fit leaves more than kNearMissMaxShare unexplained (a background patch the detector took).
 std::optional<CandidateFit> fitCandidates(const Fitter& fitter, const cv::Mat& image,
                                           const std::vector<StartCandidate>& candidates);
 

@@ -1,6 +1,6 @@
 // Fitter::fitBest: several starts (a detector's boxes), the one the model explains best taken,
-// the unexplained share it decides by (fitter/internal/normal_equations.h), and the start candidates of
-// fitter/start_candidates.h built on them.
+// the unexplained share it decides by (fitter/internal/normal_equations.h), and the start
+// candidates of fitter/start_candidates.h built on them.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -287,6 +287,32 @@ TEST(StartCandidates, TheFitTakesTheFaceAndANearMissAloneMustExplainTheImage) {
   ASSERT_TRUE(lone.has_value());
   EXPECT_EQ(lone->index, 0u);
   EXPECT_FALSE(fitCandidates(fitter, image, {}).has_value());
+}
+
+// A detection whose fit explains the image as a face's does stands: the near misses are not
+// fitted, even one that would explain more (here a start nearer the face than the detection's,
+// with two iterations per level, so that the nearer start's first level ends nearer; in held-out
+// AFW photographs, mostly another face or the background).
+TEST(StartCandidates, ADetectionThatFitsAsAFaceStandsOverTheNearMisses) {
+  const Model& model = test::fitFixtureModel();
+  Params params;
+  params.max_iterations = 2;
+  const Fitter fitter(model, params);
+  std::mt19937 rng(53);
+  const ModelInstance truth = test::randomInstance(model, rng);
+  const cv::Mat image = test::renderForTest(model, truth, 14);
+  const StartCandidate detected{shiftedStart(model, truth, 0.08), {}, true};
+  const StartCandidate nearer{shiftedStart(model, truth, 0.0), {}, false};
+  Fitter::FitChoice choice;
+  fitter.fitBest(image, {detected.start, nearer.start}, &choice);
+  ASSERT_EQ(choice.shares.size(), 2u);
+  std::printf("shares: detection %.3f, near miss %.3f\n", choice.shares[0], choice.shares[1]);
+  ASSERT_LT(choice.shares[1], choice.shares[0]);  // by the share alone the near miss would win
+  ASSERT_LE(choice.shares[0], kNearMissMaxShare);
+  const std::optional<CandidateFit> f = fitCandidates(fitter, image, {nearer, detected});
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->index, 1u);
+  EXPECT_EQ(pointRms(f->fit.landmarks, fitter.fit(image, detected.start).landmarks), 0.0);
 }
 
 }  // namespace
