@@ -135,34 +135,45 @@ class MultiViewIteration : public FitIteration {
     if (d.appearance.size()) st->lambda += d.appearance;
   }
 
+  // Every view on the fit's threads, as the iterations' steps are; the sums in view order.
   StateError stateError(FitState* st) override {
-    StateError out;
-    double sum = 0, visible = 0;
-    for (size_t k = 0; k < views_.size(); ++k) {
+    const size_t views = views_.size();
+    std::vector<std::string> failures(views);
+    std::vector<Eigen::VectorXd> lambdas(views);
+    std::vector<double> rms(views, 0.0), visible(views, 1.0);
+    forEachView([&](size_t k) {
       View& v = *views_[k];
       FitState s = viewState(*st, k);
       const WarpEvaluation ev =
           evaluateWarp25d(v.fm, v.features, s, params_.max_outside_fraction, params_.threads);
       if (!ev.failure.empty()) {
-        out.failure = viewName(k) + ev.failure;
-        return out;
+        failures[k] = ev.failure;
+        return;
       }
       v.appearance->prepareReport(ev, &s);
-      st->lambda.segment(k * M_, M_) = s.lambda;
+      lambdas[k] = s.lambda;
       const Eigen::VectorXf E = appearanceInstance(v.fm, s.lambda, params_.threads) - ev.warped;
-      double rms = 0;
       if (v.weighting) {
         const RobustWeights rw = (*v.weighting)(ev, E);
-        rms = weightedRms(E, &rw.weights);
-        visible += 1.0 - double(rw.outliers.size()) / v.fm.sampleCount();
+        rms[k] = weightedRms(E, &rw.weights);
+        visible[k] = 1.0 - double(rw.outliers.size()) / v.fm.sampleCount();
       } else {
-        rms = weightedRms(E, nullptr);
-        visible += 1;
+        rms[k] = weightedRms(E, nullptr);
       }
-      sum += rms * rms;
+    });
+    StateError out;
+    double sum = 0, seen = 0;
+    for (size_t k = 0; k < views; ++k) {
+      if (!failures[k].empty()) {
+        out.failure = viewName(k) + failures[k];
+        return out;
+      }
+      st->lambda.segment(k * M_, M_) = lambdas[k];
+      sum += rms[k] * rms[k];
+      seen += visible[k];
     }
-    out.error = std::sqrt(sum / views_.size());
-    out.visible_fraction = visible / views_.size();
+    out.error = std::sqrt(sum / views);
+    out.visible_fraction = seen / views;
     return out;
   }
 
