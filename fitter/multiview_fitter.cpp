@@ -247,9 +247,14 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
     throw Error("the first view must be camera 1 of the rig (at the identity pose)");
   fits_size_ = views.size() >= 2 && size_sd > 0;
   const Model shape = fits_size_ ? withSizeMode(model, size_sd) : model;
+  // The views share camera 1's frame and appearance (withView keeps them), so every view's
+  // fitting data is camera 1's for its camera (FitModel::forCamera): prepared once, held once,
+  // and the views' threads stream the same basis.
   for (const RigView& v : views) {
     Model seen = withView(shape, v.camera, v.camera1_to_view);
-    views_.push_back(std::make_shared<const FitModel>(std::move(seen), params.pixel_noise));
+    views_.push_back(views_.empty()
+                         ? std::make_shared<const FitModel>(std::move(seen), params.pixel_noise)
+                         : views_[0]->forCamera(std::move(seen)));
   }
   // The Fitter's checks of the parameters and the model (appearance, robust scales).
   for (const auto& fm : views_) FitterInternals::sharing(fm, params_);
