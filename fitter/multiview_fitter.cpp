@@ -248,8 +248,7 @@ MultiViewFitter::MultiViewFitter(const Model& model, const std::vector<RigView>&
   fits_size_ = views.size() >= 2 && size_sd > 0;
   const Model shape = fits_size_ ? withSizeMode(model, size_sd) : model;
   // The views share camera 1's frame and appearance (withView keeps them), so every view's
-  // fitting data is camera 1's for its camera (FitModel::forCamera): prepared once, held once,
-  // and the views' threads stream the same basis.
+  // fitting data is camera 1's for its camera (FitModel::forCamera): prepared once, held once.
   for (const RigView& v : views) {
     Model seen = withView(shape, v.camera, v.camera1_to_view);
     views_.push_back(views_.empty()

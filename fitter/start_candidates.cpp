@@ -28,7 +28,7 @@ std::optional<CandidateFit> fitCandidates(const Fitter& fitter, const cv::Mat& i
   // The detections first: one whose fit explains the image as a face's does stands, and the
   // near misses are not fitted. Compared with them by the share alone, a near miss on another
   // face or the background won 14 of the 20 failures of 113 held-out AFW photographs
-  // (detections' shares 0.40-0.58, the near misses' 0.25-0.47).
+  // (detections' shares 0.40-0.58, the near misses taken 0.25-0.48; one pair 0.75 and 0.65).
   std::vector<InitialEstimate> starts;
   std::vector<size_t> detected;
   for (size_t i = 0; i < candidates.size(); ++i)
