@@ -92,9 +92,8 @@ class FitModel {
   const RowMatrixXf& basis() const { return data_->basis; }
   const Eigen::VectorXd& basisDotMean() const { return data_->basis_dot_mean; }  // A^T A0
   const FrameGradient& gradient() const { return data_->gradient; }
-  const Eigen::Matrix2Xf& meanGradient() const {
-    return data_->mean_gradient;
-  }                                                             // grad A0, frame px
+  // grad A0, frame pixels.
+  const Eigen::Matrix2Xf& meanGradient() const { return data_->mean_gradient; }
   double frameScale() const { return model_.base_mesh.scale; }  // frame px per camera px
   // Triangle signed areas of s0p in the frame: back-face culling compares against their sign.
   const std::vector<double>& baseOrientation() const { return data_->base_orientation; }
