@@ -3,8 +3,9 @@
 // of photographs, a video after a folder): each size needs the model re-derived for its camera
 // (fitter/camera_rescale.h) and the fitter's one-time precomputation. The cache keeps the most
 // recently used sizes only, so a folder of photographs of a thousand sizes holds at most
-// `capacity` prepared fitters at a time (each one a copy of the model plus its precomputations),
-// not a thousand.
+// `capacity` prepared fitters at a time, not a thousand: each one a copy of the model for its
+// camera, with the precomputations that depend on the frame alone shared by all of them
+// (FitModel::forCamera).
 #include <list>
 #include <memory>
 #include <optional>
