@@ -137,7 +137,6 @@ TEST(WithCamera, FitsImagesOfAnotherCameraAsWellAsItsOwn) {
   EXPECT_GT(median(wrong.any_absolute), 5 * own_abs + 20);
 }
 
-// The model's own camera changes nothing; an invalid camera or a 2D model is refused.
 // The fitting data of another camera made from a prepared one's (FitModel::forCamera, what the
 // fitter cache does for each new image size) equals a fresh one's, bit for bit: the frame
 // similarity, every level's smoothing, the whitened basis, ESFA's coupling (shared, not
@@ -184,6 +183,7 @@ TEST(WithCamera, AnotherCamerasFitModelFromAPreparedOneIsAFreshOne) {
   EXPECT_THROW(prepared.forCamera(moved), Error);
 }
 
+// The model's own camera changes nothing; an invalid camera or a 2D model is refused.
 TEST(WithCamera, OwnCameraIsTheSameModelAndBadCamerasAreRefused) {
   const Model& model = test::fitFixtureModel();
   const Model same = withCamera(model, model.camera);
